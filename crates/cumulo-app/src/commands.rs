@@ -1,0 +1,245 @@
+//! What each subcommand does.
+
+use std::fs;
+
+
+use anyhow::{bail, Context, Result};
+use cumulo::headless::{GpuContext, OffscreenTarget};
+use cumulo::{presets, Camera, DebugView, Renderer, Settings};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::output::{self, ImageFormat};
+use crate::{AnimateArgs, Backend, Cli, Command, DebugImage, PresetAction, RenderArgs, SceneArgs};
+
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Some(Command::Render(args)) => render(cli.backend, &args),
+        Some(Command::Animate(args)) => animate(cli.backend, &args),
+        Some(Command::Presets { action: None }) => {
+            for name in presets::NAMES {
+                println!("{name:<12} {}", presets::description(name)?);
+            }
+            Ok(())
+        }
+        Some(Command::Presets {
+            action: Some(PresetAction::Show { name }),
+        }) => {
+            let settings = presets::preset(&name)?;
+            println!("# Preset `{name}`: {}", presets::description(&name)?);
+            print!("{}", settings.to_toml_string());
+            Ok(())
+        }
+        Some(Command::Info) => info(cli.backend),
+        None => {
+            println!(
+                "cumulo: the interactive viewer is not built yet; rendering the default preset \
+                 to clouds.png instead (see `cumulo --help`)."
+            );
+            let args = RenderArgs {
+                scene: SceneArgs {
+                    preset: Some("default".into()),
+                    settings: None,
+                    size: (1280, 720),
+                },
+                time: 0.0,
+                output: "clouds.png".into(),
+                debug: None,
+            };
+            render(cli.backend, &args)
+        }
+    }
+}
+
+fn backends(choice: Option<Backend>) -> Vec<wgpu::Backends> {
+    match choice {
+        Some(Backend::Vulkan) => vec![wgpu::Backends::VULKAN],
+        Some(Backend::Gl) => vec![wgpu::Backends::GL],
+        Some(Backend::Metal) => vec![wgpu::Backends::METAL],
+        Some(Backend::Dx12) => vec![wgpu::Backends::DX12],
+        None => match wgpu::Backends::from_env() {
+            Some(from_env) => vec![from_env],
+            None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
+        },
+    }
+}
+
+fn open_context(choice: Option<Backend>) -> Result<GpuContext> {
+    let mut last_error = None;
+    for backends in backends(choice) {
+        match pollster::block_on(GpuContext::new(backends)) {
+            Ok(context) => return Ok(context),
+            Err(error) => last_error = Some(error),
+        }
+    }
+    match last_error {
+        Some(error) => Err(error.into()),
+        None => bail!("no GPU backend to try"),
+    }
+}
+
+fn load_settings(scene: &SceneArgs) -> Result<Settings> {
+    if let Some(path) = &scene.settings {
+        let text = fs::read_to_string(path)
+            .with_context(|| format!("cannot read settings file {}", path.display()))?;
+        return Settings::from_toml_str(&text)
+            .with_context(|| format!("in settings file {}", path.display()));
+    }
+    Ok(presets::preset(scene.preset.as_deref().unwrap_or("default"))?)
+}
+
+/// Fails on any wgpu error the device recorded.
+fn check_device_errors(context: &GpuContext) -> Result<()> {
+    let errors = context.take_errors();
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        bail!("the GPU reported errors:\n{}", errors.join("\n"))
+    }
+}
+
+fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
+    let settings = load_settings(&args.scene)?;
+    let format = ImageFormat::of(&args.output)?;
+    let context = open_context(backend)?;
+    let (width, height) = args.scene.size;
+    let target_format = match format {
+        ImageFormat::Png => wgpu::TextureFormat::Rgba8Unorm,
+        ImageFormat::Exr => wgpu::TextureFormat::Rgba16Float,
+    };
+    let target = OffscreenTarget::new(&context.device, width, height, target_format)?;
+    let mut renderer = Renderer::new(&context.device, &context.queue, target_format, &settings)?;
+    let camera = Camera::from(&settings.camera);
+    let mut encoder = context.device.create_command_encoder(&Default::default());
+    match args.debug {
+        None => renderer.render(
+            &context.device,
+            &context.queue,
+            &mut encoder,
+            &target.target(),
+            &camera,
+            args.time,
+        )?,
+        Some(image) => renderer.render_debug(
+            &context.queue,
+            &mut encoder,
+            &target.target(),
+            &camera,
+            args.time,
+            debug_view(image),
+        )?,
+    }
+    context.queue.submit([encoder.finish()]);
+    let pixels = context.read_texture(&target.texture, 0);
+    check_device_errors(&context)?;
+    match format {
+        ImageFormat::Png => output::write_png(&args.output, width, height, &pixels)?,
+        ImageFormat::Exr => {
+            let linear = pixels
+                .chunks_exact(2)
+                .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect();
+            output::write_exr(&args.output, width, height, linear)?
+        }
+    }
+    println!("wrote {} ({width}x{height})", args.output.display());
+    Ok(())
+}
+
+fn debug_view(image: DebugImage) -> DebugView {
+    match image {
+        DebugImage::PositionMap => DebugView::PositionMap,
+        DebugImage::DepthMap => DebugView::DepthMap,
+        DebugImage::Volume => DebugView::Volume,
+        DebugImage::Noise => DebugView::Noise,
+    }
+}
+
+fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
+    let settings = load_settings(&args.scene)?;
+    if args.frames == 0 || args.fps == 0 {
+        bail!("--frames and --fps must be at least 1");
+    }
+    let as_gif = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"));
+    if !as_gif {
+        fs::create_dir_all(&args.output)
+            .with_context(|| format!("cannot create the folder {}", args.output.display()))?;
+    }
+    let context = open_context(backend)?;
+    let (width, height) = args.scene.size;
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let target = OffscreenTarget::new(&context.device, width, height, format)?;
+    let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
+    let camera = Camera::from(&settings.camera);
+    let progress = ProgressBar::new(u64::from(args.frames)).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    progress.set_message("rendering");
+    let mut frames = Vec::new();
+    for index in 0..args.frames {
+        let time = args.start_time + index as f32 / args.fps as f32;
+        let mut encoder = context.device.create_command_encoder(&Default::default());
+        renderer.render(
+            &context.device,
+            &context.queue,
+            &mut encoder,
+            &target.target(),
+            &camera,
+            time,
+        )?;
+        context.queue.submit([encoder.finish()]);
+        let pixels = context.read_texture(&target.texture, 0);
+        check_device_errors(&context)?;
+        if as_gif {
+            frames.push(pixels);
+        } else {
+            let path = args.output.join(format!("frame_{index:04}.png"));
+            output::write_png(&path, width, height, &pixels)?;
+        }
+        progress.inc(1);
+    }
+    if as_gif {
+        progress.set_message("encoding GIF");
+        output::write_gif(&args.output, width, height, frames, args.fps)?;
+    }
+    progress.finish_and_clear();
+    println!(
+        "wrote {} frames at {} fps to {}",
+        args.frames,
+        args.fps,
+        args.output.display()
+    );
+    Ok(())
+}
+
+fn info(backend: Option<Backend>) -> Result<()> {
+    let context = open_context(backend)?;
+    let info = context.adapter.get_info();
+    let limits = context.device.limits();
+    println!("adapter:  {}", info.name);
+    println!("backend:  {:?}", info.backend);
+    println!("type:     {:?}", info.device_type);
+    println!("driver:   {} {}", info.driver, info.driver_info);
+    println!(
+        "timestamp queries: {}",
+        context
+            .adapter
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+    );
+    println!("max_texture_dimension_2d:        {}", limits.max_texture_dimension_2d);
+    println!("max_texture_dimension_3d:        {}", limits.max_texture_dimension_3d);
+    println!("max_storage_buffer_binding_size: {}", limits.max_storage_buffer_binding_size);
+    println!("max_buffer_size:                 {}", limits.max_buffer_size);
+    println!(
+        "max_compute_workgroup_size:      {}x{}x{}",
+        limits.max_compute_workgroup_size_x,
+        limits.max_compute_workgroup_size_y,
+        limits.max_compute_workgroup_size_z
+    );
+    Ok(())
+}
+

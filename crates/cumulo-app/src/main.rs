@@ -1,0 +1,143 @@
+//! The `cumulo` command: headless renders of presets and settings files, animations, debug
+//! images of the pipeline's intermediate steps, the preset list and the device's facts.
+
+mod commands;
+mod output;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Real-time volumetric clouds from spherical billboards, voxel cone tracing and noise.
+#[derive(Parser, Debug)]
+#[command(name = "cumulo", version, about, long_about = None)]
+struct Cli {
+    /// GPU backend to use [default: $WGPU_BACKEND, else Vulkan/Metal/DX12, else GL].
+    #[arg(long, global = true, value_enum)]
+    backend: Option<Backend>,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render one frame to a PNG (or a linear EXR), or a debug image of one pass.
+    Render(RenderArgs),
+    /// Render an animation to a GIF, or to a folder of numbered PNGs.
+    Animate(AnimateArgs),
+    /// List the presets, or print one as TOML.
+    Presets {
+        #[command(subcommand)]
+        action: Option<PresetAction>,
+    },
+    /// Print the adapter, backend, driver and the limits that matter.
+    Info,
+}
+
+#[derive(Subcommand, Debug)]
+enum PresetAction {
+    /// Print a preset with every key, as TOML to copy and edit.
+    Show {
+        /// Preset name (see `cumulo presets`).
+        name: String,
+    },
+}
+
+/// Where the scene comes from.
+#[derive(Args, Debug, Clone)]
+struct SceneArgs {
+    /// A built-in preset (see `cumulo presets`).
+    #[arg(long, conflicts_with = "settings")]
+    preset: Option<String>,
+    /// A settings TOML file (e.g. from `cumulo presets show NAME > my.toml`).
+    #[arg(long)]
+    settings: Option<PathBuf>,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    size: (u32, u32),
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Time in seconds (drives the wind).
+    #[arg(long, default_value_t = 0.0)]
+    time: f32,
+    /// Output file: .png, or .exr for the linear image.
+    #[arg(short, long, default_value = "clouds.png")]
+    output: PathBuf,
+    /// Write an intermediate image instead of the cloud.
+    #[arg(long, value_enum)]
+    debug: Option<DebugImage>,
+}
+
+#[derive(Args, Debug)]
+struct AnimateArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Number of frames.
+    #[arg(long, default_value_t = 120)]
+    frames: u32,
+    /// Frames per second (frame i is rendered at time start + i / fps).
+    #[arg(long, default_value_t = 30)]
+    fps: u32,
+    /// Time of the first frame, seconds.
+    #[arg(long, default_value_t = 0.0)]
+    start_time: f32,
+    /// Output: a .gif file, or a folder for frame_0000.png, frame_0001.png, ...
+    #[arg(short, long, default_value = "clouds.gif")]
+    output: PathBuf,
+}
+
+/// The intermediate images of the paper's Figures 2, 3 and 5.
+#[derive(ValueEnum, Clone, Copy, Debug)]
+enum DebugImage {
+    /// The light's position map, color (Figure 2a).
+    PositionMap,
+    /// The light's position map, depth (Figure 2b).
+    DepthMap,
+    /// Every volume slice: lit white, inside black (Figure 3).
+    Volume,
+    /// A slice of the noise texture (Figure 5).
+    Noise,
+}
+
+#[derive(ValueEnum, Clone, Copy, Debug)]
+enum Backend {
+    Vulkan,
+    Gl,
+    Metal,
+    Dx12,
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{text}` is not a size: write WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let side = |s: &str, name: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("the {name} `{s}` is not a whole number"))
+            .and_then(|v| {
+                if v == 0 {
+                    Err(format!("the {name} must be at least 1"))
+                } else {
+                    Ok(v)
+                }
+            })
+    };
+    Ok((side(w, "width")?, side(h, "height")?))
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match commands::run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

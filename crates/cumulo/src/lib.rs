@@ -1,0 +1,49 @@
+//! # cumulo
+//!
+//! Real-time volumetric clouds on wgpu, after "Real-Time Volumetric Cloud Rendering"
+//! (J. Sheriff, 2018): a cloud is a 3D texture plus a set of spherical billboards,
+//! re-voxelized from the light every frame, shaded by voxel cone tracing toward the sun
+//! through the mipmapped volume, and made wispy and animated by soft-particle 3D noise.
+//!
+//! The library owns no window and touches no file system: it renders into the texture view
+//! it is handed, with the caller's device, queue and encoder, so a game engine, the `cumulo`
+//! viewer and CLI, and the tests all use one path.
+//!
+//! ```no_run
+//! # async fn example(device: &wgpu::Device, queue: &wgpu::Queue, view: &wgpu::TextureView)
+//! # -> Result<(), cumulo::Error> {
+//! let settings = cumulo::presets::preset("paper-fig9")?;
+//! let mut renderer =
+//!     cumulo::Renderer::new(device, queue, wgpu::TextureFormat::Rgba8Unorm, &settings)?;
+//! let camera = cumulo::Camera::from(&settings.camera);
+//! let mut encoder = device.create_command_encoder(&Default::default());
+//! let target = cumulo::Target { view, width: 1280, height: 720 };
+//! renderer.render(device, queue, &mut encoder, &target, &camera, 0.0)?;
+//! queue.submit([encoder.finish()]);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! Crate layout: [`settings`] (what users edit), [`scene`] (billboards, cameras),
+//! [`noise`] (the noise texture), [`volume`] (the 3D texture and its mips), [`passes`] (one
+//! module and WGSL file per GPU pass), [`renderer`] (the frame), [`reference`] (CPU ports of
+//! the passes, in shader-like Rust, that the tests compare the GPU against).
+
+pub mod error;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod headless;
+pub mod noise;
+pub mod passes;
+pub mod presets;
+pub mod reference;
+pub mod renderer;
+pub mod scene;
+pub mod settings;
+pub mod uniforms;
+pub mod volume;
+
+pub use error::{Error, SettingsError};
+pub use passes::debug::DebugView;
+pub use renderer::{Renderer, Target};
+pub use scene::Camera;
+pub use settings::Settings;

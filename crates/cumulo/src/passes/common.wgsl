@@ -1,0 +1,100 @@
+// Shared by every pass: the per-frame uniforms (group 0, binding 0) and small helpers.
+// Keep `Frame` in sync with `FrameUniforms` in uniforms.rs (same fields, same order).
+
+const MAX_OCTAVES: u32 = 10u;
+
+struct Frame {
+    camera_clip_from_world: mat4x4f,
+    light_clip_from_world: mat4x4f,
+    // World-space camera eye and basis (w unused).
+    camera_position: vec4f,
+    camera_right: vec4f,
+    camera_up: vec4f,
+    camera_forward: vec4f,
+    // Light camera basis; `light_direction` points from the sun toward the volume.
+    light_right: vec4f,
+    light_up: vec4f,
+    light_direction: vec4f,
+    sun_position: vec4f,
+    sun_inner_color: vec4f,
+    sun_outer_color: vec4f,
+    sky_color: vec4f,
+    // World-space box of the volume and its center.
+    volume_min: vec4f,
+    volume_max: vec4f,
+    volume_center: vec4f,
+    // Per-octave noise offsets (wind * time), noise-texture units.
+    wind_offsets: array<vec4f, MAX_OCTAVES>,
+    sun_inner_radius: f32,
+    sun_outer_radius: f32,
+    voxel_size: f32,
+    resolution: u32,
+    row_stride: u32,
+    light_map_resolution: u32,
+    output_srgb: u32,
+    cone_enabled: u32,
+    cone_steps: u32,
+    cone_tan_half_angle: f32,
+    cone_initial_height: f32,
+    cone_lod_offset: f32,
+    cone_down_scaling: f32,
+    noise_enabled: u32,
+    noise_step_size: f32,
+    noise_opacity: f32,
+    noise_octaves: u32,
+    noise_frequency: f32,
+    noise_persistence: f32,
+    noise_scale: f32,
+    noise_min_steps: u32,
+    noise_max_steps: u32,
+    noise_min_color: f32,
+    noise_color_scale: f32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+// The volume's level-0 texel is rgba8unorm packed in a u32: red = lit, green = inside.
+const LIT_BITS: u32 = 0x000000ffu;
+const INSIDE_BITS: u32 = 0x0000ff00u;
+
+// Corner of a unit quad (corners ±1) for vertex 0..5 of two triangles.
+fn quad_corner(vertex_index: u32) -> vec2f {
+    var corners = array<vec2f, 6>(
+        vec2f(-1.0, -1.0), vec2f(1.0, -1.0), vec2f(1.0, 1.0),
+        vec2f(-1.0, -1.0), vec2f(1.0, 1.0), vec2f(-1.0, 1.0),
+    );
+    return corners[vertex_index];
+}
+
+// SPEC.md §1: 1 at the billboard's center, 0 at its rim: the sphere's half chord / radius.
+fn spherical_profile(center: vec3f, radius: f32, frag_world: vec3f) -> f32 {
+    let d = distance(center, frag_world) / radius;
+    return sqrt(max(0.0, 1.0 - d * d));
+}
+
+// Voxel index of a world point: `dim * (p - min) / (max - min)`, truncated (SPEC.md §0).
+fn voxel_of(world: vec3f) -> vec3i {
+    let extent = frame.volume_max.xyz - frame.volume_min.xyz;
+    return vec3i(floor(f32(frame.resolution) * (world - frame.volume_min.xyz) / extent));
+}
+
+// Word of the voxel in the level-0 buffer, or -1 outside the volume.
+fn voxel_word(world: vec3f) -> i32 {
+    let v = voxel_of(world);
+    let dim = i32(frame.resolution);
+    if any(v < vec3i(0)) || any(v >= vec3i(dim)) {
+        return -1;
+    }
+    return (v.z * dim + v.y) * i32(frame.row_stride) + v.x;
+}
+
+// The paper's colors are written as they are: on an sRGB target, undo the encoding the
+// hardware will apply so the stored bytes equal the paper's values.
+fn to_target(color: vec4f) -> vec4f {
+    if frame.output_srgb == 0u {
+        return color;
+    }
+    let c = clamp(color.rgb, vec3f(0.0), vec3f(1.0));
+    let linear = select(pow((c + 0.055) / 1.055, vec3f(2.4)), c / 12.92, c <= vec3f(0.04045));
+    return vec4f(linear, color.a);
+}

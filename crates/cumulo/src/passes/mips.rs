@@ -1,0 +1,133 @@
+//! The volume's mip chain (SPEC.md §1, "Mips"), rebuilt every frame: one compute dispatch per
+//! level, a 2x2x2 box filter in the level buffer, then every level copied into the sampled
+//! texture. Coarser levels turn the binary lit shell into fractional density, which is what the
+//! cone trace's wider samples read.
+
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+use super::{compose, pipeline_layout, shader_module, storage_buffer_entry};
+use crate::volume::Volume;
+
+pub(crate) fn source() -> String {
+    compose(&[include_str!("mips.wgsl")])
+}
+
+const WORKGROUP_SIZE: u32 = 4;
+
+/// One level's uniforms. Keep in sync with `MipLevel` in `mips.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct MipLevelUniforms {
+    source_offset: u32,
+    source_dim: u32,
+    source_row_stride: u32,
+    destination_offset: u32,
+    destination_dim: u32,
+    destination_row_stride: u32,
+    padding: [u32; 2],
+}
+
+const _: () = assert!(std::mem::size_of::<MipLevelUniforms>() == 32);
+
+/// The pass's pipeline and layout.
+pub struct Mips {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+/// The bind groups of one volume: one per level after level 0.
+pub struct MipChain {
+    levels: Vec<(wgpu::BindGroup, u32)>,
+}
+
+impl Mips {
+    /// Creates the pipeline.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Mips::layout"),
+            entries: &[
+                storage_buffer_entry(0, wgpu::ShaderStages::COMPUTE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = pipeline_layout(device, "Mips::pipeline_layout", &[&layout]);
+        let module = shader_module(device, "Mips::shader", source());
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("Mips::pipeline"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Self { pipeline, layout }
+    }
+
+    /// The per-level bind groups of `volume`.
+    pub fn chain(&self, device: &wgpu::Device, volume: &Volume) -> MipChain {
+        let levels = volume
+            .layouts
+            .windows(2)
+            .map(|pair| {
+                let (source, destination) = (pair[0], pair[1]);
+                let uniforms = MipLevelUniforms {
+                    source_offset: source.offset_words,
+                    source_dim: source.dim,
+                    source_row_stride: source.row_stride,
+                    destination_offset: destination.offset_words,
+                    destination_dim: destination.dim,
+                    destination_row_stride: destination.row_stride,
+                    padding: [0; 2],
+                };
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("Mips::level_uniforms"),
+                    contents: bytemuck::bytes_of(&uniforms),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("Mips::level_bind_group"),
+                    layout: &self.layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: volume.levels.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: buffer.as_entire_binding(),
+                        },
+                    ],
+                });
+                (bind_group, destination.dim)
+            })
+            .collect();
+        MipChain { levels }
+    }
+
+    /// Builds every level from level 0 and copies them all into the volume's texture.
+    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, chain: &MipChain, volume: &Volume) {
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("Mips::pass"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            for (bind_group, dim) in &chain.levels {
+                pass.set_bind_group(0, bind_group, &[]);
+                let groups = dim.div_ceil(WORKGROUP_SIZE);
+                pass.dispatch_workgroups(groups, groups, groups);
+            }
+        }
+        volume.copy_levels_to_texture(encoder);
+    }
+}

@@ -1,0 +1,43 @@
+//! The sky and the sun disc (SPEC.md §0, "Sun"): the sky is the clear color of the camera's
+//! pass, the sun a camera-facing disc drawn before the clouds (which draw over it).
+
+use super::{compose, pipeline_layout, shader_module, QuadPipeline, COMMON_WGSL};
+
+pub(crate) fn source() -> String {
+    compose(&[COMMON_WGSL, include_str!("sky.wgsl")])
+}
+
+/// The sun disc's pipeline.
+pub struct Sky {
+    pipeline: wgpu::RenderPipeline,
+}
+
+impl Sky {
+    /// Creates the pipeline for targets of `format`.
+    pub fn new(
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let layout = pipeline_layout(device, "Sky::pipeline_layout", &[frame_layout]);
+        let module = shader_module(device, "Sky::shader", source());
+        let pipeline = QuadPipeline {
+            label: "Sky::pipeline",
+            layout: &layout,
+            module: &module,
+            vertex_buffers: &[],
+            format,
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+            depth: None,
+        }
+        .build(device);
+        Self { pipeline }
+    }
+
+    /// Draws the sun disc (the pass was cleared to the sky color).
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        pass.draw(0..6, 0..1);
+    }
+}

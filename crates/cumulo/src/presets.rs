@@ -1,0 +1,86 @@
+//! The built-in presets: the paper's figures and cumulo's default, as TOML files in
+//! `crates/cumulo/presets/` that users can copy and edit. They are compiled in, so the library
+//! needs no file system.
+
+use crate::error::SettingsError;
+use crate::settings::Settings;
+
+/// Every preset, by name, with its TOML text.
+pub const PRESETS: [(&str, &str); 9] = [
+    ("default", include_str!("../presets/default.toml")),
+    ("paper-fig4", include_str!("../presets/paper-fig4.toml")),
+    ("paper-fig6", include_str!("../presets/paper-fig6.toml")),
+    ("paper-fig7", include_str!("../presets/paper-fig7.toml")),
+    ("paper-fig8", include_str!("../presets/paper-fig8.toml")),
+    ("paper-fig9", include_str!("../presets/paper-fig9.toml")),
+    ("paper-fig10", include_str!("../presets/paper-fig10.toml")),
+    ("paper-fig11", include_str!("../presets/paper-fig11.toml")),
+    ("paper-fig12", include_str!("../presets/paper-fig12.toml")),
+];
+
+/// The preset names, in the order [`PRESETS`] lists them.
+pub const NAMES: [&str; 9] = {
+    let mut names = [""; 9];
+    let mut i = 0;
+    while i < PRESETS.len() {
+        names[i] = PRESETS[i].0;
+        i += 1;
+    }
+    names
+};
+
+/// The TOML text of a preset, as shipped.
+pub fn preset_text(name: &str) -> Result<&'static str, SettingsError> {
+    PRESETS
+        .iter()
+        .find(|(preset, _)| *preset == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| SettingsError::UnknownPreset { name: name.into() })
+}
+
+/// The settings of a preset.
+pub fn preset(name: &str) -> Result<Settings, SettingsError> {
+    Settings::from_toml_str(preset_text(name)?)
+}
+
+/// The first line of a preset's comment: what it shows.
+pub fn description(name: &str) -> Result<&'static str, SettingsError> {
+    let text = preset_text(name)?;
+    Ok(text
+        .lines()
+        .next()
+        .map(|line| line.trim_start_matches('#').trim())
+        .unwrap_or(""))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_parses_and_validates() {
+        for name in NAMES {
+            preset(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(!description(name).expect("known").is_empty());
+        }
+    }
+
+    #[test]
+    fn figure_presets_carry_their_numbers() {
+        let fig9 = preset("paper-fig9").expect("fig9");
+        assert_eq!(fig9.cone_trace.steps, 22);
+        assert_eq!(fig9.cone_trace.down_scaling, 1.52);
+        assert_eq!(fig9.noise.persistence, 0.746);
+        let fig12 = preset("paper-fig12").expect("fig12");
+        assert_eq!(fig12.volume.bounds_max, [9.8; 3]);
+        assert_eq!(fig12.noise.frequency, 0.428);
+        assert!(!preset("paper-fig4").expect("fig4").noise.enabled);
+        assert!(!preset("paper-fig6").expect("fig6").cone_trace.enabled);
+    }
+
+    #[test]
+    fn unknown_preset_lists_the_known_ones() {
+        let message = preset("paper-fig99").unwrap_err().to_string();
+        assert!(message.contains("paper-fig99") && message.contains("paper-fig9"), "{message}");
+    }
+}

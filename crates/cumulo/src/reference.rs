@@ -1,0 +1,422 @@
+//! CPU ports of the GPU passes, written in deliberately shader-like Rust, that the tests
+//! compare the GPU's output against: the voxelization's two passes (SPEC.md §1), the mip
+//! chain, the cone trace (§2), the fog (§3) and their combination and blending (§4). They
+//! follow the WGSL line by line, and are slow; use them on small inputs.
+
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+use crate::noise::NoiseVolume;
+use crate::scene::{cloud_spheres, Camera, LightCamera, Sphere};
+use crate::settings::Settings;
+use crate::uniforms::FrameUniforms;
+
+/// A volume level as the GPU stores it: `dim³` rgba8 texels (red = lit, green = inside),
+/// x fastest, no row padding.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VolumeLevel {
+    /// Texels per axis.
+    pub dim: u32,
+    /// `dim³ * 4` bytes.
+    pub texels: Vec<u8>,
+}
+
+impl VolumeLevel {
+    fn index(&self, x: u32, y: u32, z: u32) -> usize {
+        (((z * self.dim + y) * self.dim + x) * 4) as usize
+    }
+
+    /// The (lit, inside) bytes of a texel.
+    pub fn texel(&self, x: u32, y: u32, z: u32) -> [u8; 2] {
+        let i = self.index(x, y, z);
+        [self.texels[i], self.texels[i + 1]]
+    }
+
+    /// Whether a texel is lit.
+    pub fn lit(&self, x: u32, y: u32, z: u32) -> bool {
+        self.texel(x, y, z)[0] > 0
+    }
+
+    /// Whether a texel is inside the cloud body.
+    pub fn inside(&self, x: u32, y: u32, z: u32) -> bool {
+        self.texel(x, y, z)[1] > 0
+    }
+
+    /// Trilinear sample of the red (lit) channel at normalized coordinates, clamped to edge.
+    fn sample_lit(&self, uvw: Vec3) -> f32 {
+        let n = self.dim as i32;
+        let p = uvw * self.dim as f32 - 0.5;
+        let base = p.floor();
+        let f = p - base;
+        let mut sum = 0.0;
+        for corner in 0..8 {
+            let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
+            let mut weight = 1.0;
+            let mut coord = [0u32; 3];
+            for axis in 0..3 {
+                let c = (base[axis] as i32 + offset[axis]).clamp(0, n - 1);
+                coord[axis] = c as u32;
+                weight *= if offset[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
+            }
+            sum += weight * f32::from(self.texel(coord[0], coord[1], coord[2])[0]) / 255.0;
+        }
+        sum
+    }
+}
+
+/// WGSL's `pack4x8unorm` for one channel.
+fn pack_unorm8(value: f32) -> u8 {
+    (0.5 + 255.0 * value.clamp(0.0, 1.0)).floor() as u8
+}
+
+/// Rounds to the nearest value an `rgba16float` texel holds.
+fn round_to_f16(x: f32) -> f32 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let quantum = 2f32.powi(x.abs().log2().floor() as i32 - 10);
+    (x / quantum).round() * quantum
+}
+
+fn voxel_of(u: &FrameUniforms, world: Vec3) -> Option<[u32; 3]> {
+    let min = Vec4::from(u.volume_min).truncate();
+    let max = Vec4::from(u.volume_max).truncate();
+    let v = (u.resolution as f32 * (world - min) / (max - min)).floor();
+    let dim = u.resolution as f32;
+    if v.min_element() < 0.0 || v.max_element() >= dim {
+        return None;
+    }
+    Some([v.x as u32, v.y as u32, v.z as u32])
+}
+
+fn mark(level: &mut VolumeLevel, u: &FrameUniforms, world: Vec3, channel: usize) {
+    if let Some([x, y, z]) = voxel_of(u, world) {
+        let i = level.index(x, y, z);
+        level.texels[i + channel] = 255;
+    }
+}
+
+/// Passes 1 and 2 of the voxelization on the CPU: level 0 of the volume.
+pub fn voxelize(settings: &Settings) -> VolumeLevel {
+    let u = FrameUniforms::new(settings, &Camera::from(&settings.camera), 1.0, 0.0, false);
+    let light = LightCamera::new(settings);
+    let dim = settings.volume.resolution;
+    let mut level = VolumeLevel {
+        dim,
+        texels: vec![0; (dim * dim * dim * 4) as usize],
+    };
+    let right = Vec4::from(u.light_right).truncate();
+    let up = Vec4::from(u.light_up).truncate();
+    let toward_light = -light.direction;
+    let res = settings.volume.light_map_resolution as usize;
+    // Light-view coordinates: x along right, y along up, z = depth along the light.
+    let near_plane = 0.01;
+    let far_plane = near_plane + 2.0 * light.half_width;
+    let mut nearest: Vec<Option<(f32, Vec3)>> = vec![None; res * res];
+    for sphere in cloud_spheres(settings) {
+        let rel = sphere.center - light.eye;
+        let (cx, cy, cz) = (rel.dot(right), rel.dot(up), rel.dot(light.direction));
+        if cz < near_plane || cz > far_plane {
+            continue; // the quad is clipped
+        }
+        for j in 0..res {
+            for i in 0..res {
+                // Texel center in light-view units.
+                let x = ((i as f32 + 0.5) / res as f32 * 2.0 - 1.0) * light.half_width;
+                let y = (1.0 - (j as f32 + 0.5) / res as f32 * 2.0) * light.half_width;
+                if (x - cx).abs() > sphere.radius || (y - cy).abs() > sphere.radius {
+                    continue;
+                }
+                let frag_world = light.eye + right * x + up * y + light.direction * cz;
+                let d = sphere.center.distance(frag_world) / sphere.radius;
+                let s = (1.0 - d * d).max(0.0).sqrt();
+                if s < 0.01 {
+                    continue;
+                }
+                let half_chord = sphere.radius * s;
+                let near = frag_world + toward_light * half_chord;
+                let mut t = 0.0;
+                while t < 2.0 * half_chord {
+                    mark(&mut level, &u, near - toward_light * t, 1);
+                    t += u.voxel_size;
+                }
+                let depth = ((cz - half_chord - near_plane) / (far_plane - near_plane)).clamp(0.0, 1.0);
+                let texel = &mut nearest[j * res + i];
+                if texel.is_none_or(|(best, _)| depth < best) {
+                    *texel = Some((depth, near));
+                }
+            }
+        }
+    }
+    // Pass 2: the position map holds positions relative to the center in rgba16float.
+    let center = Vec4::from(u.volume_center).truncate();
+    let diagonal = u.voxel_size / 3f32.sqrt();
+    for (_, near) in nearest.into_iter().flatten() {
+        let local = near - center;
+        let p = Vec3::new(round_to_f16(local.x), round_to_f16(local.y), round_to_f16(local.z)) + center;
+        mark(&mut level, &u, p, 0);
+        for i in 0..8 {
+            let signs = Vec3::new(
+                if i & 1 != 0 { 1.0 } else { -1.0 },
+                if i & 2 != 0 { 1.0 } else { -1.0 },
+                if i & 4 != 0 { 1.0 } else { -1.0 },
+            );
+            mark(&mut level, &u, p + signs * diagonal, 0);
+        }
+    }
+    level
+}
+
+/// The mip chain built from `level0` as the mips pass builds it: each level the 2x2x2 box
+/// filter of the one above, rounded to 8 bits.
+pub fn mip_chain(level0: &VolumeLevel) -> Vec<VolumeLevel> {
+    let mut levels = vec![level0.clone()];
+    while levels.last().is_some_and(|l| l.dim > 1) {
+        let source = levels.last().cloned().unwrap_or_else(|| level0.clone());
+        let dim = source.dim / 2;
+        let mut texels = Vec::with_capacity((dim * dim * dim * 4) as usize);
+        for z in 0..dim {
+            for y in 0..dim {
+                for x in 0..dim {
+                    let mut sum = [0.0f32; 4];
+                    for child in 0..8 {
+                        let i = source.index(
+                            x * 2 + (child & 1),
+                            y * 2 + ((child >> 1) & 1),
+                            z * 2 + ((child >> 2) & 1),
+                        );
+                        for (c, total) in sum.iter_mut().enumerate() {
+                            *total += f32::from(source.texels[i + c]) / 255.0;
+                        }
+                    }
+                    texels.extend(sum.map(|total| pack_unorm8(total * 0.125)));
+                }
+            }
+        }
+        levels.push(VolumeLevel { dim, texels });
+    }
+    levels
+}
+
+/// `textureSampleLevel` of the lit channel with linear mip filtering, clamped to edge.
+pub fn sample_volume_lit(levels: &[VolumeLevel], uvw: Vec3, lod: f32) -> f32 {
+    let max_level = (levels.len() - 1) as f32;
+    let lod = lod.clamp(0.0, max_level);
+    let lower = lod.floor();
+    let fraction = lod - lower;
+    let a = levels[lower as usize].sample_lit(uvw);
+    if fraction == 0.0 {
+        return a;
+    }
+    let b = levels[(lower as usize + 1).min(levels.len() - 1)].sample_lit(uvw);
+    a + (b - a) * fraction
+}
+
+/// SPEC.md §2: the cone trace from a surface point toward the sun.
+pub fn cone_trace(u: &FrameUniforms, levels: &[VolumeLevel], surface: Vec3) -> f32 {
+    let min = Vec4::from(u.volume_min).truncate();
+    let max = Vec4::from(u.volume_max).truncate();
+    let uvw0 = (surface - min) / (max - min);
+    let sun = Vec4::from(u.sun_position).truncate();
+    let direction = (sun - surface).normalize() / u.resolution as f32;
+    let mut height = u.cone_initial_height;
+    let mut accumulated = 0.0;
+    let weight = 1.0 / (u.cone_steps as f32 * u.cone_down_scaling);
+    for i in 1..=u.cone_steps {
+        let cone_radius = height * u.cone_tan_half_angle;
+        let lod = (2.0 * cone_radius).max(1.0).log2() + u.cone_lod_offset;
+        let lit = sample_volume_lit(levels, uvw0 + height * direction, lod);
+        accumulated += lit * i as f32 * weight;
+        height += cone_radius;
+    }
+    accumulated
+}
+
+/// `textureSampleLevel` of the noise at level 0, linear, repeating.
+pub fn sample_noise(noise: &NoiseVolume, t: Vec3) -> Vec4 {
+    let p = t * noise.resolution as f32 - 0.5;
+    let base = p.floor();
+    let f = p - base;
+    let mut sum = Vec4::ZERO;
+    for corner in 0..8i64 {
+        let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
+        let mut weight = 1.0;
+        for axis in 0..3 {
+            weight *= if offset[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
+        }
+        let texel = noise.texel(
+            base.x as i64 + offset[0],
+            base.y as i64 + offset[1],
+            base.z as i64 + offset[2],
+        );
+        sum += weight * Vec4::from(texel);
+    }
+    sum
+}
+
+fn noise_octaves(u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec4 {
+    let mut sum = Vec4::ZERO;
+    let mut frequency = 1.0;
+    let mut amplitude = 1.0;
+    for k in 0..u.noise_octaves as usize {
+        let p = (t + Vec4::from(u.wind_offsets[k]).truncate()) * frequency;
+        sum += amplitude * sample_noise(noise, p);
+        frequency *= u.noise_frequency;
+        amplitude *= u.noise_persistence;
+    }
+    sum
+}
+
+/// SPEC.md §3: grey and alpha of the fog through a sphere for a fragment, or `None` where
+/// the view ray misses it.
+pub fn soft_particle_fog(
+    u: &FrameUniforms,
+    noise: &NoiseVolume,
+    frag_world: Vec3,
+    sphere: &Sphere,
+    uv: Vec2,
+) -> Option<(f32, f32)> {
+    let eye = Vec4::from(u.camera_position).truncate();
+    let ray = (frag_world - eye).normalize();
+    let oc = eye - sphere.center;
+    let b = oc.dot(ray);
+    let discriminant = b * b - (oc.dot(oc) - sphere.radius * sphere.radius);
+    if discriminant < 0.01 {
+        return None;
+    }
+    let root = discriminant.sqrt();
+    let entry = eye + ray * (-b - root);
+    let exit = eye + ray * (-b + root);
+    let mut unit = (entry - sphere.center) / sphere.radius;
+    let t_entry = entry / u.noise_scale;
+    let t_exit = exit / u.noise_scale;
+    let span = (u.noise_max_steps - u.noise_min_steps) as f32;
+    let n = ((t_exit - t_entry).length() / u.noise_step_size).min(span) as u32 + u.noise_min_steps;
+    let dt = (t_exit - t_entry) / (n - 1) as f32;
+    let mut t = t_entry;
+    let mut opacity = 0.0;
+    let mut light = 0.0;
+    for _ in 0..n {
+        let mut c = noise_octaves(u, noise, t);
+        c.w = c.w.abs();
+        let shaded = c.truncate() + unit;
+        opacity += c.w * (1.0 - unit.dot(unit));
+        light += (shaded.y * 0.5 + 0.5).clamp(0.0, 1.0);
+        t += dt;
+        unit += dt;
+    }
+    let samples = (n - 1) as f32;
+    let grey = u.noise_min_color + u.noise_color_scale * light / samples;
+    let edge = (1.0 - 2.0 * (uv - 0.5).length()).max(0.0);
+    let alpha = (opacity * u.noise_opacity / samples).clamp(0.0, 1.0) * edge;
+    Some((grey, alpha))
+}
+
+/// A frame on the CPU: the cloud's shading of chosen pixels, for comparison with the GPU.
+pub struct ReferenceFrame<'a> {
+    /// The frame's uniforms, exactly as the GPU gets them.
+    pub uniforms: FrameUniforms,
+    /// The volume's levels (e.g. read back from the GPU, to test the shading alone).
+    pub levels: &'a [VolumeLevel],
+    /// The noise texture.
+    pub noise: &'a NoiseVolume,
+    /// The spheres, sorted back to front as the renderer draws them.
+    pub sorted_spheres: Vec<Sphere>,
+    clip_from_world: Mat4,
+    width: u32,
+    height: u32,
+}
+
+impl<'a> ReferenceFrame<'a> {
+    /// The frame of `settings` at `time`, `width` x `height` pixels, from the settings' camera.
+    pub fn new(
+        settings: &Settings,
+        levels: &'a [VolumeLevel],
+        noise: &'a NoiseVolume,
+        width: u32,
+        height: u32,
+        time: f32,
+    ) -> Self {
+        let camera = Camera::from(&settings.camera);
+        let uniforms = FrameUniforms::new(settings, &camera, width as f32 / height as f32, time, false);
+        let mut sorted_spheres: Vec<(usize, Sphere)> = cloud_spheres(settings).into_iter().enumerate().collect();
+        sorted_spheres.sort_by(|(ia, a), (ib, b)| {
+            let da = a.center.distance_squared(camera.position);
+            let db = b.center.distance_squared(camera.position);
+            db.total_cmp(&da).then(ia.cmp(ib))
+        });
+        Self {
+            clip_from_world: uniforms.camera_clip_from_world(),
+            uniforms,
+            levels,
+            noise,
+            sorted_spheres: sorted_spheres.into_iter().map(|(_, s)| s).collect(),
+            width,
+            height,
+        }
+    }
+
+    /// The shaded, blended RGB bytes of pixel (x, y) over the sky (no sun disc).
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let u = &self.uniforms;
+        let ndc = Vec2::new(
+            (x as f32 + 0.5) / self.width as f32 * 2.0 - 1.0,
+            1.0 - (y as f32 + 0.5) / self.height as f32 * 2.0,
+        );
+        let world_from_clip = self.clip_from_world.inverse();
+        let eye = Vec4::from(u.camera_position).truncate();
+        let far = world_from_clip.project_point3(ndc.extend(1.0));
+        let ray = (far - eye).normalize();
+        let right = Vec4::from(u.camera_right).truncate();
+        let up = Vec4::from(u.camera_up).truncate();
+        let forward = Vec4::from(u.camera_forward).truncate();
+        let mut dst = Vec4::from(u.sky_color).truncate().to_array().map(pack_unorm8);
+        for sphere in &self.sorted_spheres {
+            // The billboard's plane faces the camera: normal = -forward, through the center.
+            let denominator = ray.dot(forward);
+            if denominator <= 0.0 {
+                continue;
+            }
+            let distance = (sphere.center - eye).dot(forward) / denominator;
+            if distance <= 0.0 {
+                continue;
+            }
+            let frag_world = eye + ray * distance;
+            let local = frag_world - sphere.center;
+            let corner = Vec2::new(local.dot(right), local.dot(up)) / sphere.radius;
+            if corner.x.abs() > 1.0 || corner.y.abs() > 1.0 {
+                continue;
+            }
+            if let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5) {
+                let alpha = color.w;
+                for c in 0..3 {
+                    let blended = color[c] * alpha + f32::from(dst[c]) / 255.0 * (1.0 - alpha);
+                    dst[c] = pack_unorm8(blended);
+                }
+            }
+        }
+        dst
+    }
+
+    /// SPEC.md §4: one fragment of one billboard, or `None` where it is discarded.
+    fn shade(&self, frag_world: Vec3, sphere: &Sphere, uv: Vec2) -> Option<Vec4> {
+        let u = &self.uniforms;
+        let d = sphere.center.distance(frag_world) / sphere.radius;
+        let s = (1.0 - d * d).max(0.0).sqrt();
+        if s < 0.01 {
+            return None;
+        }
+        let toward_camera = -Vec4::from(u.camera_forward).truncate();
+        let surface = frag_world + toward_camera * sphere.radius * s;
+        let cone_on = u.cone_enabled != 0;
+        let acc = if cone_on { cone_trace(u, self.levels, surface) } else { 1.0 };
+        let color = if u.noise_enabled != 0 {
+            let (grey, alpha) = soft_particle_fog(u, self.noise, frag_world, sphere, uv)?;
+            Vec4::new(grey * acc, grey * acc, grey * acc, alpha)
+        } else if cone_on {
+            Vec4::splat(acc)
+        } else {
+            Vec4::new(1.0, 1.0, 1.0, s)
+        };
+        Some(color.clamp(Vec4::ZERO, Vec4::ONE))
+    }
+}

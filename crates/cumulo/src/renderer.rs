@@ -1,0 +1,541 @@
+//! The renderer: long-lived pipelines, per-settings resources, and the frame as a short list
+//! of passes (SPEC.md §1-§4): clear, voxelize, highlight, mips, then sky and clouds.
+
+use std::future::Future;
+use std::pin::pin;
+use std::task::{Context, Poll, Waker};
+
+use glam::Vec3;
+
+use crate::error::Error;
+use crate::noise::NoiseVolume;
+use crate::passes::cloud::Cloud;
+use crate::passes::debug::{Debug, DebugInputs, DebugView};
+use crate::passes::highlight::Highlight;
+use crate::passes::mips::{MipChain, Mips};
+use crate::passes::sky::Sky;
+use crate::passes::voxelize::{LightTargets, Voxelize};
+use crate::passes::{frame_bind_group_layout, shader_sources};
+use crate::scene::{cloud_spheres, Camera, Sphere};
+use crate::settings::Settings;
+use crate::uniforms::FrameUniforms;
+use crate::volume::Volume;
+
+/// What a frame is drawn into: a view of a 2D texture of the renderer's target format.
+#[derive(Clone, Copy, Debug)]
+pub struct Target<'a> {
+    /// The view to draw into (e.g. the window's surface texture, or an offscreen texture).
+    pub view: &'a wgpu::TextureView,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+/// The formats a [`Renderer`] can draw into. On the sRGB forms the shaders undo the encoding so
+/// the stored bytes keep the paper's values; `Rgba16Float` holds the linear image for EXR.
+pub const SUPPORTED_TARGET_FORMATS: [wgpu::TextureFormat; 5] = [
+    wgpu::TextureFormat::Rgba8Unorm,
+    wgpu::TextureFormat::Rgba8UnormSrgb,
+    wgpu::TextureFormat::Bgra8Unorm,
+    wgpu::TextureFormat::Bgra8UnormSrgb,
+    wgpu::TextureFormat::Rgba16Float,
+];
+
+/// A buffer of sphere instances that grows when a cloud needs more room.
+struct SphereBuffer {
+    label: &'static str,
+    buffer: wgpu::Buffer,
+    capacity: usize,
+}
+
+impl SphereBuffer {
+    fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (capacity * 16) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            label,
+            buffer,
+            capacity,
+        }
+    }
+
+    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, spheres: &[[f32; 4]]) {
+        if spheres.len() > self.capacity {
+            *self = Self::new(device, self.label, spheres.len().next_power_of_two());
+        }
+        if !spheres.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(spheres));
+        }
+    }
+}
+
+/// Resources whose size depends on the settings: rebuilt when those change.
+struct SizedResources {
+    volume: Volume,
+    mip_chain: MipChain,
+    light: LightTargets,
+    noise: NoiseVolume,
+    voxelize_inputs: wgpu::BindGroup,
+    highlight_inputs: wgpu::BindGroup,
+    cloud_inputs: wgpu::BindGroup,
+    debug_inputs: wgpu::BindGroup,
+}
+
+/// The passes' long-lived pipelines.
+struct Passes {
+    voxelize: Voxelize,
+    highlight: Highlight,
+    mips: Mips,
+    sky: Sky,
+    cloud: Cloud,
+    debug: Debug,
+}
+
+/// Renders clouds into a target it is handed. One per target format; create it once, then call
+/// [`Renderer::render`] every frame.
+pub struct Renderer {
+    settings: Settings,
+    output_srgb: bool,
+    frame_buffer: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+    passes: Passes,
+    sized: SizedResources,
+    spheres: Vec<Sphere>,
+    light_spheres: SphereBuffer,
+    camera_spheres: SphereBuffer,
+    sort_keys: Vec<(f32, u32)>,
+    sorted: Vec<[f32; 4]>,
+}
+
+/// Polls a future once: wgpu's native error scopes resolve at once.
+fn ready_now<F: Future>(future: F) -> Option<F::Output> {
+    let mut future = pin!(future);
+    match future.as_mut().poll(&mut Context::from_waker(Waker::noop())) {
+        Poll::Ready(output) => Some(output),
+        Poll::Pending => None,
+    }
+}
+
+fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
+    [sphere.center.x, sphere.center.y, sphere.center.z, sphere.radius]
+}
+
+impl Renderer {
+    /// Checks that an adapter can run every pass. Call before requesting the device: the
+    /// voxelization writes storage buffers from fragment shaders and runs compute passes.
+    pub fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), Error> {
+        let downlevel = adapter.get_downlevel_capabilities();
+        let needed = [
+            (wgpu::DownlevelFlags::COMPUTE_SHADERS, "compute shaders"),
+            (
+                wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE,
+                "storage buffers written from fragment shaders",
+            ),
+        ];
+        for (flag, what) in needed {
+            if !downlevel.flags.contains(flag) {
+                let info = adapter.get_info();
+                return Err(Error::Unsupported {
+                    what: format!(
+                        "{what} are not available on {} ({:?}); use a Vulkan, Metal, DX12 or \
+                         WebGPU adapter, or Mesa's lavapipe (mesa-vulkan-drivers)",
+                        info.name, info.backend
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The limits the renderer asks of a device for `settings`: the adapter's own, which
+    /// [`Renderer::new`] then checks the volume, light map and billboards against.
+    pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
+        adapter.limits()
+    }
+
+    /// Creates the pipelines and the resources of `settings` for targets of `target_format`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target_format: wgpu::TextureFormat,
+        settings: &Settings,
+    ) -> Result<Self, Error> {
+        if !SUPPORTED_TARGET_FORMATS.contains(&target_format) {
+            return Err(Error::UnsupportedTargetFormat(target_format));
+        }
+        settings.validate()?;
+        check_limits(device, settings)?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let frame_layout = frame_bind_group_layout(device);
+        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Frame::uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("Frame::bind_group"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: frame_buffer.as_entire_binding(),
+            }],
+        });
+        let passes = Passes {
+            voxelize: Voxelize::new(device, &frame_layout),
+            highlight: Highlight::new(device, &frame_layout),
+            mips: Mips::new(device),
+            sky: Sky::new(device, &frame_layout, target_format),
+            cloud: Cloud::new(device, &frame_layout, target_format),
+            debug: Debug::new(device, &frame_layout, target_format),
+        };
+        let sized = SizedResources::new(device, queue, &passes, settings);
+        if let Some(Some(error)) = ready_now(scope.pop()) {
+            return Err(Error::Unsupported {
+                what: format!("creating the passes failed: {error}"),
+            });
+        }
+        let spheres = cloud_spheres(settings);
+        let mut renderer = Self {
+            settings: settings.clone(),
+            output_srgb: target_format.is_srgb(),
+            frame_buffer,
+            frame_bind_group,
+            passes,
+            sized,
+            light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
+            camera_spheres: SphereBuffer::new(device, "Cloud::spheres", spheres.len()),
+            spheres,
+            sort_keys: Vec::new(),
+            sorted: Vec::new(),
+        };
+        renderer.upload_light_spheres(device, queue);
+        Ok(renderer)
+    }
+
+    /// The settings being rendered.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The cloud's spheres in world space, in draw order of the light pass.
+    pub fn spheres(&self) -> &[Sphere] {
+        &self.spheres
+    }
+
+    /// Replaces the settings. Resources are rebuilt only where a size or seed changed; on an
+    /// error the previous settings stay in force.
+    pub fn set_settings(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        settings: &Settings,
+    ) -> Result<(), Error> {
+        settings.validate()?;
+        check_limits(device, settings)?;
+        let old = &self.settings;
+        let resized = old.volume.resolution != settings.volume.resolution
+            || old.volume.light_map_resolution != settings.volume.light_map_resolution
+            || old.noise.seed != settings.noise.seed
+            || old.noise.resolution != settings.noise.resolution;
+        if resized {
+            self.sized = SizedResources::new(device, queue, &self.passes, settings);
+        }
+        if old.billboards != settings.billboards
+            || old.volume.position != settings.volume.position
+            || old.volume.fluffiness != settings.volume.fluffiness
+        {
+            self.spheres = cloud_spheres(settings);
+            self.settings = settings.clone();
+            self.upload_light_spheres(device, queue);
+        } else {
+            self.settings = settings.clone();
+        }
+        Ok(())
+    }
+
+    fn upload_light_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
+        self.sorted.clear();
+        self.sorted.extend(self.spheres.iter().map(sphere_instance));
+        self.light_spheres.upload(device, queue, &self.sorted);
+    }
+
+    /// Sorts the spheres back to front from `eye` into the camera pass's buffer.
+    fn upload_sorted_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, eye: Vec3) {
+        self.sort_keys.clear();
+        self.sort_keys.extend(
+            self.spheres
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (s.center.distance_squared(eye), i as u32)),
+        );
+        self.sort_keys
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        self.sorted.clear();
+        let spheres = &self.spheres;
+        self.sorted.extend(
+            self.sort_keys
+                .iter()
+                .map(|&(_, i)| sphere_instance(&spheres[i as usize])),
+        );
+        self.camera_spheres.upload(device, queue, &self.sorted);
+    }
+
+    fn write_frame_uniforms(&self, queue: &wgpu::Queue, target: &Target<'_>, camera: &Camera, time: f32) {
+        let aspect = target.width as f32 / target.height as f32;
+        let uniforms = FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+    }
+
+    /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1).
+    fn encode_voxelization(&self, encoder: &mut wgpu::CommandEncoder) {
+        let sized = &self.sized;
+        sized.volume.clear(encoder);
+        self.passes.voxelize.encode(
+            encoder,
+            &sized.light,
+            &self.frame_bind_group,
+            &sized.voxelize_inputs,
+            &self.light_spheres.buffer,
+            self.spheres.len() as u32,
+        );
+        self.passes.highlight.encode(
+            encoder,
+            &self.frame_bind_group,
+            &sized.highlight_inputs,
+            sized.light.resolution,
+        );
+        self.passes
+            .mips
+            .encode(encoder, &sized.mip_chain, &sized.volume);
+    }
+
+    /// Records one frame at `time` seconds, seen by `camera`, into `target`.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        camera: &Camera,
+        time: f32,
+    ) -> Result<(), Error> {
+        check_target(target)?;
+        self.write_frame_uniforms(queue, target, camera, time);
+        self.upload_sorted_spheres(device, queue, camera.position);
+        if self.settings.debug.voxelize {
+            self.encode_voxelization(encoder);
+        }
+        let sky = self.settings.sky.color;
+        let clear = if self.output_srgb {
+            sky.map(srgb_to_linear)
+        } else {
+            sky
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("Cloud::pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: f64::from(clear[0]),
+                        g: f64::from(clear[1]),
+                        b: f64::from(clear[2]),
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        if self.settings.sun.visible {
+            self.passes.sky.draw(&mut pass, &self.frame_bind_group);
+        }
+        self.passes.cloud.draw(
+            &mut pass,
+            &self.frame_bind_group,
+            &self.sized.cloud_inputs,
+            &self.camera_spheres.buffer,
+            self.spheres.len() as u32,
+        );
+        Ok(())
+    }
+
+    /// Voxelizes the cloud and draws one of the intermediate images into `target` instead of
+    /// the cloud.
+    pub fn render_debug(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        camera: &Camera,
+        time: f32,
+        view: DebugView,
+    ) -> Result<(), Error> {
+        check_target(target)?;
+        self.write_frame_uniforms(queue, target, camera, time);
+        self.encode_voxelization(encoder);
+        self.passes.debug.encode(
+            queue,
+            encoder,
+            target.view,
+            [target.width, target.height],
+            &self.frame_bind_group,
+            &self.sized.debug_inputs,
+            view,
+            self.settings.volume.resolution,
+        );
+        Ok(())
+    }
+
+    /// The volume's 3D texture (all mips; red = lit, green = inside), for tests and tools.
+    pub fn volume_texture(&self) -> &wgpu::Texture {
+        &self.sized.volume.texture
+    }
+
+    /// The noise texture and the CPU bytes it was made from.
+    pub fn noise(&self) -> &NoiseVolume {
+        &self.sized.noise
+    }
+
+    /// The light's position map (rgba16float, positions relative to the volume center).
+    pub fn position_map(&self) -> &wgpu::Texture {
+        &self.sized.light.position_map
+    }
+
+    /// The names of the renderer's shaders with their composed WGSL.
+    pub fn shader_sources() -> Vec<(&'static str, String)> {
+        shader_sources()
+    }
+}
+
+impl SizedResources {
+    fn new(device: &wgpu::Device, queue: &wgpu::Queue, passes: &Passes, settings: &Settings) -> Self {
+        let volume = Volume::new(device, settings.volume.resolution);
+        let light = LightTargets::new(device, settings.volume.light_map_resolution);
+        let noise = NoiseVolume::generate(settings.noise.seed, settings.noise.resolution);
+        let noise_texture = noise.create_texture(device, queue);
+        let noise_view = noise_texture.create_view(&Default::default());
+        Self {
+            mip_chain: passes.mips.chain(device, &volume),
+            voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
+            highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
+            cloud_inputs: passes.cloud.bind_inputs(device, &volume.view, &noise_view),
+            debug_inputs: passes.debug.bind_inputs(
+                device,
+                &DebugInputs {
+                    position_map: &light.position_view,
+                    light_depth: &light.depth_view,
+                    volume: &volume.view,
+                    noise: &noise_view,
+                },
+            ),
+            volume,
+            light,
+            noise,
+        }
+    }
+}
+
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn check_target(target: &Target<'_>) -> Result<(), Error> {
+    if target.width == 0 || target.height == 0 {
+        return Err(Error::EmptyTarget {
+            width: target.width,
+            height: target.height,
+        });
+    }
+    Ok(())
+}
+
+/// Refuses settings whose resources the device cannot hold, naming the limit.
+pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Error> {
+    let limits = device.limits();
+    let resolution = settings.volume.resolution;
+    let exceeds = |what, requested: u64, limit_name, limit: u64| {
+        if requested > limit {
+            Err(Error::LimitExceeded {
+                what,
+                requested,
+                limit_name,
+                limit,
+            })
+        } else {
+            Ok(())
+        }
+    };
+    exceeds(
+        "volume resolution",
+        resolution.into(),
+        "max_texture_dimension_3d",
+        limits.max_texture_dimension_3d.into(),
+    )?;
+    exceeds(
+        "noise resolution",
+        settings.noise.resolution.into(),
+        "max_texture_dimension_3d",
+        limits.max_texture_dimension_3d.into(),
+    )?;
+    exceeds(
+        "light map resolution",
+        settings.volume.light_map_resolution.into(),
+        "max_texture_dimension_2d",
+        limits.max_texture_dimension_2d.into(),
+    )?;
+    let volume_bytes = Volume::buffer_size(resolution);
+    exceeds(
+        "volume level buffer (bytes)",
+        volume_bytes,
+        "max_storage_buffer_binding_size",
+        limits.max_storage_buffer_binding_size,
+    )?;
+    exceeds(
+        "volume level buffer (bytes)",
+        volume_bytes,
+        "max_buffer_size",
+        limits.max_buffer_size,
+    )?;
+    let billboards = (settings.billboards.count as usize + settings.billboards.extra.len()) as u64;
+    exceeds(
+        "billboard buffer (bytes)",
+        billboards.next_power_of_two() * 16,
+        "max_buffer_size",
+        limits.max_buffer_size,
+    )
+}
+
+/// Refuses a target size the device cannot render.
+pub fn check_target_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), Error> {
+    if width == 0 || height == 0 {
+        return Err(Error::EmptyTarget { width, height });
+    }
+    let limit = device.limits().max_texture_dimension_2d;
+    let largest = width.max(height);
+    if largest > limit {
+        return Err(Error::LimitExceeded {
+            what: "render target side",
+            requested: largest.into(),
+            limit_name: "max_texture_dimension_2d",
+            limit: limit.into(),
+        });
+    }
+    Ok(())
+}

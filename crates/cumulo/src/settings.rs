@@ -1,0 +1,541 @@
+//! Every user-facing knob of the method, as one documented, serde-ready struct.
+//!
+//! The groups and defaults follow the parameter table of SPEC.md ("Parameters"), which lists the
+//! original program's UI: Sun, Volume, Billboards, Cone trace (VXGI), Noise, plus the camera the
+//! presets need. Units are world units (the cloud's default volume spans ±10) and seconds.
+//!
+//! Settings are plain data: [`Settings::validate`] is the one place that says what is allowed,
+//! and the GPU never sees this struct directly (see `uniforms.rs` for the derived GPU data).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SettingsError;
+
+/// The largest number of noise octaves the fog shader sums (keep in sync with `MAX_OCTAVES`
+/// in `common.wgsl`).
+pub const MAX_OCTAVES: u32 = 10;
+
+/// The largest number of billboards a cloud may have.
+pub const MAX_BILLBOARDS: u32 = 100_000;
+
+/// A complete description of one cloud scene: sun, sky, volume, billboards, shading and camera.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// The sun: where the light comes from, and the disc drawn in the sky.
+    pub sun: SunSettings,
+    /// The background.
+    pub sky: SkySettings,
+    /// The cloud's 3D texture: where it is, how big, how many voxels.
+    pub volume: VolumeSettings,
+    /// The spheres (billboards) the cloud is made of.
+    pub billboards: BillboardSettings,
+    /// Voxel cone tracing toward the sun (SPEC.md stage 2).
+    pub cone_trace: ConeTraceSettings,
+    /// Soft-particle noise fog (SPEC.md stage 3).
+    pub noise: NoiseSettings,
+    /// The viewer's camera.
+    pub camera: CameraSettings,
+    /// Switches for debugging the pipeline.
+    pub debug: DebugSettings,
+}
+
+/// The sun (SPEC.md §0, "Sun").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SunSettings {
+    /// World position of the sun; the light camera looks from it toward the volume. Each
+    /// component in [-100, 100].
+    pub position: [f32; 3],
+    /// Color inside the inner radius of the disc, each channel in [0, 1].
+    pub inner_color: [f32; 3],
+    /// Color the disc fades to at its outer radius, each channel in [0, 1].
+    pub outer_color: [f32; 3],
+    /// Radius of the solid part of the disc, world units, in [0, 10].
+    pub inner_radius: f32,
+    /// Radius where the disc has faded out, world units, in [0, 10], at least `inner_radius`.
+    pub outer_radius: f32,
+    /// Whether the disc is drawn (the sun lights the cloud either way).
+    pub visible: bool,
+}
+
+impl Default for SunSettings {
+    fn default() -> Self {
+        Self {
+            position: [5.0, 20.0, -5.0],
+            inner_color: [1.0, 1.0, 1.0],
+            outer_color: [1.0, 1.0, 0.0],
+            inner_radius: 1.0,
+            outer_radius: 2.0,
+            visible: true,
+        }
+    }
+}
+
+/// The background (SPEC.md §0: the clear color).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SkySettings {
+    /// Clear color, each channel in [0, 1]. Written to 8-bit outputs as is (no sRGB
+    /// encoding), so the default shows as (51, 77, 128) like the paper's images.
+    pub color: [f32; 3],
+}
+
+impl Default for SkySettings {
+    fn default() -> Self {
+        Self {
+            color: [0.2, 0.3, 0.5],
+        }
+    }
+}
+
+/// The cloud volume (SPEC.md §0, "One cloud volume").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VolumeSettings {
+    /// World position of the volume's center; billboard offsets are relative to it. Each
+    /// component in [-1000, 1000].
+    pub position: [f32; 3],
+    /// Local lower bound of the box on each axis, in [-20, -0.1]. The paper's "Scale" s sets
+    /// every bound to ±s (its default and figures use 10, or 9.8 for Figure 12).
+    pub bounds_min: [f32; 3],
+    /// Local upper bound of the box on each axis, in [0.1, 20].
+    pub bounds_max: [f32; 3],
+    /// Multiplies every billboard's radius (the paper's "Fluffiness"), in [0.01, 2].
+    pub fluffiness: f32,
+    /// Voxels along each axis of the 3D texture: a power of two in [8, 256] (the paper: 32).
+    pub resolution: u32,
+    /// Width and height in texels of the light's position map (pass 1's target), in
+    /// [16, 4096]. The original used the window's size; a map a few times finer than the
+    /// volume is enough and cheaper.
+    pub light_map_resolution: u32,
+}
+
+impl Default for VolumeSettings {
+    fn default() -> Self {
+        Self {
+            position: [25.0, 0.0, 0.0],
+            bounds_min: [-10.0; 3],
+            bounds_max: [10.0; 3],
+            fluffiness: 1.0,
+            resolution: 32,
+            light_map_resolution: 256,
+        }
+    }
+}
+
+/// One sphere of the cloud, relative to the volume's position.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Billboard {
+    /// Sphere center relative to `volume.position`, each component in [-100, 100].
+    pub offset: [f32; 3],
+    /// Sphere radius before `volume.fluffiness`, in (0, 100].
+    pub radius: f32,
+}
+
+/// How the cloud's billboards are made (SPEC.md §0, "Billboards").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BillboardSettings {
+    /// Seed of the generator that places the random billboards; the same seed gives the same
+    /// cloud.
+    pub seed: u64,
+    /// Number of random billboards, in [0, 100000].
+    pub count: u32,
+    /// Lower bound of the random offsets on each axis, in [-100, 100].
+    pub offset_min: f32,
+    /// Upper bound of the random offsets on each axis, in [-100, 100], at least `offset_min`.
+    pub offset_max: f32,
+    /// Lower bound of the random radii, in (0, 100].
+    pub radius_min: f32,
+    /// Upper bound of the random radii, in (0, 100], at least `radius_min`.
+    pub radius_max: f32,
+    /// Billboards placed by hand, drawn after the random ones.
+    pub extra: Vec<Billboard>,
+}
+
+impl Default for BillboardSettings {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            count: 200,
+            offset_min: -3.0,
+            offset_max: 3.0,
+            radius_min: 1.0,
+            radius_max: 3.0,
+            extra: Vec::new(),
+        }
+    }
+}
+
+/// Voxel cone tracing toward the sun (SPEC.md §2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ConeTraceSettings {
+    /// Whether the cone trace lights the cloud; off, the fog alone is drawn.
+    pub enabled: bool,
+    /// Samples along the cone, in [1, 64].
+    pub steps: u32,
+    /// Full opening angle of the cone, radians, in [0, 3.1].
+    pub angle: f32,
+    /// Distance of the first sample from the surface, in voxels, in [0, 1].
+    pub initial_height: f32,
+    /// Added to each sample's mip level, in [0, 5].
+    pub lod_offset: f32,
+    /// Divides the accumulated light (the paper's "down scaling"), in [0.01, 10].
+    pub down_scaling: f32,
+}
+
+impl Default for ConeTraceSettings {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            steps: 16,
+            angle: 0.9,
+            initial_height: 0.1,
+            lod_offset: 0.0,
+            down_scaling: 1.0,
+        }
+    }
+}
+
+/// Soft-particle noise fog and its animation (SPEC.md §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSettings {
+    /// Whether the fog shapes the cloud; off, the cone trace alone is drawn.
+    pub enabled: bool,
+    /// Seed of the noise texture; the same seed gives the same bytes.
+    pub seed: u64,
+    /// Texels along each axis of the noise texture: a power of two in [4, 128] (paper: 32).
+    pub resolution: u32,
+    /// March step in noise-texture units, in [0.001, 1].
+    pub step_size: f32,
+    /// Multiplies the accumulated opacity, in [0.1, 40].
+    pub opacity: f32,
+    /// Octaves summed per sample, in [1, 10].
+    pub octaves: u32,
+    /// Frequency multiplier from one octave to the next, in [0.01, 10].
+    pub frequency: f32,
+    /// Amplitude multiplier from one octave to the next, in [0.01, 1].
+    pub persistence: f32,
+    /// Wind of octave 0, noise-texture units per second, each component in [-1, 1].
+    pub wind: [f32; 3],
+    /// Octave k moves with `wind * wind_octave_factor^k`, in [0, 4]; 1 moves every octave
+    /// with the same offset.
+    pub wind_octave_factor: f32,
+    /// World units per noise-texture repeat, in [0.1, 1000].
+    pub scale: f32,
+    /// Fewest samples per ray, in [2, 64].
+    pub min_steps: u32,
+    /// Most samples per ray, in [2, 64], at least `min_steps`.
+    pub max_steps: u32,
+    /// Grey of an unlit fog sample, in [0, 1].
+    pub min_color: f32,
+    /// Grey added by the half-Lambert light term, in [0, 1].
+    pub color_scale: f32,
+}
+
+impl Default for NoiseSettings {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            seed: 7,
+            resolution: 32,
+            step_size: 0.01,
+            opacity: 4.0,
+            octaves: 4,
+            frequency: 3.0,
+            persistence: 0.5,
+            wind: [0.01, 0.0, 0.0],
+            wind_octave_factor: 1.0,
+            scale: 40.0,
+            min_steps: 2,
+            max_steps: 8,
+            min_color: 0.2,
+            color_scale: 0.45,
+        }
+    }
+}
+
+/// A perspective camera (SPEC.md §0, "Camera").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraSettings {
+    /// Eye position, world units, each component in [-10000, 10000].
+    pub position: [f32; 3],
+    /// Point looked at; must differ from `position`.
+    pub target: [f32; 3],
+    /// Vertical field of view, degrees, in [1, 170].
+    pub fov_y_degrees: f32,
+    /// Near plane distance, in (0, 100].
+    pub near: f32,
+    /// Far plane distance, greater than `near`, at most 1e6.
+    pub far: f32,
+}
+
+impl Default for CameraSettings {
+    fn default() -> Self {
+        Self {
+            position: [0.0, 0.0, 0.0],
+            target: [25.0, 0.0, 0.0],
+            fov_y_degrees: 45.0,
+            near: 0.01,
+            far: 2500.0,
+        }
+    }
+}
+
+/// Switches for looking inside the pipeline (SPEC.md table, "Debug").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DebugSettings {
+    /// Re-voxelize from the light every frame (passes 1, 2 and the mips). Off, the volume
+    /// keeps what the last voxelization wrote.
+    pub voxelize: bool,
+}
+
+impl Default for DebugSettings {
+    fn default() -> Self {
+        Self { voxelize: true }
+    }
+}
+
+impl Settings {
+    /// Parses TOML text. Missing keys take their defaults; unknown keys, wrong types and
+    /// out-of-range values are errors naming the key.
+    pub fn from_toml_str(text: &str) -> Result<Self, SettingsError> {
+        let settings: Settings =
+            toml::from_str(text).map_err(|e| SettingsError::Toml(e.to_string()))?;
+        settings.validate()?;
+        Ok(settings)
+    }
+
+    /// The settings as TOML text, every key written.
+    pub fn to_toml_string(&self) -> String {
+        // Serializing plain structs of numbers, bools and arrays cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every field against its documented range. This is the one place where what is
+    /// allowed is decided.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let sun = &self.sun;
+        vec3_in("sun.position", sun.position, -100.0, 100.0)?;
+        vec3_in("sun.inner_color", sun.inner_color, 0.0, 1.0)?;
+        vec3_in("sun.outer_color", sun.outer_color, 0.0, 1.0)?;
+        in_range("sun.inner_radius", sun.inner_radius, 0.0, 10.0)?;
+        in_range("sun.outer_radius", sun.outer_radius, sun.inner_radius, 10.0)?;
+        vec3_in("sky.color", self.sky.color, 0.0, 1.0)?;
+
+        let volume = &self.volume;
+        vec3_in("volume.position", volume.position, -1000.0, 1000.0)?;
+        vec3_in("volume.bounds_min", volume.bounds_min, -20.0, -0.1)?;
+        vec3_in("volume.bounds_max", volume.bounds_max, 0.1, 20.0)?;
+        in_range("volume.fluffiness", volume.fluffiness, 0.01, 2.0)?;
+        power_of_two_in("volume.resolution", volume.resolution, 8, 256)?;
+        count_in(
+            "volume.light_map_resolution",
+            volume.light_map_resolution,
+            16,
+            4096,
+        )?;
+        let sun_local = glam::Vec3::from(sun.position) - glam::Vec3::from(volume.position);
+        if sun_local.length() < 1e-3 {
+            return Err(SettingsError::OutOfRange {
+                key: "sun.position".into(),
+                value: format!("{:?}", sun.position),
+                allowed: "a point away from volume.position (the light needs a direction)".into(),
+            });
+        }
+
+        let boards = &self.billboards;
+        count_in("billboards.count", boards.count, 0, MAX_BILLBOARDS)?;
+        in_range("billboards.offset_min", boards.offset_min, -100.0, 100.0)?;
+        in_range(
+            "billboards.offset_max",
+            boards.offset_max,
+            boards.offset_min,
+            100.0,
+        )?;
+        positive_at_most("billboards.radius_min", boards.radius_min, 100.0)?;
+        in_range(
+            "billboards.radius_max",
+            boards.radius_max,
+            boards.radius_min,
+            100.0,
+        )?;
+        let total = boards.count as usize + boards.extra.len();
+        if total > MAX_BILLBOARDS as usize {
+            return Err(SettingsError::OutOfRange {
+                key: "billboards.extra".into(),
+                value: format!("{total} billboards in all"),
+                allowed: format!("at most {MAX_BILLBOARDS} billboards, count plus extra"),
+            });
+        }
+        for (i, board) in boards.extra.iter().enumerate() {
+            vec3_in(
+                &format!("billboards.extra[{i}].offset"),
+                board.offset,
+                -100.0,
+                100.0,
+            )?;
+            positive_at_most(&format!("billboards.extra[{i}].radius"), board.radius, 100.0)?;
+        }
+
+        let cone = &self.cone_trace;
+        count_in("cone_trace.steps", cone.steps, 1, 64)?;
+        in_range("cone_trace.angle", cone.angle, 0.0, 3.1)?;
+        in_range("cone_trace.initial_height", cone.initial_height, 0.0, 1.0)?;
+        in_range("cone_trace.lod_offset", cone.lod_offset, 0.0, 5.0)?;
+        in_range("cone_trace.down_scaling", cone.down_scaling, 0.01, 10.0)?;
+
+        let noise = &self.noise;
+        power_of_two_in("noise.resolution", noise.resolution, 4, 128)?;
+        in_range("noise.step_size", noise.step_size, 0.001, 1.0)?;
+        in_range("noise.opacity", noise.opacity, 0.1, 40.0)?;
+        count_in("noise.octaves", noise.octaves, 1, MAX_OCTAVES)?;
+        in_range("noise.frequency", noise.frequency, 0.01, 10.0)?;
+        in_range("noise.persistence", noise.persistence, 0.01, 1.0)?;
+        vec3_in("noise.wind", noise.wind, -1.0, 1.0)?;
+        in_range("noise.wind_octave_factor", noise.wind_octave_factor, 0.0, 4.0)?;
+        in_range("noise.scale", noise.scale, 0.1, 1000.0)?;
+        count_in("noise.min_steps", noise.min_steps, 2, 64)?;
+        count_in("noise.max_steps", noise.max_steps, noise.min_steps, 64)?;
+        in_range("noise.min_color", noise.min_color, 0.0, 1.0)?;
+        in_range("noise.color_scale", noise.color_scale, 0.0, 1.0)?;
+
+        let camera = &self.camera;
+        vec3_in("camera.position", camera.position, -10000.0, 10000.0)?;
+        vec3_in("camera.target", camera.target, -10000.0, 10000.0)?;
+        let view = glam::Vec3::from(camera.target) - glam::Vec3::from(camera.position);
+        if view.length() < 1e-4 {
+            return Err(SettingsError::OutOfRange {
+                key: "camera.target".into(),
+                value: format!("{:?}", camera.target),
+                allowed: "a point different from camera.position".into(),
+            });
+        }
+        in_range("camera.fov_y_degrees", camera.fov_y_degrees, 1.0, 170.0)?;
+        positive_at_most("camera.near", camera.near, 100.0)?;
+        if !(camera.far.is_finite() && camera.far > camera.near && camera.far <= 1e6) {
+            return Err(SettingsError::OutOfRange {
+                key: "camera.far".into(),
+                value: camera.far.to_string(),
+                allowed: format!("greater than camera.near ({}) and at most 1e6", camera.near),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn in_range(key: &str, value: f32, min: f32, max: f32) -> Result<(), SettingsError> {
+    if value.is_finite() && (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(SettingsError::OutOfRange {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: format!("a number in [{min}, {max}]"),
+        })
+    }
+}
+
+fn positive_at_most(key: &str, value: f32, max: f32) -> Result<(), SettingsError> {
+    if value.is_finite() && value > 0.0 && value <= max {
+        Ok(())
+    } else {
+        Err(SettingsError::OutOfRange {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: format!("a number in (0, {max}]"),
+        })
+    }
+}
+
+fn vec3_in(key: &str, value: [f32; 3], min: f32, max: f32) -> Result<(), SettingsError> {
+    for (axis, component) in ["x", "y", "z"].iter().zip(value) {
+        in_range(&format!("{key}.{axis}"), component, min, max)?;
+    }
+    Ok(())
+}
+
+fn count_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), SettingsError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(SettingsError::OutOfRange {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: format!("a whole number in [{min}, {max}]"),
+        })
+    }
+}
+
+fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), SettingsError> {
+    if value.is_power_of_two() && (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(SettingsError::OutOfRange {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: format!("a power of two in [{min}, {max}]"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip_through_toml() {
+        let settings = Settings::default();
+        settings.validate().expect("defaults must be valid");
+        let text = settings.to_toml_string();
+        assert_eq!(Settings::from_toml_str(&text).expect("parse"), settings);
+    }
+
+    #[test]
+    fn unknown_key_is_rejected_with_its_name() {
+        let err = Settings::from_toml_str("[cone_trace]\nstepz = 3\n").unwrap_err();
+        let message = err.to_string();
+        assert!(message.contains("stepz"), "{message}");
+        assert!(message.contains("steps"), "expected the valid names: {message}");
+    }
+
+    #[test]
+    fn wrong_type_names_the_key() {
+        let err = Settings::from_toml_str("[noise]\noctaves = \"four\"\n").unwrap_err();
+        assert!(err.to_string().contains("octaves"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_names_key_value_and_range() {
+        let err = Settings::from_toml_str("[cone_trace]\nsteps = 99\n").unwrap_err();
+        let message = err.to_string();
+        assert!(message.contains("cone_trace.steps"), "{message}");
+        assert!(message.contains("99"), "{message}");
+        assert!(message.contains("[1, 64]"), "{message}");
+    }
+
+    #[test]
+    fn non_finite_and_inverted_values_are_rejected() {
+        let mut settings = Settings::default();
+        settings.noise.scale = f32::NAN;
+        assert!(settings.validate().is_err());
+        let mut settings = Settings::default();
+        settings.billboards.radius_min = 3.0;
+        settings.billboards.radius_max = 1.0;
+        let message = settings.validate().unwrap_err().to_string();
+        assert!(message.contains("billboards.radius_max"), "{message}");
+        let mut settings = Settings::default();
+        settings.volume.resolution = 48;
+        assert!(settings
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("power of two"));
+    }
+}

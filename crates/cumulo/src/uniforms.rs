@@ -1,0 +1,187 @@
+//! The GPU's view of [`Settings`]: one uniform block per frame, derived from the settings, the
+//! camera and the time. Keep in sync with `Frame` in `passes/common.wgsl`.
+
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+
+use crate::scene::{Camera, LightCamera};
+use crate::settings::{Settings, MAX_OCTAVES};
+
+/// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
+/// so every level can be copied into the 3D texture (wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`).
+pub fn padded_row_texels(level_dim: u32) -> u32 {
+    let bytes = level_dim * 4;
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4
+}
+
+/// Per-frame uniforms. Vectors are `[f32; 4]` with `w` unused, so the layout needs no hidden
+/// padding; units as in [`Settings`].
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct FrameUniforms {
+    /// The camera's world-to-clip transform.
+    pub camera_clip_from_world: [[f32; 4]; 4],
+    /// The light's world-to-clip transform (orthographic).
+    pub light_clip_from_world: [[f32; 4]; 4],
+    /// Camera eye, world space.
+    pub camera_position: [f32; 4],
+    /// Camera right axis, world space.
+    pub camera_right: [f32; 4],
+    /// Camera up axis, world space.
+    pub camera_up: [f32; 4],
+    /// Direction the camera looks, world space.
+    pub camera_forward: [f32; 4],
+    /// Light camera right axis.
+    pub light_right: [f32; 4],
+    /// Light camera up axis.
+    pub light_up: [f32; 4],
+    /// Direction the light travels, from the sun toward the volume.
+    pub light_direction: [f32; 4],
+    /// Sun position, world space.
+    pub sun_position: [f32; 4],
+    /// Disc color inside the inner radius.
+    pub sun_inner_color: [f32; 4],
+    /// Disc color at the outer radius.
+    pub sun_outer_color: [f32; 4],
+    /// Clear color.
+    pub sky_color: [f32; 4],
+    /// World-space lower corner of the volume.
+    pub volume_min: [f32; 4],
+    /// World-space upper corner of the volume.
+    pub volume_max: [f32; 4],
+    /// World-space center of the volume.
+    pub volume_center: [f32; 4],
+    /// Noise offset of each octave at this frame's time, noise-texture units.
+    pub wind_offsets: [[f32; 4]; MAX_OCTAVES as usize],
+    /// Solid disc radius, world units.
+    pub sun_inner_radius: f32,
+    /// Faded disc radius, world units.
+    pub sun_outer_radius: f32,
+    /// Smallest voxel edge, world units.
+    pub voxel_size: f32,
+    /// Voxels per axis.
+    pub resolution: u32,
+    /// Texels per padded row of level 0 in the level buffer.
+    pub row_stride: u32,
+    /// Texels per side of the position map.
+    pub light_map_resolution: u32,
+    /// 1 when the target is sRGB-encoded.
+    pub output_srgb: u32,
+    /// 1 when the cone trace is on.
+    pub cone_enabled: u32,
+    /// Cone samples.
+    pub cone_steps: u32,
+    /// tan(angle / 2).
+    pub cone_tan_half_angle: f32,
+    /// First sample distance, voxels.
+    pub cone_initial_height: f32,
+    /// Added mip level.
+    pub cone_lod_offset: f32,
+    /// Divides the accumulated light.
+    pub cone_down_scaling: f32,
+    /// 1 when the fog is on.
+    pub noise_enabled: u32,
+    /// March step, noise units.
+    pub noise_step_size: f32,
+    /// Opacity multiplier.
+    pub noise_opacity: f32,
+    /// Octaves summed.
+    pub noise_octaves: u32,
+    /// Frequency multiplier per octave.
+    pub noise_frequency: f32,
+    /// Amplitude multiplier per octave.
+    pub noise_persistence: f32,
+    /// World units per noise repeat.
+    pub noise_scale: f32,
+    /// Fewest samples per ray.
+    pub noise_min_steps: u32,
+    /// Most samples per ray.
+    pub noise_max_steps: u32,
+    /// Grey of an unlit sample.
+    pub noise_min_color: f32,
+    /// Grey added by light.
+    pub noise_color_scale: f32,
+}
+
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 608);
+
+fn vec4(v: Vec3) -> [f32; 4] {
+    [v.x, v.y, v.z, 0.0]
+}
+
+impl FrameUniforms {
+    /// The uniforms of one frame.
+    pub fn new(
+        settings: &Settings,
+        camera: &Camera,
+        aspect: f32,
+        time: f32,
+        output_srgb: bool,
+    ) -> Self {
+        let light = LightCamera::new(settings);
+        let camera_world_from_view = camera.view_from_world().inverse();
+        let light_world_from_view = light.view_from_world.inverse();
+        let center = Vec3::from(settings.volume.position);
+        let volume_min = center + Vec3::from(settings.volume.bounds_min);
+        let volume_max = center + Vec3::from(settings.volume.bounds_max);
+        let resolution = settings.volume.resolution;
+        let voxel_size = ((volume_max - volume_min) / resolution as f32).min_element();
+        let noise = &settings.noise;
+        let mut wind_offsets = [[0.0; 4]; MAX_OCTAVES as usize];
+        let mut octave_wind = Vec3::from(noise.wind);
+        for offset in &mut wind_offsets {
+            *offset = vec4(octave_wind * time);
+            octave_wind *= noise.wind_octave_factor;
+        }
+        let cone = &settings.cone_trace;
+        let sun = &settings.sun;
+        Self {
+            camera_clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            light_clip_from_world: light.clip_from_world.to_cols_array_2d(),
+            camera_position: vec4(camera.position),
+            camera_right: vec4(camera_world_from_view.x_axis.truncate()),
+            camera_up: vec4(camera_world_from_view.y_axis.truncate()),
+            camera_forward: vec4(-camera_world_from_view.z_axis.truncate()),
+            light_right: vec4(light_world_from_view.x_axis.truncate()),
+            light_up: vec4(light_world_from_view.y_axis.truncate()),
+            light_direction: vec4(light.direction),
+            sun_position: vec4(sun.position.into()),
+            sun_inner_color: vec4(sun.inner_color.into()),
+            sun_outer_color: vec4(sun.outer_color.into()),
+            sky_color: vec4(settings.sky.color.into()),
+            volume_min: vec4(volume_min),
+            volume_max: vec4(volume_max),
+            volume_center: vec4(center),
+            wind_offsets,
+            sun_inner_radius: sun.inner_radius,
+            sun_outer_radius: if sun.visible { sun.outer_radius } else { 0.0 },
+            voxel_size,
+            resolution,
+            row_stride: padded_row_texels(resolution),
+            light_map_resolution: settings.volume.light_map_resolution,
+            output_srgb: u32::from(output_srgb),
+            cone_enabled: u32::from(cone.enabled),
+            cone_steps: cone.steps,
+            cone_tan_half_angle: (cone.angle * 0.5).tan(),
+            cone_initial_height: cone.initial_height,
+            cone_lod_offset: cone.lod_offset,
+            cone_down_scaling: cone.down_scaling,
+            noise_enabled: u32::from(noise.enabled),
+            noise_step_size: noise.step_size,
+            noise_opacity: noise.opacity,
+            noise_octaves: noise.octaves,
+            noise_frequency: noise.frequency,
+            noise_persistence: noise.persistence,
+            noise_scale: noise.scale,
+            noise_min_steps: noise.min_steps,
+            noise_max_steps: noise.max_steps,
+            noise_min_color: noise.min_color,
+            noise_color_scale: noise.color_scale,
+        }
+    }
+
+    /// The camera's world-to-clip transform as a matrix.
+    pub fn camera_clip_from_world(&self) -> Mat4 {
+        Mat4::from_cols_array_2d(&self.camera_clip_from_world)
+    }
+}

@@ -1,0 +1,167 @@
+//! The cloud's 3D texture (SPEC.md §0, §1): a `dim³` volume with its full mip chain.
+//!
+//! The passes write it through a storage buffer that holds every level, rows padded to 256
+//! bytes, and each frame copies the levels into a sampled `rgba8unorm` 3D texture (red = lit,
+//! green = inside). Writing a buffer rather than a 3D storage texture is what makes the same
+//! path work on wgpu's GL backend, where a 3D storage binding reaches only slice 0 (SPEC.md,
+//! "Portability facts"), and on WebGPU, where `r8unorm` is no storage format.
+
+use crate::passes::VOLUME_FORMAT;
+use crate::uniforms::padded_row_texels;
+
+/// Where one mip level lives in the level buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LevelLayout {
+    /// Offset of the level's first texel, in 4-byte words.
+    pub offset_words: u32,
+    /// Texels per axis.
+    pub dim: u32,
+    /// Texels per padded row.
+    pub row_stride: u32,
+}
+
+impl LevelLayout {
+    /// Words the level takes in the buffer.
+    pub fn words(&self) -> u32 {
+        self.row_stride * self.dim * self.dim
+    }
+
+    /// Word of texel (x, y, z) of this level.
+    pub fn word(&self, x: u32, y: u32, z: u32) -> usize {
+        (self.offset_words + (z * self.dim + y) * self.row_stride + x) as usize
+    }
+}
+
+/// The layout of every level of a `resolution³` volume, level 0 first.
+pub fn level_layouts(resolution: u32) -> Vec<LevelLayout> {
+    let mut layouts = Vec::new();
+    let mut offset_words = 0;
+    let mut dim = resolution;
+    loop {
+        let layout = LevelLayout {
+            offset_words,
+            dim,
+            row_stride: padded_row_texels(dim),
+        };
+        offset_words += layout.words();
+        layouts.push(layout);
+        if dim == 1 {
+            return layouts;
+        }
+        dim /= 2;
+    }
+}
+
+/// The volume's GPU resources.
+pub struct Volume {
+    /// Voxels per axis of level 0.
+    pub resolution: u32,
+    /// Every level's place in `levels`.
+    pub layouts: Vec<LevelLayout>,
+    /// All levels, packed rgba8unorm texels in padded rows.
+    pub levels: wgpu::Buffer,
+    /// The sampled texture with the full mip chain.
+    pub texture: wgpu::Texture,
+    /// A view of all mip levels.
+    pub view: wgpu::TextureView,
+}
+
+impl Volume {
+    /// Bytes of the level buffer of a `resolution³` volume.
+    pub fn buffer_size(resolution: u32) -> u64 {
+        level_layouts(resolution)
+            .iter()
+            .map(|l| u64::from(l.words()) * 4)
+            .sum()
+    }
+
+    /// Creates the buffer and texture of a `resolution³` volume.
+    pub fn new(device: &wgpu::Device, resolution: u32) -> Self {
+        let layouts = level_layouts(resolution);
+        let levels = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Volume::levels"),
+            size: Self::buffer_size(resolution),
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("Volume::texture"),
+            size: wgpu::Extent3d {
+                width: resolution,
+                height: resolution,
+                depth_or_array_layers: resolution,
+            },
+            mip_level_count: layouts.len() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: VOLUME_FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("Volume::view"),
+            ..Default::default()
+        });
+        Self {
+            resolution,
+            layouts,
+            levels,
+            texture,
+            view,
+        }
+    }
+
+    /// Clears level 0 (the passes rebuild the rest from it).
+    pub fn clear(&self, encoder: &mut wgpu::CommandEncoder) {
+        let level0_bytes = u64::from(self.layouts[0].words()) * 4;
+        encoder.clear_buffer(&self.levels, 0, Some(level0_bytes));
+    }
+
+    /// Copies every level of the buffer into the sampled texture.
+    pub fn copy_levels_to_texture(&self, encoder: &mut wgpu::CommandEncoder) {
+        for (mip, layout) in self.layouts.iter().enumerate() {
+            encoder.copy_buffer_to_texture(
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &self.levels,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: u64::from(layout.offset_words) * 4,
+                        bytes_per_row: Some(layout.row_stride * 4),
+                        rows_per_image: Some(layout.dim),
+                    },
+                },
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.texture,
+                    mip_level: mip as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::Extent3d {
+                    width: layout.dim,
+                    height: layout.dim,
+                    depth_or_array_layers: layout.dim,
+                },
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_halve_down_to_one_with_aligned_rows() {
+        let layouts = level_layouts(32);
+        let dims: Vec<u32> = layouts.iter().map(|l| l.dim).collect();
+        assert_eq!(dims, [32, 16, 8, 4, 2, 1]);
+        for layout in &layouts {
+            assert_eq!((layout.row_stride * 4) % 256, 0);
+            assert!(layout.row_stride >= layout.dim);
+        }
+        assert_eq!(layouts[1].offset_words, layouts[0].words());
+    }
+}

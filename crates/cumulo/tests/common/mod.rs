@@ -1,0 +1,55 @@
+//! Shared helpers of the GPU tests: one software-friendly device per test, and a check that
+//! wgpu reported no validation error.
+
+#![allow(dead_code)]
+
+use cumulo::headless::GpuContext;
+use cumulo::reference::VolumeLevel;
+use cumulo::{Camera, Renderer, Settings};
+
+/// A device on the backend named by `WGPU_BACKEND`, else Vulkan (lavapipe on a machine without
+/// a GPU). A missing adapter fails the test: the suite needs one.
+pub fn gpu() -> GpuContext {
+    let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
+    pollster::block_on(GpuContext::new(backends)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Fails the test on any wgpu error the device recorded.
+pub fn assert_no_wgpu_errors(gpu: &GpuContext) {
+    let errors = gpu.take_errors();
+    assert!(errors.is_empty(), "wgpu reported errors:\n{}", errors.join("\n"));
+}
+
+/// Renders one frame with `renderer` and returns RGBA8 pixels.
+pub fn render(gpu: &GpuContext, renderer: &mut Renderer, settings: &Settings, width: u32, height: u32, time: f32) -> Vec<u8> {
+    let target = cumulo::headless::OffscreenTarget::new(&gpu.device, width, height, wgpu::TextureFormat::Rgba8Unorm)
+        .expect("target");
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    renderer
+        .render(&gpu.device, &gpu.queue, &mut encoder, &target.target(), &Camera::from(&settings.camera), time)
+        .expect("render");
+    gpu.queue.submit([encoder.finish()]);
+    gpu.read_texture(&target.texture, 0)
+}
+
+/// Every mip level of the renderer's volume, read back from the GPU.
+pub fn read_volume_levels(gpu: &GpuContext, renderer: &Renderer) -> Vec<VolumeLevel> {
+    let texture = renderer.volume_texture();
+    (0..texture.mip_level_count())
+        .map(|mip| VolumeLevel {
+            dim: texture.width() >> mip,
+            texels: gpu.read_texture(texture, mip),
+        })
+        .collect()
+}
+
+/// Intersection over union of two sets of voxels given as flags.
+pub fn iou(a: &[bool], b: &[bool]) -> f64 {
+    let both = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+    let either = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
+    if either == 0 {
+        1.0
+    } else {
+        both as f64 / either as f64
+    }
+}

@@ -1,0 +1,200 @@
+//! Each GPU pass against its CPU port in `cumulo::reference`, on small inputs, on the GPU the
+//! suite runs on (lavapipe on a machine without one). Every test also fails on any wgpu
+//! validation error.
+
+mod common;
+
+use common::{assert_no_wgpu_errors, gpu, iou, read_volume_levels, render};
+use cumulo::noise::NoiseVolume;
+use cumulo::reference::{self, ReferenceFrame, VolumeLevel};
+use cumulo::{Renderer, Settings};
+
+/// A small cloud: 24 billboards in a 32³ volume, a 128² light map, a side-lit sun.
+fn small_cloud() -> Settings {
+    let mut settings = Settings::default();
+    settings.billboards.count = 24;
+    settings.billboards.seed = 11;
+    settings.volume.resolution = 32;
+    settings.volume.light_map_resolution = 128;
+    settings.sun.position = [10.0, 18.0, -12.0];
+    settings.sun.visible = false;
+    settings.camera.position = [8.0, 2.0, 3.0];
+    settings
+}
+
+fn voxelized_on_gpu(settings: &Settings) -> (cumulo::headless::GpuContext, Renderer, Vec<VolumeLevel>) {
+    let gpu = gpu();
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, settings)
+        .expect("renderer");
+    render(&gpu, &mut renderer, settings, 64, 36, 0.0);
+    let levels = read_volume_levels(&gpu, &renderer);
+    assert_no_wgpu_errors(&gpu);
+    (gpu, renderer, levels)
+}
+
+fn flags(level: &VolumeLevel, channel: usize) -> Vec<bool> {
+    level.texels.chunks_exact(4).map(|t| t[channel] > 0).collect()
+}
+
+/// The GPU's "inside" and "lit" voxel sets match the CPU's. Discretisation allows no exact
+/// match: a voxel is decided by where a chord sample or a position-map point falls, and the
+/// GPU's rasterizer, its interpolated positions and the position map's 16-bit floats move
+/// points lying within a hair of a voxel face to the neighbour. Only such boundary voxels
+/// may differ, so we require IoU >= 0.98 for the body and >= 0.95 for the lit shell (a thin
+/// set, where each boundary voxel weighs more).
+#[test]
+fn voxelization_matches_cpu_reference() {
+    let settings = small_cloud();
+    let (_gpu, _renderer, levels) = voxelized_on_gpu(&settings);
+    let cpu = reference::voxelize(&settings);
+    let inside_iou = iou(&flags(&levels[0], 1), &flags(&cpu, 1));
+    let lit_iou = iou(&flags(&levels[0], 0), &flags(&cpu, 0));
+    let inside_count = flags(&cpu, 1).iter().filter(|f| **f).count();
+    let lit_count = flags(&cpu, 0).iter().filter(|f| **f).count();
+    eprintln!("inside: IoU {inside_iou:.4} over {inside_count} voxels; lit: IoU {lit_iou:.4} over {lit_count} voxels");
+    assert!(inside_count > 500 && lit_count > 100, "the test cloud is too small to mean much");
+    assert!(inside_iou >= 0.98, "inside IoU {inside_iou}");
+    assert!(lit_iou >= 0.95, "lit IoU {lit_iou}");
+}
+
+/// Every mip level equals the box filter of the GPU's own level above, to one 8-bit step.
+#[test]
+fn mip_chain_matches_cpu_box_filter_level_by_level() {
+    let settings = small_cloud();
+    let (_gpu, _renderer, levels) = voxelized_on_gpu(&settings);
+    let cpu = reference::mip_chain(&levels[0]);
+    assert_eq!(levels.len(), 6);
+    assert_eq!(cpu.len(), levels.len());
+    for (mip, (gpu_level, cpu_level)) in levels.iter().zip(&cpu).enumerate().skip(1) {
+        assert_eq!(gpu_level.dim, cpu_level.dim);
+        let worst = gpu_level
+            .texels
+            .iter()
+            .zip(&cpu_level.texels)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap_or(0);
+        assert!(worst <= 1, "mip {mip}: largest difference {worst}/255");
+        let lit: u32 = gpu_level.texels.chunks_exact(4).map(|t| u32::from(t[0])).sum();
+        assert!(lit > 0, "mip {mip} lost the lit shell");
+    }
+}
+
+/// Compares the GPU frame with the CPU's shading at pixels that the cloud covers.
+fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> (f64, u8, usize) {
+    let (gpu, mut renderer, _) = voxelized_on_gpu(settings);
+    let pixels = render(&gpu, &mut renderer, settings, width, height, time);
+    let levels = read_volume_levels(&gpu, &renderer);
+    assert_no_wgpu_errors(&gpu);
+    let frame = ReferenceFrame::new(settings, &levels, renderer.noise(), width, height, time);
+    let sky = [51u8, 77, 128];
+    let (mut total, mut worst, mut count) = (0.0, 0u8, 0usize);
+    for y in (1..height).step_by(3) {
+        for x in (1..width).step_by(3) {
+            let i = ((y * width + x) * 4) as usize;
+            let gpu_rgb = [pixels[i], pixels[i + 1], pixels[i + 2]];
+            let cpu_rgb = frame.pixel(x, y);
+            if cpu_rgb == sky && gpu_rgb == sky {
+                continue;
+            }
+            count += 1;
+            for c in 0..3 {
+                let d = gpu_rgb[c].abs_diff(cpu_rgb[c]);
+                total += f64::from(d);
+                worst = worst.max(d);
+            }
+        }
+    }
+    (total / (3 * count.max(1)) as f64, worst, count)
+}
+
+/// The cone trace (noise off: rgba = acc) at sampled pixels, shaded on the CPU from the
+/// GPU's own volume so this checks the trace and the blending alone. Tolerance: texture
+/// filtering on GPUs uses reduced-precision weights and blending rounds to 8 bits after every
+/// billboard, so a few steps of 255 at some pixels, and a mean under one step.
+#[test]
+fn cone_trace_matches_cpu_at_sampled_pixels() {
+    let mut settings = small_cloud();
+    settings.noise.enabled = false;
+    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 0.0);
+    eprintln!("cone trace: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
+    assert!(count > 100, "the cloud covers too few sampled pixels: {count}");
+    assert!(mean <= 1.0, "mean difference {mean}/255");
+    assert!(worst <= 12, "worst difference {worst}/255");
+}
+
+/// The fog alone (cone trace off) at sampled pixels, with wind at a non-zero time.
+#[test]
+fn fog_matches_cpu_at_sampled_pixels() {
+    let mut settings = small_cloud();
+    settings.cone_trace.enabled = false;
+    settings.noise.wind = [0.05, 0.02, -0.03];
+    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 3.5);
+    eprintln!("fog: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
+    assert!(count > 100, "the cloud covers too few sampled pixels: {count}");
+    assert!(mean <= 1.0, "mean difference {mean}/255");
+    assert!(worst <= 12, "worst difference {worst}/255");
+}
+
+/// Both together, as the paper draws them.
+#[test]
+fn combined_shading_matches_cpu_at_sampled_pixels() {
+    let settings = small_cloud();
+    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 1.0);
+    eprintln!("combined: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
+    assert!(count > 100);
+    assert!(mean <= 1.0, "mean difference {mean}/255");
+    assert!(worst <= 12, "worst difference {worst}/255");
+}
+
+/// The noise texture on the GPU holds exactly the bytes made from the seed.
+#[test]
+fn noise_texture_is_the_seeded_bytes() {
+    let mut settings = small_cloud();
+    settings.noise.seed = 1234;
+    settings.noise.resolution = 16;
+    let gpu = gpu();
+    let renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, &settings)
+        .expect("renderer");
+    let expected = NoiseVolume::generate(1234, 16);
+    assert_eq!(renderer.noise(), &expected);
+    // Read the texture itself back through a copy.
+    let texture = {
+        let noise = renderer.noise().create_texture(&gpu.device, &gpu.queue);
+        noise
+    };
+    let bytes = gpu.read_texture(&texture, 0);
+    let expected_bytes: Vec<u8> = expected.texels.iter().map(|b| *b as u8).collect();
+    assert_eq!(bytes, expected_bytes);
+    assert_ne!(NoiseVolume::generate(1235, 16), expected);
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// The same inputs give the same frame; another time gives another frame (the wind moves).
+#[test]
+fn frames_are_deterministic_and_animated_by_time() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, &settings)
+        .expect("renderer");
+    let a = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
+    let b = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
+    let c = render(&gpu, &mut renderer, &settings, 64, 36, 30.0);
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// A wgpu validation error is caught by the hook every test uses.
+#[test]
+fn validation_errors_are_recorded() {
+    let gpu = gpu();
+    // A uniform buffer with usage that cannot be mapped for reading: a validation error.
+    let _ = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("invalid"),
+        size: 16,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::UNIFORM,
+        mapped_at_creation: false,
+    });
+    assert!(!gpu.take_errors().is_empty());
+}
