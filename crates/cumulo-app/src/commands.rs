@@ -2,7 +2,6 @@
 
 use std::fs;
 
-
 use anyhow::{bail, Context, Result};
 use cumulo::headless::{GpuContext, OffscreenTarget};
 use cumulo::{presets, Camera, DebugView, Renderer, Settings};
@@ -84,7 +83,9 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         return Settings::from_toml_str(&text)
             .with_context(|| format!("in settings file {}", path.display()));
     }
-    Ok(presets::preset(scene.preset.as_deref().unwrap_or("default"))?)
+    Ok(presets::preset(
+        scene.preset.as_deref().unwrap_or("default"),
+    )?)
 }
 
 /// Fails on any wgpu error the device recorded.
@@ -230,10 +231,22 @@ fn info(backend: Option<Backend>) -> Result<()> {
             .features()
             .contains(wgpu::Features::TIMESTAMP_QUERY)
     );
-    println!("max_texture_dimension_2d:        {}", limits.max_texture_dimension_2d);
-    println!("max_texture_dimension_3d:        {}", limits.max_texture_dimension_3d);
-    println!("max_storage_buffer_binding_size: {}", limits.max_storage_buffer_binding_size);
-    println!("max_buffer_size:                 {}", limits.max_buffer_size);
+    println!(
+        "max_texture_dimension_2d:        {}",
+        limits.max_texture_dimension_2d
+    );
+    println!(
+        "max_texture_dimension_3d:        {}",
+        limits.max_texture_dimension_3d
+    );
+    println!(
+        "max_storage_buffer_binding_size: {}",
+        limits.max_storage_buffer_binding_size
+    );
+    println!(
+        "max_buffer_size:                 {}",
+        limits.max_buffer_size
+    );
     println!(
         "max_compute_workgroup_size:      {}x{}x{}",
         limits.max_compute_workgroup_size_x,
@@ -242,4 +255,3 @@ fn info(backend: Option<Backend>) -> Result<()> {
     );
     Ok(())
 }
-

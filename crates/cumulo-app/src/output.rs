@@ -12,7 +12,10 @@ use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, Frame, ImageEncoder, RgbaImage};
 
 /// Writes `path` through `write`, atomically.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
+) -> Result<()> {
     let folder = match path.parent() {
         Some(parent) if !parent.as_os_str().is_empty() => parent.to_path_buf(),
         _ => PathBuf::from("."),
@@ -89,7 +92,13 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgba: Vec<f32>) -> Result
 }
 
 /// Writes RGBA8 frames as a looping GIF, `fps` frames per second.
-pub fn write_gif(path: &Path, width: u32, height: u32, frames: Vec<Vec<u8>>, fps: u32) -> Result<()> {
+pub fn write_gif(
+    path: &Path,
+    width: u32,
+    height: u32,
+    frames: Vec<Vec<u8>>,
+    fps: u32,
+) -> Result<()> {
     write_atomically(path, |writer| {
         let mut encoder = GifEncoder::new_with_speed(writer, 10);
         encoder.set_repeat(Repeat::Infinite)?;

@@ -95,8 +95,8 @@ impl GpuContext {
             .block_copy_size(Some(wgpu::TextureAspect::All))
             .unwrap_or(4);
         let row = size.width * block;
-        let padded_row = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row =
+            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let layers = size.depth_or_array_layers;
         let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("Headless::readback"),
@@ -124,9 +124,11 @@ impl GpuContext {
         );
         self.queue.submit([encoder.finish()]);
         let (sender, receiver) = mpsc::channel();
-        buffer.slice(..).map_async(wgpu::MapMode::Read, move |result| {
-            let _ = sender.send(result);
-        });
+        buffer
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |result| {
+                let _ = sender.send(result);
+            });
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
         let mut pixels = Vec::with_capacity((row * size.height * layers) as usize);
         if let (Ok(Ok(())), Ok(mapped)) = (receiver.recv(), buffer.slice(..).get_mapped_range()) {

@@ -87,7 +87,8 @@ impl NoiseVolume {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
             format: wgpu::TextureFormat::Rgba8Snorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
                 | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
@@ -120,7 +121,10 @@ mod tests {
         let gz = density[64] - density[7 * 64];
         let expected = glam::Vec3::new(gx, gy, gz).normalize();
         let texel = noise.texel(0, 0, 0);
-        assert!((texel[0] - expected.x).abs() < 0.01, "{texel:?} vs {expected}");
+        assert!(
+            (texel[0] - expected.x).abs() < 0.01,
+            "{texel:?} vs {expected}"
+        );
         assert!((texel[1] - expected.y).abs() < 0.01);
         assert!((texel[2] - expected.z).abs() < 0.01);
         assert!((texel[3] - density[0]).abs() < 0.01);

@@ -80,7 +80,12 @@ mod tests {
 
     #[test]
     fn unknown_preset_lists_the_known_ones() {
-        let message = preset("paper-fig99").unwrap_err().to_string();
-        assert!(message.contains("paper-fig99") && message.contains("paper-fig9"), "{message}");
+        let message = preset("paper-fig99")
+            .expect_err("must be refused")
+            .to_string();
+        assert!(
+            message.contains("paper-fig99") && message.contains("paper-fig9"),
+            "{message}"
+        );
     }
 }

@@ -55,7 +55,11 @@ impl VolumeLevel {
             for axis in 0..3 {
                 let c = (base[axis] as i32 + offset[axis]).clamp(0, n - 1);
                 coord[axis] = c as u32;
-                weight *= if offset[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
+                weight *= if offset[axis] == 1 {
+                    f[axis]
+                } else {
+                    1.0 - f[axis]
+                };
             }
             sum += weight * f32::from(self.texel(coord[0], coord[1], coord[2])[0]) / 255.0;
         }
@@ -139,7 +143,8 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
                     mark(&mut level, &u, near - toward_light * t, 1);
                     t += u.voxel_size;
                 }
-                let depth = ((cz - half_chord - near_plane) / (far_plane - near_plane)).clamp(0.0, 1.0);
+                let depth =
+                    ((cz - half_chord - near_plane) / (far_plane - near_plane)).clamp(0.0, 1.0);
                 let texel = &mut nearest[j * res + i];
                 if texel.is_none_or(|(best, _)| depth < best) {
                     *texel = Some((depth, near));
@@ -152,7 +157,11 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
     let diagonal = u.voxel_size / 3f32.sqrt();
     for (_, near) in nearest.into_iter().flatten() {
         let local = near - center;
-        let p = Vec3::new(round_to_f16(local.x), round_to_f16(local.y), round_to_f16(local.z)) + center;
+        let p = Vec3::new(
+            round_to_f16(local.x),
+            round_to_f16(local.y),
+            round_to_f16(local.z),
+        ) + center;
         mark(&mut level, &u, p, 0);
         for i in 0..8 {
             let signs = Vec3::new(
@@ -241,7 +250,11 @@ pub fn sample_noise(noise: &NoiseVolume, t: Vec3) -> Vec4 {
         let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
         let mut weight = 1.0;
         for axis in 0..3 {
-            weight *= if offset[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
+            weight *= if offset[axis] == 1 {
+                f[axis]
+            } else {
+                1.0 - f[axis]
+            };
         }
         let texel = noise.texel(
             base.x as i64 + offset[0],
@@ -337,8 +350,10 @@ impl<'a> ReferenceFrame<'a> {
         time: f32,
     ) -> Self {
         let camera = Camera::from(&settings.camera);
-        let uniforms = FrameUniforms::new(settings, &camera, width as f32 / height as f32, time, false);
-        let mut sorted_spheres: Vec<(usize, Sphere)> = cloud_spheres(settings).into_iter().enumerate().collect();
+        let uniforms =
+            FrameUniforms::new(settings, &camera, width as f32 / height as f32, time, false);
+        let mut sorted_spheres: Vec<(usize, Sphere)> =
+            cloud_spheres(settings).into_iter().enumerate().collect();
         sorted_spheres.sort_by(|(ia, a), (ib, b)| {
             let da = a.center.distance_squared(camera.position);
             let db = b.center.distance_squared(camera.position);
@@ -369,7 +384,10 @@ impl<'a> ReferenceFrame<'a> {
         let right = Vec4::from(u.camera_right).truncate();
         let up = Vec4::from(u.camera_up).truncate();
         let forward = Vec4::from(u.camera_forward).truncate();
-        let mut dst = Vec4::from(u.sky_color).truncate().to_array().map(pack_unorm8);
+        let mut dst = Vec4::from(u.sky_color)
+            .truncate()
+            .to_array()
+            .map(pack_unorm8);
         for sphere in &self.sorted_spheres {
             // The billboard's plane faces the camera: normal = -forward, through the center.
             let denominator = ray.dot(forward);
@@ -408,7 +426,11 @@ impl<'a> ReferenceFrame<'a> {
         let toward_camera = -Vec4::from(u.camera_forward).truncate();
         let surface = frag_world + toward_camera * sphere.radius * s;
         let cone_on = u.cone_enabled != 0;
-        let acc = if cone_on { cone_trace(u, self.levels, surface) } else { 1.0 };
+        let acc = if cone_on {
+            cone_trace(u, self.levels, surface)
+        } else {
+            1.0
+        };
         let color = if u.noise_enabled != 0 {
             let (grey, alpha) = soft_particle_fog(u, self.noise, frag_world, sphere, uv)?;
             Vec4::new(grey * acc, grey * acc, grey * acc, alpha)

@@ -116,14 +116,22 @@ pub struct Renderer {
 /// Polls a future once: wgpu's native error scopes resolve at once.
 fn ready_now<F: Future>(future: F) -> Option<F::Output> {
     let mut future = pin!(future);
-    match future.as_mut().poll(&mut Context::from_waker(Waker::noop())) {
+    match future
+        .as_mut()
+        .poll(&mut Context::from_waker(Waker::noop()))
+    {
         Poll::Ready(output) => Some(output),
         Poll::Pending => None,
     }
 }
 
 fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
-    [sphere.center.x, sphere.center.y, sphere.center.z, sphere.radius]
+    [
+        sphere.center.x,
+        sphere.center.y,
+        sphere.center.z,
+        sphere.radius,
+    ]
 }
 
 impl Renderer {
@@ -287,7 +295,13 @@ impl Renderer {
         self.camera_spheres.upload(device, queue, &self.sorted);
     }
 
-    fn write_frame_uniforms(&self, queue: &wgpu::Queue, target: &Target<'_>, camera: &Camera, time: f32) {
+    fn write_frame_uniforms(
+        &self,
+        queue: &wgpu::Queue,
+        target: &Target<'_>,
+        camera: &Camera,
+        time: f32,
+    ) {
         let aspect = target.width as f32 / target.height as f32;
         let uniforms = FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
@@ -421,7 +435,12 @@ impl Renderer {
 }
 
 impl SizedResources {
-    fn new(device: &wgpu::Device, queue: &wgpu::Queue, passes: &Passes, settings: &Settings) -> Self {
+    fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        passes: &Passes,
+        settings: &Settings,
+    ) -> Self {
         let volume = Volume::new(device, settings.volume.resolution);
         let light = LightTargets::new(device, settings.volume.light_map_resolution);
         let noise = NoiseVolume::generate(settings.noise.seed, settings.noise.resolution);
@@ -436,7 +455,6 @@ impl SizedResources {
                 device,
                 &DebugInputs {
                     position_map: &light.position_view,
-                    light_depth: &light.depth_view,
                     volume: &volume.view,
                     noise: &noise_view,
                 },

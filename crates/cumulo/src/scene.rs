@@ -57,9 +57,9 @@ pub fn cloud_spheres(settings: &Settings) -> Vec<Sphere> {
     let mut rng = SeededRng::new(boards.seed);
     let random = (0..boards.count).map(|_| {
         let offset = Vec3::new(
-            rng.range(boards.offset_min, boards.offset_max),
-            rng.range(boards.offset_min, boards.offset_max),
-            rng.range(boards.offset_min, boards.offset_max),
+            rng.range(boards.offset_min[0], boards.offset_max[0]),
+            rng.range(boards.offset_min[1], boards.offset_max[1]),
+            rng.range(boards.offset_min[2], boards.offset_max[2]),
         );
         let radius = rng.range(boards.radius_min, boards.radius_max);
         Sphere {
@@ -104,7 +104,11 @@ impl From<&CameraSettings> for Camera {
 impl Camera {
     /// The world-to-view transform (right-handed, looking down -Z in view space).
     pub fn view_from_world(&self) -> Mat4 {
-        Mat4::look_at_rh(self.position, self.target, stable_up(self.target - self.position))
+        Mat4::look_at_rh(
+            self.position,
+            self.target,
+            stable_up(self.target - self.position),
+        )
     }
 
     /// The world-to-clip transform for a target of the given aspect ratio (width / height).

@@ -77,14 +77,15 @@ impl Default for SunSettings {
 #[serde(deny_unknown_fields, default)]
 pub struct SkySettings {
     /// Clear color, each channel in [0, 1]. Written to 8-bit outputs as is (no sRGB
-    /// encoding), so the default shows as (51, 77, 128) like the paper's images.
+    /// encoding), so the default shows as (51, 77, 128) like the paper's images (the
+    /// original's (0.2, 0.3, 0.5); green is 77/255 so every rasterizer rounds it to 77).
     pub color: [f32; 3],
 }
 
 impl Default for SkySettings {
     fn default() -> Self {
         Self {
-            color: [0.2, 0.3, 0.5],
+            color: [0.2, 77.0 / 255.0, 0.5],
         }
     }
 }
@@ -143,10 +144,11 @@ pub struct BillboardSettings {
     pub seed: u64,
     /// Number of random billboards, in [0, 100000].
     pub count: u32,
-    /// Lower bound of the random offsets on each axis, in [-100, 100].
-    pub offset_min: f32,
-    /// Upper bound of the random offsets on each axis, in [-100, 100], at least `offset_min`.
-    pub offset_max: f32,
+    /// Lower corner of the box the random offsets are drawn from, each component in
+    /// [-100, 100]. The paper's UI had one number for all axes (±3).
+    pub offset_min: [f32; 3],
+    /// Upper corner of that box, each component in [-100, 100] and at least `offset_min`'s.
+    pub offset_max: [f32; 3],
     /// Lower bound of the random radii, in (0, 100].
     pub radius_min: f32,
     /// Upper bound of the random radii, in (0, 100], at least `radius_min`.
@@ -160,8 +162,8 @@ impl Default for BillboardSettings {
         Self {
             seed: 1,
             count: 200,
-            offset_min: -3.0,
-            offset_max: 3.0,
+            offset_min: [-3.0; 3],
+            offset_max: [3.0; 3],
             radius_min: 1.0,
             radius_max: 3.0,
             extra: Vec::new(),
@@ -352,13 +354,14 @@ impl Settings {
 
         let boards = &self.billboards;
         count_in("billboards.count", boards.count, 0, MAX_BILLBOARDS)?;
-        in_range("billboards.offset_min", boards.offset_min, -100.0, 100.0)?;
-        in_range(
-            "billboards.offset_max",
-            boards.offset_max,
-            boards.offset_min,
-            100.0,
-        )?;
+        vec3_in("billboards.offset_min", boards.offset_min, -100.0, 100.0)?;
+        vec3_in("billboards.offset_max", boards.offset_max, -100.0, 100.0)?;
+        for (axis, (min, max)) in ["x", "y", "z"]
+            .iter()
+            .zip(boards.offset_min.iter().zip(boards.offset_max))
+        {
+            in_range(&format!("billboards.offset_max.{axis}"), max, *min, 100.0)?;
+        }
         positive_at_most("billboards.radius_min", boards.radius_min, 100.0)?;
         in_range(
             "billboards.radius_max",
@@ -381,7 +384,11 @@ impl Settings {
                 -100.0,
                 100.0,
             )?;
-            positive_at_most(&format!("billboards.extra[{i}].radius"), board.radius, 100.0)?;
+            positive_at_most(
+                &format!("billboards.extra[{i}].radius"),
+                board.radius,
+                100.0,
+            )?;
         }
 
         let cone = &self.cone_trace;
@@ -399,7 +406,12 @@ impl Settings {
         in_range("noise.frequency", noise.frequency, 0.01, 10.0)?;
         in_range("noise.persistence", noise.persistence, 0.01, 1.0)?;
         vec3_in("noise.wind", noise.wind, -1.0, 1.0)?;
-        in_range("noise.wind_octave_factor", noise.wind_octave_factor, 0.0, 4.0)?;
+        in_range(
+            "noise.wind_octave_factor",
+            noise.wind_octave_factor,
+            0.0,
+            4.0,
+        )?;
         in_range("noise.scale", noise.scale, 0.1, 1000.0)?;
         count_in("noise.min_steps", noise.min_steps, 2, 64)?;
         count_in("noise.max_steps", noise.max_steps, noise.min_steps, 64)?;
@@ -499,21 +511,27 @@ mod tests {
 
     #[test]
     fn unknown_key_is_rejected_with_its_name() {
-        let err = Settings::from_toml_str("[cone_trace]\nstepz = 3\n").unwrap_err();
+        let err =
+            Settings::from_toml_str("[cone_trace]\nstepz = 3\n").expect_err("must be refused");
         let message = err.to_string();
         assert!(message.contains("stepz"), "{message}");
-        assert!(message.contains("steps"), "expected the valid names: {message}");
+        assert!(
+            message.contains("steps"),
+            "expected the valid names: {message}"
+        );
     }
 
     #[test]
     fn wrong_type_names_the_key() {
-        let err = Settings::from_toml_str("[noise]\noctaves = \"four\"\n").unwrap_err();
+        let err =
+            Settings::from_toml_str("[noise]\noctaves = \"four\"\n").expect_err("must be refused");
         assert!(err.to_string().contains("octaves"), "{err}");
     }
 
     #[test]
     fn out_of_range_names_key_value_and_range() {
-        let err = Settings::from_toml_str("[cone_trace]\nsteps = 99\n").unwrap_err();
+        let err =
+            Settings::from_toml_str("[cone_trace]\nsteps = 99\n").expect_err("must be refused");
         let message = err.to_string();
         assert!(message.contains("cone_trace.steps"), "{message}");
         assert!(message.contains("99"), "{message}");
@@ -528,13 +546,16 @@ mod tests {
         let mut settings = Settings::default();
         settings.billboards.radius_min = 3.0;
         settings.billboards.radius_max = 1.0;
-        let message = settings.validate().unwrap_err().to_string();
+        let message = settings
+            .validate()
+            .expect_err("must be refused")
+            .to_string();
         assert!(message.contains("billboards.radius_max"), "{message}");
         let mut settings = Settings::default();
         settings.volume.resolution = 48;
         assert!(settings
             .validate()
-            .unwrap_err()
+            .expect_err("must be refused")
             .to_string()
             .contains("power of two"));
     }

@@ -22,10 +22,17 @@ fn small_cloud() -> Settings {
     settings
 }
 
-fn voxelized_on_gpu(settings: &Settings) -> (cumulo::headless::GpuContext, Renderer, Vec<VolumeLevel>) {
+fn voxelized_on_gpu(
+    settings: &Settings,
+) -> (cumulo::headless::GpuContext, Renderer, Vec<VolumeLevel>) {
     let gpu = gpu();
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, settings)
-        .expect("renderer");
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        settings,
+    )
+    .expect("renderer");
     render(&gpu, &mut renderer, settings, 64, 36, 0.0);
     let levels = read_volume_levels(&gpu, &renderer);
     assert_no_wgpu_errors(&gpu);
@@ -33,7 +40,11 @@ fn voxelized_on_gpu(settings: &Settings) -> (cumulo::headless::GpuContext, Rende
 }
 
 fn flags(level: &VolumeLevel, channel: usize) -> Vec<bool> {
-    level.texels.chunks_exact(4).map(|t| t[channel] > 0).collect()
+    level
+        .texels
+        .chunks_exact(4)
+        .map(|t| t[channel] > 0)
+        .collect()
 }
 
 /// The GPU's "inside" and "lit" voxel sets match the CPU's. Discretisation allows no exact
@@ -52,7 +63,10 @@ fn voxelization_matches_cpu_reference() {
     let inside_count = flags(&cpu, 1).iter().filter(|f| **f).count();
     let lit_count = flags(&cpu, 0).iter().filter(|f| **f).count();
     eprintln!("inside: IoU {inside_iou:.4} over {inside_count} voxels; lit: IoU {lit_iou:.4} over {lit_count} voxels");
-    assert!(inside_count > 500 && lit_count > 100, "the test cloud is too small to mean much");
+    assert!(
+        inside_count > 500 && lit_count > 100,
+        "the test cloud is too small to mean much"
+    );
     assert!(inside_iou >= 0.98, "inside IoU {inside_iou}");
     assert!(lit_iou >= 0.95, "lit IoU {lit_iou}");
 }
@@ -75,7 +89,11 @@ fn mip_chain_matches_cpu_box_filter_level_by_level() {
             .max()
             .unwrap_or(0);
         assert!(worst <= 1, "mip {mip}: largest difference {worst}/255");
-        let lit: u32 = gpu_level.texels.chunks_exact(4).map(|t| u32::from(t[0])).sum();
+        let lit: u32 = gpu_level
+            .texels
+            .chunks_exact(4)
+            .map(|t| u32::from(t[0]))
+            .sum();
         assert!(lit > 0, "mip {mip} lost the lit shell");
     }
 }
@@ -118,7 +136,10 @@ fn cone_trace_matches_cpu_at_sampled_pixels() {
     settings.noise.enabled = false;
     let (mean, worst, count) = compare_pixels(&settings, 96, 54, 0.0);
     eprintln!("cone trace: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
-    assert!(count > 100, "the cloud covers too few sampled pixels: {count}");
+    assert!(
+        count > 100,
+        "the cloud covers too few sampled pixels: {count}"
+    );
     assert!(mean <= 1.0, "mean difference {mean}/255");
     assert!(worst <= 12, "worst difference {worst}/255");
 }
@@ -131,7 +152,10 @@ fn fog_matches_cpu_at_sampled_pixels() {
     settings.noise.wind = [0.05, 0.02, -0.03];
     let (mean, worst, count) = compare_pixels(&settings, 96, 54, 3.5);
     eprintln!("fog: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
-    assert!(count > 100, "the cloud covers too few sampled pixels: {count}");
+    assert!(
+        count > 100,
+        "the cloud covers too few sampled pixels: {count}"
+    );
     assert!(mean <= 1.0, "mean difference {mean}/255");
     assert!(worst <= 12, "worst difference {worst}/255");
 }
@@ -154,8 +178,13 @@ fn noise_texture_is_the_seeded_bytes() {
     settings.noise.seed = 1234;
     settings.noise.resolution = 16;
     let gpu = gpu();
-    let renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, &settings)
-        .expect("renderer");
+    let renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        &settings,
+    )
+    .expect("renderer");
     let expected = NoiseVolume::generate(1234, 16);
     assert_eq!(renderer.noise(), &expected);
     // Read the texture itself back through a copy.
@@ -175,8 +204,13 @@ fn noise_texture_is_the_seeded_bytes() {
 fn frames_are_deterministic_and_animated_by_time() {
     let settings = small_cloud();
     let gpu = gpu();
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, wgpu::TextureFormat::Rgba8Unorm, &settings)
-        .expect("renderer");
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        &settings,
+    )
+    .expect("renderer");
     let a = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let b = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let c = render(&gpu, &mut renderer, &settings, 64, 36, 30.0);

@@ -64,8 +64,6 @@ pub struct Debug {
 pub struct DebugInputs<'a> {
     /// The light's position map.
     pub position_map: &'a wgpu::TextureView,
-    /// The light's depth buffer.
-    pub light_depth: &'a wgpu::TextureView,
     /// The volume, all mips.
     pub volume: &'a wgpu::TextureView,
     /// The noise texture.
@@ -85,12 +83,6 @@ impl Debug {
             label: Some("Debug::inputs_layout"),
             entries: &[
                 texture_entry(0, fragment, wgpu::TextureViewDimension::D2, unfilterable),
-                texture_entry(
-                    1,
-                    fragment,
-                    wgpu::TextureViewDimension::D2,
-                    wgpu::TextureSampleType::Depth,
-                ),
                 texture_entry(2, fragment, wgpu::TextureViewDimension::D3, unfilterable),
                 texture_entry(3, fragment, wgpu::TextureViewDimension::D3, unfilterable),
                 wgpu::BindGroupLayoutEntry {
@@ -144,10 +136,6 @@ impl Debug {
                 wgpu::BindGroupEntry {
                     binding: 0,
                     resource: view(inputs.position_map),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: view(inputs.light_depth),
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,

@@ -12,7 +12,6 @@ struct DebugParams {
 }
 
 @group(1) @binding(0) var position_map: texture_2d<f32>;
-@group(1) @binding(1) var light_depth: texture_depth_2d;
 @group(1) @binding(2) var volume: texture_3d<f32>;
 @group(1) @binding(3) var noise: texture_3d<f32>;
 @group(1) @binding(4) var<uniform> params: DebugParams;
@@ -77,7 +76,11 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
             color = vec4f(saturate(texel.xyz + frame.volume_center.xyz) * texel.a, 1.0);
         }
         case MODE_DEPTH_MAP: {
-            let depth = textureLoad(light_depth, texel_under(pixel, textureDimensions(light_depth)), 0);
+            // The depth pass 1 wrote, recomputed from the stored point (GLSL cannot read
+            // depth textures this way); 1 where no sphere was drawn.
+            let texel = textureLoad(position_map, texel_under(pixel, textureDimensions(position_map)), 0);
+            let clip = frame.light_clip_from_world * vec4f(texel.xyz + frame.volume_center.xyz, 1.0);
+            let depth = select(1.0, clip.z / clip.w, texel.a > 0.0);
             color = vec4f(vec3f(depth), 1.0);
         }
         case MODE_VOLUME: {

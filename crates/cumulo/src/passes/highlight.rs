@@ -9,7 +9,11 @@ use super::{
 use crate::passes::voxelize::LightTargets;
 
 pub(crate) fn source() -> String {
-    compose(&[COMMON_WGSL, VOXEL_STORE_WGSL, include_str!("highlight.wgsl")])
+    compose(&[
+        COMMON_WGSL,
+        VOXEL_STORE_WGSL,
+        include_str!("highlight.wgsl"),
+    ])
 }
 
 const WORKGROUP_SIZE: u32 = 8;

@@ -8,7 +8,7 @@
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..3 | volume texture + sampler, noise texture + sampler | cloud |
-//! | 1 | 0..4 | position map, light depth, volume, noise, params | debug |
+//! | 1 | 0, 2..4 | position map, volume, noise, params | debug |
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
 
 pub mod cloud;
@@ -48,7 +48,11 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
     ]
 }
 
-pub(crate) fn shader_module(device: &wgpu::Device, label: &str, source: String) -> wgpu::ShaderModule {
+pub(crate) fn shader_module(
+    device: &wgpu::Device,
+    label: &str,
+    source: String,
+) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -84,7 +88,10 @@ pub(crate) fn frame_bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupL
     })
 }
 
-pub(crate) fn storage_buffer_entry(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+pub(crate) fn storage_buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility,

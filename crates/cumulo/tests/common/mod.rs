@@ -17,16 +17,39 @@ pub fn gpu() -> GpuContext {
 /// Fails the test on any wgpu error the device recorded.
 pub fn assert_no_wgpu_errors(gpu: &GpuContext) {
     let errors = gpu.take_errors();
-    assert!(errors.is_empty(), "wgpu reported errors:\n{}", errors.join("\n"));
+    assert!(
+        errors.is_empty(),
+        "wgpu reported errors:\n{}",
+        errors.join("\n")
+    );
 }
 
 /// Renders one frame with `renderer` and returns RGBA8 pixels.
-pub fn render(gpu: &GpuContext, renderer: &mut Renderer, settings: &Settings, width: u32, height: u32, time: f32) -> Vec<u8> {
-    let target = cumulo::headless::OffscreenTarget::new(&gpu.device, width, height, wgpu::TextureFormat::Rgba8Unorm)
-        .expect("target");
+pub fn render(
+    gpu: &GpuContext,
+    renderer: &mut Renderer,
+    settings: &Settings,
+    width: u32,
+    height: u32,
+    time: f32,
+) -> Vec<u8> {
+    let target = cumulo::headless::OffscreenTarget::new(
+        &gpu.device,
+        width,
+        height,
+        wgpu::TextureFormat::Rgba8Unorm,
+    )
+    .expect("target");
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     renderer
-        .render(&gpu.device, &gpu.queue, &mut encoder, &target.target(), &Camera::from(&settings.camera), time)
+        .render(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &target.target(),
+            &Camera::from(&settings.camera),
+            time,
+        )
         .expect("render");
     gpu.queue.submit([encoder.finish()]);
     gpu.read_texture(&target.texture, 0)

@@ -1,0 +1,309 @@
+//! The `cumulo` command as a user runs it: real renders on the suite's GPU, and every kind of
+//! bad input answered with a clear error, a non-zero exit and no file left behind.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn cumulo(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cumulo"))
+        .args(args)
+        .current_dir(dir)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("run cumulo")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn assert_fails_with(output: &Output, needles: &[&str]) {
+    assert!(
+        !output.status.success(),
+        "expected failure; stdout: {}",
+        String::from_utf8_lossy(&output.stdout)
+    );
+    let message = stderr(output);
+    for needle in needles {
+        assert!(
+            message.contains(needle),
+            "expected `{needle}` in: {message}"
+        );
+    }
+    assert!(!message.contains("panicked"), "panicked: {message}");
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn render_writes_a_png_with_the_paper_sky() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(
+        dir.path(),
+        &[
+            "render",
+            "--preset",
+            "paper-fig9",
+            "--size",
+            "96x54",
+            "-o",
+            "fig9.png",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let image = image::open(dir.path().join("fig9.png"))
+        .expect("png")
+        .to_rgba8();
+    assert_eq!(image.dimensions(), (96, 54));
+    assert_eq!(
+        image.get_pixel(0, 53).0,
+        [51, 77, 128, 255],
+        "the paper's sky, unencoded"
+    );
+    let center = image.get_pixel(48, 27).0;
+    assert!(
+        center[0] > 80,
+        "the cloud should cover the center: {center:?}"
+    );
+    assert_eq!(files_in(dir.path()), ["fig9.png"], "no temporary file left");
+}
+
+#[test]
+fn render_writes_a_linear_exr() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(
+        dir.path(),
+        &["render", "--size", "32x18", "-o", "clouds.exr"],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let image = image::open(dir.path().join("clouds.exr"))
+        .expect("exr")
+        .to_rgba32f();
+    let corner = image.get_pixel(0, 17).0;
+    assert!(
+        (corner[0] - 0.2).abs() < 0.01 && (corner[2] - 0.5).abs() < 0.01,
+        "{corner:?}"
+    );
+}
+
+#[test]
+fn settings_file_renders_and_bad_files_are_explained() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let shown = cumulo(dir.path(), &["presets", "show", "paper-fig12"]);
+    assert!(shown.status.success());
+    std::fs::write(dir.path().join("mine.toml"), &shown.stdout).expect("write");
+    let ok = cumulo(
+        dir.path(),
+        &[
+            "render",
+            "--settings",
+            "mine.toml",
+            "--size",
+            "32x18",
+            "-o",
+            "a.png",
+        ],
+    );
+    assert!(ok.status.success(), "{}", stderr(&ok));
+
+    std::fs::write(dir.path().join("typo.toml"), "[noise]\noctavez = 3\n").expect("write");
+    let typo = cumulo(
+        dir.path(),
+        &["render", "--settings", "typo.toml", "-o", "b.png"],
+    );
+    assert_fails_with(&typo, &["typo.toml", "octavez", "octaves", "line 2"]);
+
+    std::fs::write(
+        dir.path().join("type.toml"),
+        "[cone_trace]\nsteps = \"many\"\n",
+    )
+    .expect("write");
+    let wrong_type = cumulo(
+        dir.path(),
+        &["render", "--settings", "type.toml", "-o", "b.png"],
+    );
+    assert_fails_with(&wrong_type, &["steps", "line 2", "expected u32"]);
+
+    std::fs::write(dir.path().join("range.toml"), "[cone_trace]\nangle = 7.0\n").expect("write");
+    let range = cumulo(
+        dir.path(),
+        &["render", "--settings", "range.toml", "-o", "b.png"],
+    );
+    assert_fails_with(&range, &["cone_trace.angle", "7", "[0, 3.1]"]);
+    assert!(!dir.path().join("b.png").exists());
+}
+
+#[test]
+fn unknown_preset_lists_the_presets() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(dir.path(), &["render", "--preset", "fig9", "-o", "x.png"]);
+    assert_fails_with(&output, &["unknown preset `fig9`", "paper-fig9", "default"]);
+}
+
+#[test]
+fn bad_sizes_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let zero = cumulo(dir.path(), &["render", "--size", "0x10", "-o", "x.png"]);
+    assert_fails_with(&zero, &["width must be at least 1"]);
+    let garbage = cumulo(dir.path(), &["render", "--size", "big", "-o", "x.png"]);
+    assert_fails_with(&garbage, &["WIDTHxHEIGHT"]);
+    let huge = cumulo(
+        dir.path(),
+        &["render", "--size", "100000x10", "-o", "x.png"],
+    );
+    assert_fails_with(&huge, &["max_texture_dimension_2d"]);
+    assert_eq!(files_in(dir.path()), Vec::<String>::new());
+}
+
+#[test]
+fn unwritable_output_leaves_nothing_behind_and_keeps_what_was_there() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let missing = cumulo(
+        dir.path(),
+        &["render", "--size", "16x16", "-o", "no/such/folder/x.png"],
+    );
+    assert_fails_with(&missing, &["no/such/folder/x.png"]);
+    // A directory where the image should go: the rename fails, the directory stays as it was.
+    std::fs::create_dir(dir.path().join("taken.png")).expect("mkdir");
+    std::fs::write(dir.path().join("taken.png/keep.txt"), "mine").expect("write");
+    let taken = cumulo(
+        dir.path(),
+        &["render", "--size", "16x16", "-o", "taken.png"],
+    );
+    assert_fails_with(&taken, &["taken.png"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("taken.png/keep.txt")).expect("kept"),
+        "mine"
+    );
+    assert_eq!(
+        files_in(dir.path()),
+        ["taken.png"],
+        "no temporary file left"
+    );
+    let extension = cumulo(dir.path(), &["render", "--size", "16x16", "-o", "x.jpg"]);
+    assert_fails_with(&extension, &[".jpg", ".png or .exr"]);
+}
+
+#[test]
+fn debug_images_are_written() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for mode in ["position-map", "depth-map", "volume", "noise"] {
+        let file = format!("{mode}.png");
+        let output = cumulo(
+            dir.path(),
+            &["render", "--debug", mode, "--size", "64x64", "-o", &file],
+        );
+        assert!(output.status.success(), "{mode}: {}", stderr(&output));
+        let image = image::open(dir.path().join(&file)).expect("png").to_rgba8();
+        let first = image.get_pixel(0, 0).0;
+        assert!(
+            image.pixels().any(|p| p.0 != first),
+            "{mode}: the image is one flat color"
+        );
+    }
+}
+
+#[test]
+fn animate_writes_a_gif_and_a_png_sequence() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let gif = cumulo(
+        dir.path(),
+        &["animate", "--frames", "3", "--size", "32x18", "-o", "a.gif"],
+    );
+    assert!(gif.status.success(), "{}", stderr(&gif));
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.path().join("a.gif")).expect("gif"),
+    ))
+    .expect("decode");
+    use image::AnimationDecoder;
+    assert_eq!(decoder.into_frames().count(), 3);
+    let folder = cumulo(
+        dir.path(),
+        &[
+            "animate", "--frames", "2", "--size", "32x18", "-o", "frames",
+        ],
+    );
+    assert!(folder.status.success(), "{}", stderr(&folder));
+    assert_eq!(
+        files_in(&dir.path().join("frames")),
+        ["frame_0000.png", "frame_0001.png"]
+    );
+}
+
+#[test]
+fn presets_and_info_and_the_plain_command() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let list = cumulo(dir.path(), &["presets"]);
+    let text = String::from_utf8_lossy(&list.stdout);
+    for name in cumulo::presets::NAMES {
+        assert!(text.contains(name), "{name} missing from: {text}");
+    }
+    let info = cumulo(dir.path(), &["info"]);
+    assert!(info.status.success(), "{}", stderr(&info));
+    assert!(String::from_utf8_lossy(&info.stdout).contains("max_texture_dimension_3d"));
+    let plain = cumulo(dir.path(), &[]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    assert!(String::from_utf8_lossy(&plain.stdout).contains("clouds.png"));
+    assert!(dir.path().join("clouds.png").exists());
+    for command in ["render", "animate", "presets", "info"] {
+        let help = cumulo(dir.path(), &[command, "--help"]);
+        assert!(help.status.success(), "{command} --help");
+    }
+}
+
+/// wgpu's GL backend (Mesa llvmpipe here) renders the same image as Vulkan: the volume is
+/// written through storage buffers, so GL's slice-0-only 3D storage textures do not matter.
+#[test]
+fn gl_backend_renders_what_vulkan_renders() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let vulkan = cumulo(
+        dir.path(),
+        &[
+            "--backend",
+            "vulkan",
+            "render",
+            "--size",
+            "80x45",
+            "-o",
+            "vk.png",
+        ],
+    );
+    assert!(vulkan.status.success(), "{}", stderr(&vulkan));
+    let gl = cumulo(
+        dir.path(),
+        &[
+            "--backend",
+            "gl",
+            "render",
+            "--size",
+            "80x45",
+            "-o",
+            "gl.png",
+        ],
+    );
+    assert!(gl.status.success(), "{}", stderr(&gl));
+    let a = image::open(dir.path().join("vk.png"))
+        .expect("png")
+        .to_rgba8();
+    let b = image::open(dir.path().join("gl.png"))
+        .expect("png")
+        .to_rgba8();
+    let total: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum();
+    let mean = total as f64 / a.as_raw().len() as f64;
+    assert!(
+        mean < 0.5,
+        "GL differs from Vulkan by {mean}/255 on average"
+    );
+}
