@@ -9,11 +9,13 @@ use cumulo::noise::NoiseVolume;
 use cumulo::reference::{self, ReferenceFrame, VolumeLevel};
 use cumulo::{Renderer, Settings};
 
-/// A small cloud: 24 billboards in a 32³ volume, a 128² light map, a side-lit sun.
+/// A small cloud: 24 billboards of radius 2 to 4 in a 32³ volume, a 128² light map, a side-lit sun.
 fn small_cloud() -> Settings {
     let mut settings = Settings::default();
     settings.billboards.count = 24;
     settings.billboards.seed = 11;
+    settings.billboards.radius_min = 2.0;
+    settings.billboards.radius_max = 4.0;
     settings.volume.resolution = 32;
     settings.volume.light_map_resolution = 128;
     settings.sun.position = [10.0, 18.0, -12.0];
@@ -52,7 +54,7 @@ fn flags(level: &VolumeLevel, channel: usize) -> Vec<bool> {
 /// GPU's rasterizer, its interpolated positions and the position map's 16-bit floats move
 /// points lying within a hair of a voxel face to the neighbour. Only such boundary voxels
 /// may differ, so we require IoU >= 0.98 for the body and >= 0.95 for the lit shell (a thin
-/// set, where each boundary voxel weighs more).
+/// set, where each boundary voxel weighs more). Measured on lavapipe: 1.000 and 0.999.
 #[test]
 fn voxelization_matches_cpu_reference() {
     let settings = small_cloud();
@@ -98,17 +100,61 @@ fn mip_chain_matches_cpu_box_filter_level_by_level() {
     }
 }
 
-/// Compares the GPU frame with the CPU's shading at pixels that the cloud covers.
-fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> (f64, u8, usize) {
+/// How a GPU frame differs from the CPU's shading over the pixels the cloud covers.
+struct PixelComparison {
+    /// Pixels compared (those where either image is not plain sky).
+    count: usize,
+    /// Mean absolute channel difference, in steps of 1/255.
+    mean: f64,
+    /// Largest channel difference.
+    worst: u8,
+    /// Fraction of compared pixels with a channel more than 3 steps off.
+    over_three_steps: f64,
+}
+
+impl PixelComparison {
+    /// The agreement every shading test requires (see the tests for why).
+    fn assert_close(&self, what: &str) {
+        eprintln!(
+            "{what}: {} pixels, mean |diff| {:.3}/255, worst {}/255, {:.2}% over 3/255",
+            self.count,
+            self.mean,
+            self.worst,
+            self.over_three_steps * 100.0
+        );
+        assert!(
+            self.count > 100,
+            "{what}: the cloud covers too few sampled pixels"
+        );
+        assert!(
+            self.mean <= 1.0,
+            "{what}: mean difference {}/255",
+            self.mean
+        );
+        assert!(
+            self.worst <= 8,
+            "{what}: worst difference {}/255",
+            self.worst
+        );
+        assert!(
+            self.over_three_steps <= 0.03,
+            "{what}: {:.2}% of pixels more than 3/255 off",
+            self.over_three_steps * 100.0
+        );
+    }
+}
+
+/// Compares the GPU frame with the CPU's shading at every other pixel the cloud covers.
+fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> PixelComparison {
     let (gpu, mut renderer, _) = voxelized_on_gpu(settings);
     let pixels = render(&gpu, &mut renderer, settings, width, height, time);
     let levels = read_volume_levels(&gpu, &renderer);
     assert_no_wgpu_errors(&gpu);
     let frame = ReferenceFrame::new(settings, &levels, renderer.noise(), width, height, time);
     let sky = [51u8, 77, 128];
-    let (mut total, mut worst, mut count) = (0.0, 0u8, 0usize);
-    for y in (1..height).step_by(3) {
-        for x in (1..width).step_by(3) {
+    let (mut total, mut worst, mut count, mut over) = (0.0, 0u8, 0usize, 0usize);
+    for y in (0..height).step_by(2) {
+        for x in (0..width).step_by(2) {
             let i = ((y * width + x) * 4) as usize;
             let gpu_rgb = [pixels[i], pixels[i + 1], pixels[i + 2]];
             let cpu_rgb = frame.pixel(x, y);
@@ -116,32 +162,39 @@ fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> (f
                 continue;
             }
             count += 1;
+            let mut pixel_worst = 0;
             for c in 0..3 {
                 let d = gpu_rgb[c].abs_diff(cpu_rgb[c]);
                 total += f64::from(d);
-                worst = worst.max(d);
+                pixel_worst = pixel_worst.max(d);
             }
+            worst = worst.max(pixel_worst);
+            over += usize::from(pixel_worst > 3);
         }
     }
-    (total / (3 * count.max(1)) as f64, worst, count)
+    PixelComparison {
+        count,
+        mean: total / (3 * count.max(1)) as f64,
+        worst,
+        over_three_steps: over as f64 / count.max(1) as f64,
+    }
 }
 
 /// The cone trace (noise off: rgba = acc) at sampled pixels, shaded on the CPU from the
 /// GPU's own volume so this checks the trace and the blending alone. Tolerance: texture
 /// filtering on GPUs uses reduced-precision weights and blending rounds to 8 bits after every
-/// billboard, so a few steps of 255 at some pixels, and a mean under one step.
+/// billboard, so a few steps of 255 at some pixels: at most 8, at most 3% of pixels more than
+/// 3 steps off, and a mean under one step.
 #[test]
 fn cone_trace_matches_cpu_at_sampled_pixels() {
     let mut settings = small_cloud();
     settings.noise.enabled = false;
-    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 0.0);
-    eprintln!("cone trace: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
-    assert!(
-        count > 100,
-        "the cloud covers too few sampled pixels: {count}"
-    );
-    assert!(mean <= 1.0, "mean difference {mean}/255");
-    assert!(worst <= 12, "worst difference {worst}/255");
+    settings.cone_trace.steps = 20;
+    settings.cone_trace.angle = 0.7;
+    settings.cone_trace.initial_height = 0.4;
+    settings.cone_trace.lod_offset = 0.5;
+    settings.cone_trace.down_scaling = 1.3;
+    compare_pixels(&settings, 96, 54, 0.0).assert_close("cone trace");
 }
 
 /// The fog alone (cone trace off) at sampled pixels, with wind at a non-zero time.
@@ -150,25 +203,18 @@ fn fog_matches_cpu_at_sampled_pixels() {
     let mut settings = small_cloud();
     settings.cone_trace.enabled = false;
     settings.noise.wind = [0.05, 0.02, -0.03];
-    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 3.5);
-    eprintln!("fog: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
-    assert!(
-        count > 100,
-        "the cloud covers too few sampled pixels: {count}"
-    );
-    assert!(mean <= 1.0, "mean difference {mean}/255");
-    assert!(worst <= 12, "worst difference {worst}/255");
+    settings.noise.wind_octave_factor = 1.5;
+    settings.noise.octaves = 3;
+    settings.noise.frequency = 2.2;
+    settings.noise.persistence = 0.7;
+    compare_pixels(&settings, 96, 54, 3.5).assert_close("fog");
 }
 
 /// Both together, as the paper draws them.
 #[test]
 fn combined_shading_matches_cpu_at_sampled_pixels() {
     let settings = small_cloud();
-    let (mean, worst, count) = compare_pixels(&settings, 96, 54, 1.0);
-    eprintln!("combined: {count} pixels, mean |diff| {mean:.3}/255, worst {worst}/255");
-    assert!(count > 100);
-    assert!(mean <= 1.0, "mean difference {mean}/255");
-    assert!(worst <= 12, "worst difference {worst}/255");
+    compare_pixels(&settings, 96, 54, 1.0).assert_close("combined");
 }
 
 /// The noise texture on the GPU holds exactly the bytes made from the seed.
@@ -188,13 +234,16 @@ fn noise_texture_is_the_seeded_bytes() {
     let expected = NoiseVolume::generate(1234, 16);
     assert_eq!(renderer.noise(), &expected);
     // Read the texture itself back through a copy.
-    let texture = {
-        let noise = renderer.noise().create_texture(&gpu.device, &gpu.queue);
-        noise
-    };
+    let texture = renderer.noise().create_texture(&gpu.device, &gpu.queue);
     let bytes = gpu.read_texture(&texture, 0);
     let expected_bytes: Vec<u8> = expected.texels.iter().map(|b| *b as u8).collect();
-    assert_eq!(bytes, expected_bytes);
+    assert_eq!(bytes.len(), expected_bytes.len());
+    let differing = bytes
+        .iter()
+        .zip(&expected_bytes)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differing, 0, "{differing} of {} bytes differ", bytes.len());
     assert_ne!(NoiseVolume::generate(1235, 16), expected);
     assert_no_wgpu_errors(&gpu);
 }
