@@ -33,7 +33,9 @@ pub struct Target<'a> {
 }
 
 /// The formats a [`Renderer`] can draw into. On the sRGB forms the shaders undo the encoding so
-/// the stored bytes keep the paper's values; `Rgba16Float` holds the linear image for EXR.
+/// the stored bytes of the paper's colors keep their values, within the driver's sRGB
+/// precision (blending there happens in linear space, so translucent cloud pixels come out a
+/// little brighter); `Rgba16Float` holds the linear image for EXR.
 pub const SUPPORTED_TARGET_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Rgba8Unorm,
     wgpu::TextureFormat::Rgba8UnormSrgb,
@@ -111,6 +113,8 @@ pub struct Renderer {
     camera_spheres: SphereBuffer,
     sort_keys: Vec<(f32, u32)>,
     sorted: Vec<[f32; 4]>,
+    /// Whether the current volume holds a voxelization (`debug.voxelize = false` keeps it).
+    voxelized: bool,
 }
 
 /// Polls a future once: wgpu's native error scopes resolve at once.
@@ -222,6 +226,7 @@ impl Renderer {
             spheres,
             sort_keys: Vec::new(),
             sorted: Vec::new(),
+            voxelized: false,
         };
         renderer.upload_light_spheres(device, queue);
         Ok(renderer)
@@ -254,6 +259,7 @@ impl Renderer {
             || old.noise.resolution != settings.noise.resolution;
         if resized {
             self.sized = SizedResources::new(device, queue, &self.passes, settings);
+            self.voxelized = false;
         }
         if old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
@@ -308,7 +314,8 @@ impl Renderer {
     }
 
     /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1).
-    fn encode_voxelization(&self, encoder: &mut wgpu::CommandEncoder) {
+    fn encode_voxelization(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        self.voxelized = true;
         let sized = &self.sized;
         sized.volume.clear(encoder);
         self.passes.voxelize.encode(
@@ -343,7 +350,7 @@ impl Renderer {
         check_target(target)?;
         self.write_frame_uniforms(queue, target, camera, time);
         self.upload_sorted_spheres(device, queue, camera.position);
-        if self.settings.debug.voxelize {
+        if self.settings.debug.voxelize || !self.voxelized {
             self.encode_voxelization(encoder);
         }
         let sky = self.settings.sky.color;

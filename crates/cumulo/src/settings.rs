@@ -294,7 +294,8 @@ impl Default for CameraSettings {
 #[serde(deny_unknown_fields, default)]
 pub struct DebugSettings {
     /// Re-voxelize from the light every frame (passes 1, 2 and the mips). Off, the volume
-    /// keeps what the last voxelization wrote.
+    /// keeps what the last voxelization wrote (the first frame, or the first after a change
+    /// of resolution, still voxelizes).
     pub voxelize: bool,
 }
 

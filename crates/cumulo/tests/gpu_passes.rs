@@ -263,8 +263,8 @@ fn frames_are_deterministic_and_animated_by_time() {
     let a = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let b = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let c = render(&gpu, &mut renderer, &settings, 64, 36, 30.0);
-    assert_eq!(a, b);
-    assert_ne!(a, c);
+    assert!(a == b, "the same inputs gave different frames");
+    assert!(a != c, "the wind did not move the noise");
     assert_no_wgpu_errors(&gpu);
 }
 
@@ -280,4 +280,166 @@ fn validation_errors_are_recorded() {
         mapped_at_creation: false,
     });
     assert!(!gpu.take_errors().is_empty());
+}
+
+/// Settings changed on a live renderer give the frame a fresh renderer gives, including a
+/// change of volume resolution, billboards and noise seed.
+#[test]
+fn changed_settings_render_like_a_fresh_renderer() {
+    let first = small_cloud();
+    let mut second = small_cloud();
+    second.volume.resolution = 64;
+    second.billboards.count = 40;
+    second.noise.seed = 99;
+    second.cone_trace.steps = 12;
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let mut live = Renderer::new(&gpu.device, &gpu.queue, format, &first).expect("renderer");
+    let before = render(&gpu, &mut live, &first, 64, 36, 0.0);
+    live.set_settings(&gpu.device, &gpu.queue, &second)
+        .expect("valid settings");
+    let after = render(&gpu, &mut live, &second, 64, 36, 0.0);
+    let mut fresh = Renderer::new(&gpu.device, &gpu.queue, format, &second).expect("renderer");
+    let fresh_frame = render(&gpu, &mut fresh, &second, 64, 36, 0.0);
+    assert!(
+        after == fresh_frame,
+        "the changed renderer drew another frame than a fresh one"
+    );
+    assert!(before != after, "changing the settings changed nothing");
+    // Invalid settings are refused and the renderer keeps the previous ones.
+    let mut invalid = second.clone();
+    invalid.noise.octaves = 0;
+    assert!(live
+        .set_settings(&gpu.device, &gpu.queue, &invalid)
+        .is_err());
+    assert_eq!(live.settings(), &second);
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// With re-voxelization off the volume keeps the last one: the frame is lit all the same.
+#[test]
+fn frozen_voxelization_keeps_the_last_volume() {
+    let mut settings = small_cloud();
+    settings.debug.voxelize = false;
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let mut frozen = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+    let frozen_frame = render(&gpu, &mut frozen, &settings, 64, 36, 0.0);
+    settings.debug.voxelize = true;
+    let mut live = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+    let live_frame = render(&gpu, &mut live, &settings, 64, 36, 0.0);
+    assert!(
+        frozen_frame == live_frame,
+        "the frozen renderer drew another frame"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// On an sRGB target the stored bytes of opaque colors are the paper's values, as on a unorm
+/// one (the sky here; translucent cloud pixels blend in linear space there, so they differ).
+#[test]
+fn srgb_targets_store_the_paper_values() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let mut images = Vec::new();
+    for format in [
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Rgba8UnormSrgb,
+    ] {
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+        let target =
+            cumulo::headless::OffscreenTarget::new(&gpu.device, 64, 36, format).expect("target");
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer
+            .render(
+                &gpu.device,
+                &gpu.queue,
+                &mut encoder,
+                &target.target(),
+                &cumulo::Camera::from(&settings.camera),
+                0.0,
+            )
+            .expect("render");
+        gpu.queue.submit([encoder.finish()]);
+        images.push(gpu.read_texture(&target.texture, 0));
+    }
+    let sky = [51u8, 77, 128, 255];
+    let mut sky_pixels = 0;
+    for (unorm, srgb) in images[0].chunks_exact(4).zip(images[1].chunks_exact(4)) {
+        if unorm == sky {
+            sky_pixels += 1;
+            let worst = unorm
+                .iter()
+                .zip(srgb)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap_or(0);
+            // Vulkan lets sRGB encoding be approximate: lavapipe is 2 steps off in darks.
+            assert!(worst <= 3, "sky stored as {srgb:?} on the sRGB target");
+        }
+    }
+    assert!(
+        sky_pixels > 100,
+        "too few sky pixels to compare: {sky_pixels}"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// A zero-sized target and an unsupported format are refused with errors, not panics.
+#[test]
+fn bad_targets_are_refused() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let depth = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Depth32Float,
+        &settings,
+    );
+    assert!(matches!(
+        depth,
+        Err(cumulo::Error::UnsupportedTargetFormat(_))
+    ));
+    let zero =
+        cumulo::headless::OffscreenTarget::new(&gpu.device, 0, 10, wgpu::TextureFormat::Rgba8Unorm);
+    assert!(matches!(zero, Err(cumulo::Error::EmptyTarget { .. })));
+    assert_no_wgpu_errors(&gpu);
+    // A device with downlevel limits (2D textures up to 2048) refuses a light map of 4096 and
+    // a 4000-pixel target, naming the limit, before wgpu could fail validation.
+    let (small_device, small_queue) =
+        pollster::block_on(gpu.adapter.request_device(&wgpu::DeviceDescriptor {
+            required_limits: wgpu::Limits::downlevel_defaults(),
+            ..Default::default()
+        }))
+        .expect("downlevel device");
+    let mut huge = settings.clone();
+    huge.volume.light_map_resolution = 4096;
+    let refused = Renderer::new(
+        &small_device,
+        &small_queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        &huge,
+    );
+    match refused {
+        Err(cumulo::Error::LimitExceeded {
+            limit_name,
+            requested,
+            limit,
+            ..
+        }) => {
+            assert_eq!(limit_name, "max_texture_dimension_2d");
+            assert_eq!((requested, limit), (4096, 2048));
+        }
+        Err(other) => panic!("wrong error: {other}"),
+        Ok(_) => panic!("a 4096 light map was accepted on a 2048-limited device"),
+    }
+    let too_wide = cumulo::headless::OffscreenTarget::new(
+        &small_device,
+        4000,
+        10,
+        wgpu::TextureFormat::Rgba8Unorm,
+    );
+    assert!(matches!(too_wide, Err(cumulo::Error::LimitExceeded { .. })));
+    assert_no_wgpu_errors(&gpu);
 }
