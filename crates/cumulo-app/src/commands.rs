@@ -3,7 +3,7 @@
 use std::fs;
 
 use anyhow::{bail, Context, Result};
-use cumulo::headless::{GpuContext, OffscreenTarget};
+use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::{presets, Camera, DebugView, Renderer, Settings};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -110,27 +110,22 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     let target = OffscreenTarget::new(&context.device, width, height, target_format)?;
     let mut renderer = Renderer::new(&context.device, &context.queue, target_format, &settings)?;
     let camera = Camera::from(&settings.camera);
-    let mut encoder = context.device.create_command_encoder(&Default::default());
-    match args.debug {
-        None => renderer.render(
-            &context.device,
-            &context.queue,
-            &mut encoder,
-            &target.target(),
-            &camera,
-            args.time,
-        )?,
-        Some(image) => renderer.render_debug(
-            &context.queue,
-            &mut encoder,
-            &target.target(),
-            &camera,
-            args.time,
-            debug_view(image),
-        )?,
-    }
-    context.queue.submit([encoder.finish()]);
-    let pixels = context.read_texture(&target.texture, 0);
+    let pixels = match args.debug {
+        None => render_and_read(&context, &mut renderer, &target, &camera, args.time)?,
+        Some(image) => {
+            let mut encoder = context.device.create_command_encoder(&Default::default());
+            renderer.render_debug(
+                &context.queue,
+                &mut encoder,
+                &target.target(),
+                &camera,
+                args.time,
+                debug_view(image),
+            )?;
+            context.queue.submit([encoder.finish()]);
+            context.read_texture(&target.texture, 0)
+        }
+    };
     check_device_errors(&context)?;
     match format {
         ImageFormat::Png => output::write_png(&args.output, width, height, &pixels)?,
@@ -182,17 +177,7 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
     let mut frames = Vec::new();
     for index in 0..args.frames {
         let time = args.start_time + index as f32 / args.fps as f32;
-        let mut encoder = context.device.create_command_encoder(&Default::default());
-        renderer.render(
-            &context.device,
-            &context.queue,
-            &mut encoder,
-            &target.target(),
-            &camera,
-            time,
-        )?;
-        context.queue.submit([encoder.finish()]);
-        let pixels = context.read_texture(&target.texture, 0);
+        let pixels = render_and_read(&context, &mut renderer, &target, &camera, time)?;
         check_device_errors(&context)?;
         if as_gif {
             frames.push(pixels);

@@ -7,7 +7,6 @@ use std::sync::{mpsc, Arc, Mutex};
 use crate::error::Error;
 use crate::renderer::{check_target_size, Renderer, Target};
 use crate::scene::Camera;
-use crate::settings::Settings;
 
 /// A device, its queue and a record of every uncaptured wgpu error.
 pub struct GpuContext {
@@ -194,25 +193,22 @@ impl OffscreenTarget {
     }
 }
 
-/// Renders one frame of `settings` at `time` from the settings' camera and returns the
-/// RGBA8 pixels, rows top to bottom.
-pub fn render_rgba8(
+/// Records and submits one frame of `renderer` into `target`, and reads its pixels back
+/// (in the target's format, rows top to bottom).
+pub fn render_and_read(
     context: &GpuContext,
-    settings: &Settings,
-    width: u32,
-    height: u32,
+    renderer: &mut Renderer,
+    target: &OffscreenTarget,
+    camera: &Camera,
     time: f32,
 ) -> Result<Vec<u8>, Error> {
-    let format = wgpu::TextureFormat::Rgba8Unorm;
-    let mut renderer = Renderer::new(&context.device, &context.queue, format, settings)?;
-    let target = OffscreenTarget::new(&context.device, width, height, format)?;
     let mut encoder = context.device.create_command_encoder(&Default::default());
     renderer.render(
         &context.device,
         &context.queue,
         &mut encoder,
         &target.target(),
-        &Camera::from(&settings.camera),
+        camera,
         time,
     )?;
     context.queue.submit([encoder.finish()]);

@@ -11,11 +11,11 @@ use crate::error::Error;
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::Cloud;
 use crate::passes::debug::{Debug, DebugInputs, DebugView};
+use crate::passes::frame_bind_group_layout;
 use crate::passes::highlight::Highlight;
 use crate::passes::mips::{MipChain, Mips};
 use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
-use crate::passes::{frame_bind_group_layout, shader_sources};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::Settings;
 use crate::uniforms::FrameUniforms;
@@ -165,8 +165,9 @@ impl Renderer {
         Ok(())
     }
 
-    /// The limits the renderer asks of a device for `settings`: the adapter's own, which
-    /// [`Renderer::new`] then checks the volume, light map and billboards against.
+    /// The limits to request a device with: the adapter's own, so the largest volumes, light
+    /// maps and clouds it can hold are allowed; [`Renderer::new`] checks the settings against
+    /// the device's limits and names the one a setting exceeds.
     pub fn required_limits(adapter: &wgpu::Adapter) -> wgpu::Limits {
         adapter.limits()
     }
@@ -433,11 +434,6 @@ impl Renderer {
     /// The light's position map (rgba16float, positions relative to the volume center).
     pub fn position_map(&self) -> &wgpu::Texture {
         &self.sized.light.position_map
-    }
-
-    /// The names of the renderer's shaders with their composed WGSL.
-    pub fn shader_sources() -> Vec<(&'static str, String)> {
-        shader_sources()
     }
 }
 

@@ -350,19 +350,11 @@ fn srgb_targets_store_the_paper_values() {
             Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
         let target =
             cumulo::headless::OffscreenTarget::new(&gpu.device, 64, 36, format).expect("target");
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer
-            .render(
-                &gpu.device,
-                &gpu.queue,
-                &mut encoder,
-                &target.target(),
-                &cumulo::Camera::from(&settings.camera),
-                0.0,
-            )
-            .expect("render");
-        gpu.queue.submit([encoder.finish()]);
-        images.push(gpu.read_texture(&target.texture, 0));
+        let camera = cumulo::Camera::from(&settings.camera);
+        images.push(
+            cumulo::headless::render_and_read(&gpu, &mut renderer, &target, &camera, 0.0)
+                .expect("render"),
+        );
     }
     let sky = [51u8, 77, 128, 255];
     let mut sky_pixels = 0;

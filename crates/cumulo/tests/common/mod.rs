@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use cumulo::headless::GpuContext;
+use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::reference::VolumeLevel;
 use cumulo::{Camera, Renderer, Settings};
 
@@ -24,7 +24,7 @@ pub fn assert_no_wgpu_errors(gpu: &GpuContext) {
     );
 }
 
-/// Renders one frame with `renderer` and returns RGBA8 pixels.
+/// Renders one frame with `renderer` into a new RGBA8 target and returns its pixels.
 pub fn render(
     gpu: &GpuContext,
     renderer: &mut Renderer,
@@ -33,26 +33,16 @@ pub fn render(
     height: u32,
     time: f32,
 ) -> Vec<u8> {
-    let target = cumulo::headless::OffscreenTarget::new(
-        &gpu.device,
-        width,
-        height,
-        wgpu::TextureFormat::Rgba8Unorm,
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
+    render_and_read(
+        gpu,
+        renderer,
+        &target,
+        &Camera::from(&settings.camera),
+        time,
     )
-    .expect("target");
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    renderer
-        .render(
-            &gpu.device,
-            &gpu.queue,
-            &mut encoder,
-            &target.target(),
-            &Camera::from(&settings.camera),
-            time,
-        )
-        .expect("render");
-    gpu.queue.submit([encoder.finish()]);
-    gpu.read_texture(&target.texture, 0)
+    .expect("render")
 }
 
 /// Every mip level of the renderer's volume, read back from the GPU.
