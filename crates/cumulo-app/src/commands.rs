@@ -8,6 +8,7 @@ use cumulo::{presets, Camera, DebugView, Renderer, Settings};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::output::{self, ImageFormat};
+use crate::viewer::{self, ViewerOptions};
 use crate::{AnimateArgs, Backend, Cli, Command, DebugImage, PresetAction, RenderArgs, SceneArgs};
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -29,10 +30,39 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Info) => info(cli.backend),
+        Some(Command::View(args)) => {
+            let settings = load_settings(&SceneArgs {
+                preset: args.preset.clone(),
+                settings: args.settings.clone(),
+                ..SceneArgs::default()
+            })?;
+            viewer::run(ViewerOptions {
+                backends: viewer_backends(cli.backend),
+                settings,
+                exit_after_frames: args.exit_after_frames,
+                screenshot: args.screenshot.clone(),
+                vsync: !args.no_vsync,
+                window_size: args.window_size,
+            })
+        }
         None => {
+            if viewer::display_available() {
+                let options = ViewerOptions {
+                    backends: viewer_backends(cli.backend),
+                    settings: presets::preset("default")?,
+                    exit_after_frames: None,
+                    screenshot: None,
+                    vsync: true,
+                    window_size: (1280, 800),
+                };
+                match viewer::run(options) {
+                    Ok(()) => return Ok(()),
+                    Err(e) => eprintln!("cumulo: {e:#}; rendering headless instead."),
+                }
+            }
             println!(
-                "cumulo: the interactive viewer is not built yet; rendering the default preset \
-                 to clouds.png instead (see `cumulo --help`)."
+                "cumulo: no display for the viewer; rendering the default preset to clouds.png \
+                 instead (`cumulo view` opens the viewer, `cumulo --help` lists the commands)."
             );
             let args = RenderArgs {
                 scene: SceneArgs {
@@ -47,6 +77,13 @@ pub fn run(cli: Cli) -> Result<()> {
             render(cli.backend, &args)
         }
     }
+}
+
+/// The viewer opens one instance: the chosen backends, all of the default ones otherwise.
+fn viewer_backends(choice: Option<Backend>) -> wgpu::Backends {
+    backends(choice)
+        .into_iter()
+        .fold(wgpu::Backends::empty(), |all, some| all | some)
 }
 
 fn backends(choice: Option<Backend>) -> Vec<wgpu::Backends> {

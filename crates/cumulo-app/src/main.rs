@@ -3,6 +3,7 @@
 
 mod commands;
 mod output;
+mod viewer;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,6 +23,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Open the interactive viewer: every setting live, orbit/fly camera, debug views.
+    View(ViewArgs),
     /// Render one frame to a PNG (or a linear EXR), or a debug image of one pass.
     Render(RenderArgs),
     /// Render an animation to a GIF, or to a folder of numbered PNGs.
@@ -45,7 +48,7 @@ enum PresetAction {
 }
 
 /// Where the scene comes from.
-#[derive(Args, Debug, Clone)]
+#[derive(Args, Debug, Clone, Default)]
 struct SceneArgs {
     /// A built-in preset (see `cumulo presets`).
     #[arg(long, conflicts_with = "settings")]
@@ -71,6 +74,28 @@ struct RenderArgs {
     /// Write an intermediate image instead of the cloud.
     #[arg(long, value_enum)]
     debug: Option<DebugImage>,
+}
+
+#[derive(Args, Debug)]
+struct ViewArgs {
+    /// A built-in preset (see `cumulo presets`).
+    #[arg(long, conflicts_with = "settings")]
+    preset: Option<String>,
+    /// A settings TOML file.
+    #[arg(long)]
+    settings: Option<PathBuf>,
+    /// Don't wait for the display's refresh (can be toggled in the Stats panel).
+    #[arg(long)]
+    no_vsync: bool,
+    /// Window size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1280x800", value_parser = parse_size)]
+    window_size: (u32, u32),
+    /// Close after this many frames (for scripts and tests).
+    #[arg(long)]
+    exit_after_frames: Option<u32>,
+    /// With --exit-after-frames: save a screenshot of the window (PNG) before closing.
+    #[arg(long, requires = "exit_after_frames")]
+    screenshot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -132,6 +157,8 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
 }
 
 fn main() -> ExitCode {
+    // Warnings and errors of wgpu, eframe and egui reach the terminal; RUST_LOG sets more.
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,

@@ -83,59 +83,9 @@ impl GpuContext {
         )
     }
 
-    /// Reads a whole 2D texture (one mip level, one layer, or a 3D mip level) back to the CPU,
-    /// rows unpadded.
+    /// Reads one mip level of a texture back to the CPU; see [`read_texture`].
     pub fn read_texture(&self, texture: &wgpu::Texture, mip_level: u32) -> Vec<u8> {
-        let size = texture
-            .size()
-            .mip_level_size(mip_level, texture.dimension());
-        let block = texture
-            .format()
-            .block_copy_size(Some(wgpu::TextureAspect::All))
-            .unwrap_or(4);
-        let row = size.width * block;
-        let padded_row =
-            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let layers = size.depth_or_array_layers;
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("Headless::readback"),
-            size: u64::from(padded_row * size.height * layers),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded_row),
-                    rows_per_image: Some(size.height),
-                },
-            },
-            size,
-        );
-        self.queue.submit([encoder.finish()]);
-        let (sender, receiver) = mpsc::channel();
-        buffer
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |result| {
-                let _ = sender.send(result);
-            });
-        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
-        let mut pixels = Vec::with_capacity((row * size.height * layers) as usize);
-        if let (Ok(Ok(())), Ok(mapped)) = (receiver.recv(), buffer.slice(..).get_mapped_range()) {
-            for chunk in mapped.chunks(padded_row as usize) {
-                pixels.extend_from_slice(&chunk[..row as usize]);
-            }
-        }
-        pixels
+        read_texture(&self.device, &self.queue, texture, mip_level)
     }
 }
 
@@ -213,4 +163,64 @@ pub fn render_and_read(
     )?;
     context.queue.submit([encoder.finish()]);
     Ok(context.read_texture(&target.texture, 0))
+}
+
+/// Reads one mip level of a 2D or 3D texture back to the CPU, rows unpadded (empty if the
+/// mapping fails). Waits for the GPU.
+pub fn read_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    mip_level: u32,
+) -> Vec<u8> {
+    let size = texture
+        .size()
+        .mip_level_size(mip_level, texture.dimension());
+    let block = texture
+        .format()
+        .block_copy_size(Some(wgpu::TextureAspect::All))
+        .unwrap_or(4);
+    let row = size.width * block;
+    let padded_row =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let layers = size.depth_or_array_layers;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("Headless::readback"),
+        size: u64::from(padded_row * size.height * layers),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_row),
+                rows_per_image: Some(size.height),
+            },
+        },
+        size,
+    );
+    queue.submit([encoder.finish()]);
+    let (sender, receiver) = mpsc::channel();
+    buffer
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+    let _ = device.poll(wgpu::PollType::wait_indefinitely());
+    let mut pixels = Vec::with_capacity((row * size.height * layers) as usize);
+    if let (Ok(Ok(())), Ok(mapped)) = (receiver.recv(), buffer.slice(..).get_mapped_range()) {
+        for chunk in mapped.chunks(padded_row as usize) {
+            pixels.extend_from_slice(&chunk[..row as usize]);
+        }
+    }
+    pixels
 }

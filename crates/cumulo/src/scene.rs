@@ -3,7 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
-use crate::settings::{CameraSettings, Settings};
+use crate::settings::{Billboard, CameraSettings, Settings};
 
 /// A small, fast, seeded generator (SplitMix64). The same seed gives the same sequence on
 /// every platform, which is what makes a cloud or a noise texture reproducible.
@@ -48,30 +48,33 @@ pub struct Sphere {
     pub radius: f32,
 }
 
-/// The cloud's spheres: `billboards.count` random ones from the seed, then the hand-placed
-/// `billboards.extra`, all offset by the volume position and scaled by the fluffiness.
-pub fn cloud_spheres(settings: &Settings) -> Vec<Sphere> {
+/// The cloud's billboards as the settings describe them, before the volume position and
+/// the fluffiness apply: `billboards.count` random ones from the seed, then the hand-placed
+/// `billboards.extra`.
+pub fn billboards(settings: &Settings) -> Vec<Billboard> {
     let boards = &settings.billboards;
-    let volume_center = Vec3::from(settings.volume.position);
-    let fluffiness = settings.volume.fluffiness;
     let mut rng = SeededRng::new(boards.seed);
     let random = (0..boards.count).map(|_| {
-        let offset = Vec3::new(
-            rng.range(boards.offset_min[0], boards.offset_max[0]),
-            rng.range(boards.offset_min[1], boards.offset_max[1]),
-            rng.range(boards.offset_min[2], boards.offset_max[2]),
-        );
+        let offset =
+            [0, 1, 2].map(|axis| rng.range(boards.offset_min[axis], boards.offset_max[axis]));
         let radius = rng.range(boards.radius_min, boards.radius_max);
-        Sphere {
-            center: volume_center + offset,
-            radius: radius * fluffiness,
-        }
+        Billboard { offset, radius }
     });
-    let extra = boards.extra.iter().map(|board| Sphere {
-        center: volume_center + Vec3::from(board.offset),
-        radius: board.radius * fluffiness,
-    });
-    random.chain(extra).collect()
+    random.chain(boards.extra.iter().copied()).collect()
+}
+
+/// The cloud's spheres in world space: [`billboards`] offset by the volume position, their
+/// radii multiplied by the fluffiness.
+pub fn cloud_spheres(settings: &Settings) -> Vec<Sphere> {
+    let volume_center = Vec3::from(settings.volume.position);
+    let fluffiness = settings.volume.fluffiness;
+    billboards(settings)
+        .into_iter()
+        .map(|board| Sphere {
+            center: volume_center + Vec3::from(board.offset),
+            radius: board.radius * fluffiness,
+        })
+        .collect()
 }
 
 /// A perspective camera: eye, the point looked at, and the projection.

@@ -1,0 +1,604 @@
+//! The viewer window: panels on the left, the cloud in the middle, rendered every frame through
+//! the library's own entry point into an offscreen texture that egui shows.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use cumulo::{presets, Camera, DebugView, Renderer, Target};
+use eframe::egui::{self, Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
+use eframe::{egui_wgpu, wgpu};
+
+use super::camera::{CameraController, CameraMode, FlyInput};
+use super::editor::{Clock, SettingsEditor};
+use super::panels::{self, BillboardSelection};
+use super::ViewerOptions;
+use crate::output::write_png;
+
+/// The cloud's offscreen image: a unorm texture the renderer draws the paper's values into and
+/// egui samples as it is (egui treats texture bytes as gamma-encoded, so it shows exactly those
+/// values).
+struct CloudImage {
+    texture: wgpu::Texture,
+    render_view: wgpu::TextureView,
+    texture_id: egui::TextureId,
+    size: [u32; 2],
+}
+
+impl CloudImage {
+    fn create_texture(device: &wgpu::Device, size: [u32; 2]) -> (wgpu::Texture, wgpu::TextureView) {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("Viewer::cloud_image"),
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        (texture, view)
+    }
+
+    fn new(render_state: &egui_wgpu::RenderState, size: [u32; 2]) -> Self {
+        let (texture, render_view) = Self::create_texture(&render_state.device, size);
+        let texture_id = render_state.renderer.write().register_native_texture(
+            &render_state.device,
+            &render_view,
+            wgpu::FilterMode::Linear,
+        );
+        Self {
+            texture,
+            render_view,
+            texture_id,
+            size,
+        }
+    }
+
+    /// Makes the image `size` pixels, keeping its egui id.
+    fn resize(&mut self, render_state: &egui_wgpu::RenderState, size: [u32; 2]) {
+        if self.size == size {
+            return;
+        }
+        let (texture, render_view) = Self::create_texture(&render_state.device, size);
+        render_state
+            .renderer
+            .write()
+            .update_egui_texture_from_wgpu_texture(
+                &render_state.device,
+                &render_view,
+                wgpu::FilterMode::Linear,
+                self.texture_id,
+            );
+        self.texture = texture;
+        self.render_view = render_view;
+        self.size = size;
+    }
+
+    fn target(&self) -> Target<'_> {
+        Target {
+            view: &self.render_view,
+            width: self.size[0],
+            height: self.size[1],
+        }
+    }
+}
+
+/// What the view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ViewMode {
+    Cloud,
+    Debug(DebugView),
+}
+
+/// The viewer's state.
+pub struct ViewerApp {
+    render_state: egui_wgpu::RenderState,
+    renderer: Renderer,
+    editor: SettingsEditor,
+    camera: CameraController,
+    clock: Clock,
+    selection: BillboardSelection,
+    view_mode: ViewMode,
+    inset: Option<DebugView>,
+    show_quads: bool,
+    cloud: Option<CloudImage>,
+    inset_image: Option<CloudImage>,
+    file_path: String,
+    frame_seconds: VecDeque<f32>,
+    frames: u32,
+    vsync: bool,
+    options: ViewerOptions,
+    wgpu_errors: Arc<Mutex<Vec<String>>>,
+    screenshot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    screenshot_path: Option<PathBuf>,
+    screenshot_count: u32,
+    exit_requested: bool,
+}
+
+impl ViewerApp {
+    /// Creates the renderer on eframe's device; refuses an adapter that cannot run the passes.
+    pub fn new(cc: &eframe::CreationContext<'_>, options: ViewerOptions) -> anyhow::Result<Self> {
+        let render_state = cc
+            .wgpu_render_state
+            .clone()
+            .ok_or_else(|| anyhow::anyhow!("eframe started without its wgpu renderer"))?;
+        Renderer::check_adapter(&render_state.adapter)?;
+        let wgpu_errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&wgpu_errors);
+        render_state
+            .device
+            .on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
+                eprintln!("wgpu error: {error}");
+                if let Ok(mut errors) = sink.lock() {
+                    errors.push(error.to_string());
+                }
+            }));
+        let settings = options.settings.clone();
+        let renderer = Renderer::new(
+            &render_state.device,
+            &render_state.queue,
+            wgpu::TextureFormat::Rgba8Unorm,
+            &settings,
+        )?;
+        let camera = CameraController::new(&Camera::from(&settings.camera), CameraMode::Orbit);
+        Ok(Self {
+            render_state,
+            renderer,
+            editor: SettingsEditor::new(settings),
+            camera,
+            clock: Clock::default(),
+            selection: BillboardSelection::default(),
+            view_mode: ViewMode::Cloud,
+            inset: None,
+            show_quads: false,
+            cloud: None,
+            inset_image: None,
+            file_path: "cumulo-settings.toml".into(),
+            frame_seconds: VecDeque::new(),
+            frames: 0,
+            vsync: options.vsync,
+            options,
+            wgpu_errors,
+            screenshot: Arc::new(Mutex::new(None)),
+            screenshot_path: None,
+            screenshot_count: 0,
+            exit_requested: false,
+        })
+    }
+
+    /// Hands the draft to the renderer when it validates; keeps the renderer's settings on
+    /// any refusal, with the reason shown.
+    fn apply_settings(&mut self) {
+        let reset_camera = self.editor.applied.camera != self.renderer.settings().camera;
+        self.editor.apply();
+        if self.renderer.settings() == &self.editor.applied {
+            return;
+        }
+        let device = &self.render_state.device;
+        let queue = &self.render_state.queue;
+        if let Err(e) = self
+            .renderer
+            .set_settings(device, queue, &self.editor.applied)
+        {
+            self.editor.error = Some(e.to_string());
+            self.editor.applied = self.renderer.settings().clone();
+        } else if reset_camera {
+            self.camera =
+                CameraController::new(&Camera::from(&self.editor.applied.camera), self.camera.mode);
+        }
+    }
+
+    /// The live camera written back into the settings (so Save keeps the view).
+    fn store_camera(&mut self) {
+        let camera = self.camera.camera();
+        let distance = self.camera.position.distance(self.camera.target).max(1.0);
+        for settings in [&mut self.editor.draft, &mut self.editor.applied] {
+            settings.camera.position = camera.position.into();
+            settings.camera.target = (camera.position + self.camera.forward() * distance).into();
+        }
+        // The renderer's camera comes from the controller; keep its settings in step too.
+        let _ = self.renderer.set_settings(
+            &self.render_state.device,
+            &self.render_state.queue,
+            &self.editor.applied,
+        );
+    }
+
+    fn handle_keys(&mut self, ctx: &egui::Context) {
+        let (screenshot, cloud_only) = ctx.input(|i| (i.key_pressed(Key::F12), i.modifiers.shift));
+        if screenshot {
+            self.request_screenshot(ctx, !cloud_only, None);
+        }
+        if ctx.egui_wants_keyboard_input() || self.camera.mode != CameraMode::Fly {
+            return;
+        }
+        let input = ctx.input(|i| {
+            let axis = |plus: &[Key], minus: &[Key]| {
+                let down = |keys: &[Key]| keys.iter().any(|k| i.key_down(*k));
+                f32::from(u8::from(down(plus))) - f32::from(u8::from(down(minus)))
+            };
+            FlyInput {
+                forward: axis(&[Key::W], &[Key::S]),
+                right: axis(&[Key::D], &[Key::A]),
+                up: axis(&[Key::Space, Key::E, Key::R], &[Key::C, Key::Q]),
+                fast: i.modifiers.shift,
+            }
+        });
+        let dt = ctx.input(|i| i.stable_dt).min(0.1);
+        self.camera.fly(input, dt);
+    }
+
+    /// Saves a PNG: the whole window (with the UI) or the cloud alone.
+    fn request_screenshot(&mut self, ctx: &egui::Context, with_ui: bool, path: Option<PathBuf>) {
+        let path = path.unwrap_or_else(|| {
+            self.screenshot_count += 1;
+            PathBuf::from(format!(
+                "cumulo-screenshot-{:03}.png",
+                self.screenshot_count
+            ))
+        });
+        if with_ui {
+            let slot = Arc::clone(&self.screenshot);
+            self.screenshot_path = Some(path);
+            ctx.request_screenshot(move |image| {
+                if let Ok(mut slot) = slot.lock() {
+                    *slot = Some(image);
+                }
+            });
+            ctx.request_repaint();
+        } else if let Some(cloud) = &self.cloud {
+            let pixels = cumulo::headless::read_texture(
+                &self.render_state.device,
+                &self.render_state.queue,
+                &cloud.texture,
+                0,
+            );
+            let result = write_png(&path, cloud.size[0], cloud.size[1], &pixels);
+            self.report(result, &path);
+        }
+    }
+
+    fn report(&mut self, result: anyhow::Result<()>, path: &std::path::Path) {
+        match result {
+            Ok(()) => self.editor.status = Some(format!("wrote {}", path.display())),
+            Err(e) => self.editor.error = Some(format!("{e:#}")),
+        }
+    }
+
+    /// Writes a screenshot that has arrived; closes the window after an automated one.
+    fn finish_screenshot(&mut self, ctx: &egui::Context) {
+        let Some(image) = self.screenshot.lock().ok().and_then(|mut slot| slot.take()) else {
+            return;
+        };
+        let Some(path) = self.screenshot_path.take() else {
+            return;
+        };
+        let pixels: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+        let [width, height] = image.size;
+        let result = write_png(&path, width as u32, height as u32, &pixels);
+        if self.exit_requested {
+            if let Err(e) = &result {
+                eprintln!("error: {e:#}");
+            } else {
+                println!("wrote {}", path.display());
+            }
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        self.report(result, &path);
+    }
+
+    fn top_bar(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        ui.horizontal_wrapped(|ui| {
+            let mut chosen = None;
+            egui::ComboBox::from_id_salt("preset")
+                .selected_text("Presets")
+                .show_ui(ui, |ui| {
+                    for name in presets::NAMES {
+                        if ui.button(name).clicked() {
+                            chosen = Some(name);
+                        }
+                    }
+                });
+            if let Some(name) = chosen {
+                self.editor.load_preset(name);
+            }
+            ui.add(egui::TextEdit::singleline(&mut self.file_path).desired_width(180.0));
+            if ui.button("Load").clicked() {
+                self.editor.load_file(std::path::Path::new(&self.file_path));
+            }
+            if ui.button("Save").clicked() {
+                self.store_camera();
+                let _ = self.editor.save_file(std::path::Path::new(&self.file_path));
+            }
+            ui.separator();
+            if ui
+                .button("Screenshot")
+                .on_hover_text("F12; Shift+F12: the cloud only")
+                .clicked()
+            {
+                self.request_screenshot(ui.ctx(), true, None);
+            }
+            if ui.button("Cloud only").clicked() {
+                self.request_screenshot(ui.ctx(), false, None);
+            }
+            ui.separator();
+            let mut mode = self.camera.mode;
+            ui.selectable_value(&mut mode, CameraMode::Orbit, "Orbit");
+            ui.selectable_value(&mut mode, CameraMode::Fly, "Fly");
+            self.camera.set_mode(mode);
+            if ui.button("Reset view").clicked() {
+                self.camera =
+                    CameraController::new(&Camera::from(&self.editor.applied.camera), mode);
+            }
+            ui.separator();
+            let play = if self.clock.playing { "Pause" } else { "Play" };
+            if ui.button(play).clicked() {
+                self.clock.playing = !self.clock.playing;
+            }
+            ui.add(
+                egui::Slider::new(&mut self.clock.speed, 0.0..=100.0)
+                    .logarithmic(true)
+                    .text("speed"),
+            );
+            ui.add(egui::Slider::new(&mut self.clock.time, 0.0..=600.0).text("time s"));
+            if ui.checkbox(&mut self.vsync, "vsync").changed() {
+                frame.set_wgpu_surface_config(super::surface_config(self.vsync));
+            }
+        });
+        if let Some(error) = &self.editor.error {
+            ui.colored_label(Color32::from_rgb(255, 110, 110), error);
+        } else if let Some(status) = &self.editor.status {
+            ui.label(status);
+        }
+    }
+
+    fn side_panel(&mut self, ui: &mut egui::Ui) {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            egui::CollapsingHeader::new("Sun")
+                .default_open(true)
+                .show(ui, |ui| panels::sun(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Volume")
+                .show(ui, |ui| panels::volume(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Billboards").show(ui, |ui| {
+                panels::billboards(ui, &mut self.editor, &mut self.selection)
+            });
+            egui::CollapsingHeader::new("Cone trace")
+                .default_open(true)
+                .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Noise").show(ui, |ui| panels::noise(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Debug").show(ui, |ui| self.debug_panel(ui));
+            egui::CollapsingHeader::new("Stats")
+                .default_open(true)
+                .show(ui, |ui| self.stats_panel(ui));
+        });
+    }
+
+    fn debug_panel(&mut self, ui: &mut egui::Ui) {
+        ui.checkbox(
+            &mut self.editor.draft.debug.voxelize,
+            "re-voxelize every frame",
+        );
+        ui.label("view:");
+        ui.selectable_value(&mut self.view_mode, ViewMode::Cloud, "cloud");
+        for (name, view) in DebugView::ALL {
+            ui.selectable_value(
+                &mut self.view_mode,
+                ViewMode::Debug(view),
+                format!("{name} (full)"),
+            );
+        }
+        ui.label("inset:");
+        ui.selectable_value(&mut self.inset, None, "none");
+        for (name, view) in DebugView::ALL {
+            ui.selectable_value(&mut self.inset, Some(view), name);
+        }
+        ui.checkbox(&mut self.show_quads, "billboard quads (outlines)");
+    }
+
+    fn stats_panel(&mut self, ui: &mut egui::Ui) {
+        let mean = self.frame_seconds.iter().sum::<f32>() / self.frame_seconds.len().max(1) as f32;
+        ui.label(format!(
+            "{:.1} fps, {:.2} ms per frame",
+            1.0 / mean.max(1e-6),
+            mean * 1000.0
+        ));
+        let p = self.camera.position;
+        ui.label(format!("camera ({:.2}, {:.2}, {:.2})", p.x, p.y, p.z));
+        ui.label(format!("{} billboards", self.renderer.spheres().len()));
+        let info = self.render_state.adapter.get_info();
+        ui.label(format!("{} ({:?})", info.name, info.backend));
+        ui.label(
+            "per-pass GPU times: `cumulo bench` (timestamp queries are not read in the viewer yet)",
+        );
+        let errors = self.wgpu_errors.lock().map(|e| e.len()).unwrap_or(0);
+        if errors > 0 {
+            ui.colored_label(
+                Color32::from_rgb(255, 110, 110),
+                format!("{errors} wgpu errors (see the terminal)"),
+            );
+        }
+    }
+
+    /// Draws the cloud (or a debug view) into the offscreen image at the view's size.
+    fn render_view(&mut self, size: [u32; 2]) {
+        let render_state = self.render_state.clone();
+        match &mut self.cloud {
+            Some(cloud) => cloud.resize(&render_state, size),
+            None => self.cloud = Some(CloudImage::new(&render_state, size)),
+        }
+        let Some(cloud) = &self.cloud else { return };
+        let camera = self.camera.camera();
+        let device = &render_state.device;
+        let queue = &render_state.queue;
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let result = match self.view_mode {
+            ViewMode::Cloud => self.renderer.render(
+                device,
+                queue,
+                &mut encoder,
+                &cloud.target(),
+                &camera,
+                self.clock.time,
+            ),
+            ViewMode::Debug(view) => self.renderer.render_debug(
+                queue,
+                &mut encoder,
+                &cloud.target(),
+                &camera,
+                self.clock.time,
+                view,
+            ),
+        };
+        if let Some(view) = self.inset {
+            let inset_size = [(size[0] / 4).max(1), (size[0] / 4).max(1)];
+            match &mut self.inset_image {
+                Some(image) => image.resize(&render_state, inset_size),
+                None => self.inset_image = Some(CloudImage::new(&render_state, inset_size)),
+            }
+            if let Some(image) = &self.inset_image {
+                let _ = self.renderer.render_debug(
+                    queue,
+                    &mut encoder,
+                    &image.target(),
+                    &camera,
+                    self.clock.time,
+                    view,
+                );
+            }
+        }
+        queue.submit([encoder.finish()]);
+        if let Err(e) = result {
+            self.editor.error = Some(e.to_string());
+        }
+    }
+
+    fn central_view(&mut self, ui: &mut egui::Ui) {
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        let pixels_per_point = ui.ctx().pixels_per_point();
+        let size = [
+            (rect.width() * pixels_per_point).round() as u32,
+            (rect.height() * pixels_per_point).round() as u32,
+        ];
+        if size[0] == 0 || size[1] == 0 {
+            return; // minimised or squeezed to nothing: nothing to draw
+        }
+        if response.dragged() {
+            let delta = response.drag_delta();
+            self.camera.drag(delta.x, delta.y);
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.zoom(scroll / 50.0);
+            }
+        }
+        self.render_view(size);
+        let painter = ui.painter_at(rect);
+        let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
+        if let Some(cloud) = &self.cloud {
+            painter.image(cloud.texture_id, rect, uv, Color32::WHITE);
+        }
+        if let (Some(_), Some(image)) = (self.inset, &self.inset_image) {
+            let side = rect.width() / 4.0;
+            let inset = Rect::from_min_size(
+                rect.right_top() + Vec2::new(-side - 8.0, 8.0),
+                Vec2::splat(side),
+            );
+            painter.image(image.texture_id, inset, uv, Color32::WHITE);
+        }
+        self.draw_overlays(&painter, rect);
+    }
+
+    /// The selected billboard's outline, and every billboard's quad when asked (Figure 1a).
+    fn draw_overlays(&self, painter: &egui::Painter, rect: Rect) {
+        let camera = self.camera.camera();
+        let clip_from_world = camera.clip_from_world(rect.width() / rect.height());
+        let right = (camera.target - camera.position)
+            .cross(glam::Vec3::Y)
+            .normalize_or(glam::Vec3::Z);
+        let up = right
+            .cross(camera.target - camera.position)
+            .normalize_or(glam::Vec3::Y);
+        let to_screen = |world: glam::Vec3| -> Option<Pos2> {
+            let clip = clip_from_world * world.extend(1.0);
+            (clip.w > 0.0).then(|| {
+                let ndc = clip.truncate() / clip.w;
+                Pos2::new(
+                    rect.left() + (ndc.x * 0.5 + 0.5) * rect.width(),
+                    rect.top() + (0.5 - ndc.y * 0.5) * rect.height(),
+                )
+            })
+        };
+        let spheres = self.renderer.spheres();
+        if self.show_quads {
+            let stroke = Stroke::new(1.0, Color32::from_rgba_unmultiplied(255, 80, 80, 160));
+            for sphere in spheres {
+                let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+                    .map(|(x, y)| to_screen(sphere.center + (right * x + up * y) * sphere.radius));
+                if let [Some(a), Some(b), Some(c), Some(d)] = corners {
+                    painter.add(egui::Shape::closed_line(vec![a, b, c, d], stroke));
+                }
+            }
+        }
+        let random = self.editor.applied.billboards.count as usize;
+        if let Some(sphere) = self
+            .selection
+            .selected
+            .and_then(|i| spheres.get(random + i))
+        {
+            if let (Some(center), Some(edge)) = (
+                to_screen(sphere.center),
+                to_screen(sphere.center + right * sphere.radius),
+            ) {
+                painter.circle_stroke(
+                    center,
+                    center.distance(edge),
+                    Stroke::new(2.0, Color32::YELLOW),
+                );
+            }
+        }
+    }
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        let dt = ctx.input(|i| i.stable_dt);
+        self.frame_seconds.push_back(dt);
+        if self.frame_seconds.len() > 60 {
+            self.frame_seconds.pop_front();
+        }
+        self.clock.advance(dt.min(0.1));
+        self.handle_keys(&ctx);
+        self.finish_screenshot(&ctx);
+        egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));
+        egui::Panel::left("settings")
+            .resizable(true)
+            .default_size(330.0)
+            .show(ui, |ui| self.side_panel(ui));
+        self.apply_settings();
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE)
+            .show(ui, |ui| self.central_view(ui));
+        self.frames += 1;
+        if let Some(limit) = self.options.exit_after_frames {
+            if self.frames == limit && !self.exit_requested {
+                self.exit_requested = true;
+                match self.options.screenshot.clone() {
+                    Some(path) => self.request_screenshot(&ctx, true, Some(path)),
+                    None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
+                }
+            }
+        }
+        ctx.request_repaint();
+    }
+}

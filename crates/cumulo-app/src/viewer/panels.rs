@@ -1,0 +1,229 @@
+//! One control per field of `Settings`, grouped like the paper's UI (Sun, Volume, Billboards,
+//! Cone trace, Noise, Debug). Each writes the editor's draft; the app applies it every frame.
+
+use cumulo::settings::Billboard;
+use eframe::egui::{self, DragValue, Slider, Ui};
+
+use super::editor::SettingsEditor;
+
+fn vec3(ui: &mut Ui, label: &str, value: &mut [f32; 3], speed: f64, range: (f32, f32)) {
+    ui.horizontal(|ui| {
+        ui.label(label);
+        for component in value.iter_mut() {
+            ui.add(
+                DragValue::new(component)
+                    .speed(speed)
+                    .range(range.0..=range.1),
+            );
+        }
+    });
+}
+
+fn color(ui: &mut Ui, label: &str, value: &mut [f32; 3]) {
+    ui.horizontal(|ui| {
+        ui.color_edit_button_rgb(value);
+        ui.label(label);
+    });
+}
+
+/// Sun: position (or azimuth/elevation), disc colors and radii.
+pub fn sun(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let (mut azimuth, mut elevation) = editor.sun_azimuth_elevation();
+    let azimuth_changed = ui
+        .add(Slider::new(&mut azimuth, -180.0..=180.0).text("azimuth °"))
+        .changed();
+    let elevation_changed = ui
+        .add(Slider::new(&mut elevation, -89.0..=90.0).text("elevation °"))
+        .changed();
+    if azimuth_changed || elevation_changed {
+        editor.set_sun_azimuth_elevation(azimuth, elevation);
+    }
+    let sun = &mut editor.draft.sun;
+    vec3(ui, "position", &mut sun.position, 0.1, (-100.0, 100.0));
+    color(ui, "inner color", &mut sun.inner_color);
+    color(ui, "outer color", &mut sun.outer_color);
+    ui.add(Slider::new(&mut sun.inner_radius, 0.0..=10.0).text("inner radius"));
+    ui.add(Slider::new(&mut sun.outer_radius, 0.0..=10.0).text("outer radius"));
+    ui.checkbox(&mut sun.visible, "draw the disc");
+    color(ui, "sky color", &mut editor.draft.sky.color);
+}
+
+/// Volume: position, bounds, scale, fluffiness, resolutions.
+pub fn volume(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let volume = &mut editor.draft.volume;
+    vec3(ui, "position", &mut volume.position, 0.1, (-1000.0, 1000.0));
+    vec3(
+        ui,
+        "bounds min",
+        &mut volume.bounds_min,
+        0.05,
+        (-20.0, -0.1),
+    );
+    vec3(ui, "bounds max", &mut volume.bounds_max, 0.05, (0.1, 20.0));
+    let mut scale = volume.bounds_max[0];
+    if ui
+        .add(Slider::new(&mut scale, 0.1..=20.0).text("scale (all bounds ±s)"))
+        .changed()
+    {
+        volume.bounds_min = [-scale; 3];
+        volume.bounds_max = [scale; 3];
+    }
+    ui.add(Slider::new(&mut volume.fluffiness, 0.01..=2.0).text("fluffiness"));
+    power_of_two(
+        ui,
+        "resolution",
+        &mut volume.resolution,
+        &[8, 16, 32, 64, 128, 256],
+    );
+    ui.add(
+        Slider::new(&mut volume.light_map_resolution, 16..=2048)
+            .logarithmic(true)
+            .text("light map"),
+    );
+}
+
+fn power_of_two(ui: &mut Ui, label: &str, value: &mut u32, choices: &[u32]) {
+    egui::ComboBox::from_label(label)
+        .selected_text(format!("{value}³"))
+        .show_ui(ui, |ui| {
+            for choice in choices {
+                ui.selectable_value(value, *choice, format!("{choice}³"));
+            }
+        });
+}
+
+/// What the billboards panel asks of the app besides editing the draft.
+#[derive(Default)]
+pub struct BillboardSelection {
+    /// The selected hand-placed billboard, highlighted in the view.
+    pub selected: Option<usize>,
+}
+
+/// Billboards: random generation, and the list of hand-placed ones to select and edit.
+pub fn billboards(ui: &mut Ui, editor: &mut SettingsEditor, selection: &mut BillboardSelection) {
+    let boards = &mut editor.draft.billboards;
+    ui.horizontal(|ui| {
+        ui.label("seed");
+        ui.add(DragValue::new(&mut boards.seed));
+        ui.label("count");
+        ui.add(DragValue::new(&mut boards.count).range(0..=cumulo::settings::MAX_BILLBOARDS));
+    });
+    vec3(
+        ui,
+        "offset min",
+        &mut boards.offset_min,
+        0.05,
+        (-100.0, 100.0),
+    );
+    vec3(
+        ui,
+        "offset max",
+        &mut boards.offset_max,
+        0.05,
+        (-100.0, 100.0),
+    );
+    ui.add(Slider::new(&mut boards.radius_min, 0.1..=10.0).text("radius min"));
+    ui.add(Slider::new(&mut boards.radius_max, 0.1..=10.0).text("radius max"));
+    ui.horizontal(|ui| {
+        if ui
+            .button("Regenerate")
+            .on_hover_text("replace the cloud with `count` random billboards from `seed`")
+            .clicked()
+        {
+            let (seed, count) = (editor.draft.billboards.seed, editor.draft.billboards.count);
+            editor.regenerate(seed, count);
+            selection.selected = None;
+        }
+        if ui
+            .button("Make editable")
+            .on_hover_text("turn the random billboards into hand-placed ones")
+            .clicked()
+        {
+            editor.bake_billboards();
+        }
+        if ui.button("Add").clicked() {
+            selection.selected = Some(editor.add_billboard());
+        }
+        if let Some(index) = selection.selected {
+            if ui.button("Delete selected").clicked() {
+                editor.delete_billboard(index);
+                selection.selected = None;
+            }
+        }
+    });
+    let extra = &mut editor.draft.billboards.extra;
+    if selection.selected.is_some_and(|i| i >= extra.len()) {
+        selection.selected = None;
+    }
+    if let Some(index) = selection.selected {
+        let board: &mut Billboard = &mut extra[index];
+        ui.label(format!("selected: hand-placed #{index}"));
+        vec3(ui, "offset", &mut board.offset, 0.05, (-100.0, 100.0));
+        ui.add(Slider::new(&mut board.radius, 0.1..=10.0).text("radius"));
+    }
+    ui.label(format!("{} hand-placed:", extra.len()));
+    egui::ScrollArea::vertical()
+        .id_salt("billboard list")
+        .max_height(140.0)
+        .show(ui, |ui| {
+            for (index, board) in extra.iter().enumerate() {
+                let text = format!(
+                    "#{index}  ({:.1}, {:.1}, {:.1})  r {:.2}",
+                    board.offset[0], board.offset[1], board.offset[2], board.radius
+                );
+                if ui
+                    .selectable_label(selection.selected == Some(index), text)
+                    .clicked()
+                {
+                    selection.selected = Some(index);
+                }
+            }
+        });
+}
+
+/// Cone trace (VXGI): on/off, steps, angle, initial height, LOD offset, down scaling.
+pub fn cone_trace(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let cone = &mut editor.draft.cone_trace;
+    ui.checkbox(&mut cone.enabled, "cone trace");
+    ui.add(Slider::new(&mut cone.steps, 1..=64).text("steps"));
+    ui.add(Slider::new(&mut cone.angle, 0.0..=3.1).text("angle (rad)"));
+    ui.add(Slider::new(&mut cone.initial_height, 0.0..=1.0).text("initial height"));
+    ui.add(Slider::new(&mut cone.lod_offset, 0.0..=5.0).text("LOD offset"));
+    ui.add(Slider::new(&mut cone.down_scaling, 0.01..=10.0).text("down scaling"));
+}
+
+/// Noise: on/off, march, octaves, wind, colors.
+pub fn noise(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let noise = &mut editor.draft.noise;
+    ui.checkbox(&mut noise.enabled, "noise fog");
+    ui.horizontal(|ui| {
+        ui.label("seed");
+        ui.add(DragValue::new(&mut noise.seed));
+    });
+    power_of_two(
+        ui,
+        "noise resolution",
+        &mut noise.resolution,
+        &[8, 16, 32, 64, 128],
+    );
+    ui.add(
+        Slider::new(&mut noise.step_size, 0.001..=1.0)
+            .logarithmic(true)
+            .text("step size"),
+    );
+    ui.add(Slider::new(&mut noise.opacity, 0.1..=40.0).text("opacity"));
+    ui.add(Slider::new(&mut noise.octaves, 1..=cumulo::settings::MAX_OCTAVES).text("octaves"));
+    ui.add(Slider::new(&mut noise.frequency, 0.01..=10.0).text("frequency"));
+    ui.add(Slider::new(&mut noise.persistence, 0.01..=1.0).text("persistence"));
+    vec3(ui, "wind", &mut noise.wind, 0.001, (-1.0, 1.0));
+    ui.add(Slider::new(&mut noise.wind_octave_factor, 0.0..=4.0).text("wind per octave ×"));
+    ui.add(
+        Slider::new(&mut noise.scale, 0.1..=1000.0)
+            .logarithmic(true)
+            .text("noise scale"),
+    );
+    ui.add(Slider::new(&mut noise.min_steps, 2..=64).text("min steps"));
+    ui.add(Slider::new(&mut noise.max_steps, 2..=64).text("max steps"));
+    ui.add(Slider::new(&mut noise.min_color, 0.0..=1.0).text("min color"));
+    ui.add(Slider::new(&mut noise.color_scale, 0.0..=1.0).text("color scale"));
+}

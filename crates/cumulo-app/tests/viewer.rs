@@ -1,0 +1,108 @@
+//! The real viewer, run as a user would, in a virtual X display (Xvfb) on the suite's GPU
+//! (lavapipe without one): it must open on a preset, render frames, and save a screenshot that
+//! shows both the cloud and the panels, not a blank or black window.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn xvfb_run() -> &'static str {
+    let path = "/usr/bin/xvfb-run";
+    assert!(
+        Path::new(path).exists(),
+        "this test needs a virtual display: apt-get install xvfb (CI's .ci/run does)"
+    );
+    path
+}
+
+#[test]
+fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let shot = dir.path().join("viewer.png");
+    let mut child = Command::new(xvfb_run())
+        .args(["-a", "-s", "-screen 0 1024x700x24"])
+        .arg(env!("CARGO_BIN_EXE_cumulo"))
+        .args([
+            "--backend",
+            "vulkan",
+            "view",
+            "--preset",
+            "default",
+            "--no-vsync",
+        ])
+        // Small and few: lavapipe renders this cloud in about a second a frame.
+        .args([
+            "--window-size",
+            "960x640",
+            "--exit-after-frames",
+            "4",
+            "--screenshot",
+        ])
+        .arg(&shot)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start xvfb-run");
+    let started = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if started.elapsed() > Duration::from_secs(300) {
+            let _ = child.kill();
+            panic!("the viewer did not close within 300 s");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let output = child.wait_with_output().expect("output");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "viewer failed: {stderr}");
+    assert!(
+        !stderr.contains("wgpu error"),
+        "wgpu reported errors: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+
+    let image = image::open(&shot).expect("screenshot").to_rgba8();
+    let (width, height) = image.dimensions();
+    assert!(width >= 900 && height >= 600, "{width}x{height}");
+    // The settings panel on the left: egui's dark panel color with lighter text on it.
+    let panel = (10..300).flat_map(|x| (120..height - 20).map(move |y| (x, y)));
+    let (mut dark, mut text) = (0, 0);
+    for (x, y) in panel {
+        let [r, g, b, _] = image.get_pixel(x, y).0;
+        if r.abs_diff(g) < 6 && g.abs_diff(b) < 6 {
+            if r < 60 {
+                dark += 1;
+            } else if r > 140 {
+                text += 1;
+            }
+        }
+    }
+    assert!(
+        dark > 20_000,
+        "no dark UI panel on the left ({dark} pixels)"
+    );
+    assert!(text > 500, "no text in the panel ({text} pixels)");
+    // The view: the paper's sky and a bright cloud.
+    let view = (450..width - 20)
+        .step_by(2)
+        .flat_map(|x| (150..height - 50).step_by(2).map(move |y| (x, y)));
+    let (mut sky, mut cloud, mut total) = (0, 0, 0);
+    for (x, y) in view {
+        total += 1;
+        let [r, g, b, _] = image.get_pixel(x, y).0;
+        if r.abs_diff(51) <= 3 && g.abs_diff(77) <= 3 && b.abs_diff(128) <= 3 {
+            sky += 1;
+        }
+        if r > 150 && g > 150 && b > 150 {
+            cloud += 1;
+        }
+    }
+    assert!(
+        sky * 10 > total,
+        "too little sky in the view: {sky} of {total}"
+    );
+    assert!(
+        cloud * 50 > total,
+        "no bright cloud in the view: {cloud} of {total}"
+    );
+}
