@@ -4,7 +4,7 @@ use std::fs;
 
 use anyhow::{bail, Context, Result};
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
-use cumulo::{presets, Camera, DebugView, Renderer, Settings};
+use cumulo::{presets, Camera, DebugView, Renderer, Settings, VoxelViewOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::output::{self, ImageFormat};
@@ -151,14 +151,25 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
         None => render_and_read(&context, &mut renderer, &target, &camera, args.time)?,
         Some(image) => {
             let mut encoder = context.device.create_command_encoder(&Default::default());
-            renderer.render_debug(
-                &context.queue,
-                &mut encoder,
-                &target.target(),
-                &camera,
-                args.time,
-                debug_view(image),
-            )?;
+            match debug_view(image) {
+                Some(view) => renderer.render_debug(
+                    &context.queue,
+                    &mut encoder,
+                    &target.target(),
+                    &camera,
+                    args.time,
+                    view,
+                )?,
+                None => renderer.render_voxels(
+                    &context.device,
+                    &context.queue,
+                    &mut encoder,
+                    &target.target(),
+                    &camera,
+                    args.time,
+                    VoxelViewOptions::default(),
+                )?,
+            }
             context.queue.submit([encoder.finish()]);
             context.read_texture(&target.texture, 0)
         }
@@ -178,12 +189,14 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn debug_view(image: DebugImage) -> DebugView {
+/// The full-screen debug view of an image, or `None` for the voxel cubes.
+fn debug_view(image: DebugImage) -> Option<DebugView> {
     match image {
-        DebugImage::PositionMap => DebugView::PositionMap,
-        DebugImage::DepthMap => DebugView::DepthMap,
-        DebugImage::Volume => DebugView::Volume,
-        DebugImage::Noise => DebugView::Noise,
+        DebugImage::PositionMap => Some(DebugView::PositionMap),
+        DebugImage::DepthMap => Some(DebugView::DepthMap),
+        DebugImage::Volume => Some(DebugView::Volume),
+        DebugImage::Noise => Some(DebugView::Noise),
+        DebugImage::Voxels => None,
     }
 }
 

@@ -123,8 +123,10 @@ enum DebugImage {
     PositionMap,
     /// The light's position map, depth (Figure 2b).
     DepthMap,
-    /// Every volume slice: lit white, inside black (Figure 3).
+    /// Every volume slice: lit white, inside black.
     Volume,
+    /// The voxels as cubes from the camera: lit white, inside black, outlined (Figure 3).
+    Voxels,
     /// A slice of the noise texture (Figure 5).
     Noise,
 }

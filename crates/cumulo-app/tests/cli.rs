@@ -9,6 +9,9 @@ fn cumulo(dir: &Path, args: &[&str]) -> Output {
         .args(args)
         .current_dir(dir)
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        // No display: plain `cumulo` must take its headless path here.
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
         .output()
         .expect("run cumulo")
 }
@@ -194,7 +197,7 @@ fn unwritable_output_leaves_nothing_behind_and_keeps_what_was_there() {
 #[test]
 fn debug_images_are_written() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for mode in ["position-map", "depth-map", "volume", "noise"] {
+    for mode in ["position-map", "depth-map", "volume", "voxels", "noise"] {
         let file = format!("{mode}.png");
         let output = cumulo(
             dir.path(),

@@ -44,6 +44,7 @@ pub mod volume;
 
 pub use error::{Error, SettingsError};
 pub use passes::debug::DebugView;
+pub use passes::voxels::VoxelViewOptions;
 pub use renderer::{Renderer, Target};
 pub use scene::Camera;
 pub use settings::Settings;

@@ -16,6 +16,7 @@ use crate::passes::highlight::Highlight;
 use crate::passes::mips::{MipChain, Mips};
 use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
+use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::Settings;
 use crate::uniforms::FrameUniforms;
@@ -87,6 +88,7 @@ struct SizedResources {
     highlight_inputs: wgpu::BindGroup,
     cloud_inputs: wgpu::BindGroup,
     debug_inputs: wgpu::BindGroup,
+    voxels_inputs: wgpu::BindGroup,
 }
 
 /// The passes' long-lived pipelines.
@@ -97,6 +99,7 @@ struct Passes {
     sky: Sky,
     cloud: Cloud,
     debug: Debug,
+    voxels: Voxels,
 }
 
 /// Renders clouds into a target it is handed. One per target format; create it once, then call
@@ -207,6 +210,7 @@ impl Renderer {
             sky: Sky::new(device, &frame_layout, target_format),
             cloud: Cloud::new(device, &frame_layout, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
+            voxels: Voxels::new(device, &frame_layout, target_format),
         };
         let sized = SizedResources::new(device, queue, &passes, settings);
         if let Some(Some(error)) = ready_now(scope.pop()) {
@@ -421,6 +425,37 @@ impl Renderer {
         Ok(())
     }
 
+    /// Voxelizes the cloud and draws its voxels as cubes into `target` (the paper's Figure 3):
+    /// lit white, inside black.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_voxels(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        camera: &Camera,
+        time: f32,
+        options: VoxelViewOptions,
+    ) -> Result<(), Error> {
+        check_target(target)?;
+        self.write_frame_uniforms(queue, target, camera, time);
+        self.encode_voxelization(encoder);
+        let [r, g, b] = self.settings.sky.color.map(f64::from);
+        self.passes.voxels.encode(
+            device,
+            queue,
+            encoder,
+            target,
+            &self.frame_bind_group,
+            &self.sized.voxels_inputs,
+            wgpu::Color { r, g, b, a: 1.0 },
+            self.settings.volume.resolution,
+            options,
+        );
+        Ok(())
+    }
+
     /// The volume's 3D texture (all mips; red = lit, green = inside), for tests and tools.
     pub fn volume_texture(&self) -> &wgpu::Texture {
         &self.sized.volume.texture
@@ -462,6 +497,7 @@ impl SizedResources {
                     noise: &noise_view,
                 },
             ),
+            voxels_inputs: passes.voxels.bind_inputs(device, &volume.view),
             volume,
             light,
             noise,

@@ -435,3 +435,48 @@ fn bad_targets_are_refused() {
     assert!(matches!(too_wide, Err(cumulo::Error::LimitExceeded { .. })));
     assert_no_wgpu_errors(&gpu);
 }
+
+/// The voxel view draws the volume's voxels as cubes: white lit ones and black inside ones
+/// over the sky, and only the sky when the cloud is empty.
+#[test]
+fn voxel_view_draws_lit_and_inside_voxels() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let count = |settings: &Settings| {
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+        let target =
+            cumulo::headless::OffscreenTarget::new(&gpu.device, 96, 54, format).expect("target");
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let camera = cumulo::Camera::from(&settings.camera);
+        renderer
+            .render_voxels(
+                &gpu.device,
+                &gpu.queue,
+                &mut encoder,
+                &target.target(),
+                &camera,
+                0.0,
+                Default::default(),
+            )
+            .expect("voxels");
+        gpu.queue.submit([encoder.finish()]);
+        let pixels = gpu.read_texture(&target.texture, 0);
+        let white = pixels
+            .chunks_exact(4)
+            .filter(|p| p[0] == 255 && p[1] == 255 && p[2] == 255)
+            .count();
+        let black = pixels
+            .chunks_exact(4)
+            .filter(|p| p[0] == 0 && p[1] == 0 && p[2] == 0)
+            .count();
+        (white, black)
+    };
+    let (white, black) = count(&settings);
+    assert!(white > 50 && black > 20, "white {white}, black {black}");
+    let mut empty = settings.clone();
+    empty.billboards.count = 0;
+    assert_eq!(count(&empty), (0, 0));
+    assert_no_wgpu_errors(&gpu);
+}

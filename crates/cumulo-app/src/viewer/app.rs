@@ -5,7 +5,7 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use cumulo::{presets, Camera, DebugView, Renderer, Target};
+use cumulo::{presets, Camera, DebugView, Renderer, Target, VoxelViewOptions};
 use eframe::egui::{self, Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
 use eframe::{egui_wgpu, wgpu};
 
@@ -96,6 +96,7 @@ impl CloudImage {
 enum ViewMode {
     Cloud,
     Debug(DebugView),
+    Voxels,
 }
 
 /// The viewer's state.
@@ -109,6 +110,7 @@ pub struct ViewerApp {
     view_mode: ViewMode,
     inset: Option<DebugView>,
     show_quads: bool,
+    voxel_view: VoxelViewOptions,
     cloud: Option<CloudImage>,
     inset_image: Option<CloudImage>,
     file_path: String,
@@ -159,6 +161,7 @@ impl ViewerApp {
             view_mode: ViewMode::Cloud,
             inset: None,
             show_quads: false,
+            voxel_view: VoxelViewOptions::default(),
             cloud: None,
             inset_image: None,
             file_path: "cumulo-settings.toml".into(),
@@ -395,6 +398,9 @@ impl ViewerApp {
                 format!("{name} (full)"),
             );
         }
+        ui.selectable_value(&mut self.view_mode, ViewMode::Voxels, "voxels (Figure 3)");
+        ui.checkbox(&mut self.voxel_view.outlines, "voxel outlines");
+        ui.add(egui::Slider::new(&mut self.voxel_view.alpha, 0.05..=1.0).text("voxel alpha"));
         ui.label("inset:");
         ui.selectable_value(&mut self.inset, None, "none");
         for (name, view) in DebugView::ALL {
@@ -455,6 +461,15 @@ impl ViewerApp {
                 &camera,
                 self.clock.time,
                 view,
+            ),
+            ViewMode::Voxels => self.renderer.render_voxels(
+                device,
+                queue,
+                &mut encoder,
+                &cloud.target(),
+                &camera,
+                self.clock.time,
+                self.voxel_view,
             ),
         };
         if let Some(view) = self.inset {

@@ -9,6 +9,7 @@
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..3 | volume texture + sampler, noise texture + sampler | cloud |
 //! | 1 | 0, 2..4 | position map, volume, noise, params | debug |
+//! | 1 | 0..1 | volume, params | voxels |
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
 
 pub mod cloud;
@@ -17,6 +18,7 @@ pub mod highlight;
 pub mod mips;
 pub mod sky;
 pub mod voxelize;
+pub mod voxels;
 
 /// Frame uniforms and helpers shared by every pass.
 pub(crate) const COMMON_WGSL: &str = include_str!("common.wgsl");
@@ -45,6 +47,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("sky", sky::source()),
         ("cloud", cloud::source()),
         ("debug", debug::source()),
+        ("voxels", voxels::source()),
     ]
 }
 
