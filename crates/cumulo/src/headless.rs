@@ -43,7 +43,8 @@ impl GpuContext {
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("cumulo::device"),
-                required_features: wgpu::Features::empty(),
+                // Timestamps give per-pass GPU times where the adapter has them.
+                required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
                 required_limits: Renderer::required_limits(&adapter),
                 ..Default::default()
             })
@@ -162,6 +163,7 @@ pub fn render_and_read(
         time,
     )?;
     context.queue.submit([encoder.finish()]);
+    renderer.after_submit();
     Ok(context.read_texture(&target.texture, 0))
 }
 

@@ -39,6 +39,7 @@ pub mod reference;
 pub mod renderer;
 pub mod scene;
 pub mod settings;
+pub mod timing;
 pub mod uniforms;
 pub mod volume;
 

@@ -19,6 +19,7 @@ use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::Settings;
+use crate::timing::{GpuTimer, PassTimings};
 use crate::uniforms::FrameUniforms;
 use crate::volume::Volume;
 
@@ -118,6 +119,8 @@ pub struct Renderer {
     sorted: Vec<[f32; 4]>,
     /// Whether the current volume holds a voxelization (`debug.voxelize = false` keeps it).
     voxelized: bool,
+    /// Per-pass GPU timestamps, where the device has them.
+    timer: Option<GpuTimer>,
 }
 
 /// Polls a future once: wgpu's native error scopes resolve at once.
@@ -232,6 +235,7 @@ impl Renderer {
             sort_keys: Vec::new(),
             sorted: Vec::new(),
             voxelized: false,
+            timer: GpuTimer::new(device, queue),
         };
         renderer.upload_light_spheres(device, queue);
         Ok(renderer)
@@ -318,10 +322,12 @@ impl Renderer {
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
     }
 
-    /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1).
-    fn encode_voxelization(&mut self, encoder: &mut wgpu::CommandEncoder) {
+    /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1); with
+    /// `timed`, each pass writes its GPU timestamps.
+    fn encode_voxelization(&mut self, encoder: &mut wgpu::CommandEncoder, timed: bool) {
         self.voxelized = true;
         let sized = &self.sized;
+        let mut timer = self.timer.as_mut().filter(|_| timed);
         sized.volume.clear(encoder);
         self.passes.voxelize.encode(
             encoder,
@@ -330,16 +336,35 @@ impl Renderer {
             &sized.voxelize_inputs,
             &self.light_spheres.buffer,
             self.spheres.len() as u32,
+            timer.as_mut().and_then(|t| t.render_pass(0)),
         );
         self.passes.highlight.encode(
             encoder,
             &self.frame_bind_group,
             &sized.highlight_inputs,
             sized.light.resolution,
+            timer.as_mut().and_then(|t| t.compute_pass(1)),
         );
-        self.passes
-            .mips
-            .encode(encoder, &sized.mip_chain, &sized.volume);
+        self.passes.mips.encode(
+            encoder,
+            &sized.mip_chain,
+            &sized.volume,
+            timer.as_mut().and_then(|t| t.compute_pass(2)),
+        );
+    }
+
+    /// The GPU milliseconds of each pass of a recent frame, where the device has timestamp
+    /// queries and [`Renderer::after_submit`] is called after each frame's submit.
+    pub fn gpu_timings(&self) -> Option<PassTimings> {
+        self.timer.as_ref().and_then(GpuTimer::latest)
+    }
+
+    /// Call after submitting the encoder of [`Renderer::render`]: starts reading that frame's
+    /// GPU timestamps back (without waiting for them).
+    pub fn after_submit(&mut self) {
+        if let Some(timer) = &mut self.timer {
+            timer.after_submit();
+        }
     }
 
     /// Records one frame at `time` seconds, seen by `camera`, into `target`.
@@ -355,8 +380,11 @@ impl Renderer {
         check_target(target)?;
         self.write_frame_uniforms(queue, target, camera, time);
         self.upload_sorted_spheres(device, queue, camera.position);
+        if let Some(timer) = &mut self.timer {
+            timer.begin_frame();
+        }
         if self.settings.debug.voxelize || !self.voxelized {
-            self.encode_voxelization(encoder);
+            self.encode_voxelization(encoder, true);
         }
         let sky = self.settings.sky.color;
         let clear = if self.output_srgb {
@@ -381,7 +409,7 @@ impl Renderer {
                 },
             })],
             depth_stencil_attachment: None,
-            timestamp_writes: None,
+            timestamp_writes: self.timer.as_mut().and_then(|t| t.render_pass(3)),
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -395,6 +423,10 @@ impl Renderer {
             &self.camera_spheres.buffer,
             self.spheres.len() as u32,
         );
+        drop(pass);
+        if let Some(timer) = &mut self.timer {
+            timer.end_frame(encoder);
+        }
         Ok(())
     }
 
@@ -411,7 +443,7 @@ impl Renderer {
     ) -> Result<(), Error> {
         check_target(target)?;
         self.write_frame_uniforms(queue, target, camera, time);
-        self.encode_voxelization(encoder);
+        self.encode_voxelization(encoder, false);
         self.passes.debug.encode(
             queue,
             encoder,
@@ -440,7 +472,7 @@ impl Renderer {
     ) -> Result<(), Error> {
         check_target(target)?;
         self.write_frame_uniforms(queue, target, camera, time);
-        self.encode_voxelization(encoder);
+        self.encode_voxelization(encoder, false);
         let [r, g, b] = self.settings.sky.color.map(f64::from);
         self.passes.voxels.encode(
             device,

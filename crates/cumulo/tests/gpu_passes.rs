@@ -480,3 +480,37 @@ fn voxel_view_draws_lit_and_inside_voxels() {
     assert_eq!(count(&empty), (0, 0));
     assert_no_wgpu_errors(&gpu);
 }
+
+/// Where the device has timestamp queries (lavapipe does), every pass reports a GPU time a
+/// frame or so after it ran; elsewhere there are none.
+#[test]
+fn gpu_timings_cover_every_pass() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        &settings,
+    )
+    .expect("renderer");
+    for _ in 0..4 {
+        render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+    }
+    if gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TIMESTAMP_QUERY)
+    {
+        let timings = renderer.gpu_timings().expect("timings after four frames");
+        for (name, ms) in cumulo::timing::TIMED_PASSES
+            .iter()
+            .zip(timings.milliseconds)
+        {
+            assert!(ms > 0.0 && ms < 10_000.0, "{name}: {ms} ms");
+        }
+    } else {
+        assert!(renderer.gpu_timings().is_none());
+    }
+    assert_no_wgpu_errors(&gpu);
+}

@@ -490,6 +490,7 @@ impl ViewerApp {
             }
         }
         queue.submit([encoder.finish()]);
+        self.renderer.after_submit();
         if let Err(e) = result {
             self.editor.error = Some(e.to_string());
         }
@@ -508,7 +509,16 @@ impl ViewerApp {
         }
         if response.dragged() {
             let delta = response.drag_delta();
-            self.camera.drag(delta.x, delta.y);
+            if ui.input(|i| i.modifiers.ctrl) {
+                // Ctrl+drag moves the sun around the cloud.
+                let (azimuth, elevation) = self.editor.sun_azimuth_elevation();
+                self.editor.set_sun_azimuth_elevation(
+                    azimuth + delta.x * 0.3,
+                    (elevation - delta.y * 0.3).clamp(-89.0, 90.0),
+                );
+            } else {
+                self.camera.drag(delta.x, delta.y);
+            }
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);

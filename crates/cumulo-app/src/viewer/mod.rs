@@ -56,6 +56,7 @@ pub fn run(options: ViewerOptions) -> Result<()> {
         // The renderer wants the adapter's own limits (big volumes and light maps).
         device_descriptor: Arc::new(|adapter: &wgpu::Adapter| wgpu::DeviceDescriptor {
             label: Some("cumulo::viewer_device"),
+            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
             required_limits: adapter.limits(),
             ..Default::default()
         }),

@@ -89,10 +89,11 @@ impl Highlight {
         frame: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
         light_map_resolution: u32,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("Highlight::pass"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, frame, &[]);

@@ -115,11 +115,17 @@ impl Mips {
     }
 
     /// Builds every level from level 0 and copies them all into the volume's texture.
-    pub fn encode(&self, encoder: &mut wgpu::CommandEncoder, chain: &MipChain, volume: &Volume) {
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        chain: &MipChain,
+        volume: &Volume,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
         {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("Mips::pass"),
-                timestamp_writes: None,
+                timestamp_writes,
             });
             pass.set_pipeline(&self.pipeline);
             for (bind_group, dim) in &chain.levels {

@@ -114,6 +114,7 @@ impl Voxelize {
     }
 
     /// Clears the light targets and draws `count` light-facing billboards into them.
+    #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &self,
         encoder: &mut wgpu::CommandEncoder,
@@ -122,6 +123,7 @@ impl Voxelize {
         volume: &wgpu::BindGroup,
         spheres: &wgpu::Buffer,
         count: u32,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Voxelize::pass"),
@@ -142,7 +144,7 @@ impl Voxelize {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes,
             occlusion_query_set: None,
             multiview_mask: None,
         });

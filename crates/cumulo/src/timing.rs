@@ -1,0 +1,172 @@
+//! GPU time per pass, from timestamp queries written at the start and end of each pass, where
+//! the device has `Features::TIMESTAMP_QUERY`. Results arrive a frame or more later (the
+//! readback is mapped asynchronously), so reading them never stalls the frame.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The timed passes, in frame order.
+pub const TIMED_PASSES: [&str; 4] = ["voxelize", "highlight", "mips", "sky + cone trace + fog"];
+
+/// GPU milliseconds of each of [`TIMED_PASSES`] in one frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PassTimings {
+    /// Milliseconds per pass, in the order of [`TIMED_PASSES`]; 0 for a pass that did not run.
+    pub milliseconds: [f64; TIMED_PASSES.len()],
+}
+
+impl PassTimings {
+    /// The sum over the passes.
+    pub fn total(&self) -> f64 {
+        self.milliseconds.iter().sum()
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Readback {
+    /// Free to receive this frame's results.
+    Idle,
+    /// This frame's encoder copies the results into it.
+    Copied,
+    /// Waiting for the GPU and the mapping.
+    Mapping,
+}
+
+/// The query set and buffers of the pass timestamps.
+pub struct GpuTimer {
+    queries: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    state: Readback,
+    written: [bool; TIMED_PASSES.len()],
+    nanoseconds_per_tick: f64,
+    latest: Arc<Mutex<Option<PassTimings>>>,
+    /// Set by the mapping callback once the readback buffer is unmapped again.
+    readback_done: Arc<AtomicBool>,
+}
+
+const QUERY_COUNT: u32 = 2 * TIMED_PASSES.len() as u32;
+
+impl GpuTimer {
+    /// A timer, or `None` where the device has no timestamp queries.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue) -> Option<Self> {
+        if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
+            return None;
+        }
+        let size = u64::from(QUERY_COUNT) * 8;
+        let buffer = |label, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Some(Self {
+            queries: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("GpuTimer::queries"),
+                ty: wgpu::QueryType::Timestamp,
+                count: QUERY_COUNT,
+            }),
+            resolve: buffer(
+                "GpuTimer::resolve",
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            readback: buffer(
+                "GpuTimer::readback",
+                wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            ),
+            state: Readback::Idle,
+            written: [false; TIMED_PASSES.len()],
+            nanoseconds_per_tick: f64::from(queue.get_timestamp_period()),
+            latest: Arc::new(Mutex::new(None)),
+            readback_done: Arc::new(AtomicBool::new(false)),
+        })
+    }
+
+    /// Starts a frame: no pass has written its timestamps yet.
+    pub fn begin_frame(&mut self) {
+        self.written = [false; TIMED_PASSES.len()];
+    }
+
+    /// The timestamp writes of render pass `index` of [`TIMED_PASSES`].
+    pub fn render_pass(&mut self, index: usize) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.written[index] = true;
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2 * index as u32),
+            end_of_pass_write_index: Some(2 * index as u32 + 1),
+        })
+    }
+
+    /// The timestamp writes of compute pass `index` of [`TIMED_PASSES`].
+    pub fn compute_pass(&mut self, index: usize) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        self.written[index] = true;
+        Some(wgpu::ComputePassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2 * index as u32),
+            end_of_pass_write_index: Some(2 * index as u32 + 1),
+        })
+    }
+
+    /// Ends a frame: resolves the timestamps into the readback buffer when it is free.
+    pub fn end_frame(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        if self.state != Readback::Idle || !self.written.iter().all(|w| *w) {
+            return;
+        }
+        encoder.resolve_query_set(&self.queries, 0..QUERY_COUNT, &self.resolve, 0);
+        encoder.copy_buffer_to_buffer(
+            &self.resolve,
+            0,
+            &self.readback,
+            0,
+            u64::from(QUERY_COUNT) * 8,
+        );
+        self.state = Readback::Copied;
+    }
+
+    /// After the frame's commands were submitted: starts reading the results back. Finished
+    /// readbacks free the buffer for a later frame.
+    pub fn after_submit(&mut self) {
+        match self.state {
+            Readback::Copied => {
+                self.state = Readback::Mapping;
+                let latest = Arc::clone(&self.latest);
+                let done = Arc::clone(&self.readback_done);
+                done.store(false, Ordering::Release);
+                let readback = self.readback.clone();
+                let period = self.nanoseconds_per_tick;
+                self.readback
+                    .slice(..)
+                    .map_async(wgpu::MapMode::Read, move |result| {
+                        if result.is_err() {
+                            done.store(true, Ordering::Release);
+                            return;
+                        }
+                        if let Ok(range) = readback.slice(..).get_mapped_range() {
+                            let ticks: &[u64] = bytemuck::cast_slice(&range);
+                            let mut timings = PassTimings::default();
+                            for (i, ms) in timings.milliseconds.iter_mut().enumerate() {
+                                let elapsed = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
+                                *ms = elapsed as f64 * period / 1e6;
+                            }
+                            if let Ok(mut slot) = latest.lock() {
+                                *slot = Some(timings);
+                            }
+                        }
+                        readback.unmap();
+                        done.store(true, Ordering::Release);
+                    });
+            }
+            Readback::Mapping if self.readback_done.load(Ordering::Acquire) => {
+                self.state = Readback::Idle;
+            }
+            _ => {}
+        }
+    }
+
+    /// The most recent timings read back, if any.
+    pub fn latest(&self) -> Option<PassTimings> {
+        self.latest.lock().ok().and_then(|slot| *slot)
+    }
+}
