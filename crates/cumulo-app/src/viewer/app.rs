@@ -421,9 +421,20 @@ impl ViewerApp {
         ui.label(format!("{} billboards", self.renderer.spheres().len()));
         let info = self.render_state.adapter.get_info();
         ui.label(format!("{} ({:?})", info.name, info.backend));
-        ui.label(
-            "per-pass GPU times: `cumulo bench` (timestamp queries are not read in the viewer yet)",
-        );
+        match self.renderer.gpu_timings() {
+            Some(timings) => {
+                ui.label(format!("GPU {:.2} ms per frame:", timings.total()));
+                for (name, ms) in cumulo::timing::TIMED_PASSES
+                    .iter()
+                    .zip(timings.milliseconds)
+                {
+                    ui.label(format!("  {name}: {ms:.2} ms"));
+                }
+            }
+            None => {
+                ui.label("GPU times: none (no timestamp queries on this adapter)");
+            }
+        }
         let errors = self.wgpu_errors.lock().map(|e| e.len()).unwrap_or(0);
         if errors > 0 {
             ui.colored_label(
