@@ -43,6 +43,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 screenshot: args.screenshot.clone(),
                 vsync: !args.no_vsync,
                 window_size: args.window_size,
+                resize_to: args.resize_to,
+                show_quads: args.show_quads,
             })
         }
         None => {
@@ -54,6 +56,8 @@ pub fn run(cli: Cli) -> Result<()> {
                     screenshot: None,
                     vsync: true,
                     window_size: (1280, 800),
+                    resize_to: None,
+                    show_quads: false,
                 };
                 match viewer::run(options) {
                     Ok(()) => return Ok(()),

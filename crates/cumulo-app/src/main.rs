@@ -90,6 +90,12 @@ struct ViewArgs {
     /// Window size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x800", value_parser = parse_size)]
     window_size: (u32, u32),
+    /// Resize the window to WIDTHxHEIGHT at the second frame (for scripts and tests).
+    #[arg(long, value_parser = parse_size)]
+    resize_to: Option<(u32, u32)>,
+    /// Start with the billboard quads outlined (the paper's Figure 1a).
+    #[arg(long)]
+    show_quads: bool,
     /// Close after this many frames (for scripts and tests).
     #[arg(long)]
     exit_after_frames: Option<u32>,

@@ -63,7 +63,8 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
 
     let image = image::open(&shot).expect("screenshot").to_rgba8();
     let (width, height) = image.dimensions();
-    assert!(width >= 900 && height >= 600, "{width}x{height}");
+    // The window was resized from 900x600 at the second frame.
+    assert_eq!((width, height), (960, 640), "the resize did not take");
     // The settings panel on the left: egui's dark panel color with lighter text on it.
     let panel = (10..300).flat_map(|x| (120..height - 20).map(move |y| (x, y)));
     let (mut dark, mut text) = (0, 0);

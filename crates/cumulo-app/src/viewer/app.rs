@@ -160,7 +160,7 @@ impl ViewerApp {
             selection: BillboardSelection::default(),
             view_mode: ViewMode::Cloud,
             inset: None,
-            show_quads: false,
+            show_quads: options.show_quads,
             voxel_view: VoxelViewOptions::default(),
             cloud: None,
             inset_image: None,
@@ -626,6 +626,12 @@ impl eframe::App for ViewerApp {
             .frame(egui::Frame::NONE)
             .show(ui, |ui| self.central_view(ui));
         self.frames += 1;
+        if let (2, Some((width, height))) = (self.frames, self.options.resize_to) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::InnerSize(Vec2::new(
+                width as f32,
+                height as f32,
+            )));
+        }
         if let Some(limit) = self.options.exit_after_frames {
             if self.frames == limit && !self.exit_requested {
                 self.exit_requested = true;

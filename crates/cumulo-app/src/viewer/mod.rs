@@ -30,6 +30,10 @@ pub struct ViewerOptions {
     pub vsync: bool,
     /// Window size in points.
     pub window_size: (u32, u32),
+    /// Resize the window to this size at the second frame (exercises resizing in scripts).
+    pub resize_to: Option<(u32, u32)>,
+    /// Start with the billboard quads drawn (the paper's Figure 1a).
+    pub show_quads: bool,
 }
 
 /// Whether a window can be opened here: an X11 or Wayland display is named.

@@ -19,9 +19,13 @@ fn vec3(ui: &mut Ui, label: &str, value: &mut [f32; 3], speed: f64, range: (f32,
     });
 }
 
+/// The paper's colors are stored as they are shown (not linear), like egui's sRGB bytes.
 fn color(ui: &mut Ui, label: &str, value: &mut [f32; 3]) {
     ui.horizontal(|ui| {
-        ui.color_edit_button_rgb(value);
+        let mut bytes = value.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+        if ui.color_edit_button_srgb(&mut bytes).changed() {
+            *value = bytes.map(|b| f32::from(b) / 255.0);
+        }
         ui.label(label);
     });
 }
