@@ -7,9 +7,12 @@ use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::{presets, Camera, DebugView, Renderer, Settings, VoxelViewOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::bench::{self, BenchPlan};
 use crate::output::{self, ImageFormat};
 use crate::viewer::{self, ViewerOptions};
-use crate::{AnimateArgs, Backend, Cli, Command, DebugImage, PresetAction, RenderArgs, SceneArgs};
+use crate::{
+    AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, PresetAction, RenderArgs, SceneArgs,
+};
 
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
@@ -30,6 +33,7 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Some(Command::Info) => info(cli.backend),
+        Some(Command::Bench(args)) => bench(cli.backend, &args),
         Some(Command::View(args)) => {
             let settings = load_settings(&SceneArgs {
                 preset: args.preset.clone(),
@@ -252,6 +256,67 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
         args.fps,
         args.output.display()
     );
+    Ok(())
+}
+
+fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
+    let mut scene = args.scene.clone();
+    if scene.preset.is_none() && scene.settings.is_none() {
+        scene.preset = Some("paper-fig9".into());
+    }
+    let settings = load_settings(&scene)?;
+    if args.frames == 0 {
+        bail!("--frames must be at least 1");
+    }
+    let context = open_context(backend)?;
+    let plan = BenchPlan {
+        settings,
+        size: scene.size,
+        frames: args.frames,
+        warmup: args.warmup,
+        orbit: args.orbit,
+    };
+    let mut plans = vec![("baseline".to_string(), plan.clone())];
+    for sweep in &args.sweep {
+        for value in &sweep.values {
+            let label = format!("{}={value}", sweep.name);
+            plans.push((label, bench::apply_sweep(&plan, &sweep.name, value)?));
+        }
+    }
+    println!("adapter: {}", context.adapter_summary());
+    println!(
+        "scene: {}, {} frames after {} warm-up, camera {}",
+        scene.preset.as_deref().unwrap_or("settings file"),
+        args.frames,
+        args.warmup,
+        if args.orbit { "orbiting" } else { "still" }
+    );
+    let progress = ProgressBar::new(plans.len() as u64);
+    let mut measurements = Vec::new();
+    for (label, plan) in &plans {
+        progress.set_message(label.clone());
+        measurements.push(bench::measure(&context, plan, label)?);
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    print!("{}", bench::table(&measurements));
+    if let Some(path) = &args.json {
+        let info = context.adapter.get_info();
+        let report = serde_json::json!({
+            "adapter": info.name,
+            "backend": format!("{:?}", info.backend),
+            "driver": format!("{} {}", info.driver, info.driver_info),
+            "frames": args.frames,
+            "warmup": args.warmup,
+            "orbit": args.orbit,
+            "measurements": measurements,
+        });
+        let text = serde_json::to_string_pretty(&report).context("encoding the JSON")?;
+        output::write_atomically(path, |writer| {
+            std::io::Write::write_all(writer, text.as_bytes()).context("writing the JSON")
+        })?;
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 

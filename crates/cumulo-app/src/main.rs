@@ -1,6 +1,7 @@
 //! The `cumulo` command: headless renders of presets and settings files, animations, debug
 //! images of the pipeline's intermediate steps, the preset list and the device's facts.
 
+mod bench;
 mod commands;
 mod output;
 mod viewer;
@@ -36,6 +37,8 @@ enum Command {
     },
     /// Print the adapter, backend, driver and the limits that matter.
     Info,
+    /// Measure frame times per pass (GPU timestamps) and on the CPU; sweep them over a variable.
+    Bench(BenchArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -105,6 +108,28 @@ struct ViewArgs {
 }
 
 #[derive(Args, Debug)]
+struct BenchArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Frames measured (after the warm-up).
+    #[arg(long, default_value_t = 60)]
+    frames: u32,
+    /// Frames rendered first and not measured.
+    #[arg(long, default_value_t = 5)]
+    warmup: u32,
+    /// Orbit the camera once around the cloud during the measured frames (else a still camera).
+    #[arg(long)]
+    orbit: bool,
+    /// Also measure with one variable changed, e.g. billboards=10,50,200 or size=640x360,1280x720
+    /// (volume=…, light-map=…, steps=… too); repeatable.
+    #[arg(long)]
+    sweep: Vec<bench::Sweep>,
+    /// Write the measurements as JSON to this file as well.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
 struct AnimateArgs {
     #[command(flatten)]
     scene: SceneArgs,
@@ -145,7 +170,7 @@ enum Backend {
     Dx12,
 }
 
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
+pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
     let (w, h) = text
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("`{text}` is not a size: write WIDTHxHEIGHT, e.g. 1280x720"))?;

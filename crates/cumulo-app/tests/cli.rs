@@ -310,3 +310,46 @@ fn gl_backend_renders_what_vulkan_renders() {
         "GL differs from Vulkan by {mean}/255 on average"
     );
 }
+
+/// The benchmark runs, prints its table and writes JSON that parses, with a timing for every
+/// pass on an adapter with timestamp queries (lavapipe has them). No timing is asserted.
+#[test]
+fn bench_runs_and_its_json_parses() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(
+        dir.path(),
+        &[
+            "bench",
+            "--size",
+            "64x36",
+            "--frames",
+            "3",
+            "--warmup",
+            "1",
+            "--orbit",
+            "--sweep",
+            "billboards=5,20",
+            "--json",
+            "bench.json",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let table = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        table.contains("adapter:") && table.contains("billboards=20"),
+        "{table}"
+    );
+    let text = std::fs::read_to_string(dir.path().join("bench.json")).expect("json");
+    let report: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+    let measurements = report["measurements"].as_array().expect("measurements");
+    assert_eq!(measurements.len(), 3);
+    assert_eq!(measurements[1]["billboards"], 5);
+    for m in measurements {
+        assert_eq!(m["gpu_passes"].as_array().map(Vec::len), Some(4), "{m}");
+        assert!(m["wall_frame"]["median_ms"]
+            .as_f64()
+            .is_some_and(|ms| ms > 0.0));
+    }
+    let bad = cumulo(dir.path(), &["bench", "--sweep", "volume=48"]);
+    assert_fails_with(&bad, &["volume.resolution", "power of two"]);
+}

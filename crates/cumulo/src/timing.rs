@@ -6,7 +6,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// The timed passes, in frame order.
-pub const TIMED_PASSES: [&str; 4] = ["voxelize", "highlight", "mips", "sky + cone trace + fog"];
+pub const TIMED_PASSES: [&str; 4] = [
+    "voxelize",
+    "highlight",
+    "mips",
+    "clouds (sky, cone trace, fog)",
+];
 
 /// GPU milliseconds of each of [`TIMED_PASSES`] in one frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -84,9 +89,13 @@ impl GpuTimer {
         })
     }
 
-    /// Starts a frame: no pass has written its timestamps yet.
+    /// Starts a frame: no pass has written its timestamps yet, and a finished readback frees
+    /// the buffer for this frame.
     pub fn begin_frame(&mut self) {
         self.written = [false; TIMED_PASSES.len()];
+        if self.state == Readback::Mapping && self.readback_done.load(Ordering::Acquire) {
+            self.state = Readback::Idle;
+        }
     }
 
     /// The timestamp writes of render pass `index` of [`TIMED_PASSES`].
@@ -125,44 +134,36 @@ impl GpuTimer {
         self.state = Readback::Copied;
     }
 
-    /// After the frame's commands were submitted: starts reading the results back. Finished
-    /// readbacks free the buffer for a later frame.
+    /// After the frame's commands were submitted: starts reading the results back.
     pub fn after_submit(&mut self) {
-        match self.state {
-            Readback::Copied => {
-                self.state = Readback::Mapping;
-                let latest = Arc::clone(&self.latest);
-                let done = Arc::clone(&self.readback_done);
-                done.store(false, Ordering::Release);
-                let readback = self.readback.clone();
-                let period = self.nanoseconds_per_tick;
-                self.readback
-                    .slice(..)
-                    .map_async(wgpu::MapMode::Read, move |result| {
-                        if result.is_err() {
-                            done.store(true, Ordering::Release);
-                            return;
-                        }
-                        if let Ok(range) = readback.slice(..).get_mapped_range() {
-                            let ticks: &[u64] = bytemuck::cast_slice(&range);
-                            let mut timings = PassTimings::default();
-                            for (i, ms) in timings.milliseconds.iter_mut().enumerate() {
-                                let elapsed = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
-                                *ms = elapsed as f64 * period / 1e6;
-                            }
-                            if let Ok(mut slot) = latest.lock() {
-                                *slot = Some(timings);
-                            }
-                        }
-                        readback.unmap();
-                        done.store(true, Ordering::Release);
-                    });
-            }
-            Readback::Mapping if self.readback_done.load(Ordering::Acquire) => {
-                self.state = Readback::Idle;
-            }
-            _ => {}
+        if self.state != Readback::Copied {
+            return;
         }
+        self.state = Readback::Mapping;
+        let latest = Arc::clone(&self.latest);
+        let done = Arc::clone(&self.readback_done);
+        done.store(false, Ordering::Release);
+        let readback = self.readback.clone();
+        let period = self.nanoseconds_per_tick;
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |result| {
+                if result.is_ok() {
+                    if let Ok(range) = readback.slice(..).get_mapped_range() {
+                        let ticks: &[u64] = bytemuck::cast_slice(&range);
+                        let mut timings = PassTimings::default();
+                        for (i, ms) in timings.milliseconds.iter_mut().enumerate() {
+                            let elapsed = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
+                            *ms = elapsed as f64 * period / 1e6;
+                        }
+                        if let Ok(mut slot) = latest.lock() {
+                            *slot = Some(timings);
+                        }
+                    }
+                    readback.unmap();
+                }
+                done.store(true, Ordering::Release);
+            });
     }
 
     /// The most recent timings read back, if any.

@@ -1,0 +1,312 @@
+//! `cumulo bench`: frame times of a fixed scene, per pass on the GPU (timestamp queries) and on
+//! the CPU, over many frames after a warm-up, as median and 95th percentile; optionally swept
+//! over billboards, image size, volume and light-map resolution and cone steps.
+
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use cumulo::headless::{GpuContext, OffscreenTarget};
+use cumulo::timing::TIMED_PASSES;
+use cumulo::{Camera, Renderer, Settings};
+use glam::Vec3;
+use serde::Serialize;
+
+/// What one benchmark run measures.
+#[derive(Clone, Debug)]
+pub struct BenchPlan {
+    /// The scene.
+    pub settings: Settings,
+    /// Image size.
+    pub size: (u32, u32),
+    /// Frames measured.
+    pub frames: u32,
+    /// Frames rendered first and not measured.
+    pub warmup: u32,
+    /// Orbit the camera once around the cloud over the measured frames (else still).
+    pub orbit: bool,
+}
+
+/// Median and 95th percentile of a series, milliseconds.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    /// Median.
+    pub median_ms: f64,
+    /// 95th percentile.
+    pub p95_ms: f64,
+}
+
+impl Summary {
+    fn of(values: &mut [f64]) -> Self {
+        if values.is_empty() {
+            return Self {
+                median_ms: f64::NAN,
+                p95_ms: f64::NAN,
+            };
+        }
+        values.sort_by(f64::total_cmp);
+        let at = |q: f64| values[((values.len() - 1) as f64 * q).round() as usize];
+        Self {
+            median_ms: at(0.5),
+            p95_ms: at(0.95),
+        }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measurement {
+    /// What was varied, e.g. `billboards=200`, or `baseline`.
+    pub label: String,
+    /// Image width and height.
+    pub size: [u32; 2],
+    /// Number of billboards.
+    pub billboards: usize,
+    /// Frames measured.
+    pub frames: u32,
+    /// GPU time of each pass, by name (empty without timestamp queries).
+    pub gpu_passes: Vec<(String, Summary)>,
+    /// GPU time of the whole frame (the passes summed).
+    pub gpu_frame: Option<Summary>,
+    /// CPU time to record and submit a frame (settings upload, sorting, encoding).
+    pub cpu_frame: Summary,
+    /// Wall time of a frame including waiting for the GPU.
+    pub wall_frame: Summary,
+}
+
+/// Renders `plan.warmup + plan.frames` frames and measures the last `plan.frames`.
+pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Measurement> {
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let (width, height) = plan.size;
+    let target = OffscreenTarget::new(&context.device, width, height, format)?;
+    let mut renderer = Renderer::new(&context.device, &context.queue, format, &plan.settings)?;
+    let base = Camera::from(&plan.settings.camera);
+    let center = Vec3::from(plan.settings.volume.position);
+    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); TIMED_PASSES.len()];
+    let (mut cpu, mut wall, mut gpu_total) = (Vec::new(), Vec::new(), Vec::new());
+    for frame in 0..plan.warmup + plan.frames {
+        let mut camera = base;
+        if plan.orbit {
+            let angle = std::f32::consts::TAU * frame as f32 / plan.frames.max(1) as f32;
+            let offset = base.position - center;
+            camera.position = center + glam::Quat::from_rotation_y(angle) * offset;
+            camera.target = center;
+        }
+        let start = Instant::now();
+        let mut encoder = context.device.create_command_encoder(&Default::default());
+        renderer.render(
+            &context.device,
+            &context.queue,
+            &mut encoder,
+            &target.target(),
+            &camera,
+            frame as f32 / 30.0,
+        )?;
+        context.queue.submit([encoder.finish()]);
+        renderer.after_submit();
+        let recorded = start.elapsed();
+        let _ = context.device.poll(wgpu::PollType::wait_indefinitely());
+        let finished = start.elapsed();
+        if frame < plan.warmup {
+            continue;
+        }
+        cpu.push(recorded.as_secs_f64() * 1e3);
+        wall.push(finished.as_secs_f64() * 1e3);
+        if let Some(timings) = renderer.gpu_timings() {
+            for (series, ms) in per_pass.iter_mut().zip(timings.milliseconds) {
+                series.push(ms);
+            }
+            gpu_total.push(timings.total());
+        }
+    }
+    let errors = context.take_errors();
+    if !errors.is_empty() {
+        bail!("the GPU reported errors:\n{}", errors.join("\n"));
+    }
+    let has_gpu = !gpu_total.is_empty();
+    Ok(Measurement {
+        label: label.to_string(),
+        size: [width, height],
+        billboards: renderer.spheres().len(),
+        frames: plan.frames,
+        gpu_passes: if has_gpu {
+            TIMED_PASSES
+                .iter()
+                .zip(per_pass.iter_mut())
+                .map(|(name, series)| (name.to_string(), Summary::of(series)))
+                .collect()
+        } else {
+            Vec::new()
+        },
+        gpu_frame: has_gpu.then(|| Summary::of(&mut gpu_total)),
+        cpu_frame: Summary::of(&mut cpu),
+        wall_frame: Summary::of(&mut wall),
+    })
+}
+
+/// One swept variable and its values, from `NAME=v1,v2,...`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// `billboards`, `size`, `volume`, `light-map` or `steps`.
+    pub name: String,
+    /// The values as written.
+    pub values: Vec<String>,
+}
+
+/// The variables `--sweep` knows.
+pub const SWEEP_NAMES: [&str; 5] = ["billboards", "size", "volume", "light-map", "steps"];
+
+impl std::str::FromStr for Sweep {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let (name, values) = text.split_once('=').ok_or_else(|| {
+            format!(
+                "`{text}` is not NAME=v1,v2,...; NAME is one of {}",
+                SWEEP_NAMES.join(", ")
+            )
+        })?;
+        if !SWEEP_NAMES.contains(&name) {
+            return Err(format!(
+                "unknown sweep `{name}`: use one of {}",
+                SWEEP_NAMES.join(", ")
+            ));
+        }
+        let values: Vec<String> = values
+            .split(',')
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+            .collect();
+        if values.is_empty() {
+            return Err(format!("the sweep `{name}` has no values"));
+        }
+        Ok(Self {
+            name: name.to_string(),
+            values,
+        })
+    }
+}
+
+/// The plan for one value of a sweep.
+pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPlan> {
+    let mut plan = base.clone();
+    let number = || -> Result<u32> {
+        value
+            .parse::<u32>()
+            .with_context(|| format!("sweep {name}: `{value}` is not a whole number"))
+    };
+    match name {
+        "billboards" => {
+            plan.settings.billboards.count = number()?;
+            plan.settings.billboards.extra.clear();
+        }
+        "size" => {
+            plan.size = crate::parse_size(value).map_err(|e| anyhow::anyhow!("sweep size: {e}"))?;
+        }
+        "volume" => plan.settings.volume.resolution = number()?,
+        "light-map" => plan.settings.volume.light_map_resolution = number()?,
+        "steps" => plan.settings.cone_trace.steps = number()?,
+        other => bail!("unknown sweep `{other}`"),
+    }
+    plan.settings
+        .validate()
+        .with_context(|| format!("sweep {name}={value}"))?;
+    Ok(plan)
+}
+
+/// A readable table of measurements.
+pub fn table(measurements: &[Measurement]) -> String {
+    let mut out = String::new();
+    let mut header = format!("{:<22} {:>10} {:>7}", "configuration", "size", "boards");
+    for name in TIMED_PASSES {
+        header += &format!(" {:>14}", short(name));
+    }
+    header += &format!(
+        " {:>14} {:>14} {:>14}\n",
+        "GPU frame", "CPU frame", "wall frame"
+    );
+    out += &header;
+    out += &format!("{:<22} {:>10} {:>7}", "", "", "");
+    for _ in 0..TIMED_PASSES.len() + 3 {
+        out += &format!(" {:>14}", "median/p95 ms");
+    }
+    out += "\n";
+    for m in measurements {
+        out += &format!(
+            "{:<22} {:>10} {:>7}",
+            m.label,
+            format!("{}x{}", m.size[0], m.size[1]),
+            m.billboards
+        );
+        if m.gpu_passes.is_empty() {
+            for _ in TIMED_PASSES {
+                out += &format!(" {:>14}", "n/a");
+            }
+        } else {
+            for (_, summary) in &m.gpu_passes {
+                out += &format!(" {:>14}", cell(summary));
+            }
+        }
+        let gpu = m.gpu_frame.as_ref().map_or("n/a".to_string(), cell);
+        out += &format!(
+            " {:>14} {:>14} {:>14}\n",
+            gpu,
+            cell(&m.cpu_frame),
+            cell(&m.wall_frame)
+        );
+    }
+    out
+}
+
+fn short(name: &str) -> &str {
+    name.split_whitespace().next().unwrap_or(name)
+}
+
+fn cell(summary: &Summary) -> String {
+    format!("{:.2}/{:.2}", summary.median_ms, summary.p95_ms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn summaries_are_median_and_95th_percentile() {
+        let mut values: Vec<f64> = (1..=100).map(f64::from).collect();
+        let summary = Summary::of(&mut values);
+        assert_eq!(summary.median_ms, 51.0);
+        assert_eq!(summary.p95_ms, 95.0);
+    }
+
+    #[test]
+    fn sweeps_parse_and_refuse_bad_input() {
+        let sweep: Sweep = "billboards=10,50, 200".parse().expect("valid");
+        assert_eq!(sweep.values, ["10", "50", "200"]);
+        let unknown = "volumes=32".parse::<Sweep>().expect_err("unknown name");
+        assert!(unknown.contains("billboards"), "{unknown}");
+        assert!("steps".parse::<Sweep>().is_err());
+        let plan = BenchPlan {
+            settings: Settings::default(),
+            size: (64, 36),
+            frames: 1,
+            warmup: 0,
+            orbit: false,
+        };
+        assert_eq!(
+            apply_sweep(&plan, "volume", "64")
+                .expect("valid")
+                .settings
+                .volume
+                .resolution,
+            64
+        );
+        assert_eq!(
+            apply_sweep(&plan, "size", "320x180").expect("valid").size,
+            (320, 180)
+        );
+        let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
+        assert!(
+            format!("{refused:#}").contains("volume.resolution"),
+            "{refused:#}"
+        );
+    }
+}
