@@ -201,13 +201,9 @@ impl ViewerApp {
 
     /// The live camera written back into the settings (so Save keeps the view).
     fn store_camera(&mut self) {
-        let camera = self.camera.camera();
-        let distance = self.camera.position.distance(self.camera.target).max(1.0);
-        for settings in [&mut self.editor.draft, &mut self.editor.applied] {
-            settings.camera.position = camera.position.into();
-            settings.camera.target = (camera.position + self.camera.forward() * distance).into();
-        }
-        // The renderer's camera comes from the controller; keep its settings in step too.
+        self.camera.store(&mut self.editor.draft.camera);
+        self.camera.store(&mut self.editor.applied.camera);
+        // The renderer draws from the controller; keep its settings in step so no reset follows.
         let _ = self.renderer.set_settings(
             &self.render_state.device,
             &self.render_state.queue,
@@ -377,11 +373,35 @@ impl ViewerApp {
                 .default_open(true)
                 .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));
             egui::CollapsingHeader::new("Noise").show(ui, |ui| panels::noise(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Camera").show(ui, |ui| self.camera_panel(ui));
             egui::CollapsingHeader::new("Debug").show(ui, |ui| self.debug_panel(ui));
             egui::CollapsingHeader::new("Stats")
                 .default_open(true)
                 .show(ui, |ui| self.stats_panel(ui));
         });
+    }
+
+    fn camera_panel(&mut self, ui: &mut egui::Ui) {
+        let camera = &mut self.camera;
+        let mut fov = camera.fov_y_radians.to_degrees();
+        if ui
+            .add(egui::Slider::new(&mut fov, 1.0..=170.0).text("vertical field of view °"))
+            .changed()
+        {
+            camera.fov_y_radians = fov.to_radians();
+        }
+        ui.add(
+            egui::Slider::new(&mut camera.near, 0.001..=10.0)
+                .logarithmic(true)
+                .text("near"),
+        );
+        ui.add(
+            egui::Slider::new(&mut camera.far, 10.0..=100_000.0)
+                .logarithmic(true)
+                .text("far"),
+        );
+        camera.far = camera.far.max(camera.near * 2.0);
+        ui.label("Save keeps this view in the settings' [camera].");
     }
 
     fn debug_panel(&mut self, ui: &mut egui::Ui) {

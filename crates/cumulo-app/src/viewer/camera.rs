@@ -133,6 +133,17 @@ impl CameraController {
         self.target += step;
     }
 
+    /// Writes the live camera into settings: eye, a target along the view at the orbit's
+    /// distance, field of view and clip planes.
+    pub fn store(&self, settings: &mut cumulo::settings::CameraSettings) {
+        let distance = self.orbit_distance().max(1.0);
+        settings.position = self.position.into();
+        settings.target = (self.position + self.forward() * distance).into();
+        settings.fov_y_degrees = self.fov_y_radians.to_degrees();
+        settings.near = self.near;
+        settings.far = self.far;
+    }
+
     /// Switches mode; a new orbit turns around the point the camera looks at, at the old
     /// target's distance.
     pub fn set_mode(&mut self, mode: CameraMode) {
@@ -208,6 +219,22 @@ mod tests {
             0.25,
         );
         assert!((controller.position.y - 8.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn storing_the_camera_round_trips_through_settings() {
+        let mut controller = start();
+        controller.drag(50.0, 20.0);
+        controller.fov_y_radians = 0.5;
+        let mut settings = cumulo::Settings::default().camera;
+        controller.store(&mut settings);
+        let again = CameraController::new(&Camera::from(&settings), CameraMode::Orbit);
+        assert!(again.position.abs_diff_eq(controller.position, 1e-4));
+        assert!(again.forward().abs_diff_eq(controller.forward(), 1e-4));
+        assert!((again.fov_y_radians - 0.5).abs() < 1e-5);
+        let mut valid = cumulo::Settings::default();
+        valid.camera = settings;
+        valid.validate().expect("a stored camera is valid");
     }
 
     #[test]
