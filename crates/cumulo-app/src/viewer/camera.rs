@@ -232,8 +232,10 @@ mod tests {
         assert!(again.position.abs_diff_eq(controller.position, 1e-4));
         assert!(again.forward().abs_diff_eq(controller.forward(), 1e-4));
         assert!((again.fov_y_radians - 0.5).abs() < 1e-5);
-        let mut valid = cumulo::Settings::default();
-        valid.camera = settings;
+        let valid = cumulo::Settings {
+            camera: settings,
+            ..Default::default()
+        };
         valid.validate().expect("a stored camera is valid");
     }
 
