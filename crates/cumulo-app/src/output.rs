@@ -112,3 +112,45 @@ pub fn write_gif(
     })?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A write that fails half way (a full disk, a crash of the encoder) leaves the previous
+    /// file as it was and no temporary file behind.
+    #[test]
+    fn a_failed_write_keeps_the_previous_file() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("clouds.png");
+        std::fs::write(&path, b"the previous image").expect("write");
+        let result = write_atomically(&path, |writer| {
+            std::io::Write::write_all(writer, b"half an ima").context("writing")?;
+            anyhow::bail!("No space left on device (a stand-in)")
+        });
+        let message = format!("{:#}", result.expect_err("the write fails"));
+        assert!(
+            message.contains("No space left") && message.contains("clouds.png"),
+            "{message}"
+        );
+        assert_eq!(std::fs::read(&path).expect("read"), b"the previous image");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "a temporary file was left: {names:?}");
+    }
+
+    /// A complete write replaces the file.
+    #[test]
+    fn a_complete_write_replaces_the_file() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("settings.toml");
+        std::fs::write(&path, b"old").expect("write");
+        write_atomically(&path, |writer| {
+            std::io::Write::write_all(writer, b"new").context("writing")
+        })
+        .expect("write");
+        assert_eq!(std::fs::read(&path).expect("read"), b"new");
+    }
+}

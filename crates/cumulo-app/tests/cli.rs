@@ -353,3 +353,21 @@ fn bench_runs_and_its_json_parses() {
     let bad = cumulo(dir.path(), &["bench", "--sweep", "volume=48"]);
     assert_fails_with(&bad, &["volume.resolution", "power of two"]);
 }
+
+/// No adapter for the chosen backend: a message that says what was looked for and how to fix
+/// it, and a non-zero exit.
+#[test]
+fn no_adapter_says_how_to_fix_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for command in [
+        &["--backend", "metal", "info"][..],
+        &["--backend", "dx12", "render", "-o", "x.png"],
+    ] {
+        let output = cumulo(dir.path(), command);
+        assert_fails_with(
+            &output,
+            &["no GPU adapter", "mesa-vulkan-drivers", "WGPU_BACKEND"],
+        );
+    }
+    assert!(!dir.path().join("x.png").exists());
+}

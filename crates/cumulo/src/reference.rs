@@ -225,8 +225,13 @@ pub fn cone_trace(u: &FrameUniforms, levels: &[VolumeLevel], surface: Vec3) -> f
     let min = Vec4::from(u.volume_min).truncate();
     let max = Vec4::from(u.volume_max).truncate();
     let uvw0 = (surface - min) / (max - min);
-    let sun = Vec4::from(u.sun_position).truncate();
-    let direction = (sun - surface).normalize() / u.resolution as f32;
+    let to_sun = Vec4::from(u.sun_position).truncate() - surface;
+    let toward_sun = if to_sun.length_squared() < 1e-8 {
+        -Vec4::from(u.light_direction).truncate()
+    } else {
+        to_sun.normalize()
+    };
+    let direction = toward_sun / u.resolution as f32;
     let mut height = u.cone_initial_height;
     let mut accumulated = 0.0;
     let weight = 1.0 / (u.cone_steps as f32 * u.cone_down_scaling);

@@ -45,7 +45,8 @@ pub struct Settings {
 #[serde(deny_unknown_fields, default)]
 pub struct SunSettings {
     /// World position of the sun; the light camera looks from it toward the volume. Each
-    /// component in [-100, 100].
+    /// component in [-100, 100], away from the volume's center. A sun inside the volume lights
+    /// the cloud from its direction as seen from the center.
     pub position: [f32; 3],
     /// Color inside the inner radius of the disc, each channel in [0, 1].
     pub inner_color: [f32; 3],
@@ -309,8 +310,8 @@ impl Settings {
     /// Parses TOML text. Missing keys take their defaults; unknown keys, wrong types and
     /// out-of-range values are errors naming the key.
     pub fn from_toml_str(text: &str) -> Result<Self, SettingsError> {
-        let settings: Settings =
-            toml::from_str(text).map_err(|e| SettingsError::Toml(e.to_string()))?;
+        let settings: Settings = toml::from_str(text)
+            .map_err(|e| SettingsError::Toml(with_suggestion(e.to_string())))?;
         settings.validate()?;
         Ok(settings)
     }
@@ -443,6 +444,44 @@ impl Settings {
     }
 }
 
+/// Adds "did you mean `x`?" to an unknown-field message, naming the valid key nearest to the
+/// unknown one (by edit distance).
+fn with_suggestion(message: String) -> String {
+    let Some(rest) = message.split("unknown field `").nth(1) else {
+        return message;
+    };
+    let Some((unknown, expected)) = rest.split_once('`') else {
+        return message;
+    };
+    let nearest = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .min_by_key(|candidate| edit_distance(unknown, candidate));
+    match nearest {
+        Some(name) => format!("{}\ndid you mean `{name}`?", message.trim_end()),
+        None => message,
+    }
+}
+
+/// Levenshtein distance between two short keys.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + usize::from(ca != *cb));
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
 fn in_range(key: &str, value: f32, min: f32, max: f32) -> Result<(), SettingsError> {
     if value.is_finite() && (min..=max).contains(&value) {
         Ok(())
@@ -520,6 +559,16 @@ mod tests {
             message.contains("steps"),
             "expected the valid names: {message}"
         );
+    }
+
+    #[test]
+    fn unknown_key_suggests_the_nearest_valid_name() {
+        let message = Settings::from_toml_str("[noise]\noctavs = 3\n")
+            .expect_err("must be refused")
+            .to_string();
+        assert!(message.contains("did you mean `octaves`?"), "{message}");
+        assert!(message.contains("line 2"), "{message}");
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 
     #[test]

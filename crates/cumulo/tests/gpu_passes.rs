@@ -514,3 +514,26 @@ fn gpu_timings_cover_every_pass() {
     }
     assert_no_wgpu_errors(&gpu);
 }
+
+/// Edge cases with a defined behaviour: a sun inside the volume lights the cloud as the CPU
+/// reference says (the light camera looks from the sun's direction; no NaN), and a zero wind
+/// keeps the noise still.
+#[test]
+fn sun_inside_the_volume_and_zero_wind_are_defined() {
+    let mut settings = small_cloud();
+    settings.sun.position = [26.0, 1.0, 0.5]; // inside the ±10 box around (25, 0, 0)
+    settings.sun.visible = false;
+    compare_pixels(&settings, 96, 54, 0.0).assert_close("sun inside the volume");
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    settings.noise.wind = [0.0; 3];
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+    let still = render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+    let later = render(&gpu, &mut renderer, &settings, 64, 36, 100.0);
+    assert!(still == later, "a zero wind moved the noise");
+    assert!(
+        still.chunks_exact(4).any(|p| p != [51, 77, 128, 255]),
+        "no cloud drawn"
+    );
+    assert_no_wgpu_errors(&gpu);
+}

@@ -34,8 +34,11 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
 fn cone_trace(surface: vec3f) -> f32 {
     let extent = frame.volume_max.xyz - frame.volume_min.xyz;
     let uvw0 = (surface - frame.volume_min.xyz) / extent;
-    // One unit of height is one voxel.
-    let direction = normalize(frame.sun_position.xyz - surface) / f32(frame.resolution);
+    // One unit of height is one voxel. At the sun itself (a sun inside the volume), trace
+    // along the light's direction.
+    let to_sun = frame.sun_position.xyz - surface;
+    let toward_sun = select(normalize(to_sun), -frame.light_direction.xyz, dot(to_sun, to_sun) < 1e-8);
+    let direction = toward_sun / f32(frame.resolution);
     var height = frame.cone_initial_height;
     var accumulated = 0.0;
     let weight = 1.0 / (f32(frame.cone_steps) * frame.cone_down_scaling);
