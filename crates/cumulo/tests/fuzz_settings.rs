@@ -118,9 +118,16 @@ proptest! {
         s.noise.min_steps = counts[5];
         s.noise.max_steps = counts[6];
         s.noise.resolution = counts[7];
-        if let Err(e) = s.validate() {
-            let message = e.to_string();
-            prop_assert!(message.contains(" = ") && message.contains("allowed"), "{}", message);
+        match s.validate() {
+            Err(e) => {
+                let message = e.to_string();
+                prop_assert!(message.contains(" = ") && message.contains("allowed"), "{}", message);
+            }
+            Ok(()) => {
+                // Whatever passes is finite and in range.
+                prop_assert!(floats.iter().all(|f| f.is_finite()), "a non-finite value passed: {:?}", floats);
+                prop_assert!(s.volume.resolution.is_power_of_two() && s.billboards.count <= 100_000);
+            }
         }
     }
 }
@@ -183,7 +190,7 @@ fn random_small_frames_render_or_are_refused() {
         Renderer::new(&gpu.device, &gpu.queue, format, &first).expect("renderer"),
     );
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
-        cases: 300,
+        cases: 1000,
         failure_persistence: None,
         ..ProptestConfig::default()
     });
