@@ -49,6 +49,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 window_size: args.window_size,
                 resize_to: args.resize_to,
                 show_quads: args.show_quads,
+                lose_device_after: args.lose_device_after,
             })
         }
         None => {
@@ -62,6 +63,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     window_size: (1280, 800),
                     resize_to: None,
                     show_quads: false,
+                    lose_device_after: None,
                 };
                 match viewer::run(options) {
                     Ok(()) => return Ok(()),

@@ -99,6 +99,9 @@ struct ViewArgs {
     /// Start with the billboard quads outlined (the paper's Figure 1a).
     #[arg(long)]
     show_quads: bool,
+    /// Fault injection for tests: destroy the GPU device at this frame.
+    #[arg(long, hide = true)]
+    lose_device_after: Option<u32>,
     /// Close after this many frames (for scripts and tests).
     #[arg(long)]
     exit_after_frames: Option<u32>,

@@ -107,3 +107,38 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
         "no bright cloud in the view: {cloud} of {total}"
     );
 }
+
+/// A GPU device lost while the viewer runs (destroyed at frame 2 by the fault-injection
+/// option): the viewer closes with a message and exit status 1, no panic report.
+#[test]
+fn viewer_exits_cleanly_when_the_device_is_lost() {
+    let output = Command::new(xvfb_run())
+        .args(["-a", "-s", "-screen 0 1024x700x24"])
+        .arg(env!("CARGO_BIN_EXE_cumulo"))
+        .args([
+            "--backend",
+            "vulkan",
+            "view",
+            "--preset",
+            "default",
+            "--no-vsync",
+        ])
+        .args([
+            "--window-size",
+            "640x400",
+            "--lose-device-after",
+            "2",
+            "--exit-after-frames",
+            "60",
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .expect("run the viewer");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("the GPU device was lost"), "{stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("internal error"),
+        "{stderr}"
+    );
+}

@@ -123,6 +123,8 @@ pub struct ViewerApp {
     screenshot_path: Option<PathBuf>,
     screenshot_count: u32,
     exit_requested: bool,
+    /// Set by wgpu when the device is lost: the viewer then says so and closes.
+    device_lost: Arc<Mutex<Option<String>>>,
 }
 
 impl ViewerApp {
@@ -143,6 +145,17 @@ impl ViewerApp {
                     errors.push(error.to_string());
                 }
             }));
+        let _ = super::VIEWER_DEVICE.set(render_state.device.clone());
+        let device_lost = Arc::new(Mutex::new(None));
+        let lost = Arc::clone(&device_lost);
+        render_state
+            .device
+            .set_device_lost_callback(move |reason, message| {
+                super::DEVICE_LOST.store(true, std::sync::atomic::Ordering::SeqCst);
+                if let Ok(mut lost) = lost.lock() {
+                    *lost = Some(format!("{reason:?}: {message}"));
+                }
+            });
         let settings = options.settings.clone();
         let renderer = Renderer::new(
             &render_state.device,
@@ -174,6 +187,7 @@ impl ViewerApp {
             screenshot_path: None,
             screenshot_count: 0,
             exit_requested: false,
+            device_lost,
         })
     }
 
@@ -628,6 +642,15 @@ impl ViewerApp {
 impl eframe::App for ViewerApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let ctx = ui.ctx().clone();
+        if self.options.lose_device_after == Some(self.frames) {
+            // Fault injection for tests: the same path a driver reset or a removed GPU takes.
+            self.render_state.device.destroy();
+        }
+        if let Some(reason) = self.device_lost.lock().ok().and_then(|lost| lost.clone()) {
+            eprintln!("cumulo: the GPU device was lost ({reason}); closing the viewer.");
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            return;
+        }
         let dt = ctx.input(|i| i.stable_dt);
         self.frame_seconds.push_back(dt);
         if self.frame_seconds.len() > 60 {

@@ -9,6 +9,7 @@ mod editor;
 mod panels;
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use anyhow::{anyhow, Result};
@@ -34,6 +35,22 @@ pub struct ViewerOptions {
     pub resize_to: Option<(u32, u32)>,
     /// Start with the billboard quads drawn (the paper's Figure 1a).
     pub show_quads: bool,
+    /// Fault injection: destroy the GPU device at this frame (tests the device-lost path).
+    pub lose_device_after: Option<u32>,
+}
+
+/// Set when the viewer closed because the GPU device was lost.
+pub(crate) static DEVICE_LOST: AtomicBool = AtomicBool::new(false);
+
+/// The viewer's device, kept to ask it after a crash whether it was lost.
+pub(crate) static VIEWER_DEVICE: std::sync::OnceLock<wgpu::Device> = std::sync::OnceLock::new();
+
+/// Whether the viewer's device has been lost (polling it delivers a pending loss).
+fn device_was_lost() -> bool {
+    if let Some(device) = VIEWER_DEVICE.get() {
+        let _ = device.poll(wgpu::PollType::Poll);
+    }
+    DEVICE_LOST.load(Ordering::SeqCst)
 }
 
 /// Whether a window can be opened here: an X11 or Wayland display is named.
@@ -82,13 +99,33 @@ pub fn run(options: ViewerOptions) -> Result<()> {
         },
         ..Default::default()
     };
-    eframe::run_native(
-        "cumulo",
-        native,
-        Box::new(move |cc| {
-            let app = app::ViewerApp::new(cc, options).map_err(|e| format!("{e:#}"))?;
-            Ok(Box::new(app))
-        }),
-    )
-    .map_err(|e| anyhow!("the viewer could not run: {e}"))
+    // egui-wgpu panics when it paints on a lost device; catch that, and say what happened.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|info| {
+        if !device_was_lost() {
+            eprintln!("cumulo: internal error in the viewer: {info}");
+        }
+    }));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        eframe::run_native(
+            "cumulo",
+            native,
+            Box::new(move |cc| {
+                let app = app::ViewerApp::new(cc, options).map_err(|e| format!("{e:#}"))?;
+                Ok(Box::new(app))
+            }),
+        )
+    }));
+    std::panic::set_hook(default_hook);
+    if device_was_lost() {
+        return Err(anyhow!(
+            "the GPU device was lost (driver reset, GPU removed or out of memory); the viewer closed"
+        ));
+    }
+    match outcome {
+        Ok(result) => result.map_err(|e| anyhow!("the viewer could not run: {e}")),
+        Err(_) => Err(anyhow!(
+            "the viewer stopped on an internal error (see above)"
+        )),
+    }
 }
