@@ -179,8 +179,8 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
 /// filter of the one above, rounded to 8 bits.
 pub fn mip_chain(level0: &VolumeLevel) -> Vec<VolumeLevel> {
     let mut levels = vec![level0.clone()];
-    while levels.last().is_some_and(|l| l.dim > 1) {
-        let source = levels.last().cloned().unwrap_or_else(|| level0.clone());
+    let mut source = level0.clone();
+    while source.dim > 1 {
         let dim = source.dim / 2;
         let mut texels = Vec::with_capacity((dim * dim * dim * 4) as usize);
         for z in 0..dim {
@@ -201,7 +201,8 @@ pub fn mip_chain(level0: &VolumeLevel) -> Vec<VolumeLevel> {
                 }
             }
         }
-        levels.push(VolumeLevel { dim, texels });
+        source = VolumeLevel { dim, texels };
+        levels.push(source.clone());
     }
     levels
 }
