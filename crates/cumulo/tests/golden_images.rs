@@ -13,8 +13,8 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{assert_no_wgpu_errors, gpu, render};
-use cumulo::{presets, Renderer};
+use common::{assert_no_wgpu_errors, gpu, render, renderer};
+use cumulo::presets;
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 90;
@@ -37,13 +37,7 @@ fn every_preset_matches_its_golden_image() {
     let mut failures = Vec::new();
     for name in presets::NAMES {
         let settings = presets::preset(name).expect("preset");
-        let mut renderer = Renderer::new(
-            &gpu.device,
-            &gpu.queue,
-            wgpu::TextureFormat::Rgba8Unorm,
-            &settings,
-        )
-        .expect("renderer");
+        let mut renderer = renderer(&gpu, &settings);
         let actual = render(&gpu, &mut renderer, &settings, WIDTH, HEIGHT, 1.0);
         assert_no_wgpu_errors(&gpu);
         let path = golden_dir().join(format!("{name}.png"));

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{assert_no_wgpu_errors, gpu, iou, read_volume_levels, render};
+use common::{assert_no_wgpu_errors, gpu, iou, read_volume_levels, render, renderer};
 use cumulo::noise::NoiseVolume;
 use cumulo::reference::{self, ReferenceFrame, VolumeLevel};
 use cumulo::{Renderer, Settings};
@@ -224,13 +224,7 @@ fn noise_texture_is_the_seeded_bytes() {
     settings.noise.seed = 1234;
     settings.noise.resolution = 16;
     let gpu = gpu();
-    let renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        wgpu::TextureFormat::Rgba8Unorm,
-        &settings,
-    )
-    .expect("renderer");
+    let renderer = renderer(&gpu, &settings);
     let expected = NoiseVolume::generate(1234, 16);
     assert_eq!(renderer.noise(), &expected);
     // Read the texture itself back through a copy.
@@ -253,13 +247,7 @@ fn noise_texture_is_the_seeded_bytes() {
 fn frames_are_deterministic_and_animated_by_time() {
     let settings = small_cloud();
     let gpu = gpu();
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        wgpu::TextureFormat::Rgba8Unorm,
-        &settings,
-    )
-    .expect("renderer");
+    let mut renderer = renderer(&gpu, &settings);
     let a = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let b = render(&gpu, &mut renderer, &settings, 64, 36, 2.0);
     let c = render(&gpu, &mut renderer, &settings, 64, 36, 30.0);
@@ -487,13 +475,7 @@ fn voxel_view_draws_lit_and_inside_voxels() {
 fn gpu_timings_cover_every_pass() {
     let settings = small_cloud();
     let gpu = gpu();
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        wgpu::TextureFormat::Rgba8Unorm,
-        &settings,
-    )
-    .expect("renderer");
+    let mut renderer = renderer(&gpu, &settings);
     for _ in 0..4 {
         render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
     }

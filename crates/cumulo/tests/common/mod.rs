@@ -24,6 +24,17 @@ pub fn assert_no_wgpu_errors(gpu: &GpuContext) {
     );
 }
 
+/// A renderer for RGBA8 targets on the test device.
+pub fn renderer(gpu: &GpuContext, settings: &Settings) -> Renderer {
+    Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba8Unorm,
+        settings,
+    )
+    .expect("renderer")
+}
+
 /// Renders one frame with `renderer` into a new RGBA8 target and returns its pixels.
 pub fn render(
     gpu: &GpuContext,
