@@ -15,31 +15,28 @@ fn xvfb_run() -> &'static str {
     path
 }
 
+/// `cumulo --backend vulkan view ARGS…` in a 1024x700 virtual display.
+fn viewer(args: &[&str]) -> Command {
+    let mut command = Command::new(xvfb_run());
+    command
+        .args(["-a", "-s", "-screen 0 1024x700x24"])
+        .arg(env!("CARGO_BIN_EXE_cumulo"))
+        .args(["--backend", "vulkan", "view", "--no-vsync"])
+        .args(args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    command
+}
+
 #[test]
 fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
     let dir = tempfile::tempdir().expect("tempdir");
     let shot = dir.path().join("viewer.png");
-    let mut child = Command::new(xvfb_run())
-        .args(["-a", "-s", "-screen 0 1024x700x24"])
-        .arg(env!("CARGO_BIN_EXE_cumulo"))
-        .args([
-            "--backend",
-            "vulkan",
-            "view",
-            "--preset",
-            "default",
-            "--no-vsync",
-        ])
-        // Small and few: lavapipe renders this cloud in about a second a frame.
-        .args([
-            "--window-size",
-            "960x640",
-            "--exit-after-frames",
-            "4",
-            "--screenshot",
-        ])
+    let mut child = viewer(&["--preset", "default", "--show-quads"])
+        // Small and few: lavapipe renders this cloud in about a second a frame. The window
+        // starts at 900x600 and is resized at the second frame.
+        .args(["--window-size", "900x600", "--resize-to", "960x640"])
+        .args(["--exit-after-frames", "5", "--screenshot"])
         .arg(&shot)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -112,26 +109,8 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
 /// option): the viewer closes with a message and exit status 1, no panic report.
 #[test]
 fn viewer_exits_cleanly_when_the_device_is_lost() {
-    let output = Command::new(xvfb_run())
-        .args(["-a", "-s", "-screen 0 1024x700x24"])
-        .arg(env!("CARGO_BIN_EXE_cumulo"))
-        .args([
-            "--backend",
-            "vulkan",
-            "view",
-            "--preset",
-            "default",
-            "--no-vsync",
-        ])
-        .args([
-            "--window-size",
-            "640x400",
-            "--lose-device-after",
-            "2",
-            "--exit-after-frames",
-            "60",
-        ])
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+    let output = viewer(&["--preset", "default", "--window-size", "640x400"])
+        .args(["--lose-device-after", "2", "--exit-after-frames", "60"])
         .output()
         .expect("run the viewer");
     let stderr = String::from_utf8_lossy(&output.stderr);

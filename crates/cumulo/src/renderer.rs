@@ -430,6 +430,21 @@ impl Renderer {
         Ok(())
     }
 
+    /// The start of a debug frame: the frame's uniforms, and a fresh voxelization to look at.
+    fn begin_debug_frame(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        camera: &Camera,
+        time: f32,
+    ) -> Result<(), Error> {
+        check_target(target)?;
+        self.write_frame_uniforms(queue, target, camera, time);
+        self.encode_voxelization(encoder, false);
+        Ok(())
+    }
+
     /// Voxelizes the cloud and draws one of the intermediate images into `target` instead of
     /// the cloud.
     pub fn render_debug(
@@ -441,9 +456,7 @@ impl Renderer {
         time: f32,
         view: DebugView,
     ) -> Result<(), Error> {
-        check_target(target)?;
-        self.write_frame_uniforms(queue, target, camera, time);
-        self.encode_voxelization(encoder, false);
+        self.begin_debug_frame(queue, encoder, target, camera, time)?;
         self.passes.debug.encode(
             queue,
             encoder,
@@ -470,9 +483,7 @@ impl Renderer {
         time: f32,
         options: VoxelViewOptions,
     ) -> Result<(), Error> {
-        check_target(target)?;
-        self.write_frame_uniforms(queue, target, camera, time);
-        self.encode_voxelization(encoder, false);
+        self.begin_debug_frame(queue, encoder, target, camera, time)?;
         let [r, g, b] = self.settings.sky.color.map(f64::from);
         self.passes.voxels.encode(
             device,
