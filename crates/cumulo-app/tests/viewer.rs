@@ -103,6 +103,12 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
         cloud * 50 > total,
         "no bright cloud in the view: {cloud} of {total}"
     );
+    // The billboard quads (the paper's Figure 1a) are outlined in red over the view.
+    let red = image
+        .pixels()
+        .filter(|p| p.0[0] > 200 && p.0[1] < 140 && p.0[2] < 140)
+        .count();
+    assert!(red > 200, "no billboard quad outlines: {red} red pixels");
 }
 
 /// A GPU device lost while the viewer runs (destroyed at frame 2 by the fault-injection
