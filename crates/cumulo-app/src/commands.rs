@@ -234,22 +234,25 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     progress.set_message("rendering");
-    let mut frames = Vec::new();
-    for index in 0..args.frames {
-        let time = args.start_time + index as f32 / args.fps as f32;
-        let pixels = render_and_read(&context, &mut renderer, &target, &camera, time)?;
-        check_device_errors(&context)?;
-        if as_gif {
-            frames.push(pixels);
-        } else {
+    let time_of = |index: u32| args.start_time + index as f32 / args.fps as f32;
+    if as_gif {
+        let frames = (0..args.frames).map(|index| {
+            let pixels =
+                render_and_read(&context, &mut renderer, &target, &camera, time_of(index))?;
+            check_device_errors(&context)?;
+            progress.inc(1);
+            Ok(pixels)
+        });
+        output::write_gif(&args.output, width, height, frames, args.fps)?;
+    } else {
+        for index in 0..args.frames {
+            let pixels =
+                render_and_read(&context, &mut renderer, &target, &camera, time_of(index))?;
+            check_device_errors(&context)?;
             let path = args.output.join(format!("frame_{index:04}.png"));
             output::write_png(&path, width, height, &pixels)?;
+            progress.inc(1);
         }
-        progress.inc(1);
-    }
-    if as_gif {
-        progress.set_message("encoding GIF");
-        output::write_gif(&args.output, width, height, frames, args.fps)?;
     }
     progress.finish_and_clear();
     println!(

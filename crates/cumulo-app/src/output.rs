@@ -91,12 +91,14 @@ pub fn write_exr(path: &Path, width: u32, height: u32, rgba: Vec<f32>) -> Result
     })
 }
 
-/// Writes RGBA8 frames as a looping GIF, `fps` frames per second.
+/// Writes RGBA8 frames as a looping GIF, `fps` frames per second. Frames are encoded as the
+/// iterator makes them, so a long animation is never held in memory whole; any frame's error
+/// stops the write and leaves no file.
 pub fn write_gif(
     path: &Path,
     width: u32,
     height: u32,
-    frames: Vec<Vec<u8>>,
+    frames: impl Iterator<Item = Result<Vec<u8>>>,
     fps: u32,
 ) -> Result<()> {
     write_atomically(path, |writer| {
@@ -104,7 +106,7 @@ pub fn write_gif(
         encoder.set_repeat(Repeat::Infinite)?;
         let delay = image::Delay::from_numer_denom_ms(1000, fps);
         for pixels in frames {
-            let image = RgbaImage::from_raw(width, height, pixels)
+            let image = RgbaImage::from_raw(width, height, pixels?)
                 .context("a rendered frame has the wrong size")?;
             encoder.encode_frame(Frame::from_parts(image, 0, 0, delay))?;
         }
