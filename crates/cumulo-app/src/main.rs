@@ -87,7 +87,7 @@ struct ViewArgs {
     /// A settings TOML file.
     #[arg(long)]
     settings: Option<PathBuf>,
-    /// Don't wait for the display's refresh (can be toggled in the Stats panel).
+    /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,
     /// Window size, WIDTHxHEIGHT.
