@@ -15,6 +15,9 @@ fn xvfb_run() -> &'static str {
     path
 }
 
+/// `xvfb-run -a` picks a free display number racily: the viewer tests take turns.
+static ONE_DISPLAY_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// `cumulo --backend vulkan view ARGS…` in a 1024x700 virtual display.
 fn viewer(args: &[&str]) -> Command {
     let mut command = Command::new(xvfb_run());
@@ -29,6 +32,9 @@ fn viewer(args: &[&str]) -> Command {
 
 #[test]
 fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
+    let _turn = ONE_DISPLAY_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
     let dir = tempfile::tempdir().expect("tempdir");
     let shot = dir.path().join("viewer.png");
     let mut child = viewer(&["--preset", "default", "--show-quads"])
@@ -115,6 +121,9 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
 /// option): the viewer closes with a message and exit status 1, no panic report.
 #[test]
 fn viewer_exits_cleanly_when_the_device_is_lost() {
+    let _turn = ONE_DISPLAY_AT_A_TIME
+        .lock()
+        .unwrap_or_else(|e| e.into_inner());
     let output = viewer(&["--preset", "default", "--window-size", "640x400"])
         .args(["--lose-device-after", "2", "--exit-after-frames", "60"])
         .output()
