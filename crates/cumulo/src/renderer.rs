@@ -508,11 +508,6 @@ impl Renderer {
     pub fn noise(&self) -> &NoiseVolume {
         &self.sized.noise
     }
-
-    /// The light's position map (rgba16float, positions relative to the volume center).
-    pub fn position_map(&self) -> &wgpu::Texture {
-        &self.sized.light.position_map
-    }
 }
 
 impl SizedResources {
