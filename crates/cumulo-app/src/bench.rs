@@ -55,7 +55,7 @@ impl Summary {
 /// One measured configuration.
 #[derive(Clone, Debug, Serialize)]
 pub struct Measurement {
-    /// What was varied, e.g. `billboards=200`, or `baseline`.
+    /// What was varied, e.g. `billboards=200`, or `preset` for the scene as given.
     pub label: String,
     /// Image width and height.
     pub size: [u32; 2],
@@ -71,6 +71,69 @@ pub struct Measurement {
     pub cpu_frame: Summary,
     /// Wall time of a frame including waiting for the GPU.
     pub wall_frame: Summary,
+    /// The last frame's RGBA8 pixels, for comparing images.
+    #[serde(skip)]
+    pub last_image: Vec<u8>,
+}
+
+impl Measurement {
+    /// The frame time to compare runs by: the wall time of a frame, from recording to the
+    /// GPU's finishing it. (Per-pass timestamps can miss work: lavapipe's compute-pass
+    /// timestamps read near zero however long the dispatch takes.)
+    pub fn frame_ms(&self) -> f64 {
+        self.wall_frame.median_ms
+    }
+}
+
+/// The first implementation and the optimised frame of one configuration, measured in the
+/// same run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// The configuration.
+    pub label: String,
+    /// Median frame of the first implementation (`performance` all off), ms.
+    pub first_implementation_ms: f64,
+    /// Median frame of the optimised one (the settings' `performance`), ms.
+    pub optimised_ms: f64,
+    /// `first_implementation_ms / optimised_ms`.
+    pub speedup: f64,
+    /// The two last frames' mean absolute difference, in 1/255 steps (every channel).
+    pub image_mean_difference: f64,
+    /// The share of pixels where a channel differs by more than 16/255.
+    pub image_share_over_16: f64,
+}
+
+impl Comparison {
+    /// Compares two measurements of the same configuration.
+    pub fn new(first: &Measurement, optimised: &Measurement) -> Self {
+        let (mean, share) = image_difference(&first.last_image, &optimised.last_image);
+        Self {
+            label: optimised.label.clone(),
+            first_implementation_ms: first.frame_ms(),
+            optimised_ms: optimised.frame_ms(),
+            speedup: first.frame_ms() / optimised.frame_ms(),
+            image_mean_difference: mean,
+            image_share_over_16: share,
+        }
+    }
+}
+
+/// Mean absolute difference (1/255 steps) and share of pixels more than 16/255 off, of two
+/// RGBA8 images of the same size (alpha is ignored).
+pub fn image_difference(a: &[u8], b: &[u8]) -> (f64, f64) {
+    if a.len() != b.len() || a.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let (mut sum, mut over) = (0u64, 0u64);
+    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        let worst = (0..3).map(|c| pa[c].abs_diff(pb[c])).max().unwrap_or(0);
+        sum += (0..3)
+            .map(|c| u64::from(pa[c].abs_diff(pb[c])))
+            .sum::<u64>();
+        over += u64::from(worst > 16);
+    }
+    let pixels = (a.len() / 4) as f64;
+    (sum as f64 / (pixels * 3.0), over as f64 / pixels)
 }
 
 /// Renders `plan.warmup + plan.frames` frames and measures the last `plan.frames`.
@@ -122,6 +185,7 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
     if !errors.is_empty() {
         bail!("the GPU reported errors:\n{}", errors.join("\n"));
     }
+    let last_image = context.read_texture(&target.texture, 0);
     let has_gpu = !gpu_total.is_empty();
     Ok(Measurement {
         label: label.to_string(),
@@ -140,6 +204,7 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
         gpu_frame: has_gpu.then(|| Summary::of(&mut gpu_total)),
         cpu_frame: Summary::of(&mut cpu),
         wall_frame: Summary::of(&mut wall),
+        last_image,
     })
 }
 
@@ -257,6 +322,26 @@ pub fn table(measurements: &[Measurement]) -> String {
     out
 }
 
+/// A readable table of comparisons.
+pub fn comparison_table(comparisons: &[Comparison]) -> String {
+    let mut out = format!(
+        "{:<22} {:>16} {:>12} {:>8} {:>14} {:>14}\n",
+        "configuration", "first impl. ms", "optimised ms", "speedup", "mean diff/255", "px >16/255"
+    );
+    for c in comparisons {
+        out += &format!(
+            "{:<22} {:>16.2} {:>12.2} {:>7.2}x {:>14.3} {:>13.4}%\n",
+            c.label,
+            c.first_implementation_ms,
+            c.optimised_ms,
+            c.speedup,
+            c.image_mean_difference,
+            c.image_share_over_16 * 100.0
+        );
+    }
+    out
+}
+
 fn short(name: &str) -> &str {
     name.split_whitespace().next().unwrap_or(name)
 }
@@ -268,6 +353,16 @@ fn cell(summary: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn image_difference_counts_mean_steps_and_far_pixels() {
+        let a = [10, 10, 10, 255, 0, 0, 0, 255];
+        let b = [13, 10, 10, 0, 0, 40, 0, 255];
+        let (mean, share) = image_difference(&a, &b);
+        assert!((mean - 43.0 / 6.0).abs() < 1e-9, "{mean}");
+        assert_eq!(share, 0.5);
+        assert!(image_difference(&a, &b[..4]).0.is_nan());
+    }
 
     #[test]
     fn summaries_are_median_and_95th_percentile() {

@@ -273,6 +273,9 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
     if args.frames == 0 {
         bail!("--frames must be at least 1");
     }
+    if args.plots.is_some() && args.sweep.is_empty() {
+        bail!("--plots draws the sweeps: add at least one --sweep NAME=v1,v2,...");
+    }
     let context = open_context(backend)?;
     let plan = BenchPlan {
         settings,
@@ -281,7 +284,7 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
         warmup: args.warmup,
         orbit: args.orbit,
     };
-    let mut plans = vec![("baseline".to_string(), plan.clone())];
+    let mut plans = vec![("preset".to_string(), plan.clone())];
     for sweep in &args.sweep {
         for value in &sweep.values {
             let label = format!("{}={value}", sweep.name);
@@ -296,15 +299,42 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
         args.warmup,
         if args.orbit { "orbiting" } else { "still" }
     );
-    let progress = ProgressBar::new(plans.len() as u64);
+    let runs_per_plan = if args.compare { 2 } else { 1 };
+    let progress = ProgressBar::new((plans.len() * runs_per_plan) as u64);
     let mut measurements = Vec::new();
+    let mut first_implementation = Vec::new();
     for (label, plan) in &plans {
         progress.set_message(label.clone());
+        if args.compare {
+            let mut first = plan.clone();
+            first.settings.performance = cumulo::PerformanceSettings::first_implementation();
+            let first_label = format!("{label} (first impl.)");
+            first_implementation.push(bench::measure(&context, &first, &first_label)?);
+            progress.inc(1);
+        }
         measurements.push(bench::measure(&context, plan, label)?);
         progress.inc(1);
     }
     progress.finish_and_clear();
-    print!("{}", bench::table(&measurements));
+    let comparisons: Vec<bench::Comparison> = first_implementation
+        .iter()
+        .zip(&measurements)
+        .map(|(first, optimised)| bench::Comparison::new(first, optimised))
+        .collect();
+    let mut all = first_implementation.clone();
+    all.extend(measurements.iter().cloned());
+    print!("{}", bench::table(&all));
+    if args.compare {
+        println!();
+        print!("{}", bench::comparison_table(&comparisons));
+    }
+    if let Some(folder) = &args.plots {
+        for path in
+            crate::plot::sweep_plots(folder, &args.sweep, &measurements, &first_implementation)?
+        {
+            println!("wrote {}", path.display());
+        }
+    }
     if let Some(path) = &args.json {
         let info = context.adapter.get_info();
         let report = serde_json::json!({
@@ -315,6 +345,8 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
             "warmup": args.warmup,
             "orbit": args.orbit,
             "measurements": measurements,
+            "first_implementation": first_implementation,
+            "comparisons": comparisons,
         });
         let text = serde_json::to_string_pretty(&report).context("encoding the JSON")?;
         output::write_atomically(path, |writer| {

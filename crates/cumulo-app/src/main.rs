@@ -4,6 +4,7 @@
 mod bench;
 mod commands;
 mod output;
+mod plot;
 mod viewer;
 
 use std::path::PathBuf;
@@ -130,6 +131,14 @@ struct BenchArgs {
     /// Write the measurements as JSON to this file as well.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Measure every configuration twice in this run: with the first implementation
+    /// (`performance` all off) and optimised (the settings' `performance`), and report the
+    /// speedup and how much the images differ.
+    #[arg(long)]
+    compare: bool,
+    /// Draw each sweep's cost against its variable into PNG plots in this folder.
+    #[arg(long)]
+    plots: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

@@ -312,7 +312,8 @@ fn gl_backend_renders_what_vulkan_renders() {
 }
 
 /// The benchmark runs, prints its table and writes JSON that parses, with a timing for every
-/// pass on an adapter with timestamp queries (lavapipe has them). No timing is asserted.
+/// pass on an adapter with timestamp queries (lavapipe has them), the side-by-side comparison
+/// with the first implementation, and a plot per sweep. No timing is asserted.
 #[test]
 fn bench_runs_and_its_json_parses() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -331,12 +332,15 @@ fn bench_runs_and_its_json_parses() {
             "billboards=5,20",
             "--json",
             "bench.json",
+            "--compare",
+            "--plots",
+            "plots",
         ],
     );
     assert!(output.status.success(), "{}", stderr(&output));
     let table = String::from_utf8_lossy(&output.stdout);
     assert!(
-        table.contains("adapter:") && table.contains("billboards=20"),
+        table.contains("adapter:") && table.contains("billboards=20") && table.contains("speedup"),
         "{table}"
     );
     let text = std::fs::read_to_string(dir.path().join("bench.json")).expect("json");
@@ -345,11 +349,33 @@ fn bench_runs_and_its_json_parses() {
     assert_eq!(measurements.len(), 3);
     assert_eq!(measurements[1]["billboards"], 5);
     for m in measurements {
-        assert_eq!(m["gpu_passes"].as_array().map(Vec::len), Some(4), "{m}");
+        assert_eq!(m["gpu_passes"].as_array().map(Vec::len), Some(5), "{m}");
         assert!(m["wall_frame"]["median_ms"]
             .as_f64()
             .is_some_and(|ms| ms > 0.0));
     }
+    let firsts = report["first_implementation"].as_array().expect("first");
+    assert_eq!(firsts.len(), 3);
+    let comparisons = report["comparisons"].as_array().expect("comparisons");
+    assert_eq!(comparisons.len(), 3);
+    for c in comparisons {
+        assert!(c["speedup"].as_f64().is_some_and(|x| x > 0.0), "{c}");
+        // Same scene, same size: the images agree within the golden-image tolerance.
+        assert!(
+            c["image_mean_difference"]
+                .as_f64()
+                .is_some_and(|d| d <= 1.0),
+            "{c}"
+        );
+    }
+    let plot = image::open(dir.path().join("plots/sweep-billboards.png"))
+        .expect("the billboards plot is a PNG")
+        .to_rgb8();
+    assert_eq!(plot.dimensions(), (900, 560));
+    let inked = plot.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    assert!(inked > 5_000, "the plot has only {inked} non-white pixels");
+    let no_sweep = cumulo(dir.path(), &["bench", "--plots", "p"]);
+    assert_fails_with(&no_sweep, &["--plots", "--sweep"]);
     let bad = cumulo(dir.path(), &["bench", "--sweep", "volume=48"]);
     assert_fails_with(&bad, &["volume.resolution", "power of two"]);
 }

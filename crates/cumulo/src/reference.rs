@@ -43,27 +43,79 @@ impl VolumeLevel {
 
     /// Trilinear sample of the red (lit) channel at normalized coordinates, clamped to edge.
     fn sample_lit(&self, uvw: Vec3) -> f32 {
-        let n = self.dim as i32;
-        let p = uvw * self.dim as f32 - 0.5;
-        let base = p.floor();
-        let f = p - base;
-        let mut sum = 0.0;
-        for corner in 0..8 {
-            let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
-            let mut weight = 1.0;
-            let mut coord = [0u32; 3];
-            for axis in 0..3 {
-                let c = (base[axis] as i32 + offset[axis]).clamp(0, n - 1);
-                coord[axis] = c as u32;
-                weight *= if offset[axis] == 1 {
-                    f[axis]
-                } else {
-                    1.0 - f[axis]
-                };
-            }
-            sum += weight * f32::from(self.texel(coord[0], coord[1], coord[2])[0]) / 255.0;
+        trilinear(self.dim, uvw, |[x, y, z]| {
+            f32::from(self.texel(x, y, z)[0]) / 255.0
+        })
+    }
+}
+
+/// Trilinear filtering of a `dim³` grid at normalized coordinates, clamped to edge, where
+/// `texel` reads one texel.
+fn trilinear(dim: u32, uvw: Vec3, texel: impl Fn([u32; 3]) -> f32) -> f32 {
+    let n = dim as i32;
+    let p = uvw * dim as f32 - 0.5;
+    let base = p.floor();
+    let f = p - base;
+    let mut sum = 0.0;
+    for corner in 0..8 {
+        let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
+        let mut weight = 1.0;
+        let mut coord = [0u32; 3];
+        for axis in 0..3 {
+            let c = (base[axis] as i32 + offset[axis]).clamp(0, n - 1);
+            coord[axis] = c as u32;
+            weight *= if offset[axis] == 1 {
+                f[axis]
+            } else {
+                1.0 - f[axis]
+            };
         }
-        sum
+        sum += weight * texel(coord);
+    }
+    sum
+}
+
+/// The light volume (`performance.light_volume`): the cone trace from every voxel's center,
+/// rounded to `f16` as the GPU stores it, x fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightVolumeLevel {
+    /// Texels per axis.
+    pub dim: u32,
+    /// `dim³` values.
+    pub values: Vec<f32>,
+}
+
+impl LightVolumeLevel {
+    /// The light-volume pass: [`cone_trace`] from each voxel center of `levels`.
+    pub fn trace(u: &FrameUniforms, levels: &[VolumeLevel]) -> Self {
+        let dim = u.resolution;
+        let min = Vec4::from(u.volume_min).truncate();
+        let max = Vec4::from(u.volume_max).truncate();
+        let mut values = Vec::with_capacity((dim * dim * dim) as usize);
+        for z in 0..dim {
+            for y in 0..dim {
+                for x in 0..dim {
+                    let voxel = Vec3::new(x as f32, y as f32, z as f32);
+                    let center = min + (voxel + 0.5) / dim as f32 * (max - min);
+                    values.push(round_to_f16(cone_trace(u, levels, center)));
+                }
+            }
+        }
+        Self { dim, values }
+    }
+
+    /// The value of voxel (x, y, z).
+    pub fn value(&self, x: u32, y: u32, z: u32) -> f32 {
+        self.values[((z * self.dim + y) * self.dim + x) as usize]
+    }
+
+    /// Trilinear lookup at a world point, as the cloud pass reads it.
+    fn sample(&self, u: &FrameUniforms, world: Vec3) -> f32 {
+        let min = Vec4::from(u.volume_min).truncate();
+        let max = Vec4::from(u.volume_max).truncate();
+        trilinear(self.dim, (world - min) / (max - min), |[x, y, z]| {
+            self.value(x, y, z)
+        })
     }
 }
 
@@ -285,11 +337,69 @@ fn noise_octaves(u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec4 {
     sum
 }
 
+/// The fog volume (`performance.fog_volume`): the octaves' summed (gradient y, density) at
+/// every grid point over the volume's box, rounded to `f16` as the GPU stores them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FogVolumeLevel {
+    /// Grid points per axis.
+    pub dim: u32,
+    /// `dim³` (gradient y, density) pairs, x fastest.
+    pub values: Vec<[f32; 2]>,
+}
+
+impl FogVolumeLevel {
+    /// The fog-volume pass: the octave sums at each grid point's center, or `None` where the
+    /// uniforms ask for no fog volume.
+    pub fn sum(u: &FrameUniforms, noise: &NoiseVolume) -> Option<Self> {
+        let dim = u.fog_volume_resolution;
+        if dim == 0 {
+            return None;
+        }
+        let min = Vec4::from(u.volume_min).truncate();
+        let max = Vec4::from(u.volume_max).truncate();
+        let mut values = Vec::with_capacity((dim * dim * dim) as usize);
+        for z in 0..dim {
+            for y in 0..dim {
+                for x in 0..dim {
+                    let point = Vec3::new(x as f32, y as f32, z as f32);
+                    let world = min + (point + 0.5) / dim as f32 * (max - min);
+                    let c = noise_octaves(u, noise, world / u.noise_scale);
+                    values.push([round_to_f16(c.y), round_to_f16(c.w)]);
+                }
+            }
+        }
+        Some(Self { dim, values })
+    }
+
+    /// The cloud pass's `fog_octaves`: (gradient y, density) at `t` in noise units, from the
+    /// grid inside it, else summed from the noise.
+    fn fog_octaves(this: Option<&Self>, u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec2 {
+        if let Some(grid) = this {
+            let min = Vec4::from(u.volume_min).truncate();
+            let max = Vec4::from(u.volume_max).truncate();
+            let uvw = (t * u.noise_scale - min) / (max - min);
+            let margin = 0.5 / grid.dim as f32;
+            if uvw.min_element() >= margin && uvw.max_element() <= 1.0 - margin {
+                let at = |channel: usize| {
+                    trilinear(grid.dim, uvw, |[x, y, z]| {
+                        grid.values[((z * grid.dim + y) * grid.dim + x) as usize][channel]
+                    })
+                };
+                return Vec2::new(at(0), at(1));
+            }
+        }
+        let c = noise_octaves(u, noise, t);
+        Vec2::new(c.y, c.w)
+    }
+}
+
 /// SPEC.md §3: grey and alpha of the fog through a sphere for a fragment, or `None` where
-/// the view ray misses it.
+/// the view ray misses it; the octaves come from `fog_volume` where it is given and covers
+/// the sample.
 pub fn soft_particle_fog(
     u: &FrameUniforms,
     noise: &NoiseVolume,
+    fog_volume: Option<&FogVolumeLevel>,
     frag_world: Vec3,
     sphere: &Sphere,
     uv: Vec2,
@@ -315,11 +425,9 @@ pub fn soft_particle_fog(
     let mut opacity = 0.0;
     let mut light = 0.0;
     for _ in 0..n {
-        let mut c = noise_octaves(u, noise, t);
-        c.w = c.w.abs();
-        let shaded = c.truncate() + unit;
-        opacity += c.w * (1.0 - unit.dot(unit));
-        light += (shaded.y * 0.5 + 0.5).clamp(0.0, 1.0);
+        let c = FogVolumeLevel::fog_octaves(fog_volume, u, noise, t);
+        opacity += c.y.abs() * (1.0 - unit.dot(unit));
+        light += ((c.x + unit.y) * 0.5 + 0.5).clamp(0.0, 1.0);
         t += dt;
         unit += dt;
     }
@@ -340,6 +448,12 @@ pub struct ReferenceFrame<'a> {
     pub noise: &'a NoiseVolume,
     /// The spheres, sorted back to front as the renderer draws them.
     pub sorted_spheres: Vec<Sphere>,
+    /// The light volume the fragments read, where `performance.light_volume` is on.
+    pub light_volume: Option<LightVolumeLevel>,
+    /// `performance.early_termination`: (opaque alpha, batch size).
+    pub early_termination: Option<(f32, u32)>,
+    /// The fog volume the fog samples read, where `performance.fog_volume` makes one.
+    pub fog_volume: Option<FogVolumeLevel>,
     clip_from_world: Mat4,
     width: u32,
     height: u32,
@@ -365,8 +479,18 @@ impl<'a> ReferenceFrame<'a> {
             let db = b.center.distance_squared(camera.position);
             db.total_cmp(&da).then(ia.cmp(ib))
         });
+        let performance = &settings.performance;
+        let light_volume = (performance.light_volume && settings.cone_trace.enabled)
+            .then(|| LightVolumeLevel::trace(&uniforms, levels));
+        let early_termination = performance
+            .early_termination
+            .then_some((performance.opaque_alpha, performance.batch_size));
+        let fog_volume = FogVolumeLevel::sum(&uniforms, noise);
         Self {
             clip_from_world: uniforms.camera_clip_from_world(),
+            fog_volume,
+            light_volume,
+            early_termination,
             uniforms,
             levels,
             noise,
@@ -390,11 +514,29 @@ impl<'a> ReferenceFrame<'a> {
         let right = Vec4::from(u.camera_right).truncate();
         let up = Vec4::from(u.camera_up).truncate();
         let forward = Vec4::from(u.camera_forward).truncate();
-        let mut dst = Vec4::from(u.sky_color)
+        let sky = Vec4::from(u.sky_color)
             .truncate()
             .to_array()
             .map(pack_unorm8);
-        for sphere in &self.sorted_spheres {
+        let mut dst = sky;
+        // Front to back: premultiplied color and alpha in rgba16float, and the batch's
+        // snapshot of the alpha.
+        let mut accumulated = Vec4::ZERO;
+        let mut snapshot_alpha = 0.0;
+        let front_to_back: Vec<&Sphere> = self.sorted_spheres.iter().rev().collect();
+        let order: Vec<&Sphere> = match self.early_termination {
+            Some(_) => front_to_back,
+            None => self.sorted_spheres.iter().collect(),
+        };
+        for (index, sphere) in order.into_iter().enumerate() {
+            if let Some((opaque_alpha, batch_size)) = self.early_termination {
+                if index as u32 % batch_size == 0 {
+                    snapshot_alpha = accumulated.w;
+                }
+                if snapshot_alpha >= opaque_alpha {
+                    continue;
+                }
+            }
             // The billboard's plane faces the camera: normal = -forward, through the center.
             let denominator = ray.dot(forward);
             if denominator <= 0.0 {
@@ -410,12 +552,28 @@ impl<'a> ReferenceFrame<'a> {
             if corner.x.abs() > 1.0 || corner.y.abs() > 1.0 {
                 continue;
             }
-            if let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5) {
-                let alpha = color.w;
+            let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5) else {
+                continue;
+            };
+            let alpha = color.w;
+            if self.early_termination.is_some() {
+                let premultiplied =
+                    Vec4::new(color.x * alpha, color.y * alpha, color.z * alpha, alpha);
+                accumulated = (accumulated + premultiplied * (1.0 - accumulated.w))
+                    .to_array()
+                    .map(round_to_f16)
+                    .into();
+            } else {
                 for c in 0..3 {
                     let blended = color[c] * alpha + f32::from(dst[c]) / 255.0 * (1.0 - alpha);
                     dst[c] = pack_unorm8(blended);
                 }
+            }
+        }
+        if self.early_termination.is_some() {
+            for c in 0..3 {
+                let over = accumulated[c] + f32::from(sky[c]) / 255.0 * (1.0 - accumulated.w);
+                dst[c] = pack_unorm8(over);
             }
         }
         dst
@@ -432,13 +590,22 @@ impl<'a> ReferenceFrame<'a> {
         let toward_camera = -Vec4::from(u.camera_forward).truncate();
         let surface = frag_world + toward_camera * sphere.radius * s;
         let cone_on = u.cone_enabled != 0;
-        let acc = if cone_on {
-            cone_trace(u, self.levels, surface)
-        } else {
+        let acc = if !cone_on {
             1.0
+        } else if let Some(light_volume) = &self.light_volume {
+            light_volume.sample(u, surface)
+        } else {
+            cone_trace(u, self.levels, surface)
         };
         let color = if u.noise_enabled != 0 {
-            let (grey, alpha) = soft_particle_fog(u, self.noise, frag_world, sphere, uv)?;
+            let (grey, alpha) = soft_particle_fog(
+                u,
+                self.noise,
+                self.fog_volume.as_ref(),
+                frag_world,
+                sphere,
+                uv,
+            )?;
             Vec4::new(grey * acc, grey * acc, grey * acc, alpha)
         } else if cone_on {
             Vec4::splat(acc)

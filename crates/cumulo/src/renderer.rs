@@ -9,19 +9,22 @@ use glam::Vec3;
 
 use crate::error::Error;
 use crate::noise::NoiseVolume;
-use crate::passes::cloud::Cloud;
+use crate::passes::cloud::{Blending, Cloud};
+use crate::passes::composite::Composite;
 use crate::passes::debug::{Debug, DebugInputs, DebugView};
-use crate::passes::frame_bind_group_layout;
+use crate::passes::fog_volume::{self, FogVolume};
 use crate::passes::highlight::Highlight;
+use crate::passes::light_volume::{self, LightVolume};
 use crate::passes::mips::{MipChain, Mips};
 use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
+use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::Settings;
-use crate::timing::{GpuTimer, PassTimings};
+use crate::timing::{GpuTimer, PassTimings, CLOUDS, LIGHT_VOLUME};
 use crate::uniforms::FrameUniforms;
-use crate::volume::Volume;
+use crate::volume::{GridTexture, Volume};
 
 /// What a frame is drawn into: a view of a 2D texture of the renderer's target format.
 #[derive(Clone, Copy, Debug)]
@@ -85,6 +88,10 @@ struct SizedResources {
     mip_chain: MipChain,
     light: LightTargets,
     noise: NoiseVolume,
+    light_volume: GridTexture,
+    light_volume_inputs: wgpu::BindGroup,
+    fog_volume: GridTexture,
+    fog_volume_inputs: wgpu::BindGroup,
     voxelize_inputs: wgpu::BindGroup,
     highlight_inputs: wgpu::BindGroup,
     cloud_inputs: wgpu::BindGroup,
@@ -99,8 +106,75 @@ struct Passes {
     mips: Mips,
     sky: Sky,
     cloud: Cloud,
+    light_volume: LightVolume,
+    fog_volume: FogVolume,
+    composite: Composite,
     debug: Debug,
     voxels: Voxels,
+}
+
+/// The front-to-back accumulation image of `performance.early_termination` and the snapshot
+/// of its opacity that each batch reads, sized to the target.
+struct Accumulation {
+    size: (u32, u32),
+    image: wgpu::Texture,
+    image_view: wgpu::TextureView,
+    snapshot: wgpu::Texture,
+    snapshot_view: wgpu::TextureView,
+    snapshot_inputs: wgpu::BindGroup,
+    composite_inputs: wgpu::BindGroup,
+}
+
+impl Accumulation {
+    fn new(device: &wgpu::Device, passes: &Passes, width: u32, height: u32) -> Self {
+        let texture = |label, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: ACCUMULATION_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | usage,
+                view_formats: &[],
+            })
+        };
+        let image = texture("Accumulation::image", wgpu::TextureUsages::COPY_SRC);
+        let snapshot = texture("Accumulation::snapshot", wgpu::TextureUsages::COPY_DST);
+        let image_view = image.create_view(&Default::default());
+        let snapshot_view = snapshot.create_view(&Default::default());
+        Self {
+            size: (width, height),
+            snapshot_inputs: passes.cloud.bind_snapshot(device, &snapshot_view),
+            composite_inputs: passes.composite.bind(device, &image_view),
+            image,
+            image_view,
+            snapshot,
+            snapshot_view,
+        }
+    }
+}
+
+/// A color attachment of `view` that clears it to `clear` or keeps what it holds.
+fn color_attachment(
+    view: &wgpu::TextureView,
+    clear: Option<wgpu::Color>,
+) -> Option<wgpu::RenderPassColorAttachment<'_>> {
+    Some(wgpu::RenderPassColorAttachment {
+        view,
+        depth_slice: None,
+        resolve_target: None,
+        ops: wgpu::Operations {
+            load: clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
+            store: wgpu::StoreOp::Store,
+        },
+    })
 }
 
 /// Renders clouds into a target it is handed. One per target format; create it once, then call
@@ -117,6 +191,8 @@ pub struct Renderer {
     camera_spheres: SphereBuffer,
     sort_keys: Vec<(f32, u32)>,
     sorted: Vec<[f32; 4]>,
+    /// The front-to-back image, made for the first target that needs it.
+    accumulation: Option<Accumulation>,
     /// Whether the current volume holds a voxelization (`debug.voxelize = false` keeps it).
     voxelized: bool,
     /// Per-pass GPU timestamps, where the device has them.
@@ -154,6 +230,10 @@ impl Renderer {
             (
                 wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE,
                 "storage buffers written from fragment shaders",
+            ),
+            (
+                wgpu::DownlevelFlags::SHADER_F16_IN_F32,
+                "f16 packing in shaders (pack2x16float)",
             ),
         ];
         for (flag, what) in needed {
@@ -212,6 +292,9 @@ impl Renderer {
             mips: Mips::new(device),
             sky: Sky::new(device, &frame_layout, target_format),
             cloud: Cloud::new(device, &frame_layout, target_format),
+            light_volume: LightVolume::new(device, &frame_layout),
+            fog_volume: FogVolume::new(device, &frame_layout),
+            composite: Composite::new(device, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
             voxels: Voxels::new(device, &frame_layout, target_format),
         };
@@ -234,6 +317,7 @@ impl Renderer {
             spheres,
             sort_keys: Vec::new(),
             sorted: Vec::new(),
+            accumulation: None,
             voxelized: false,
             timer: GpuTimer::new(device, queue),
         };
@@ -265,7 +349,8 @@ impl Renderer {
         let resized = old.volume.resolution != settings.volume.resolution
             || old.volume.light_map_resolution != settings.volume.light_map_resolution
             || old.noise.seed != settings.noise.seed
-            || old.noise.resolution != settings.noise.resolution;
+            || old.noise.resolution != settings.noise.resolution
+            || fog_volume::resolution(old) != fog_volume::resolution(settings);
         if resized {
             self.sized = SizedResources::new(device, queue, &self.passes, settings);
             self.voxelized = false;
@@ -289,8 +374,15 @@ impl Renderer {
         self.light_spheres.upload(device, queue, &self.sorted);
     }
 
-    /// Sorts the spheres back to front from `eye` into the camera pass's buffer.
-    fn upload_sorted_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, eye: Vec3) {
+    /// Sorts the spheres back to front from `eye` into the camera pass's buffer; with
+    /// `front_to_back`, in exactly the reverse order.
+    fn upload_sorted_spheres(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        eye: Vec3,
+        front_to_back: bool,
+    ) {
         self.sort_keys.clear();
         self.sort_keys.extend(
             self.spheres
@@ -307,6 +399,9 @@ impl Renderer {
                 .iter()
                 .map(|&(_, i)| sphere_instance(&spheres[i as usize])),
         );
+        if front_to_back {
+            self.sorted.reverse();
+        }
         self.camera_spheres.upload(device, queue, &self.sorted);
     }
 
@@ -378,56 +473,187 @@ impl Renderer {
         time: f32,
     ) -> Result<(), Error> {
         check_target(target)?;
+        let performance = self.settings.performance.clone();
         self.write_frame_uniforms(queue, target, camera, time);
-        self.upload_sorted_spheres(device, queue, camera.position);
+        self.upload_sorted_spheres(
+            device,
+            queue,
+            camera.position,
+            performance.early_termination,
+        );
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
         if self.settings.debug.voxelize || !self.voxelized {
             self.encode_voxelization(encoder, true);
         }
-        let sky = self.settings.sky.color;
-        let clear = if self.output_srgb {
-            sky.map(srgb_to_linear)
+        self.encode_grids(encoder);
+        if performance.early_termination {
+            self.encode_front_to_back(device, encoder, target, performance.batch_size);
         } else {
-            sky
-        };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("Cloud::pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: f64::from(clear[0]),
-                        g: f64::from(clear[1]),
-                        b: f64::from(clear[2]),
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: self.timer.as_mut().and_then(|t| t.render_pass(3)),
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        if self.settings.sun.visible {
-            self.passes.sky.draw(&mut pass, &self.frame_bind_group);
+            let mut pass = self.begin_sky_pass(encoder, target, true);
+            self.passes.cloud.draw(
+                &mut pass,
+                &self.frame_bind_group,
+                &self.sized.cloud_inputs,
+                &self.camera_spheres.buffer,
+                0..self.spheres.len() as u32,
+                Blending::BackToFront,
+            );
         }
-        self.passes.cloud.draw(
-            &mut pass,
-            &self.frame_bind_group,
-            &self.sized.cloud_inputs,
-            &self.camera_spheres.buffer,
-            self.spheres.len() as u32,
-        );
-        drop(pass);
         if let Some(timer) = &mut self.timer {
             timer.end_frame(encoder);
         }
         Ok(())
+    }
+
+    /// The light and fog volumes, where `performance` asks for them: one compute pass, then
+    /// the copies into their textures.
+    fn encode_grids(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        let light = self.settings.performance.light_volume && self.settings.cone_trace.enabled;
+        let fog = fog_volume::resolution(&self.settings).is_some();
+        if !light && !fog {
+            return;
+        }
+        let sized = &self.sized;
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("Grids::pass"),
+                timestamp_writes: self
+                    .timer
+                    .as_mut()
+                    .and_then(|t| t.compute_pass(LIGHT_VOLUME)),
+            });
+            if light {
+                self.passes.light_volume.dispatch(
+                    &mut pass,
+                    &self.frame_bind_group,
+                    &sized.light_volume_inputs,
+                    &sized.light_volume,
+                );
+            }
+            if fog {
+                self.passes.fog_volume.dispatch(
+                    &mut pass,
+                    &self.frame_bind_group,
+                    &sized.fog_volume_inputs,
+                    &sized.fog_volume,
+                );
+            }
+        }
+        if light {
+            sized.light_volume.copy_to_texture(encoder);
+        }
+        if fog {
+            sized.fog_volume.copy_to_texture(encoder);
+        }
+    }
+
+    /// Clears `target` to the sky and draws the sun; the pass stays open for the clouds. With
+    /// `whole_stage`, it writes both timestamps of the clouds stage, else only the last.
+    fn begin_sky_pass<'e>(
+        &mut self,
+        encoder: &'e mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        whole_stage: bool,
+    ) -> wgpu::RenderPass<'e> {
+        let sky = self.settings.sky.color;
+        let [r, g, b] = if self.output_srgb {
+            sky.map(srgb_to_linear)
+        } else {
+            sky
+        }
+        .map(f64::from);
+        let timestamp_writes = self.timer.as_mut().and_then(|t| {
+            if whole_stage {
+                t.render_pass(CLOUDS)
+            } else {
+                t.render_pass_end(CLOUDS)
+            }
+        });
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("Cloud::sky_pass"),
+                color_attachments: &[color_attachment(
+                    target.view,
+                    Some(wgpu::Color { r, g, b, a: 1.0 }),
+                )],
+                depth_stencil_attachment: None,
+                timestamp_writes,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        if self.settings.sun.visible {
+            self.passes.sky.draw(&mut pass, &self.frame_bind_group);
+        }
+        pass
+    }
+
+    /// `performance.early_termination`: the billboards front to back into the accumulation
+    /// image in batches of `batch_size`, each batch skipping the pixels the earlier ones made
+    /// opaque; then the sky, the sun and the accumulated image over them.
+    fn encode_front_to_back(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        batch_size: u32,
+    ) {
+        let size = (target.width, target.height);
+        if self.accumulation.as_ref().map(|a| a.size) != Some(size) {
+            self.accumulation = Some(Accumulation::new(device, &self.passes, size.0, size.1));
+        }
+        let Some(accumulation) = &self.accumulation else {
+            return;
+        };
+        let transparent = Some(wgpu::Color::TRANSPARENT);
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("Accumulation::clear"),
+            color_attachments: &[
+                color_attachment(&accumulation.image_view, transparent),
+                color_attachment(&accumulation.snapshot_view, transparent),
+            ],
+            depth_stencil_attachment: None,
+            timestamp_writes: self
+                .timer
+                .as_mut()
+                .and_then(|t| t.render_pass_begin(CLOUDS)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        let count = self.spheres.len() as u32;
+        let mut first = 0;
+        while first < count {
+            if first > 0 {
+                encoder.copy_texture_to_texture(
+                    accumulation.image.as_image_copy(),
+                    accumulation.snapshot.as_image_copy(),
+                    accumulation.image.size(),
+                );
+            }
+            let last = count.min(first.saturating_add(batch_size));
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("Cloud::front_to_back_batch"),
+                color_attachments: &[color_attachment(&accumulation.image_view, None)],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.passes.cloud.draw(
+                &mut pass,
+                &self.frame_bind_group,
+                &self.sized.cloud_inputs,
+                &self.camera_spheres.buffer,
+                first..last,
+                Blending::FrontToBack(&accumulation.snapshot_inputs),
+            );
+            first = last;
+        }
+        let composite_inputs = accumulation.composite_inputs.clone();
+        let mut pass = self.begin_sky_pass(encoder, target, false);
+        self.passes.composite.draw(&mut pass, &composite_inputs);
     }
 
     /// The start of a debug frame: the frame's uniforms, and a fresh voxelization to look at.
@@ -504,6 +730,18 @@ impl Renderer {
         &self.sized.volume.texture
     }
 
+    /// The light volume's 3D texture (`r16float`, the cone trace of each voxel), written each
+    /// frame where `performance.light_volume` is on.
+    pub fn light_volume_texture(&self) -> &wgpu::Texture {
+        &self.sized.light_volume.texture
+    }
+
+    /// The fog volume's 3D texture (`rg16float`: the octaves' summed gradient y and density),
+    /// written each frame where `performance.fog_volume` makes one (else 1³).
+    pub fn fog_volume_texture(&self) -> &wgpu::Texture {
+        &self.sized.fog_volume.texture
+    }
+
     /// The noise texture and the CPU bytes it was made from.
     pub fn noise(&self) -> &NoiseVolume {
         &self.sized.noise
@@ -522,11 +760,27 @@ impl SizedResources {
         let noise = NoiseVolume::generate(settings.noise.seed, settings.noise.resolution);
         let noise_texture = noise.create_texture(device, queue);
         let noise_view = noise_texture.create_view(&Default::default());
+        let light_volume = light_volume::grid(device, settings.volume.resolution);
+        let fog_volume = fog_volume::grid(device, settings);
         Self {
             mip_chain: passes.mips.chain(device, &volume),
             voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
             highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
-            cloud_inputs: passes.cloud.bind_inputs(device, &volume.view, &noise_view),
+            cloud_inputs: passes.cloud.bind_inputs(
+                device,
+                &volume.view,
+                &noise_view,
+                &light_volume.view,
+                &fog_volume.view,
+            ),
+            fog_volume_inputs: passes
+                .fog_volume
+                .bind_inputs(device, &noise_view, &fog_volume),
+            light_volume_inputs: passes.light_volume.bind_inputs(
+                device,
+                &volume.view,
+                &light_volume,
+            ),
             debug_inputs: passes.debug.bind_inputs(
                 device,
                 &DebugInputs {
@@ -539,6 +793,8 @@ impl SizedResources {
             volume,
             light,
             noise,
+            light_volume,
+            fog_volume,
         }
     }
 }
@@ -607,6 +863,13 @@ pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Er
         volume_bytes,
         "max_buffer_size",
         limits.max_buffer_size,
+    )?;
+    let light_volume_bytes = GridTexture::buffer_size(resolution, LIGHT_VOLUME_FORMAT);
+    exceeds(
+        "light volume buffer (bytes)",
+        light_volume_bytes,
+        "max_storage_buffer_binding_size",
+        limits.max_storage_buffer_binding_size,
     )?;
     let billboards = (settings.billboards.count as usize + settings.billboards.extra.len()) as u64;
     exceeds(

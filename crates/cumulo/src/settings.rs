@@ -38,6 +38,8 @@ pub struct Settings {
     pub camera: CameraSettings,
     /// Switches for debugging the pipeline.
     pub debug: DebugSettings,
+    /// How the frame is computed: the optimisations that keep the image (docs/PERFORMANCE.md).
+    pub performance: PerformanceSettings,
 }
 
 /// The sun (SPEC.md §0, "Sun").
@@ -306,6 +308,55 @@ impl Default for DebugSettings {
     }
 }
 
+/// How the frame is computed. Each switch keeps the picture within the golden-image tolerance
+/// of the first implementation (both off), which `cumulo bench --compare` measures side by side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PerformanceSettings {
+    /// Trace the cone toward the sun once per voxel each frame, in a compute pass, and let each
+    /// billboard fragment read the result with one trilinear lookup, instead of tracing the cone
+    /// from every fragment.
+    pub light_volume: bool,
+    /// Sum the noise octaves once per frame on a grid over the volume, fine enough for two
+    /// grid points per texel of the finest octave, and let each fog sample inside it make one
+    /// lookup instead of one per octave. Where the finest octave would need more than 128
+    /// grid points per axis, the fog sums the octaves itself.
+    pub fog_volume: bool,
+    /// Draw the billboards front to back into a float accumulation image, in batches, and skip
+    /// the fragments of pixels that earlier batches already made opaque; the sky is composited
+    /// under the result. Off, the billboards are blended back to front into the target.
+    pub early_termination: bool,
+    /// Accumulated alpha at which a pixel counts as opaque for `early_termination`, in
+    /// [0.9, 1]: what is behind it can change it by at most `1 - opaque_alpha`.
+    pub opaque_alpha: f32,
+    /// Billboards drawn between two opacity checks of `early_termination`, in [1, 100000].
+    pub batch_size: u32,
+}
+
+impl Default for PerformanceSettings {
+    fn default() -> Self {
+        Self {
+            light_volume: true,
+            fog_volume: true,
+            early_termination: false,
+            opaque_alpha: 0.998,
+            batch_size: 8,
+        }
+    }
+}
+
+impl PerformanceSettings {
+    /// The first implementation: every optimisation off.
+    pub fn first_implementation() -> Self {
+        Self {
+            light_volume: false,
+            fog_volume: false,
+            early_termination: false,
+            ..Self::default()
+        }
+    }
+}
+
 impl Settings {
     /// Parses TOML text. Missing keys take their defaults; unknown keys, wrong types and
     /// out-of-range values are errors naming the key.
@@ -419,6 +470,20 @@ impl Settings {
         count_in("noise.max_steps", noise.max_steps, noise.min_steps, 64)?;
         in_range("noise.min_color", noise.min_color, 0.0, 1.0)?;
         in_range("noise.color_scale", noise.color_scale, 0.0, 1.0)?;
+
+        let performance = &self.performance;
+        in_range(
+            "performance.opaque_alpha",
+            performance.opaque_alpha,
+            0.9,
+            1.0,
+        )?;
+        count_in(
+            "performance.batch_size",
+            performance.batch_size,
+            1,
+            MAX_BILLBOARDS,
+        )?;
 
         let camera = &self.camera;
         vec3_in("camera.position", camera.position, -10000.0, 10000.0)?;

@@ -5,13 +5,21 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-/// The timed passes, in frame order.
-pub const TIMED_PASSES: [&str; 4] = [
+/// The timed passes, in frame order. A pass that did not run in a frame (the light volume
+/// when `performance.light_volume` is off, the voxelization when `debug.voxelize` is off)
+/// reads 0.
+pub const TIMED_PASSES: [&str; 5] = [
     "voxelize",
     "highlight",
     "mips",
+    "light & fog volumes",
     "clouds (sky, cone trace, fog)",
 ];
+
+/// The index of the clouds in [`TIMED_PASSES`]: every frame draws them.
+pub const CLOUDS: usize = 4;
+/// The index of the light and fog volumes in [`TIMED_PASSES`].
+pub const LIGHT_VOLUME: usize = 3;
 
 /// GPU milliseconds of each of [`TIMED_PASSES`] in one frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -44,6 +52,8 @@ pub struct GpuTimer {
     readback: wgpu::Buffer,
     state: Readback,
     written: [bool; TIMED_PASSES.len()],
+    /// The passes whose timestamps the readback in flight holds.
+    copied: [bool; TIMED_PASSES.len()],
     nanoseconds_per_tick: f64,
     latest: Arc<Mutex<Option<PassTimings>>>,
     /// Set by the mapping callback once the readback buffer is unmapped again.
@@ -51,6 +61,8 @@ pub struct GpuTimer {
 }
 
 const QUERY_COUNT: u32 = 2 * TIMED_PASSES.len() as u32;
+/// Each pass's two timestamps are resolved on their own, at an aligned offset.
+const RESOLVE_STRIDE: u64 = wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
 
 impl GpuTimer {
     /// A timer, or `None` where the device has no timestamp queries.
@@ -58,8 +70,7 @@ impl GpuTimer {
         if !device.features().contains(wgpu::Features::TIMESTAMP_QUERY) {
             return None;
         }
-        let size = u64::from(QUERY_COUNT) * 8;
-        let buffer = |label, usage| {
+        let buffer = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
                 size,
@@ -75,12 +86,15 @@ impl GpuTimer {
             }),
             resolve: buffer(
                 "GpuTimer::resolve",
+                RESOLVE_STRIDE * TIMED_PASSES.len() as u64,
                 wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
             ),
             readback: buffer(
                 "GpuTimer::readback",
+                u64::from(QUERY_COUNT) * 8,
                 wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             ),
+            copied: [false; TIMED_PASSES.len()],
             state: Readback::Idle,
             written: [false; TIMED_PASSES.len()],
             nanoseconds_per_tick: f64::from(queue.get_timestamp_period()),
@@ -108,6 +122,30 @@ impl GpuTimer {
         })
     }
 
+    /// The timestamp write at the beginning of the first render pass of pass `index`, where it
+    /// spans several render passes.
+    pub fn render_pass_begin(
+        &mut self,
+        index: usize,
+    ) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: Some(2 * index as u32),
+            end_of_pass_write_index: None,
+        })
+    }
+
+    /// The timestamp write at the end of the last render pass of pass `index`, where it spans
+    /// several render passes.
+    pub fn render_pass_end(&mut self, index: usize) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.written[index] = true;
+        Some(wgpu::RenderPassTimestampWrites {
+            query_set: &self.queries,
+            beginning_of_pass_write_index: None,
+            end_of_pass_write_index: Some(2 * index as u32 + 1),
+        })
+    }
+
     /// The timestamp writes of compute pass `index` of [`TIMED_PASSES`].
     pub fn compute_pass(&mut self, index: usize) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
         self.written[index] = true;
@@ -118,19 +156,26 @@ impl GpuTimer {
         })
     }
 
-    /// Ends a frame: resolves the timestamps into the readback buffer when it is free.
+    /// Ends a frame: resolves the timestamps of the passes that ran into the readback buffer
+    /// when it is free. (Only written queries are resolved: a Vulkan copy of an unwritten query
+    /// waits for it forever.)
     pub fn end_frame(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        if self.state != Readback::Idle || !self.written.iter().all(|w| *w) {
+        if self.state != Readback::Idle || !self.written[CLOUDS] {
             return;
         }
-        encoder.resolve_query_set(&self.queries, 0..QUERY_COUNT, &self.resolve, 0);
-        encoder.copy_buffer_to_buffer(
-            &self.resolve,
-            0,
-            &self.readback,
-            0,
-            u64::from(QUERY_COUNT) * 8,
-        );
+        for (index, _) in self.written.iter().enumerate().filter(|(_, w)| **w) {
+            let first = 2 * index as u32;
+            let offset = RESOLVE_STRIDE * index as u64;
+            encoder.resolve_query_set(&self.queries, first..first + 2, &self.resolve, offset);
+            encoder.copy_buffer_to_buffer(
+                &self.resolve,
+                offset,
+                &self.readback,
+                16 * index as u64,
+                16,
+            );
+        }
+        self.copied = self.written;
         self.state = Readback::Copied;
     }
 
@@ -145,6 +190,7 @@ impl GpuTimer {
         done.store(false, Ordering::Release);
         let readback = self.readback.clone();
         let period = self.nanoseconds_per_tick;
+        let copied = self.copied;
         self.readback
             .slice(..)
             .map_async(wgpu::MapMode::Read, move |result| {
@@ -153,6 +199,9 @@ impl GpuTimer {
                         let ticks: &[u64] = bytemuck::cast_slice(&range);
                         let mut timings = PassTimings::default();
                         for (i, ms) in timings.milliseconds.iter_mut().enumerate() {
+                            if !copied[i] {
+                                continue;
+                            }
                             let elapsed = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
                             *ms = elapsed as f64 * period / 1e6;
                         }

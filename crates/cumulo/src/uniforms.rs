@@ -101,9 +101,24 @@ pub struct FrameUniforms {
     pub noise_min_color: f32,
     /// Grey added by light.
     pub noise_color_scale: f32,
+    /// 1 when the fragments read the cone trace from the light volume.
+    pub light_volume_enabled: u32,
+    /// Words (two `f16` texels each) per padded row of the light volume's buffer.
+    pub light_row_words: u32,
+    /// Alpha at which early termination counts a pixel as opaque.
+    pub opaque_alpha: f32,
+    /// Grid points per axis of the fog volume; 0 where the fog sums the octaves itself.
+    pub fog_volume_resolution: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 608);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 624);
+
+/// Words per row of a light volume of `resolution` texels per axis: two `f16` texels a word,
+/// rows padded to 256 bytes for the copy into the texture.
+pub fn light_row_words(resolution: u32) -> u32 {
+    let bytes = resolution * 2;
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4
+}
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -177,6 +192,10 @@ impl FrameUniforms {
             noise_max_steps: noise.max_steps,
             noise_min_color: noise.min_color,
             noise_color_scale: noise.color_scale,
+            light_volume_enabled: u32::from(settings.performance.light_volume && cone.enabled),
+            light_row_words: light_row_words(resolution),
+            opaque_alpha: settings.performance.opaque_alpha,
+            fog_volume_resolution: crate::passes::fog_volume::resolution(settings).unwrap_or(0),
         }
     }
 

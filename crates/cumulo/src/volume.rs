@@ -149,6 +149,95 @@ impl Volume {
     }
 }
 
+/// A `dim³` single-level 3D texture that a compute pass fills through a storage buffer every
+/// frame (the light and fog volumes): rows padded to 256 bytes, copied into the texture after
+/// the pass, because a 3D storage texture reaches only slice 0 on wgpu's GL backend.
+pub struct GridTexture {
+    /// Texels per axis.
+    pub resolution: u32,
+    bytes_per_row: u32,
+    /// What the compute pass writes.
+    pub buffer: wgpu::Buffer,
+    /// The sampled texture.
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+}
+
+impl GridTexture {
+    /// Bytes of one padded row of `resolution` texels of `format`.
+    pub fn bytes_per_row(resolution: u32, format: wgpu::TextureFormat) -> u32 {
+        let texel = format.block_copy_size(None).unwrap_or(4);
+        (resolution * texel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
+    }
+
+    /// Bytes of the buffer of a `resolution³` grid of `format`.
+    pub fn buffer_size(resolution: u32, format: wgpu::TextureFormat) -> u64 {
+        u64::from(Self::bytes_per_row(resolution, format)) * u64::from(resolution).pow(2)
+    }
+
+    /// Creates the buffer and texture of a `resolution³` grid of `format`.
+    pub fn new(
+        device: &wgpu::Device,
+        label: &str,
+        resolution: u32,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: Self::buffer_size(resolution, format),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: resolution,
+                height: resolution,
+                depth_or_array_layers: resolution,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self {
+            resolution,
+            bytes_per_row: Self::bytes_per_row(resolution, format),
+            buffer,
+            texture,
+            view,
+        }
+    }
+
+    /// Copies the buffer into the texture.
+    pub fn copy_to_texture(&self, encoder: &mut wgpu::CommandEncoder) {
+        let dim = self.resolution;
+        encoder.copy_buffer_to_texture(
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.bytes_per_row),
+                    rows_per_image: Some(dim),
+                },
+            },
+            self.texture.as_image_copy(),
+            wgpu::Extent3d {
+                width: dim,
+                height: dim,
+                depth_or_array_layers: dim,
+            },
+        );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,8 +6,10 @@ mod common;
 
 use common::{assert_no_wgpu_errors, gpu, iou, read_volume_levels, render, renderer};
 use cumulo::noise::NoiseVolume;
+use cumulo::reference::LightVolumeLevel;
 use cumulo::reference::{self, ReferenceFrame, VolumeLevel};
-use cumulo::{Renderer, Settings};
+use cumulo::uniforms::FrameUniforms;
+use cumulo::{Camera, PerformanceSettings, Renderer, Settings};
 
 /// A small cloud: 24 billboards of radius 2 to 4 in a 32³ volume, a 128² light map, a side-lit sun.
 fn small_cloud() -> Settings {
@@ -100,6 +102,13 @@ fn mip_chain_matches_cpu_box_filter_level_by_level() {
     }
 }
 
+/// Whether the optimised frame of `settings` sums the octaves in a fog volume.
+fn fog_volume_in_use(settings: &Settings) -> bool {
+    let mut optimised = settings.clone();
+    optimised.performance = PerformanceSettings::default();
+    cumulo::passes::fog_volume::resolution(&optimised).is_some()
+}
+
 /// How a GPU frame differs from the CPU's shading over the pixels the cloud covers.
 struct PixelComparison {
     /// Pixels compared (those where either image is not plain sky).
@@ -144,8 +153,29 @@ impl PixelComparison {
     }
 }
 
-/// Compares the GPU frame with the CPU's shading at every other pixel the cloud covers.
+/// Compares the GPU frame with the CPU's shading at every other pixel the cloud covers, in
+/// the first implementation and in the optimised frame (light volume, front to back with early
+/// termination; the CPU port follows the same `performance` settings); returns the optimised.
 fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> PixelComparison {
+    let mut first = settings.clone();
+    first.performance = PerformanceSettings::first_implementation();
+    compare_pixels_as_set(&first, width, height, time).assert_close("first implementation");
+    let mut every_optimisation = settings.clone();
+    every_optimisation.performance.early_termination = true;
+    compare_pixels_as_set(&every_optimisation, width, height, time)
+        .assert_close("front to back with early termination");
+    let mut optimised = settings.clone();
+    optimised.performance = PerformanceSettings::default();
+    compare_pixels_as_set(&optimised, width, height, time)
+}
+
+/// [`compare_pixels`] for the `performance` settings as they are.
+fn compare_pixels_as_set(
+    settings: &Settings,
+    width: u32,
+    height: u32,
+    time: f32,
+) -> PixelComparison {
     let (gpu, mut renderer, _) = voxelized_on_gpu(settings);
     let pixels = render(&gpu, &mut renderer, settings, width, height, time);
     let levels = read_volume_levels(&gpu, &renderer);
@@ -205,16 +235,137 @@ fn fog_matches_cpu_at_sampled_pixels() {
     settings.noise.wind = [0.05, 0.02, -0.03];
     settings.noise.wind_octave_factor = 1.5;
     settings.noise.octaves = 3;
-    settings.noise.frequency = 2.2;
+    settings.noise.frequency = 1.6;
     settings.noise.persistence = 0.7;
+    assert!(fog_volume_in_use(&settings));
     compare_pixels(&settings, 96, 54, 3.5).assert_close("fog");
 }
 
 /// Both together, as the paper draws them.
 #[test]
 fn combined_shading_matches_cpu_at_sampled_pixels() {
-    let settings = small_cloud();
+    let mut settings = small_cloud();
+    settings.noise.frequency = 1.475;
+    assert!(fog_volume_in_use(&settings));
     compare_pixels(&settings, 96, 54, 1.0).assert_close("combined");
+}
+
+/// The light-volume pass: the GPU's cone trace from every voxel center equals the CPU's, from
+/// the GPU's own volume, within f16 rounding and filtering precision (measured on lavapipe:
+/// see the printed line).
+#[test]
+fn light_volume_matches_cpu_cone_trace_at_voxel_centers() {
+    let mut settings = small_cloud();
+    settings.cone_trace.steps = 20;
+    settings.cone_trace.lod_offset = 0.5;
+    let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
+    let bytes = gpu.read_texture(renderer.light_volume_texture(), 0);
+    let gpu_values: Vec<f32> = bytes
+        .chunks_exact(2)
+        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+        .collect();
+    let camera = Camera::from(&settings.camera);
+    let uniforms = FrameUniforms::new(&settings, &camera, 64.0 / 36.0, 0.0, false);
+    let cpu = LightVolumeLevel::trace(&uniforms, &levels);
+    assert_eq!(gpu_values.len(), cpu.values.len());
+    let (mut worst, mut total) = (0.0f32, 0.0f64);
+    for (g, c) in gpu_values.iter().zip(&cpu.values) {
+        let d = (g - c).abs();
+        worst = worst.max(d);
+        total += f64::from(d);
+    }
+    let mean = total / cpu.values.len() as f64;
+    let (lowest, highest) = cpu
+        .values
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
+    eprintln!(
+        "light volume: values in [{lowest:.3}, {highest:.3}], mean |diff| {mean:.5}, worst {worst:.4}"
+    );
+    assert!(
+        highest - lowest > 0.5,
+        "the traces are flat ({lowest}..{highest})"
+    );
+    // f16 keeps 11 bits (0.002 at 2.0); lavapipe filters with 8-bit weights.
+    assert!(mean < 0.005, "mean difference {mean}");
+    assert!(worst < 0.03, "worst difference {worst}");
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// The fog-volume pass: the GPU's octave sums at every grid point equal the CPU's, within
+/// f16 rounding and filtering precision.
+#[test]
+fn fog_volume_matches_cpu_octave_sums_at_grid_points() {
+    let mut settings = small_cloud();
+    settings.noise.wind = [0.05, 0.02, -0.03];
+    settings.noise.frequency = 1.475;
+    let (gpu, renderer, _) = voxelized_on_gpu(&settings);
+    let camera = Camera::from(&settings.camera);
+    let uniforms = FrameUniforms::new(&settings, &camera, 64.0 / 36.0, 0.0, false);
+    let cpu = reference::FogVolumeLevel::sum(&uniforms, renderer.noise()).expect("a fog volume");
+    let bytes = gpu.read_texture(renderer.fog_volume_texture(), 0);
+    let gpu_values: Vec<f32> = bytes
+        .chunks_exact(2)
+        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+        .collect();
+    assert_eq!(
+        gpu_values.len(),
+        cpu.values.len() * 2,
+        "grid of {}³",
+        cpu.dim
+    );
+    let (mut worst, mut total) = (0.0f32, 0.0f64);
+    for (g, c) in gpu_values.chunks_exact(2).zip(&cpu.values) {
+        for channel in 0..2 {
+            let d = (g[channel] - c[channel]).abs();
+            worst = worst.max(d);
+            total += f64::from(d);
+        }
+    }
+    let mean = total / (cpu.values.len() * 2) as f64;
+    let spread = cpu.values.iter().map(|v| v[1].abs()).fold(0.0f32, f32::max);
+    eprintln!(
+        "fog volume {}³: mean |diff| {mean:.5}, worst {worst:.4}, largest density {spread:.3}",
+        cpu.dim
+    );
+    assert!(spread > 0.5, "the octave sums are flat ({spread})");
+    assert!(mean < 0.003, "mean difference {mean}");
+    assert!(worst < 0.03, "worst difference {worst}");
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// Early termination: the front-to-back batches skip the pixels already opaque. With the
+/// lowest threshold (0.9) the skipped layers are visible, and the GPU still matches the CPU
+/// port, which skips the same fragments; the CPU's image without skipping differs, so this
+/// test sees whether fragments are skipped at all.
+#[test]
+fn early_termination_skips_opaque_pixels_like_the_cpu() {
+    let mut settings = small_cloud();
+    settings.billboards.count = 60;
+    settings.noise.opacity = 12.0;
+    settings.performance.early_termination = true;
+    settings.performance.opaque_alpha = 0.9;
+    settings.performance.batch_size = 3;
+    compare_pixels_as_set(&settings, 96, 54, 0.0).assert_close("early termination at 0.9");
+    let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
+    let skipping = ReferenceFrame::new(&settings, &levels, renderer.noise(), 96, 54, 0.0);
+    let mut exhaustive = settings.clone();
+    exhaustive.performance.opaque_alpha = 1.0;
+    exhaustive.performance.batch_size = 100_000;
+    let all = ReferenceFrame::new(&exhaustive, &levels, renderer.noise(), 96, 54, 0.0);
+    let changed = (0..54)
+        .flat_map(|y| (0..96).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let (a, b) = (skipping.pixel(x, y), all.pixel(x, y));
+            (0..3).any(|c| a[c].abs_diff(b[c]) > 2)
+        })
+        .count();
+    eprintln!("early termination at 0.9 changes {changed} of 5184 pixels by more than 2/255");
+    assert!(
+        changed > 20,
+        "skipping at alpha 0.9 changed only {changed} pixels"
+    );
+    assert_no_wgpu_errors(&gpu);
 }
 
 /// The noise texture on the GPU holds exactly the bytes made from the seed.

@@ -388,6 +388,7 @@ impl ViewerApp {
                 .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));
             egui::CollapsingHeader::new("Noise").show(ui, |ui| panels::noise(ui, &mut self.editor));
             egui::CollapsingHeader::new("Camera").show(ui, |ui| self.camera_panel(ui));
+            egui::CollapsingHeader::new("Performance").show(ui, |ui| self.performance_panel(ui));
             egui::CollapsingHeader::new("Debug").show(ui, |ui| self.debug_panel(ui));
             egui::CollapsingHeader::new("Stats")
                 .default_open(true)
@@ -416,6 +417,28 @@ impl ViewerApp {
         );
         camera.far = camera.far.max(camera.near * 2.0);
         ui.label("Save keeps this view in the settings' [camera].");
+    }
+
+    fn performance_panel(&mut self, ui: &mut egui::Ui) {
+        let performance = &mut self.editor.draft.performance;
+        ui.checkbox(
+            &mut performance.light_volume,
+            "light volume (one cone trace per voxel)",
+        );
+        ui.checkbox(
+            &mut performance.early_termination,
+            "front to back, skip opaque pixels",
+        );
+        ui.add(egui::Slider::new(&mut performance.opaque_alpha, 0.9..=1.0).text("opaque at alpha"));
+        ui.add(
+            egui::Slider::new(&mut performance.batch_size, 1..=256)
+                .logarithmic(true)
+                .text("billboards per batch"),
+        );
+        if ui.button("first implementation").clicked() {
+            *performance = cumulo::PerformanceSettings::first_implementation();
+        }
+        ui.label("Compare the GPU times in Stats.");
     }
 
     fn debug_panel(&mut self, ui: &mut egui::Ui) {

@@ -1,26 +1,84 @@
 //! Voxel cone tracing and the soft-particle noise fog (SPEC.md §2, §3, §4): the billboards,
-//! facing the camera and sorted back to front, each lit by a cone traced toward the sun through
-//! the mipmapped volume and shaped by the noise, alpha-blended over the sky.
+//! facing the camera, each lit by a cone traced toward the sun through the mipmapped volume (or
+//! read from the light volume) and shaped by the noise.
+//!
+//! Two ways to blend them, the same picture within rounding:
+//! - the first implementation: sorted back to front, alpha-blended over the sky in the target;
+//! - `performance.early_termination`: sorted front to back into a float accumulation image,
+//!   in batches; before each batch the frame snapshots the accumulated opacity, and a fragment
+//!   of a pixel that is already opaque stops before any shading. `composite.rs` then lays the
+//!   image over the sky.
 
 use super::{
     compose, pipeline_layout, shader_module, sphere_instance_layout, texture_entry, QuadPipeline,
-    COMMON_WGSL,
+    ACCUMULATION_FORMAT, COMMON_WGSL, CONE_TRACE_WGSL, NOISE_OCTAVES_WGSL,
 };
 
 pub(crate) fn source() -> String {
-    compose(&[COMMON_WGSL, include_str!("cloud.wgsl")])
+    compose(&[
+        COMMON_WGSL,
+        CONE_TRACE_WGSL,
+        NOISE_OCTAVES_WGSL,
+        include_str!("cloud.wgsl"),
+    ])
 }
 
-/// The pass's pipeline and layout.
+/// Blends premultiplied fragments *under* what is already accumulated (front to back).
+const UNDER: wgpu::BlendComponent = wgpu::BlendComponent {
+    src_factor: wgpu::BlendFactor::OneMinusDstAlpha,
+    dst_factor: wgpu::BlendFactor::One,
+    operation: wgpu::BlendOperation::Add,
+};
+
+/// The noise's sampler: linear, repeating (SPEC.md §3).
+pub(crate) fn noise_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    linear_sampler(device, "noise_sampler", wgpu::AddressMode::Repeat)
+}
+
+/// The volume's sampler: linear in space and between mips, clamped to the edge outside the
+/// volume (SPEC.md §2).
+pub(crate) fn volume_sampler(device: &wgpu::Device) -> wgpu::Sampler {
+    linear_sampler(device, "volume_sampler", wgpu::AddressMode::ClampToEdge)
+}
+
+fn linear_sampler(
+    device: &wgpu::Device,
+    label: &str,
+    address_mode: wgpu::AddressMode,
+) -> wgpu::Sampler {
+    device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some(label),
+        address_mode_u: address_mode,
+        address_mode_v: address_mode,
+        address_mode_w: address_mode,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Linear,
+        ..Default::default()
+    })
+}
+
+/// The pass's pipelines and layouts.
 pub struct Cloud {
-    pipeline: wgpu::RenderPipeline,
+    back_to_front: wgpu::RenderPipeline,
+    front_to_back: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
+    snapshot_layout: wgpu::BindGroupLayout,
     volume_sampler: wgpu::Sampler,
     noise_sampler: wgpu::Sampler,
 }
 
+/// How [`Cloud::draw`] blends its billboards.
+pub enum Blending<'a> {
+    /// Back to front over the target (the first implementation).
+    BackToFront,
+    /// Front to back into the accumulation image, skipping the pixels this bind group's
+    /// opacity snapshot marks opaque.
+    FrontToBack(&'a wgpu::BindGroup),
+}
+
 impl Cloud {
-    /// Creates the pipeline for targets of `format`.
+    /// Creates the pipelines for targets of `format`.
     pub fn new(
         device: &wgpu::Device,
         frame_layout: &wgpu::BindGroupLayout,
@@ -41,93 +99,136 @@ impl Cloud {
                 sampler_entry(1),
                 texture_entry(2, fragment, wgpu::TextureViewDimension::D3, float),
                 sampler_entry(3),
+                texture_entry(4, fragment, wgpu::TextureViewDimension::D3, float),
+                texture_entry(5, fragment, wgpu::TextureViewDimension::D3, float),
             ],
         });
-        let layout = pipeline_layout(
+        let snapshot_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Cloud::snapshot_layout"),
+            entries: &[texture_entry(
+                0,
+                fragment,
+                wgpu::TextureViewDimension::D2,
+                wgpu::TextureSampleType::Float { filterable: false },
+            )],
+        });
+        let module = shader_module(device, "Cloud::shader", source());
+        let back_to_front_layout = pipeline_layout(
             device,
-            "Cloud::pipeline_layout",
+            "Cloud::back_to_front_layout",
             &[frame_layout, &inputs_layout],
         );
-        let module = shader_module(device, "Cloud::shader", source());
-        let pipeline = QuadPipeline {
-            label: "Cloud::pipeline",
-            layout: &layout,
+        let back_to_front = QuadPipeline {
+            label: "Cloud::back_to_front",
+            layout: &back_to_front_layout,
             module: &module,
+            fragment_entry: "fs_main",
             vertex_buffers: &[Some(sphere_instance_layout())],
             format,
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),
             depth: None,
         }
         .build(device);
-        let linear = |label, address_mode| {
-            device.create_sampler(&wgpu::SamplerDescriptor {
-                label: Some(label),
-                address_mode_u: address_mode,
-                address_mode_v: address_mode,
-                address_mode_w: address_mode,
-                mag_filter: wgpu::FilterMode::Linear,
-                min_filter: wgpu::FilterMode::Linear,
-                mipmap_filter: wgpu::MipmapFilterMode::Linear,
-                ..Default::default()
-            })
-        };
+        let front_to_back_layout = pipeline_layout(
+            device,
+            "Cloud::front_to_back_layout",
+            &[frame_layout, &inputs_layout, &snapshot_layout],
+        );
+        let front_to_back = QuadPipeline {
+            label: "Cloud::front_to_back",
+            layout: &front_to_back_layout,
+            module: &module,
+            fragment_entry: "fs_front_to_back",
+            vertex_buffers: &[Some(sphere_instance_layout())],
+            format: ACCUMULATION_FORMAT,
+            blend: Some(wgpu::BlendState {
+                color: UNDER,
+                alpha: UNDER,
+            }),
+            depth: None,
+        }
+        .build(device);
         Self {
-            pipeline,
+            back_to_front,
+            front_to_back,
             inputs_layout,
-            // Samples outside the volume clamp to the edge (SPEC.md §2).
-            volume_sampler: linear("Cloud::volume_sampler", wgpu::AddressMode::ClampToEdge),
-            // The noise repeats (SPEC.md §3).
-            noise_sampler: linear("Cloud::noise_sampler", wgpu::AddressMode::Repeat),
+            snapshot_layout,
+            volume_sampler: volume_sampler(device),
+            noise_sampler: noise_sampler(device),
         }
     }
 
-    /// Binds the volume and the noise.
+    /// Binds the volume, the noise, the light volume and the fog volume.
     pub fn bind_inputs(
         &self,
         device: &wgpu::Device,
         volume: &wgpu::TextureView,
         noise: &wgpu::TextureView,
+        light_volume: &wgpu::TextureView,
+        fog_volume: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
+        let view = |binding, view| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(view),
+        };
+        let sampler = |binding, sampler| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::Sampler(sampler),
+        };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Cloud::inputs_bind_group"),
             layout: &self.inputs_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(volume),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::Sampler(&self.volume_sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(noise),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.noise_sampler),
-                },
+                view(0, volume),
+                sampler(1, &self.volume_sampler),
+                view(2, noise),
+                sampler(3, &self.noise_sampler),
+                view(4, light_volume),
+                view(5, fog_volume),
             ],
         })
     }
 
-    /// Draws `count` camera-facing billboards, already sorted back to front in `spheres`.
+    /// Binds the opacity snapshot of the front-to-back accumulation.
+    pub fn bind_snapshot(
+        &self,
+        device: &wgpu::Device,
+        snapshot: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("Cloud::snapshot_bind_group"),
+            layout: &self.snapshot_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(snapshot),
+            }],
+        })
+    }
+
+    /// Draws the billboards `instances` of `spheres`, already sorted in the order `blending`
+    /// needs.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         frame: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
         spheres: &wgpu::Buffer,
-        count: u32,
+        instances: std::ops::Range<u32>,
+        blending: Blending<'_>,
     ) {
-        if count == 0 {
+        if instances.is_empty() {
             return;
         }
-        pass.set_pipeline(&self.pipeline);
+        match blending {
+            Blending::BackToFront => pass.set_pipeline(&self.back_to_front),
+            Blending::FrontToBack(snapshot) => {
+                pass.set_pipeline(&self.front_to_back);
+                pass.set_bind_group(2, snapshot, &[]);
+            }
+        }
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
         pass.set_vertex_buffer(0, spheres.slice(..));
-        pass.draw(0..6, 0..count);
+        pass.draw(0..6, instances);
     }
 }

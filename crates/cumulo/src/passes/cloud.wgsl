@@ -3,10 +3,12 @@
 // soft-particle noise fog marched through its sphere; the two combine as rgb = grey * acc,
 // alpha = fog alpha.
 
-@group(1) @binding(0) var volume: texture_3d<f32>;
-@group(1) @binding(1) var volume_sampler: sampler;
 @group(1) @binding(2) var noise: texture_3d<f32>;
 @group(1) @binding(3) var noise_sampler: sampler;
+// The cone trace of every voxel, where `performance.light_volume` is on (light_volume.wgsl).
+@group(1) @binding(4) var light_volume: texture_3d<f32>;
+// The noise octaves' sums over the volume (`performance.fog_volume`, fog_volume.wgsl).
+@group(1) @binding(5) var fog_volume: texture_3d<f32>;
 
 struct VertexOutput {
     @builtin(position) clip: vec4f,
@@ -30,40 +32,21 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
     return out;
 }
 
-// SPEC.md §2: step-weighted, mip-blurred count of lit voxels met toward the sun.
-fn cone_trace(surface: vec3f) -> f32 {
-    let extent = frame.volume_max.xyz - frame.volume_min.xyz;
-    let uvw0 = (surface - frame.volume_min.xyz) / extent;
-    // One unit of height is one voxel. At the sun itself (a sun inside the volume), trace
-    // along the light's direction.
-    let to_sun = frame.sun_position.xyz - surface;
-    let toward_sun = select(normalize(to_sun), -frame.light_direction.xyz, dot(to_sun, to_sun) < 1e-8);
-    let direction = toward_sun / f32(frame.resolution);
-    var height = frame.cone_initial_height;
-    var accumulated = 0.0;
-    let weight = 1.0 / (f32(frame.cone_steps) * frame.cone_down_scaling);
-    for (var i = 1u; i <= frame.cone_steps; i++) {
-        let cone_radius = height * frame.cone_tan_half_angle;
-        let lod = log2(max(1.0, 2.0 * cone_radius)) + frame.cone_lod_offset;
-        let lit = textureSampleLevel(volume, volume_sampler, uvw0 + height * direction, lod).r;
-        accumulated += lit * f32(i) * weight;
-        height += cone_radius;
+// The summed octaves of the two channels the fog uses, (gradient y, density), at `t` in noise
+// units: read from the fog volume where it covers `t` (`performance.fog_volume`), else summed
+// from the noise texture.
+fn fog_octaves(t: vec3f) -> vec2f {
+    let res = f32(frame.fog_volume_resolution);
+    if res > 0.0 {
+        let world = t * frame.noise_scale;
+        let uvw = (world - frame.volume_min.xyz) / (frame.volume_max.xyz - frame.volume_min.xyz);
+        let margin = 0.5 / res;
+        if all(uvw >= vec3f(margin)) && all(uvw <= vec3f(1.0 - margin)) {
+            return textureSampleLevel(fog_volume, volume_sampler, uvw, 0.0).rg;
+        }
     }
-    return accumulated;
-}
-
-// SPEC.md §3, "Fog": the summed octaves of the noise at a point in noise units.
-fn noise_octaves(t: vec3f) -> vec4f {
-    var sum = vec4f(0.0);
-    var frequency = 1.0;
-    var amplitude = 1.0;
-    for (var k = 0u; k < frame.noise_octaves; k++) {
-        let p = (t + frame.wind_offsets[k].xyz) * frequency;
-        sum += amplitude * textureSampleLevel(noise, noise_sampler, p, 0.0);
-        frequency *= frame.noise_frequency;
-        amplitude *= frame.noise_persistence;
-    }
-    return sum;
+    let c = noise_octaves(noise, noise_sampler, t);
+    return vec2f(c.y, c.a);
 }
 
 // Grey and alpha of the soft-particle fog through the billboard's sphere, or alpha < 0 where
@@ -90,11 +73,11 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -
     var opacity = 0.0;
     var light = 0.0;
     for (var i = 0u; i < n; i++) {
-        var c = noise_octaves(t);
-        c.a = abs(c.a);
-        let shaded = c.xyz + u;
-        opacity += c.a * (1.0 - dot(u, u));
-        light += saturate(dot(shaded, vec3f(0.0, 1.0, 0.0)) * 0.5 + 0.5);
+        // Of the octaves' normal and density, the shading below reads the normal's y (the
+        // light comes from above) and the density.
+        let c = fog_octaves(t);
+        opacity += abs(c.y) * (1.0 - dot(u, u));
+        light += saturate((c.x + u.y) * 0.5 + 0.5);
         t += dt;
         // The reference advances u in noise units; noise_opacity is tuned to that.
         u += dt;
@@ -106,25 +89,34 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -
     return vec2f(grey, alpha);
 }
 
-@fragment
-fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+// The fragment's color before blending (straight alpha), or alpha < 0 where it is discarded.
+fn shade(in: VertexOutput) -> vec4f {
     let s = spherical_profile(in.center, in.radius, in.world);
     if s < 0.01 {
-        discard;
+        return vec4f(-1.0);
     }
-    let toward_camera = -frame.camera_forward.xyz;
-    let surface = in.world + toward_camera * in.radius * s;
+    var fog = vec2f(1.0, s);
+    if frame.noise_enabled != 0u {
+        fog = soft_particle_fog(in.world, in.center, in.radius, in.uv);
+        if fog.y < 0.0 {
+            return vec4f(-1.0);
+        }
+    }
     let cone_on = frame.cone_enabled != 0u;
     var acc = 1.0;
     if cone_on {
-        acc = cone_trace(surface);
+        let toward_camera = -frame.camera_forward.xyz;
+        let surface = in.world + toward_camera * in.radius * s;
+        if frame.light_volume_enabled != 0u {
+            let extent = frame.volume_max.xyz - frame.volume_min.xyz;
+            let uvw = (surface - frame.volume_min.xyz) / extent;
+            acc = textureSampleLevel(light_volume, volume_sampler, uvw, 0.0).r;
+        } else {
+            acc = cone_trace(surface);
+        }
     }
     var color: vec4f;
     if frame.noise_enabled != 0u {
-        let fog = soft_particle_fog(in.world, in.center, in.radius, in.uv);
-        if fog.y < 0.0 {
-            discard;
-        }
         color = vec4f(vec3f(fog.x * acc), fog.y);
     } else if cone_on {
         color = vec4f(acc);
@@ -132,4 +124,33 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
         color = vec4f(1.0, 1.0, 1.0, s);
     }
     return to_target(saturate(color));
+}
+
+// The first implementation: blended back to front into the target.
+@fragment
+fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+    let color = shade(in);
+    if color.a < 0.0 {
+        discard;
+    }
+    return color;
+}
+
+// `performance.early_termination`: blended front to back (premultiplied, "under") into the
+// accumulation image. A pixel that the batches before this one made opaque is skipped before
+// any shading. The skip is a branch around the shading, not a `discard`: a discarded
+// invocation may still run to the end with its lane masked (llvmpipe does), a branch that no
+// lane takes is jumped over. A fragment that adds nothing returns zero, which the blend
+// leaves without effect.
+@group(2) @binding(0) var opacity_snapshot: texture_2d<f32>;
+
+@fragment
+fn fs_front_to_back(in: VertexOutput) -> @location(0) vec4f {
+    let covered = textureLoad(opacity_snapshot, vec2i(in.clip.xy), 0).a;
+    var color = vec4f(0.0);
+    if covered < frame.opaque_alpha {
+        color = shade(in);
+    }
+    let alpha = max(color.a, 0.0);
+    return vec4f(color.rgb * alpha, alpha);
 }

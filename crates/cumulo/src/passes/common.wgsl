@@ -49,6 +49,11 @@ struct Frame {
     noise_max_steps: u32,
     noise_min_color: f32,
     noise_color_scale: f32,
+    light_volume_enabled: u32,
+    light_row_words: u32,
+    opaque_alpha: f32,
+    // Grid points per axis of the fog volume, 0 where the fog sums the octaves itself.
+    fog_volume_resolution: u32,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

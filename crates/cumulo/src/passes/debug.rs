@@ -107,6 +107,7 @@ impl Debug {
             label: "Debug::pipeline",
             layout: &layout,
             module: &module,
+            fragment_entry: "fs_main",
             vertex_buffers: &[],
             format,
             blend: None,

@@ -7,14 +7,21 @@
 //! | 0 | 0 | `Frame` uniforms (`common.wgsl`, `uniforms.rs`) | all but mips |
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
-//! | 1 | 0..3 | volume texture + sampler, noise texture + sampler | cloud |
+//! | 1 | 0..4 | volume texture + sampler, noise texture + sampler, light volume | cloud |
+//! | 2 | 0 | opacity snapshot (front to back only) | cloud |
+//! | 1 | 0..2 | volume texture + sampler, light buffer | light volume |
+//! | 1 | 0..2 | noise texture + sampler, fog buffer | fog volume |
+//! | 0 | 0 | accumulation image | composite |
 //! | 1 | 0, 2..4 | position map, volume, noise, params | debug |
 //! | 1 | 0..1 | volume, params | voxels |
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
 
 pub mod cloud;
+pub mod composite;
 pub mod debug;
+pub mod fog_volume;
 pub mod highlight;
+pub mod light_volume;
 pub mod mips;
 pub mod sky;
 pub mod voxelize;
@@ -22,6 +29,10 @@ pub mod voxels;
 
 /// Frame uniforms and helpers shared by every pass.
 pub(crate) const COMMON_WGSL: &str = include_str!("common.wgsl");
+/// The voxel cone trace, shared by the cloud and light-volume passes.
+pub(crate) const CONE_TRACE_WGSL: &str = include_str!("cone_trace.wgsl");
+/// The noise octaves, shared by the cloud and fog-volume passes.
+pub(crate) const NOISE_OCTAVES_WGSL: &str = include_str!("noise_octaves.wgsl");
 /// The atomic view of the volume's level 0, for the passes that mark voxels.
 pub(crate) const VOXEL_STORE_WGSL: &str = include_str!("voxel_store.wgsl");
 
@@ -30,6 +41,12 @@ pub(crate) const VOXEL_STORE_WGSL: &str = include_str!("voxel_store.wgsl");
 pub const POSITION_MAP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The format of the light's depth buffer.
 pub const LIGHT_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The format of the light volume: the cone trace of each voxel.
+pub const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+/// The format of the fog volume: the octaves' summed gradient y and density.
+pub const FOG_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
+/// The format of the front-to-back accumulation image of `performance.early_termination`.
+pub const ACCUMULATION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The format of the volume's 3D texture: red = lit, green = inside (fractions in the mips).
 pub const VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 
@@ -46,6 +63,9 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("mips", mips::source()),
         ("sky", sky::source()),
         ("cloud", cloud::source()),
+        ("light_volume", light_volume::source()),
+        ("composite", composite::source()),
+        ("fog_volume", fog_volume::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]
@@ -125,6 +145,79 @@ pub(crate) fn texture_entry(
     }
 }
 
+/// The pipeline of a compute pass that fills a [`GridTexture`](crate::volume::GridTexture)
+/// from a 3D texture, and its group-1 layout: the texture (0), a filtering sampler (1) and
+/// the grid's buffer (2); group 0 holds the frame uniforms.
+pub(crate) fn grid_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    frame_layout: &wgpu::BindGroupLayout,
+    source: String,
+) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+    let compute = wgpu::ShaderStages::COMPUTE;
+    let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(&format!("{label}::inputs_layout")),
+        entries: &[
+            texture_entry(
+                0,
+                compute,
+                wgpu::TextureViewDimension::D3,
+                wgpu::TextureSampleType::Float { filterable: true },
+            ),
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: compute,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            storage_buffer_entry(2, compute),
+        ],
+    });
+    let layout = pipeline_layout(
+        device,
+        &format!("{label}::pipeline_layout"),
+        &[frame_layout, &inputs_layout],
+    );
+    let module = shader_module(device, &format!("{label}::shader"), source);
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(&format!("{label}::pipeline")),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (pipeline, inputs_layout)
+}
+
+/// The group-1 bind group of a [`grid_pipeline`].
+pub(crate) fn bind_grid_inputs(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    texture: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
+    grid: &crate::volume::GridTexture,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("grid_inputs_bind_group"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(texture),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: grid.buffer.as_entire_binding(),
+            },
+        ],
+    })
+}
+
 pub(crate) fn pipeline_layout(
     device: &wgpu::Device,
     label: &str,
@@ -144,6 +237,7 @@ pub(crate) struct QuadPipeline<'a> {
     pub label: &'a str,
     pub layout: &'a wgpu::PipelineLayout,
     pub module: &'a wgpu::ShaderModule,
+    pub fragment_entry: &'a str,
     pub vertex_buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
     pub format: wgpu::TextureFormat,
     pub blend: Option<wgpu::BlendState>,
@@ -166,7 +260,7 @@ impl QuadPipeline<'_> {
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: self.module,
-                entry_point: Some("fs_main"),
+                entry_point: Some(self.fragment_entry),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
@@ -182,7 +276,9 @@ impl QuadPipeline<'_> {
 
 #[cfg(test)]
 mod tests {
-    /// Every shader parses and validates with naga; needs no GPU.
+    /// Every shader parses and validates with naga; needs no GPU. The one capability beyond
+    /// the base is `pack2x16float` (the light and fog volumes), which every backend wgpu
+    /// supports has (`DownlevelFlags::SHADER_F16_IN_F32`, checked at start-up).
     #[test]
     fn every_wgsl_shader_validates_with_naga() {
         for (name, source) in super::shader_sources() {
@@ -190,7 +286,7 @@ mod tests {
                 .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(&source)));
             naga::valid::Validator::new(
                 naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::empty(),
+                naga::valid::Capabilities::SHADER_FLOAT16_IN_FLOAT32,
             )
             .validate(&module)
             .unwrap_or_else(|e| panic!("{name}.wgsl: {}", e.emit_to_string(&source)));

@@ -25,6 +25,7 @@ impl Sky {
             label: "Sky::pipeline",
             layout: &layout,
             module: &module,
+            fragment_entry: "fs_main",
             vertex_buffers: &[],
             format,
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),

@@ -83,6 +83,7 @@ impl Voxelize {
             label: "Voxelize::pipeline",
             layout: &layout,
             module: &module,
+            fragment_entry: "fs_main",
             vertex_buffers: &[Some(sphere_instance_layout())],
             format: POSITION_MAP_FORMAT,
             blend: None,

@@ -89,6 +89,7 @@ impl Voxels {
                 label,
                 layout: &layout,
                 module: &module,
+                fragment_entry: "fs_main",
                 vertex_buffers: &[],
                 format,
                 blend,
