@@ -11,7 +11,8 @@ use crate::bench::{self, BenchPlan};
 use crate::output::{self, ImageFormat};
 use crate::viewer::{self, ViewerOptions};
 use crate::{
-    AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, PresetAction, RenderArgs, SceneArgs,
+    AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, PresetAction,
+    RenderArgs, SceneArgs,
 };
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -34,6 +35,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Some(Command::Info) => info(cli.backend),
         Some(Command::Bench(args)) => bench(cli.backend, &args),
+        Some(Command::ExportDensity(args)) => export_density(cli.backend, &args),
         Some(Command::View(args)) => {
             let settings = load_settings(&SceneArgs {
                 preset: args.preset.clone(),
@@ -197,6 +199,101 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     }
     println!("wrote {} ({width}x{height})", args.output.display());
     Ok(())
+}
+
+/// `cumulo export-density`: one physical-lighting frame, then its extinction grid read back
+/// as f32 and its sidecar.
+fn export_density(backend: Option<Backend>, args: &ExportDensityArgs) -> Result<()> {
+    if args.output.extension().and_then(|e| e.to_str()) != Some("f32") {
+        bail!(
+            "{}: the grid file must end in .f32 (its sidecar is written as .json)",
+            args.output.display()
+        );
+    }
+    let mut settings = load_settings(&SceneArgs {
+        preset: args.preset.clone(),
+        settings: args.settings.clone(),
+        ..SceneArgs::default()
+    })?;
+    settings.lighting = cumulo::Lighting::Physical;
+    let context = open_context(backend)?;
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let target = OffscreenTarget::new(&context.device, 16, 16, format)?;
+    let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
+    let camera = Camera::from(&settings.camera);
+    render_and_read(&context, &mut renderer, &target, &camera, args.time)?;
+    let texture = renderer
+        .density_texture()
+        .context("physical lighting made no extinction grid")?;
+    let bytes = context.read_texture(texture, 0);
+    check_device_errors(&context)?;
+    let dim = settings.physical.density_resolution;
+    let expected = (dim as usize).pow(3) * 2;
+    if bytes.len() != expected {
+        bail!(
+            "reading the grid back gave {} bytes, not {expected}",
+            bytes.len()
+        );
+    }
+    let values: Vec<u8> = bytes
+        .chunks_exact(2)
+        .flat_map(|b| {
+            half::f16::from_le_bytes([b[0], b[1]])
+                .to_f32()
+                .to_le_bytes()
+        })
+        .collect();
+    let sidecar_path = args.output.with_extension("json");
+    let sidecar = density_sidecar(&settings, dim, args.time);
+    let text = serde_json::to_string_pretty(&sidecar).context("encoding the sidecar")?;
+    output::write_atomically(&args.output, |writer| {
+        std::io::Write::write_all(writer, &values).context("writing the grid")
+    })?;
+    output::write_atomically(&sidecar_path, |writer| {
+        std::io::Write::write_all(writer, text.as_bytes()).context("writing the sidecar")
+    })?;
+    println!(
+        "wrote {} ({dim}³ extinction values) and {}",
+        args.output.display(),
+        sidecar_path.display()
+    );
+    Ok(())
+}
+
+/// What another renderer needs to render the exported grid as cumulo does.
+fn density_sidecar(settings: &cumulo::Settings, dim: u32, time: f32) -> serde_json::Value {
+    let center = glam::Vec3::from(settings.volume.position);
+    let light = cumulo::scene::LightCamera::new(settings);
+    let physical = &settings.physical;
+    serde_json::json!({
+        "format": concat!(
+            "f32 little-endian, x fastest, then y, then z: the extinction coefficient sigma_t ",
+            "(per world unit) at the center of each grid cell; trilinear between cell centers, ",
+            "zero outside the box"
+        ),
+        "dims": [dim, dim, dim],
+        "bounds_min": (center + glam::Vec3::from(settings.volume.bounds_min)).to_array(),
+        "bounds_max": (center + glam::Vec3::from(settings.volume.bounds_max)).to_array(),
+        "time": time,
+        "camera": {
+            "position": settings.camera.position,
+            "target": settings.camera.target,
+            "up": [0.0, 1.0, 0.0],
+            "fov_y_degrees": settings.camera.fov_y_degrees,
+        },
+        "sun": {
+            "direction_to_sun": (-light.direction).to_array(),
+            "irradiance": physical.sun_irradiance,
+        },
+        "sky": { "top": physical.sky_top, "bottom": physical.sky_bottom },
+        "medium": {
+            "albedo": physical.albedo,
+            "phase": "forward_weight * HG(forward_g) + (1 - forward_weight) * HG(back_g)",
+            "forward_g": physical.forward_g,
+            "back_g": physical.back_g,
+            "forward_weight": physical.forward_weight,
+        },
+    })
 }
 
 /// The full-screen debug view of an image, or `None` for the voxel cubes.

@@ -40,6 +40,27 @@ enum Command {
     Info,
     /// Measure frame times per pass (GPU timestamps) and on the CPU; sweep them over a variable.
     Bench(BenchArgs),
+    /// Write the extinction grid that physical lighting marches (raw f32) and a JSON sidecar
+    /// with its size, world box, camera, sun, sky and medium, for other renderers.
+    ExportDensity(ExportDensityArgs),
+}
+
+#[derive(Args, Debug)]
+struct ExportDensityArgs {
+    /// A built-in preset (see `cumulo presets`); paper presets are exported as their
+    /// physical-lighting version.
+    #[arg(long, conflicts_with = "settings")]
+    preset: Option<String>,
+    /// A settings TOML file.
+    #[arg(long)]
+    settings: Option<PathBuf>,
+    /// Time in seconds (drives the wind, which moves the noise that erodes the body).
+    #[arg(long, default_value_t = 0.0)]
+    time: f32,
+    /// The grid: `.f32`, little-endian, x fastest; the sidecar is written next to it as
+    /// `.json`.
+    #[arg(short, long, default_value = "grid.f32")]
+    output: PathBuf,
 }
 
 #[derive(Subcommand, Debug)]

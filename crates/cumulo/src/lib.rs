@@ -48,4 +48,4 @@ pub use passes::debug::DebugView;
 pub use passes::voxels::VoxelViewOptions;
 pub use renderer::{Renderer, Target};
 pub use scene::Camera;
-pub use settings::{PerformanceSettings, Settings};
+pub use settings::{Lighting, PerformanceSettings, PhysicalSettings, Settings, ToneMap};

@@ -6,8 +6,12 @@ use crate::error::SettingsError;
 use crate::settings::Settings;
 
 /// Every preset, by name, with its TOML text.
-pub const PRESETS: [(&str, &str); 9] = [
+pub const PRESETS: [(&str, &str); 10] = [
     ("default", include_str!("../presets/default.toml")),
+    (
+        "cumulus-physical",
+        include_str!("../presets/cumulus-physical.toml"),
+    ),
     ("paper-fig4", include_str!("../presets/paper-fig4.toml")),
     ("paper-fig6", include_str!("../presets/paper-fig6.toml")),
     ("paper-fig7", include_str!("../presets/paper-fig7.toml")),
@@ -19,8 +23,8 @@ pub const PRESETS: [(&str, &str); 9] = [
 ];
 
 /// The preset names, in the order [`PRESETS`] lists them.
-pub const NAMES: [&str; 9] = {
-    let mut names = [""; 9];
+pub const NAMES: [&str; 10] = {
+    let mut names = [""; 10];
     let mut i = 0;
     while i < PRESETS.len() {
         names[i] = PRESETS[i].0;

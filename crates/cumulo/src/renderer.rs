@@ -16,12 +16,15 @@ use crate::passes::fog_volume::{self, FogVolume};
 use crate::passes::highlight::Highlight;
 use crate::passes::light_volume::{self, LightVolume};
 use crate::passes::mips::{MipChain, Mips};
+use crate::passes::physical::Physical;
+use crate::passes::physical_density::{self, PhysicalDensity};
+use crate::passes::physical_light::{self, PhysicalLight};
 use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
 use crate::scene::{cloud_spheres, Camera, Sphere};
-use crate::settings::Settings;
+use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::timing::{GpuTimer, PassTimings, CLOUDS, LIGHT_VOLUME};
 use crate::uniforms::FrameUniforms;
 use crate::volume::{GridTexture, Volume};
@@ -92,11 +95,22 @@ struct SizedResources {
     light_volume_inputs: wgpu::BindGroup,
     fog_volume: GridTexture,
     fog_volume_inputs: wgpu::BindGroup,
+    /// The grids of `lighting = "physical"`, only made for it.
+    physical: Option<PhysicalGrids>,
     voxelize_inputs: wgpu::BindGroup,
     highlight_inputs: wgpu::BindGroup,
     cloud_inputs: wgpu::BindGroup,
     debug_inputs: wgpu::BindGroup,
     voxels_inputs: wgpu::BindGroup,
+}
+
+/// The extinction and lighting grids of physical lighting and their bind groups.
+struct PhysicalGrids {
+    density: GridTexture,
+    lighting: GridTexture,
+    density_inputs: wgpu::BindGroup,
+    light_inputs: wgpu::BindGroup,
+    march_inputs: wgpu::BindGroup,
 }
 
 /// The passes' long-lived pipelines.
@@ -109,6 +123,9 @@ struct Passes {
     light_volume: LightVolume,
     fog_volume: FogVolume,
     composite: Composite,
+    physical_density: PhysicalDensity,
+    physical_light: PhysicalLight,
+    physical: Physical,
     debug: Debug,
     voxels: Voxels,
 }
@@ -182,6 +199,8 @@ fn color_attachment(
 pub struct Renderer {
     settings: Settings,
     output_srgb: bool,
+    /// Whether the target keeps linear HDR values (`Rgba16Float`).
+    output_hdr: bool,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     passes: Passes,
@@ -294,6 +313,9 @@ impl Renderer {
             cloud: Cloud::new(device, &frame_layout, target_format),
             light_volume: LightVolume::new(device, &frame_layout),
             fog_volume: FogVolume::new(device, &frame_layout),
+            physical_density: PhysicalDensity::new(device, &frame_layout),
+            physical_light: PhysicalLight::new(device, &frame_layout),
+            physical: Physical::new(device, &frame_layout, target_format),
             composite: Composite::new(device, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
             voxels: Voxels::new(device, &frame_layout, target_format),
@@ -308,6 +330,7 @@ impl Renderer {
         let mut renderer = Self {
             settings: settings.clone(),
             output_srgb: target_format.is_srgb(),
+            output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
             frame_buffer,
             frame_bind_group,
             passes,
@@ -350,7 +373,8 @@ impl Renderer {
             || old.volume.light_map_resolution != settings.volume.light_map_resolution
             || old.noise.seed != settings.noise.seed
             || old.noise.resolution != settings.noise.resolution
-            || fog_volume::resolution(old) != fog_volume::resolution(settings);
+            || fog_volume::resolution(old) != fog_volume::resolution(settings)
+            || physical_grid_size(old) != physical_grid_size(settings);
         if resized {
             self.sized = SizedResources::new(device, queue, &self.passes, settings);
             self.voxelized = false;
@@ -413,7 +437,9 @@ impl Renderer {
         time: f32,
     ) {
         let aspect = target.width as f32 / target.height as f32;
-        let uniforms = FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
+        let mut uniforms =
+            FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
+        uniforms.physical_flags[3] = u32::from(self.output_hdr);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
     }
 
@@ -487,6 +513,26 @@ impl Renderer {
         if self.settings.debug.voxelize || !self.voxelized {
             self.encode_voxelization(encoder, true);
         }
+        if self.settings.lighting == Lighting::Physical {
+            self.encode_physical(encoder, target);
+        } else {
+            self.encode_paper(device, encoder, target, &performance);
+        }
+        if let Some(timer) = &mut self.timer {
+            timer.end_frame(encoder);
+        }
+        Ok(())
+    }
+
+    /// The paper's shading: the light and fog volumes where asked for, then the sky, the sun
+    /// and the billboards.
+    fn encode_paper(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+        performance: &PerformanceSettings,
+    ) {
         self.encode_grids(encoder);
         if performance.early_termination {
             self.encode_front_to_back(device, encoder, target, performance.batch_size);
@@ -501,10 +547,54 @@ impl Renderer {
                 Blending::BackToFront,
             );
         }
-        if let Some(timer) = &mut self.timer {
-            timer.end_frame(encoder);
+    }
+
+    /// Physical lighting: the extinction grid, the lighting grid (each copied into its texture
+    /// before the next reads it), then the view march over the whole target.
+    fn encode_physical(&mut self, encoder: &mut wgpu::CommandEncoder, target: &Target<'_>) {
+        let Some(grids) = &self.sized.physical else {
+            return;
+        };
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("PhysicalDensity::pass"),
+                timestamp_writes: self
+                    .timer
+                    .as_mut()
+                    .and_then(|t| t.compute_pass(LIGHT_VOLUME)),
+            });
+            self.passes.physical_density.dispatch(
+                &mut pass,
+                &self.frame_bind_group,
+                &grids.density_inputs,
+                &grids.density,
+            );
         }
-        Ok(())
+        grids.density.copy_to_texture(encoder);
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("PhysicalLight::pass"),
+                timestamp_writes: None,
+            });
+            self.passes.physical_light.dispatch(
+                &mut pass,
+                &self.frame_bind_group,
+                &grids.light_inputs,
+                &grids.lighting,
+            );
+        }
+        grids.lighting.copy_to_texture(encoder);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("Physical::pass"),
+            color_attachments: &[color_attachment(target.view, Some(wgpu::Color::BLACK))],
+            depth_stencil_attachment: None,
+            timestamp_writes: self.timer.as_mut().and_then(|t| t.render_pass(CLOUDS)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.passes
+            .physical
+            .draw(&mut pass, &self.frame_bind_group, &grids.march_inputs);
     }
 
     /// The light and fog volumes, where `performance` asks for them: one compute pass, then
@@ -742,6 +832,15 @@ impl Renderer {
         &self.sized.fog_volume.texture
     }
 
+    /// The extinction grid of physical lighting (`r16float`, σt per world unit at each grid
+    /// point, x fastest) as the last frame built it, or `None` in paper lighting.
+    pub fn density_texture(&self) -> Option<&wgpu::Texture> {
+        self.sized
+            .physical
+            .as_ref()
+            .map(|grids| &grids.density.texture)
+    }
+
     /// The noise texture and the CPU bytes it was made from.
     pub fn noise(&self) -> &NoiseVolume {
         &self.sized.noise
@@ -762,7 +861,26 @@ impl SizedResources {
         let noise_view = noise_texture.create_view(&Default::default());
         let light_volume = light_volume::grid(device, settings.volume.resolution);
         let fog_volume = fog_volume::grid(device, settings);
+        let physical = physical_grid_size(settings).map(|resolution| {
+            let density = physical_density::grid(device, resolution);
+            let lighting = physical_light::grid(device, resolution);
+            PhysicalGrids {
+                density_inputs: passes.physical_density.bind_inputs(
+                    device,
+                    &volume.view,
+                    &noise_view,
+                    &density,
+                ),
+                light_inputs: passes
+                    .physical_light
+                    .bind_inputs(device, &density, &lighting),
+                march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
+                density,
+                lighting,
+            }
+        });
         Self {
+            physical,
             mip_chain: passes.mips.chain(device, &volume),
             voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
             highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
@@ -797,6 +915,11 @@ impl SizedResources {
             fog_volume,
         }
     }
+}
+
+/// Grid points per axis of physical lighting's grids, where the settings use it.
+fn physical_grid_size(settings: &Settings) -> Option<u32> {
+    (settings.lighting == Lighting::Physical).then_some(settings.physical.density_resolution)
 }
 
 fn srgb_to_linear(c: f32) -> f32 {
@@ -871,6 +994,14 @@ pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Er
         "max_storage_buffer_binding_size",
         limits.max_storage_buffer_binding_size,
     )?;
+    if let Some(resolution) = physical_grid_size(settings) {
+        exceeds(
+            "physical lighting grid (bytes)",
+            2 * GridTexture::buffer_size(resolution, physical_light::LIGHTING_FORMAT),
+            "max_storage_buffer_binding_size",
+            limits.max_storage_buffer_binding_size,
+        )?;
+    }
     let billboards = (settings.billboards.count as usize + settings.billboards.extra.len()) as u64;
     exceeds(
         "billboard buffer (bytes)",

@@ -22,6 +22,8 @@ pub const MAX_BILLBOARDS: u32 = 100_000;
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Settings {
+    /// How the cloud is lit: the paper's shading, or physically based (`[physical]`).
+    pub lighting: Lighting,
     /// The sun: where the light comes from, and the disc drawn in the sky.
     pub sun: SunSettings,
     /// The background.
@@ -40,6 +42,111 @@ pub struct Settings {
     pub debug: DebugSettings,
     /// How the frame is computed: the optimisations that keep the image (docs/PERFORMANCE.md).
     pub performance: PerformanceSettings,
+    /// The physically based lighting of `lighting = "physical"` (docs/PHYSICAL.md).
+    pub physical: PhysicalSettings,
+}
+
+/// How the cloud is lit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Lighting {
+    /// The paper's shading (SPEC.md §2-§4): lit-voxel counts toward the sun times the noise
+    /// fog, blended billboard by billboard.
+    #[default]
+    Paper,
+    /// A participating medium: the voxelized body eroded by the noise is an extinction field,
+    /// marched along each view ray with single scattering of the sun and the sky, a two-lobe
+    /// phase function and approximate multiple scattering, in linear HDR units.
+    Physical,
+}
+
+/// The tone map of `lighting = "physical"` for 8-bit outputs (EXR outputs stay linear).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ToneMap {
+    /// The ACES filmic curve (Narkowicz's fit).
+    #[default]
+    Aces,
+    /// No curve: the exposed radiance clamped to [0, 1].
+    None,
+}
+
+/// The physically based lighting (`lighting = "physical"`). Radiances and irradiances are
+/// linear RGB in arbitrary consistent units; lengths are world units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicalSettings {
+    /// Extinction coefficient σt of the densest cloud, per world unit, in (0, 100].
+    pub extinction: f32,
+    /// Single-scattering albedo σs / σt, in [0, 1] (clouds: about 0.99).
+    pub albedo: f32,
+    /// How much the noise erodes the body's edges, in [0, 1]: 0 keeps the voxelized body,
+    /// 1 lets the noise cut it to nothing where the noise is lowest.
+    pub erosion: f32,
+    /// Mip level of the volume's "inside" channel the body is read from, in [0, 4]: higher is
+    /// a softer, rounder body.
+    pub body_lod: f32,
+    /// Grid points per axis of the density (and lighting) grid, a power of two in [16, 256].
+    pub density_resolution: u32,
+    /// Steps of the view march across the volume's diagonal, in [8, 2048].
+    pub view_steps: u32,
+    /// Steps of each grid point's march toward the sun across the volume's diagonal, in
+    /// [4, 1024].
+    pub sun_steps: u32,
+    /// Henyey-Greenstein asymmetry of the forward lobe, in [0, 0.99].
+    pub forward_g: f32,
+    /// Henyey-Greenstein asymmetry of the backward lobe, in [-0.99, 0].
+    pub back_g: f32,
+    /// Weight of the forward lobe, in [0, 1] (the backward lobe has the rest).
+    pub forward_weight: f32,
+    /// Scattering orders of the multiple-scattering approximation (Wrenninge et al. 2013), in
+    /// [1, 8]; 1 is single scattering alone.
+    pub scattering_octaves: u32,
+    /// Each order's extinction factor `a` (optical depth times a^n), in [0, 1].
+    pub octave_extinction: f32,
+    /// Each order's contribution factor `b` (b^n), in [0, 1].
+    pub octave_contribution: f32,
+    /// Each order's phase eccentricity factor `c` (g times c^n), in [0, 1].
+    pub octave_eccentricity: f32,
+    /// Strength of the "powder" darkening of edges facing the sun, in [0, 1]; 0 is off.
+    pub powder: f32,
+    /// Sun irradiance (color times intensity), each channel in [0, 1000].
+    pub sun_irradiance: [f32; 3],
+    /// Sky radiance straight up, each channel in [0, 1000].
+    pub sky_top: [f32; 3],
+    /// Sky radiance toward the horizon and below, each channel in [0, 1000].
+    pub sky_bottom: [f32; 3],
+    /// Exposure multiplier before the tone map, in (0, 1000].
+    pub exposure: f32,
+    /// The tone map for 8-bit outputs.
+    pub tone_map: ToneMap,
+}
+
+impl Default for PhysicalSettings {
+    fn default() -> Self {
+        Self {
+            extinction: 1.5,
+            albedo: 0.99,
+            erosion: 0.5,
+            body_lod: 1.0,
+            density_resolution: 64,
+            view_steps: 192,
+            sun_steps: 96,
+            forward_g: 0.8,
+            back_g: -0.3,
+            forward_weight: 0.7,
+            scattering_octaves: 6,
+            octave_extinction: 0.615,
+            octave_contribution: 0.92,
+            octave_eccentricity: 0.47,
+            powder: 0.0,
+            sun_irradiance: [6.0, 5.8, 5.4],
+            sky_top: [0.35, 0.55, 0.95],
+            sky_bottom: [0.6, 0.7, 0.85],
+            exposure: 1.0,
+            tone_map: ToneMap::Aces,
+        }
+    }
 }
 
 /// The sun (SPEC.md §0, "Sun").
@@ -470,6 +577,57 @@ impl Settings {
         count_in("noise.max_steps", noise.max_steps, noise.min_steps, 64)?;
         in_range("noise.min_color", noise.min_color, 0.0, 1.0)?;
         in_range("noise.color_scale", noise.color_scale, 0.0, 1.0)?;
+
+        let physical = &self.physical;
+        positive_at_most("physical.extinction", physical.extinction, 100.0)?;
+        in_range("physical.albedo", physical.albedo, 0.0, 1.0)?;
+        in_range("physical.erosion", physical.erosion, 0.0, 1.0)?;
+        in_range("physical.body_lod", physical.body_lod, 0.0, 4.0)?;
+        power_of_two_in(
+            "physical.density_resolution",
+            physical.density_resolution,
+            16,
+            256,
+        )?;
+        count_in("physical.view_steps", physical.view_steps, 8, 2048)?;
+        count_in("physical.sun_steps", physical.sun_steps, 4, 1024)?;
+        in_range("physical.forward_g", physical.forward_g, 0.0, 0.99)?;
+        in_range("physical.back_g", physical.back_g, -0.99, 0.0)?;
+        in_range("physical.forward_weight", physical.forward_weight, 0.0, 1.0)?;
+        count_in(
+            "physical.scattering_octaves",
+            physical.scattering_octaves,
+            1,
+            8,
+        )?;
+        in_range(
+            "physical.octave_extinction",
+            physical.octave_extinction,
+            0.0,
+            1.0,
+        )?;
+        in_range(
+            "physical.octave_contribution",
+            physical.octave_contribution,
+            0.0,
+            1.0,
+        )?;
+        in_range(
+            "physical.octave_eccentricity",
+            physical.octave_eccentricity,
+            0.0,
+            1.0,
+        )?;
+        in_range("physical.powder", physical.powder, 0.0, 1.0)?;
+        vec3_in(
+            "physical.sun_irradiance",
+            physical.sun_irradiance,
+            0.0,
+            1000.0,
+        )?;
+        vec3_in("physical.sky_top", physical.sky_top, 0.0, 1000.0)?;
+        vec3_in("physical.sky_bottom", physical.sky_bottom, 0.0, 1000.0)?;
+        positive_at_most("physical.exposure", physical.exposure, 1000.0)?;
 
         let performance = &self.performance;
         in_range(

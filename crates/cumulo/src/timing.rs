@@ -12,13 +12,14 @@ pub const TIMED_PASSES: [&str; 5] = [
     "voxelize",
     "highlight",
     "mips",
-    "light & fog volumes",
-    "clouds (sky, cone trace, fog)",
+    "grids (light, fog, physical)",
+    "clouds (sky and billboards, or view march)",
 ];
 
 /// The index of the clouds in [`TIMED_PASSES`]: every frame draws them.
 pub const CLOUDS: usize = 4;
-/// The index of the light and fog volumes in [`TIMED_PASSES`].
+/// The index of the grids (light and fog volumes, physical lighting's grids) in
+/// [`TIMED_PASSES`].
 pub const LIGHT_VOLUME: usize = 3;
 
 /// GPU milliseconds of each of [`TIMED_PASSES`] in one frame.

@@ -5,7 +5,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 
 use crate::scene::{Camera, LightCamera};
-use crate::settings::{Settings, MAX_OCTAVES};
+use crate::settings::{Lighting, Settings, ToneMap, MAX_OCTAVES};
 
 /// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
 /// so every level can be copied into the 3D texture (wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`).
@@ -109,9 +109,25 @@ pub struct FrameUniforms {
     pub opaque_alpha: f32,
     /// Grid points per axis of the fog volume; 0 where the fog sums the octaves itself.
     pub fog_volume_resolution: u32,
+    /// Physical lighting: extinction, albedo, erosion, body mip level.
+    pub physical_medium: [f32; 4],
+    /// Physical lighting: forward g, backward g, forward weight, powder strength.
+    pub physical_phase: [f32; 4],
+    /// Physical lighting: the octaves' extinction, contribution and eccentricity factors, and
+    /// their count.
+    pub physical_octaves: [f32; 4],
+    /// Physical lighting: sun irradiance (rgb) and exposure.
+    pub physical_sun: [f32; 4],
+    /// Physical lighting: sky radiance straight up (rgb) and the view march's steps.
+    pub physical_sky_top: [f32; 4],
+    /// Physical lighting: sky radiance at the horizon and below (rgb) and the sun march's steps.
+    pub physical_sky_bottom: [f32; 4],
+    /// 1 for physical lighting; density grid points per axis; tone map (0 ACES, 1 none);
+    /// 1 when the target keeps linear HDR values (set by the renderer).
+    pub physical_flags: [u32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 624);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 736);
 
 /// Words per row of a light volume of `resolution` texels per axis: two `f16` texels a word,
 /// rows padded to 256 bytes for the copy into the texture.
@@ -122,6 +138,10 @@ pub fn light_row_words(resolution: u32) -> u32 {
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
+}
+
+fn with_w(v: [f32; 3], w: f32) -> [f32; 4] {
+    [v[0], v[1], v[2], w]
 }
 
 impl FrameUniforms {
@@ -150,6 +170,7 @@ impl FrameUniforms {
         }
         let cone = &settings.cone_trace;
         let sun = &settings.sun;
+        let p = &settings.physical;
         Self {
             camera_clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
             light_clip_from_world: light.clip_from_world.to_cols_array_2d(),
@@ -196,6 +217,26 @@ impl FrameUniforms {
             light_row_words: light_row_words(resolution),
             opaque_alpha: settings.performance.opaque_alpha,
             fog_volume_resolution: crate::passes::fog_volume::resolution(settings).unwrap_or(0),
+            physical_medium: [p.extinction, p.albedo, p.erosion, p.body_lod],
+            physical_phase: [p.forward_g, p.back_g, p.forward_weight, p.powder],
+            physical_octaves: [
+                p.octave_extinction,
+                p.octave_contribution,
+                p.octave_eccentricity,
+                p.scattering_octaves as f32,
+            ],
+            physical_sun: with_w(p.sun_irradiance, p.exposure),
+            physical_sky_top: with_w(p.sky_top, p.view_steps as f32),
+            physical_sky_bottom: with_w(p.sky_bottom, p.sun_steps as f32),
+            physical_flags: [
+                u32::from(settings.lighting == Lighting::Physical),
+                p.density_resolution,
+                match p.tone_map {
+                    ToneMap::Aces => 0,
+                    ToneMap::None => 1,
+                },
+                0,
+            ],
         }
     }
 

@@ -149,12 +149,14 @@ impl Volume {
     }
 }
 
-/// A `dim³` single-level 3D texture that a compute pass fills through a storage buffer every
+/// A `dim² x depth` single-level 3D texture that a compute pass fills through a storage buffer every
 /// frame (the light and fog volumes): rows padded to 256 bytes, copied into the texture after
 /// the pass, because a 3D storage texture reaches only slice 0 on wgpu's GL backend.
 pub struct GridTexture {
-    /// Texels per axis.
+    /// Texels along x and y.
     pub resolution: u32,
+    /// Texels along z (`resolution`, or a multiple where several grids are stacked).
+    pub depth: u32,
     bytes_per_row: u32,
     /// What the compute pass writes.
     pub buffer: wgpu::Buffer,
@@ -184,9 +186,22 @@ impl GridTexture {
         resolution: u32,
         format: wgpu::TextureFormat,
     ) -> Self {
+        Self::stacked(device, label, resolution, 1, format)
+    }
+
+    /// Creates the buffer and texture of `stack` `resolution³` grids of `format`, one above the
+    /// other along z.
+    pub fn stacked(
+        device: &wgpu::Device,
+        label: &str,
+        resolution: u32,
+        stack: u32,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let depth = resolution * stack;
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: Self::buffer_size(resolution, format),
+            size: Self::buffer_size(resolution, format) * u64::from(stack),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
@@ -195,7 +210,7 @@ impl GridTexture {
             size: wgpu::Extent3d {
                 width: resolution,
                 height: resolution,
-                depth_or_array_layers: resolution,
+                depth_or_array_layers: depth,
             },
             mip_level_count: 1,
             sample_count: 1,
@@ -209,6 +224,7 @@ impl GridTexture {
         let view = texture.create_view(&Default::default());
         Self {
             resolution,
+            depth,
             bytes_per_row: Self::bytes_per_row(resolution, format),
             buffer,
             texture,
@@ -232,7 +248,7 @@ impl GridTexture {
             wgpu::Extent3d {
                 width: dim,
                 height: dim,
-                depth_or_array_layers: dim,
+                depth_or_array_layers: self.depth,
             },
         );
     }

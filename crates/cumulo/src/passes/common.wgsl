@@ -54,6 +54,14 @@ struct Frame {
     opaque_alpha: f32,
     // Grid points per axis of the fog volume, 0 where the fog sums the octaves itself.
     fog_volume_resolution: u32,
+    // Physical lighting (uniforms.rs documents each component).
+    physical_medium: vec4f,
+    physical_phase: vec4f,
+    physical_octaves: vec4f,
+    physical_sun: vec4f,
+    physical_sky_top: vec4f,
+    physical_sky_bottom: vec4f,
+    physical_flags: vec4u,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

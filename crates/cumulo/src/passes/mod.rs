@@ -12,6 +12,9 @@
 //! | 1 | 0..2 | volume texture + sampler, light buffer | light volume |
 //! | 1 | 0..2 | noise texture + sampler, fog buffer | fog volume |
 //! | 0 | 0 | accumulation image | composite |
+//! | 1 | 0..4 | volume + sampler, noise + sampler, extinction buffer | physical density |
+//! | 1 | 0..2 | extinction grid + sampler, lighting buffer | physical light |
+//! | 1 | 0..2 | extinction grid, lighting grid, sampler | physical (view march) |
 //! | 1 | 0, 2..4 | position map, volume, noise, params | debug |
 //! | 1 | 0..1 | volume, params | voxels |
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
@@ -23,6 +26,9 @@ pub mod fog_volume;
 pub mod highlight;
 pub mod light_volume;
 pub mod mips;
+pub mod physical;
+pub mod physical_density;
+pub mod physical_light;
 pub mod sky;
 pub mod voxelize;
 pub mod voxels;
@@ -66,6 +72,9 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("light_volume", light_volume::source()),
         ("composite", composite::source()),
         ("fog_volume", fog_volume::source()),
+        ("physical_density", physical_density::source()),
+        ("physical_light", physical_light::source()),
+        ("physical", physical::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]

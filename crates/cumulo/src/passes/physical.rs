@@ -1,0 +1,110 @@
+//! Physical lighting, step 3 (docs/PHYSICAL.md): the view march, one full-screen pass that
+//! replaces the sky, sun and billboard passes when `lighting = "physical"`. Every view ray
+//! crosses the extinction grid with energy-conserving single-scattering integration
+//! (Hillaire 2016), a two-lobe Henyey-Greenstein phase and Wrenninge's multiple-scattering
+//! octaves, lit by the lighting grid of step 2.
+
+use super::{compose, pipeline_layout, shader_module, texture_entry, QuadPipeline, COMMON_WGSL};
+use crate::volume::GridTexture;
+
+pub(crate) fn source() -> String {
+    compose(&[
+        COMMON_WGSL,
+        include_str!("physical_common.wgsl"),
+        include_str!("physical.wgsl"),
+    ])
+}
+
+/// The pass's pipeline and layout.
+pub struct Physical {
+    pipeline: wgpu::RenderPipeline,
+    inputs_layout: wgpu::BindGroupLayout,
+    grid_sampler: wgpu::Sampler,
+}
+
+impl Physical {
+    /// Creates the pipeline for targets of `format`.
+    pub fn new(
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Physical::inputs_layout"),
+            entries: &[
+                texture_entry(0, fragment, wgpu::TextureViewDimension::D3, float),
+                texture_entry(1, fragment, wgpu::TextureViewDimension::D3, float),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: fragment,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let layout = pipeline_layout(
+            device,
+            "Physical::pipeline_layout",
+            &[frame_layout, &inputs_layout],
+        );
+        let module = shader_module(device, "Physical::shader", source());
+        let pipeline = QuadPipeline {
+            label: "Physical::pipeline",
+            layout: &layout,
+            module: &module,
+            fragment_entry: "fs_main",
+            vertex_buffers: &[],
+            format,
+            blend: None,
+            depth: None,
+        }
+        .build(device);
+        Self {
+            pipeline,
+            inputs_layout,
+            grid_sampler: super::cloud::volume_sampler(device),
+        }
+    }
+
+    /// Binds the extinction and lighting grids.
+    pub fn bind_inputs(
+        &self,
+        device: &wgpu::Device,
+        density: &GridTexture,
+        lighting: &GridTexture,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("Physical::inputs_bind_group"),
+            layout: &self.inputs_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&density.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&lighting.view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.grid_sampler),
+                },
+            ],
+        })
+    }
+
+    /// Draws the whole target: the march over the background.
+    pub fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, inputs, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}

@@ -1,0 +1,188 @@
+// Physical lighting, step 3 (docs/PHYSICAL.md): one full-screen pass marching every view ray
+// through the extinction grid. Per step of length ds, with σt from the grid, σs = albedo σt and
+// the in-scattered radiance per unit σs
+//   J = E_sun Σ_n b^n P(cos θ, c^n g) exp(-a^n τ_sun) + sky term (from step 2),
+// the step adds T · σs J (1 - exp(-σt ds)) / σt (Hillaire 2016: exact for a constant σt and J
+// over the step) and multiplies T by exp(-σt ds). The background (the sky, and the sun's disc
+// with its irradiance spread over its solid angle) is seen through the final T. HDR targets
+// get the linear radiance (alpha = 1 - T); 8-bit targets the exposed, tone-mapped image.
+
+@group(1) @binding(0) var density: texture_3d<f32>;
+@group(1) @binding(1) var lighting: texture_3d<f32>;
+@group(1) @binding(2) var grid_sampler: sampler;
+
+struct VertexOutput {
+    @builtin(position) clip: vec4f,
+    // The view ray's direction (not normalized), interpolated across the screen.
+    @location(0) direction: vec3f,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOutput {
+    let ndc = vec2f(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u)) * 2.0 - 1.0;
+    // The projection's scale factors are the lengths of the first two rows of clip-from-world
+    // (the view's axes are unit vectors).
+    let m = frame.camera_clip_from_world;
+    let scale_x = length(vec3f(m[0].x, m[1].x, m[2].x));
+    let scale_y = length(vec3f(m[0].y, m[1].y, m[2].y));
+    var out: VertexOutput;
+    out.clip = vec4f(ndc, 0.0, 1.0);
+    out.direction = frame.camera_forward.xyz + frame.camera_right.xyz * ndc.x / scale_x
+        + frame.camera_up.xyz * ndc.y / scale_y;
+    return out;
+}
+
+fn henyey_greenstein(g: f32, cos_theta: f32) -> f32 {
+    let g2 = g * g;
+    return (1.0 - g2) / (4.0 * PI * pow(max(1.0 + g2 - 2.0 * g * cos_theta, 1e-6), 1.5));
+}
+
+fn phase(cos_theta: f32, eccentricity: f32) -> f32 {
+    let forward = henyey_greenstein(frame.physical_phase.x * eccentricity, cos_theta);
+    let back = henyey_greenstein(frame.physical_phase.y * eccentricity, cos_theta);
+    return mix(back, forward, frame.physical_phase.z);
+}
+
+// The sun's in-scattered radiance per unit σs and unit irradiance at optical depth `tau`, the
+// scattering orders weighted by how `embedded` the point is.
+fn sun_scattering(cos_theta: f32, tau: f32, embedded: f32) -> f32 {
+    var sum = 0.0;
+    var extinction_scale = 1.0;
+    var contribution = 1.0;
+    var eccentricity = 1.0;
+    for (var n = 0u; n < u32(frame.physical_octaves.w); n++) {
+        sum += contribution * phase(cos_theta, eccentricity) * exp(-extinction_scale * tau);
+        extinction_scale *= frame.physical_octaves.x;
+        contribution *= frame.physical_octaves.y * embedded;
+        eccentricity *= frame.physical_octaves.z;
+    }
+    return sum;
+}
+
+// Where grid `which` (0 or 1) of the two stacked lighting grids holds `uvw`, clamped half a
+// texel inside it so that filtering never mixes the two.
+fn lighting_uvw(uvw: vec3f, which: f32) -> vec3f {
+    let res = f32(frame.physical_flags.y);
+    let z = clamp(uvw.z * res, 0.5, res - 0.5);
+    return vec3f(uvw.xy, (z + which * res) / (2.0 * res));
+}
+
+// The sky's in-scattered radiance per unit σs toward the eye: ∫ P L_sky T over directions,
+// from the six axis transmittances M_k. Each Henyey-Greenstein lobe keeps the share |g| of
+// its light from its mean direction (light arriving along the view ray for the forward lobe,
+// against it for the backward one), read from the six as an ambient cube, and the share
+// 1 - |g| from all directions evenly.
+fn sky_scattering(direction: vec3f, m_xy: vec4f, m_z: vec2f, embedded: f32) -> vec3f {
+    let top = frame.physical_sky_top.rgb;
+    let bottom = frame.physical_sky_bottom.rgb;
+    // Radiance times transmittance along +x, -x, +y, -y, +z, -z.
+    let px = bottom * m_xy.x;
+    let nx = bottom * m_xy.y;
+    let py = top * m_xy.z;
+    let ny = bottom * m_xy.w;
+    let pz = bottom * m_z.x;
+    let nz = bottom * m_z.y;
+    let even = (px + nx + py + ny + pz + nz) / 6.0;
+    // Light arriving from direction w (travelling along -w) scatters toward the eye by
+    // cos θ = dot(w, direction): the forward lobe's light comes from w = direction.
+    let w = direction;
+    let w2 = w * w;
+    let from_ahead = select(nx, px, w.x > 0.0) * w2.x + select(ny, py, w.y > 0.0) * w2.y
+        + select(nz, pz, w.z > 0.0) * w2.z;
+    let from_behind = select(px, nx, w.x > 0.0) * w2.x + select(py, ny, w.y > 0.0) * w2.y
+        + select(pz, nz, w.z > 0.0) * w2.z;
+    // The orders above the first scatter more evenly (g times c^n): the lobes' shares shrink
+    // to their mean over the orders, Σ (b e c)^n g / Σ (b e)^n.
+    var orders = 0.0;
+    var eccentric = 0.0;
+    var weight = 1.0;
+    var eccentricity = 1.0;
+    for (var n = 0u; n < u32(frame.physical_octaves.w); n++) {
+        orders += weight;
+        eccentric += weight * eccentricity;
+        weight *= frame.physical_octaves.y * embedded;
+        eccentricity *= frame.physical_octaves.z;
+    }
+    let anisotropy = eccentric / orders;
+    let g_forward = frame.physical_phase.x * anisotropy;
+    let g_back = abs(frame.physical_phase.y) * anisotropy;
+    let forward = mix(even, from_ahead, g_forward);
+    let back = mix(even, from_behind, g_back);
+    return mix(back, forward, frame.physical_phase.z);
+}
+
+fn background(direction: vec3f) -> vec3f {
+    var radiance = sky_radiance(direction);
+    if frame.sun_outer_radius > 0.0 {
+        let to_sun = frame.sun_position.xyz - frame.camera_position.xyz;
+        let distance_to_sun = length(to_sun);
+        let angular_radius = atan(frame.sun_inner_radius / max(distance_to_sun, 1e-3));
+        let cos_radius = cos(angular_radius);
+        if dot(direction, -frame.light_direction.xyz) >= cos_radius {
+            let solid_angle = 2.0 * PI * (1.0 - cos_radius);
+            radiance += frame.physical_sun.rgb / max(solid_angle, 1e-6);
+        }
+    }
+    return radiance;
+}
+
+fn aces(x: vec3f) -> vec3f {
+    return saturate((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14));
+}
+
+fn linear_to_srgb(c: vec3f) -> vec3f {
+    return select(1.055 * pow(c, vec3f(1.0 / 2.4)) - 0.055, c * 12.92, c <= vec3f(0.0031308));
+}
+
+@fragment
+fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+    let direction = normalize(in.direction);
+    let eye = frame.camera_position.xyz;
+    let span = box_span(eye, direction);
+    let start = max(span.x, 0.0);
+    var radiance = vec3f(0.0);
+    var transmittance = 1.0;
+    if span.y > start {
+        let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
+        let steps = max(1u, u32(ceil((span.y - start) / diagonal * frame.physical_sky_top.w)));
+        let ds = (span.y - start) / f32(steps);
+        // Light travels along light_direction; it reaches the eye scattered by θ.
+        let cos_theta = dot(frame.light_direction.xyz, -direction);
+        let albedo = frame.physical_medium.y;
+        for (var i = 0u; i < steps; i++) {
+            let p = eye + direction * (start + (f32(i) + 0.5) * ds);
+            let uvw = grid_uvw(p);
+            let sigma_t = textureSampleLevel(density, grid_sampler, uvw, 0.0).r;
+            if sigma_t <= 1e-6 {
+                continue;
+            }
+            let light = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 0.0), 0.0);
+            let sky_xy = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 1.0), 0.0);
+            let tau_sun = light.r;
+            let powder = mix(1.0, 1.0 - exp(-2.0 * tau_sun), frame.physical_phase.w);
+            let sky = sky_scattering(direction, sky_xy, light.ba, light.g);
+            let scattered = frame.physical_sun.rgb * sun_scattering(cos_theta, tau_sun, light.g)
+                * powder + sky;
+            let step_transmittance = exp(-sigma_t * ds);
+            // ∫ T σs J over the step, with σs = albedo σt: albedo J (1 - exp(-σt ds)).
+            radiance += transmittance * albedo * scattered * (1.0 - step_transmittance);
+            transmittance *= step_transmittance;
+            if transmittance < 1e-4 {
+                break;
+            }
+        }
+    }
+    let color = radiance + transmittance * background(direction);
+    if frame.physical_flags.w != 0u {
+        return vec4f(color, 1.0 - transmittance);
+    }
+    var mapped = color * frame.physical_sun.w;
+    if frame.physical_flags.z == 0u {
+        mapped = aces(mapped);
+    }
+    mapped = saturate(mapped);
+    if frame.output_srgb == 0u {
+        mapped = linear_to_srgb(mapped);
+    }
+    return vec4f(mapped, 1.0);
+}

@@ -1,0 +1,78 @@
+//! Physical lighting, step 2 (docs/PHYSICAL.md): at every point of the extinction grid, the
+//! sun's optical depth and the sky's in-scattered radiance, in a compute pass that reads the
+//! grid of step 1. This is the paper's per-voxel light (SPEC.md §2) made physical: optical
+//! depth toward the sun instead of a count of lit voxels.
+
+use super::{compose, grid_pipeline, COMMON_WGSL};
+use crate::volume::GridTexture;
+
+pub(crate) fn source() -> String {
+    compose(&[
+        COMMON_WGSL,
+        include_str!("physical_common.wgsl"),
+        include_str!("physical_light.wgsl"),
+    ])
+}
+
+/// The format of the lighting grids: (τ toward the sun, how embedded the point is, the sky's
+/// multiple-scattered transmittance along +z and -z), then (along +x, -x, +y, -y).
+pub const LIGHTING_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+const WORKGROUP_SIZE: u32 = 4;
+
+/// The lighting grids of `resolution³` points, stacked along z: the sun's optical depth, how
+/// embedded each point is and the sky's transmittance along ±z, then along ±x and ±y.
+pub fn grid(device: &wgpu::Device, resolution: u32) -> GridTexture {
+    GridTexture::stacked(device, "PhysicalLight", resolution, 2, LIGHTING_FORMAT)
+}
+
+/// The pass's pipeline and layout.
+pub struct PhysicalLight {
+    pipeline: wgpu::ComputePipeline,
+    inputs_layout: wgpu::BindGroupLayout,
+    grid_sampler: wgpu::Sampler,
+}
+
+impl PhysicalLight {
+    /// Creates the pipeline.
+    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
+        let (pipeline, inputs_layout) =
+            grid_pipeline(device, "PhysicalLight", frame_layout, source());
+        Self {
+            pipeline,
+            inputs_layout,
+            grid_sampler: super::cloud::volume_sampler(device),
+        }
+    }
+
+    /// Binds the extinction grid's texture and the lighting grid's buffer.
+    pub fn bind_inputs(
+        &self,
+        device: &wgpu::Device,
+        density: &GridTexture,
+        lighting: &GridTexture,
+    ) -> wgpu::BindGroup {
+        super::bind_grid_inputs(
+            device,
+            &self.inputs_layout,
+            &density.view,
+            &self.grid_sampler,
+            lighting,
+        )
+    }
+
+    /// Fills the lighting grid's buffer; the frame copies it after the pass.
+    pub fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        lighting: &GridTexture,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, inputs, &[]);
+        let groups = lighting.resolution.div_ceil(WORKGROUP_SIZE);
+        pass.dispatch_workgroups(groups, groups, groups);
+    }
+}

@@ -1,0 +1,80 @@
+// Physical lighting, step 2 (docs/PHYSICAL.md): what reaches every grid point, from the
+// extinction grid of step 1.
+// - The sun's optical depth τ: σt marched from the point toward the sun out of the box; the
+//   view march turns it into transmittance exp(-a^n τ) per scattering order n.
+// - How embedded the point is, e = 1 - mean exp(-τ_k) over the six axis directions (one minus
+//   the mean transmittance to the outside): scattering order n is weighted by e^n, so thin
+//   edges get mostly single scattering and the core all orders.
+// - The sky's transmittance toward six axis directions d_k, each from its own optical depth
+//   out of the box (coarser steps), summed over the same scattering orders:
+//   M_k = Σ (b e)^n exp(-a^n τ_k). The view march weights them by the phase function.
+// Written as two stacked rgba16float grids: (τ, e, M+z, M-z) and (M+x, M-x, M+y, M-y).
+
+@group(1) @binding(0) var density: texture_3d<f32>;
+@group(1) @binding(1) var density_sampler: sampler;
+@group(1) @binding(2) var<storage, read_write> light_words: array<u32>;
+
+// Optical depth from `start` along `direction` out of the box, in `steps` steps across the
+// box's diagonal.
+fn optical_depth(start: vec3f, direction: vec3f, steps: u32) -> f32 {
+    let span = box_span(start, direction);
+    let length = max(span.y, 0.0);
+    let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
+    let n = max(1u, u32(ceil(length / diagonal * f32(steps))));
+    let ds = length / f32(n);
+    var tau = 0.0;
+    for (var i = 0u; i < n; i++) {
+        let p = start + direction * (f32(i) + 0.5) * ds;
+        tau += textureSampleLevel(density, density_sampler, grid_uvw(p), 0.0).r * ds;
+    }
+    return tau;
+}
+
+@compute @workgroup_size(4, 4, 4)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    let res = frame.physical_flags.y;
+    if any(id >= vec3u(res)) {
+        return;
+    }
+    let extent = frame.volume_max.xyz - frame.volume_min.xyz;
+    let p = frame.volume_min.xyz + (vec3f(id) + 0.5) / f32(res) * extent;
+    let sun_steps = u32(frame.physical_sky_bottom.w);
+    let tau_sun = optical_depth(p, -frame.light_direction.xyz, sun_steps);
+    var directions = array<vec3f, 6>(
+        vec3f(1.0, 0.0, 0.0), vec3f(-1.0, 0.0, 0.0), vec3f(0.0, 1.0, 0.0),
+        vec3f(0.0, -1.0, 0.0), vec3f(0.0, 0.0, 1.0), vec3f(0.0, 0.0, -1.0),
+    );
+    var tau_sky: array<f32, 6>;
+    let sky_steps = max(4u, sun_steps / 4u);
+    for (var k = 0u; k < 6u; k++) {
+        tau_sky[k] = optical_depth(p, directions[k], sky_steps);
+    }
+    // How embedded the point is: the chance that light reaching it has scattered before, one
+    // minus its mean transmittance to the outside. Scattering order n is weighted by its n-th
+    // power, so thin edges get mostly single scattering and the core all orders.
+    var open = 0.0;
+    for (var k = 0u; k < 6u; k++) {
+        open += exp(-tau_sky[k]) / 6.0;
+    }
+    let embedded = 1.0 - open;
+    // Per direction, the sky's transmittance summed over the scattering orders.
+    var sky: array<f32, 6>;
+    for (var k = 0u; k < 6u; k++) {
+        var extinction_scale = 1.0;
+        var contribution = 1.0;
+        var sum = 0.0;
+        for (var n = 0u; n < u32(frame.physical_octaves.w); n++) {
+            sum += contribution * exp(-extinction_scale * tau_sky[k]);
+            extinction_scale *= frame.physical_octaves.x;
+            contribution *= frame.physical_octaves.y * embedded;
+        }
+        sky[k] = sum;
+    }
+    let row_words = (res * 8u + 255u) / 256u * 64u;
+    let word = (id.z * res + id.y) * row_words + id.x * 2u;
+    light_words[word] = pack2x16float(vec2f(tau_sun, embedded));
+    light_words[word + 1u] = pack2x16float(vec2f(sky[4], sky[5]));
+    let second = word + res * res * row_words;
+    light_words[second] = pack2x16float(vec2f(sky[0], sky[1]));
+    light_words[second + 1u] = pack2x16float(vec2f(sky[2], sky[3]));
+}

@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Path-traced references for cumulo's physical lighting (docs/PHYSICAL.md).
+
+Renders a grid written by `cumulo export-density` with Mitsuba 3's volumetric path tracer:
+a heterogeneous medium whose extinction is the exported grid (trilinear, as cumulo samples
+it), the sidecar's single-scattering albedo and two-lobe Henyey-Greenstein phase, a
+directional sun with the sidecar's irradiance, and a constant sky of the sidecar's radiance
+(`sky.top` must equal `sky.bottom`: the reference scenes use a constant sky). Multiple
+scattering is simulated to `--max-depth` bounces. The output is a linear RGB EXR.
+
+    pip install mitsuba   # plus `apt-get install libllvm19` for the fast llvm_ad_rgb variant
+    cumulo export-density --settings scene.toml -o scene.f32
+    python3 tools/mitsuba_reference.py scene.f32 -o scene-reference.exr --size 128x72 --spp 1024
+"""
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+
+def parse_args():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("grid", help="the .f32 grid (its .json sidecar sits next to it)")
+    parser.add_argument("-o", "--output", required=True, help="the reference .exr")
+    parser.add_argument("--size", default="128x72", help="WIDTHxHEIGHT")
+    parser.add_argument("--spp", type=int, default=1024, help="samples per pixel")
+    parser.add_argument("--max-depth", type=int, default=512, help="longest path")
+    parser.add_argument("--variant", default=None, help="Mitsuba variant (default: llvm_ad_rgb, else scalar_rgb)")
+    return parser.parse_args()
+
+
+def choose_variant(mi, wanted):
+    for variant in ([wanted] if wanted else ["llvm_ad_rgb", "scalar_rgb"]):
+        try:
+            mi.set_variant(variant)
+            # The LLVM variants load libLLVM lazily: make them prove they work.
+            mi.Float(1.0) + mi.Float(1.0)
+            return variant
+        except Exception as error:  # noqa: BLE001 - try the next variant
+            print(f"variant {variant} unavailable: {error}", file=sys.stderr)
+    sys.exit("no usable Mitsuba variant")
+
+
+def main():
+    args = parse_args()
+    import mitsuba as mi
+
+    variant = choose_variant(mi, args.variant)
+    with open(args.grid[: -len(".f32")] + ".json") as file:
+        sidecar = json.load(file)
+    nx, ny, nz = sidecar["dims"]
+    grid = np.fromfile(args.grid, dtype="<f4")
+    if grid.size != nx * ny * nz:
+        sys.exit(f"{args.grid}: {grid.size} values, the sidecar says {nx}x{ny}x{nz}")
+    # Mitsuba's grids are [z][y][x][channel], x fastest: the exported order.
+    grid = grid.reshape(nz, ny, nx, 1)
+    lo = np.array(sidecar["bounds_min"], dtype=float)
+    hi = np.array(sidecar["bounds_max"], dtype=float)
+    sky_top, sky_bottom = sidecar["sky"]["top"], sidecar["sky"]["bottom"]
+    if not np.allclose(sky_top, sky_bottom):
+        sys.exit("the reference needs a constant sky: set physical.sky_top = physical.sky_bottom")
+    medium = sidecar["medium"]
+    width, height = (int(v) for v in args.size.split("x"))
+    camera = sidecar["camera"]
+    T = mi.ScalarTransform4f
+    center, half = (lo + hi) / 2, (hi - lo) / 2
+    to_sun = np.array(sidecar["sun"]["direction_to_sun"], dtype=float)
+    scene = mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "volpath", "max_depth": args.max_depth, "rr_depth": args.max_depth},
+        "sensor": {
+            "type": "perspective",
+            "fov": camera["fov_y_degrees"],
+            "fov_axis": "y",
+            "to_world": T().look_at(origin=camera["position"], target=camera["target"], up=camera["up"]),
+            "film": {"type": "hdrfilm", "width": width, "height": height,
+                     "rfilter": {"type": "box"}, "pixel_format": "rgba"},
+            "sampler": {"type": "independent", "sample_count": args.spp},
+        },
+        "sun": {
+            "type": "directional",
+            "direction": (-to_sun).tolist(),
+            "irradiance": {"type": "rgb", "value": sidecar["sun"]["irradiance"]},
+        },
+        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": sky_top}},
+        "cloud": {
+            "type": "cube",
+            "to_world": T().translate(center.tolist()).scale(half.tolist()),
+            "bsdf": {"type": "null"},
+            "interior": {
+                "type": "heterogeneous",
+                "albedo": medium["albedo"],
+                "sigma_t": {
+                    "type": "gridvolume",
+                    "grid": mi.VolumeGrid(grid.astype(np.float32)),
+                    "filter_type": "trilinear",
+                    # The grid's unit cube onto the world box.
+                    "to_world": T().translate(lo.tolist()).scale((hi - lo).tolist()),
+                },
+                "scale": 1.0,
+                # blendphase: (1 - weight) * phase1 + weight * phase2.
+                "phase": {
+                    "type": "blendphase",
+                    "weight": medium["forward_weight"],
+                    "phase1": {"type": "hg", "g": medium["back_g"]},
+                    "phase2": {"type": "hg", "g": medium["forward_g"]},
+                },
+            },
+        },
+    })
+    image = mi.render(scene)
+    mi.Bitmap(image).write(args.output)
+    print(f"wrote {args.output} ({width}x{height}, {args.spp} spp, {variant})")
+
+
+if __name__ == "__main__":
+    main()

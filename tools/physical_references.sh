@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Regenerates the path-traced references of the physical-lighting test scenes
+# (crates/cumulo/tests/physical/*.toml) with Mitsuba 3: export each scene's extinction grid
+# with cumulo, render it with tools/mitsuba_reference.py, keep the EXR next to the scene.
+# Needs: pip install mitsuba (and apt-get install libllvm19 for the llvm_ad_rgb variant).
+# The test suite (crates/cumulo/tests/physical.rs) compares against the committed EXRs and
+# does not need Mitsuba.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SIZE=${SIZE:-128x72}
+SPP=${SPP:-2048}
+cargo build --release --quiet
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+for scene in crates/cumulo/tests/physical/*.toml; do
+    name=$(basename "$scene" .toml)
+    target/release/cumulo export-density --settings "$scene" -o "$scratch/$name.f32"
+    python3 tools/mitsuba_reference.py "$scratch/$name.f32" \
+        -o "crates/cumulo/tests/physical/$name-reference.exr" --size "$SIZE" --spp "$SPP"
+done
