@@ -211,14 +211,22 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
 /// One swept variable and its values, from `NAME=v1,v2,...`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
-    /// `billboards`, `size`, `volume`, `light-map` or `steps`.
+    /// `billboards`, `size`, `volume`, `light-map`, `steps` or `lighting` (`paper`,
+    /// `physical`).
     pub name: String,
     /// The values as written.
     pub values: Vec<String>,
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 5] = ["billboards", "size", "volume", "light-map", "steps"];
+pub const SWEEP_NAMES: [&str; 6] = [
+    "billboards",
+    "size",
+    "volume",
+    "light-map",
+    "steps",
+    "lighting",
+];
 
 impl std::str::FromStr for Sweep {
     type Err = String;
@@ -270,6 +278,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
         "volume" => plan.settings.volume.resolution = number()?,
         "light-map" => plan.settings.volume.light_map_resolution = number()?,
         "steps" => plan.settings.cone_trace.steps = number()?,
+        "lighting" => {
+            plan.settings.lighting = match value {
+                "paper" => cumulo::Lighting::Paper,
+                "physical" => cumulo::Lighting::Physical,
+                other => bail!("sweep lighting: `{other}` is not `paper` or `physical`"),
+            }
+        }
         other => bail!("unknown sweep `{other}`"),
     }
     plan.settings
@@ -398,6 +413,9 @@ mod tests {
             apply_sweep(&plan, "size", "320x180").expect("valid").size,
             (320, 180)
         );
+        let physical = apply_sweep(&plan, "lighting", "physical").expect("valid");
+        assert_eq!(physical.settings.lighting, cumulo::Lighting::Physical);
+        assert!(apply_sweep(&plan, "lighting", "pbr").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),

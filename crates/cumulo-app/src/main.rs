@@ -146,7 +146,7 @@ struct BenchArgs {
     #[arg(long)]
     orbit: bool,
     /// Also measure with one variable changed, e.g. billboards=10,50,200 or size=640x360,1280x720
-    /// (volume=…, light-map=…, steps=… too); repeatable.
+    /// (volume=…, light-map=…, steps=…, lighting=paper,physical too); repeatable.
     #[arg(long)]
     sweep: Vec<bench::Sweep>,
     /// Write the measurements as JSON to this file as well.

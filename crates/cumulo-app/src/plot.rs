@@ -35,6 +35,7 @@ fn x_label(sweep: &str) -> &'static str {
         "volume" => "volume resolution (voxels per axis)",
         "light-map" => "light map resolution (texels per side)",
         "steps" => "cone steps",
+        "lighting" => "lighting",
         _ => "value",
     }
 }
@@ -94,7 +95,8 @@ fn series_of(
     series
 }
 
-/// Writes `sweep-NAME.png` into `folder` for each sweep; returns the paths written.
+/// Writes `sweep-NAME.png` into `folder` for each sweep over numbers; returns the paths
+/// written.
 pub fn sweep_plots(
     folder: &Path,
     sweeps: &[Sweep],
@@ -111,6 +113,10 @@ pub fn sweep_plots(
         .map_err(|_| anyhow!("the built-in plot font could not be loaded"))?;
     let mut written = Vec::new();
     for sweep in sweeps {
+        // A sweep over names (lighting=paper,physical) is a comparison: the table shows it.
+        if sweep.values.iter().any(|v| x_of(&sweep.name, v).is_none()) {
+            continue;
+        }
         let series = series_of(sweep, measurements, first_implementation);
         let path = folder.join(format!("sweep-{}.png", sweep.name));
         let pixels = draw(sweep, &series).with_context(|| format!("plotting {}", sweep.name))?;

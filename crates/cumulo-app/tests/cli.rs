@@ -397,3 +397,62 @@ fn no_adapter_says_how_to_fix_it() {
     }
     assert!(!dir.path().join("x.png").exists());
 }
+
+/// `export-density` writes the extinction grid (f32, dims³ values, non-negative, not empty)
+/// and a sidecar that parses and names the dims, the box, the camera, the sun and the medium;
+/// a paper preset is exported as its physical-lighting version; a wrong extension is refused
+/// before anything is written.
+#[test]
+fn export_density_writes_the_grid_and_its_sidecar() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(
+        dir.path(),
+        &[
+            "export-density",
+            "--preset",
+            "cumulus-physical",
+            "-o",
+            "cloud.f32",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("cloud.json")).expect("sidecar"),
+    )
+    .expect("valid JSON");
+    let dims: Vec<u64> = sidecar["dims"]
+        .as_array()
+        .expect("dims")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect();
+    assert_eq!(dims, [64, 64, 64]);
+    for key in ["bounds_min", "bounds_max", "camera", "sun", "sky", "medium"] {
+        assert!(!sidecar[key].is_null(), "sidecar lacks {key}: {sidecar}");
+    }
+    assert_eq!(sidecar["medium"]["albedo"].as_f64(), Some(0.99f32.into()));
+    let bytes = std::fs::read(dir.path().join("cloud.f32")).expect("grid");
+    assert_eq!(bytes.len(), 64 * 64 * 64 * 4);
+    let values: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0));
+    let filled = values.iter().filter(|v| **v > 0.1).count();
+    assert!(
+        filled > 1000 && filled < values.len(),
+        "{filled} of {} grid points hold cloud",
+        values.len()
+    );
+    let paper = cumulo(
+        dir.path(),
+        &["export-density", "--preset", "paper-fig9", "-o", "fig9.f32"],
+    );
+    assert!(paper.status.success(), "{}", stderr(&paper));
+    let wrong = cumulo(
+        dir.path(),
+        &["export-density", "--preset", "default", "-o", "grid.raw"],
+    );
+    assert_fails_with(&wrong, &["grid.raw", ".f32"]);
+    assert!(!dir.path().join("grid.raw").exists());
+}

@@ -1,12 +1,16 @@
 //! The built-in presets: the paper's figures and cumulo's default, as TOML files in
 //! `crates/cumulo/presets/` that users can copy and edit. They are compiled in, so the library
 //! needs no file system.
+//!
+//! A preset file may start with `extends = "NAME"`: it is then preset NAME with the keys the
+//! file writes changed (the paper figures' physical-lighting versions are made so).
+//! `cumulo presets show NAME` prints every key of the result.
 
 use crate::error::SettingsError;
 use crate::settings::Settings;
 
 /// Every preset, by name, with its TOML text.
-pub const PRESETS: [(&str, &str); 10] = [
+pub const PRESETS: [(&str, &str); 16] = [
     ("default", include_str!("../presets/default.toml")),
     (
         "cumulus-physical",
@@ -20,11 +24,35 @@ pub const PRESETS: [(&str, &str); 10] = [
     ("paper-fig10", include_str!("../presets/paper-fig10.toml")),
     ("paper-fig11", include_str!("../presets/paper-fig11.toml")),
     ("paper-fig12", include_str!("../presets/paper-fig12.toml")),
+    (
+        "paper-fig7-physical",
+        include_str!("../presets/paper-fig7-physical.toml"),
+    ),
+    (
+        "paper-fig8-physical",
+        include_str!("../presets/paper-fig8-physical.toml"),
+    ),
+    (
+        "paper-fig9-physical",
+        include_str!("../presets/paper-fig9-physical.toml"),
+    ),
+    (
+        "paper-fig10-physical",
+        include_str!("../presets/paper-fig10-physical.toml"),
+    ),
+    (
+        "paper-fig11-physical",
+        include_str!("../presets/paper-fig11-physical.toml"),
+    ),
+    (
+        "paper-fig12-physical",
+        include_str!("../presets/paper-fig12-physical.toml"),
+    ),
 ];
 
 /// The preset names, in the order [`PRESETS`] lists them.
-pub const NAMES: [&str; 10] = {
-    let mut names = [""; 10];
+pub const NAMES: [&str; 16] = {
+    let mut names = [""; 16];
     let mut i = 0;
     while i < PRESETS.len() {
         names[i] = PRESETS[i].0;
@@ -44,7 +72,34 @@ pub fn preset_text(name: &str) -> Result<&'static str, SettingsError> {
 
 /// The settings of a preset.
 pub fn preset(name: &str) -> Result<Settings, SettingsError> {
-    Settings::from_toml_str(preset_text(name)?)
+    let text = preset_text(name)?;
+    let toml_error = |e: &dyn std::fmt::Display| SettingsError::Toml(format!("preset {name}: {e}"));
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(&e))?;
+    let Some(base) = table.remove("extends") else {
+        return Settings::from_toml_str(text);
+    };
+    let base = base
+        .as_str()
+        .ok_or_else(|| toml_error(&"`extends` must name a preset"))?;
+    let mut merged = toml::Table::try_from(preset(base)?).map_err(|e| toml_error(&e))?;
+    merge(&mut merged, table);
+    let settings: Settings = toml::Value::Table(merged)
+        .try_into()
+        .map_err(|e| toml_error(&e))?;
+    settings.validate()?;
+    Ok(settings)
+}
+
+/// Writes `overlay`'s keys into `base`, table by table.
+fn merge(base: &mut toml::Table, overlay: toml::Table) {
+    for (key, value) in overlay {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(inner)), toml::Value::Table(changes)) => merge(inner, changes),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
 }
 
 /// The first line of a preset's comment: what it shows.
@@ -80,6 +135,18 @@ mod tests {
         assert_eq!(fig12.noise.frequency, 0.428);
         assert!(!preset("paper-fig4").expect("fig4").noise.enabled);
         assert!(!preset("paper-fig6").expect("fig6").cone_trace.enabled);
+    }
+
+    #[test]
+    fn physical_figure_presets_extend_the_paper_ones() {
+        let paper = preset("paper-fig9").expect("fig9");
+        let physical = preset("paper-fig9-physical").expect("fig9 physical");
+        assert_eq!(physical.lighting, crate::settings::Lighting::Physical);
+        assert_eq!(physical.camera, paper.camera);
+        assert_eq!(physical.billboards, paper.billboards);
+        assert_eq!(physical.noise.frequency, paper.noise.frequency);
+        assert_eq!(physical.volume.resolution, 64);
+        assert_eq!(paper.lighting, crate::settings::Lighting::Paper);
     }
 
     #[test]

@@ -125,9 +125,9 @@ pub struct PhysicalSettings {
 impl Default for PhysicalSettings {
     fn default() -> Self {
         Self {
-            extinction: 1.5,
+            extinction: 4.0,
             albedo: 0.99,
-            erosion: 0.5,
+            erosion: 0.85,
             body_lod: 1.0,
             density_resolution: 64,
             view_steps: 192,
@@ -141,9 +141,9 @@ impl Default for PhysicalSettings {
             octave_eccentricity: 0.47,
             powder: 0.0,
             sun_irradiance: [6.0, 5.8, 5.4],
-            sky_top: [0.35, 0.55, 0.95],
+            sky_top: [0.2, 0.4, 0.9],
             sky_bottom: [0.6, 0.7, 0.85],
-            exposure: 1.0,
+            exposure: 0.6,
             tone_map: ToneMap::Aces,
         }
     }

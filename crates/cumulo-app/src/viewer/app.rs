@@ -383,6 +383,8 @@ impl ViewerApp {
             egui::CollapsingHeader::new("Billboards").show(ui, |ui| {
                 panels::billboards(ui, &mut self.editor, &mut self.selection)
             });
+            egui::CollapsingHeader::new("Lighting")
+                .show(ui, |ui| panels::lighting(ui, &mut self.editor));
             egui::CollapsingHeader::new("Cone trace")
                 .default_open(true)
                 .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));

@@ -231,3 +231,70 @@ pub fn noise(ui: &mut Ui, editor: &mut SettingsEditor) {
     ui.add(Slider::new(&mut noise.min_color, 0.0..=1.0).text("min color"));
     ui.add(Slider::new(&mut noise.color_scale, 0.0..=1.0).text("color scale"));
 }
+
+/// Lighting: the paper's shading or the physical one, and every knob of the physical one
+/// (docs/PHYSICAL.md). Radiances are linear and may exceed 1, so they are numbers, not colors.
+pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
+    use cumulo::{Lighting, ToneMap};
+    let draft = &mut editor.draft;
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut draft.lighting, Lighting::Paper, "paper");
+        ui.selectable_value(&mut draft.lighting, Lighting::Physical, "physical");
+    });
+    if draft.lighting != Lighting::Physical {
+        ui.label("The paper's shading: Cone trace and Noise.");
+        return;
+    }
+    let p = &mut draft.physical;
+    ui.add(
+        Slider::new(&mut p.extinction, 0.01..=100.0)
+            .logarithmic(true)
+            .text("extinction σt / unit"),
+    );
+    ui.add(Slider::new(&mut p.albedo, 0.0..=1.0).text("albedo"));
+    ui.add(Slider::new(&mut p.erosion, 0.0..=1.0).text("noise erosion"));
+    ui.add(Slider::new(&mut p.body_lod, 0.0..=4.0).text("body mip level"));
+    power_of_two(
+        ui,
+        "grid points per axis",
+        &mut p.density_resolution,
+        &[16, 32, 64, 128, 256],
+    );
+    ui.add(
+        Slider::new(&mut p.view_steps, 8..=2048)
+            .logarithmic(true)
+            .text("view steps"),
+    );
+    ui.add(
+        Slider::new(&mut p.sun_steps, 4..=1024)
+            .logarithmic(true)
+            .text("sun steps"),
+    );
+    ui.add(Slider::new(&mut p.forward_g, 0.0..=0.99).text("forward g"));
+    ui.add(Slider::new(&mut p.back_g, -0.99..=0.0).text("backward g"));
+    ui.add(Slider::new(&mut p.forward_weight, 0.0..=1.0).text("forward weight"));
+    ui.add(Slider::new(&mut p.scattering_octaves, 1..=8).text("scattering orders"));
+    ui.add(Slider::new(&mut p.octave_extinction, 0.0..=1.0).text("order extinction a"));
+    ui.add(Slider::new(&mut p.octave_contribution, 0.0..=1.0).text("order contribution b"));
+    ui.add(Slider::new(&mut p.octave_eccentricity, 0.0..=1.0).text("order eccentricity c"));
+    ui.add(Slider::new(&mut p.powder, 0.0..=1.0).text("powder"));
+    vec3(
+        ui,
+        "sun irradiance",
+        &mut p.sun_irradiance,
+        0.05,
+        (0.0, 1000.0),
+    );
+    vec3(ui, "sky top", &mut p.sky_top, 0.01, (0.0, 1000.0));
+    vec3(ui, "sky bottom", &mut p.sky_bottom, 0.01, (0.0, 1000.0));
+    ui.add(
+        Slider::new(&mut p.exposure, 0.01..=100.0)
+            .logarithmic(true)
+            .text("exposure"),
+    );
+    ui.horizontal(|ui| {
+        ui.label("tone map");
+        ui.selectable_value(&mut p.tone_map, ToneMap::Aces, "ACES");
+        ui.selectable_value(&mut p.tone_map, ToneMap::None, "none");
+    });
+}
