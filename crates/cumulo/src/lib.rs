@@ -34,6 +34,7 @@ pub mod error;
 pub mod headless;
 pub mod noise;
 pub mod passes;
+pub mod plan;
 pub mod presets;
 pub mod reference;
 pub mod renderer;

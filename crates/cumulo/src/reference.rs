@@ -470,8 +470,12 @@ impl<'a> ReferenceFrame<'a> {
         time: f32,
     ) -> Self {
         let camera = Camera::from(&settings.camera);
-        let uniforms =
+        let mut uniforms =
             FrameUniforms::new(settings, &camera, width as f32 / height as f32, time, false);
+        let fragments =
+            crate::plan::estimated_fragments(&cloud_spheres(settings), &camera, width, height);
+        let frame_plan = crate::plan::plan(settings, fragments);
+        uniforms.apply(&frame_plan);
         let mut sorted_spheres: Vec<(usize, Sphere)> =
             cloud_spheres(settings).into_iter().enumerate().collect();
         sorted_spheres.sort_by(|(ia, a), (ib, b)| {
@@ -480,7 +484,8 @@ impl<'a> ReferenceFrame<'a> {
             db.total_cmp(&da).then(ia.cmp(ib))
         });
         let performance = &settings.performance;
-        let light_volume = (performance.light_volume && settings.cone_trace.enabled)
+        let light_volume = frame_plan
+            .light_volume
             .then(|| LightVolumeLevel::trace(&uniforms, levels));
         let early_termination = performance
             .early_termination

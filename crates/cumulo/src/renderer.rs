@@ -23,6 +23,7 @@ use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
+use crate::plan::{estimated_fragments, plan, FramePlan};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::timing::{GpuTimer, PassTimings, CLOUDS, LIGHT_VOLUME};
@@ -212,6 +213,8 @@ pub struct Renderer {
     sorted: Vec<[f32; 4]>,
     /// The front-to-back image, made for the first target that needs it.
     accumulation: Option<Accumulation>,
+    /// The grids this frame uses (`plan.rs`).
+    plan: FramePlan,
     /// Whether the current volume holds a voxelization (`debug.voxelize = false` keeps it).
     voxelized: bool,
     /// Per-pass GPU timestamps, where the device has them.
@@ -341,6 +344,10 @@ impl Renderer {
             sort_keys: Vec::new(),
             sorted: Vec::new(),
             accumulation: None,
+            plan: FramePlan {
+                light_volume: false,
+                fog_volume: None,
+            },
             voxelized: false,
             timer: GpuTimer::new(device, queue),
         };
@@ -351,6 +358,11 @@ impl Renderer {
     /// The settings being rendered.
     pub fn settings(&self) -> &Settings {
         &self.settings
+    }
+
+    /// The grids the last frame used (`performance` allows them; `plan.rs` decides).
+    pub fn frame_plan(&self) -> FramePlan {
+        self.plan
     }
 
     /// The cloud's spheres in world space, in draw order of the light pass.
@@ -440,6 +452,7 @@ impl Renderer {
         let mut uniforms =
             FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
         uniforms.physical_flags[3] = u32::from(self.output_hdr);
+        uniforms.apply(&self.plan);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
     }
 
@@ -500,6 +513,8 @@ impl Renderer {
     ) -> Result<(), Error> {
         check_target(target)?;
         let performance = self.settings.performance.clone();
+        let fragments = estimated_fragments(&self.spheres, camera, target.width, target.height);
+        self.plan = plan(&self.settings, fragments);
         self.write_frame_uniforms(queue, target, camera, time);
         self.upload_sorted_spheres(
             device,
@@ -600,8 +615,8 @@ impl Renderer {
     /// The light and fog volumes, where `performance` asks for them: one compute pass, then
     /// the copies into their textures.
     fn encode_grids(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        let light = self.settings.performance.light_volume && self.settings.cone_trace.enabled;
-        let fog = fog_volume::resolution(&self.settings).is_some();
+        let light = self.plan.light_volume;
+        let fog = self.plan.fog_volume.is_some();
         if !light && !fog {
             return;
         }

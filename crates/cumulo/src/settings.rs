@@ -429,6 +429,10 @@ pub struct PerformanceSettings {
     /// lookup instead of one per octave. Where the finest octave would need more than 128
     /// grid points per axis, the fog sums the octaves itself.
     pub fog_volume: bool,
+    /// Use the light and fog volumes only in frames where they cost less than the work they
+    /// save, judged from the billboards' estimated fragments (`plan.rs`); off, whenever they
+    /// are on.
+    pub automatic: bool,
     /// Draw the billboards front to back into a float accumulation image, in batches, and skip
     /// the fragments of pixels that earlier batches already made opaque; the sky is composited
     /// under the result. Off, the billboards are blended back to front into the target.
@@ -445,6 +449,7 @@ impl Default for PerformanceSettings {
         Self {
             light_volume: true,
             fog_volume: true,
+            automatic: true,
             early_termination: false,
             opaque_alpha: 0.998,
             batch_size: 8,

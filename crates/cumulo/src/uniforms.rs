@@ -240,6 +240,13 @@ impl FrameUniforms {
         }
     }
 
+    /// Switches the light and fog volumes to what `plan` says (the settings alone allow them
+    /// wherever `performance` does).
+    pub fn apply(&mut self, plan: &crate::plan::FramePlan) {
+        self.light_volume_enabled = u32::from(plan.light_volume);
+        self.fog_volume_resolution = plan.fog_volume.unwrap_or(0);
+    }
+
     /// The camera's world-to-clip transform as a matrix.
     pub fn camera_clip_from_world(&self) -> Mat4 {
         Mat4::from_cols_array_2d(&self.camera_clip_from_world)

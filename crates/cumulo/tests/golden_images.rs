@@ -30,6 +30,31 @@ fn failure_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/golden-failures")
 }
 
+/// What is wrong where `actual` is outside the tolerance of `expected`, or `None`.
+fn difference_problem(actual: &[u8], expected: &[u8]) -> Option<String> {
+    if actual.len() != expected.len() {
+        return Some("no golden image of this size".into());
+    }
+    let mut total = 0u64;
+    let mut outliers = 0usize;
+    for (a, e) in actual.chunks_exact(4).zip(expected.chunks_exact(4)) {
+        let worst = (0..3).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
+        total += (0..3).map(|c| u64::from(a[c].abs_diff(e[c]))).sum::<u64>();
+        outliers += usize::from(worst > OUTLIER_LEVEL);
+    }
+    let pixels = (WIDTH * HEIGHT) as f64;
+    let mean = total as f64 / (pixels * 3.0);
+    let outlier_fraction = outliers as f64 / pixels;
+    (mean > MEAN_TOLERANCE || outlier_fraction > OUTLIER_FRACTION).then(|| {
+        format!(
+            "mean difference {mean:.3}/255 (allowed {MEAN_TOLERANCE}), {:.2}% pixels over \
+             {OUTLIER_LEVEL}/255 (allowed {:.2}%)",
+            outlier_fraction * 100.0,
+            OUTLIER_FRACTION * 100.0
+        )
+    })
+}
+
 #[test]
 fn every_preset_matches_its_golden_image() {
     let gpu = gpu();
@@ -37,61 +62,40 @@ fn every_preset_matches_its_golden_image() {
     let mut failures = Vec::new();
     for name in presets::NAMES {
         let settings = presets::preset(name).expect("preset");
+        // The light and fog volumes do not pay at this size: the frame as shipped leaves them
+        // out, so render with them forced too. Both must match the golden image.
+        let mut forced = settings.clone();
+        forced.performance.automatic = false;
+        let mut forced_renderer = renderer(&gpu, &forced);
+        let with_grids = render(&gpu, &mut forced_renderer, &forced, WIDTH, HEIGHT, 1.0);
         let mut renderer = renderer(&gpu, &settings);
         let actual = render(&gpu, &mut renderer, &settings, WIDTH, HEIGHT, 1.0);
         assert_no_wgpu_errors(&gpu);
-        let path = golden_dir().join(format!("{name}.png"));
-        if bless {
-            image::save_buffer(&path, &actual, WIDTH, HEIGHT, image::ColorType::Rgba8)
-                .expect("write golden image");
-            continue;
-        }
-        let expected = match image::open(&path) {
-            Ok(image) => image.to_rgba8().into_raw(),
-            Err(e) => {
+        for (what, image) in [
+            ("with the grids forced", &with_grids),
+            ("as shipped", &actual),
+        ] {
+            if bless {
+                break;
+            }
+            let expected = image::open(golden_dir().join(format!("{name}.png")))
+                .map(|i| i.to_rgba8().into_raw())
+                .unwrap_or_default();
+            if let Some(problem) = difference_problem(image, &expected) {
+                std::fs::create_dir_all(failure_dir()).expect("failure folder");
+                let path = failure_dir().join(format!("{name}-{}.png", what.replace(' ', "-")));
+                image::save_buffer(&path, image, WIDTH, HEIGHT, image::ColorType::Rgba8)
+                    .expect("write failure image");
                 failures.push(format!(
-                    "{name}: no golden image at {} ({e})",
+                    "{name} ({what}): {problem}; the image is at {}",
                     path.display()
                 ));
-                continue;
             }
-        };
-        assert_eq!(
-            expected.len(),
-            actual.len(),
-            "{name}: golden image has another size"
-        );
-        let mut total = 0u64;
-        let mut outliers = 0usize;
-        let mut difference = Vec::with_capacity(actual.len());
-        for (a, e) in actual.chunks_exact(4).zip(expected.chunks_exact(4)) {
-            let worst = (0..3).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
-            total += (0..3).map(|c| u64::from(a[c].abs_diff(e[c]))).sum::<u64>();
-            if worst > OUTLIER_LEVEL {
-                outliers += 1;
-            }
-            let shown = worst.saturating_mul(8);
-            difference.extend([shown, shown, shown, 255]);
         }
-        let pixels = (WIDTH * HEIGHT) as f64;
-        let mean = total as f64 / (pixels * 3.0);
-        let outlier_fraction = outliers as f64 / pixels;
-        if mean > MEAN_TOLERANCE || outlier_fraction > OUTLIER_FRACTION {
-            std::fs::create_dir_all(failure_dir()).expect("failure folder");
-            let save = |suffix: &str, data: &[u8]| {
-                let path = failure_dir().join(format!("{name}-{suffix}.png"));
-                image::save_buffer(&path, data, WIDTH, HEIGHT, image::ColorType::Rgba8)
-                    .expect("write failure image");
-                path
-            };
-            let actual_path = save("actual", &actual);
-            save("difference", &difference);
-            failures.push(format!(
-                "{name}: mean difference {mean:.3}/255 (allowed {MEAN_TOLERANCE}), {:.2}% pixels over {OUTLIER_LEVEL}/255 (allowed {:.2}%); actual image at {}",
-                outlier_fraction * 100.0,
-                OUTLIER_FRACTION * 100.0,
-                actual_path.display()
-            ));
+        if bless {
+            let path = golden_dir().join(format!("{name}.png"));
+            image::save_buffer(&path, &actual, WIDTH, HEIGHT, image::ColorType::Rgba8)
+                .expect("write golden image");
         }
     }
     assert!(

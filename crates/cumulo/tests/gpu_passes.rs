@@ -23,6 +23,8 @@ fn small_cloud() -> Settings {
     settings.sun.position = [10.0, 18.0, -12.0];
     settings.sun.visible = false;
     settings.camera.position = [8.0, 2.0, 3.0];
+    // The frames here are tiny: use the light and fog volumes anyway, to test them.
+    settings.performance.automatic = false;
     settings
 }
 
@@ -165,7 +167,10 @@ fn compare_pixels(settings: &Settings, width: u32, height: u32, time: f32) -> Pi
     compare_pixels_as_set(&every_optimisation, width, height, time)
         .assert_close("front to back with early termination");
     let mut optimised = settings.clone();
-    optimised.performance = PerformanceSettings::default();
+    optimised.performance = PerformanceSettings {
+        automatic: false,
+        ..PerformanceSettings::default()
+    };
     compare_pixels_as_set(&optimised, width, height, time)
 }
 

@@ -1,0 +1,127 @@
+//! Which of the optional grids a frame uses (docs/PERFORMANCE.md). The light volume and the fog
+//! volume trade per-fragment work for a fixed per-frame cost over their grids, which only pays
+//! where the billboards cover enough pixels: a small image of a few billboards is cheaper
+//! without them. The plan compares the two costs, in texture lookups, from the frame's
+//! estimated billboard fragments, the sum over the billboards of their projected discs.
+
+use glam::Vec3;
+
+use crate::passes::fog_volume;
+use crate::scene::{Camera, Sphere};
+use crate::settings::Settings;
+
+/// The grids one frame uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FramePlan {
+    /// Light the fragments from the light volume.
+    pub light_volume: bool,
+    /// Grid points per axis of the fog volume the fog samples read, if it is used.
+    pub fog_volume: Option<u32>,
+}
+
+/// The frame's billboard fragments, estimated from the projected discs (each at most the
+/// whole image).
+pub fn estimated_fragments(spheres: &[Sphere], camera: &Camera, width: u32, height: u32) -> f64 {
+    let forward = (camera.target - camera.position).normalize_or(Vec3::X);
+    let focal = f64::from(height) / (2.0 * f64::from((camera.fov_y_radians * 0.5).tan()));
+    let image = f64::from(width) * f64::from(height);
+    spheres
+        .iter()
+        .map(|sphere| {
+            let depth = f64::from((sphere.center - camera.position).dot(forward));
+            let radius = f64::from(sphere.radius);
+            if depth <= radius {
+                // Around or behind the eye: count it as covering the image where in front.
+                return if depth > -radius { image } else { 0.0 };
+            }
+            let pixels = radius * focal / depth;
+            (std::f64::consts::PI * pixels * pixels).min(image)
+        })
+        .sum()
+}
+
+/// The plan of a frame of `settings` with `fragments` estimated billboard fragments.
+pub fn plan(settings: &Settings, fragments: f64) -> FramePlan {
+    let performance = &settings.performance;
+    let cone = &settings.cone_trace;
+    let noise = &settings.noise;
+    let voxels = f64::from(settings.volume.resolution).powi(3);
+    let steps = f64::from(cone.steps);
+    // Per-fragment cone: `steps` lookups; light volume: `steps` per voxel plus one per fragment.
+    let pays = |grid_cost: f64, saved: f64| !performance.automatic || grid_cost < saved;
+    let light_volume =
+        performance.light_volume && cone.enabled && pays(voxels * steps, fragments * (steps - 1.0));
+    // Per fog sample: `octaves` lookups; fog volume: `octaves` per grid point plus one a sample.
+    let samples = fragments * f64::from(noise.max_steps);
+    let octaves = f64::from(noise.octaves);
+    let fog_volume = fog_volume::resolution(settings).filter(|&points| {
+        pays(
+            f64::from(points).powi(3) * octaves,
+            samples * (octaves - 1.0),
+        )
+    });
+    FramePlan {
+        light_volume,
+        fog_volume,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grids_pay_only_for_many_fragments() {
+        let settings = crate::presets::preset("paper-fig9").expect("fig9");
+        let many = plan(&settings, 2.0e7);
+        assert!(many.light_volume && many.fog_volume.is_some(), "{many:?}");
+        let few = plan(&settings, 1.0e3);
+        assert!(!few.light_volume && few.fog_volume.is_none(), "{few:?}");
+        let mut always = settings.clone();
+        always.performance.automatic = false;
+        let forced = plan(&always, 1.0e3);
+        assert!(
+            forced.light_volume && forced.fog_volume.is_some(),
+            "{forced:?}"
+        );
+        let mut off = settings.clone();
+        off.performance = crate::settings::PerformanceSettings::first_implementation();
+        let none = plan(&off, 2.0e7);
+        assert!(!none.light_volume && none.fog_volume.is_none());
+    }
+
+    #[test]
+    fn fragments_grow_with_the_image_and_the_billboards() {
+        let camera = Camera {
+            position: Vec3::ZERO,
+            target: Vec3::new(0.0, 0.0, -1.0),
+            fov_y_radians: 1.0,
+            near: 0.1,
+            far: 100.0,
+        };
+        let sphere = Sphere {
+            center: Vec3::new(0.0, 0.0, -10.0),
+            radius: 1.0,
+        };
+        let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-5;
+        let one = estimated_fragments(&[sphere], &camera, 200, 100);
+        let focal = 100.0 / (2.0 * 0.5f64.tan());
+        assert!(
+            close(one, std::f64::consts::PI * (focal / 10.0).powi(2)),
+            "{one}"
+        );
+        assert!(close(
+            estimated_fragments(&[sphere; 3], &camera, 200, 100),
+            3.0 * one
+        ));
+        assert!(close(
+            estimated_fragments(&[sphere], &camera, 400, 200),
+            4.0 * one
+        ));
+        let around = Sphere {
+            center: Vec3::ZERO,
+            radius: 2.0,
+        };
+        assert_eq!(estimated_fragments(&[around], &camera, 200, 100), 20000.0);
+    }
+}
