@@ -161,7 +161,7 @@ fn draw(sweep: &Sweep, series: &[Series]) -> Result<Vec<u8>> {
         chart
             .configure_mesh()
             .x_desc(x_label(&sweep.name))
-            .y_desc("median GPU ms (log)")
+            .y_desc("median ms (log): passes GPU time, frames wall time")
             .label_style((FONT, 15))
             .draw()
             .map_err(|e| anyhow!("{e}"))?;

@@ -23,8 +23,9 @@ pub(crate) fn source() -> String {
 const WORKGROUP_SIZE: u32 = 4;
 
 /// Grid points per texel of the finest octave: the grid has up to the first, as many as
-/// [`MAX_RESOLUTION`] allows, and at least the second. Four keep the mean image difference to
-/// the octaves summed per sample under 0.4/255 on the paper's figures, two under 0.9/255.
+/// [`MAX_RESOLUTION`] allows, and at least the second. On the paper's figures this keeps the
+/// mean image difference to the octaves summed per sample at 0.73/255 or less; two points a
+/// texel everywhere let paper-fig12 move by 3.1/255.
 const POINTS_PER_TEXEL: (f32, f32) = (4.0, 2.0);
 
 /// The most grid points per axis of a fog volume: 128³ `rg16float` is 8 MiB, and summing
