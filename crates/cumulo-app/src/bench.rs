@@ -9,7 +9,7 @@ use cumulo::headless::{GpuContext, OffscreenTarget};
 use cumulo::timing::TIMED_PASSES;
 use cumulo::{Camera, Renderer, Settings};
 use glam::Vec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// What one benchmark run measures.
 #[derive(Clone, Debug)]
@@ -27,7 +27,7 @@ pub struct BenchPlan {
 }
 
 /// Median and 95th percentile of a series, milliseconds.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
     /// Median.
     pub median_ms: f64,
@@ -53,7 +53,7 @@ impl Summary {
 }
 
 /// One measured configuration.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Measurement {
     /// What was varied, e.g. `billboards=200`, or `preset` for the scene as given.
     pub label: String,
@@ -72,7 +72,7 @@ pub struct Measurement {
     /// Wall time of a frame including waiting for the GPU.
     pub wall_frame: Summary,
     /// The last frame's RGBA8 pixels, for comparing images.
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub last_image: Vec<u8>,
 }
 
@@ -257,6 +257,32 @@ impl std::str::FromStr for Sweep {
             values,
         })
     }
+}
+
+/// The sweeps of a saved run (`--json`), from its measurements' labels `NAME=VALUE`, and its
+/// measurements and first-implementation measurements, for `--replot`.
+pub fn saved_run(text: &str) -> Result<(Vec<Sweep>, Vec<Measurement>, Vec<Measurement>)> {
+    #[derive(Deserialize)]
+    struct Saved {
+        measurements: Vec<Measurement>,
+        #[serde(default)]
+        first_implementation: Vec<Measurement>,
+    }
+    let saved: Saved = serde_json::from_str(text).context("reading the saved run")?;
+    let mut sweeps: Vec<Sweep> = Vec::new();
+    for m in &saved.measurements {
+        let Some((name, value)) = m.label.split_once('=') else {
+            continue;
+        };
+        match sweeps.iter_mut().find(|s| s.name == name) {
+            Some(sweep) => sweep.values.push(value.to_string()),
+            None => sweeps.push(Sweep {
+                name: name.to_string(),
+                values: vec![value.to_string()],
+            }),
+        }
+    }
+    Ok((sweeps, saved.measurements, saved.first_implementation))
 }
 
 /// The plan for one value of a sweep.

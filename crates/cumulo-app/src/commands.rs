@@ -362,6 +362,16 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
 }
 
 fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
+    if let (Some(saved), Some(folder)) = (&args.replot, &args.plots) {
+        let text = std::fs::read_to_string(saved)
+            .with_context(|| format!("reading {}", saved.display()))?;
+        let (sweeps, measurements, first) = bench::saved_run(&text)
+            .with_context(|| format!("{} is not a `cumulo bench --json` file", saved.display()))?;
+        for path in crate::plot::sweep_plots(folder, &sweeps, &measurements, &first)? {
+            println!("wrote {}", path.display());
+        }
+        return Ok(());
+    }
     let mut scene = args.scene.clone();
     if scene.preset.is_none() && scene.settings.is_none() {
         scene.preset = Some("paper-fig9".into());

@@ -160,6 +160,9 @@ struct BenchArgs {
     /// Draw each sweep's cost against its variable into PNG plots in this folder.
     #[arg(long)]
     plots: Option<PathBuf>,
+    /// Measure nothing: draw the plots (`--plots`) of a run saved with `--json`.
+    #[arg(long, requires = "plots")]
+    replot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

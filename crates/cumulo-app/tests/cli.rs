@@ -374,6 +374,17 @@ fn bench_runs_and_its_json_parses() {
     assert_eq!(plot.dimensions(), (900, 560));
     let inked = plot.pixels().filter(|p| p.0 != [255, 255, 255]).count();
     assert!(inked > 5_000, "the plot has only {inked} non-white pixels");
+    let replot = cumulo(
+        dir.path(),
+        &["bench", "--replot", "bench.json", "--plots", "again"],
+    );
+    assert!(replot.status.success(), "{}", stderr(&replot));
+    let again = std::fs::read(dir.path().join("again/sweep-billboards.png")).expect("replot");
+    let first = std::fs::read(dir.path().join("plots/sweep-billboards.png")).expect("plot");
+    assert!(
+        again == first,
+        "the replot of the saved run differs from the plot"
+    );
     let no_sweep = cumulo(dir.path(), &["bench", "--plots", "p"]);
     assert_fails_with(&no_sweep, &["--plots", "--sweep"]);
     let bad = cumulo(dir.path(), &["bench", "--sweep", "volume=48"]);
