@@ -20,8 +20,9 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Render(args)) => render(cli.backend, &args),
         Some(Command::Animate(args)) => animate(cli.backend, &args),
         Some(Command::Presets { action: None }) => {
+            let width = presets::NAMES.iter().map(|n| n.len()).max().unwrap_or(0);
             for name in presets::NAMES {
-                println!("{name:<12} {}", presets::description(name)?);
+                println!("{name:<width$}  {}", presets::description(name)?);
             }
             Ok(())
         }
