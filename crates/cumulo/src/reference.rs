@@ -528,12 +528,11 @@ impl<'a> ReferenceFrame<'a> {
         // snapshot of the alpha.
         let mut accumulated = Vec4::ZERO;
         let mut snapshot_alpha = 0.0;
-        let front_to_back: Vec<&Sphere> = self.sorted_spheres.iter().rev().collect();
-        let order: Vec<&Sphere> = match self.early_termination {
-            Some(_) => front_to_back,
-            None => self.sorted_spheres.iter().collect(),
+        let order: Box<dyn Iterator<Item = &Sphere>> = match self.early_termination {
+            Some(_) => Box::new(self.sorted_spheres.iter().rev()),
+            None => Box::new(self.sorted_spheres.iter()),
         };
-        for (index, sphere) in order.into_iter().enumerate() {
+        for (index, sphere) in order.enumerate() {
             if let Some((opaque_alpha, batch_size)) = self.early_termination {
                 if index as u32 % batch_size == 0 {
                     snapshot_alpha = accumulated.w;

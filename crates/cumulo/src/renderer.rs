@@ -26,7 +26,7 @@ use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_F
 use crate::plan::{estimated_fragments, plan, FramePlan};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
-use crate::timing::{GpuTimer, PassTimings, CLOUDS, LIGHT_VOLUME};
+use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS, LIGHT_VOLUME};
 use crate::uniforms::FrameUniforms;
 use crate::volume::{GridTexture, Volume};
 
@@ -177,6 +177,19 @@ impl Accumulation {
             snapshot_view,
         }
     }
+}
+
+/// A compute pass of the grids entry of [`crate::timing::TIMED_PASSES`], `span` of it.
+fn begin_grid_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    timer: Option<&mut GpuTimer>,
+    span: Span,
+) -> wgpu::ComputePass<'e> {
+    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timer.and_then(|t| t.compute_pass(LIGHT_VOLUME, span)),
+    })
 }
 
 /// A color attachment of `view` that clears it to `clear` or keeps what it holds.
@@ -470,20 +483,20 @@ impl Renderer {
             &sized.voxelize_inputs,
             &self.light_spheres.buffer,
             self.spheres.len() as u32,
-            timer.as_mut().and_then(|t| t.render_pass(0)),
+            timer.as_mut().and_then(|t| t.render_pass(0, Span::Whole)),
         );
         self.passes.highlight.encode(
             encoder,
             &self.frame_bind_group,
             &sized.highlight_inputs,
             sized.light.resolution,
-            timer.as_mut().and_then(|t| t.compute_pass(1)),
+            timer.as_mut().and_then(|t| t.compute_pass(1, Span::Whole)),
         );
         self.passes.mips.encode(
             encoder,
             &sized.mip_chain,
             &sized.volume,
-            timer.as_mut().and_then(|t| t.compute_pass(2)),
+            timer.as_mut().and_then(|t| t.compute_pass(2, Span::Whole)),
         );
     }
 
@@ -512,7 +525,7 @@ impl Renderer {
         time: f32,
     ) -> Result<(), Error> {
         check_target(target)?;
-        let performance = self.settings.performance.clone();
+        let performance = self.settings.performance;
         let fragments = estimated_fragments(&self.spheres, camera, target.width, target.height);
         self.plan = plan(&self.settings, fragments);
         self.write_frame_uniforms(queue, target, camera, time);
@@ -571,13 +584,12 @@ impl Renderer {
             return;
         };
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("PhysicalDensity::pass"),
-                timestamp_writes: self
-                    .timer
-                    .as_mut()
-                    .and_then(|t| t.compute_pass(LIGHT_VOLUME)),
-            });
+            let mut pass = begin_grid_pass(
+                encoder,
+                "PhysicalDensity::pass",
+                self.timer.as_mut(),
+                Span::First,
+            );
             self.passes.physical_density.dispatch(
                 &mut pass,
                 &self.frame_bind_group,
@@ -587,10 +599,12 @@ impl Renderer {
         }
         grids.density.copy_to_texture(encoder);
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("PhysicalLight::pass"),
-                timestamp_writes: None,
-            });
+            let mut pass = begin_grid_pass(
+                encoder,
+                "PhysicalLight::pass",
+                self.timer.as_mut(),
+                Span::Last,
+            );
             self.passes.physical_light.dispatch(
                 &mut pass,
                 &self.frame_bind_group,
@@ -603,7 +617,10 @@ impl Renderer {
             label: Some("Physical::pass"),
             color_attachments: &[color_attachment(target.view, Some(wgpu::Color::BLACK))],
             depth_stencil_attachment: None,
-            timestamp_writes: self.timer.as_mut().and_then(|t| t.render_pass(CLOUDS)),
+            timestamp_writes: self
+                .timer
+                .as_mut()
+                .and_then(|t| t.render_pass(CLOUDS, Span::Whole)),
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -622,13 +639,8 @@ impl Renderer {
         }
         let sized = &self.sized;
         {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("Grids::pass"),
-                timestamp_writes: self
-                    .timer
-                    .as_mut()
-                    .and_then(|t| t.compute_pass(LIGHT_VOLUME)),
-            });
+            let mut pass =
+                begin_grid_pass(encoder, "Grids::pass", self.timer.as_mut(), Span::Whole);
             if light {
                 self.passes.light_volume.dispatch(
                     &mut pass,
@@ -669,13 +681,11 @@ impl Renderer {
             sky
         }
         .map(f64::from);
-        let timestamp_writes = self.timer.as_mut().and_then(|t| {
-            if whole_stage {
-                t.render_pass(CLOUDS)
-            } else {
-                t.render_pass_end(CLOUDS)
-            }
-        });
+        let span = if whole_stage { Span::Whole } else { Span::Last };
+        let timestamp_writes = self
+            .timer
+            .as_mut()
+            .and_then(|t| t.render_pass(CLOUDS, span));
         let mut pass = encoder
             .begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Cloud::sky_pass"),
@@ -723,7 +733,7 @@ impl Renderer {
             timestamp_writes: self
                 .timer
                 .as_mut()
-                .and_then(|t| t.render_pass_begin(CLOUDS)),
+                .and_then(|t| t.render_pass(CLOUDS, Span::First)),
             occlusion_query_set: None,
             multiview_mask: None,
         });

@@ -417,7 +417,7 @@ impl Default for DebugSettings {
 
 /// How the frame is computed. Each switch keeps the picture within the golden-image tolerance
 /// of the first implementation (both off), which `cumulo bench --compare` measures side by side.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PerformanceSettings {
     /// Trace the cone toward the sun once per voxel each frame, in a compute pass, and let each

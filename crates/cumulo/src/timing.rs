@@ -36,6 +36,18 @@ impl PassTimings {
     }
 }
 
+/// Which part of a [`TIMED_PASSES`] entry a GPU pass is: the entry's timestamps go at the
+/// beginning of its first pass and at the end of its last.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Span {
+    /// The entry is this one pass.
+    Whole,
+    /// The first of several passes.
+    First,
+    /// The last of several passes.
+    Last,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Readback {
     /// Free to receive this frame's results.
@@ -113,47 +125,49 @@ impl GpuTimer {
         }
     }
 
-    /// The timestamp writes of render pass `index` of [`TIMED_PASSES`].
-    pub fn render_pass(&mut self, index: usize) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.written[index] = true;
-        Some(wgpu::RenderPassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * index as u32),
-            end_of_pass_write_index: Some(2 * index as u32 + 1),
-        })
+    /// The (beginning, end) query indices a GPU pass of [`TIMED_PASSES`] entry `index`
+    /// writes, for the part `span` of that entry it is.
+    fn write_indices(&mut self, index: usize, span: Span) -> (Option<u32>, Option<u32>) {
+        let (begin, end) = match span {
+            Span::Whole => (true, true),
+            Span::First => (true, false),
+            Span::Last => (false, true),
+        };
+        // The entry counts as timed once its last pass writes its end.
+        self.written[index] |= end;
+        (
+            begin.then_some(2 * index as u32),
+            end.then_some(2 * index as u32 + 1),
+        )
     }
 
-    /// The timestamp write at the beginning of the first render pass of pass `index`, where it
-    /// spans several render passes.
-    pub fn render_pass_begin(
+    /// The timestamp writes of a render pass that is `span` of entry `index`.
+    pub fn render_pass(
         &mut self,
         index: usize,
+        span: Span,
     ) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        let (beginning_of_pass_write_index, end_of_pass_write_index) =
+            self.write_indices(index, span);
         Some(wgpu::RenderPassTimestampWrites {
             query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * index as u32),
-            end_of_pass_write_index: None,
+            beginning_of_pass_write_index,
+            end_of_pass_write_index,
         })
     }
 
-    /// The timestamp write at the end of the last render pass of pass `index`, where it spans
-    /// several render passes.
-    pub fn render_pass_end(&mut self, index: usize) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.written[index] = true;
-        Some(wgpu::RenderPassTimestampWrites {
-            query_set: &self.queries,
-            beginning_of_pass_write_index: None,
-            end_of_pass_write_index: Some(2 * index as u32 + 1),
-        })
-    }
-
-    /// The timestamp writes of compute pass `index` of [`TIMED_PASSES`].
-    pub fn compute_pass(&mut self, index: usize) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
-        self.written[index] = true;
+    /// The timestamp writes of a compute pass that is `span` of entry `index`.
+    pub fn compute_pass(
+        &mut self,
+        index: usize,
+        span: Span,
+    ) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        let (beginning_of_pass_write_index, end_of_pass_write_index) =
+            self.write_indices(index, span);
         Some(wgpu::ComputePassTimestampWrites {
             query_set: &self.queries,
-            beginning_of_pass_write_index: Some(2 * index as u32),
-            end_of_pass_write_index: Some(2 * index as u32 + 1),
+            beginning_of_pass_write_index,
+            end_of_pass_write_index,
         })
     }
 

@@ -4,8 +4,10 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 
+use crate::passes::LIGHT_VOLUME_FORMAT;
 use crate::scene::{Camera, LightCamera};
 use crate::settings::{Lighting, Settings, ToneMap, MAX_OCTAVES};
+use crate::volume::GridTexture;
 
 /// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
 /// so every level can be copied into the 3D texture (wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`).
@@ -129,13 +131,6 @@ pub struct FrameUniforms {
 
 const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 736);
 
-/// Words per row of a light volume of `resolution` texels per axis: two `f16` texels a word,
-/// rows padded to 256 bytes for the copy into the texture.
-pub fn light_row_words(resolution: u32) -> u32 {
-    let bytes = resolution * 2;
-    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4
-}
-
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
 }
@@ -214,7 +209,7 @@ impl FrameUniforms {
             noise_min_color: noise.min_color,
             noise_color_scale: noise.color_scale,
             light_volume_enabled: u32::from(settings.performance.light_volume && cone.enabled),
-            light_row_words: light_row_words(resolution),
+            light_row_words: GridTexture::bytes_per_row(resolution, LIGHT_VOLUME_FORMAT) / 4,
             opaque_alpha: settings.performance.opaque_alpha,
             fog_volume_resolution: crate::passes::fog_volume::resolution(settings).unwrap_or(0),
             physical_medium: [p.extinction, p.albedo, p.erosion, p.body_lod],

@@ -10,8 +10,9 @@
 //!   image over the sky.
 
 use super::{
-    compose, pipeline_layout, shader_module, sphere_instance_layout, texture_entry, QuadPipeline,
-    ACCUMULATION_FORMAT, COMMON_WGSL, CONE_TRACE_WGSL, NOISE_OCTAVES_WGSL,
+    compose, pipeline_layout, sampler_binding, sampler_entry, shader_module,
+    sphere_instance_layout, texture_binding, texture_entry, QuadPipeline, ACCUMULATION_FORMAT,
+    COMMON_WGSL, CONE_TRACE_WGSL, FILTERABLE, NOISE_OCTAVES_WGSL,
 };
 
 pub(crate) fn source() -> String {
@@ -85,20 +86,14 @@ impl Cloud {
         format: wgpu::TextureFormat,
     ) -> Self {
         let fragment = wgpu::ShaderStages::FRAGMENT;
-        let float = wgpu::TextureSampleType::Float { filterable: true };
-        let sampler_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: fragment,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        };
+        let float = FILTERABLE;
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Cloud::inputs_layout"),
             entries: &[
                 texture_entry(0, fragment, wgpu::TextureViewDimension::D3, float),
-                sampler_entry(1),
+                sampler_entry(1, fragment),
                 texture_entry(2, fragment, wgpu::TextureViewDimension::D3, float),
-                sampler_entry(3),
+                sampler_entry(3, fragment),
                 texture_entry(4, fragment, wgpu::TextureViewDimension::D3, float),
                 texture_entry(5, fragment, wgpu::TextureViewDimension::D3, float),
             ],
@@ -167,24 +162,16 @@ impl Cloud {
         light_volume: &wgpu::TextureView,
         fog_volume: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        let view = |binding, view| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::TextureView(view),
-        };
-        let sampler = |binding, sampler| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::Sampler(sampler),
-        };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Cloud::inputs_bind_group"),
             layout: &self.inputs_layout,
             entries: &[
-                view(0, volume),
-                sampler(1, &self.volume_sampler),
-                view(2, noise),
-                sampler(3, &self.noise_sampler),
-                view(4, light_volume),
-                view(5, fog_volume),
+                texture_binding(0, volume),
+                sampler_binding(1, &self.volume_sampler),
+                texture_binding(2, noise),
+                sampler_binding(3, &self.noise_sampler),
+                texture_binding(4, light_volume),
+                texture_binding(5, fog_volume),
             ],
         })
     }
@@ -198,10 +185,7 @@ impl Cloud {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Cloud::snapshot_bind_group"),
             layout: &self.snapshot_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(snapshot),
-            }],
+            entries: &[texture_binding(0, snapshot)],
         })
     }
 

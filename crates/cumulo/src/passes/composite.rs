@@ -49,10 +49,7 @@ impl Composite {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Composite::bind_group"),
             layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(accumulation),
-            }],
+            entries: &[super::texture_binding(0, accumulation)],
         })
     }
 

@@ -8,7 +8,7 @@
 //! (the golden images stay within tolerance). Where even two need more, there is no fog
 //! volume.
 
-use super::{compose, grid_pipeline, COMMON_WGSL, FOG_VOLUME_FORMAT, NOISE_OCTAVES_WGSL};
+use super::{compose, dispatch, grid_pipeline, COMMON_WGSL, FOG_VOLUME_FORMAT, NOISE_OCTAVES_WGSL};
 use crate::settings::Settings;
 use crate::volume::GridTexture;
 
@@ -106,10 +106,7 @@ impl FogVolume {
         inputs: &wgpu::BindGroup,
         fog: &GridTexture,
     ) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
         let groups = fog.resolution.div_ceil(WORKGROUP_SIZE);
-        pass.dispatch_workgroups(groups, groups, groups);
+        dispatch(pass, &self.pipeline, frame, inputs, [groups; 3]);
     }
 }

@@ -6,7 +6,7 @@
 //!
 //! The pass writes two `f16` texels a word into a [`GridTexture`]'s buffer.
 
-use super::{compose, grid_pipeline, COMMON_WGSL, CONE_TRACE_WGSL, LIGHT_VOLUME_FORMAT};
+use super::{compose, dispatch, grid_pipeline, COMMON_WGSL, CONE_TRACE_WGSL, LIGHT_VOLUME_FORMAT};
 use crate::volume::GridTexture;
 
 pub(crate) fn source() -> String {
@@ -67,11 +67,9 @@ impl LightVolume {
         inputs: &wgpu::BindGroup,
         light: &GridTexture,
     ) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
         let dim = light.resolution;
         let groups = dim.div_ceil(WORKGROUP_SIZE);
-        pass.dispatch_workgroups((dim / 2).div_ceil(WORKGROUP_SIZE), groups, groups);
+        let pairs = (dim / 2).div_ceil(WORKGROUP_SIZE);
+        dispatch(pass, &self.pipeline, frame, inputs, [pairs, groups, groups]);
     }
 }

@@ -154,33 +154,18 @@ pub(crate) fn texture_entry(
     }
 }
 
-/// The pipeline of a compute pass that fills a [`GridTexture`](crate::volume::GridTexture)
-/// from a 3D texture, and its group-1 layout: the texture (0), a filtering sampler (1) and
-/// the grid's buffer (2); group 0 holds the frame uniforms.
-pub(crate) fn grid_pipeline(
+/// A compute pipeline (entry point `main`) with the frame uniforms in group 0 and `entries`
+/// in group 1; returns the pipeline and the group-1 layout.
+pub(crate) fn compute_pipeline(
     device: &wgpu::Device,
     label: &str,
     frame_layout: &wgpu::BindGroupLayout,
+    entries: &[wgpu::BindGroupLayoutEntry],
     source: String,
 ) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
-    let compute = wgpu::ShaderStages::COMPUTE;
     let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(&format!("{label}::inputs_layout")),
-        entries: &[
-            texture_entry(
-                0,
-                compute,
-                wgpu::TextureViewDimension::D3,
-                wgpu::TextureSampleType::Float { filterable: true },
-            ),
-            wgpu::BindGroupLayoutEntry {
-                binding: 1,
-                visibility: compute,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            storage_buffer_entry(2, compute),
-        ],
+        entries,
     });
     let layout = pipeline_layout(
         device,
@@ -199,6 +184,24 @@ pub(crate) fn grid_pipeline(
     (pipeline, inputs_layout)
 }
 
+/// The pipeline of a compute pass that fills a [`GridTexture`](crate::volume::GridTexture)
+/// from a 3D texture, and its group-1 layout: the texture (0), a filtering sampler (1) and
+/// the grid's buffer (2); group 0 holds the frame uniforms.
+pub(crate) fn grid_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    frame_layout: &wgpu::BindGroupLayout,
+    source: String,
+) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+    let compute = wgpu::ShaderStages::COMPUTE;
+    let entries = [
+        texture_entry(0, compute, wgpu::TextureViewDimension::D3, FILTERABLE),
+        sampler_entry(1, compute),
+        storage_buffer_entry(2, compute),
+    ];
+    compute_pipeline(device, label, frame_layout, &entries, source)
+}
+
 /// The group-1 bind group of a [`grid_pipeline`].
 pub(crate) fn bind_grid_inputs(
     device: &wgpu::Device,
@@ -211,20 +214,61 @@ pub(crate) fn bind_grid_inputs(
         label: Some("grid_inputs_bind_group"),
         layout,
         entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(texture),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Sampler(sampler),
-            },
+            texture_binding(0, texture),
+            sampler_binding(1, sampler),
             wgpu::BindGroupEntry {
                 binding: 2,
                 resource: grid.buffer.as_entire_binding(),
             },
         ],
     })
+}
+
+/// Runs `pipeline` with the frame (group 0) and `inputs` (group 1) over `groups` workgroups.
+pub(crate) fn dispatch(
+    pass: &mut wgpu::ComputePass<'_>,
+    pipeline: &wgpu::ComputePipeline,
+    frame: &wgpu::BindGroup,
+    inputs: &wgpu::BindGroup,
+    groups: [u32; 3],
+) {
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, frame, &[]);
+    pass.set_bind_group(1, inputs, &[]);
+    pass.dispatch_workgroups(groups[0], groups[1], groups[2]);
+}
+
+/// A filterable float texture's sample type.
+pub(crate) const FILTERABLE: wgpu::TextureSampleType =
+    wgpu::TextureSampleType::Float { filterable: true };
+
+/// A filtering sampler's layout entry.
+pub(crate) fn sampler_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+        count: None,
+    }
+}
+
+/// A texture view bound at `binding`.
+pub(crate) fn texture_binding(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::TextureView(view),
+    }
+}
+
+/// A sampler bound at `binding`.
+pub(crate) fn sampler_binding(binding: u32, sampler: &wgpu::Sampler) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::Sampler(sampler),
+    }
 }
 
 pub(crate) fn pipeline_layout(

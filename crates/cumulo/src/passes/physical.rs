@@ -4,7 +4,10 @@
 //! (Hillaire 2016), a two-lobe Henyey-Greenstein phase and Wrenninge's multiple-scattering
 //! octaves, lit by the lighting grid of step 2.
 
-use super::{compose, pipeline_layout, shader_module, texture_entry, QuadPipeline, COMMON_WGSL};
+use super::{
+    compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, texture_binding,
+    texture_entry, QuadPipeline, COMMON_WGSL, FILTERABLE,
+};
 use crate::volume::GridTexture;
 
 pub(crate) fn source() -> String {
@@ -30,18 +33,13 @@ impl Physical {
         format: wgpu::TextureFormat,
     ) -> Self {
         let fragment = wgpu::ShaderStages::FRAGMENT;
-        let float = wgpu::TextureSampleType::Float { filterable: true };
+        let float = FILTERABLE;
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Physical::inputs_layout"),
             entries: &[
                 texture_entry(0, fragment, wgpu::TextureViewDimension::D3, float),
                 texture_entry(1, fragment, wgpu::TextureViewDimension::D3, float),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: fragment,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
+                sampler_entry(2, fragment),
             ],
         });
         let layout = pipeline_layout(
@@ -79,18 +77,9 @@ impl Physical {
             label: Some("Physical::inputs_bind_group"),
             layout: &self.inputs_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&density.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&lighting.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&self.grid_sampler),
-                },
+                texture_binding(0, &density.view),
+                texture_binding(1, &lighting.view),
+                sampler_binding(2, &self.grid_sampler),
             ],
         })
     }

@@ -3,8 +3,8 @@
 //! view march and the sun march integrate and what `cumulo export-density` writes.
 
 use super::{
-    compose, pipeline_layout, shader_module, storage_buffer_entry, texture_entry, COMMON_WGSL,
-    NOISE_OCTAVES_WGSL,
+    compose, compute_pipeline, dispatch, sampler_binding, sampler_entry, storage_buffer_entry,
+    texture_binding, texture_entry, COMMON_WGSL, FILTERABLE, NOISE_OCTAVES_WGSL,
 };
 use crate::volume::GridTexture;
 
@@ -38,37 +38,16 @@ impl PhysicalDensity {
     /// Creates the pipeline.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let compute = wgpu::ShaderStages::COMPUTE;
-        let float = wgpu::TextureSampleType::Float { filterable: true };
-        let sampler_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: compute,
-            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-            count: None,
-        };
-        let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("PhysicalDensity::inputs_layout"),
-            entries: &[
-                texture_entry(0, compute, wgpu::TextureViewDimension::D3, float),
-                sampler_entry(1),
-                texture_entry(2, compute, wgpu::TextureViewDimension::D3, float),
-                sampler_entry(3),
-                storage_buffer_entry(4, compute),
-            ],
-        });
-        let layout = pipeline_layout(
-            device,
-            "PhysicalDensity::pipeline_layout",
-            &[frame_layout, &inputs_layout],
-        );
-        let module = shader_module(device, "PhysicalDensity::shader", source());
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("PhysicalDensity::pipeline"),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let d3 = wgpu::TextureViewDimension::D3;
+        let entries = [
+            texture_entry(0, compute, d3, FILTERABLE),
+            sampler_entry(1, compute),
+            texture_entry(2, compute, d3, FILTERABLE),
+            sampler_entry(3, compute),
+            storage_buffer_entry(4, compute),
+        ];
+        let (pipeline, inputs_layout) =
+            compute_pipeline(device, "PhysicalDensity", frame_layout, &entries, source());
         Self {
             pipeline,
             inputs_layout,
@@ -85,22 +64,14 @@ impl PhysicalDensity {
         noise: &wgpu::TextureView,
         density: &GridTexture,
     ) -> wgpu::BindGroup {
-        let view = |binding, view| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::TextureView(view),
-        };
-        let sampler = |binding, sampler| wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::Sampler(sampler),
-        };
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("PhysicalDensity::inputs_bind_group"),
             layout: &self.inputs_layout,
             entries: &[
-                view(0, volume),
-                sampler(1, &self.volume_sampler),
-                view(2, noise),
-                sampler(3, &self.noise_sampler),
+                texture_binding(0, volume),
+                sampler_binding(1, &self.volume_sampler),
+                texture_binding(2, noise),
+                sampler_binding(3, &self.noise_sampler),
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: density.buffer.as_entire_binding(),
@@ -117,11 +88,9 @@ impl PhysicalDensity {
         inputs: &wgpu::BindGroup,
         density: &GridTexture,
     ) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
         let dim = density.resolution;
         let groups = dim.div_ceil(WORKGROUP_SIZE);
-        pass.dispatch_workgroups((dim / 2).div_ceil(WORKGROUP_SIZE), groups, groups);
+        let pairs = (dim / 2).div_ceil(WORKGROUP_SIZE);
+        dispatch(pass, &self.pipeline, frame, inputs, [pairs, groups, groups]);
     }
 }

@@ -3,7 +3,7 @@
 //! grid of step 1. This is the paper's per-voxel light (SPEC.md §2) made physical: optical
 //! depth toward the sun instead of a count of lit voxels.
 
-use super::{compose, grid_pipeline, COMMON_WGSL};
+use super::{compose, dispatch, grid_pipeline, COMMON_WGSL};
 use crate::volume::GridTexture;
 
 pub(crate) fn source() -> String {
@@ -69,10 +69,7 @@ impl PhysicalLight {
         inputs: &wgpu::BindGroup,
         lighting: &GridTexture,
     ) {
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
         let groups = lighting.resolution.div_ceil(WORKGROUP_SIZE);
-        pass.dispatch_workgroups(groups, groups, groups);
+        dispatch(pass, &self.pipeline, frame, inputs, [groups; 3]);
     }
 }
