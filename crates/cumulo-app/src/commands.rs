@@ -10,9 +10,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::bench::{self, BenchPlan};
 use crate::output::{self, ImageFormat};
 use crate::viewer::{self, ViewerOptions};
+use crate::fidelity::{self, FIGURES};
 use crate::{
-    AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, PresetAction,
-    RenderArgs, SceneArgs,
+    AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, FidelityArgs,
+    PresetAction, RenderArgs, SceneArgs,
 };
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -37,6 +38,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Some(Command::Info) => info(cli.backend),
         Some(Command::Bench(args)) => bench(cli.backend, &args),
         Some(Command::ExportDensity(args)) => export_density(cli.backend, &args),
+        Some(Command::Fidelity(args)) => fidelity(cli.backend, &args),
         Some(Command::View(args)) => {
             let settings = load_settings(&SceneArgs {
                 preset: args.preset.clone(),
@@ -86,6 +88,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 time: 0.0,
                 output: "clouds.png".into(),
                 debug: None,
+                paper_framing: false,
             };
             render(cli.backend, &args)
         }
@@ -149,7 +152,8 @@ fn check_device_errors(context: &GpuContext) -> Result<()> {
 }
 
 fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
-    let settings = load_settings(&args.scene)?;
+    let mut settings = load_settings(&args.scene)?;
+    settings.camera.paper_framing |= args.paper_framing;
     let format = ImageFormat::of(&args.output)?;
     let context = open_context(backend)?;
     let (width, height) = args.scene.size;
@@ -461,6 +465,74 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
             std::io::Write::write_all(writer, text.as_bytes()).context("writing the JSON")
         })?;
         println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// `cumulo fidelity`: each figure preset rendered and measured next to the paper's figure.
+fn fidelity(backend: Option<Backend>, args: &FidelityArgs) -> Result<()> {
+    let context = open_context(backend)?;
+    let (width, height) = args.size;
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let target = OffscreenTarget::new(&context.device, width, height, format)?;
+    if let Some(folder) = &args.out {
+        fs::create_dir_all(folder)
+            .with_context(|| format!("cannot create the folder {}", folder.display()))?;
+    }
+    println!(
+        "figure  paper grey / opacity   cumulo grey / opacity ({width}x{height})   difference   goal (±{}, ±{:.2})",
+        fidelity::GREY_GOAL,
+        fidelity::OPACITY_GOAL
+    );
+    let mut missed = Vec::new();
+    for figure in FIGURES {
+        let paper = match &args.reference {
+            Some(folder) => {
+                let look = fidelity::measure_file(&folder.join(figure.file), figure.text)?;
+                (look.grey, look.opacity)
+            }
+            None => figure.paper,
+        };
+        let settings = presets::preset(figure.preset)?;
+        let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
+        let camera = Camera::from(&settings.camera);
+        let pixels = render_and_read(&context, &mut renderer, &target, &camera, 0.0)?;
+        check_device_errors(&context)?;
+        if let Some(folder) = &args.out {
+            let path = folder.join(format!("{}.png", figure.preset));
+            output::write_png(&path, width, height, &pixels)?;
+        }
+        let ours = fidelity::measure(
+            &fidelity::Image {
+                width,
+                height,
+                rgba: &pixels,
+            },
+            &[],
+        );
+        let met = fidelity::within_goal(paper, &ours);
+        let verdict = match (figure.goal, met) {
+            (true, true) => "met",
+            (true, false) => "MISSED",
+            (false, true) => "(no goal) within",
+            (false, false) => "(no goal) outside",
+        };
+        if figure.goal && !met {
+            missed.push(figure.number);
+        }
+        println!(
+            "{:>6}  {:>10.0} / {:.2}   {:>12.0} / {:.2}   {:>+10.0} / {:+.2}   {verdict}",
+            figure.number,
+            paper.0,
+            paper.1,
+            ours.grey,
+            ours.opacity,
+            ours.grey - paper.0,
+            ours.opacity - paper.1,
+        );
+    }
+    if args.check && !missed.is_empty() {
+        bail!("figures {missed:?} are outside the goals");
     }
     Ok(())
 }

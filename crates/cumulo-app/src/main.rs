@@ -3,6 +3,7 @@
 
 mod bench;
 mod commands;
+mod fidelity;
 mod output;
 mod plot;
 mod viewer;
@@ -43,6 +44,26 @@ enum Command {
     /// Write the extinction grid that physical lighting marches (raw f32) and a JSON sidecar
     /// with its size, world box, camera, sun, sky and medium, for other renderers.
     ExportDensity(ExportDensityArgs),
+    /// Measure how close the figure presets look to the paper's figures: opacity-weighted grey
+    /// and mean opacity over the sky (docs/FIDELITY.md).
+    Fidelity(FidelityArgs),
+}
+
+#[derive(Args, Debug)]
+struct FidelityArgs {
+    /// Image size of the renders, WIDTHxHEIGHT.
+    #[arg(long, default_value = "640x360", value_parser = parse_size)]
+    size: (u32, u32),
+    /// The folder of the paper's figures (shared/reference): measure them too, instead of using
+    /// the numbers measured from them before.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Also write each render to this folder as paper-figN.png.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Exit with an error when a figure with a goal misses it.
+    #[arg(long)]
+    check: bool,
 }
 
 #[derive(Args, Debug)]
@@ -99,6 +120,10 @@ struct RenderArgs {
     /// Write an intermediate image instead of the cloud.
     #[arg(long, value_enum)]
     debug: Option<DebugImage>,
+    /// Frame the picture as the reference did (`camera.paper_framing`), to lay it over the
+    /// paper's figures.
+    #[arg(long)]
+    paper_framing: bool,
 }
 
 #[derive(Args, Debug)]

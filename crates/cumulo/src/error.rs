@@ -65,6 +65,19 @@ pub enum Error {
         /// Height asked for.
         height: u32,
     },
+    /// The frame's time is NaN or infinite.
+    #[error("time = {time} is not a finite number of seconds: a frame's time must be finite")]
+    NonFiniteTime {
+        /// The time given.
+        time: f32,
+    },
+    /// The camera handed to a frame cannot make a picture; `what` names the field and what is
+    /// allowed.
+    #[error("invalid camera: {what}")]
+    InvalidCamera {
+        /// The field, its value and what is allowed.
+        what: String,
+    },
     /// The target texture format is not one the renderer draws into.
     #[error("target format {0:?} is not supported: use Rgba8Unorm, Bgra8Unorm, their sRGB forms, or Rgba16Float")]
     UnsupportedTargetFormat(wgpu::TextureFormat),

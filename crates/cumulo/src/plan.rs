@@ -23,7 +23,8 @@ pub struct FramePlan {
 /// whole image).
 pub fn estimated_fragments(spheres: &[Sphere], camera: &Camera, width: u32, height: u32) -> f64 {
     let forward = (camera.target - camera.position).normalize_or(Vec3::X);
-    let focal = f64::from(height) / (2.0 * f64::from((camera.fov_y_radians * 0.5).tan()));
+    let (fov_y, _) = camera.projection(width as f32 / height as f32);
+    let focal = f64::from(height) / (2.0 * f64::from((fov_y * 0.5).tan()));
     let image = f64::from(width) * f64::from(height);
     spheres
         .iter()
@@ -98,6 +99,7 @@ mod tests {
             fov_y_radians: 1.0,
             near: 0.1,
             far: 100.0,
+            paper_framing: false,
         };
         let sphere = Sphere {
             center: Vec3::new(0.0, 0.0, -10.0),

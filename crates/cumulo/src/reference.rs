@@ -10,8 +10,8 @@ use crate::scene::{cloud_spheres, Camera, LightCamera, Sphere};
 use crate::settings::Settings;
 use crate::uniforms::FrameUniforms;
 
-/// A volume level as the GPU stores it: `dim³` rgba8 texels (red = lit, green = inside),
-/// x fastest, no row padding.
+/// A volume level as the GPU stores it: `dim³` rgba8 texels (red = lit, green = inside,
+/// blue = body: inside and not lit), x fastest, no row padding.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VolumeLevel {
     /// Texels per axis.
@@ -41,10 +41,12 @@ impl VolumeLevel {
         self.texel(x, y, z)[1] > 0
     }
 
-    /// Trilinear sample of the red (lit) channel at normalized coordinates, clamped to edge.
-    fn sample_lit(&self, uvw: Vec3) -> f32 {
+    /// Trilinear sample of what the cone trace counts as lit at normalized coordinates,
+    /// clamped to edge: red (lit) plus `body` times blue (the unlit body).
+    fn sample_lit(&self, uvw: Vec3, body: f32) -> f32 {
         trilinear(self.dim, uvw, |[x, y, z]| {
-            f32::from(self.texel(x, y, z)[0]) / 255.0
+            let i = self.index(x, y, z);
+            (f32::from(self.texels[i]) + body * f32::from(self.texels[i + 2])) / 255.0
         })
     }
 }
@@ -227,12 +229,22 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
     level
 }
 
-/// The mip chain built from `level0` as the mips pass builds it: each level the 2x2x2 box
-/// filter of the one above, rounded to 8 bits.
-pub fn mip_chain(level0: &VolumeLevel) -> Vec<VolumeLevel> {
-    let mut levels = vec![level0.clone()];
+/// The mips pass's first step on level 0: blue = 255 where a voxel is inside and not lit, else
+/// 0.
+pub fn mark_body(level: &mut VolumeLevel) {
+    for texel in level.texels.chunks_exact_mut(4) {
+        texel[2] = if texel[1] != 0 && texel[0] == 0 { 255 } else { 0 };
+    }
+}
+
+/// The mip chain of `levels` levels built from `level0` as the mips pass builds it: level 0's
+/// body marked ([`mark_body`]), then each level the 2x2x2 box filter of the one above, rounded
+/// to 8 bits.
+pub fn mip_chain(level0: &VolumeLevel, levels: u32) -> Vec<VolumeLevel> {
     let mut source = level0.clone();
-    while source.dim > 1 {
+    mark_body(&mut source);
+    let mut chain = vec![source.clone()];
+    while source.dim > 1 && chain.len() < levels as usize {
         let dim = source.dim / 2;
         let mut texels = Vec::with_capacity((dim * dim * dim * 4) as usize);
         for z in 0..dim {
@@ -254,22 +266,23 @@ pub fn mip_chain(level0: &VolumeLevel) -> Vec<VolumeLevel> {
             }
         }
         source = VolumeLevel { dim, texels };
-        levels.push(source.clone());
+        chain.push(source.clone());
     }
-    levels
+    chain
 }
 
-/// `textureSampleLevel` of the lit channel with linear mip filtering, clamped to edge.
-pub fn sample_volume_lit(levels: &[VolumeLevel], uvw: Vec3, lod: f32) -> f32 {
+/// `textureSampleLevel` of what the cone trace counts as lit (red plus `body` times blue),
+/// with linear mip filtering, clamped to edge and to the last level.
+pub fn sample_volume_lit(levels: &[VolumeLevel], uvw: Vec3, lod: f32, body: f32) -> f32 {
     let max_level = (levels.len() - 1) as f32;
     let lod = lod.clamp(0.0, max_level);
     let lower = lod.floor();
     let fraction = lod - lower;
-    let a = levels[lower as usize].sample_lit(uvw);
+    let a = levels[lower as usize].sample_lit(uvw, body);
     if fraction == 0.0 {
         return a;
     }
-    let b = levels[(lower as usize + 1).min(levels.len() - 1)].sample_lit(uvw);
+    let b = levels[(lower as usize + 1).min(levels.len() - 1)].sample_lit(uvw, body);
     a + (b - a) * fraction
 }
 
@@ -291,7 +304,7 @@ pub fn cone_trace(u: &FrameUniforms, levels: &[VolumeLevel], surface: Vec3) -> f
     for i in 1..=u.cone_steps {
         let cone_radius = height * u.cone_tan_half_angle;
         let lod = (2.0 * cone_radius).max(1.0).log2() + u.cone_lod_offset;
-        let lit = sample_volume_lit(levels, uvw0 + height * direction, lod);
+        let lit = sample_volume_lit(levels, uvw0 + height * direction, lod, u.cone_body);
         accumulated += lit * i as f32 * weight;
         height += cone_radius;
     }
@@ -337,14 +350,14 @@ fn noise_octaves(u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec4 {
     sum
 }
 
-/// The fog volume (`performance.fog_volume`): the octaves' summed (gradient y, density) at
+/// The fog volume (`performance.fog_volume`): the octaves' summed (gradient xyz, density) at
 /// every grid point over the volume's box, rounded to `f16` as the GPU stores them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FogVolumeLevel {
     /// Grid points per axis.
     pub dim: u32,
-    /// `dim³` (gradient y, density) pairs, x fastest.
-    pub values: Vec<[f32; 2]>,
+    /// `dim³` (gradient x, y, z, density), x fastest.
+    pub values: Vec<[f32; 4]>,
 }
 
 impl FogVolumeLevel {
@@ -364,16 +377,16 @@ impl FogVolumeLevel {
                     let point = Vec3::new(x as f32, y as f32, z as f32);
                     let world = min + (point + 0.5) / dim as f32 * (max - min);
                     let c = noise_octaves(u, noise, world / u.noise_scale);
-                    values.push([round_to_f16(c.y), round_to_f16(c.w)]);
+                    values.push(c.to_array().map(round_to_f16));
                 }
             }
         }
         Some(Self { dim, values })
     }
 
-    /// The cloud pass's `fog_octaves`: (gradient y, density) at `t` in noise units, from the
+    /// The cloud pass's `fog_octaves`: (gradient xyz, density) at `t` in noise units, from the
     /// grid inside it, else summed from the noise.
-    fn fog_octaves(this: Option<&Self>, u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec2 {
+    fn fog_octaves(this: Option<&Self>, u: &FrameUniforms, noise: &NoiseVolume, t: Vec3) -> Vec4 {
         if let Some(grid) = this {
             let min = Vec4::from(u.volume_min).truncate();
             let max = Vec4::from(u.volume_max).truncate();
@@ -385,17 +398,17 @@ impl FogVolumeLevel {
                         grid.values[((z * grid.dim + y) * grid.dim + x) as usize][channel]
                     })
                 };
-                return Vec2::new(at(0), at(1));
+                return Vec4::new(at(0), at(1), at(2), at(3));
             }
         }
-        let c = noise_octaves(u, noise, t);
-        Vec2::new(c.y, c.w)
+        noise_octaves(u, noise, t)
     }
 }
 
 /// SPEC.md §3: grey and alpha of the fog through a sphere for a fragment, or `None` where
 /// the view ray misses it; the octaves come from `fog_volume` where it is given and covers
-/// the sample.
+/// the sample. As in the reference: ceil(n) samples for a fractional n, sums divided by
+/// n - 1, and the light term from the normalized sum of gradient and sphere normal.
 pub fn soft_particle_fog(
     u: &FrameUniforms,
     noise: &NoiseVolume,
@@ -419,23 +432,35 @@ pub fn soft_particle_fog(
     let t_entry = entry / u.noise_scale;
     let t_exit = exit / u.noise_scale;
     let span = (u.noise_max_steps - u.noise_min_steps) as f32;
-    let n = ((t_exit - t_entry).length() / u.noise_step_size).min(span) as u32 + u.noise_min_steps;
-    let dt = (t_exit - t_entry) / (n - 1) as f32;
+    let n = ((t_exit - t_entry).length() / u.noise_step_size).min(span) + u.noise_min_steps as f32;
+    let dt = (t_exit - t_entry) / (n - 1.0);
     let mut t = t_entry;
     let mut opacity = 0.0;
     let mut light = 0.0;
-    for _ in 0..n {
+    let mut i = 0u32;
+    while (i as f32) < n {
         let c = FogVolumeLevel::fog_octaves(fog_volume, u, noise, t);
-        opacity += c.y.abs() * (1.0 - unit.dot(unit));
-        light += ((c.x + unit.y) * 0.5 + 0.5).clamp(0.0, 1.0);
+        opacity += c.w.abs() * (1.0 - unit.dot(unit));
+        light += (fog_normal_up(c.truncate(), unit) * 0.5 + 0.5).clamp(0.0, 1.0);
         t += dt;
         unit += dt;
+        i += 1;
     }
-    let samples = (n - 1) as f32;
+    let samples = n - 1.0;
     let grey = u.noise_min_color + u.noise_color_scale * light / samples;
     let edge = (1.0 - 2.0 * (uv - 0.5).length()).max(0.0);
     let alpha = (opacity * u.noise_opacity / samples).clamp(0.0, 1.0) * edge;
     Some((grey, alpha))
+}
+
+/// The up component of normalize(gradient + normalize(unit)), 0 where that sum vanishes.
+fn fog_normal_up(gradient: Vec3, unit: Vec3) -> f32 {
+    let normal = gradient + unit / unit.length_squared().max(1e-12).sqrt();
+    let length_squared = normal.length_squared();
+    if length_squared < 1e-12 {
+        return 0.0;
+    }
+    normal.y / length_squared.sqrt()
 }
 
 /// A frame on the CPU: the cloud's shading of chosen pixels, for comparison with the GPU.

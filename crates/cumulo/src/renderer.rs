@@ -395,6 +395,7 @@ impl Renderer {
         check_limits(device, settings)?;
         let old = &self.settings;
         let resized = old.volume.resolution != settings.volume.resolution
+            || old.volume.mip_levels != settings.volume.mip_levels
             || old.volume.light_map_resolution != settings.volume.light_map_resolution
             || old.noise.seed != settings.noise.seed
             || old.noise.resolution != settings.noise.resolution
@@ -524,7 +525,7 @@ impl Renderer {
         camera: &Camera,
         time: f32,
     ) -> Result<(), Error> {
-        check_target(target)?;
+        check_frame_inputs(target, camera, time)?;
         let performance = self.settings.performance;
         let fragments = estimated_fragments(&self.spheres, camera, target.width, target.height);
         self.plan = plan(&self.settings, fragments);
@@ -780,7 +781,7 @@ impl Renderer {
         camera: &Camera,
         time: f32,
     ) -> Result<(), Error> {
-        check_target(target)?;
+        check_frame_inputs(target, camera, time)?;
         self.write_frame_uniforms(queue, target, camera, time);
         self.encode_voxelization(encoder, false);
         Ok(())
@@ -851,7 +852,7 @@ impl Renderer {
         &self.sized.light_volume.texture
     }
 
-    /// The fog volume's 3D texture (`rg16float`: the octaves' summed gradient y and density),
+    /// The fog volume's 3D texture (`rgba16float`: the octaves' summed gradient xyz and density),
     /// written each frame where `performance.fog_volume` makes one (else 1³).
     pub fn fog_volume_texture(&self) -> &wgpu::Texture {
         &self.sized.fog_volume.texture
@@ -879,7 +880,11 @@ impl SizedResources {
         passes: &Passes,
         settings: &Settings,
     ) -> Self {
-        let volume = Volume::new(device, settings.volume.resolution);
+        let volume = Volume::new(
+            device,
+            settings.volume.resolution,
+            settings.volume.mip_levels,
+        );
         let light = LightTargets::new(device, settings.volume.light_map_resolution);
         let noise = NoiseVolume::generate(settings.noise.seed, settings.noise.resolution);
         let noise_texture = noise.create_texture(device, queue);
@@ -955,14 +960,20 @@ fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-fn check_target(target: &Target<'_>) -> Result<(), Error> {
+/// Refuses what a frame is handed that no picture can come from: an empty target, a time that
+/// is not a finite number of seconds, a camera with a non-finite or degenerate pose or
+/// projection.
+fn check_frame_inputs(target: &Target<'_>, camera: &Camera, time: f32) -> Result<(), Error> {
     if target.width == 0 || target.height == 0 {
         return Err(Error::EmptyTarget {
             width: target.width,
             height: target.height,
         });
     }
-    Ok(())
+    if !time.is_finite() {
+        return Err(Error::NonFiniteTime { time });
+    }
+    camera.check()
 }
 
 /// Refuses settings whose resources the device cannot hold, naming the limit.
@@ -999,7 +1010,7 @@ pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Er
         "max_texture_dimension_2d",
         limits.max_texture_dimension_2d.into(),
     )?;
-    let volume_bytes = Volume::buffer_size(resolution);
+    let volume_bytes = Volume::buffer_size(resolution, settings.volume.mip_levels);
     exceeds(
         "volume level buffer (bytes)",
         volume_bytes,

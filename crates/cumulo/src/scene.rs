@@ -3,6 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
+use crate::error::Error;
 use crate::settings::{Billboard, CameraSettings, Settings};
 
 /// A small, fast, seeded generator (SplitMix64). The same seed gives the same sequence on
@@ -90,7 +91,15 @@ pub struct Camera {
     pub near: f32,
     /// Far plane distance.
     pub far: f32,
+    /// The reference's stretched framing (`camera.paper_framing`): the vertical field of view
+    /// of 45 read as radians and the aspect ratio divided in integers; `fov_y_radians` is not
+    /// used.
+    pub paper_framing: bool,
 }
+
+/// tan(fov_y / 2) of the reference's projection: it passed 45, meant as degrees, to a function
+/// that takes radians, so tan(22.5 rad) = 0.558, a vertical field of view of about 58.3°.
+pub const PAPER_TAN_HALF_FOV_Y: f32 = 0.557_851_7;
 
 impl From<&CameraSettings> for Camera {
     fn from(settings: &CameraSettings) -> Self {
@@ -100,6 +109,7 @@ impl From<&CameraSettings> for Camera {
             fov_y_radians: settings.fov_y_degrees.to_radians(),
             near: settings.near,
             far: settings.far,
+            paper_framing: settings.paper_framing,
         }
     }
 }
@@ -116,8 +126,54 @@ impl Camera {
 
     /// The world-to-clip transform for a target of the given aspect ratio (width / height).
     pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_rh(self.fov_y_radians, aspect, self.near, self.far)
-            * self.view_from_world()
+        let (fov_y, aspect) = self.projection(aspect);
+        Mat4::perspective_rh(fov_y, aspect, self.near, self.far) * self.view_from_world()
+    }
+
+    /// The vertical field of view (radians) and aspect ratio the projection uses for a target
+    /// of the given aspect ratio: the camera's own, or the reference's with paper framing.
+    pub fn projection(&self, aspect: f32) -> (f32, f32) {
+        if self.paper_framing {
+            // The reference divided the window's width by its height as integers.
+            (2.0 * PAPER_TAN_HALF_FOV_Y.atan(), aspect.floor().max(1.0))
+        } else {
+            (self.fov_y_radians, aspect)
+        }
+    }
+
+    /// Refuses a camera that cannot make a picture: non-finite numbers, the eye on the target,
+    /// a field of view outside (0°, 180°), or clip planes not `0 < near < far`, all finite.
+    pub fn check(&self) -> Result<(), Error> {
+        let invalid = |what: String| Err(Error::InvalidCamera { what });
+        if !self.position.is_finite() || !self.target.is_finite() {
+            return invalid(format!(
+                "position {} and target {} must be finite",
+                self.position, self.target
+            ));
+        }
+        if self.position.distance_squared(self.target) < 1e-12 {
+            return invalid(format!(
+                "target {} must differ from position {}",
+                self.target, self.position
+            ));
+        }
+        if !(self.fov_y_radians.is_finite()
+            && self.fov_y_radians > 0.0
+            && self.fov_y_radians < std::f32::consts::PI)
+        {
+            return invalid(format!(
+                "fov_y_radians = {} must be in (0, π)",
+                self.fov_y_radians
+            ));
+        }
+        if !(self.near.is_finite() && self.far.is_finite() && self.near > 0.0 && self.far > self.near)
+        {
+            return invalid(format!(
+                "near = {} and far = {} must be finite with 0 < near < far",
+                self.near, self.far
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -194,9 +250,45 @@ mod tests {
         let center = Vec3::from(settings.volume.position);
         for sphere in spheres {
             let offset = sphere.center - center;
-            assert!(offset.abs().max_element() <= 3.0);
-            assert!((1.0..=3.0).contains(&sphere.radius));
+            assert!(offset.abs().max_element() <= 2.5);
+            assert!((1.0..=2.5).contains(&sphere.radius));
         }
+    }
+
+    #[test]
+    fn paper_framing_stretches_as_the_reference_did() {
+        let mut camera = Camera::from(&CameraSettings::default());
+        let (fov, aspect) = camera.projection(1280.0 / 720.0);
+        assert!((fov - 45f32.to_radians()).abs() < 1e-6 && (aspect - 1.777_777_8).abs() < 1e-6);
+        camera.paper_framing = true;
+        let (fov, aspect) = camera.projection(1280.0 / 720.0);
+        assert!(((fov * 0.5).tan() - 22.5f32.tan()).abs() < 1e-4, "{fov}");
+        assert_eq!(aspect, 1.0);
+        assert_eq!(camera.projection(0.5).1, 1.0);
+        // A sphere straight ahead is 1.78x wider than tall at 16:9, as Figure 4's is.
+        let clip = camera.clip_from_world(1280.0 / 720.0);
+        let x = clip.project_point3(camera.target + Vec3::new(0.0, 0.0, 1.0)).x * 1280.0;
+        let y = clip.project_point3(camera.target + Vec3::new(0.0, 1.0, 0.0)).y * 720.0;
+        assert!((x.abs() / y.abs() - 1.777_777_8).abs() < 1e-3, "{x} {y}");
+    }
+
+    #[test]
+    fn cameras_that_make_no_picture_are_refused() {
+        let good = Camera::from(&CameraSettings::default());
+        assert!(good.check().is_ok());
+        let mut nan = good;
+        nan.position.x = f32::NAN;
+        let message = nan.check().expect_err("NaN eye").to_string();
+        assert!(message.contains("finite"), "{message}");
+        let mut same = good;
+        same.target = same.position;
+        assert!(same.check().is_err());
+        let mut flat = good;
+        flat.fov_y_radians = 0.0;
+        assert!(flat.check().is_err());
+        let mut inverted = good;
+        inverted.far = inverted.near * 0.5;
+        assert!(inverted.check().is_err());
     }
 
     #[test]

@@ -207,8 +207,9 @@ pub struct VolumeSettings {
     /// World position of the volume's center; billboard offsets are relative to it. Each
     /// component in [-1000, 1000].
     pub position: [f32; 3],
-    /// Local lower bound of the box on each axis, in [-20, -0.1]. The paper's "Scale" s sets
-    /// every bound to ±s (its default and figures use 10, or 9.8 for Figure 12).
+    /// Local lower bound of the box on each axis, in [-20, -0.1]. The reference starts at ±5;
+    /// its UI's "Scale" slider s sets every bound to ±s, but only once moved: the figures'
+    /// "volume scale 10" leaves ±5, and Figure 12's 9.8 is ±9.8 (SPEC.md §0).
     pub bounds_min: [f32; 3],
     /// Local upper bound of the box on each axis, in [0.1, 20].
     pub bounds_max: [f32; 3],
@@ -216,6 +217,12 @@ pub struct VolumeSettings {
     pub fluffiness: f32,
     /// Voxels along each axis of the 3D texture: a power of two in [8, 256] (the paper: 32).
     pub resolution: u32,
+    /// Levels of the volume's mip chain, level 0 included, in [1, log2(resolution) + 1]. The
+    /// reference had 4 (32³ down to 4³); the cone trace's level of detail is clamped to the
+    /// last one, and its samples beyond the volume read that level's edge texels, so fewer
+    /// levels keep the sun-side shell bright where a full chain would read the whole volume's
+    /// average (SPEC.md §1, "Mips").
+    pub mip_levels: u32,
     /// Width and height in texels of the light's position map (pass 1's target), in
     /// [16, 4096]. The original used the window's size; a map a few times finer than the
     /// volume is enough and cheaper.
@@ -226,10 +233,11 @@ impl Default for VolumeSettings {
     fn default() -> Self {
         Self {
             position: [25.0, 0.0, 0.0],
-            bounds_min: [-10.0; 3],
-            bounds_max: [10.0; 3],
+            bounds_min: [-5.0; 3],
+            bounds_max: [5.0; 3],
             fluffiness: 1.0,
             resolution: 32,
+            mip_levels: 4,
             light_map_resolution: 256,
         }
     }
@@ -255,7 +263,8 @@ pub struct BillboardSettings {
     /// Number of random billboards, in [0, 100000].
     pub count: u32,
     /// Lower corner of the box the random offsets are drawn from, each component in
-    /// [-100, 100]. The paper's UI had one number for all axes (±3).
+    /// [-100, 100]. The reference's start-up cloud uses ±2.5; its UI's random-cloud slider
+    /// had one number for all axes (±3).
     pub offset_min: [f32; 3],
     /// Upper corner of that box, each component in [-100, 100] and at least `offset_min`'s.
     pub offset_max: [f32; 3],
@@ -272,10 +281,10 @@ impl Default for BillboardSettings {
         Self {
             seed: 1,
             count: 200,
-            offset_min: [-3.0; 3],
-            offset_max: [3.0; 3],
+            offset_min: [-2.5; 3],
+            offset_max: [2.5; 3],
             radius_min: 1.0,
-            radius_max: 3.0,
+            radius_max: 2.5,
             extra: Vec::new(),
         }
     }
@@ -297,6 +306,12 @@ pub struct ConeTraceSettings {
     pub lod_offset: f32,
     /// Divides the accumulated light (the paper's "down scaling"), in [0.01, 10].
     pub down_scaling: f32,
+    /// How much a voxel of the cloud's body that is not lit counts as lit, in [0, 1]. 0 is the
+    /// method as written: only the lit shell lights. At the time of the paper's figures the
+    /// reference stored 0.123456789 (31/255 in its R8 volume) for "inside" and its test meant
+    /// to skip such voxels never matched, so the body counted as 31/255 of a lit voxel; the
+    /// figure presets that look closer to the paper with it use 31/255 (SPEC.md §2).
+    pub body: f32,
 }
 
 impl Default for ConeTraceSettings {
@@ -308,6 +323,7 @@ impl Default for ConeTraceSettings {
             initial_height: 0.1,
             lod_offset: 0.0,
             down_scaling: 1.0,
+            body: 0.0,
         }
     }
 }
@@ -385,6 +401,11 @@ pub struct CameraSettings {
     pub near: f32,
     /// Far plane distance, greater than `near`, at most 1e6.
     pub far: f32,
+    /// Frame the picture as the reference did, to lay renders over the paper's figures: it
+    /// passed 45 as radians (a vertical field of view of about 58.3°, tan of half 0.558) and
+    /// divided width by height in integers (1280/720 = 1), so its images are stretched
+    /// horizontally (1.78x at 16:9). On, `fov_y_degrees` is not used.
+    pub paper_framing: bool,
 }
 
 impl Default for CameraSettings {
@@ -395,6 +416,7 @@ impl Default for CameraSettings {
             fov_y_degrees: 45.0,
             near: 0.01,
             far: 2500.0,
+            paper_framing: false,
         }
     }
 }
@@ -503,6 +525,12 @@ impl Settings {
         in_range("volume.fluffiness", volume.fluffiness, 0.01, 2.0)?;
         power_of_two_in("volume.resolution", volume.resolution, 8, 256)?;
         count_in(
+            "volume.mip_levels",
+            volume.mip_levels,
+            1,
+            volume.resolution.ilog2() + 1,
+        )?;
+        count_in(
             "volume.light_map_resolution",
             volume.light_map_resolution,
             16,
@@ -562,6 +590,7 @@ impl Settings {
         in_range("cone_trace.initial_height", cone.initial_height, 0.0, 1.0)?;
         in_range("cone_trace.lod_offset", cone.lod_offset, 0.0, 5.0)?;
         in_range("cone_trace.down_scaling", cone.down_scaling, 0.01, 10.0)?;
+        in_range("cone_trace.body", cone.body, 0.0, 1.0)?;
 
         let noise = &self.noise;
         power_of_two_in("noise.resolution", noise.resolution, 4, 128)?;

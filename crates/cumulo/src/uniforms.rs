@@ -111,6 +111,10 @@ pub struct FrameUniforms {
     pub opaque_alpha: f32,
     /// Grid points per axis of the fog volume; 0 where the fog sums the octaves itself.
     pub fog_volume_resolution: u32,
+    /// How much an unlit body voxel counts as lit in the cone trace.
+    pub cone_body: f32,
+    /// Unused, keeps the vectors below 16-byte aligned.
+    pub padding: [u32; 3],
     /// Physical lighting: extinction, albedo, erosion, body mip level.
     pub physical_medium: [f32; 4],
     /// Physical lighting: forward g, backward g, forward weight, powder strength.
@@ -129,7 +133,7 @@ pub struct FrameUniforms {
     pub physical_flags: [u32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 736);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 752);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -212,6 +216,8 @@ impl FrameUniforms {
             light_row_words: GridTexture::bytes_per_row(resolution, LIGHT_VOLUME_FORMAT) / 4,
             opaque_alpha: settings.performance.opaque_alpha,
             fog_volume_resolution: crate::passes::fog_volume::resolution(settings).unwrap_or(0),
+            cone_body: cone.body,
+            padding: [0; 3],
             physical_medium: [p.extinction, p.albedo, p.erosion, p.body_lod],
             physical_phase: [p.forward_g, p.back_g, p.forward_weight, p.powder],
             physical_octaves: [

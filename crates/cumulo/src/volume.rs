@@ -1,4 +1,5 @@
-//! The cloud's 3D texture (SPEC.md §0, §1): a `dim³` volume with its full mip chain.
+//! The cloud's 3D texture (SPEC.md §0, §1): a `dim³` volume and its mip chain (4 levels by
+//! default, as the reference had: `volume.mip_levels`).
 //!
 //! The passes write it through a storage buffer that holds every level, rows padded to 256
 //! bytes, and each frame copies the levels into a sampled `rgba8unorm` 3D texture (red = lit,
@@ -32,12 +33,13 @@ impl LevelLayout {
     }
 }
 
-/// The layout of every level of a `resolution³` volume, level 0 first.
-pub fn level_layouts(resolution: u32) -> Vec<LevelLayout> {
+/// The layout of the first `levels` levels of a `resolution³` volume, level 0 first; the chain
+/// stops early at 1³.
+pub fn level_layouts(resolution: u32, levels: u32) -> Vec<LevelLayout> {
     let mut layouts = Vec::new();
     let mut offset_words = 0;
     let mut dim = resolution;
-    loop {
+    while dim >= 1 && layouts.len() < levels.max(1) as usize {
         let layout = LevelLayout {
             offset_words,
             dim,
@@ -45,11 +47,9 @@ pub fn level_layouts(resolution: u32) -> Vec<LevelLayout> {
         };
         offset_words += layout.words();
         layouts.push(layout);
-        if dim == 1 {
-            return layouts;
-        }
         dim /= 2;
     }
+    layouts
 }
 
 /// The volume's GPU resources.
@@ -60,27 +60,27 @@ pub struct Volume {
     pub layouts: Vec<LevelLayout>,
     /// All levels, packed rgba8unorm texels in padded rows.
     pub levels: wgpu::Buffer,
-    /// The sampled texture with the full mip chain.
+    /// The sampled texture with every level of the chain.
     pub texture: wgpu::Texture,
     /// A view of all mip levels.
     pub view: wgpu::TextureView,
 }
 
 impl Volume {
-    /// Bytes of the level buffer of a `resolution³` volume.
-    pub fn buffer_size(resolution: u32) -> u64 {
-        level_layouts(resolution)
+    /// Bytes of the level buffer of a `resolution³` volume of `levels` levels.
+    pub fn buffer_size(resolution: u32, levels: u32) -> u64 {
+        level_layouts(resolution, levels)
             .iter()
             .map(|l| u64::from(l.words()) * 4)
             .sum()
     }
 
-    /// Creates the buffer and texture of a `resolution³` volume.
-    pub fn new(device: &wgpu::Device, resolution: u32) -> Self {
-        let layouts = level_layouts(resolution);
+    /// Creates the buffer and texture of a `resolution³` volume of `levels` levels.
+    pub fn new(device: &wgpu::Device, resolution: u32, levels: u32) -> Self {
+        let layouts = level_layouts(resolution, levels);
         let levels = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("Volume::levels"),
-            size: Self::buffer_size(resolution),
+            size: Self::buffer_size(resolution, levels),
             usage: wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_SRC
                 | wgpu::BufferUsages::COPY_DST,
@@ -260,9 +260,14 @@ mod tests {
 
     #[test]
     fn levels_halve_down_to_one_with_aligned_rows() {
-        let layouts = level_layouts(32);
-        let dims: Vec<u32> = layouts.iter().map(|l| l.dim).collect();
-        assert_eq!(dims, [32, 16, 8, 4, 2, 1]);
+        let dims = |levels| -> Vec<u32> {
+            level_layouts(32, levels).iter().map(|l| l.dim).collect()
+        };
+        assert_eq!(dims(4), [32, 16, 8, 4]);
+        assert_eq!(dims(1), [32]);
+        assert_eq!(dims(6), [32, 16, 8, 4, 2, 1]);
+        assert_eq!(dims(9), [32, 16, 8, 4, 2, 1]);
+        let layouts = level_layouts(32, 6);
         for layout in &layouts {
             assert_eq!((layout.row_stride * 4) % 256, 0);
             assert!(layout.row_stride >= layout.dim);

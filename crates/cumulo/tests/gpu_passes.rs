@@ -11,9 +11,15 @@ use cumulo::reference::{self, ReferenceFrame, VolumeLevel};
 use cumulo::uniforms::FrameUniforms;
 use cumulo::{Camera, PerformanceSettings, Renderer, Settings};
 
-/// A small cloud: 24 billboards of radius 2 to 4 in a 32³ volume, a 128² light map, a side-lit sun.
+/// A small cloud: 24 billboards of radius 2 to 4 within ±3 in a ±10, 32³ volume of 4 mip levels,
+/// a 128² light map, a side-lit sun.
 fn small_cloud() -> Settings {
     let mut settings = Settings::default();
+    settings.volume.bounds_min = [-10.0; 3];
+    settings.volume.bounds_max = [10.0; 3];
+    settings.volume.mip_levels = 4;
+    settings.billboards.offset_min = [-3.0; 3];
+    settings.billboards.offset_max = [3.0; 3];
     settings.billboards.count = 24;
     settings.billboards.seed = 11;
     settings.billboards.radius_min = 2.0;
@@ -77,15 +83,26 @@ fn voxelization_matches_cpu_reference() {
     assert!(lit_iou >= 0.95, "lit IoU {lit_iou}");
 }
 
-/// Every mip level equals the box filter of the GPU's own level above, to one 8-bit step.
+/// Level 0's body channel (inside, not lit) is exactly the CPU's, and every further mip level
+/// equals the box filter of the GPU's own level above, to one 8-bit step; with the reference's
+/// 4 levels and with the full chain.
 #[test]
 fn mip_chain_matches_cpu_box_filter_level_by_level() {
-    let settings = small_cloud();
-    let (_gpu, _renderer, levels) = voxelized_on_gpu(&settings);
-    let cpu = reference::mip_chain(&levels[0]);
-    assert_eq!(levels.len(), 6);
+    for mip_levels in [4, 6] {
+        let mut settings = small_cloud();
+        settings.volume.mip_levels = mip_levels;
+        check_mip_chain(&settings);
+    }
+}
+
+fn check_mip_chain(settings: &Settings) {
+    let (_gpu, _renderer, levels) = voxelized_on_gpu(settings);
+    let cpu = reference::mip_chain(&levels[0], settings.volume.mip_levels);
+    assert_eq!(levels.len(), settings.volume.mip_levels as usize);
     assert_eq!(cpu.len(), levels.len());
-    for (mip, (gpu_level, cpu_level)) in levels.iter().zip(&cpu).enumerate().skip(1) {
+    let body = flags(&levels[0], 2).iter().filter(|f| **f).count();
+    assert!(body > 100, "level 0 marks only {body} body voxels");
+    for (mip, (gpu_level, cpu_level)) in levels.iter().zip(&cpu).enumerate() {
         assert_eq!(gpu_level.dim, cpu_level.dim);
         let worst = gpu_level
             .texels
@@ -229,6 +246,7 @@ fn cone_trace_matches_cpu_at_sampled_pixels() {
     settings.cone_trace.initial_height = 0.4;
     settings.cone_trace.lod_offset = 0.5;
     settings.cone_trace.down_scaling = 1.3;
+    settings.cone_trace.body = 0.3;
     compare_pixels(&settings, 96, 54, 0.0).assert_close("cone trace");
 }
 
@@ -263,6 +281,7 @@ fn light_volume_matches_cpu_cone_trace_at_voxel_centers() {
     let mut settings = small_cloud();
     settings.cone_trace.steps = 20;
     settings.cone_trace.lod_offset = 0.5;
+    settings.cone_trace.body = 31.0 / 255.0;
     let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
     let bytes = gpu.read_texture(renderer.light_volume_texture(), 0);
     let gpu_values: Vec<f32> = bytes
@@ -315,20 +334,20 @@ fn fog_volume_matches_cpu_octave_sums_at_grid_points() {
         .collect();
     assert_eq!(
         gpu_values.len(),
-        cpu.values.len() * 2,
+        cpu.values.len() * 4,
         "grid of {}³",
         cpu.dim
     );
     let (mut worst, mut total) = (0.0f32, 0.0f64);
-    for (g, c) in gpu_values.chunks_exact(2).zip(&cpu.values) {
-        for channel in 0..2 {
+    for (g, c) in gpu_values.chunks_exact(4).zip(&cpu.values) {
+        for channel in 0..4 {
             let d = (g[channel] - c[channel]).abs();
             worst = worst.max(d);
             total += f64::from(d);
         }
     }
-    let mean = total / (cpu.values.len() * 2) as f64;
-    let spread = cpu.values.iter().map(|v| v[1].abs()).fold(0.0f32, f32::max);
+    let mean = total / (cpu.values.len() * 4) as f64;
+    let spread = cpu.values.iter().map(|v| v[3].abs()).fold(0.0f32, f32::max);
     eprintln!(
         "fog volume {}³: mean |diff| {mean:.5}, worst {worst:.4}, largest density {spread:.3}",
         cpu.dim

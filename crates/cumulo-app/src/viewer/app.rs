@@ -418,6 +418,11 @@ impl ViewerApp {
                 .text("far"),
         );
         camera.far = camera.far.max(camera.near * 2.0);
+        ui.checkbox(&mut camera.paper_framing, "paper framing")
+            .on_hover_text(
+                "The reference's stretched framing, to lay the view over the paper's figures: \
+                 45 read as radians (about 58.3° vertical) and the aspect ratio in integers",
+            );
         ui.label("Save keeps this view in the settings' [camera].");
     }
 

@@ -54,6 +54,8 @@ pub struct CameraController {
     pub near: f32,
     /// Far plane.
     pub far: f32,
+    /// The reference's stretched framing (`camera.paper_framing`).
+    pub paper_framing: bool,
 }
 
 impl CameraController {
@@ -73,6 +75,7 @@ impl CameraController {
             fov_y_radians: camera.fov_y_radians,
             near: camera.near,
             far: camera.far,
+            paper_framing: camera.paper_framing,
         }
     }
 
@@ -93,6 +96,7 @@ impl CameraController {
             fov_y_radians: self.fov_y_radians,
             near: self.near,
             far: self.far,
+            paper_framing: self.paper_framing,
         }
     }
 
@@ -142,6 +146,7 @@ impl CameraController {
         settings.fov_y_degrees = self.fov_y_radians.to_degrees();
         settings.near = self.near;
         settings.far = self.far;
+        settings.paper_framing = self.paper_framing;
     }
 
     /// Switches mode; a new orbit turns around the point the camera looks at, at the old

@@ -32,25 +32,26 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
     return out;
 }
 
-// The summed octaves of the two channels the fog uses, (gradient y, density), at `t` in noise
-// units: read from the fog volume where it covers `t` (`performance.fog_volume`), else summed
-// from the noise texture.
-fn fog_octaves(t: vec3f) -> vec2f {
+// The summed octaves (gradient xyz, density) at `t` in noise units: read from the fog volume
+// where it covers `t` (`performance.fog_volume`), else summed from the noise texture.
+fn fog_octaves(t: vec3f) -> vec4f {
     let res = f32(frame.fog_volume_resolution);
     if res > 0.0 {
         let world = t * frame.noise_scale;
         let uvw = (world - frame.volume_min.xyz) / (frame.volume_max.xyz - frame.volume_min.xyz);
         let margin = 0.5 / res;
         if all(uvw >= vec3f(margin)) && all(uvw <= vec3f(1.0 - margin)) {
-            return textureSampleLevel(fog_volume, volume_sampler, uvw, 0.0).rg;
+            return textureSampleLevel(fog_volume, volume_sampler, uvw, 0.0);
         }
     }
-    let c = noise_octaves(noise, noise_sampler, t);
-    return vec2f(c.y, c.a);
+    return noise_octaves(noise, noise_sampler, t);
 }
 
 // Grey and alpha of the soft-particle fog through the billboard's sphere, or alpha < 0 where
-// the view ray misses the sphere.
+// the view ray misses the sphere. As in the reference, the sample count is fractional: the
+// march takes ceil(n) samples spaced by the chord over n - 1, and both sums are divided by
+// n - 1; and the light term is the up component of the normalized sum of the noise gradient
+// and the sphere's normal.
 fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -> vec2f {
     let eye = frame.camera_position.xyz;
     let ray = normalize(frag_world - eye);
@@ -67,26 +68,35 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -
     let t_entry = entry / frame.noise_scale;
     let t_exit = exit / frame.noise_scale;
     let span = f32(frame.noise_max_steps - frame.noise_min_steps);
-    let n = u32(min(length(t_exit - t_entry) / frame.noise_step_size, span)) + frame.noise_min_steps;
-    let dt = (t_exit - t_entry) / f32(n - 1u);
+    let n = min(length(t_exit - t_entry) / frame.noise_step_size, span)
+        + f32(frame.noise_min_steps);
+    let dt = (t_exit - t_entry) / (n - 1.0);
     var t = t_entry;
     var opacity = 0.0;
     var light = 0.0;
-    for (var i = 0u; i < n; i++) {
-        // Of the octaves' normal and density, the shading below reads the normal's y (the
-        // light comes from above) and the density.
+    for (var i = 0u; f32(i) < n; i++) {
         let c = fog_octaves(t);
-        opacity += abs(c.y) * (1.0 - dot(u, u));
-        light += saturate((c.x + u.y) * 0.5 + 0.5);
+        opacity += abs(c.a) * (1.0 - dot(u, u));
+        light += saturate(fog_normal_up(c.xyz, u) * 0.5 + 0.5);
         t += dt;
         // The reference advances u in noise units; noise_opacity is tuned to that.
         u += dt;
     }
-    let samples = f32(n - 1u);
+    let samples = n - 1.0;
     let grey = frame.noise_min_color + frame.noise_color_scale * light / samples;
     let edge = max(0.0, 1.0 - 2.0 * length(uv - 0.5));
     let alpha = saturate(opacity * frame.noise_opacity / samples) * edge;
     return vec2f(grey, alpha);
+}
+
+// The up component of normalize(gradient + normalize(u)), 0 where that sum vanishes.
+fn fog_normal_up(gradient: vec3f, u: vec3f) -> f32 {
+    let normal = gradient + u * inverseSqrt(max(dot(u, u), 1e-12));
+    let length_squared = dot(normal, normal);
+    if length_squared < 1e-12 {
+        return 0.0;
+    }
+    return normal.y * inverseSqrt(length_squared);
 }
 
 // The fragment's color before blending (straight alpha), or alpha < 0 where it is discarded.

@@ -54,6 +54,12 @@ struct Frame {
     opaque_alpha: f32,
     // Grid points per axis of the fog volume, 0 where the fog sums the octaves itself.
     fog_volume_resolution: u32,
+    // How much an unlit body voxel counts as lit in the cone trace (SPEC.md §2).
+    cone_body: f32,
+    // Unused: keeps the vectors below 16-byte aligned (three scalars: a vec3u would align to 16).
+    _padding0: u32,
+    _padding1: u32,
+    _padding2: u32,
     // Physical lighting (uniforms.rs documents each component).
     physical_medium: vec4f,
     physical_phase: vec4f,

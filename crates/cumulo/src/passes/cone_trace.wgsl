@@ -5,7 +5,8 @@
 @group(1) @binding(0) var volume: texture_3d<f32>;
 @group(1) @binding(1) var volume_sampler: sampler;
 
-// SPEC.md §2: step-weighted, mip-blurred count of lit voxels met toward the sun.
+// SPEC.md §2: step-weighted, mip-blurred count of lit voxels met toward the sun; an unlit
+// voxel of the body (blue) counts as `cone_body` of a lit one.
 fn cone_trace(surface: vec3f) -> f32 {
     let extent = frame.volume_max.xyz - frame.volume_min.xyz;
     let uvw0 = (surface - frame.volume_min.xyz) / extent;
@@ -20,7 +21,8 @@ fn cone_trace(surface: vec3f) -> f32 {
     for (var i = 1u; i <= frame.cone_steps; i++) {
         let cone_radius = height * frame.cone_tan_half_angle;
         let lod = log2(max(1.0, 2.0 * cone_radius)) + frame.cone_lod_offset;
-        let lit = textureSampleLevel(volume, volume_sampler, uvw0 + height * direction, lod).r;
+        let texel = textureSampleLevel(volume, volume_sampler, uvw0 + height * direction, lod);
+        let lit = texel.r + frame.cone_body * texel.b;
         accumulated += lit * f32(i) * weight;
         height += cone_radius;
     }

@@ -28,7 +28,7 @@ const WORKGROUP_SIZE: u32 = 4;
 /// texel everywhere let paper-fig12 move by 3.1/255.
 const POINTS_PER_TEXEL: (f32, f32) = (4.0, 2.0);
 
-/// The most grid points per axis of a fog volume: 128³ `rg16float` is 8 MiB, and summing
+/// The most grid points per axis of a fog volume: 128³ `rgba16float` is 16 MiB, and summing
 /// 2 million points' octaves must stay cheap next to the fragments it saves.
 pub const MAX_RESOLUTION: u32 = 128;
 

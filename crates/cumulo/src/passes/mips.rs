@@ -1,13 +1,14 @@
-//! The volume's mip chain (SPEC.md §1, "Mips"), rebuilt every frame: one compute dispatch per
-//! level, a 2x2x2 box filter in the level buffer, then every level copied into the sampled
-//! texture. Coarser levels turn the binary lit shell into fractional density, which is what the
-//! cone trace's wider samples read.
+//! The volume's mip chain (SPEC.md §1, "Mips"), rebuilt every frame: a dispatch that marks
+//! level 0's body voxels (inside, not lit), one compute dispatch per further level, a 2x2x2 box
+//! filter in the level buffer, then every level copied into the sampled texture. Coarser levels
+//! turn the binary lit shell into fractional density, which is what the cone trace's wider
+//! samples read. The chain has `volume.mip_levels` levels (the reference's 4 by default).
 
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::{compose, pipeline_layout, shader_module, storage_buffer_entry};
-use crate::volume::Volume;
+use crate::volume::{LevelLayout, Volume};
 
 pub(crate) fn source() -> String {
     compose(&[include_str!("mips.wgsl")])
@@ -30,14 +31,17 @@ struct MipLevelUniforms {
 
 const _: () = assert!(std::mem::size_of::<MipLevelUniforms>() == 32);
 
-/// The pass's pipeline and layout.
+/// The pass's pipelines and layout.
 pub struct Mips {
+    mark_body: wgpu::ComputePipeline,
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
 }
 
-/// The bind groups of one volume: one per level after level 0.
+/// The bind groups of one volume: level 0's for marking the body, then one per level after
+/// level 0, each with the texels per axis it writes.
 pub struct MipChain {
+    body: (wgpu::BindGroup, u32),
     levels: Vec<(wgpu::BindGroup, u32)>,
 }
 
@@ -62,56 +66,73 @@ impl Mips {
         });
         let pipeline_layout = pipeline_layout(device, "Mips::pipeline_layout", &[&layout]);
         let module = shader_module(device, "Mips::shader", source());
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("Mips::pipeline"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
+        let entry = |label, entry_point| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Self {
+            mark_body: entry("Mips::mark_body", "mark_body"),
+            pipeline: entry("Mips::pipeline", "main"),
+            layout,
+        }
+    }
+
+    /// One dispatch's bind group: read `source`, write `destination`.
+    fn bind_level(
+        &self,
+        device: &wgpu::Device,
+        volume: &Volume,
+        source: LevelLayout,
+        destination: LevelLayout,
+    ) -> (wgpu::BindGroup, u32) {
+        let uniforms = MipLevelUniforms {
+            source_offset: source.offset_words,
+            source_dim: source.dim,
+            source_row_stride: source.row_stride,
+            destination_offset: destination.offset_words,
+            destination_dim: destination.dim,
+            destination_row_stride: destination.row_stride,
+            padding: [0; 2],
+        };
+        let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("Mips::level_uniforms"),
+            contents: bytemuck::bytes_of(&uniforms),
+            usage: wgpu::BufferUsages::UNIFORM,
         });
-        Self { pipeline, layout }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("Mips::level_bind_group"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: volume.levels.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: buffer.as_entire_binding(),
+                },
+            ],
+        });
+        (bind_group, destination.dim)
     }
 
     /// The per-level bind groups of `volume`.
     pub fn chain(&self, device: &wgpu::Device, volume: &Volume) -> MipChain {
-        let levels = volume
-            .layouts
-            .windows(2)
-            .map(|pair| {
-                let (source, destination) = (pair[0], pair[1]);
-                let uniforms = MipLevelUniforms {
-                    source_offset: source.offset_words,
-                    source_dim: source.dim,
-                    source_row_stride: source.row_stride,
-                    destination_offset: destination.offset_words,
-                    destination_dim: destination.dim,
-                    destination_row_stride: destination.row_stride,
-                    padding: [0; 2],
-                };
-                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("Mips::level_uniforms"),
-                    contents: bytemuck::bytes_of(&uniforms),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("Mips::level_bind_group"),
-                    layout: &self.layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: volume.levels.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: buffer.as_entire_binding(),
-                        },
-                    ],
-                });
-                (bind_group, destination.dim)
-            })
-            .collect();
-        MipChain { levels }
+        let level0 = volume.layouts[0];
+        MipChain {
+            body: self.bind_level(device, volume, level0, level0),
+            levels: volume
+                .layouts
+                .windows(2)
+                .map(|pair| self.bind_level(device, volume, pair[0], pair[1]))
+                .collect(),
+        }
     }
 
     /// Builds every level from level 0 and copies them all into the volume's texture.
@@ -127,11 +148,15 @@ impl Mips {
                 label: Some("Mips::pass"),
                 timestamp_writes,
             });
+            let groups = |dim: u32| dim.div_ceil(WORKGROUP_SIZE);
+            pass.set_pipeline(&self.mark_body);
+            let (bind_group, dim) = &chain.body;
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups(*dim), groups(*dim), groups(*dim));
             pass.set_pipeline(&self.pipeline);
             for (bind_group, dim) in &chain.levels {
                 pass.set_bind_group(0, bind_group, &[]);
-                let groups = dim.div_ceil(WORKGROUP_SIZE);
-                pass.dispatch_workgroups(groups, groups, groups);
+                pass.dispatch_workgroups(groups(*dim), groups(*dim), groups(*dim));
             }
         }
         volume.copy_levels_to_texture(encoder);

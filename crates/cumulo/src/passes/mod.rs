@@ -50,7 +50,7 @@ pub const LIGHT_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32
 /// The format of the light volume: the cone trace of each voxel.
 pub const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 /// The format of the fog volume: the octaves' summed gradient y and density.
-pub const FOG_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg16Float;
+pub const FOG_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The format of the front-to-back accumulation image of `performance.early_termination`.
 pub const ACCUMULATION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The format of the volume's 3D texture: red = lit, green = inside (fractions in the mips).
