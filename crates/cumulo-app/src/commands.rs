@@ -8,9 +8,9 @@ use cumulo::{presets, Camera, DebugView, Renderer, Settings, VoxelViewOptions};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::bench::{self, BenchPlan};
+use crate::fidelity::{self, FIGURES};
 use crate::output::{self, ImageFormat};
 use crate::viewer::{self, ViewerOptions};
-use crate::fidelity::{self, FIGURES};
 use crate::{
     AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, FidelityArgs,
     PresetAction, RenderArgs, SceneArgs,
@@ -131,10 +131,7 @@ fn open_context(choice: Option<Backend>) -> Result<GpuContext> {
 
 fn load_settings(scene: &SceneArgs) -> Result<Settings> {
     if let Some(path) = &scene.settings {
-        let text = fs::read_to_string(path)
-            .with_context(|| format!("cannot read settings file {}", path.display()))?;
-        return Settings::from_toml_str(&text)
-            .with_context(|| format!("in settings file {}", path.display()));
+        return crate::settings_file::load(path);
     }
     Ok(presets::preset(
         scene.preset.as_deref().unwrap_or("default"),

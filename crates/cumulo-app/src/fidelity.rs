@@ -130,8 +130,16 @@ pub fn sun_mask(image: &Image<'_>) -> Vec<bool> {
             let (x, y) = (i % w, i / w);
             count += 1;
             (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
-            for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)]
-            {
+            for (dx, dy) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, 1),
+                (-1, 1),
+                (1, -1),
+            ] {
                 let (nx, ny) = (x as i64 + dx, y as i64 + dy);
                 if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
                     continue;
@@ -188,7 +196,12 @@ pub const FIGURES: [Figure; 5] = [
         number: 8,
         preset: "paper-fig8",
         file: "fig8-aligned-with-sun.png",
-        text: Some(Rect { x0: 755, y0: 80, x1: 960, y1: 412 }),
+        text: Some(Rect {
+            x0: 755,
+            y0: 80,
+            x1: 960,
+            y1: 412,
+        }),
         paper: (248.0, 0.50),
         goal: true,
     },
@@ -196,7 +209,12 @@ pub const FIGURES: [Figure; 5] = [
         number: 9,
         preset: "paper-fig9",
         file: "fig9-aligned-with-sun.png",
-        text: Some(Rect { x0: 845, y0: 118, x1: 1075, y1: 450 }),
+        text: Some(Rect {
+            x0: 845,
+            y0: 118,
+            x1: 1075,
+            y1: 450,
+        }),
         paper: (249.0, 0.53),
         goal: true,
     },
@@ -220,7 +238,12 @@ pub const FIGURES: [Figure; 5] = [
         number: 12,
         preset: "paper-fig12",
         file: "fig12-aligned-with-sun.png",
-        text: Some(Rect { x0: 1048, y0: 115, x1: 1248, y1: 447 }),
+        text: Some(Rect {
+            x0: 1048,
+            y0: 115,
+            x1: 1248,
+            y1: 447,
+        }),
         paper: (232.0, 0.63),
         goal: true,
     },
@@ -284,7 +307,15 @@ mod tests {
         assert!((look.opacity - 0.6).abs() < 0.01, "{look:?}");
         assert!((1200..=1300).contains(&look.pixels), "{look:?}");
         // Masking the disc's half leaves half the pixels, with the same look.
-        let half = measure(&image, &[Rect { x0: 0, y0: 0, x1: 40, y1: 60 }]);
+        let half = measure(
+            &image,
+            &[Rect {
+                x0: 0,
+                y0: 0,
+                x1: 40,
+                y1: 60,
+            }],
+        );
         assert!(half.pixels * 2 <= look.pixels + 50, "{half:?}");
         assert!((half.grey - 230.0).abs() < 1.5);
         // A plain sky has no cloud.

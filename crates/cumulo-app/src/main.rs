@@ -6,6 +6,7 @@ mod commands;
 mod fidelity;
 mod output;
 mod plot;
+mod settings_file;
 mod viewer;
 
 use std::path::PathBuf;
@@ -250,7 +251,21 @@ pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((side(w, "width")?, side(h, "height")?))
 }
 
+/// Mesa's Vulkan device-select layer asks the Wayland compositor which GPU drives the display,
+/// and libwayland prints "error: XDG_RUNTIME_DIR is invalid or not set" when there is no
+/// session to ask, even though nothing failed. Without a runtime directory there is no
+/// compositor and nothing for the layer to choose by, so turn it off (unless the user set it).
+fn quiet_device_select_without_a_session() {
+    let session =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|dir| std::path::Path::new(&dir).is_dir());
+    if !session && std::env::var_os("NODEVICE_SELECT").is_none() {
+        // Before any other thread exists (edition 2021: `set_var` is safe to call).
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 fn main() -> ExitCode {
+    quiet_device_select_without_a_session();
     // Warnings and errors of wgpu, eframe and egui reach the terminal; RUST_LOG sets more.
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let cli = Cli::parse();

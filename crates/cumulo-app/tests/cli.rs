@@ -467,3 +467,142 @@ fn export_density_writes_the_grid_and_its_sidecar() {
     assert_fails_with(&wrong, &["grid.raw", ".f32"]);
     assert!(!dir.path().join("grid.raw").exists());
 }
+
+#[test]
+fn non_finite_times_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for time in ["nan", "inf", "-inf"] {
+        let output = cumulo(
+            dir.path(),
+            &["render", "--size", "32x18", "--time", time, "-o", "t.png"],
+        );
+        assert_fails_with(&output, &["time", "finite"]);
+    }
+    let output = cumulo(
+        dir.path(),
+        &[
+            "animate",
+            "--frames",
+            "2",
+            "--size",
+            "32x18",
+            "--start-time",
+            "nan",
+            "-o",
+            "a.gif",
+        ],
+    );
+    assert_fails_with(&output, &["finite"]);
+    assert!(
+        files_in(dir.path()).is_empty(),
+        "{:?}",
+        files_in(dir.path())
+    );
+}
+
+#[test]
+fn settings_files_extend_presets_and_each_other() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(dir.path().join("bases")).expect("mkdir");
+    std::fs::write(
+        dir.path().join("bases/thin.toml"),
+        "extends = \"paper-fig9\"\n[noise]\nopacity = 0.5\n",
+    )
+    .expect("write");
+    std::fs::write(
+        dir.path().join("mine.toml"),
+        "extends = \"bases/thin.toml\"\n[billboards]\ncount = 20\n",
+    )
+    .expect("write");
+    let output = cumulo(
+        dir.path(),
+        &[
+            "render",
+            "--settings",
+            "mine.toml",
+            "--size",
+            "32x18",
+            "-o",
+            "m.png",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    // The chain resolves to fig9 with the base's opacity and the file's count: the same image
+    // as those settings written out in full.
+    let shown = cumulo(dir.path(), &["presets", "show", "paper-fig9"]);
+    let full = String::from_utf8_lossy(&shown.stdout)
+        .replace("opacity = 3.03", "opacity = 0.5")
+        .replace("count = 400", "count = 20");
+    assert!(
+        full.contains("opacity = 0.5") && full.contains("count = 20"),
+        "{full}"
+    );
+    std::fs::write(dir.path().join("full.toml"), full).expect("write");
+    let output = cumulo(
+        dir.path(),
+        &[
+            "render",
+            "--settings",
+            "full.toml",
+            "--size",
+            "32x18",
+            "-o",
+            "f.png",
+        ],
+    );
+    assert!(output.status.success(), "{}", stderr(&output));
+    let read = |name: &str| std::fs::read(dir.path().join(name)).expect("read png");
+    assert_eq!(read("m.png"), read("f.png"));
+    std::fs::write(dir.path().join("a.toml"), "extends = \"b.toml\"\n").expect("write");
+    std::fs::write(dir.path().join("b.toml"), "extends = \"a.toml\"\n").expect("write");
+    let output = cumulo(
+        dir.path(),
+        &["render", "--settings", "a.toml", "-o", "c.png"],
+    );
+    assert_fails_with(&output, &["cycle", "a.toml", "b.toml"]);
+    std::fs::write(dir.path().join("u.toml"), "extends = \"paper-fig99\"\n").expect("write");
+    let output = cumulo(
+        dir.path(),
+        &["render", "--settings", "u.toml", "-o", "u.png"],
+    );
+    assert_fails_with(
+        &output,
+        &["paper-fig99", "names no preset and no settings file"],
+    );
+    assert!(!dir.path().join("c.png").exists() && !dir.path().join("u.png").exists());
+}
+
+/// A command that succeeds prints no error, also where no desktop session is there (no
+/// XDG_RUNTIME_DIR), which once made Mesa's device-select layer print one twice.
+#[test]
+fn a_successful_headless_command_prints_no_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = Command::new(env!("CARGO_BIN_EXE_cumulo"))
+        .args(["render", "--size", "32x18", "-o", "q.png"])
+        .current_dir(dir.path())
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("NODEVICE_SELECT")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run cumulo");
+    assert!(output.status.success(), "{}", stderr(&output));
+    let message = stderr(&output);
+    assert!(
+        !message.to_lowercase().contains("error"),
+        "stderr: {message}"
+    );
+}
+
+/// The figure presets come within the goals of issue 10 of the paper's figures 8, 9, 10 and
+/// 12 at 640x360 (docs/FIDELITY.md): opacity-weighted grey within 15, mean opacity within 0.10.
+#[test]
+fn figure_presets_look_like_the_papers_figures() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let output = cumulo(dir.path(), &["fidelity", "--check", "--out", "renders"]);
+    let table = String::from_utf8_lossy(&output.stdout);
+    eprintln!("{table}");
+    assert!(output.status.success(), "{table}\n{}", stderr(&output));
+    assert_eq!(table.matches(" met").count(), 4, "{table}");
+    assert_eq!(files_in(&dir.path().join("renders")).len(), 5);
+}

@@ -2,9 +2,11 @@
 //! `crates/cumulo/presets/` that users can copy and edit. They are compiled in, so the library
 //! needs no file system.
 //!
-//! A preset file may start with `extends = "NAME"`: it is then preset NAME with the keys the
-//! file writes changed (the paper figures' physical-lighting versions are made so).
-//! `cumulo presets show NAME` prints every key of the result.
+//! A preset file, or a user's settings file, may start with `extends = "NAME"`: it is then
+//! preset NAME with the keys the file writes changed (the paper figures' physical-lighting
+//! versions are made so). NAME may extend another in turn; a cycle or an unknown name is an
+//! error that says so. [`settings_from_toml`] lets the caller resolve names that are not
+//! presets, such as other files. `cumulo presets show NAME` prints every key of the result.
 
 use crate::error::SettingsError;
 use crate::settings::Settings;
@@ -73,21 +75,120 @@ pub fn preset_text(name: &str) -> Result<&'static str, SettingsError> {
 /// The settings of a preset.
 pub fn preset(name: &str) -> Result<Settings, SettingsError> {
     let text = preset_text(name)?;
-    let toml_error = |e: &dyn std::fmt::Display| SettingsError::Toml(format!("preset {name}: {e}"));
+    resolve(
+        text,
+        &format!("preset {name}: "),
+        &mut |_| None,
+        &mut vec![name.to_string()],
+    )
+}
+
+/// A base that a settings text's `extends` names, as the caller found it: an identity that
+/// tells one base from another (e.g. the file's full path, for finding cycles) and its text.
+pub struct Base {
+    /// What tells this base apart from every other, e.g. a canonical path.
+    pub id: String,
+    /// Its TOML text, which may itself start with `extends`.
+    pub text: String,
+}
+
+/// Settings from TOML text that may start with `extends = "NAME"`. NAME is a preset; where no
+/// preset has that name, `find` is asked (`None`: there is no such base; `Some(Err(message))`:
+/// there is one but it cannot be read). Unknown keys, wrong types and values out of range are
+/// errors naming the key and, in `text` itself, the line; an `extends` chain that comes back
+/// to itself is an error naming the chain, which starts at `id` (the text's own identity, as
+/// [`Base::id`]).
+pub fn settings_from_toml(
+    text: &str,
+    id: &str,
+    find: &mut dyn FnMut(&str) -> Option<Result<Base, String>>,
+) -> Result<Settings, SettingsError> {
+    resolve(text, "", find, &mut vec![id.to_string()])
+}
+
+/// Resolves `text`, whose errors start with `what`, `chain` holding the bases on the way to
+/// it, itself last.
+fn resolve(
+    text: &str,
+    what: &str,
+    find: &mut dyn FnMut(&str) -> Option<Result<Base, String>>,
+    chain: &mut Vec<String>,
+) -> Result<Settings, SettingsError> {
+    let toml_error = |e: &dyn std::fmt::Display| SettingsError::Toml(format!("{what}{e}"));
     let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(&e))?;
     let Some(base) = table.remove("extends") else {
-        return Settings::from_toml_str(text);
+        return Settings::from_toml_str(text).map_err(|e| in_what(e, what));
     };
     let base = base
         .as_str()
-        .ok_or_else(|| toml_error(&"`extends` must name a preset"))?;
-    let mut merged = toml::Table::try_from(preset(base)?).map_err(|e| toml_error(&e))?;
+        .ok_or_else(|| toml_error(&"`extends` must be a string naming a preset or a file"))?
+        .to_string();
+    // The keys this text writes, checked on their own so an error names the line.
+    toml::from_str::<Settings>(&without_extends(text)).map_err(|e| toml_error(&e))?;
+    let (id, base_text, base_what) = match preset_text(&base) {
+        Ok(preset_text) => (
+            base.clone(),
+            preset_text.to_string(),
+            format!("preset {base}: "),
+        ),
+        Err(_) => match find(&base) {
+            Some(Ok(found)) => (found.id.clone(), found.text, format!("{}: ", found.id)),
+            Some(Err(message)) => {
+                return Err(toml_error(&format!("`extends = \"{base}\"`: {message}")))
+            }
+            None => return Err(toml_error(&format!(
+                "`extends = \"{base}\"` names no preset and no settings file: the presets are {}",
+                NAMES.join(", ")
+            ))),
+        },
+    };
+    if chain.contains(&id) {
+        chain.push(id);
+        return Err(toml_error(&format!(
+            "`extends` goes round in a cycle: {}",
+            chain.join(" -> ")
+        )));
+    }
+    chain.push(id);
+    let base_settings = resolve(&base_text, &base_what, find, chain)?;
+    let mut merged = toml::Table::try_from(base_settings).map_err(|e| toml_error(&e))?;
     merge(&mut merged, table);
     let settings: Settings = toml::Value::Table(merged)
         .try_into()
         .map_err(|e| toml_error(&e))?;
-    settings.validate()?;
+    settings.validate().map_err(|e| in_what(e, what))?;
     Ok(settings)
+}
+
+/// `text` with its top-level `extends = ...` line blanked (keeping the line numbers).
+fn without_extends(text: &str) -> String {
+    let mut in_table = false;
+    text.lines()
+        .map(|line| {
+            let trimmed = line.trim_start();
+            in_table |= trimmed.starts_with('[');
+            let is_extends = !in_table
+                && trimmed
+                    .strip_prefix("extends")
+                    .is_some_and(|rest| rest.trim_start().starts_with('='));
+            if is_extends {
+                ""
+            } else {
+                line
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Says which text a TOML error was found in; range errors name their key already.
+fn in_what(error: SettingsError, what: &str) -> SettingsError {
+    match error {
+        SettingsError::Toml(message) if !what.is_empty() => {
+            SettingsError::Toml(format!("{what}{message}"))
+        }
+        other => other,
+    }
 }
 
 /// Writes `overlay`'s keys into `base`, table by table.
@@ -147,6 +248,86 @@ mod tests {
         assert_eq!(physical.noise.frequency, paper.noise.frequency);
         assert_eq!(physical.volume.resolution, 64);
         assert_eq!(paper.lighting, crate::settings::Lighting::Paper);
+    }
+
+    #[test]
+    fn user_settings_extend_presets_and_other_bases_in_chains() {
+        let mut none = |_: &str| None;
+        let text = "extends = \"paper-fig9\"\n[noise]\nopacity = 6.0\n";
+        let settings = settings_from_toml(text, "mine.toml", &mut none).expect("extends a preset");
+        let fig9 = preset("paper-fig9").expect("fig9");
+        assert_eq!(settings.noise.opacity, 6.0);
+        assert_eq!(settings.cone_trace, fig9.cone_trace);
+        // Two levels: a file that extends a file that extends a preset (which extends one).
+        let mut files = |name: &str| match name {
+            "base.toml" => Some(Ok(Base {
+                id: "/base.toml".into(),
+                text: "extends = \"paper-fig9-physical\"\n[physical]\nalbedo = 0.5\n".into(),
+            })),
+            _ => None,
+        };
+        let settings = settings_from_toml(
+            "extends = \"base.toml\"\n[physical]\nerosion = 0.25\n",
+            "/mine.toml",
+            &mut files,
+        )
+        .expect("two levels");
+        assert_eq!(settings.lighting, crate::settings::Lighting::Physical);
+        assert_eq!(
+            (settings.physical.albedo, settings.physical.erosion),
+            (0.5, 0.25)
+        );
+        assert_eq!(settings.cone_trace, fig9.cone_trace);
+    }
+
+    #[test]
+    fn extends_cycles_unknown_names_and_bad_keys_are_refused_clearly() {
+        let mut cycle = |name: &str| {
+            let other = if name == "a.toml" { "b.toml" } else { "a.toml" };
+            Some(Ok(Base {
+                id: name.into(),
+                text: format!("extends = \"{other}\"\n"),
+            }))
+        };
+        let message = settings_from_toml("extends = \"b.toml\"\n", "a.toml", &mut cycle)
+            .expect_err("a cycle")
+            .to_string();
+        assert!(
+            message.contains("cycle") && message.contains("a.toml -> b.toml -> a.toml"),
+            "{message}"
+        );
+        let mut none = |_: &str| None;
+        let message = settings_from_toml("extends = \"paper-fig99\"\n", "mine.toml", &mut none)
+            .expect_err("unknown")
+            .to_string();
+        assert!(
+            message.contains("paper-fig99") && message.contains("paper-fig9,"),
+            "{message}"
+        );
+        let message = settings_from_toml(
+            "extends = \"paper-fig9\"\n\n[noise]\nopacty = 2.0\n",
+            "mine.toml",
+            &mut none,
+        )
+        .expect_err("unknown key")
+        .to_string();
+        assert!(
+            message.contains("opacty") && message.contains("line 4"),
+            "{message}"
+        );
+        let message = settings_from_toml(
+            "extends = \"paper-fig9\"\n[noise]\nopacity = 99.0\n",
+            "mine.toml",
+            &mut none,
+        )
+        .expect_err("out of range")
+        .to_string();
+        assert!(message.contains("noise.opacity"), "{message}");
+        let mut unreadable = |_: &str| Some(Err("permission denied".to_string()));
+        let message = settings_from_toml("extends = \"x.toml\"\n", "mine.toml", &mut unreadable)
+            .expect_err("unreadable")
+            .to_string();
+        assert!(message.contains("permission denied"), "{message}");
     }
 
     #[test]

@@ -233,7 +233,11 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
 /// 0.
 pub fn mark_body(level: &mut VolumeLevel) {
     for texel in level.texels.chunks_exact_mut(4) {
-        texel[2] = if texel[1] != 0 && texel[0] == 0 { 255 } else { 0 };
+        texel[2] = if texel[1] != 0 && texel[0] == 0 {
+            255
+        } else {
+            0
+        };
     }
 }
 

@@ -166,7 +166,10 @@ impl Camera {
                 self.fov_y_radians
             ));
         }
-        if !(self.near.is_finite() && self.far.is_finite() && self.near > 0.0 && self.far > self.near)
+        if !(self.near.is_finite()
+            && self.far.is_finite()
+            && self.near > 0.0
+            && self.far > self.near)
         {
             return invalid(format!(
                 "near = {} and far = {} must be finite with 0 < near < far",
@@ -267,8 +270,14 @@ mod tests {
         assert_eq!(camera.projection(0.5).1, 1.0);
         // A sphere straight ahead is 1.78x wider than tall at 16:9, as Figure 4's is.
         let clip = camera.clip_from_world(1280.0 / 720.0);
-        let x = clip.project_point3(camera.target + Vec3::new(0.0, 0.0, 1.0)).x * 1280.0;
-        let y = clip.project_point3(camera.target + Vec3::new(0.0, 1.0, 0.0)).y * 720.0;
+        let x = clip
+            .project_point3(camera.target + Vec3::new(0.0, 0.0, 1.0))
+            .x
+            * 1280.0;
+        let y = clip
+            .project_point3(camera.target + Vec3::new(0.0, 1.0, 0.0))
+            .y
+            * 720.0;
         assert!((x.abs() / y.abs() - 1.777_777_8).abs() < 1e-3, "{x} {y}");
     }
 

@@ -260,9 +260,8 @@ mod tests {
 
     #[test]
     fn levels_halve_down_to_one_with_aligned_rows() {
-        let dims = |levels| -> Vec<u32> {
-            level_layouts(32, levels).iter().map(|l| l.dim).collect()
-        };
+        let dims =
+            |levels| -> Vec<u32> { level_layouts(32, levels).iter().map(|l| l.dim).collect() };
         assert_eq!(dims(4), [32, 16, 8, 4]);
         assert_eq!(dims(1), [32]);
         assert_eq!(dims(6), [32, 16, 8, 4, 2, 1]);

@@ -68,11 +68,7 @@ impl SettingsEditor {
 
     /// Loads a TOML file; on any error the current settings stay and `error` says why.
     pub fn load_file(&mut self, path: &Path) {
-        let loaded = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))
-            .and_then(|text| {
-                Settings::from_toml_str(&text).with_context(|| format!("in {}", path.display()))
-            });
+        let loaded = crate::settings_file::load(path);
         match loaded {
             Ok(settings) => {
                 self.replace(settings);

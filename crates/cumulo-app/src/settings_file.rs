@@ -1,0 +1,42 @@
+//! Settings files as users write them: TOML that may start with `extends = "NAME"`, where NAME
+//! is a built-in preset or another settings file, relative to the file that names it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use cumulo::presets::{self, Base};
+use cumulo::Settings;
+
+/// Reads and resolves the settings file at `path`.
+pub fn load(path: &Path) -> Result<Settings> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read settings file {}", path.display()))?;
+    let id = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    // Each file's `extends` is relative to that file's folder: keep the folder of the last
+    // file found (the chain is resolved depth first, one file at a time).
+    let mut folder = folder_of(path);
+    let mut find = |name: &str| {
+        let candidate = folder.join(name);
+        if !candidate.is_file() {
+            return None;
+        }
+        let found = std::fs::canonicalize(&candidate)
+            .and_then(|full| Ok((std::fs::read_to_string(&full)?, full)))
+            .map_err(|e| format!("cannot read {}: {e}", candidate.display()));
+        Some(found.map(|(text, full)| {
+            folder = folder_of(&full);
+            Base {
+                id: full.display().to_string(),
+                text,
+            }
+        }))
+    };
+    presets::settings_from_toml(&text, &id.display().to_string(), &mut find)
+        .with_context(|| format!("in settings file {}", path.display()))
+}
+
+fn folder_of(path: &Path) -> PathBuf {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
