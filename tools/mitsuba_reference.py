@@ -66,10 +66,37 @@ def main():
     medium = sidecar["medium"]
     width, height = (int(v) for v in args.size.split("x"))
     camera = sidecar["camera"]
+    if camera.get("paper_framing"):
+        sys.exit("the scene uses camera.paper_framing, a stretched framing no pinhole camera has: turn it off")
     T = mi.ScalarTransform4f
     center, half = (lo + hi) / 2, (hi - lo) / 2
     to_sun = np.array(sidecar["sun"]["direction_to_sun"], dtype=float)
+    cloud_medium = {
+        "type": "heterogeneous",
+        "id": "cloud_medium",
+        "albedo": medium["albedo"],
+        "sigma_t": {
+            "type": "gridvolume",
+            "grid": mi.VolumeGrid(grid.astype(np.float32)),
+            "filter_type": "trilinear",
+            # The grid's unit cube onto the world box.
+            "to_world": T().translate(lo.tolist()).scale((hi - lo).tolist()),
+        },
+        "scale": 1.0,
+        # blendphase: (1 - weight) * phase1 + weight * phase2.
+        "phase": {
+            "type": "blendphase",
+            "weight": medium["forward_weight"],
+            "phase1": {"type": "hg", "g": medium["back_g"]},
+            "phase2": {"type": "hg", "g": medium["forward_g"]},
+        },
+    }
+    eye = np.array(camera["position"], dtype=float)
+    # A camera inside the box starts its rays in the medium.
+    inside = bool(np.all(eye > lo) and np.all(eye < hi))
+    sensor_medium = {"medium": {"type": "ref", "id": "cloud_medium"}} if inside else {}
     scene = mi.load_dict({
+        "cloud_medium": cloud_medium,
         "type": "scene",
         "integrator": {"type": "volpath", "max_depth": args.max_depth, "rr_depth": args.max_depth},
         "sensor": {
@@ -80,6 +107,7 @@ def main():
             "film": {"type": "hdrfilm", "width": width, "height": height,
                      "rfilter": {"type": "box"}, "pixel_format": "rgba"},
             "sampler": {"type": "independent", "sample_count": args.spp},
+            **sensor_medium,
         },
         "sun": {
             "type": "directional",
@@ -91,25 +119,7 @@ def main():
             "type": "cube",
             "to_world": T().translate(center.tolist()).scale(half.tolist()),
             "bsdf": {"type": "null"},
-            "interior": {
-                "type": "heterogeneous",
-                "albedo": medium["albedo"],
-                "sigma_t": {
-                    "type": "gridvolume",
-                    "grid": mi.VolumeGrid(grid.astype(np.float32)),
-                    "filter_type": "trilinear",
-                    # The grid's unit cube onto the world box.
-                    "to_world": T().translate(lo.tolist()).scale((hi - lo).tolist()),
-                },
-                "scale": 1.0,
-                # blendphase: (1 - weight) * phase1 + weight * phase2.
-                "phase": {
-                    "type": "blendphase",
-                    "weight": medium["forward_weight"],
-                    "phase1": {"type": "hg", "g": medium["back_g"]},
-                    "phase2": {"type": "hg", "g": medium["forward_g"]},
-                },
-            },
+            "interior": {"type": "ref", "id": "cloud_medium"},
         },
     })
     image = mi.render(scene)

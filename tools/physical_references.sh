@@ -8,12 +8,15 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SIZE=${SIZE:-128x72}
-SPP=${SPP:-2048}
+SPP=${SPP:-512}
 cargo build --release --quiet
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
-for scene in crates/cumulo/tests/physical/*.toml; do
-    name=$(basename "$scene" .toml)
+# Each scene, or the ones named: tools/physical_references.sh inside below
+scenes=("$@")
+[ ${#scenes[@]} -gt 0 ] || scenes=($(ls crates/cumulo/tests/physical/*.toml | xargs -n1 basename | sed 's/\.toml$//'))
+for name in "${scenes[@]}"; do
+    scene="crates/cumulo/tests/physical/$name.toml"
     target/release/cumulo export-density --settings "$scene" -o "$scratch/$name.f32"
     python3 tools/mitsuba_reference.py "$scratch/$name.f32" \
         -o "crates/cumulo/tests/physical/$name-reference.exr" --size "$SIZE" --spp "$SPP"

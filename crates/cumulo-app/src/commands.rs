@@ -282,6 +282,9 @@ fn density_sidecar(settings: &cumulo::Settings, dim: u32, time: f32) -> serde_js
             "target": settings.camera.target,
             "up": [0.0, 1.0, 0.0],
             "fov_y_degrees": settings.camera.fov_y_degrees,
+            // The reference's stretched framing (fov_y_degrees unused): no pinhole camera of
+            // square pixels matches it.
+            "paper_framing": settings.camera.paper_framing,
         },
         "sun": {
             "direction_to_sun": (-light.direction).to_array(),

@@ -136,10 +136,12 @@ fn resolve(
             Some(Err(message)) => {
                 return Err(toml_error(&format!("`extends = \"{base}\"`: {message}")))
             }
-            None => return Err(toml_error(&format!(
+            None => {
+                return Err(toml_error(&format!(
                 "`extends = \"{base}\"` names no preset and no settings file: the presets are {}",
                 NAMES.join(", ")
-            ))),
+            )))
+            }
         },
     };
     if chain.contains(&id) {

@@ -83,9 +83,18 @@ pub struct PhysicalSettings {
     /// How much the noise erodes the body's edges, in [0, 1]: 0 keeps the voxelized body,
     /// 1 lets the noise cut it to nothing where the noise is lowest.
     pub erosion: f32,
-    /// Mip level of the volume's "inside" channel the body is read from, in [0, 4]: higher is
-    /// a softer, rounder body.
+    /// Mip level of the volume's "inside" channel the body is read from, in [0, 4] (clamped to
+    /// the volume's last level): higher is a softer, rounder body.
     pub body_lod: f32,
+    /// How much a finer, billowy noise erodes the body where it is thin, in [0, 1]: 0 keeps the
+    /// smooth edges of the body and the base noise, higher cuts cauliflower-like billows into
+    /// them (the core, where the body is dense, is left alone). It is part of the extinction
+    /// field, so the sun march, the view march and `export-density` all see it.
+    pub detail: f32,
+    /// World units per repeat of the detail noise, in [0.1, 1000]; its finest features are
+    /// about this over 64 (three octaves of the 32³ noise texture). Smaller than the density
+    /// grid's spacing it is lost between grid points.
+    pub detail_scale: f32,
     /// Grid points per axis of the density (and lighting) grid, a power of two in [16, 256].
     pub density_resolution: u32,
     /// Steps of the view march across the volume's diagonal, in [8, 2048].
@@ -108,6 +117,11 @@ pub struct PhysicalSettings {
     pub octave_contribution: f32,
     /// Each order's phase eccentricity factor `c` (g times c^n), in [0, 1].
     pub octave_eccentricity: f32,
+    /// Weight of the orders beyond `scattering_octaves`, in [0, 4]: their geometric sum
+    /// `(b e)^N / (1 - b e)` scattered evenly, attenuated as order N. It lights the core of a
+    /// thick cloud, where light has scattered many times, more than the edge (where the
+    /// embedding e is low); 0 ends the series at `scattering_octaves`.
+    pub multiple_tail: f32,
     /// Strength of the "powder" darkening of edges facing the sun, in [0, 1]; 0 is off.
     pub powder: f32,
     /// Sun irradiance (color times intensity), each channel in [0, 1000].
@@ -129,6 +143,8 @@ impl Default for PhysicalSettings {
             albedo: 0.99,
             erosion: 0.85,
             body_lod: 1.0,
+            detail: 0.8,
+            detail_scale: 6.0,
             density_resolution: 64,
             view_steps: 192,
             sun_steps: 96,
@@ -136,9 +152,10 @@ impl Default for PhysicalSettings {
             back_g: -0.3,
             forward_weight: 0.7,
             scattering_octaves: 6,
-            octave_extinction: 0.615,
-            octave_contribution: 0.92,
-            octave_eccentricity: 0.47,
+            octave_extinction: 0.635,
+            octave_contribution: 0.953,
+            octave_eccentricity: 0.513,
+            multiple_tail: 0.056,
             powder: 0.0,
             sun_irradiance: [6.0, 5.8, 5.4],
             sky_top: [0.2, 0.4, 0.9],
@@ -617,6 +634,8 @@ impl Settings {
         in_range("physical.albedo", physical.albedo, 0.0, 1.0)?;
         in_range("physical.erosion", physical.erosion, 0.0, 1.0)?;
         in_range("physical.body_lod", physical.body_lod, 0.0, 4.0)?;
+        in_range("physical.detail", physical.detail, 0.0, 1.0)?;
+        in_range("physical.detail_scale", physical.detail_scale, 0.1, 1000.0)?;
         power_of_two_in(
             "physical.density_resolution",
             physical.density_resolution,
@@ -652,6 +671,7 @@ impl Settings {
             0.0,
             1.0,
         )?;
+        in_range("physical.multiple_tail", physical.multiple_tail, 0.0, 4.0)?;
         in_range("physical.powder", physical.powder, 0.0, 1.0)?;
         vec3_in(
             "physical.sun_irradiance",

@@ -113,8 +113,13 @@ pub struct FrameUniforms {
     pub fog_volume_resolution: u32,
     /// How much an unlit body voxel counts as lit in the cone trace.
     pub cone_body: f32,
-    /// Unused, keeps the vectors below 16-byte aligned.
-    pub padding: [u32; 3],
+    /// Physical lighting: strength of the detail erosion.
+    pub physical_detail: f32,
+    /// Physical lighting: world units per repeat of the detail noise.
+    pub physical_detail_scale: f32,
+    /// Physical lighting: weight of the scattering orders beyond the octaves.
+    pub physical_tail: f32,
+
     /// Physical lighting: extinction, albedo, erosion, body mip level.
     pub physical_medium: [f32; 4],
     /// Physical lighting: forward g, backward g, forward weight, powder strength.
@@ -217,7 +222,10 @@ impl FrameUniforms {
             opaque_alpha: settings.performance.opaque_alpha,
             fog_volume_resolution: crate::passes::fog_volume::resolution(settings).unwrap_or(0),
             cone_body: cone.body,
-            padding: [0; 3],
+            physical_detail: p.detail,
+            physical_detail_scale: p.detail_scale,
+            physical_tail: p.multiple_tail,
+
             physical_medium: [p.extinction, p.albedo, p.erosion, p.body_lod],
             physical_phase: [p.forward_g, p.back_g, p.forward_weight, p.powder],
             physical_octaves: [

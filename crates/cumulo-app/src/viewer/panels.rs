@@ -253,6 +253,12 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
     );
     ui.add(Slider::new(&mut p.albedo, 0.0..=1.0).text("albedo"));
     ui.add(Slider::new(&mut p.erosion, 0.0..=1.0).text("noise erosion"));
+    ui.add(Slider::new(&mut p.detail, 0.0..=1.0).text("detail erosion"));
+    ui.add(
+        Slider::new(&mut p.detail_scale, 0.5..=100.0)
+            .logarithmic(true)
+            .text("detail scale"),
+    );
     ui.add(Slider::new(&mut p.body_lod, 0.0..=4.0).text("body mip level"));
     power_of_two(
         ui,
@@ -277,6 +283,7 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
     ui.add(Slider::new(&mut p.octave_extinction, 0.0..=1.0).text("order extinction a"));
     ui.add(Slider::new(&mut p.octave_contribution, 0.0..=1.0).text("order contribution b"));
     ui.add(Slider::new(&mut p.octave_eccentricity, 0.0..=1.0).text("order eccentricity c"));
+    ui.add(Slider::new(&mut p.multiple_tail, 0.0..=4.0).text("orders beyond (tail)"));
     ui.add(Slider::new(&mut p.powder, 0.0..=1.0).text("powder"));
     vec3(
         ui,

@@ -56,10 +56,11 @@ struct Frame {
     fog_volume_resolution: u32,
     // How much an unlit body voxel counts as lit in the cone trace (SPEC.md §2).
     cone_body: f32,
-    // Unused: keeps the vectors below 16-byte aligned (three scalars: a vec3u would align to 16).
-    _padding0: u32,
-    _padding1: u32,
-    _padding2: u32,
+    // Physical lighting: strength of the detail erosion, world units per detail noise repeat.
+    physical_detail: f32,
+    physical_detail_scale: f32,
+    // Physical lighting: weight of the scattering orders beyond the octaves.
+    physical_tail: f32,
     // Physical lighting (uniforms.rs documents each component).
     physical_medium: vec4f,
     physical_phase: vec4f,

@@ -44,7 +44,8 @@ fn phase(cos_theta: f32, eccentricity: f32) -> f32 {
 }
 
 // The sun's in-scattered radiance per unit σs and unit irradiance at optical depth `tau`, the
-// scattering orders weighted by how `embedded` the point is.
+// scattering orders weighted by how `embedded` the point is, then the orders beyond them
+// (`multiple_tail`): their geometric sum, scattered evenly, attenuated as the last.
 fn sun_scattering(cos_theta: f32, tau: f32, embedded: f32) -> f32 {
     var sum = 0.0;
     var extinction_scale = 1.0;
@@ -56,7 +57,7 @@ fn sun_scattering(cos_theta: f32, tau: f32, embedded: f32) -> f32 {
         contribution *= frame.physical_octaves.y * embedded;
         eccentricity *= frame.physical_octaves.z;
     }
-    return sum;
+    return sum + tail_weight(contribution, embedded) / (4.0 * PI) * exp(-extinction_scale * tau);
 }
 
 // Where grid `which` (0 or 1) of the two stacked lighting grids holds `uvw`, clamped half a

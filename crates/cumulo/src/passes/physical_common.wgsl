@@ -22,3 +22,10 @@ fn box_span(origin: vec3f, direction: vec3f) -> vec2f {
 fn grid_uvw(world: vec3f) -> vec3f {
     return (world - frame.volume_min.xyz) / (frame.volume_max.xyz - frame.volume_min.xyz);
 }
+
+// The orders beyond the octaves (`physical.multiple_tail`): with `contribution` = (b e)^N, the
+// last order's weight, their geometric sum (b e)^N / (1 - b e), times the tail's weight.
+fn tail_weight(contribution: f32, embedded: f32) -> f32 {
+    let ratio = frame.physical_octaves.y * embedded;
+    return frame.physical_tail * contribution / max(1.0 - ratio, 0.05);
+}

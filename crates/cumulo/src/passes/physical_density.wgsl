@@ -1,7 +1,8 @@
 // Physical lighting, step 1 (docs/PHYSICAL.md): the extinction field. At every point of a grid
 // over the volume's box, the voxelized body (the "inside" channel, read at a blurred mip level)
 // is eroded by the noise octaves' density, Nubis-style: the lower the noise, the more of the
-// body's soft edge is cut away. Times the extinction coefficient, this is the σt(x) that the
+// body's soft edge is cut away. Then a finer, billowy noise (`physical.detail`) cuts into what
+// is still thin, leaving the dense core alone. Times the extinction coefficient, this is the σt(x) that the
 // view march and the sun march integrate, and what `cumulo export-density` writes. Two grid
 // points per invocation, packed as f16 into the grid's padded rows.
 
@@ -33,8 +34,36 @@ fn extinction_at(world: vec3f) -> f32 {
         let high = saturate(0.5 + density / amplitudes);
         let cut = frame.physical_medium.z * (1.0 - high);
         shaped = saturate((body - cut) / max(1.0 - cut, 1e-3));
+        if frame.physical_detail > 0.0 {
+            // Deep into the edge band (sqrt), so the billows shape the silhouette.
+            let creases = 1.0 - smoothstep(0.35, 0.85, billows(world));
+            let detail_cut = frame.physical_detail * creases * sqrt(1.0 - shaped);
+            shaped = saturate((shaped - detail_cut) / max(1.0 - detail_cut, 1e-3));
+        }
     }
     return frame.physical_medium.x * shaped;
+}
+
+// Billowy detail in [0, 1], high inside a puff: three octaves of the noise's density at the
+// detail scale, each folded (|n|, turbulence) and inverted so that puffs are round and the
+// creases between them sharp, as in cauliflower-like cumulus edges. The octaves do not move with
+// the wind (the body's noise does).
+fn billows(world: vec3f) -> f32 {
+    let p = world / frame.physical_detail_scale;
+    var sum = 0.0;
+    var amplitude = 1.0;
+    var amplitudes = 0.0;
+    var frequency = 1.0;
+    for (var k = 0u; k < 3u; k++) {
+        // Each octave offset so that their creases do not line up.
+        let offset = vec3f(0.31, 0.17, 0.73) * f32(k);
+        let n = textureSampleLevel(noise, noise_sampler, p * frequency + offset, 0.0).a;
+        sum += amplitude * (1.0 - abs(n));
+        amplitudes += amplitude;
+        amplitude *= 0.5;
+        frequency *= 2.0;
+    }
+    return saturate(sum / amplitudes);
 }
 
 @compute @workgroup_size(4, 4, 4)

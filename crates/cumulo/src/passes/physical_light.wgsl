@@ -7,7 +7,8 @@
 //   edges get mostly single scattering and the core all orders.
 // - The sky's transmittance toward six axis directions d_k, each from its own optical depth
 //   out of the box (coarser steps), summed over the same scattering orders:
-//   M_k = Σ (b e)^n exp(-a^n τ_k). The view march weights them by the phase function.
+//   M_k = Σ (b e)^n exp(-a^n τ_k), plus the orders beyond (`multiple_tail`). The view march
+//   weights them by the phase function.
 // Written as two stacked rgba16float grids: (τ, e, M+z, M-z) and (M+x, M-x, M+y, M-y).
 
 @group(1) @binding(0) var density: texture_3d<f32>;
@@ -68,7 +69,7 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
             extinction_scale *= frame.physical_octaves.x;
             contribution *= frame.physical_octaves.y * embedded;
         }
-        sky[k] = sum;
+        sky[k] = sum + tail_weight(contribution, embedded) * exp(-extinction_scale * tau_sky[k]);
     }
     let row_words = (res * 8u + 255u) / 256u * 64u;
     let word = (id.z * res + id.y) * row_words + id.x * 2u;
