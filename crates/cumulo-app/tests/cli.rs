@@ -471,10 +471,10 @@ fn export_density_writes_the_grid_and_its_sidecar() {
 #[test]
 fn non_finite_times_are_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for time in ["nan", "inf", "-inf"] {
+    for time in ["--time=nan", "--time=inf", "--time=-inf"] {
         let output = cumulo(
             dir.path(),
-            &["render", "--size", "32x18", "--time", time, "-o", "t.png"],
+            &["render", "--size", "32x18", time, "-o", "t.png"],
         );
         assert_fails_with(&output, &["time", "finite"]);
     }

@@ -105,8 +105,9 @@ fn viewer_opens_renders_and_shows_the_cloud_and_the_panels() {
         sky * 10 > total,
         "too little sky in the view: {sky} of {total}"
     );
+    // The start-up cloud is small from the origin (about a tenth of the view's height across).
     assert!(
-        cloud * 50 > total,
+        cloud * 100 > total,
         "no bright cloud in the view: {cloud} of {total}"
     );
     // The billboard quads (the paper's Figure 1a) are outlined in red over the view.

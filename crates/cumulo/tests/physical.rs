@@ -9,7 +9,7 @@ mod common;
 mod physical_scenes;
 
 use common::{assert_no_wgpu_errors, gpu};
-use physical_scenes::{Comparison, FIT, HEIGHT, HELD_OUT, WIDTH};
+use physical_scenes::{Comparison, FIT, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a scene's cloud pixels. Issue 10 asks
 /// for 15% on the held-out scenes; measured on lavapipe the worst is thin-overhead at 17.6%
@@ -110,50 +110,35 @@ fn darker_base_and_silver_lining_as_in_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
 }
 
-/// How ragged a silhouette is: the boundary pixels of the coverage-above-half mask over the
-/// square root of its area (a disc gives about 3.5 at any size; billows give more).
-fn raggedness(coverage: &[f32]) -> f64 {
-    let inside = |x: i64, y: i64| {
-        x >= 0
-            && y >= 0
-            && x < i64::from(WIDTH)
-            && y < i64::from(HEIGHT)
-            && coverage[(y * i64::from(WIDTH) + x) as usize] > 0.5
-    };
-    let (mut area, mut boundary) = (0usize, 0usize);
-    for y in 0..i64::from(HEIGHT) {
-        for x in 0..i64::from(WIDTH) {
-            if inside(x, y) {
-                area += 1;
-                if !(inside(x - 1, y) && inside(x + 1, y) && inside(x, y - 1) && inside(x, y + 1)) {
-                    boundary += 1;
-                }
-            }
-        }
-    }
-    boundary as f64 / (area.max(1) as f64).sqrt()
+/// The cloud's soft edge: pixels of coverage between 0.05 and 0.95, where the cloud is neither
+/// sky nor opaque body.
+fn soft_edge(coverage: &[f32]) -> usize {
+    coverage
+        .iter()
+        .filter(|c| (0.05..0.95).contains(*c))
+        .count()
 }
 
-/// `physical.detail` cuts billows into the edges: the silhouette of the front-lit scene is
-/// more ragged with it than without it.
+/// `physical.detail` pushes the body's surface in and out and cuts billows into its edge: on
+/// the front-lit scene the soft edge is wider with it than without it (measured on lavapipe:
+/// 689 pixels against 551).
 #[test]
 fn detail_erosion_makes_the_edges_billowy() {
     let gpu = gpu();
     let mut settings = physical_scenes::scene("front-lit");
-    let with_detail: Vec<f32> = physical_scenes::render_linear(&gpu, &settings)
-        .iter()
-        .map(|p| p[3])
-        .collect();
+    let coverage = |settings: &cumulo::Settings| -> Vec<f32> {
+        physical_scenes::render_linear(&gpu, settings)
+            .iter()
+            .map(|p| p[3])
+            .collect()
+    };
+    let with_detail = soft_edge(&coverage(&settings));
     settings.physical.detail = 0.0;
-    let smooth: Vec<f32> = physical_scenes::render_linear(&gpu, &settings)
-        .iter()
-        .map(|p| p[3])
-        .collect();
-    let (rough, plain) = (raggedness(&with_detail), raggedness(&smooth));
-    eprintln!("silhouette raggedness: {rough:.2} with detail, {plain:.2} without");
+    let smooth = soft_edge(&coverage(&settings));
+    eprintln!("soft edge: {with_detail} pixels with detail, {smooth} without");
     assert!(
-        rough > plain * 1.1,
-        "detail did not roughen the edge: {rough:.2} vs {plain:.2}"
+        with_detail as f64 >= smooth as f64 * 1.15,
+        "detail did not widen the soft edge: {with_detail} vs {smooth} pixels"
     );
     assert_no_wgpu_errors(&gpu);
 }

@@ -1,8 +1,8 @@
 // Physical lighting, step 1 (docs/PHYSICAL.md): the extinction field. At every point of a grid
 // over the volume's box, the voxelized body (the "inside" channel, read at a blurred mip level)
 // is eroded by the noise octaves' density, Nubis-style: the lower the noise, the more of the
-// body's soft edge is cut away. Then a finer, billowy noise (`physical.detail`) cuts into what
-// is still thin, leaving the dense core alone. Times the extinction coefficient, this is the σt(x) that the
+// body's soft edge is cut away. Then a finer, billowy noise (`physical.detail`) pushes the
+// body's surface in and out and cuts into what is still thin, leaving the dense core alone. Times the extinction coefficient, this is the σt(x) that the
 // view march and the sun march integrate, and what `cumulo export-density` writes. Two grid
 // points per invocation, packed as f16 into the grid's padded rows.
 
@@ -19,7 +19,12 @@ fn grid_point_world(point: vec3u, res: u32) -> vec3f {
 
 fn extinction_at(world: vec3f) -> f32 {
     let extent = frame.volume_max.xyz - frame.volume_min.xyz;
-    let uvw = (world - frame.volume_min.xyz) / extent;
+    // The detail also pushes the body's surface in and out: the body is read a little away
+    // from the point, along a smooth field of directions (the noise's gradients at the detail
+    // scale), by up to an eighth of the detail scale.
+    let warp = textureSampleLevel(noise, noise_sampler, world / frame.physical_detail_scale + 0.5, 0.0).xyz
+        * (frame.physical_detail * frame.physical_detail_scale * 0.125);
+    let uvw = (world + warp - frame.volume_min.xyz) / extent;
     let body = textureSampleLevel(volume, volume_sampler, uvw, frame.physical_medium.w).g;
     var shaped = body;
     if frame.noise_enabled != 0u {
