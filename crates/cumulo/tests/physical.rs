@@ -12,7 +12,7 @@ use common::{assert_no_wgpu_errors, gpu};
 use physical_scenes::{Comparison, FIT, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a scene's cloud pixels. Issue 10 asks
-/// for 15% on the held-out scenes; measured on lavapipe the worst is thin-overhead at 17.6%
+/// for 15% on the held-out scenes; measured on lavapipe the worst is dense-low-sun (fit) at 17.9%, and thin-overhead (held out) at 16.8%
 /// (docs/PHYSICAL.md), so this bound guards what the model reaches, not the issue's goal.
 const MEAN_RELATIVE_ERROR: f64 = 0.20;
 /// The bound for a camera inside the cloud (issue 10: 15%; measured 7.5% and 9.7%).
