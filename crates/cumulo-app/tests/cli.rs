@@ -4,14 +4,20 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn cumulo(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cumulo"))
+/// `cumulo ARGS…` in `dir`, without a display: plain `cumulo` must take its headless path here.
+fn cumulo_command(dir: &Path, args: &[&str]) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_cumulo"));
+    command
         .args(args)
         .current_dir(dir)
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        // No display: plain `cumulo` must take its headless path here.
         .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_DISPLAY");
+    command
+}
+
+fn cumulo(dir: &Path, args: &[&str]) -> Output {
+    cumulo_command(dir, args)
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .output()
         .expect("run cumulo")
 }
@@ -577,13 +583,9 @@ fn settings_files_extend_presets_and_each_other() {
 #[test]
 fn a_successful_headless_command_prints_no_error() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let output = Command::new(env!("CARGO_BIN_EXE_cumulo"))
-        .args(["render", "--size", "32x18", "-o", "q.png"])
-        .current_dir(dir.path())
+    let output = cumulo_command(dir.path(), &["render", "--size", "32x18", "-o", "q.png"])
         .env_remove("XDG_RUNTIME_DIR")
         .env_remove("NODEVICE_SELECT")
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
         .output()
         .expect("run cumulo");
     assert!(output.status.success(), "{}", stderr(&output));
