@@ -157,10 +157,18 @@ pub fn sun_mask(image: &Image<'_>) -> Vec<bool> {
         let (cx, cy) = ((x0 + x1) as f64 / 2.0, (y0 + y1) as f64 / 2.0);
         let rx = (x1 - x0) as f64 / 2.0 * 1.15 + 3.0;
         let ry = (y1 - y0) as f64 / 2.0 * 1.15 + 3.0;
-        for (i, masked) in mask.iter_mut().enumerate() {
-            let (x, y) = ((i % w) as f64, (i / w) as f64);
-            if ((x - cx) / rx).powi(2) + ((y - cy) / ry).powi(2) <= 1.0 {
-                *masked = true;
+        // Only the ellipse's bounding box can hold its pixels.
+        let span = |center: f64, radius: f64, size: usize| {
+            let low = (center - radius).floor().max(0.0) as usize;
+            let high = ((center + radius).ceil() as usize).min(size - 1);
+            low..=high
+        };
+        for y in span(cy, ry, h) {
+            for x in span(cx, rx, w) {
+                let (dx, dy) = ((x as f64 - cx) / rx, (y as f64 - cy) / ry);
+                if dx * dx + dy * dy <= 1.0 {
+                    mask[y * w + x] = true;
+                }
             }
         }
     }

@@ -561,18 +561,12 @@ fn settings_files_extend_presets_and_each_other() {
     assert_eq!(read("m.png"), read("f.png"));
     std::fs::write(dir.path().join("a.toml"), "extends = \"b.toml\"\n").expect("write");
     std::fs::write(dir.path().join("b.toml"), "extends = \"a.toml\"\n").expect("write");
-    let output = cumulo(
-        dir.path(),
-        &["render", "--settings", "a.toml", "-o", "c.png"],
-    );
-    assert_fails_with(&output, &["cycle", "a.toml", "b.toml"]);
+    let render =
+        |file: &str, out: &str| cumulo(dir.path(), &["render", "--settings", file, "-o", out]);
+    assert_fails_with(&render("a.toml", "c.png"), &["cycle", "a.toml", "b.toml"]);
     std::fs::write(dir.path().join("u.toml"), "extends = \"paper-fig99\"\n").expect("write");
-    let output = cumulo(
-        dir.path(),
-        &["render", "--settings", "u.toml", "-o", "u.png"],
-    );
     assert_fails_with(
-        &output,
+        &render("u.toml", "u.png"),
         &["paper-fig99", "names no preset and no settings file"],
     );
     assert!(!dir.path().join("c.png").exists() && !dir.path().join("u.png").exists());
