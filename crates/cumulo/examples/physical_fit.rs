@@ -7,6 +7,7 @@
 //! cargo run --release -p cumulo --example physical_fit -- octave_extinction=0.5 powder=0.2
 //! cargo run --release -p cumulo --example physical_fit -- --search 60      # random search
 //! cargo run --release -p cumulo --example physical_fit -- --scenes inside,below
+//! # any other scene file of tests/physical (a diagnostic variant) is reported apart
 //! ```
 
 #[path = "../tests/physical_scenes/mod.rs"]
@@ -118,6 +119,13 @@ fn main() {
             .collect()
     };
     let (fit, held_out) = (pick(&FIT), pick(&HELD_OUT));
+    // Scene files of tests/physical that are in neither set (diagnostic variants, say).
+    let others: Vec<&str> = only
+        .iter()
+        .flatten()
+        .map(String::as_str)
+        .filter(|n| !FIT.contains(n) && !HELD_OUT.contains(n))
+        .collect();
     let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
     let gpu = pollster::block_on(GpuContext::new(backends)).unwrap_or_else(|e| panic!("{e}"));
     let mut best = (cost(&evaluate(&gpu, &fit, &changes)), changes.clone());
@@ -162,4 +170,7 @@ fn main() {
         &held_out,
         &evaluate(&gpu, &held_out, &best.1),
     );
+    if !others.is_empty() {
+        report("other scenes", &others, &evaluate(&gpu, &others, &best.1));
+    }
 }
