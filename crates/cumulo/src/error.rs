@@ -78,6 +78,13 @@ pub enum Error {
         /// The field, its value and what is allowed.
         what: String,
     },
+    /// The scene depth handed to a frame cannot be read; `what` names the problem and what is
+    /// allowed.
+    #[error("invalid scene depth: {what}")]
+    InvalidSceneDepth {
+        /// What is wrong with it.
+        what: String,
+    },
     /// The target texture format is not one the renderer draws into.
     #[error("target format {0:?} is not supported: use Rgba8Unorm, Bgra8Unorm, their sRGB forms, or Rgba16Float")]
     UnsupportedTargetFormat(wgpu::TextureFormat),

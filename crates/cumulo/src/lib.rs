@@ -42,6 +42,7 @@ pub mod scene;
 pub mod settings;
 pub mod timing;
 pub mod uniforms;
+pub mod view;
 pub mod volume;
 
 pub use error::{Error, SettingsError};
@@ -50,3 +51,4 @@ pub use passes::voxels::VoxelViewOptions;
 pub use renderer::{Renderer, Target};
 pub use scene::Camera;
 pub use settings::{Lighting, PerformanceSettings, PhysicalSettings, Settings, ToneMap};
+pub use view::{AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth};

@@ -4,11 +4,10 @@
 //! without them. The plan compares the two costs, in texture lookups, from the frame's
 //! estimated billboard fragments, the sum over the billboards of their projected discs.
 
-use glam::Vec3;
-
 use crate::passes::fog_volume;
 use crate::scene::{Camera, Sphere};
 use crate::settings::Settings;
+use crate::view::CameraMatrices;
 
 /// The grids one frame uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,26 +18,42 @@ pub struct FramePlan {
     pub fog_volume: Option<u32>,
 }
 
-/// The frame's billboard fragments, estimated from the projected discs (each at most the
-/// whole image).
-pub fn estimated_fragments(spheres: &[Sphere], camera: &Camera, width: u32, height: u32) -> f64 {
-    let forward = (camera.target - camera.position).normalize_or(Vec3::X);
-    let (fov_y, _) = camera.projection(width as f32 / height as f32);
-    let focal = f64::from(height) / (2.0 * f64::from((fov_y * 0.5).tan()));
+/// The frame's billboard fragments seen through `camera`'s matrices, estimated from the
+/// projected discs (each at most the whole image).
+pub fn estimated_fragments_for(
+    spheres: &[Sphere],
+    camera: &CameraMatrices,
+    width: u32,
+    height: u32,
+) -> f64 {
     let image = f64::from(width) * f64::from(height);
+    // Pixels per world unit at view depth 1 (perspective) or anywhere (orthographic).
+    let scale = f64::from(height) * 0.5 * f64::from(camera.clip_from_view.y_axis.y.abs());
+    let orthographic = camera.is_orthographic();
     spheres
         .iter()
         .map(|sphere| {
-            let depth = f64::from((sphere.center - camera.position).dot(forward));
             let radius = f64::from(sphere.radius);
+            if orthographic {
+                let pixels = radius * scale;
+                return (std::f64::consts::PI * pixels * pixels).min(image);
+            }
+            let depth = -f64::from(camera.view_from_world.transform_point3(sphere.center).z);
             if depth <= radius {
                 // Around or behind the eye: count it as covering the image where in front.
                 return if depth > -radius { image } else { 0.0 };
             }
-            let pixels = radius * focal / depth;
+            let pixels = radius * scale / depth;
             (std::f64::consts::PI * pixels * pixels).min(image)
         })
         .sum()
+}
+
+/// The frame's billboard fragments, estimated from the projected discs (each at most the
+/// whole image).
+pub fn estimated_fragments(spheres: &[Sphere], camera: &Camera, width: u32, height: u32) -> f64 {
+    let matrices = CameraMatrices::from_camera(camera, width as f32 / height as f32);
+    estimated_fragments_for(spheres, &matrices, width, height)
 }
 
 /// The plan of a frame of `settings` with `fragments` estimated billboard fragments.
@@ -69,6 +84,8 @@ pub fn plan(settings: &Settings, fragments: f64) -> FramePlan {
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
 
     #[test]

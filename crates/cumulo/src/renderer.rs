@@ -19,15 +19,17 @@ use crate::passes::mips::{MipChain, Mips};
 use crate::passes::physical::Physical;
 use crate::passes::physical_density::{self, PhysicalDensity};
 use crate::passes::physical_light::{self, PhysicalLight};
+use crate::passes::scene_depth::{self, SceneDepthPass, SceneDistanceImage};
 use crate::passes::sky::Sky;
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
-use crate::plan::{estimated_fragments, plan, FramePlan};
+use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS, LIGHT_VOLUME};
 use crate::uniforms::FrameUniforms;
+use crate::view::{AlphaMode, Background, CameraMatrices, FrameInputs};
 use crate::volume::{GridTexture, Volume};
 
 /// What a frame is drawn into: a view of a 2D texture of the renderer's target format.
@@ -127,6 +129,7 @@ struct Passes {
     physical_density: PhysicalDensity,
     physical_light: PhysicalLight,
     physical: Physical,
+    scene_depth: SceneDepthPass,
     debug: Debug,
     voxels: Voxels,
 }
@@ -216,7 +219,15 @@ pub struct Renderer {
     /// Whether the target keeps linear HDR values (`Rgba16Float`).
     output_hdr: bool,
     frame_buffer: wgpu::Buffer,
+    frame_layout: wgpu::BindGroupLayout,
+    /// The uniforms with the placeholder scene distance.
     frame_bind_group: wgpu::BindGroup,
+    /// The scene distance image of the last frame that had a scene depth.
+    scene_distance: Option<SceneDistanceImage>,
+    /// Whether this frame's cloud passes read `scene_distance`.
+    scene_depth_on: bool,
+    /// This frame's background.
+    background: Background,
     passes: Passes,
     sized: SizedResources,
     spheres: Vec<Sphere>,
@@ -313,14 +324,10 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("Frame::bind_group"),
-            layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            }],
-        });
+        let placeholder =
+            scene_depth::distance_texture(device, 1, 1).create_view(&Default::default());
+        let frame_bind_group =
+            scene_depth::frame_bind_group(device, &frame_layout, &frame_buffer, &placeholder);
         let passes = Passes {
             voxelize: Voxelize::new(device, &frame_layout),
             highlight: Highlight::new(device, &frame_layout),
@@ -332,6 +339,7 @@ impl Renderer {
             physical_density: PhysicalDensity::new(device, &frame_layout),
             physical_light: PhysicalLight::new(device, &frame_layout),
             physical: Physical::new(device, &frame_layout, target_format),
+            scene_depth: SceneDepthPass::new(device, &frame_layout),
             composite: Composite::new(device, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
             voxels: Voxels::new(device, &frame_layout, target_format),
@@ -348,7 +356,11 @@ impl Renderer {
             output_srgb: target_format.is_srgb(),
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
             frame_buffer,
+            frame_layout,
             frame_bind_group,
+            scene_distance: None,
+            scene_depth_on: false,
+            background: Background::Sky,
             passes,
             sized,
             light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
@@ -424,21 +436,28 @@ impl Renderer {
         self.light_spheres.upload(device, queue, &self.sorted);
     }
 
-    /// Sorts the spheres back to front from `eye` into the camera pass's buffer; with
+    /// Sorts the spheres back to front as `camera` sees them (by distance from the eye, or
+    /// along the view axis for an orthographic camera) into the camera pass's buffer; with
     /// `front_to_back`, in exactly the reverse order.
     fn upload_sorted_spheres(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        eye: Vec3,
+        camera: &CameraMatrices,
         front_to_back: bool,
     ) {
+        let eye = camera.position();
+        let orthographic = camera.is_orthographic().then(|| camera.forward());
+        let key = |center: Vec3| match orthographic {
+            Some(forward) => (center - eye).dot(forward),
+            None => center.distance_squared(eye),
+        };
         self.sort_keys.clear();
         self.sort_keys.extend(
             self.spheres
                 .iter()
                 .enumerate()
-                .map(|(i, s)| (s.center.distance_squared(eye), i as u32)),
+                .map(|(i, s)| (key(s.center), i as u32)),
         );
         self.sort_keys
             .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -455,19 +474,37 @@ impl Renderer {
         self.camera_spheres.upload(device, queue, &self.sorted);
     }
 
-    fn write_frame_uniforms(
-        &self,
-        queue: &wgpu::Queue,
-        target: &Target<'_>,
-        camera: &Camera,
-        time: f32,
-    ) {
-        let aspect = target.width as f32 / target.height as f32;
-        let mut uniforms =
-            FrameUniforms::new(&self.settings, camera, aspect, time, self.output_srgb);
+    fn write_frame_uniforms(&self, queue: &wgpu::Queue, frame: &FrameInputs<'_>) {
+        let mut uniforms = FrameUniforms::with_matrices(
+            &self.settings,
+            &frame.camera,
+            frame.time,
+            self.output_srgb,
+        );
         uniforms.physical_flags[3] = u32::from(self.output_hdr);
+        uniforms.set_viewport(frame.target.width, frame.target.height);
+        uniforms.scene_flags = [
+            u32::from(frame.scene_depth.is_some()),
+            u32::from(frame.camera.is_orthographic()),
+            match frame.background {
+                Background::Sky => 0,
+                Background::Keep => 1,
+                Background::Transparent(AlphaMode::Premultiplied) => 2,
+                Background::Transparent(AlphaMode::Straight) => 3,
+            },
+            u32::from(frame.camera.is_reverse_z()),
+        ];
         uniforms.apply(&self.plan);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+    }
+
+    /// The frame bind group of the cloud passes: with this frame's scene distance, or the
+    /// placeholder.
+    fn shading_group(&self) -> &wgpu::BindGroup {
+        match &self.scene_distance {
+            Some(image) if self.scene_depth_on => &image.frame_group,
+            _ => &self.frame_bind_group,
+        }
     }
 
     /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1); with
@@ -515,7 +552,7 @@ impl Renderer {
         }
     }
 
-    /// Records one frame at `time` seconds, seen by `camera`, into `target`.
+    /// Records one frame at `time` seconds, seen by `camera`, into `target` over cumulo's sky.
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -526,21 +563,68 @@ impl Renderer {
         time: f32,
     ) -> Result<(), Error> {
         check_frame_inputs(target, camera, time)?;
-        let performance = self.settings.performance;
-        let fragments = estimated_fragments(&self.spheres, camera, target.width, target.height);
-        self.plan = plan(&self.settings, fragments);
-        self.write_frame_uniforms(queue, target, camera, time);
-        self.upload_sorted_spheres(
+        self.render_frame(
             device,
             queue,
-            camera.position,
-            performance.early_termination,
-        );
+            encoder,
+            &FrameInputs::new(*target, camera, time),
+        )
+    }
+
+    /// Records one frame of `frame` (docs/INTEGRATION.md): the host's camera matrices, its
+    /// scene depth if any, over the background it asks for.
+    pub fn render_frame(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameInputs<'_>,
+    ) -> Result<(), Error> {
+        let target = &frame.target;
+        check_target_and_time(target, frame.time)?;
+        frame.camera.check()?;
+        if let Some(depth) = &frame.scene_depth {
+            depth.check(target)?;
+        }
+        let mut performance = self.settings.performance;
+        // A layer of straight alpha is divided by its coverage after the front-to-back sum.
+        if frame.background == Background::Transparent(AlphaMode::Straight) {
+            performance.early_termination = true;
+        }
+        let fragments =
+            estimated_fragments_for(&self.spheres, &frame.camera, target.width, target.height);
+        self.plan = plan(&self.settings, fragments);
+        self.background = frame.background;
+        self.write_frame_uniforms(queue, frame);
+        self.upload_sorted_spheres(device, queue, &frame.camera, performance.early_termination);
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
         if self.settings.debug.voxelize || !self.voxelized {
             self.encode_voxelization(encoder, true);
+        }
+        self.scene_depth_on = false;
+        if let Some(depth) = &frame.scene_depth {
+            let size = (target.width, target.height);
+            if self.scene_distance.as_ref().map(|image| image.size) != Some(size) {
+                self.scene_distance = Some(SceneDistanceImage::new(
+                    device,
+                    &self.frame_layout,
+                    &self.frame_buffer,
+                    size.0,
+                    size.1,
+                ));
+            }
+            if let Some(image) = &self.scene_distance {
+                self.passes.scene_depth.encode(
+                    device,
+                    encoder,
+                    &self.frame_bind_group,
+                    depth,
+                    &image.view,
+                );
+                self.scene_depth_on = true;
+            }
         }
         if self.settings.lighting == Lighting::Physical {
             self.encode_physical(encoder, target);
@@ -569,7 +653,7 @@ impl Renderer {
             let mut pass = self.begin_sky_pass(encoder, target, true);
             self.passes.cloud.draw(
                 &mut pass,
-                &self.frame_bind_group,
+                self.shading_group(),
                 &self.sized.cloud_inputs,
                 &self.camera_spheres.buffer,
                 0..self.spheres.len() as u32,
@@ -614,9 +698,14 @@ impl Renderer {
             );
         }
         grids.lighting.copy_to_texture(encoder);
+        // Cumulo's sky is drawn by the march itself, over transparent black.
+        let clear = match self.background {
+            Background::Keep => None,
+            Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
+        };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Physical::pass"),
-            color_attachments: &[color_attachment(target.view, Some(wgpu::Color::BLACK))],
+            color_attachments: &[color_attachment(target.view, clear)],
             depth_stencil_attachment: None,
             timestamp_writes: self
                 .timer
@@ -625,9 +714,13 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        let frame_group = match &self.scene_distance {
+            Some(image) if self.scene_depth_on => &image.frame_group,
+            _ => &self.frame_bind_group,
+        };
         self.passes
             .physical
-            .draw(&mut pass, &self.frame_bind_group, &grids.march_inputs);
+            .draw(&mut pass, frame_group, &grids.march_inputs);
     }
 
     /// The light and fog volumes, where `performance` asks for them: one compute pass, then
@@ -667,8 +760,10 @@ impl Renderer {
         }
     }
 
-    /// Clears `target` to the sky and draws the sun; the pass stays open for the clouds. With
-    /// `whole_stage`, it writes both timestamps of the clouds stage, else only the last.
+    /// Begins the clouds' pass over the frame's background: clears `target` to the sky and
+    /// draws the sun, keeps what it holds, or clears it to transparent. The pass stays open for
+    /// the clouds. With `whole_stage`, it writes both timestamps of the clouds stage, else only
+    /// the last.
     fn begin_sky_pass<'e>(
         &mut self,
         encoder: &'e mut wgpu::CommandEncoder,
@@ -687,20 +782,22 @@ impl Renderer {
             .timer
             .as_mut()
             .and_then(|t| t.render_pass(CLOUDS, span));
+        let clear = match self.background {
+            Background::Sky => Some(wgpu::Color { r, g, b, a: 1.0 }),
+            Background::Keep => None,
+            Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
+        };
         let mut pass = encoder
             .begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Cloud::sky_pass"),
-                color_attachments: &[color_attachment(
-                    target.view,
-                    Some(wgpu::Color { r, g, b, a: 1.0 }),
-                )],
+                color_attachments: &[color_attachment(target.view, clear)],
                 depth_stencil_attachment: None,
                 timestamp_writes,
                 occlusion_query_set: None,
                 multiview_mask: None,
             })
             .forget_lifetime();
-        if self.settings.sun.visible {
+        if self.settings.sun.visible && self.background == Background::Sky {
             self.passes.sky.draw(&mut pass, &self.frame_bind_group);
         }
         pass
@@ -759,7 +856,7 @@ impl Renderer {
             });
             self.passes.cloud.draw(
                 &mut pass,
-                &self.frame_bind_group,
+                self.shading_group(),
                 &self.sized.cloud_inputs,
                 &self.camera_spheres.buffer,
                 first..last,
@@ -768,8 +865,11 @@ impl Renderer {
             first = last;
         }
         let composite_inputs = accumulation.composite_inputs.clone();
+        let straight = self.background == Background::Transparent(AlphaMode::Straight);
         let mut pass = self.begin_sky_pass(encoder, target, false);
-        self.passes.composite.draw(&mut pass, &composite_inputs);
+        self.passes
+            .composite
+            .draw(&mut pass, &composite_inputs, straight);
     }
 
     /// The start of a debug frame: the frame's uniforms, and a fresh voxelization to look at.
@@ -782,7 +882,9 @@ impl Renderer {
         time: f32,
     ) -> Result<(), Error> {
         check_frame_inputs(target, camera, time)?;
-        self.write_frame_uniforms(queue, target, camera, time);
+        self.background = Background::Sky;
+        self.scene_depth_on = false;
+        self.write_frame_uniforms(queue, &FrameInputs::new(*target, camera, time));
         self.encode_voxelization(encoder, false);
         Ok(())
     }
@@ -964,6 +1066,12 @@ fn srgb_to_linear(c: f32) -> f32 {
 /// is not a finite number of seconds, a camera with a non-finite or degenerate pose or
 /// projection.
 fn check_frame_inputs(target: &Target<'_>, camera: &Camera, time: f32) -> Result<(), Error> {
+    check_target_and_time(target, time)?;
+    camera.check()
+}
+
+/// Refuses an empty target and a time that is not a finite number of seconds.
+fn check_target_and_time(target: &Target<'_>, time: f32) -> Result<(), Error> {
     if target.width == 0 || target.height == 0 {
         return Err(Error::EmptyTarget {
             width: target.width,
@@ -973,7 +1081,7 @@ fn check_frame_inputs(target: &Target<'_>, camera: &Camera, time: f32) -> Result
     if !time.is_finite() {
         return Err(Error::NonFiniteTime { time });
     }
-    camera.check()
+    Ok(())
 }
 
 /// Refuses settings whose resources the device cannot hold, naming the limit.

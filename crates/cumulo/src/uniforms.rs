@@ -7,6 +7,7 @@ use glam::{Mat4, Vec3};
 use crate::passes::LIGHT_VOLUME_FORMAT;
 use crate::scene::{Camera, LightCamera};
 use crate::settings::{Lighting, Settings, ToneMap, MAX_OCTAVES};
+use crate::view::CameraMatrices;
 use crate::volume::GridTexture;
 
 /// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
@@ -136,9 +137,16 @@ pub struct FrameUniforms {
     /// 1 for physical lighting; density grid points per axis; tone map (0 ACES, 1 none);
     /// 1 when the target keeps linear HDR values (set by the renderer).
     pub physical_flags: [u32; 4],
+    /// Clip to world space: unprojects a pixel to its view ray, and the scene depth.
+    pub camera_world_from_clip: [[f32; 4]; 4],
+    /// The target's width, height, and their inverses (set by the renderer).
+    pub viewport: [f32; 4],
+    /// 1 when a scene depth limits the clouds; 1 for an orthographic camera; the background
+    /// (0 cumulo's sky, 1 kept, 2 transparent premultiplied, 3 transparent straight); unused.
+    pub scene_flags: [u32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 752);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 848);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -149,7 +157,7 @@ fn with_w(v: [f32; 3], w: f32) -> [f32; 4] {
 }
 
 impl FrameUniforms {
-    /// The uniforms of one frame.
+    /// The uniforms of one frame of `camera`, for a target of aspect ratio `aspect`.
     pub fn new(
         settings: &Settings,
         camera: &Camera,
@@ -157,8 +165,24 @@ impl FrameUniforms {
         time: f32,
         output_srgb: bool,
     ) -> Self {
+        Self::with_matrices(
+            settings,
+            &CameraMatrices::from_camera(camera, aspect),
+            time,
+            output_srgb,
+        )
+    }
+
+    /// The uniforms of one frame seen through `camera`'s matrices.
+    pub fn with_matrices(
+        settings: &Settings,
+        camera: &CameraMatrices,
+        time: f32,
+        output_srgb: bool,
+    ) -> Self {
         let light = LightCamera::new(settings);
-        let camera_world_from_view = camera.view_from_world().inverse();
+        let camera_world_from_view = camera.world_from_view();
+        let clip_from_world = camera.clip_from_world();
         let light_world_from_view = light.view_from_world.inverse();
         let center = Vec3::from(settings.volume.position);
         let volume_min = center + Vec3::from(settings.volume.bounds_min);
@@ -176,12 +200,12 @@ impl FrameUniforms {
         let sun = &settings.sun;
         let p = &settings.physical;
         Self {
-            camera_clip_from_world: camera.clip_from_world(aspect).to_cols_array_2d(),
+            camera_clip_from_world: clip_from_world.to_cols_array_2d(),
             light_clip_from_world: light.clip_from_world.to_cols_array_2d(),
-            camera_position: vec4(camera.position),
+            camera_position: vec4(camera.position()),
             camera_right: vec4(camera_world_from_view.x_axis.truncate()),
             camera_up: vec4(camera_world_from_view.y_axis.truncate()),
-            camera_forward: vec4(-camera_world_from_view.z_axis.truncate()),
+            camera_forward: vec4(camera.forward()),
             light_right: vec4(light_world_from_view.x_axis.truncate()),
             light_up: vec4(light_world_from_view.y_axis.truncate()),
             light_direction: vec4(light.direction),
@@ -246,7 +270,16 @@ impl FrameUniforms {
                 },
                 0,
             ],
+            camera_world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
+            viewport: [1.0; 4],
+            scene_flags: [0, u32::from(camera.is_orthographic()), 0, 0],
         }
+    }
+
+    /// Sets the target's size.
+    pub fn set_viewport(&mut self, width: u32, height: u32) {
+        let (w, h) = (width as f32, height as f32);
+        self.viewport = [w, h, 1.0 / w, 1.0 / h];
     }
 
     /// Switches the light and fog volumes to what `plan` says (the settings alone allow them

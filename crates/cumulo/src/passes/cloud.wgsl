@@ -51,10 +51,13 @@ fn fog_octaves(t: vec3f) -> vec4f {
 // the view ray misses the sphere. As in the reference, the sample count is fractional: the
 // march takes ceil(n) samples spaced by the chord over n - 1, and both sums are divided by
 // n - 1; and the light term is the up component of the normalized sum of the noise gradient
-// and the sphere's normal.
-fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -> vec2f {
-    let eye = frame.camera_position.xyz;
-    let ray = normalize(frag_world - eye);
+// and the sphere's normal. A host scene at distance `limit` along the ray ends the march: the
+// samples beyond it add no opacity (the alpha fades as the scene enters the sphere) and the
+// grey is the mean of the samples before it.
+fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f, limit: f32) -> vec2f {
+    let view_ray = view_ray_through(frag_world);
+    let eye = view_ray.origin;
+    let ray = view_ray.direction;
     let oc = eye - center;
     let b = dot(oc, ray);
     let discriminant = b * b - (dot(oc, oc) - radius * radius);
@@ -62,6 +65,9 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -
         return vec2f(0.0, -1.0);
     }
     let root = sqrt(discriminant);
+    if limit <= -b - root {
+        return vec2f(0.0, -1.0);
+    }
     let entry = eye + ray * (-b - root);
     let exit = eye + ray * (-b + root);
     var u = (entry - center) / radius;
@@ -71,22 +77,54 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f) -
     let n = min(length(t_exit - t_entry) / frame.noise_step_size, span)
         + f32(frame.noise_min_steps);
     let dt = (t_exit - t_entry) / (n - 1.0);
+    // Samples at or beyond this many steps from the entry lie behind the scene.
+    let visible_steps = (limit - (-b - root)) / (2.0 * root) * (n - 1.0);
     var t = t_entry;
     var opacity = 0.0;
     var light = 0.0;
+    var taken = 0.0;
+    var visible = 0.0;
     for (var i = 0u; f32(i) < n; i++) {
-        let c = fog_octaves(t);
-        opacity += abs(c.a) * (1.0 - dot(u, u));
-        light += saturate(fog_normal_up(c.xyz, u) * 0.5 + 0.5);
+        if f32(i) < visible_steps {
+            let c = fog_octaves(t);
+            opacity += abs(c.a) * (1.0 - dot(u, u));
+            light += saturate(fog_normal_up(c.xyz, u) * 0.5 + 0.5);
+            visible += 1.0;
+        }
+        taken += 1.0;
         t += dt;
         // The reference advances u in noise units; noise_opacity is tuned to that.
         u += dt;
     }
+    if visible < 1.0 {
+        return vec2f(0.0, -1.0);
+    }
     let samples = n - 1.0;
-    let grey = frame.noise_min_color + frame.noise_color_scale * light / samples;
+    var mean_light = light / samples;
+    if visible < taken {
+        mean_light *= taken / visible;
+    }
+    let grey = frame.noise_min_color + frame.noise_color_scale * mean_light;
     let edge = max(0.0, 1.0 - 2.0 * length(uv - 0.5));
     let alpha = saturate(opacity * frame.noise_opacity / samples) * edge;
     return vec2f(grey, alpha);
+}
+
+// The share of the sphere's chord along the view ray through `frag_world` that lies before
+// the scene at distance `limit` (1 without a scene, or where the ray misses the sphere).
+fn chord_before(frag_world: vec3f, center: vec3f, radius: f32, limit: f32) -> f32 {
+    if limit >= NO_SCENE {
+        return 1.0;
+    }
+    let view_ray = view_ray_through(frag_world);
+    let oc = view_ray.origin - center;
+    let b = dot(oc, view_ray.direction);
+    let discriminant = b * b - (dot(oc, oc) - radius * radius);
+    if discriminant <= 0.0 {
+        return saturate(sign(limit - dot(center - view_ray.origin, view_ray.direction)));
+    }
+    let root = sqrt(discriminant);
+    return saturate((limit - (-b - root)) / (2.0 * root));
 }
 
 // The up component of normalize(gradient + normalize(u)), 0 where that sum vanishes.
@@ -105,10 +143,17 @@ fn shade(in: VertexOutput) -> vec4f {
     if s < 0.01 {
         return vec4f(-1.0);
     }
+    let limit = scene_distance_at(in.clip.xy);
     var fog = vec2f(1.0, s);
+    var visible = 1.0;
     if frame.noise_enabled != 0u {
-        fog = soft_particle_fog(in.world, in.center, in.radius, in.uv);
+        fog = soft_particle_fog(in.world, in.center, in.radius, in.uv, limit);
         if fog.y < 0.0 {
+            return vec4f(-1.0);
+        }
+    } else {
+        visible = chord_before(in.world, in.center, in.radius, limit);
+        if visible <= 0.0 {
             return vec4f(-1.0);
         }
     }
@@ -129,9 +174,9 @@ fn shade(in: VertexOutput) -> vec4f {
     if frame.noise_enabled != 0u {
         color = vec4f(vec3f(fog.x * acc), fog.y);
     } else if cone_on {
-        color = vec4f(acc);
+        color = vec4f(acc, acc, acc, acc * visible);
     } else {
-        color = vec4f(1.0, 1.0, 1.0, s);
+        color = vec4f(1.0, 1.0, 1.0, s * visible);
     }
     return to_target(saturate(color));
 }

@@ -69,9 +69,55 @@ struct Frame {
     physical_sky_top: vec4f,
     physical_sky_bottom: vec4f,
     physical_flags: vec4u,
+    // Clip to world space.
+    camera_world_from_clip: mat4x4f,
+    // Target width, height, 1 / width, 1 / height.
+    viewport: vec4f,
+    // Scene depth on; orthographic camera; background (0 sky, 1 kept, 2 transparent
+    // premultiplied, 3 transparent straight); unused.
+    scene_flags: vec4u,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
+// The host scene's distance along each pixel's view ray (scene_depth.wgsl), where
+// `scene_flags.x` is 1; a 1x1 placeholder otherwise. Only fragment shaders read it.
+@group(0) @binding(1) var scene_distance: texture_2d<f32>;
+
+// "No scene geometry along this ray."
+const NO_SCENE: f32 = 3.0e38;
+
+// The view ray through a world point: its origin (the eye, or for an orthographic camera the
+// point's foot on the view plane) and unit direction. Distances along view rays, the scene
+// distance included, are measured from that origin.
+struct Ray {
+    origin: vec3f,
+    direction: vec3f,
+}
+
+fn view_ray_through(world: vec3f) -> Ray {
+    let eye = frame.camera_position.xyz;
+    let forward = frame.camera_forward.xyz;
+    if frame.scene_flags.y != 0u {
+        return Ray(world - forward * dot(world - eye, forward), forward);
+    }
+    return Ray(eye, normalize(world - eye));
+}
+
+// The view ray of a point in normalized device coordinates.
+fn view_ray_ndc(ndc: vec2f) -> Ray {
+    // Depth 0.5 is finite for every projection, reverse-Z with an infinite far plane included.
+    let p = frame.camera_world_from_clip * vec4f(ndc, 0.5, 1.0);
+    return view_ray_through(p.xyz / p.w);
+}
+
+// The scene's distance along the view ray of the fragment at `pixel` (framebuffer
+// coordinates), NO_SCENE where there is no scene depth or no geometry.
+fn scene_distance_at(pixel: vec2f) -> f32 {
+    if frame.scene_flags.x == 0u {
+        return NO_SCENE;
+    }
+    return textureLoad(scene_distance, vec2i(pixel), 0).r;
+}
 
 // The volume's level-0 texel is rgba8unorm packed in a u32: red = lit, green = inside.
 const LIT_BITS: u32 = 0x000000ffu;

@@ -10,9 +10,11 @@ pub(crate) fn source() -> String {
     compose(&[include_str!("composite.wgsl")])
 }
 
-/// The composite's pipeline and layout.
+/// The composite's pipelines (premultiplied, and straight for a transparent layer of straight
+/// alpha) and layout.
 pub struct Composite {
     pipeline: wgpu::RenderPipeline,
+    straight: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
 }
 
@@ -30,18 +32,24 @@ impl Composite {
         });
         let pipeline_layout = pipeline_layout(device, "Composite::pipeline_layout", &[&layout]);
         let module = shader_module(device, "Composite::shader", source());
-        let pipeline = QuadPipeline {
-            label: "Composite::pipeline",
-            layout: &pipeline_layout,
-            module: &module,
-            fragment_entry: "fs_main",
-            vertex_buffers: &[],
-            format,
-            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-            depth: None,
+        let build = |label, fragment_entry| {
+            QuadPipeline {
+                label,
+                layout: &pipeline_layout,
+                module: &module,
+                fragment_entry,
+                vertex_buffers: &[],
+                format,
+                blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+                depth: None,
+            }
+            .build(device)
+        };
+        Self {
+            pipeline: build("Composite::pipeline", "fs_main"),
+            straight: build("Composite::straight", "fs_straight"),
+            layout,
         }
-        .build(device);
-        Self { pipeline, layout }
     }
 
     /// Binds the accumulation image.
@@ -53,9 +61,19 @@ impl Composite {
         })
     }
 
-    /// Draws the accumulation image over the target.
-    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, accumulation: &wgpu::BindGroup) {
-        pass.set_pipeline(&self.pipeline);
+    /// Draws the accumulation image over the target; with `straight`, divided by its coverage
+    /// (into a target cleared to transparent).
+    pub fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        accumulation: &wgpu::BindGroup,
+        straight: bool,
+    ) {
+        pass.set_pipeline(if straight {
+            &self.straight
+        } else {
+            &self.pipeline
+        });
         pass.set_bind_group(0, accumulation, &[]);
         pass.draw(0..3, 0..1);
     }

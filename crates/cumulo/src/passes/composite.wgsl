@@ -15,3 +15,13 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> @builtin(position) vec4f
 fn fs_main(@builtin(position) pixel: vec4f) -> @location(0) vec4f {
     return textureLoad(accumulation, vec2i(pixel.xy), 0);
 }
+
+// A transparent layer of straight alpha: the accumulated colour divided by its coverage.
+@fragment
+fn fs_straight(@builtin(position) pixel: vec4f) -> @location(0) vec4f {
+    let c = textureLoad(accumulation, vec2i(pixel.xy), 0);
+    if c.a <= 0.0 {
+        return vec4f(0.0);
+    }
+    return vec4f(c.rgb / c.a, c.a);
+}

@@ -5,6 +5,8 @@
 //! | group | binding | what | passes |
 //! |---|---|---|---|
 //! | 0 | 0 | `Frame` uniforms (`common.wgsl`, `uniforms.rs`) | all but mips |
+//! | 0 | 1 | scene distance along the view rays (`scene_depth.wgsl`), or a placeholder | cloud, physical |
+//! | 1 | 0 or 1 | the host's depth (projected or view depth) | scene depth |
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..4 | volume texture + sampler, noise texture + sampler, light volume | cloud |
@@ -29,6 +31,7 @@ pub mod mips;
 pub mod physical;
 pub mod physical_density;
 pub mod physical_light;
+pub mod scene_depth;
 pub mod sky;
 pub mod voxelize;
 pub mod voxels;
@@ -75,6 +78,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical_density", physical_density::source()),
         ("physical_light", physical_light::source()),
         ("physical", physical::source()),
+        ("scene_depth", scene_depth::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]
@@ -107,16 +111,24 @@ pub(crate) fn sphere_instance_layout() -> wgpu::VertexBufferLayout<'static> {
 pub(crate) fn frame_bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("Frame::bind_group_layout"),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT | wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
             },
-            count: None,
-        }],
+            texture_entry(
+                1,
+                wgpu::ShaderStages::FRAGMENT,
+                wgpu::TextureViewDimension::D2,
+                wgpu::TextureSampleType::Float { filterable: false },
+            ),
+        ],
     })
 }
 

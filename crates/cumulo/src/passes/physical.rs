@@ -55,7 +55,7 @@ impl Physical {
             fragment_entry: "fs_main",
             vertex_buffers: &[],
             format,
-            blend: None,
+            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
             depth: None,
         }
         .build(device);

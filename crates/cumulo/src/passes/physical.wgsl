@@ -13,22 +13,16 @@
 
 struct VertexOutput {
     @builtin(position) clip: vec4f,
-    // The view ray's direction (not normalized), interpolated across the screen.
-    @location(0) direction: vec3f,
+    // Normalized device coordinates, interpolated across the screen.
+    @location(0) ndc: vec2f,
 }
 
 @vertex
 fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOutput {
     let ndc = vec2f(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u)) * 2.0 - 1.0;
-    // The projection's scale factors are the lengths of the first two rows of clip-from-world
-    // (the view's axes are unit vectors).
-    let m = frame.camera_clip_from_world;
-    let scale_x = length(vec3f(m[0].x, m[1].x, m[2].x));
-    let scale_y = length(vec3f(m[0].y, m[1].y, m[2].y));
     var out: VertexOutput;
     out.clip = vec4f(ndc, 0.0, 1.0);
-    out.direction = frame.camera_forward.xyz + frame.camera_right.xyz * ndc.x / scale_x
-        + frame.camera_up.xyz * ndc.y / scale_y;
+    out.ndc = ndc;
     return out;
 }
 
@@ -137,9 +131,12 @@ fn linear_to_srgb(c: vec3f) -> vec3f {
 
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4f {
-    let direction = normalize(in.direction);
-    let eye = frame.camera_position.xyz;
-    let span = box_span(eye, direction);
+    let ray = view_ray_ndc(in.ndc);
+    let direction = ray.direction;
+    let eye = ray.origin;
+    // The march ends at the box's far side or at the host's scene, whichever is nearer.
+    var span = box_span(eye, direction);
+    span.y = min(span.y, scene_distance_at(in.clip.xy));
     let start = max(span.x, 0.0);
     var radiance = vec3f(0.0);
     var transmittance = 1.0;
@@ -173,10 +170,37 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
             }
         }
     }
-    let color = radiance + transmittance * background(direction);
-    if frame.physical_flags.w != 0u {
-        return vec4f(color, 1.0 - transmittance);
+    // Blended with `One, OneMinusSrcAlpha`: over cumulo's sky (cleared to black, alpha 1 or
+    // 1 - T), over the host's image, or into a transparent layer.
+    if frame.scene_flags.z == 0u {
+        let color = radiance + transmittance * background(direction);
+        if frame.physical_flags.w != 0u {
+            return vec4f(color, 1.0 - transmittance);
+        }
+        return vec4f(to_display(color), 1.0);
     }
+    let coverage = 1.0 - transmittance;
+    if frame.physical_flags.w != 0u {
+        // Linear radiance is premultiplied by nature: L + T * (what lies behind).
+        var straight = radiance;
+        if frame.scene_flags.z == 3u {
+            straight = radiance / max(coverage, 1e-6);
+        }
+        return vec4f(straight, coverage);
+    }
+    if coverage < 1e-6 {
+        return vec4f(0.0);
+    }
+    // 8-bit: the cloud's own mean radiance tone-mapped, laid over by its coverage.
+    let shown = to_display(radiance / coverage);
+    if frame.scene_flags.z == 3u {
+        return vec4f(shown, coverage);
+    }
+    return vec4f(shown * coverage, coverage);
+}
+
+// Exposure, the tone map, and the sRGB encoding where the target does not do it.
+fn to_display(color: vec3f) -> vec3f {
     var mapped = color * frame.physical_sun.w;
     if frame.physical_flags.z == 0u {
         mapped = aces(mapped);
@@ -185,5 +209,5 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     if frame.output_srgb == 0u {
         mapped = linear_to_srgb(mapped);
     }
-    return vec4f(mapped, 1.0);
+    return mapped;
 }
