@@ -9,6 +9,7 @@ use crate::noise::NoiseVolume;
 use crate::scene::{cloud_spheres, Camera, LightCamera, Sphere};
 use crate::settings::Settings;
 use crate::uniforms::FrameUniforms;
+use crate::view::CameraMatrices;
 
 /// A volume level as the GPU stores it: `dim³` rgba8 texels (red = lit, green = inside,
 /// blue = body: inside and not lit), x fastest, no row padding.
@@ -409,10 +410,32 @@ impl FogVolumeLevel {
     }
 }
 
+/// "No scene geometry along this ray" (`NO_SCENE` of common.wgsl).
+pub const NO_SCENE: f32 = 3.0e38;
+
+/// `view_ray_through` of common.wgsl: the view ray through a world point, as (origin, unit
+/// direction); for an orthographic camera the origin is the point's foot on the view plane.
+pub fn view_ray_through(u: &FrameUniforms, world: Vec3) -> (Vec3, Vec3) {
+    let eye = Vec4::from(u.camera_position).truncate();
+    let forward = Vec4::from(u.camera_forward).truncate();
+    if u.scene_flags[1] != 0 {
+        return (world - forward * (world - eye).dot(forward), forward);
+    }
+    (eye, (world - eye).normalize())
+}
+
+/// `view_ray_ndc` of common.wgsl: the view ray of a point in normalized device coordinates.
+pub fn view_ray_ndc(u: &FrameUniforms, ndc: Vec2) -> (Vec3, Vec3) {
+    let p = Mat4::from_cols_array_2d(&u.camera_world_from_clip) * ndc.extend(0.5).extend(1.0);
+    view_ray_through(u, p.truncate() / p.w)
+}
+
 /// SPEC.md §3: grey and alpha of the fog through a sphere for a fragment, or `None` where
 /// the view ray misses it; the octaves come from `fog_volume` where it is given and covers
 /// the sample. As in the reference: ceil(n) samples for a fractional n, sums divided by
-/// n - 1, and the light term from the normalized sum of gradient and sphere normal.
+/// n - 1, and the light term from the normalized sum of gradient and sphere normal. A scene
+/// at distance `limit` along the ray ends the march: samples beyond it add nothing, the grey
+/// is the mean of those before it.
 pub fn soft_particle_fog(
     u: &FrameUniforms,
     noise: &NoiseVolume,
@@ -420,9 +443,9 @@ pub fn soft_particle_fog(
     frag_world: Vec3,
     sphere: &Sphere,
     uv: Vec2,
+    limit: f32,
 ) -> Option<(f32, f32)> {
-    let eye = Vec4::from(u.camera_position).truncate();
-    let ray = (frag_world - eye).normalize();
+    let (eye, ray) = view_ray_through(u, frag_world);
     let oc = eye - sphere.center;
     let b = oc.dot(ray);
     let discriminant = b * b - (oc.dot(oc) - sphere.radius * sphere.radius);
@@ -430,6 +453,9 @@ pub fn soft_particle_fog(
         return None;
     }
     let root = discriminant.sqrt();
+    if limit <= -b - root {
+        return None;
+    }
     let entry = eye + ray * (-b - root);
     let exit = eye + ray * (-b + root);
     let mut unit = (entry - sphere.center) / sphere.radius;
@@ -438,23 +464,54 @@ pub fn soft_particle_fog(
     let span = (u.noise_max_steps - u.noise_min_steps) as f32;
     let n = ((t_exit - t_entry).length() / u.noise_step_size).min(span) + u.noise_min_steps as f32;
     let dt = (t_exit - t_entry) / (n - 1.0);
+    let visible_steps = (limit - (-b - root)) / (2.0 * root) * (n - 1.0);
     let mut t = t_entry;
     let mut opacity = 0.0;
     let mut light = 0.0;
+    let (mut taken, mut visible) = (0.0f32, 0.0f32);
     let mut i = 0u32;
     while (i as f32) < n {
-        let c = FogVolumeLevel::fog_octaves(fog_volume, u, noise, t);
-        opacity += c.w.abs() * (1.0 - unit.dot(unit));
-        light += (fog_normal_up(c.truncate(), unit) * 0.5 + 0.5).clamp(0.0, 1.0);
+        if (i as f32) < visible_steps {
+            let c = FogVolumeLevel::fog_octaves(fog_volume, u, noise, t);
+            opacity += c.w.abs() * (1.0 - unit.dot(unit));
+            light += (fog_normal_up(c.truncate(), unit) * 0.5 + 0.5).clamp(0.0, 1.0);
+            visible += 1.0;
+        }
+        taken += 1.0;
         t += dt;
         unit += dt;
         i += 1;
     }
+    if visible < 1.0 {
+        return None;
+    }
     let samples = n - 1.0;
-    let grey = u.noise_min_color + u.noise_color_scale * light / samples;
+    let mut mean_light = light / samples;
+    if visible < taken {
+        mean_light *= taken / visible;
+    }
+    let grey = u.noise_min_color + u.noise_color_scale * mean_light;
     let edge = (1.0 - 2.0 * (uv - 0.5).length()).max(0.0);
     let alpha = (opacity * u.noise_opacity / samples).clamp(0.0, 1.0) * edge;
     Some((grey, alpha))
+}
+
+/// `chord_before` of cloud.wgsl: the share of the sphere's chord along the view ray through
+/// `frag_world` before the scene at distance `limit`.
+fn chord_before(u: &FrameUniforms, frag_world: Vec3, sphere: &Sphere, limit: f32) -> f32 {
+    if limit >= NO_SCENE {
+        return 1.0;
+    }
+    let (origin, direction) = view_ray_through(u, frag_world);
+    let oc = origin - sphere.center;
+    let b = oc.dot(direction);
+    let discriminant = b * b - (oc.dot(oc) - sphere.radius * sphere.radius);
+    if discriminant <= 0.0 {
+        let ahead = limit - (sphere.center - origin).dot(direction);
+        return if ahead > 0.0 { 1.0 } else { 0.0 };
+    }
+    let root = discriminant.sqrt();
+    ((limit - (-b - root)) / (2.0 * root)).clamp(0.0, 1.0)
 }
 
 /// The up component of normalize(gradient + normalize(unit)), 0 where that sum vanishes.
@@ -483,7 +540,6 @@ pub struct ReferenceFrame<'a> {
     pub early_termination: Option<(f32, u32)>,
     /// The fog volume the fog samples read, where `performance.fog_volume` makes one.
     pub fog_volume: Option<FogVolumeLevel>,
-    clip_from_world: Mat4,
     width: u32,
     height: u32,
 }
@@ -499,18 +555,34 @@ impl<'a> ReferenceFrame<'a> {
         time: f32,
     ) -> Self {
         let camera = Camera::from(&settings.camera);
-        let mut uniforms =
-            FrameUniforms::new(settings, &camera, width as f32 / height as f32, time, false);
+        let matrices = CameraMatrices::from_camera(&camera, width as f32 / height as f32);
+        Self::with_camera(settings, levels, noise, [width, height], time, &matrices)
+    }
+
+    /// The frame of `settings` at `time`, `size` pixels, seen through `camera`'s matrices.
+    pub fn with_camera(
+        settings: &Settings,
+        levels: &'a [VolumeLevel],
+        noise: &'a NoiseVolume,
+        [width, height]: [u32; 2],
+        time: f32,
+        camera: &CameraMatrices,
+    ) -> Self {
+        let mut uniforms = FrameUniforms::with_matrices(settings, camera, time, false);
         let fragments =
-            crate::plan::estimated_fragments(&cloud_spheres(settings), &camera, width, height);
+            crate::plan::estimated_fragments_for(&cloud_spheres(settings), camera, width, height);
         let frame_plan = crate::plan::plan(settings, fragments);
         uniforms.apply(&frame_plan);
+        let eye = camera.position();
+        let orthographic = camera.is_orthographic().then(|| camera.forward());
+        let key = |center: Vec3| match orthographic {
+            Some(forward) => (center - eye).dot(forward),
+            None => center.distance_squared(eye),
+        };
         let mut sorted_spheres: Vec<(usize, Sphere)> =
             cloud_spheres(settings).into_iter().enumerate().collect();
         sorted_spheres.sort_by(|(ia, a), (ib, b)| {
-            let da = a.center.distance_squared(camera.position);
-            let db = b.center.distance_squared(camera.position);
-            db.total_cmp(&da).then(ia.cmp(ib))
+            key(b.center).total_cmp(&key(a.center)).then(ia.cmp(ib))
         });
         let performance = &settings.performance;
         let light_volume = frame_plan
@@ -521,7 +593,6 @@ impl<'a> ReferenceFrame<'a> {
             .then_some((performance.opaque_alpha, performance.batch_size));
         let fog_volume = FogVolumeLevel::sum(&uniforms, noise);
         Self {
-            clip_from_world: uniforms.camera_clip_from_world(),
             fog_volume,
             light_volume,
             early_termination,
@@ -536,22 +607,26 @@ impl<'a> ReferenceFrame<'a> {
 
     /// The shaded, blended RGB bytes of pixel (x, y) over the sky (no sun disc).
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+        let sky = Vec4::from(self.uniforms.sky_color)
+            .truncate()
+            .to_array()
+            .map(pack_unorm8);
+        self.pixel_over(x, y, sky, NO_SCENE)
+    }
+
+    /// The shaded RGB bytes of pixel (x, y) blended over `background`, with the host's scene
+    /// at distance `scene` along the pixel's view ray (as `scene_depth.wgsl` measures it).
+    pub fn pixel_over(&self, x: u32, y: u32, background: [u8; 3], scene: f32) -> [u8; 3] {
         let u = &self.uniforms;
         let ndc = Vec2::new(
             (x as f32 + 0.5) / self.width as f32 * 2.0 - 1.0,
             1.0 - (y as f32 + 0.5) / self.height as f32 * 2.0,
         );
-        let world_from_clip = self.clip_from_world.inverse();
-        let eye = Vec4::from(u.camera_position).truncate();
-        let far = world_from_clip.project_point3(ndc.extend(1.0));
-        let ray = (far - eye).normalize();
+        let (eye, ray) = view_ray_ndc(u, ndc);
         let right = Vec4::from(u.camera_right).truncate();
         let up = Vec4::from(u.camera_up).truncate();
         let forward = Vec4::from(u.camera_forward).truncate();
-        let sky = Vec4::from(u.sky_color)
-            .truncate()
-            .to_array()
-            .map(pack_unorm8);
+        let sky = background;
         let mut dst = sky;
         // Front to back: premultiplied color and alpha in rgba16float, and the batch's
         // snapshot of the alpha.
@@ -585,7 +660,7 @@ impl<'a> ReferenceFrame<'a> {
             if corner.x.abs() > 1.0 || corner.y.abs() > 1.0 {
                 continue;
             }
-            let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5) else {
+            let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5, scene) else {
                 continue;
             };
             let alpha = color.w;
@@ -613,7 +688,7 @@ impl<'a> ReferenceFrame<'a> {
     }
 
     /// SPEC.md §4: one fragment of one billboard, or `None` where it is discarded.
-    fn shade(&self, frag_world: Vec3, sphere: &Sphere, uv: Vec2) -> Option<Vec4> {
+    fn shade(&self, frag_world: Vec3, sphere: &Sphere, uv: Vec2, limit: f32) -> Option<Vec4> {
         let u = &self.uniforms;
         let d = sphere.center.distance(frag_world) / sphere.radius;
         let s = (1.0 - d * d).max(0.0).sqrt();
@@ -638,12 +713,19 @@ impl<'a> ReferenceFrame<'a> {
                 frag_world,
                 sphere,
                 uv,
+                limit,
             )?;
             Vec4::new(grey * acc, grey * acc, grey * acc, alpha)
-        } else if cone_on {
-            Vec4::splat(acc)
         } else {
-            Vec4::new(1.0, 1.0, 1.0, s)
+            let visible = chord_before(u, frag_world, sphere, limit);
+            if visible <= 0.0 {
+                return None;
+            }
+            if cone_on {
+                Vec4::new(acc, acc, acc, acc * visible)
+            } else {
+                Vec4::new(1.0, 1.0, 1.0, s * visible)
+            }
         };
         Some(color.clamp(Vec4::ZERO, Vec4::ONE))
     }
