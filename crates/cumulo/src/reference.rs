@@ -581,9 +581,8 @@ impl<'a> ReferenceFrame<'a> {
         };
         let mut sorted_spheres: Vec<(usize, Sphere)> =
             cloud_spheres(settings).into_iter().enumerate().collect();
-        sorted_spheres.sort_by(|(ia, a), (ib, b)| {
-            key(b.center).total_cmp(&key(a.center)).then(ia.cmp(ib))
-        });
+        sorted_spheres
+            .sort_by(|(ia, a), (ib, b)| key(b.center).total_cmp(&key(a.center)).then(ia.cmp(ib)));
         let performance = &settings.performance;
         let light_volume = frame_plan
             .light_volume
