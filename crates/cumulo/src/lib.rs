@@ -40,6 +40,7 @@ pub mod reference;
 pub mod renderer;
 pub mod scene;
 pub mod settings;
+pub mod shadow;
 pub mod timing;
 pub mod uniforms;
 pub mod view;

@@ -54,7 +54,7 @@ impl VolumeLevel {
 
 /// Trilinear filtering of a `dim³` grid at normalized coordinates, clamped to edge, where
 /// `texel` reads one texel.
-fn trilinear(dim: u32, uvw: Vec3, texel: impl Fn([u32; 3]) -> f32) -> f32 {
+pub fn trilinear(dim: u32, uvw: Vec3, texel: impl Fn([u32; 3]) -> f32) -> f32 {
     let n = dim as i32;
     let p = uvw * dim as f32 - 0.5;
     let base = p.floor();
@@ -728,4 +728,31 @@ impl<'a> ReferenceFrame<'a> {
         };
         Some(color.clamp(Vec4::ZERO, Vec4::ONE))
     }
+}
+
+/// The sunlight's transmittance from the sun to `world` through a medium, marched on the CPU
+/// in steps of `step` world units: `extinction` gives σt at a point of the volume's box
+/// (normalized coordinates). The reference of the shadow map (shadow.rs).
+pub fn sun_transmittance(
+    u: &FrameUniforms,
+    world: Vec3,
+    step: f32,
+    extinction: impl Fn(Vec3) -> f32,
+) -> f32 {
+    let min = Vec4::from(u.volume_min).truncate();
+    let max = Vec4::from(u.volume_max).truncate();
+    let toward_sun = -Vec4::from(u.light_direction).truncate();
+    // The ray's span through the box.
+    let inverse = toward_sun.recip();
+    let (a, b) = ((min - world) * inverse, (max - world) * inverse);
+    let near = a.min(b).max_element().max(0.0);
+    let far = a.max(b).min_element();
+    let mut tau = 0.0;
+    let mut t = near + 0.5 * step;
+    while t < far {
+        let p = world + toward_sun * t;
+        tau += extinction((p - min) / (max - min)) * step;
+        t += step;
+    }
+    (-tau).exp()
 }

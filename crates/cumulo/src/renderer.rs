@@ -10,6 +10,7 @@ use glam::Vec3;
 use crate::error::Error;
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::{Blending, Cloud};
+use crate::passes::cloud_shadow::{self, CloudShadowPass};
 use crate::passes::composite::Composite;
 use crate::passes::debug::{Debug, DebugInputs, DebugView};
 use crate::passes::fog_volume::{self, FogVolume};
@@ -27,6 +28,7 @@ use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_F
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
+use crate::shadow::{self, CloudShadow};
 use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS, LIGHT_VOLUME};
 use crate::uniforms::FrameUniforms;
 use crate::view::{AlphaMode, Background, CameraMatrices, FrameInputs};
@@ -100,6 +102,8 @@ struct SizedResources {
     fog_volume_inputs: wgpu::BindGroup,
     /// The grids of `lighting = "physical"`, only made for it.
     physical: Option<PhysicalGrids>,
+    /// The cloud's shadow map, where `shadows.enabled`.
+    shadow: Option<ShadowMap>,
     voxelize_inputs: wgpu::BindGroup,
     highlight_inputs: wgpu::BindGroup,
     cloud_inputs: wgpu::BindGroup,
@@ -116,6 +120,13 @@ struct PhysicalGrids {
     march_inputs: wgpu::BindGroup,
 }
 
+/// The shadow map and the bind group of its pass.
+struct ShadowMap {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    inputs: wgpu::BindGroup,
+}
+
 /// The passes' long-lived pipelines.
 struct Passes {
     voxelize: Voxelize,
@@ -130,6 +141,7 @@ struct Passes {
     physical_light: PhysicalLight,
     physical: Physical,
     scene_depth: SceneDepthPass,
+    cloud_shadow: CloudShadowPass,
     debug: Debug,
     voxels: Voxels,
 }
@@ -340,6 +352,7 @@ impl Renderer {
             physical_light: PhysicalLight::new(device, &frame_layout),
             physical: Physical::new(device, &frame_layout, target_format),
             scene_depth: SceneDepthPass::new(device, &frame_layout),
+            cloud_shadow: CloudShadowPass::new(device, &frame_layout),
             composite: Composite::new(device, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
             voxels: Voxels::new(device, &frame_layout, target_format),
@@ -412,7 +425,8 @@ impl Renderer {
             || old.noise.seed != settings.noise.seed
             || old.noise.resolution != settings.noise.resolution
             || fog_volume::resolution(old) != fog_volume::resolution(settings)
-            || physical_grid_size(old) != physical_grid_size(settings);
+            || physical_grid_size(old) != physical_grid_size(settings)
+            || shadow_size(old) != shadow_size(settings);
         if resized {
             self.sized = SizedResources::new(device, queue, &self.passes, settings);
             self.voxelized = false;
@@ -603,6 +617,9 @@ impl Renderer {
         if self.settings.debug.voxelize || !self.voxelized {
             self.encode_voxelization(encoder, true);
         }
+        if self.settings.lighting == Lighting::Paper {
+            self.encode_shadow(encoder);
+        }
         self.scene_depth_on = false;
         if let Some(depth) = &frame.scene_depth {
             let size = (target.width, target.height);
@@ -683,6 +700,10 @@ impl Renderer {
             );
         }
         grids.density.copy_to_texture(encoder);
+        self.encode_shadow(encoder);
+        let Some(grids) = &self.sized.physical else {
+            return;
+        };
         {
             let mut pass = begin_grid_pass(
                 encoder,
@@ -721,6 +742,34 @@ impl Renderer {
         self.passes
             .physical
             .draw(&mut pass, frame_group, &grids.march_inputs);
+    }
+
+    /// The shadow map, where `shadows.enabled`: after the voxelization (paper lighting) or the
+    /// extinction grid (physical).
+    fn encode_shadow(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(map) = &self.sized.shadow else {
+            return;
+        };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("CloudShadow::pass"),
+            timestamp_writes: None,
+        });
+        self.passes.cloud_shadow.dispatch(
+            &mut pass,
+            &self.frame_bind_group,
+            &map.inputs,
+            map.texture.width(),
+        );
+    }
+
+    /// The cloud's shadow map as the last frame made it, and the matrix to read it
+    /// (shadow.rs), or `None` where `shadows.enabled` is off.
+    pub fn cloud_shadow(&self) -> Option<CloudShadow<'_>> {
+        self.sized.shadow.as_ref().map(|map| CloudShadow {
+            texture: &map.texture,
+            view: &map.view,
+            map_from_world: shadow::map_from_world(&self.settings),
+        })
     }
 
     /// The light and fog volumes, where `performance` asks for them: one compute pass, then
@@ -1011,8 +1060,21 @@ impl SizedResources {
                 lighting,
             }
         });
+        let shadow = shadow_size(settings).map(|resolution| {
+            let texture = cloud_shadow::shadow_map(device, resolution);
+            let view = texture.create_view(&Default::default());
+            let medium = physical
+                .as_ref()
+                .map_or(&volume.view, |grids| &grids.density.view);
+            ShadowMap {
+                inputs: passes.cloud_shadow.bind_inputs(device, medium, &view),
+                texture,
+                view,
+            }
+        });
         Self {
             physical,
+            shadow,
             mip_chain: passes.mips.chain(device, &volume),
             voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
             highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
@@ -1047,6 +1109,14 @@ impl SizedResources {
             fog_volume,
         }
     }
+}
+
+/// Texels per side of the shadow map, where the settings make one.
+fn shadow_size(settings: &Settings) -> Option<u32> {
+    settings
+        .shadows
+        .enabled
+        .then_some(settings.shadows.resolution)
 }
 
 /// Grid points per axis of physical lighting's grids, where the settings use it.
@@ -1111,6 +1181,12 @@ pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Er
         settings.noise.resolution.into(),
         "max_texture_dimension_3d",
         limits.max_texture_dimension_3d.into(),
+    )?;
+    exceeds(
+        "shadow map resolution",
+        settings.shadows.resolution.into(),
+        "max_texture_dimension_2d",
+        limits.max_texture_dimension_2d.into(),
     )?;
     exceeds(
         "light map resolution",

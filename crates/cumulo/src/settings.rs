@@ -44,6 +44,36 @@ pub struct Settings {
     pub performance: PerformanceSettings,
     /// The physically based lighting of `lighting = "physical"` (docs/PHYSICAL.md).
     pub physical: PhysicalSettings,
+    /// The cloud's shadow map, for a host's scene (docs/INTEGRATION.md).
+    pub shadows: ShadowSettings,
+}
+
+/// The cloud's shadow map: each frame, the sunlight's optical depth through the cloud over a
+/// square seen from the sun, which a host reads with the shipped WGSL function
+/// (`cumulo::shadow::WGSL`) to shade its own surfaces.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShadowSettings {
+    /// Make the shadow map every frame.
+    pub enabled: bool,
+    /// Texels per side, in [8, 4096] (and the device's 2D texture limit).
+    pub resolution: u32,
+    /// Samples along each column toward the sun, in [4, 1024].
+    pub steps: u32,
+    /// Paper lighting: extinction per world unit of fully inside voxels, in [0, 100]
+    /// (physical lighting uses its own extinction grid).
+    pub paper_extinction: f32,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            resolution: 128,
+            steps: 64,
+            paper_extinction: 1.5,
+        }
+    }
 }
 
 /// How the cloud is lit.
@@ -682,6 +712,16 @@ impl Settings {
         vec3_in("physical.sky_top", physical.sky_top, 0.0, 1000.0)?;
         vec3_in("physical.sky_bottom", physical.sky_bottom, 0.0, 1000.0)?;
         positive_at_most("physical.exposure", physical.exposure, 1000.0)?;
+
+        let shadows = &self.shadows;
+        count_in("shadows.resolution", shadows.resolution, 8, 4096)?;
+        count_in("shadows.steps", shadows.steps, 4, 1024)?;
+        in_range(
+            "shadows.paper_extinction",
+            shadows.paper_extinction,
+            0.0,
+            100.0,
+        )?;
 
         let performance = &self.performance;
         in_range(

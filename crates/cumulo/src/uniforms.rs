@@ -144,9 +144,13 @@ pub struct FrameUniforms {
     /// 1 when a scene depth limits the clouds; 1 for an orthographic camera; the background
     /// (0 cumulo's sky, 1 kept, 2 transparent premultiplied, 3 transparent straight); unused.
     pub scene_flags: [u32; 4],
+    /// The light camera's eye (xyz) and the half width of its square (w).
+    pub light_eye: [f32; 4],
+    /// The shadow map: paper extinction, steps, texels per side, 1 when made.
+    pub shadow_params: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 848);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 880);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -273,6 +277,13 @@ impl FrameUniforms {
             camera_world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             viewport: [1.0; 4],
             scene_flags: [0, u32::from(camera.is_orthographic()), 0, 0],
+            light_eye: with_w(light.eye.into(), light.half_width),
+            shadow_params: [
+                settings.shadows.paper_extinction,
+                settings.shadows.steps as f32,
+                settings.shadows.resolution as f32,
+                f32::from(u8::from(settings.shadows.enabled)),
+            ],
         }
     }
 

@@ -76,6 +76,10 @@ struct Frame {
     // Scene depth on; orthographic camera; background (0 sky, 1 kept, 2 transparent
     // premultiplied, 3 transparent straight); unused.
     scene_flags: vec4u,
+    // The light camera's eye (xyz) and the half width of its square (w).
+    light_eye: vec4f,
+    // The shadow map: paper extinction, steps, texels per side, 1 when made.
+    shadow_params: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

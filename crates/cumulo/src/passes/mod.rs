@@ -7,6 +7,7 @@
 //! | 0 | 0 | `Frame` uniforms (`common.wgsl`, `uniforms.rs`) | all but mips |
 //! | 0 | 1 | scene distance along the view rays (`scene_depth.wgsl`), or a placeholder | cloud, physical |
 //! | 1 | 0 or 1 | the host's depth (projected or view depth) | scene depth |
+//! | 1 | 0..2 | volume or extinction grid + sampler, shadow map (storage) | cloud shadow |
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..4 | volume texture + sampler, noise texture + sampler, light volume | cloud |
@@ -22,6 +23,7 @@
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
 
 pub mod cloud;
+pub mod cloud_shadow;
 pub mod composite;
 pub mod debug;
 pub mod fog_volume;
@@ -42,6 +44,9 @@ pub(crate) const COMMON_WGSL: &str = include_str!("common.wgsl");
 pub(crate) const CONE_TRACE_WGSL: &str = include_str!("cone_trace.wgsl");
 /// The noise octaves, shared by the cloud and fog-volume passes.
 pub(crate) const NOISE_OCTAVES_WGSL: &str = include_str!("noise_octaves.wgsl");
+/// Physical lighting's shared helpers (the box, the grid's coordinates), also used by the
+/// cloud shadow.
+pub(crate) const PHYSICAL_COMMON_WGSL: &str = include_str!("physical_common.wgsl");
 /// The atomic view of the volume's level 0, for the passes that mark voxels.
 pub(crate) const VOXEL_STORE_WGSL: &str = include_str!("voxel_store.wgsl");
 
@@ -79,6 +84,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical_light", physical_light::source()),
         ("physical", physical::source()),
         ("scene_depth", scene_depth::source()),
+        ("cloud_shadow", cloud_shadow::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]

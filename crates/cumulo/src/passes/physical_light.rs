@@ -9,7 +9,7 @@ use crate::volume::GridTexture;
 pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
-        include_str!("physical_common.wgsl"),
+        super::PHYSICAL_COMMON_WGSL,
         include_str!("physical_light.wgsl"),
     ])
 }
