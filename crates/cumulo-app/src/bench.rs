@@ -4,6 +4,7 @@
 
 use std::time::Instant;
 
+use crate::world::World;
 use anyhow::{bail, Context, Result};
 use cumulo::headless::{GpuContext, OffscreenTarget};
 use cumulo::timing::TIMED_PASSES;
@@ -142,6 +143,7 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
     let (width, height) = plan.size;
     let target = OffscreenTarget::new(&context.device, width, height, format)?;
     let mut renderer = Renderer::new(&context.device, &context.queue, format, &plan.settings)?;
+    let mut world = World::new(&context.device, format, &plan.settings);
     let base = Camera::from(&plan.settings.camera);
     let center = Vec3::from(plan.settings.volume.position);
     let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); TIMED_PASSES.len()];
@@ -156,10 +158,11 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
         }
         let start = Instant::now();
         let mut encoder = context.device.create_command_encoder(&Default::default());
-        renderer.render(
+        world.render(
             &context.device,
             &context.queue,
             &mut encoder,
+            &mut renderer,
             &target.target(),
             &camera,
             frame as f32 / 30.0,
@@ -211,21 +214,22 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
 /// One swept variable and its values, from `NAME=v1,v2,...`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
-    /// `billboards`, `size`, `volume`, `light-map`, `steps` or `lighting` (`paper`,
-    /// `physical`).
+    /// `billboards`, `size`, `volume`, `light-map`, `steps`, `lighting` (`paper`,
+    /// `physical`) or `scene` (`none`, `valley`: the demo world's terrain).
     pub name: String,
     /// The values as written.
     pub values: Vec<String>,
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 6] = [
+pub const SWEEP_NAMES: [&str; 7] = [
     "billboards",
     "size",
     "volume",
     "light-map",
     "steps",
     "lighting",
+    "scene",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -309,6 +313,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 "paper" => cumulo::Lighting::Paper,
                 "physical" => cumulo::Lighting::Physical,
                 other => bail!("sweep lighting: `{other}` is not `paper` or `physical`"),
+            }
+        }
+        "scene" => {
+            plan.settings.terrain.enabled = match value {
+                "none" => false,
+                "valley" => true,
+                other => bail!("sweep scene: `{other}` is not `none` or `valley`"),
             }
         }
         other => bail!("unknown sweep `{other}`"),

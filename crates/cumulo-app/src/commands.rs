@@ -11,9 +11,10 @@ use crate::bench::{self, BenchPlan};
 use crate::fidelity::{self, FIGURES};
 use crate::output::{self, ImageFormat};
 use crate::viewer::{self, ViewerOptions};
+use crate::world::World;
 use crate::{
     AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, FidelityArgs,
-    PresetAction, RenderArgs, SceneArgs,
+    PresetAction, RenderArgs, SceneArgs, WorldScene,
 };
 
 pub fn run(cli: Cli) -> Result<()> {
@@ -43,6 +44,7 @@ pub fn run(cli: Cli) -> Result<()> {
             let settings = load_settings(&SceneArgs {
                 preset: args.preset.clone(),
                 settings: args.settings.clone(),
+                scene: args.scene,
                 ..SceneArgs::default()
             })?;
             viewer::run(ViewerOptions {
@@ -84,6 +86,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     preset: Some("default".into()),
                     settings: None,
                     size: (1280, 720),
+                    scene: None,
                 },
                 time: 0.0,
                 output: "clouds.png".into(),
@@ -130,12 +133,36 @@ fn open_context(choice: Option<Backend>) -> Result<GpuContext> {
 }
 
 fn load_settings(scene: &SceneArgs) -> Result<Settings> {
-    if let Some(path) = &scene.settings {
-        return crate::settings_file::load(path);
-    }
-    Ok(presets::preset(
-        scene.preset.as_deref().unwrap_or("default"),
-    )?)
+    let mut settings = match &scene.settings {
+        Some(path) => crate::settings_file::load(path)?,
+        None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
+    };
+    WorldScene::apply(scene.scene, &mut settings);
+    Ok(settings)
+}
+
+/// Records and submits one frame of `world` and `renderer` into `target`, and reads it back.
+fn render_world_and_read(
+    context: &GpuContext,
+    renderer: &mut Renderer,
+    world: &mut World,
+    target: &OffscreenTarget,
+    camera: &Camera,
+    time: f32,
+) -> Result<Vec<u8>> {
+    let mut encoder = context.device.create_command_encoder(&Default::default());
+    world.render(
+        &context.device,
+        &context.queue,
+        &mut encoder,
+        renderer,
+        &target.target(),
+        camera,
+        time,
+    )?;
+    context.queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    Ok(context.read_texture(&target.texture, 0))
 }
 
 /// Fails on any wgpu error the device recorded.
@@ -161,8 +188,16 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     let target = OffscreenTarget::new(&context.device, width, height, target_format)?;
     let mut renderer = Renderer::new(&context.device, &context.queue, target_format, &settings)?;
     let camera = Camera::from(&settings.camera);
+    let mut world = World::new(&context.device, target_format, &settings);
     let pixels = match args.debug {
-        None => render_and_read(&context, &mut renderer, &target, &camera, args.time)?,
+        None => render_world_and_read(
+            &context,
+            &mut renderer,
+            &mut world,
+            &target,
+            &camera,
+            args.time,
+        )?,
         Some(image) => {
             let mut encoder = context.device.create_command_encoder(&Default::default());
             match debug_view(image) {
@@ -330,7 +365,15 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
     let format = wgpu::TextureFormat::Rgba8Unorm;
     let target = OffscreenTarget::new(&context.device, width, height, format)?;
     let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
-    let camera = Camera::from(&settings.camera);
+    let mut world = World::new(&context.device, format, &settings);
+    // With the valley, the camera flies from the valley up through the cloud; else it stays.
+    let camera_of = |index: u32| {
+        if world_flies(&settings) {
+            crate::world::flight(&settings, index as f32 / (args.frames - 1).max(1) as f32)
+        } else {
+            Camera::from(&settings.camera)
+        }
+    };
     let progress = ProgressBar::new(u64::from(args.frames)).with_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} frames, {eta} left")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -339,8 +382,14 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
     let time_of = |index: u32| args.start_time + index as f32 / args.fps as f32;
     if as_gif {
         let frames = (0..args.frames).map(|index| {
-            let pixels =
-                render_and_read(&context, &mut renderer, &target, &camera, time_of(index))?;
+            let pixels = render_world_and_read(
+                &context,
+                &mut renderer,
+                &mut world,
+                &target,
+                &camera_of(index),
+                time_of(index),
+            )?;
             check_device_errors(&context)?;
             progress.inc(1);
             Ok(pixels)
@@ -348,8 +397,14 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
         output::write_gif(&args.output, width, height, frames, args.fps)?;
     } else {
         for index in 0..args.frames {
-            let pixels =
-                render_and_read(&context, &mut renderer, &target, &camera, time_of(index))?;
+            let pixels = render_world_and_read(
+                &context,
+                &mut renderer,
+                &mut world,
+                &target,
+                &camera_of(index),
+                time_of(index),
+            )?;
             check_device_errors(&context)?;
             let path = args.output.join(format!("frame_{index:04}.png"));
             output::write_png(&path, width, height, &pixels)?;
@@ -364,6 +419,11 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
         args.output.display()
     );
     Ok(())
+}
+
+/// Whether `animate` flies the valley's camera path: where the terrain is drawn.
+fn world_flies(settings: &Settings) -> bool {
+    settings.terrain.enabled
 }
 
 fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {

@@ -8,6 +8,7 @@ mod output;
 mod plot;
 mod settings_file;
 mod viewer;
+mod world;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -106,6 +107,28 @@ struct SceneArgs {
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     size: (u32, u32),
+    /// The world around the clouds: `valley` draws the demo terrain (`[terrain]`), `none` the
+    /// clouds alone; without it, as the settings say.
+    #[arg(long, value_enum)]
+    scene: Option<WorldScene>,
+}
+
+/// The demo worlds of `--scene`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WorldScene {
+    /// The clouds alone.
+    None,
+    /// The terrain of `[terrain]`: a valley between hills under the clouds.
+    Valley,
+}
+
+impl WorldScene {
+    /// Applies the choice to `settings`.
+    pub fn apply(choice: Option<Self>, settings: &mut cumulo::Settings) {
+        if let Some(choice) = choice {
+            settings.terrain.enabled = choice == Self::Valley;
+        }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -135,6 +158,9 @@ struct ViewArgs {
     /// A settings TOML file.
     #[arg(long)]
     settings: Option<PathBuf>,
+    /// The world around the clouds: `valley` (the demo terrain) or `none`.
+    #[arg(long, value_enum)]
+    scene: Option<WorldScene>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,

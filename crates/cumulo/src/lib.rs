@@ -51,5 +51,8 @@ pub use passes::debug::DebugView;
 pub use passes::voxels::VoxelViewOptions;
 pub use renderer::{Renderer, Target};
 pub use scene::Camera;
-pub use settings::{Lighting, PerformanceSettings, PhysicalSettings, Settings, ToneMap};
+pub use settings::{
+    Lighting, PerformanceSettings, PhysicalSettings, Settings, ShadowSettings, TerrainSettings,
+    ToneMap,
+};
 pub use view::{AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth};

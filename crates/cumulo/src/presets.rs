@@ -12,7 +12,7 @@ use crate::error::SettingsError;
 use crate::settings::Settings;
 
 /// Every preset, by name, with its TOML text.
-pub const PRESETS: [(&str, &str); 16] = [
+pub const PRESETS: [(&str, &str); 18] = [
     ("default", include_str!("../presets/default.toml")),
     (
         "cumulus-physical",
@@ -50,11 +50,16 @@ pub const PRESETS: [(&str, &str); 16] = [
         "paper-fig12-physical",
         include_str!("../presets/paper-fig12-physical.toml"),
     ),
+    ("valley", include_str!("../presets/valley.toml")),
+    (
+        "valley-physical",
+        include_str!("../presets/valley-physical.toml"),
+    ),
 ];
 
 /// The preset names, in the order [`PRESETS`] lists them.
-pub const NAMES: [&str; 16] = {
-    let mut names = [""; 16];
+pub const NAMES: [&str; 18] = {
+    let mut names = [""; 18];
     let mut i = 0;
     while i < PRESETS.len() {
         names[i] = PRESETS[i].0;

@@ -424,10 +424,17 @@ pub fn view_ray_through(u: &FrameUniforms, world: Vec3) -> (Vec3, Vec3) {
     (eye, (world - eye).normalize())
 }
 
-/// `view_ray_ndc` of common.wgsl: the view ray of a point in normalized device coordinates.
+/// `view_ray_ndc` of common.wgsl: the view ray of a point in normalized device coordinates,
+/// unprojected at the far end of the depth range.
 pub fn view_ray_ndc(u: &FrameUniforms, ndc: Vec2) -> (Vec3, Vec3) {
-    let p = Mat4::from_cols_array_2d(&u.camera_world_from_clip) * ndc.extend(0.5).extend(1.0);
-    view_ray_through(u, p.truncate() / p.w)
+    let far_end = if u.scene_flags[3] != 0 { 0.0 } else { 1.0 };
+    let p = Mat4::from_cols_array_2d(&u.camera_world_from_clip) * ndc.extend(far_end).extend(1.0);
+    if u.scene_flags[1] != 0 {
+        return view_ray_through(u, p.truncate() / p.w);
+    }
+    let eye = Vec4::from(u.camera_position).truncate();
+    let sign = if p.w < 0.0 { -1.0 } else { 1.0 };
+    (eye, ((p.truncate() - eye * p.w) * sign).normalize())
 }
 
 /// SPEC.md §3: grey and alpha of the fog through a sphere for a fragment, or `None` where

@@ -240,6 +240,8 @@ pub struct Renderer {
     scene_depth_on: bool,
     /// This frame's background.
     background: Background,
+    /// The time (its bits) of a frame that [`Renderer::prepare`] recorded and no frame drew yet.
+    prepared: Option<u32>,
     passes: Passes,
     sized: SizedResources,
     spheres: Vec<Sphere>,
@@ -374,6 +376,7 @@ impl Renderer {
             scene_distance: None,
             scene_depth_on: false,
             background: Background::Sky,
+            prepared: None,
             passes,
             sized,
             light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
@@ -418,6 +421,7 @@ impl Renderer {
     ) -> Result<(), Error> {
         settings.validate()?;
         check_limits(device, settings)?;
+        self.prepared = None;
         let old = &self.settings;
         let resized = old.volume.resolution != settings.volume.resolution
             || old.volume.mip_levels != settings.volume.mip_levels
@@ -611,15 +615,10 @@ impl Renderer {
         self.background = frame.background;
         self.write_frame_uniforms(queue, frame);
         self.upload_sorted_spheres(device, queue, &frame.camera, performance.early_termination);
-        if let Some(timer) = &mut self.timer {
-            timer.begin_frame();
+        if self.prepared != Some(frame.time.to_bits()) {
+            self.encode_preparation(encoder);
         }
-        if self.settings.debug.voxelize || !self.voxelized {
-            self.encode_voxelization(encoder, true);
-        }
-        if self.settings.lighting == Lighting::Paper {
-            self.encode_shadow(encoder);
-        }
+        self.prepared = None;
         self.scene_depth_on = false;
         if let Some(depth) = &frame.scene_depth {
             let size = (target.width, target.height);
@@ -681,7 +680,7 @@ impl Renderer {
 
     /// Physical lighting: the extinction grid, the lighting grid (each copied into its texture
     /// before the next reads it), then the view march over the whole target.
-    fn encode_physical(&mut self, encoder: &mut wgpu::CommandEncoder, target: &Target<'_>) {
+    fn encode_physical_grids(&mut self, encoder: &mut wgpu::CommandEncoder) {
         let Some(grids) = &self.sized.physical else {
             return;
         };
@@ -719,8 +718,16 @@ impl Renderer {
             );
         }
         grids.lighting.copy_to_texture(encoder);
+    }
+
+    /// Physical lighting's view march over the whole target (after its grids).
+    fn encode_physical(&mut self, encoder: &mut wgpu::CommandEncoder, target: &Target<'_>) {
+        let Some(grids) = &self.sized.physical else {
+            return;
+        };
         // Cumulo's sky is drawn by the march itself, over transparent black.
         let clear = match self.background {
+            Background::Sky if self.scene_depth_on => None,
             Background::Keep => None,
             Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
         };
@@ -742,6 +749,44 @@ impl Renderer {
         self.passes
             .physical
             .draw(&mut pass, frame_group, &grids.march_inputs);
+    }
+
+    /// Records what a frame at `time` needs before any camera looks at it: the voxelization, the
+    /// grids of physical lighting and the cloud's shadow map. [`Renderer::render_frame`] does
+    /// it itself; a host calls this first when its own scene reads this frame's shadow map
+    /// ([`Renderer::cloud_shadow`]), then draws its scene, then calls `render_frame` with the
+    /// same time in the same encoder (docs/INTEGRATION.md).
+    pub fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        time: f32,
+    ) -> Result<(), Error> {
+        if !time.is_finite() {
+            return Err(Error::NonFiniteTime { time });
+        }
+        // The preparation reads none of the camera's uniforms; the frame writes them again.
+        let camera = Camera::from(&self.settings.camera);
+        let uniforms = FrameUniforms::new(&self.settings, &camera, 1.0, time, self.output_srgb);
+        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        self.encode_preparation(encoder);
+        self.prepared = Some(time.to_bits());
+        Ok(())
+    }
+
+    /// The voxelization (where due), physical lighting's grids and the shadow map.
+    fn encode_preparation(&mut self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some(timer) = &mut self.timer {
+            timer.begin_frame();
+        }
+        if self.settings.debug.voxelize || !self.voxelized {
+            self.encode_voxelization(encoder, true);
+        }
+        if self.settings.lighting == Lighting::Physical {
+            self.encode_physical_grids(encoder);
+        } else {
+            self.encode_shadow(encoder);
+        }
     }
 
     /// The shadow map, where `shadows.enabled`: after the voxelization (paper lighting) or the
@@ -831,9 +876,11 @@ impl Renderer {
             .timer
             .as_mut()
             .and_then(|t| t.render_pass(CLOUDS, span));
+        // Behind a host's scene the sky is drawn where the scene has no geometry.
+        let sky_behind_scene = self.background == Background::Sky && self.scene_depth_on;
         let clear = match self.background {
-            Background::Sky => Some(wgpu::Color { r, g, b, a: 1.0 }),
-            Background::Keep => None,
+            Background::Sky if !sky_behind_scene => Some(wgpu::Color { r, g, b, a: 1.0 }),
+            Background::Sky | Background::Keep => None,
             Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
         };
         let mut pass = encoder
@@ -846,8 +893,11 @@ impl Renderer {
                 multiview_mask: None,
             })
             .forget_lifetime();
+        if sky_behind_scene {
+            self.passes.sky.fill(&mut pass, self.shading_group());
+        }
         if self.settings.sun.visible && self.background == Background::Sky {
-            self.passes.sky.draw(&mut pass, &self.frame_bind_group);
+            self.passes.sky.draw(&mut pass, self.shading_group());
         }
         pass
     }

@@ -46,6 +46,51 @@ pub struct Settings {
     pub physical: PhysicalSettings,
     /// The cloud's shadow map, for a host's scene (docs/INTEGRATION.md).
     pub shadows: ShadowSettings,
+    /// The demo world of the cumulo app (`--scene valley`): a terrain the clouds hang over. The
+    /// library itself draws no terrain; a host draws its own world.
+    pub terrain: TerrainSettings,
+}
+
+/// The cumulo app's demo world: a seeded height field, a valley between hills, lit by the same
+/// sun and shadowed by the clouds (`crates/cumulo-app/src/world`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TerrainSettings {
+    /// Draw the terrain (the app's `--scene valley` turns it on, `--scene none` off).
+    pub enabled: bool,
+    /// The terrain's center (x, z) and the height of the valley floor (y), world units, each in
+    /// [-10000, 10000].
+    pub center: [f32; 3],
+    /// Side of the square terrain, world units, in [1, 10000].
+    pub size: f32,
+    /// Height of the highest hills above the valley floor, world units, in [0, 1000].
+    pub height: f32,
+    /// Share of the side the valley's flat floor takes, in [0, 1].
+    pub valley_width: f32,
+    /// Vertices per side of the height field, in [2, 1024].
+    pub resolution: u32,
+    /// The height field's seed.
+    pub seed: u64,
+    /// Ground color on the valley floor (linear RGB reflectance, each in [0, 1]).
+    pub low_color: [f32; 3],
+    /// Ground color on the hilltops.
+    pub high_color: [f32; 3],
+}
+
+impl Default for TerrainSettings {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            center: [25.0, -12.0, 0.0],
+            size: 120.0,
+            height: 24.0,
+            valley_width: 0.25,
+            resolution: 192,
+            seed: 7,
+            low_color: [0.16, 0.3, 0.1],
+            high_color: [0.42, 0.38, 0.33],
+        }
+    }
 }
 
 /// The cloud's shadow map: each frame, the sunlight's optical depth through the cloud over a
@@ -712,6 +757,15 @@ impl Settings {
         vec3_in("physical.sky_top", physical.sky_top, 0.0, 1000.0)?;
         vec3_in("physical.sky_bottom", physical.sky_bottom, 0.0, 1000.0)?;
         positive_at_most("physical.exposure", physical.exposure, 1000.0)?;
+
+        let terrain = &self.terrain;
+        vec3_in("terrain.center", terrain.center, -10000.0, 10000.0)?;
+        in_range("terrain.size", terrain.size, 1.0, 10000.0)?;
+        in_range("terrain.height", terrain.height, 0.0, 1000.0)?;
+        in_range("terrain.valley_width", terrain.valley_width, 0.0, 1.0)?;
+        count_in("terrain.resolution", terrain.resolution, 2, 1024)?;
+        vec3_in("terrain.low_color", terrain.low_color, 0.0, 1.0)?;
+        vec3_in("terrain.high_color", terrain.high_color, 0.0, 1.0)?;
 
         let shadows = &self.shadows;
         count_in("shadows.resolution", shadows.resolution, 8, 4096)?;

@@ -276,7 +276,12 @@ impl FrameUniforms {
             ],
             camera_world_from_clip: clip_from_world.inverse().to_cols_array_2d(),
             viewport: [1.0; 4],
-            scene_flags: [0, u32::from(camera.is_orthographic()), 0, 0],
+            scene_flags: [
+                0,
+                u32::from(camera.is_orthographic()),
+                0,
+                u32::from(camera.is_reverse_z()),
+            ],
             light_eye: with_w(light.eye.into(), light.half_width),
             shadow_params: [
                 settings.shadows.paper_extinction,

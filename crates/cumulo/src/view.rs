@@ -218,7 +218,9 @@ pub enum AlphaMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Background {
     /// The target is cleared to cumulo's sky and the sun's disc is drawn (as
-    /// [`Renderer::render`](crate::Renderer::render) does).
+    /// [`Renderer::render`](crate::Renderer::render) does). With a scene depth, the target
+    /// keeps the host's pixels and the sky and sun are drawn only where the scene depth has no
+    /// geometry: cumulo's sky behind the host's world.
     #[default]
     Sky,
     /// The clouds are blended over what the target already holds (the host's sky and scene).

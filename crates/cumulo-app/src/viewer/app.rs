@@ -5,6 +5,7 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+use crate::world::World;
 use cumulo::{presets, Camera, DebugView, Renderer, Target, VoxelViewOptions};
 use eframe::egui::{self, Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
 use eframe::{egui_wgpu, wgpu};
@@ -103,6 +104,8 @@ enum ViewMode {
 pub struct ViewerApp {
     render_state: egui_wgpu::RenderState,
     renderer: Renderer,
+    /// The demo world around the clouds (`[terrain]`, `--scene valley`).
+    world: World,
     editor: SettingsEditor,
     camera: CameraController,
     clock: Clock,
@@ -164,9 +167,15 @@ impl ViewerApp {
             &settings,
         )?;
         let camera = CameraController::new(&Camera::from(&settings.camera), CameraMode::Orbit);
+        let world = World::new(
+            &render_state.device,
+            wgpu::TextureFormat::Rgba8Unorm,
+            &settings,
+        );
         Ok(Self {
             render_state,
             renderer,
+            world,
             editor: SettingsEditor::new(settings),
             camera,
             clock: Clock::default(),
@@ -207,7 +216,10 @@ impl ViewerApp {
         {
             self.editor.error = Some(e.to_string());
             self.editor.applied = self.renderer.settings().clone();
-        } else if reset_camera {
+            return;
+        }
+        self.world.set_settings(device, &self.editor.applied);
+        if reset_camera {
             self.camera =
                 CameraController::new(&Camera::from(&self.editor.applied.camera), self.camera.mode);
         }
@@ -521,10 +533,11 @@ impl ViewerApp {
         let queue = &render_state.queue;
         let mut encoder = device.create_command_encoder(&Default::default());
         let result = match self.view_mode {
-            ViewMode::Cloud => self.renderer.render(
+            ViewMode::Cloud => self.world.render(
                 device,
                 queue,
                 &mut encoder,
+                &mut self.renderer,
                 &cloud.target(),
                 &camera,
                 self.clock.time,

@@ -107,11 +107,18 @@ fn view_ray_through(world: vec3f) -> Ray {
     return Ray(eye, normalize(world - eye));
 }
 
-// The view ray of a point in normalized device coordinates.
+// The view ray of a point in normalized device coordinates, unprojected at the far end of
+// the depth range (1, or 0 for reverse-Z) where the direction is precise; with an infinite
+// far plane that point is at infinity (w = 0), a direction.
 fn view_ray_ndc(ndc: vec2f) -> Ray {
-    // Depth 0.5 is finite for every projection, reverse-Z with an infinite far plane included.
-    let p = frame.camera_world_from_clip * vec4f(ndc, 0.5, 1.0);
-    return view_ray_through(p.xyz / p.w);
+    let far_end = select(1.0, 0.0, frame.scene_flags.w != 0u);
+    let p = frame.camera_world_from_clip * vec4f(ndc, far_end, 1.0);
+    if frame.scene_flags.y != 0u {
+        return view_ray_through(p.xyz / p.w);
+    }
+    let eye = frame.camera_position.xyz;
+    let toward = (p.xyz - eye * p.w) * select(1.0, -1.0, p.w < 0.0);
+    return Ray(eye, normalize(toward));
 }
 
 // The scene's distance along the view ray of the fragment at `pixel` (framebuffer

@@ -76,6 +76,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("highlight", highlight::source()),
         ("mips", mips::source()),
         ("sky", sky::source()),
+        ("sky_fill", sky::fill_source()),
         ("cloud", cloud::source()),
         ("light_volume", light_volume::source()),
         ("composite", composite::source()),

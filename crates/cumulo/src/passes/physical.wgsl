@@ -136,7 +136,8 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     let eye = ray.origin;
     // The march ends at the box's far side or at the host's scene, whichever is nearer.
     var span = box_span(eye, direction);
-    span.y = min(span.y, scene_distance_at(in.clip.xy));
+    let scene = scene_distance_at(in.clip.xy);
+    span.y = min(span.y, scene);
     let start = max(span.x, 0.0);
     var radiance = vec3f(0.0);
     var transmittance = 1.0;
@@ -170,12 +171,13 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
             }
         }
     }
-    // Blended with `One, OneMinusSrcAlpha`: over cumulo's sky (cleared to black, alpha 1 or
-    // 1 - T), over the host's image, or into a transparent layer.
-    if frame.scene_flags.z == 0u {
+    // Blended with `One, OneMinusSrcAlpha`: over cumulo's sky (cleared to transparent black,
+    // alpha 1 or 1 - T; behind a host's scene, only where it has no geometry, opaque), over
+    // the host's image, or into a transparent layer.
+    if frame.scene_flags.z == 0u && scene >= NO_SCENE {
         let color = radiance + transmittance * background(direction);
         if frame.physical_flags.w != 0u {
-            return vec4f(color, 1.0 - transmittance);
+            return vec4f(color, select(1.0 - transmittance, 1.0, frame.scene_flags.x != 0u));
         }
         return vec4f(to_display(color), 1.0);
     }

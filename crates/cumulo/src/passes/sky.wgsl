@@ -22,6 +22,9 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32) -> VertexOutput {
 
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+    if scene_distance_at(in.clip.xy) < NO_SCENE {
+        discard;
+    }
     let r = length(in.offset);
     if r <= frame.sun_inner_radius {
         return to_target(vec4f(frame.sun_inner_color.rgb, 1.0));
