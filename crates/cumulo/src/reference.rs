@@ -733,6 +733,11 @@ impl<'a> ReferenceFrame<'a> {
                 Vec4::new(1.0, 1.0, 1.0, s * visible)
             }
         };
+        // cloud.wgsl's near_fade: billboards fade out as the near plane reaches their center.
+        let eye = Vec4::from(u.camera_position).truncate();
+        let depth = (sphere.center - eye).dot(Vec4::from(u.camera_forward).truncate());
+        let fade = ((depth - u.camera_near[0]) / sphere.radius).clamp(0.0, 1.0);
+        let color = Vec4::new(color.x, color.y, color.z, color.w * fade);
         Some(color.clamp(Vec4::ZERO, Vec4::ONE))
     }
 }

@@ -148,9 +148,12 @@ pub struct FrameUniforms {
     pub light_eye: [f32; 4],
     /// The shadow map: paper extinction, steps, texels per side, 1 when made.
     pub shadow_params: [f32; 4],
+    /// The near plane's distance along the view axis (may be 0 or negative for an
+    /// orthographic camera); unused ×3.
+    pub camera_near: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 880);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 896);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -283,6 +286,7 @@ impl FrameUniforms {
                 u32::from(camera.is_reverse_z()),
             ],
             light_eye: with_w(light.eye.into(), light.half_width),
+            camera_near: [camera.near_distance(), 0.0, 0.0, 0.0],
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

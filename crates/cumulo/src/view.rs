@@ -57,6 +57,14 @@ impl CameraMatrices {
         self.clip_from_view.z_axis.w.abs() < 1e-12
     }
 
+    /// The near plane's distance along the view axis: where clip depth is at its near end (0,
+    /// or 1 for reverse-Z). May be 0 or negative for an orthographic camera.
+    pub fn near_distance(&self) -> f32 {
+        let near_end = if self.is_reverse_z() { 1.0 } else { 0.0 };
+        let p = self.clip_from_view.inverse() * Vec4::new(0.0, 0.0, near_end, 1.0);
+        -p.z / p.w
+    }
+
     /// Whether depth 0, not 1, is the far end of the projection (reverse-Z): the clip depth that
     /// unprojects farther along the view axis.
     pub fn is_reverse_z(&self) -> bool {

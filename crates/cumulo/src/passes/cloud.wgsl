@@ -16,6 +16,9 @@ struct VertexOutput {
     @location(1) uv: vec2f,
     @location(2) @interpolate(flat) center: vec3f,
     @location(3) @interpolate(flat) radius: f32,
+    // Fades the billboard out as the near plane comes within a radius of its center, so that
+    // a camera flying through the cloud sees no billboard pop when the near plane cuts it.
+    @location(4) @interpolate(flat) near_fade: f32,
 }
 
 @vertex
@@ -29,7 +32,15 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
     out.uv = corner * 0.5 + 0.5;
     out.center = sphere.xyz;
     out.radius = sphere.w;
+    out.near_fade = near_fade(sphere.xyz, sphere.w);
     return out;
+}
+
+// 1 for a billboard whose center lies at least a radius beyond the near plane, falling to 0
+// as the near plane reaches the center (where the billboard would be clipped).
+fn near_fade(center: vec3f, radius: f32) -> f32 {
+    let depth = dot(center - frame.camera_position.xyz, frame.camera_forward.xyz);
+    return saturate((depth - frame.camera_near.x) / radius);
 }
 
 // The summed octaves (gradient xyz, density) at `t` in noise units: read from the fog volume
@@ -178,6 +189,7 @@ fn shade(in: VertexOutput) -> vec4f {
     } else {
         color = vec4f(1.0, 1.0, 1.0, s * visible);
     }
+    color.a *= in.near_fade;
     return to_target(saturate(color));
 }
 

@@ -80,6 +80,8 @@ struct Frame {
     light_eye: vec4f,
     // The shadow map: paper extinction, steps, texels per side, 1 when made.
     shadow_params: vec4f,
+    // The near plane's distance along the view axis (x).
+    camera_near: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
