@@ -1,0 +1,101 @@
+//! The demo world (`--scene valley`, presets `valley` and `valley-physical`) as a user renders
+//! it: the terrain drawn with its own depth, shadowed by the cloud, the cloud hidden and cut by
+//! the hills, cumulo's sky behind. Golden images (bless with `CUMULO_BLESS=1`), and what the
+//! terrain changes in the picture.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const WIDTH: u32 = 160;
+const HEIGHT: u32 = 90;
+
+/// `cumulo render ARGS --size 160x90 -o NAME.png` in `dir`; the image's pixels.
+fn render(dir: &Path, name: &str, args: &[&str]) -> image::RgbaImage {
+    let size = format!("{WIDTH}x{HEIGHT}");
+    let output = Command::new(env!("CARGO_BIN_EXE_cumulo"))
+        .args(["render", "--size", &size, "-o", &format!("{name}.png")])
+        .args(args)
+        .current_dir(dir)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run cumulo");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    image::open(dir.join(format!("{name}.png")))
+        .expect("png")
+        .to_rgba8()
+}
+
+fn golden(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.png"))
+}
+
+/// The golden-image tolerance of the library's golden images: mean difference under 1/255 and
+/// at most 0.5% of pixels off by more than 24/255 in a channel.
+fn assert_matches(name: &str, actual: &image::RgbaImage) {
+    if std::env::var_os("CUMULO_BLESS").is_some() {
+        std::fs::create_dir_all(golden(name).parent().expect("folder")).expect("golden folder");
+        actual.save(golden(name)).expect("bless");
+        return;
+    }
+    let expected = image::open(golden(name))
+        .unwrap_or_else(|e| panic!("golden image {name}: {e} (bless with CUMULO_BLESS=1)"))
+        .to_rgba8();
+    let (mut total, mut outliers) = (0u64, 0usize);
+    for (a, e) in actual.pixels().zip(expected.pixels()) {
+        let worst = (0..3).map(|c| a.0[c].abs_diff(e.0[c])).max().unwrap_or(0);
+        total += (0..3).map(|c| u64::from(a.0[c].abs_diff(e.0[c]))).sum::<u64>();
+        outliers += usize::from(worst > 24);
+    }
+    let pixels = (WIDTH * HEIGHT) as f64;
+    let mean = total as f64 / (pixels * 3.0);
+    let share = outliers as f64 / pixels;
+    assert!(
+        mean <= 1.0 && share <= 0.005,
+        "{name}: mean difference {mean:.3}/255, {:.2}% of pixels over 24/255",
+        share * 100.0
+    );
+}
+
+/// Share of pixels whose color differs between two images by more than 8/255.
+fn changed_share(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    let changed = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(x, y)| (0..3).any(|c| x.0[c].abs_diff(y.0[c]) > 8))
+        .count();
+    changed as f64 / a.pixels().len() as f64
+}
+
+#[test]
+fn valley_renders_as_its_golden_images_and_the_terrain_is_in_the_picture() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for preset in ["valley", "valley-physical"] {
+        let world = render(dir.path(), preset, &["--preset", preset]);
+        assert_matches(&format!("{preset}-world"), &world);
+        // The same clouds without the terrain: the ground rows change, the sky rows with no
+        // cloud and no hill stay.
+        let clouds = render(dir.path(), "clouds", &["--preset", preset, "--scene", "none"]);
+        let bottom = |image: &image::RgbaImage| {
+            image::imageops::crop_imm(image, 0, HEIGHT * 3 / 4, WIDTH, HEIGHT / 4).to_image()
+        };
+        let ground_changed = changed_share(&bottom(&world), &bottom(&clouds));
+        let top = |image: &image::RgbaImage| {
+            image::imageops::crop_imm(image, WIDTH / 2, 0, WIDTH / 2, HEIGHT / 8).to_image()
+        };
+        let sky_changed = changed_share(&top(&world), &top(&clouds));
+        eprintln!(
+            "{preset}: the terrain changes {:.0}% of the bottom quarter, {:.0}% of the sky corner",
+            ground_changed * 100.0,
+            sky_changed * 100.0
+        );
+        assert!(ground_changed > 0.9, "{preset}: the terrain is missing");
+        assert!(sky_changed < 0.05, "{preset}: the sky changed under the terrain's draw");
+    }
+}
