@@ -50,7 +50,9 @@ fn assert_matches(name: &str, actual: &image::RgbaImage) {
     let (mut total, mut outliers) = (0u64, 0usize);
     for (a, e) in actual.pixels().zip(expected.pixels()) {
         let worst = (0..3).map(|c| a.0[c].abs_diff(e.0[c])).max().unwrap_or(0);
-        total += (0..3).map(|c| u64::from(a.0[c].abs_diff(e.0[c]))).sum::<u64>();
+        total += (0..3)
+            .map(|c| u64::from(a.0[c].abs_diff(e.0[c])))
+            .sum::<u64>();
         outliers += usize::from(worst > 24);
     }
     let pixels = (WIDTH * HEIGHT) as f64;
@@ -81,7 +83,11 @@ fn valley_renders_as_its_golden_images_and_the_terrain_is_in_the_picture() {
         assert_matches(&format!("{preset}-world"), &world);
         // The same clouds without the terrain: the ground rows change, the sky rows with no
         // cloud and no hill stay.
-        let clouds = render(dir.path(), "clouds", &["--preset", preset, "--scene", "none"]);
+        let clouds = render(
+            dir.path(),
+            "clouds",
+            &["--preset", preset, "--scene", "none"],
+        );
         let bottom = |image: &image::RgbaImage| {
             image::imageops::crop_imm(image, 0, HEIGHT * 3 / 4, WIDTH, HEIGHT / 4).to_image()
         };
@@ -96,6 +102,9 @@ fn valley_renders_as_its_golden_images_and_the_terrain_is_in_the_picture() {
             sky_changed * 100.0
         );
         assert!(ground_changed > 0.9, "{preset}: the terrain is missing");
-        assert!(sky_changed < 0.05, "{preset}: the sky changed under the terrain's draw");
+        assert!(
+            sky_changed < 0.05,
+            "{preset}: the sky changed under the terrain's draw"
+        );
     }
 }
