@@ -401,6 +401,7 @@ impl ViewerApp {
                 .default_open(true)
                 .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));
             egui::CollapsingHeader::new("Noise").show(ui, |ui| panels::noise(ui, &mut self.editor));
+            egui::CollapsingHeader::new("World").show(ui, |ui| panels::world(ui, &mut self.editor));
             egui::CollapsingHeader::new("Camera").show(ui, |ui| self.camera_panel(ui));
             egui::CollapsingHeader::new("Performance").show(ui, |ui| self.performance_panel(ui));
             egui::CollapsingHeader::new("Debug").show(ui, |ui| self.debug_panel(ui));

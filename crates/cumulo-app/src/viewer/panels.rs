@@ -1,5 +1,5 @@
 //! One control per field of `Settings`, grouped like the paper's UI (Sun, Volume, Billboards,
-//! Cone trace, Noise, Debug). Each writes the editor's draft; the app applies it every frame.
+//! Cone trace, Noise, Debug), and the World (terrain, shadow map). Each writes the editor's draft; the app applies it every frame.
 
 use cumulo::settings::Billboard;
 use eframe::egui::{self, DragValue, Slider, Ui};
@@ -303,5 +303,41 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
         ui.label("tone map");
         ui.selectable_value(&mut p.tone_map, ToneMap::Aces, "ACES");
         ui.selectable_value(&mut p.tone_map, ToneMap::None, "none");
+    });
+}
+
+/// World: the demo terrain (`[terrain]`) and the cloud's shadow map (`[shadows]`).
+pub fn world(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let terrain = &mut editor.draft.terrain;
+    ui.checkbox(&mut terrain.enabled, "terrain (the demo valley)");
+    ui.add_enabled_ui(terrain.enabled, |ui| {
+        vec3(
+            ui,
+            "center (x, floor y, z)",
+            &mut terrain.center,
+            0.5,
+            (-10000.0, 10000.0),
+        );
+        ui.add(Slider::new(&mut terrain.size, 1.0..=1000.0).text("size"));
+        ui.add(Slider::new(&mut terrain.height, 0.0..=200.0).text("hill height"));
+        ui.add(Slider::new(&mut terrain.valley_width, 0.0..=1.0).text("valley floor share"));
+        ui.add(Slider::new(&mut terrain.resolution, 2..=512).text("vertices per side"));
+        ui.horizontal(|ui| {
+            ui.label("seed");
+            ui.add(DragValue::new(&mut terrain.seed));
+        });
+        color(ui, "valley floor color", &mut terrain.low_color);
+        color(ui, "hilltop color", &mut terrain.high_color);
+    });
+    ui.separator();
+    let shadows = &mut editor.draft.shadows;
+    ui.checkbox(&mut shadows.enabled, "cloud shadow map");
+    ui.add_enabled_ui(shadows.enabled, |ui| {
+        ui.add(Slider::new(&mut shadows.resolution, 8..=1024).text("texels per side"));
+        ui.add(Slider::new(&mut shadows.steps, 4..=256).text("steps per column"));
+        ui.add(
+            Slider::new(&mut shadows.paper_extinction, 0.0..=20.0)
+                .text("paper lighting's extinction"),
+        );
     });
 }
