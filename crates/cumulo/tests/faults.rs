@@ -44,6 +44,43 @@ fn too_many_billboards_for_the_buffer_limit_are_refused() {
     assert!(Renderer::new(&device, &queue, wgpu::TextureFormat::Rgba8Unorm, &settings).is_ok());
 }
 
+/// A shadow map larger than the device's 2D textures is refused, naming it (a device limited
+/// to 1024² textures; 2048 texels asked for); the renderer keeps its settings.
+#[test]
+fn a_shadow_map_beyond_the_texture_limit_is_refused() {
+    let gpu = gpu();
+    let limits = wgpu::Limits {
+        max_texture_dimension_2d: 1024,
+        ..gpu.adapter.limits()
+    };
+    let (device, queue) = pollster::block_on(gpu.adapter.request_device(&wgpu::DeviceDescriptor {
+        required_limits: limits,
+        ..Default::default()
+    }))
+    .expect("device");
+    let mut settings = Settings::default();
+    settings.volume.light_map_resolution = 512;
+    let mut renderer = Renderer::new(&device, &queue, wgpu::TextureFormat::Rgba8Unorm, &settings)
+        .expect("renderer");
+    let mut big = settings.clone();
+    big.shadows.resolution = 2048;
+    for refused in [
+        Renderer::new(&device, &queue, wgpu::TextureFormat::Rgba8Unorm, &big).err(),
+        renderer.set_settings(&device, &queue, &big).err(),
+    ] {
+        match refused {
+            Some(cumulo::Error::LimitExceeded {
+                what, limit_name, ..
+            }) => {
+                assert_eq!(what, "shadow map resolution");
+                assert_eq!(limit_name, "max_texture_dimension_2d");
+            }
+            other => panic!("a 2048² shadow map on a 1024² limit: {other:?}"),
+        }
+    }
+    assert_eq!(renderer.settings(), &settings);
+}
+
 /// After the device is lost (destroyed here), recording a frame does not panic; the failure
 /// reaches the device's error handler, where the CLI reports it and exits.
 #[test]
