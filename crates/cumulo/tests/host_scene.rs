@@ -700,3 +700,79 @@ fn bad_scene_inputs_are_refused_by_name() {
     gpu.queue.submit([encoder.finish()]);
     assert_no_wgpu_errors(&gpu);
 }
+
+/// The transparent layers hold the clouds alone: the premultiplied layer laid over the host's
+/// color is the clouds drawn over it (`Background::Keep`), and the straight layer times its
+/// coverage is the premultiplied one. Paper lighting into 8 bits, physical lighting into 8 bits
+/// and into `Rgba16Float`: mean relative difference under 2% (8-bit rounding), 1% (float).
+#[test]
+fn transparent_layers_composite_to_the_kept_frame() {
+    let host_color = [0.3f64, 0.5, 0.2];
+    let (unorm, float) = (
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Rgba16Float,
+    );
+    for (lighting, format) in [
+        (Lighting::Paper, unorm),
+        (Lighting::Physical, float),
+        (Lighting::Physical, unorm),
+    ] {
+        let mut settings = small_cloud();
+        settings.lighting = lighting;
+        settings.physical.density_resolution = 32;
+        let gpu = gpu();
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+        let (_, camera) = cameras(&settings)[0];
+        let read = |bytes: Vec<u8>| -> Vec<[f32; 4]> {
+            if format == float {
+                linear_pixels(&bytes)
+            } else {
+                bytes
+                    .chunks_exact(4)
+                    .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
+                    .collect()
+            }
+        };
+        let mut frame = |background| {
+            let host = Host::draw(&gpu, format, &camera, None, (host_color, host_color));
+            read(render_into(
+                &gpu,
+                &mut renderer,
+                &host,
+                &camera,
+                None,
+                background,
+            ))
+        };
+        let kept = frame(Background::Keep);
+        let premultiplied = frame(Background::Transparent(AlphaMode::Premultiplied));
+        let straight = frame(Background::Transparent(AlphaMode::Straight));
+        assert_no_wgpu_errors(&gpu);
+        let (mut composite_error, mut straight_error, mut covered) = (0.0f64, 0.0f64, 0usize);
+        for ((k, p), s) in kept.iter().zip(&premultiplied).zip(&straight) {
+            covered += usize::from(p[3] > 0.2);
+            for c in 0..3 {
+                let over = p[c] + (1.0 - p[3]) * host_color[c] as f32;
+                composite_error += f64::from((over - k[c]).abs() / k[c].max(0.05));
+                straight_error += f64::from((s[c] * s[3] - p[c]).abs() / p[c].max(0.05));
+            }
+        }
+        let n = (kept.len() * 3) as f64;
+        let (composite_error, straight_error) = (composite_error / n, straight_error / n);
+        eprintln!(
+            "{lighting:?} into {format:?}: {covered} covered pixels; layer over the host vs \
+             kept: mean relative difference {composite_error:.4}; straight x alpha vs \
+             premultiplied: {straight_error:.4}"
+        );
+        assert!(
+            covered > 300,
+            "{lighting:?}: the cloud covers {covered} pixels"
+        );
+        let bound = if format == float { 0.01 } else { 0.02 };
+        assert!(
+            composite_error < bound && straight_error < bound,
+            "{lighting:?}: {composite_error}, {straight_error}"
+        );
+    }
+}
