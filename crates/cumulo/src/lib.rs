@@ -24,7 +24,13 @@
 //! # }
 //! ```
 //!
-//! Crate layout: [`settings`] (what users edit), [`scene`] (billboards, cameras),
+//! To draw the clouds into a world the host already drew (its camera matrices, its depth
+//! buffer, its sky, cloud shadows on its surfaces), use [`Renderer::prepare`],
+//! [`Renderer::render_frame`] with [`FrameInputs`], and [`shadow`] (docs/INTEGRATION.md,
+//! `examples/embed.rs`).
+//!
+//! Crate layout: [`settings`] (what users edit), [`scene`] (billboards, cameras), [`view`]
+//! (what a host hands a frame), [`shadow`] (the cloud shadow and its WGSL),
 //! [`noise`] (the noise texture), [`volume`] (the 3D texture and its mips), [`passes`] (one
 //! module and WGSL file per GPU pass), [`renderer`] (the frame), [`reference`] (CPU ports of
 //! the passes, in shader-like Rust, that the tests compare the GPU against).
