@@ -347,7 +347,7 @@ mod tests {
             ),
         ];
         for (matrices, expected) in cases {
-            let message = matrices.check().unwrap_err().to_string();
+            let message = matrices.check().expect_err("refused").to_string();
             assert!(message.contains(expected), "{message}");
         }
     }

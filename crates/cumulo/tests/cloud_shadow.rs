@@ -17,8 +17,10 @@ const GROUND: usize = 80;
 
 /// A cloud over a ground plane 3 units under its box.
 fn scene(lighting: Lighting) -> Settings {
-    let mut settings = Settings::default();
-    settings.lighting = lighting;
+    let mut settings = Settings {
+        lighting,
+        ..Settings::default()
+    };
     settings.physical.density_resolution = 32;
     settings
 }

@@ -678,7 +678,7 @@ fn bad_scene_inputs_are_refused_by_name() {
                 &mut encoder,
                 &frame(Some(depth), camera),
             )
-            .unwrap_err();
+            .expect_err("refused");
         assert!(matches!(error, Error::InvalidSceneDepth { .. }), "{error}");
         assert!(error.to_string().contains(expected), "{error}");
     }
@@ -694,7 +694,7 @@ fn bad_scene_inputs_are_refused_by_name() {
     ] {
         let error = renderer
             .render_frame(&gpu.device, &gpu.queue, &mut encoder, &frame(None, bad))
-            .unwrap_err();
+            .expect_err("refused");
         assert!(matches!(error, Error::InvalidCamera { .. }), "{error}");
     }
     gpu.queue.submit([encoder.finish()]);
