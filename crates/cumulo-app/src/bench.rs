@@ -215,14 +215,15 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
     /// `billboards`, `size`, `volume`, `light-map`, `steps`, `lighting` (`paper`,
-    /// `physical`) or `scene` (`none`, `valley`: the demo world's terrain).
+    /// `physical`), `scene` (`none`, `valley`: the demo world's terrain) or `render-scale`
+    /// (the clouds' share of the resolution per axis, 0.25 to 1).
     pub name: String,
     /// The values as written.
     pub values: Vec<String>,
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 7] = [
+pub const SWEEP_NAMES: [&str; 8] = [
     "billboards",
     "size",
     "volume",
@@ -230,6 +231,7 @@ pub const SWEEP_NAMES: [&str; 7] = [
     "steps",
     "lighting",
     "scene",
+    "render-scale",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -314,6 +316,11 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 "physical" => cumulo::Lighting::Physical,
                 other => bail!("sweep lighting: `{other}` is not `paper` or `physical`"),
             }
+        }
+        "render-scale" => {
+            plan.settings.performance.render_scale = value
+                .parse()
+                .with_context(|| format!("sweep render-scale: `{value}` is not a number"))?;
         }
         "scene" => {
             plan.settings.terrain.enabled = match value {

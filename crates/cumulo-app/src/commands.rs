@@ -87,6 +87,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     settings: None,
                     size: (1280, 720),
                     scene: None,
+                    render_scale: None,
                 },
                 time: 0.0,
                 output: "clouds.png".into(),
@@ -138,6 +139,12 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
     };
     WorldScene::apply(scene.scene, &mut settings);
+    if let Some(scale) = scene.render_scale {
+        settings.performance.render_scale = scale;
+        settings
+            .validate()
+            .context("--render-scale (allowed: 0.25 to 1)")?;
+    }
     Ok(settings)
 }
 

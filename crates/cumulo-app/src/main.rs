@@ -111,6 +111,10 @@ struct SceneArgs {
     /// clouds alone; without it, as the settings say.
     #[arg(long, value_enum)]
     scene: Option<WorldScene>,
+    /// The clouds' resolution per axis as a share of the image's, in [0.25, 1]
+    /// (`performance.render_scale`; 0.5 draws a quarter of the pixels).
+    #[arg(long)]
+    render_scale: Option<f32>,
 }
 
 /// The demo worlds of `--scene`.

@@ -22,6 +22,7 @@ use crate::passes::physical_density::{self, PhysicalDensity};
 use crate::passes::physical_light::{self, PhysicalLight};
 use crate::passes::scene_depth::{self, SceneDepthPass, SceneDistanceImage};
 use crate::passes::sky::Sky;
+use crate::passes::upsample::{self, Upsample};
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
 use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
@@ -56,6 +57,16 @@ pub const SUPPORTED_TARGET_FORMATS: [wgpu::TextureFormat; 5] = [
     wgpu::TextureFormat::Bgra8UnormSrgb,
     wgpu::TextureFormat::Rgba16Float,
 ];
+
+/// The format of the clouds' smaller image of `performance.render_scale` (physical lighting;
+/// paper lighting's is the front-to-back accumulation image, of the same format).
+const LAYER_FORMAT: wgpu::TextureFormat = ACCUMULATION_FORMAT;
+
+/// The smaller image of `performance.render_scale` and the uniforms of the passes drawing it.
+struct Layer {
+    size: (u32, u32),
+    view: wgpu::TextureView,
+}
 
 /// A buffer of sphere instances that grows when a cloud needs more room.
 struct SphereBuffer {
@@ -142,6 +153,10 @@ struct Passes {
     physical: Physical,
     scene_depth: SceneDepthPass,
     cloud_shadow: CloudShadowPass,
+    upsample: Upsample,
+    /// The view march into the smaller `Rgba16Float` image of `render_scale` (the target's
+    /// own pipeline where the target is `Rgba16Float`).
+    physical_layer: Option<Physical>,
     debug: Debug,
     voxels: Voxels,
 }
@@ -242,6 +257,14 @@ pub struct Renderer {
     background: Background,
     /// The time (its bits) of a frame that [`Renderer::prepare`] recorded and no frame drew yet.
     prepared: Option<u32>,
+    /// The uniforms of the passes that draw the clouds' smaller image (`render_scale`).
+    layer_uniforms: wgpu::Buffer,
+    /// The 1x1 scene distance bound where a frame has no scene depth.
+    placeholder: wgpu::TextureView,
+    /// The smaller image of physical lighting, made for the first frame that needs it.
+    layer: Option<Layer>,
+    /// This frame's smaller image's size, where `render_scale` makes one.
+    scaled: Option<(u32, u32)>,
     passes: Passes,
     sized: SizedResources,
     spheres: Vec<Sphere>,
@@ -342,6 +365,12 @@ impl Renderer {
             scene_depth::distance_texture(device, 1, 1).create_view(&Default::default());
         let frame_bind_group =
             scene_depth::frame_bind_group(device, &frame_layout, &frame_buffer, &placeholder);
+        let layer_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Frame::layer_uniforms"),
+            size: std::mem::size_of::<FrameUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let passes = Passes {
             voxelize: Voxelize::new(device, &frame_layout),
             highlight: Highlight::new(device, &frame_layout),
@@ -355,6 +384,9 @@ impl Renderer {
             physical: Physical::new(device, &frame_layout, target_format),
             scene_depth: SceneDepthPass::new(device, &frame_layout),
             cloud_shadow: CloudShadowPass::new(device, &frame_layout),
+            upsample: Upsample::new(device, &frame_layout, target_format),
+            physical_layer: (target_format != LAYER_FORMAT)
+                .then(|| Physical::new(device, &frame_layout, LAYER_FORMAT)),
             composite: Composite::new(device, target_format),
             debug: Debug::new(device, &frame_layout, target_format),
             voxels: Voxels::new(device, &frame_layout, target_format),
@@ -377,6 +409,10 @@ impl Renderer {
             scene_depth_on: false,
             background: Background::Sky,
             prepared: None,
+            layer_uniforms,
+            placeholder,
+            layer: None,
+            scaled: None,
             passes,
             sized,
             light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
@@ -514,6 +550,28 @@ impl Renderer {
         ];
         uniforms.apply(&self.plan);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        if let Some((width, height)) = self.scaled {
+            // The smaller image: its own size, full-resolution pixels per pixel, and for
+            // physical lighting a transparent layer of linear radiance.
+            let mut layer = uniforms;
+            layer.set_viewport(width, height);
+            layer.camera_near[1] = frame.target.width as f32 / width as f32;
+            if self.settings.lighting == Lighting::Physical {
+                layer.scene_flags[2] = 2;
+                layer.physical_flags[3] = 1;
+            }
+            queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
+        }
+    }
+
+    /// The frame bind group of the passes drawing the smaller image: its uniforms, and this
+    /// frame's scene distance or the placeholder.
+    fn layer_group(&self, device: &wgpu::Device) -> wgpu::BindGroup {
+        let distance = match &self.scene_distance {
+            Some(image) if self.scene_depth_on => &image.view,
+            _ => &self.placeholder,
+        };
+        scene_depth::frame_bind_group(device, &self.frame_layout, &self.layer_uniforms, distance)
     }
 
     /// The frame bind group of the cloud passes: with this frame's scene distance, or the
@@ -609,6 +667,13 @@ impl Renderer {
         if frame.background == Background::Transparent(AlphaMode::Straight) {
             performance.early_termination = true;
         }
+        let size = (target.width, target.height);
+        let scaled = upsample::layer_size(size.0, size.1, performance.render_scale);
+        self.scaled = (scaled != size).then_some(scaled);
+        // Paper lighting's smaller image is the front-to-back accumulation.
+        if self.scaled.is_some() {
+            performance.early_termination = true;
+        }
         let fragments =
             estimated_fragments_for(&self.spheres, &frame.camera, target.width, target.height);
         self.plan = plan(&self.settings, fragments);
@@ -643,7 +708,7 @@ impl Renderer {
             }
         }
         if self.settings.lighting == Lighting::Physical {
-            self.encode_physical(encoder, target);
+            self.encode_physical(device, encoder, target);
         } else {
             self.encode_paper(device, encoder, target, &performance);
         }
@@ -721,7 +786,16 @@ impl Renderer {
     }
 
     /// Physical lighting's view march over the whole target (after its grids).
-    fn encode_physical(&mut self, encoder: &mut wgpu::CommandEncoder, target: &Target<'_>) {
+    fn encode_physical(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+    ) {
+        if self.scaled.is_some() {
+            self.encode_physical_scaled(device, encoder, target);
+            return;
+        }
         let Some(grids) = &self.sized.physical else {
             return;
         };
@@ -749,6 +823,83 @@ impl Renderer {
         self.passes
             .physical
             .draw(&mut pass, frame_group, &grids.march_inputs);
+    }
+
+    /// Physical lighting at `render_scale`: the view march into the smaller image (linear
+    /// radiance, premultiplied), then the upsample composes it with the sky into the target.
+    fn encode_physical_scaled(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &Target<'_>,
+    ) {
+        let Some(size) = self.scaled else {
+            return;
+        };
+        if self.layer.as_ref().map(|l| l.size) != Some(size) {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("Physical::layer"),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: LAYER_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            self.layer = Some(Layer { size, view });
+        }
+        let layer_group = self.layer_group(device);
+        let (Some(grids), Some(layer)) = (&self.sized.physical, &self.layer) else {
+            return;
+        };
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("Physical::layer_pass"),
+                color_attachments: &[color_attachment(
+                    &layer.view,
+                    Some(wgpu::Color::TRANSPARENT),
+                )],
+                depth_stencil_attachment: None,
+                timestamp_writes: self
+                    .timer
+                    .as_mut()
+                    .and_then(|t| t.render_pass(CLOUDS, Span::First)),
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.passes
+                .physical_layer
+                .as_ref()
+                .unwrap_or(&self.passes.physical)
+                .draw(&mut pass, &layer_group, &grids.march_inputs);
+        }
+        let inputs = self.passes.upsample.bind(device, &layer.view);
+        let clear = match self.background {
+            Background::Sky if self.scene_depth_on => None,
+            Background::Keep => None,
+            Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("Upsample::pass"),
+            color_attachments: &[color_attachment(target.view, clear)],
+            depth_stencil_attachment: None,
+            timestamp_writes: self
+                .timer
+                .as_mut()
+                .and_then(|t| t.render_pass(CLOUDS, Span::Last)),
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        self.passes
+            .upsample
+            .draw(&mut pass, self.shading_group(), &inputs, true);
     }
 
     /// Records what a frame at `time` needs before any camera looks at it: the voxelization, the
@@ -912,10 +1063,11 @@ impl Renderer {
         target: &Target<'_>,
         batch_size: u32,
     ) {
-        let size = (target.width, target.height);
+        let size = self.scaled.unwrap_or((target.width, target.height));
         if self.accumulation.as_ref().map(|a| a.size) != Some(size) {
             self.accumulation = Some(Accumulation::new(device, &self.passes, size.0, size.1));
         }
+        let layer_group = self.scaled.map(|_| self.layer_group(device));
         let Some(accumulation) = &self.accumulation else {
             return;
         };
@@ -955,7 +1107,7 @@ impl Renderer {
             });
             self.passes.cloud.draw(
                 &mut pass,
-                self.shading_group(),
+                layer_group.as_ref().unwrap_or(self.shading_group()),
                 &self.sized.cloud_inputs,
                 &self.camera_spheres.buffer,
                 first..last,
@@ -965,10 +1117,21 @@ impl Renderer {
         }
         let composite_inputs = accumulation.composite_inputs.clone();
         let straight = self.background == Background::Transparent(AlphaMode::Straight);
+        let upsample_inputs = self
+            .scaled
+            .map(|_| self.passes.upsample.bind(device, &accumulation.image_view));
         let mut pass = self.begin_sky_pass(encoder, target, false);
-        self.passes
-            .composite
-            .draw(&mut pass, &composite_inputs, straight);
+        match &upsample_inputs {
+            Some(inputs) => {
+                self.passes
+                    .upsample
+                    .draw(&mut pass, self.shading_group(), inputs, false)
+            }
+            None => self
+                .passes
+                .composite
+                .draw(&mut pass, &composite_inputs, straight),
+        }
     }
 
     /// The start of a debug frame: the frame's uniforms, and a fresh voxelization to look at.

@@ -556,6 +556,11 @@ pub struct PerformanceSettings {
     pub opaque_alpha: f32,
     /// Billboards drawn between two opacity checks of `early_termination`, in [1, 100000].
     pub batch_size: u32,
+    /// The clouds' resolution per axis as a share of the target's, in [0.25, 1]: below 1 the
+    /// billboards (paper lighting) or the view march (physical) are drawn into a smaller
+    /// image, then upsampled into the target with a filter that keeps the host's depth edges
+    /// (`passes/upsample.*`); the sky and the sun stay at full resolution.
+    pub render_scale: f32,
 }
 
 impl Default for PerformanceSettings {
@@ -567,6 +572,7 @@ impl Default for PerformanceSettings {
             early_termination: false,
             opaque_alpha: 0.998,
             batch_size: 8,
+            render_scale: 1.0,
         }
     }
 }
@@ -578,6 +584,7 @@ impl PerformanceSettings {
             light_volume: false,
             fog_volume: false,
             early_termination: false,
+            render_scale: 1.0,
             ..Self::default()
         }
     }
@@ -782,6 +789,12 @@ impl Settings {
             "performance.opaque_alpha",
             performance.opaque_alpha,
             0.9,
+            1.0,
+        )?;
+        in_range(
+            "performance.render_scale",
+            performance.render_scale,
+            0.25,
             1.0,
         )?;
         count_in(

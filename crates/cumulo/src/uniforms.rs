@@ -149,7 +149,8 @@ pub struct FrameUniforms {
     /// The shadow map: paper extinction, steps, texels per side, 1 when made.
     pub shadow_params: [f32; 4],
     /// The near plane's distance along the view axis (may be 0 or negative for an
-    /// orthographic camera); unused ×3.
+    /// orthographic camera); full-resolution pixels per pixel of this pass's target (1, or
+    /// 1 / `render_scale` for the clouds' smaller image); unused ×2.
     pub camera_near: [f32; 4],
 }
 
@@ -286,7 +287,7 @@ impl FrameUniforms {
                 u32::from(camera.is_reverse_z()),
             ],
             light_eye: with_w(light.eye.into(), light.half_width),
-            camera_near: [camera.near_distance(), 0.0, 0.0, 0.0],
+            camera_near: [camera.near_distance(), 1.0, 0.0, 0.0],
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

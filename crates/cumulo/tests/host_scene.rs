@@ -776,3 +776,86 @@ fn transparent_layers_composite_to_the_kept_frame() {
         );
     }
 }
+
+/// Render scale (`performance.render_scale` 1/2 and 1/4): with the wall in front of the left
+/// half of the cloud, no cloud color reaches a wall pixel (the upsample keeps the depth edge),
+/// and off the wall the picture stays near the full-resolution one. Paper lighting into 8 bits,
+/// physical into `Rgba16Float`.
+#[test]
+fn render_scale_keeps_the_scene_edges() {
+    let (unorm, float) = (
+        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Rgba16Float,
+    );
+    for (lighting, format) in [(Lighting::Paper, unorm), (Lighting::Physical, float)] {
+        let mut settings = small_cloud();
+        settings.lighting = lighting;
+        settings.physical.density_resolution = 32;
+        let gpu = gpu();
+        let (_, camera) = cameras(&settings)[0];
+        let read = |bytes: Vec<u8>| -> Vec<[f32; 4]> {
+            if format == float {
+                linear_pixels(&bytes)
+            } else {
+                bytes
+                    .chunks_exact(4)
+                    .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
+                    .collect()
+            }
+        };
+        let colors = ([0.2, 0.3, 0.5], [0.8, 0.15, 0.1]);
+        let mut full_resolution = Vec::new();
+        for scale in [1.0, 0.5, 0.25] {
+            settings.performance.render_scale = scale;
+            let mut renderer =
+                Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+            let d = wall_depths(&renderer, &camera)[0].1;
+            let host = Host::draw(&gpu, format, &camera, Some(d), colors);
+            let drawn = read(gpu.read_texture(&host.target, 0));
+            let image = read(render_into(
+                &gpu,
+                &mut renderer,
+                &host,
+                &camera,
+                Some(SceneDepth {
+                    texture: &host.depth,
+                    encoding: DepthEncoding::Projected,
+                }),
+                Background::Keep,
+            ));
+            assert_no_wgpu_errors(&gpu);
+            let leaked = (0..image.len())
+                .filter(|&i| on_wall(i as u32 % WIDTH) && image[i][..3] != drawn[i][..3])
+                .count();
+            if scale == 1.0 {
+                full_resolution = image.clone();
+            }
+            let (mut error, mut cloud) = (0.0f64, 0usize);
+            for (i, (a, b)) in image.iter().zip(&full_resolution).enumerate() {
+                if on_wall(i as u32 % WIDTH) {
+                    continue;
+                }
+                let changed = (0..3).any(|c| (b[c] - drawn[i][c]).abs() > 0.02);
+                if changed {
+                    cloud += 1;
+                    error += (0..3).map(|c| f64::from((a[c] - b[c]).abs())).sum::<f64>() / 3.0;
+                }
+            }
+            let mean = error / cloud.max(1) as f64;
+            eprintln!(
+                "{lighting:?} at render scale {scale}: {leaked} wall pixels changed; off the \
+                 wall, {cloud} cloud pixels differ from full resolution by {mean:.4} on average"
+            );
+            assert_eq!(
+                leaked, 0,
+                "{lighting:?} at {scale}: cloud leaked onto the wall"
+            );
+            assert!(cloud > 200, "{lighting:?}: too few cloud pixels");
+            let bound = if format == float { 0.08 } else { 0.04 };
+            assert!(
+                mean < bound,
+                "{lighting:?} at {scale}: mean difference {mean}"
+            );
+        }
+    }
+}

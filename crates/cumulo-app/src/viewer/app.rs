@@ -455,6 +455,16 @@ impl ViewerApp {
                 .logarithmic(true)
                 .text("billboards per batch"),
         );
+        ui.horizontal(|ui| {
+            ui.label("render scale");
+            for (scale, name) in [(1.0, "1"), (0.5, "1/2"), (0.25, "1/4")] {
+                ui.selectable_value(&mut performance.render_scale, scale, name);
+            }
+        });
+        ui.add(
+            egui::Slider::new(&mut performance.render_scale, 0.25..=1.0)
+                .text("clouds' share of the resolution"),
+        );
         if ui.button("first implementation").clicked() {
             *performance = cumulo::PerformanceSettings::first_implementation();
         }

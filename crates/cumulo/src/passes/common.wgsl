@@ -80,7 +80,8 @@ struct Frame {
     light_eye: vec4f,
     // The shadow map: paper extinction, steps, texels per side, 1 when made.
     shadow_params: vec4f,
-    // The near plane's distance along the view axis (x).
+    // The near plane's distance along the view axis (x); full-resolution pixels per pixel of
+    // this pass's target (y).
     camera_near: vec4f,
 }
 
@@ -129,7 +130,8 @@ fn scene_distance_at(pixel: vec2f) -> f32 {
     if frame.scene_flags.x == 0u {
         return NO_SCENE;
     }
-    return textureLoad(scene_distance, vec2i(pixel), 0).r;
+    let full = vec2i(pixel * frame.camera_near.y);
+    return textureLoad(scene_distance, min(full, vec2i(textureDimensions(scene_distance)) - 1), 0).r;
 }
 
 // The volume's level-0 texel is rgba8unorm packed in a u32: red = lit, green = inside.

@@ -8,6 +8,7 @@
 //! | 0 | 1 | scene distance along the view rays (`scene_depth.wgsl`), or a placeholder | cloud, physical |
 //! | 1 | 0 or 1 | the host's depth (projected or view depth) | scene depth |
 //! | 1 | 0..2 | volume or extinction grid + sampler, shadow map (storage) | cloud shadow |
+//! | 1 | 0 | the clouds' smaller image (`render_scale`) | upsample |
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..4 | volume texture + sampler, noise texture + sampler, light volume | cloud |
@@ -35,6 +36,7 @@ pub mod physical_density;
 pub mod physical_light;
 pub mod scene_depth;
 pub mod sky;
+pub mod upsample;
 pub mod voxelize;
 pub mod voxels;
 
@@ -86,6 +88,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical", physical::source()),
         ("scene_depth", scene_depth::source()),
         ("cloud_shadow", cloud_shadow::source()),
+        ("upsample", upsample::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]
