@@ -45,6 +45,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 preset: args.preset.clone(),
                 settings: args.settings.clone(),
                 scene: args.scene,
+                render_scale: args.render_scale,
                 ..SceneArgs::default()
             })?;
             viewer::run(ViewerOptions {

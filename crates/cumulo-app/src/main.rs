@@ -165,6 +165,9 @@ struct ViewArgs {
     /// The world around the clouds: `valley` (the demo terrain) or `none`.
     #[arg(long, value_enum)]
     scene: Option<WorldScene>,
+    /// The clouds' resolution per axis as a share of the view's, in [0.25, 1].
+    #[arg(long)]
+    render_scale: Option<f32>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,
