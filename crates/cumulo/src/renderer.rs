@@ -283,7 +283,7 @@ pub struct Renderer {
 }
 
 /// Polls a future once: wgpu's native error scopes resolve at once.
-fn ready_now<F: Future>(future: F) -> Option<F::Output> {
+pub(crate) fn ready_now<F: Future>(future: F) -> Option<F::Output> {
     let mut future = pin!(future);
     match future
         .as_mut()
@@ -382,7 +382,7 @@ impl Renderer {
             physical_density: PhysicalDensity::new(device, &frame_layout),
             physical_light: PhysicalLight::new(device, &frame_layout),
             physical: Physical::new(device, &frame_layout, target_format),
-            scene_depth: SceneDepthPass::new(device, &frame_layout),
+            scene_depth: SceneDepthPass::new(device),
             cloud_shadow: CloudShadowPass::new(device, &frame_layout),
             upsample: Upsample::new(device, &frame_layout, target_format),
             physical_layer: (target_format != LAYER_FORMAT)
@@ -661,6 +661,9 @@ impl Renderer {
         frame.camera.check()?;
         if let Some(depth) = &frame.scene_depth {
             depth.check(target)?;
+            self.passes
+                .scene_depth
+                .prepare(device, &self.frame_layout, depth.encoding)?;
         }
         let mut performance = self.settings.performance;
         // A layer of straight alpha is divided by its coverage after the front-to-back sum.
@@ -702,7 +705,7 @@ impl Renderer {
                     encoder,
                     &self.frame_bind_group,
                     depth,
-                    &image.view,
+                    image,
                 );
                 self.scene_depth_on = true;
             }

@@ -1,12 +1,11 @@
 //! The host scene's depth (view.rs, [`SceneDepth`]) turned into the distance along each
-//! pixel's view ray, the one quantity the cloud passes compare with: a full-screen pass into
-//! an `r32float` image of the target's size. A depth buffer is unprojected with the frame's
+//! pixel's view ray, the one quantity the cloud passes compare with: a compute pass into an
+//! `r32float` storage image of the target's size. A depth buffer is unprojected with the frame's
 //! own matrices, so standard and reverse-Z, finite and infinite far planes, perspective and
 //! orthographic cameras all come out the same.
 
-use super::{
-    compose, pipeline_layout, shader_module, texture_binding, texture_entry, QuadPipeline,
-};
+use super::{compose, pipeline_layout, shader_module, texture_binding, texture_entry};
+use crate::error::Error;
 use crate::view::{DepthEncoding, SceneDepth};
 
 /// The format of the scene distance image.
@@ -16,73 +15,120 @@ pub(crate) fn source() -> String {
     compose(&[super::COMMON_WGSL, include_str!("scene_depth.wgsl")])
 }
 
-/// One pipeline per depth encoding.
+/// One pipeline per depth encoding, each made when a frame first needs it (GL cannot compile
+/// the depth-buffer one: its GLSL has no `textureLoad` of a depth texture).
 pub struct SceneDepthPass {
-    projected: (wgpu::RenderPipeline, wgpu::BindGroupLayout),
-    view_depth: (wgpu::RenderPipeline, wgpu::BindGroupLayout),
+    module: wgpu::ShaderModule,
+    projected: Option<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
+    view_depth: Option<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
 }
 
+const WORKGROUP_SIZE: u32 = 8;
+
 impl SceneDepthPass {
-    /// Creates the pipelines.
-    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
-        let module = shader_module(device, "SceneDepth::shader", source());
-        let make = |label: &str, binding, sample_type, entry: &str| {
-            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries: &[texture_entry(
-                    binding,
-                    wgpu::ShaderStages::FRAGMENT,
-                    wgpu::TextureViewDimension::D2,
-                    sample_type,
-                )],
-            });
-            let pipeline_layout = pipeline_layout(
-                device,
-                "SceneDepth::pipeline_layout",
-                &[frame_layout, &layout],
-            );
-            let pipeline = QuadPipeline {
-                label,
-                layout: &pipeline_layout,
-                module: &module,
-                fragment_entry: entry,
-                vertex_buffers: &[],
-                format: SCENE_DISTANCE_FORMAT,
-                blend: None,
-                depth: None,
-            }
-            .build(device);
-            (pipeline, layout)
-        };
+    /// Compiles the shader; the pipelines come with their first frame.
+    pub fn new(device: &wgpu::Device) -> Self {
         Self {
-            projected: make(
-                "SceneDepth::projected",
-                0,
-                wgpu::TextureSampleType::Depth,
-                "fs_projected",
-            ),
-            view_depth: make(
-                "SceneDepth::view_depth",
-                1,
-                wgpu::TextureSampleType::Float { filterable: false },
-                "fs_view_depth",
-            ),
+            module: shader_module(device, "SceneDepth::shader", source()),
+            projected: None,
+            view_depth: None,
         }
     }
 
-    /// Writes the distance image of `depth` into `distance` (cleared first). `frame` must be
-    /// a frame bind group that does not hold `distance` itself.
+    /// Makes the pipeline of `encoding` where it is missing, or says why the device cannot.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        frame_layout: &wgpu::BindGroupLayout,
+        encoding: DepthEncoding,
+    ) -> Result<(), Error> {
+        let (slot, binding, sample_type, entry) = match encoding {
+            DepthEncoding::Projected => (
+                &mut self.projected,
+                0,
+                wgpu::TextureSampleType::Depth,
+                "cs_projected",
+            ),
+            DepthEncoding::ViewDepth => (
+                &mut self.view_depth,
+                1,
+                wgpu::TextureSampleType::Float { filterable: false },
+                "cs_view_depth",
+            ),
+        };
+        if slot.is_some() {
+            return Ok(());
+        }
+        // A shader the backend cannot translate is an internal error, a bad layout a
+        // validation error.
+        let internal = device.push_error_scope(wgpu::ErrorFilter::Internal);
+        let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("SceneDepth::inputs_layout"),
+            entries: &[
+                texture_entry(
+                    binding,
+                    compute,
+                    wgpu::TextureViewDimension::D2,
+                    sample_type,
+                ),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: compute,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: SCENE_DISTANCE_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = pipeline_layout(
+            device,
+            "SceneDepth::pipeline_layout",
+            &[frame_layout, &layout],
+        );
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("SceneDepth::pipeline"),
+            layout: Some(&pipeline_layout),
+            module: &self.module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let errors = [validation, internal].map(|scope| crate::renderer::ready_now(scope.pop()));
+        if let Some(error) = errors.into_iter().flatten().flatten().next() {
+            return Err(Error::Unsupported {
+                what: format!(
+                    "reading a {encoding:?} scene depth fails on this backend ({error}); hand \
+                     linear view depth (DepthEncoding::ViewDepth) or use Vulkan, Metal, DX12 \
+                     or WebGPU"
+                ),
+            });
+        }
+        *slot = Some((pipeline, layout));
+        Ok(())
+    }
+
+    /// Writes the distance image of `depth` into `distance`, with the pipeline that
+    /// [`SceneDepthPass::prepare`] made. `frame` must be a frame bind group that does not hold
+    /// `distance` itself.
     pub fn encode(
         &self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::BindGroup,
         depth: &SceneDepth<'_>,
-        distance: &wgpu::TextureView,
+        distance: &SceneDistanceImage,
     ) {
-        let (binding, (pipeline, layout)) = match depth.encoding {
+        let (binding, made) = match depth.encoding {
             DepthEncoding::Projected => (0, &self.projected),
             DepthEncoding::ViewDepth => (1, &self.view_depth),
+        };
+        let Some((pipeline, layout)) = made else {
+            return;
         };
         let aspect = if depth.texture.format().is_depth_stencil_format() {
             wgpu::TextureAspect::DepthOnly
@@ -97,28 +143,24 @@ impl SceneDepthPass {
         let inputs = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("SceneDepth::inputs"),
             layout,
-            entries: &[texture_binding(binding, &view)],
+            entries: &[
+                texture_binding(binding, &view),
+                texture_binding(2, &distance.view),
+            ],
         });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("SceneDepth::pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: distance,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
             timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
         });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, &inputs, &[]);
-        pass.draw(0..3, 0..1);
+        let (width, height) = distance.size;
+        pass.dispatch_workgroups(
+            width.div_ceil(WORKGROUP_SIZE),
+            height.div_ceil(WORKGROUP_SIZE),
+            1,
+        );
     }
 }
 
@@ -150,7 +192,7 @@ impl SceneDistanceImage {
     }
 }
 
-/// An `r32float` texture that the scene depth pass renders and the cloud passes read.
+/// An `r32float` texture that the scene depth pass writes and the cloud passes read.
 pub fn distance_texture(device: &wgpu::Device, width: u32, height: u32) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some("SceneDepth::distance"),
@@ -163,7 +205,7 @@ pub fn distance_texture(device: &wgpu::Device, width: u32, height: u32) -> wgpu:
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: SCENE_DISTANCE_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
         view_formats: &[],
     })
 }
