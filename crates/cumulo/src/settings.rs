@@ -101,7 +101,8 @@ impl Default for TerrainSettings {
 pub struct ShadowSettings {
     /// Make the shadow map every frame.
     pub enabled: bool,
-    /// Texels per side, in [8, 4096] (and the device's 2D texture limit).
+    /// Texels per side, in [8, 2048] (and the device's 2D texture limit); 2048² of `rgba32float`
+    /// is 64 MiB.
     pub resolution: u32,
     /// Samples along each column toward the sun, in [4, 1024].
     pub steps: u32,
@@ -775,7 +776,7 @@ impl Settings {
         vec3_in("terrain.high_color", terrain.high_color, 0.0, 1.0)?;
 
         let shadows = &self.shadows;
-        count_in("shadows.resolution", shadows.resolution, 8, 4096)?;
+        count_in("shadows.resolution", shadows.resolution, 8, 2048)?;
         count_in("shadows.steps", shadows.steps, 4, 1024)?;
         in_range(
             "shadows.paper_extinction",
