@@ -25,7 +25,9 @@ use crate::passes::sky::Sky;
 use crate::passes::upsample::{self, Upsample};
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
-use crate::passes::{frame_bind_group_layout, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT};
+use crate::passes::{
+    frame_bind_group_layout, texture_2d, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT,
+};
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{cloud_spheres, Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
@@ -802,12 +804,7 @@ impl Renderer {
         let Some(grids) = &self.sized.physical else {
             return;
         };
-        // Cumulo's sky is drawn by the march itself, over transparent black.
-        let clear = match self.background {
-            Background::Sky if self.scene_depth_on => None,
-            Background::Keep => None,
-            Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
-        };
+        let clear = self.physical_clear();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Physical::pass"),
             color_attachments: &[color_attachment(target.view, clear)],
@@ -819,13 +816,19 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        let frame_group = match &self.scene_distance {
-            Some(image) if self.scene_depth_on => &image.frame_group,
-            _ => &self.frame_bind_group,
-        };
         self.passes
             .physical
-            .draw(&mut pass, frame_group, &grids.march_inputs);
+            .draw(&mut pass, self.shading_group(), &grids.march_inputs);
+    }
+
+    /// The load operation of physical lighting's full-size pass: cumulo's sky is drawn by the
+    /// march (or the upsample) itself, over transparent black; a host's pixels are kept.
+    fn physical_clear(&self) -> Option<wgpu::Color> {
+        match self.background {
+            Background::Sky if self.scene_depth_on => None,
+            Background::Keep => None,
+            Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
+        }
     }
 
     /// Physical lighting at `render_scale`: the view march into the smaller image (linear
@@ -840,22 +843,14 @@ impl Renderer {
             return;
         };
         if self.layer.as_ref().map(|l| l.size) != Some(size) {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("Physical::layer"),
-                size: wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: LAYER_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&Default::default());
+            let view = texture_2d(
+                device,
+                "Physical::layer",
+                size,
+                LAYER_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+            .create_view(&Default::default());
             self.layer = Some(Layer { size, view });
         }
         let layer_group = self.layer_group(device);
@@ -884,11 +879,7 @@ impl Renderer {
                 .draw(&mut pass, &layer_group, &grids.march_inputs);
         }
         let inputs = self.passes.upsample.bind(device, &layer.view);
-        let clear = match self.background {
-            Background::Sky if self.scene_depth_on => None,
-            Background::Keep => None,
-            Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
-        };
+        let clear = self.physical_clear();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Upsample::pass"),
             color_attachments: &[color_attachment(target.view, clear)],

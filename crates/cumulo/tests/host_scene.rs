@@ -510,6 +510,18 @@ fn linear_view_depth_gives_the_picture_of_the_depth_buffer() {
     );
 }
 
+/// Reads an `Rgba16Float` image as linear RGBA, an 8-bit one as RGBA in [0, 1].
+fn pixels_of(bytes: &[u8], format: wgpu::TextureFormat) -> Vec<[f32; 4]> {
+    if format == wgpu::TextureFormat::Rgba16Float {
+        linear_pixels(bytes)
+    } else {
+        bytes
+            .chunks_exact(4)
+            .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
+            .collect()
+    }
+}
+
 /// Reads an `Rgba16Float` image as linear RGBA.
 fn linear_pixels(bytes: &[u8]) -> Vec<[f32; 4]> {
     bytes
@@ -724,16 +736,7 @@ fn transparent_layers_composite_to_the_kept_frame() {
         let mut renderer =
             Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
         let (_, camera) = cameras(&settings)[0];
-        let read = |bytes: Vec<u8>| -> Vec<[f32; 4]> {
-            if format == float {
-                linear_pixels(&bytes)
-            } else {
-                bytes
-                    .chunks_exact(4)
-                    .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
-                    .collect()
-            }
-        };
+        let read = |bytes: Vec<u8>| pixels_of(&bytes, format);
         let mut frame = |background| {
             let host = Host::draw(&gpu, format, &camera, None, (host_color, host_color));
             read(render_into(
@@ -793,16 +796,7 @@ fn render_scale_keeps_the_scene_edges() {
         settings.physical.density_resolution = 32;
         let gpu = gpu();
         let (_, camera) = cameras(&settings)[0];
-        let read = |bytes: Vec<u8>| -> Vec<[f32; 4]> {
-            if format == float {
-                linear_pixels(&bytes)
-            } else {
-                bytes
-                    .chunks_exact(4)
-                    .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
-                    .collect()
-            }
-        };
+        let read = |bytes: Vec<u8>| pixels_of(&bytes, format);
         let colors = ([0.2, 0.3, 0.5], [0.8, 0.15, 0.1]);
         let mut full_resolution = Vec::new();
         for scale in [1.0, 0.5, 0.25] {

@@ -22,22 +22,15 @@ const WORKGROUP_SIZE: u32 = 8;
 
 /// The shadow map of `resolution`² texels.
 pub fn shadow_map(device: &wgpu::Device, resolution: u32) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("CloudShadow::map"),
-        size: wgpu::Extent3d {
-            width: resolution,
-            height: resolution,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: SHADOW_MAP_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
+    super::texture_2d(
+        device,
+        "CloudShadow::map",
+        (resolution, resolution),
+        SHADOW_MAP_FORMAT,
+        wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
+    )
 }
 
 /// The pass's pipeline and layout.

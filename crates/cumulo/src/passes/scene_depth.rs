@@ -194,20 +194,13 @@ impl SceneDistanceImage {
 
 /// An `r32float` texture that the scene depth pass writes and the cloud passes read.
 pub fn distance_texture(device: &wgpu::Device, width: u32, height: u32) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("SceneDepth::distance"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: SCENE_DISTANCE_FORMAT,
-        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    })
+    super::texture_2d(
+        device,
+        "SceneDepth::distance",
+        (width, height),
+        SCENE_DISTANCE_FORMAT,
+        wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+    )
 }
 
 /// The frame bind group: the uniforms and a scene distance image (or the placeholder).
