@@ -38,6 +38,7 @@
 pub mod error;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
+pub mod history;
 pub mod noise;
 pub mod passes;
 pub mod plan;

@@ -8,6 +8,7 @@ use std::task::{Context, Poll, Waker};
 use glam::Vec3;
 
 use crate::error::Error;
+use crate::history::{self, FrameHistory, HistoryImages, TemporalState};
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::{Blending, Cloud};
 use crate::passes::cloud_shadow::{self, CloudShadowPass};
@@ -22,6 +23,7 @@ use crate::passes::physical_density::{self, PhysicalDensity};
 use crate::passes::physical_light::{self, PhysicalLight};
 use crate::passes::scene_depth::{self, SceneDepthPass, SceneDistanceImage};
 use crate::passes::sky::Sky;
+use crate::passes::temporal::{ResolveInputs, Temporal, TemporalUniforms};
 use crate::passes::upsample::{self, Upsample};
 use crate::passes::voxelize::{LightTargets, Voxelize};
 use crate::passes::voxels::{VoxelViewOptions, Voxels};
@@ -156,6 +158,7 @@ struct Passes {
     scene_depth: SceneDepthPass,
     cloud_shadow: CloudShadowPass,
     upsample: Upsample,
+    temporal: Temporal,
     /// The view march into the smaller `Rgba16Float` image of `render_scale` (the target's
     /// own pipeline where the target is `Rgba16Float`).
     physical_layer: Option<Physical>,
@@ -240,6 +243,18 @@ fn color_attachment(
     })
 }
 
+/// The color attachments of a pass without the trailing `None`s (an optional last
+/// attachment, absent, must not appear as an empty slot the pipeline does not have).
+fn present<'a, 'v>(
+    attachments: &'a [Option<wgpu::RenderPassColorAttachment<'v>>],
+) -> &'a [Option<wgpu::RenderPassColorAttachment<'v>>] {
+    let used = attachments
+        .iter()
+        .rposition(Option::is_some)
+        .map_or(0, |last| last + 1);
+    &attachments[..used]
+}
+
 /// Renders clouds into a target it is handed. One per target format; create it once, then call
 /// [`Renderer::render`] every frame.
 pub struct Renderer {
@@ -265,8 +280,14 @@ pub struct Renderer {
     placeholder: wgpu::TextureView,
     /// The smaller image of physical lighting, made for the first frame that needs it.
     layer: Option<Layer>,
-    /// This frame's smaller image's size, where `render_scale` makes one.
+    /// This frame's smaller image's size, where `render_scale` or temporal reuse makes one.
     scaled: Option<(u32, u32)>,
+    /// Temporal reuse: what it remembers between frames, this frame's use of the history,
+    /// its images, and the uniforms of the passes drawing the history image.
+    temporal: TemporalState,
+    reuse: Option<FrameHistory>,
+    history: Option<HistoryImages>,
+    history_uniforms: wgpu::Buffer,
     passes: Passes,
     sized: SizedResources,
     spheres: Vec<Sphere>,
@@ -367,12 +388,16 @@ impl Renderer {
             scene_depth::distance_texture(device, 1, 1).create_view(&Default::default());
         let frame_bind_group =
             scene_depth::frame_bind_group(device, &frame_layout, &frame_buffer, &placeholder);
-        let layer_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("Frame::layer_uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let uniform_buffer = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<FrameUniforms>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let layer_uniforms = uniform_buffer("Frame::layer_uniforms");
+        let history_uniforms = uniform_buffer("Frame::history_uniforms");
         let passes = Passes {
             voxelize: Voxelize::new(device, &frame_layout),
             highlight: Highlight::new(device, &frame_layout),
@@ -387,6 +412,7 @@ impl Renderer {
             scene_depth: SceneDepthPass::new(device),
             cloud_shadow: CloudShadowPass::new(device, &frame_layout),
             upsample: Upsample::new(device, &frame_layout, target_format),
+            temporal: Temporal::new(device, &frame_layout),
             physical_layer: (target_format != LAYER_FORMAT)
                 .then(|| Physical::new(device, &frame_layout, LAYER_FORMAT)),
             composite: Composite::new(device, target_format),
@@ -415,6 +441,10 @@ impl Renderer {
             placeholder,
             layer: None,
             scaled: None,
+            temporal: TemporalState::default(),
+            reuse: None,
+            history: None,
+            history_uniforms,
             passes,
             sized,
             light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
@@ -460,6 +490,9 @@ impl Renderer {
         settings.validate()?;
         check_limits(device, settings)?;
         self.prepared = None;
+        if *settings != self.settings {
+            self.temporal.reset();
+        }
         let old = &self.settings;
         let resized = old.volume.resolution != settings.volume.resolution
             || old.volume.mip_levels != settings.volume.mip_levels
@@ -552,28 +585,113 @@ impl Renderer {
         ];
         uniforms.apply(&self.plan);
         queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
-        if let Some((width, height)) = self.scaled {
-            // The smaller image: its own size, full-resolution pixels per pixel, and for
-            // physical lighting a transparent layer of linear radiance.
-            let mut layer = uniforms;
-            layer.set_viewport(width, height);
-            layer.camera_near[1] = frame.target.width as f32 / width as f32;
-            if self.settings.lighting == Lighting::Physical {
-                layer.scene_flags[2] = 2;
-                layer.physical_flags[3] = 1;
+        let physical = self.settings.lighting == Lighting::Physical;
+        // The image the clouds are drawn into before the upsample, and its uniforms: its own
+        // size, full-resolution pixels per pixel, and for physical lighting a transparent
+        // layer of linear radiance.
+        let image_uniforms = |camera: &CameraMatrices, (width, height): (u32, u32)| {
+            let mut image =
+                FrameUniforms::with_matrices(&self.settings, camera, frame.time, self.output_srgb);
+            image.scene_flags = uniforms.scene_flags;
+            image.apply(&self.plan);
+            image.set_viewport(width, height);
+            image.camera_near[1] = frame.target.width as f32 / width as f32;
+            if physical {
+                image.scene_flags[2] = 2;
+                image.physical_flags[3] = 1;
             }
-            queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
-        }
+            image
+        };
+        let (Some(layer_size), Some(reuse), Some(images)) =
+            (self.scaled, self.reuse, &self.history)
+        else {
+            if let Some(size) = self.scaled {
+                let layer = image_uniforms(&frame.camera, size);
+                queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
+            }
+            return;
+        };
+        // Temporal reuse: the history image's uniforms (the unjittered camera), and the
+        // layer's: the camera jittered onto this frame's phase, its pixels offset to it.
+        let history_image = image_uniforms(&frame.camera, images.size);
+        queue.write_buffer(
+            &self.history_uniforms,
+            0,
+            bytemuck::bytes_of(&history_image),
+        );
+        let jittered = history::jittered(&frame.camera, images.size, reuse.side, reuse.offset);
+        let mut layer = image_uniforms(&jittered, layer_size);
+        let per_history_pixel = history_image.camera_near[1];
+        let k = reuse.side as f32;
+        layer.camera_near[1] = per_history_pixel * k;
+        layer.camera_near[2] = per_history_pixel * (reuse.offset.0 as f32 + 0.5 - 0.5 * k);
+        layer.camera_near[3] = per_history_pixel * (reuse.offset.1 as f32 + 0.5 - 0.5 * k);
+        let jitter = physical && self.settings.performance.march_jitter;
+        // The golden ratio's fraction spreads the frames' jitter evenly over [0, 1).
+        let seed = (reuse.frame as f64 * 0.618_033_988_749_895).fract() as f32;
+        layer.temporal = [f32::from(u8::from(jitter)), seed, 0.0, 0.0];
+        queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
+        let previous = self.temporal.previous_camera().unwrap_or(frame.camera);
+        let resolve = TemporalUniforms::new(
+            &reuse,
+            previous.clip_from_world(),
+            previous != frame.camera,
+            // A jittered march averages its samples from the second time a pixel is drawn.
+            if jitter && reuse.age >= u64::from(self.settings.performance.temporal_phases) {
+                0.5
+            } else {
+                1.0
+            },
+        );
+        self.passes.temporal.write_uniforms(queue, &resolve);
     }
 
     /// The frame bind group of the passes drawing the smaller image: its uniforms, and this
     /// frame's scene distance or the placeholder.
     fn layer_group(&self, device: &wgpu::Device) -> wgpu::BindGroup {
+        self.image_group(device, &self.layer_uniforms)
+    }
+
+    /// The frame bind group of `uniforms` and this frame's scene distance or the placeholder.
+    fn image_group(&self, device: &wgpu::Device, uniforms: &wgpu::Buffer) -> wgpu::BindGroup {
         let distance = match &self.scene_distance {
             Some(image) if self.scene_depth_on => &image.view,
             _ => &self.placeholder,
         };
-        scene_depth::frame_bind_group(device, &self.frame_layout, &self.layer_uniforms, distance)
+        scene_depth::frame_bind_group(device, &self.frame_layout, uniforms, distance)
+    }
+
+    /// Forgets temporal reuse's history: the next frame is drawn from its own pixels alone,
+    /// as after a camera cut. Call it when the host's view jumps in a way the camera matrices
+    /// do not show (a teleport the cut test misses, a new scene behind the clouds).
+    /// [`Renderer::set_settings`] does it when the settings change.
+    pub fn reset_history(&mut self) {
+        self.temporal.reset();
+    }
+
+    /// Temporal reuse's resolve: this frame's layer and the reprojected history into the next
+    /// history image, which the upsample then lays into the target; `None` where the frame
+    /// does not reuse.
+    fn encode_resolve(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        layer: &wgpu::TextureView,
+    ) -> Option<&wgpu::TextureView> {
+        let images = self.history.as_ref().filter(|_| self.reuse.is_some())?;
+        let frame = self.image_group(device, &self.history_uniforms);
+        self.passes.temporal.encode(
+            device,
+            encoder,
+            &frame,
+            &ResolveInputs {
+                layer,
+                cloud_depth: &images.cloud_depth,
+                history: images.previous(),
+            },
+            images.next(),
+        );
+        Some(images.next())
     }
 
     /// The frame bind group of the cloud passes: with this frame's scene distance, or the
@@ -675,6 +793,28 @@ impl Renderer {
         let size = (target.width, target.height);
         let scaled = upsample::layer_size(size.0, size.1, performance.render_scale);
         self.scaled = (scaled != size).then_some(scaled);
+        self.reuse = None;
+        let phases = performance.temporal_phases;
+        if phases > 1 {
+            let reuse = self.temporal.begin_frame(
+                &frame.camera,
+                scaled,
+                phases,
+                frame.scene_depth.is_some(),
+                Vec3::from(self.settings.volume.position),
+            );
+            let layer = history::layer_size(scaled, reuse.side);
+            if self
+                .history
+                .as_ref()
+                .map(|images| (images.size, images.layer_size))
+                != Some((scaled, layer))
+            {
+                self.history = Some(HistoryImages::new(device, scaled, layer));
+            }
+            self.reuse = Some(reuse);
+            self.scaled = Some(layer);
+        }
         // Paper lighting's smaller image is the front-to-back accumulation.
         if self.scaled.is_some() {
             performance.early_termination = true;
@@ -716,6 +856,15 @@ impl Renderer {
             self.encode_physical(device, encoder, target);
         } else {
             self.encode_paper(device, encoder, target, &performance);
+        }
+        if let (Some(images), Some(_)) = (&mut self.history, self.reuse) {
+            images.swap();
+            self.temporal.end_frame(
+                &frame.camera,
+                images.size,
+                phases,
+                frame.scene_depth.is_some(),
+            );
         }
         if let Some(timer) = &mut self.timer {
             timer.end_frame(encoder);
@@ -818,7 +967,7 @@ impl Renderer {
         });
         self.passes
             .physical
-            .draw(&mut pass, self.shading_group(), &grids.march_inputs);
+            .draw(&mut pass, self.shading_group(), &grids.march_inputs, false);
     }
 
     /// The load operation of physical lighting's full-size pass: cumulo's sky is drawn by the
@@ -857,13 +1006,15 @@ impl Renderer {
         let (Some(grids), Some(layer)) = (&self.sized.physical, &self.layer) else {
             return;
         };
+        let cloud_depth = cloud_depth_image(&self.history, self.reuse);
+        let transparent = Some(wgpu::Color::TRANSPARENT);
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Physical::layer_pass"),
-                color_attachments: &[color_attachment(
-                    &layer.view,
-                    Some(wgpu::Color::TRANSPARENT),
-                )],
+                color_attachments: present(&[
+                    color_attachment(&layer.view, transparent),
+                    cloud_depth.and_then(|view| color_attachment(view, transparent)),
+                ]),
                 depth_stencil_attachment: None,
                 timestamp_writes: self
                     .timer
@@ -876,9 +1027,17 @@ impl Renderer {
                 .physical_layer
                 .as_ref()
                 .unwrap_or(&self.passes.physical)
-                .draw(&mut pass, &layer_group, &grids.march_inputs);
+                .draw(
+                    &mut pass,
+                    &layer_group,
+                    &grids.march_inputs,
+                    cloud_depth.is_some(),
+                );
         }
-        let inputs = self.passes.upsample.bind(device, &layer.view);
+        let upsampled = self
+            .encode_resolve(device, encoder, &layer.view)
+            .unwrap_or(&layer.view);
+        let inputs = self.passes.upsample.bind(device, upsampled);
         let clear = self.physical_clear();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Upsample::pass"),
@@ -1066,12 +1225,14 @@ impl Renderer {
             return;
         };
         let transparent = Some(wgpu::Color::TRANSPARENT);
+        let cloud_depth = cloud_depth_image(&self.history, self.reuse);
         encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Accumulation::clear"),
-            color_attachments: &[
+            color_attachments: present(&[
                 color_attachment(&accumulation.image_view, transparent),
                 color_attachment(&accumulation.snapshot_view, transparent),
-            ],
+                cloud_depth.and_then(|view| color_attachment(view, transparent)),
+            ]),
             depth_stencil_attachment: None,
             timestamp_writes: self
                 .timer
@@ -1093,7 +1254,10 @@ impl Renderer {
             let last = count.min(first.saturating_add(batch_size));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Cloud::front_to_back_batch"),
-                color_attachments: &[color_attachment(&accumulation.image_view, None)],
+                color_attachments: present(&[
+                    color_attachment(&accumulation.image_view, None),
+                    cloud_depth.and_then(|view| color_attachment(view, None)),
+                ]),
                 depth_stencil_attachment: None,
                 timestamp_writes: None,
                 occlusion_query_set: None,
@@ -1105,15 +1269,21 @@ impl Renderer {
                 &self.sized.cloud_inputs,
                 &self.camera_spheres.buffer,
                 first..last,
-                Blending::FrontToBack(&accumulation.snapshot_inputs),
+                match cloud_depth {
+                    Some(_) => Blending::FrontToBackWithDepth(&accumulation.snapshot_inputs),
+                    None => Blending::FrontToBack(&accumulation.snapshot_inputs),
+                },
             );
             first = last;
         }
         let composite_inputs = accumulation.composite_inputs.clone();
         let straight = self.background == Background::Transparent(AlphaMode::Straight);
+        let upsampled = self
+            .encode_resolve(device, encoder, &accumulation.image_view)
+            .unwrap_or(&accumulation.image_view);
         let upsample_inputs = self
             .scaled
-            .map(|_| self.passes.upsample.bind(device, &accumulation.image_view));
+            .map(|_| self.passes.upsample.bind(device, upsampled));
         let mut pass = self.begin_sky_pass(encoder, target, false);
         match &upsample_inputs {
             Some(inputs) => {
@@ -1316,6 +1486,17 @@ impl SizedResources {
             fog_volume,
         }
     }
+}
+
+/// Temporal reuse's cloud depth image, where this frame (`reuse`) reuses the history.
+fn cloud_depth_image(
+    history: &Option<HistoryImages>,
+    reuse: Option<FrameHistory>,
+) -> Option<&wgpu::TextureView> {
+    history
+        .as_ref()
+        .filter(|_| reuse.is_some())
+        .map(|images| &images.cloud_depth)
 }
 
 /// Texels per side of the shadow map, where the settings make one.

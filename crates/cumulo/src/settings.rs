@@ -562,7 +562,21 @@ pub struct PerformanceSettings {
     /// image, then upsampled into the target with a filter that keeps the host's depth edges
     /// (`passes/upsample.*`); the sky and the sun stay at full resolution.
     pub render_scale: f32,
+    /// Temporal reuse: each frame draws the clouds at one of this many sub-pixel phases (one
+    /// pixel of every 2x2 block for 4, of every 4x4 block for 16; 1 is off) and fills the
+    /// other pixels from the earlier frames, reprojected with the camera's motion and the
+    /// cloud's depth and clamped to this frame's neighbourhood (`passes/temporal.*`). A still
+    /// frame converges to the full-resolution image within this many frames; no pixel is
+    /// older than that under a still camera. Combines with `render_scale`.
+    pub temporal_phases: u32,
+    /// With temporal reuse, start each view ray's march (physical lighting) at a per-pixel,
+    /// per-frame offset within its first step, so that the history averages the steps'
+    /// banding away.
+    pub march_jitter: bool,
 }
+
+/// The allowed values of `performance.temporal_phases`.
+pub const TEMPORAL_PHASES: [u32; 3] = [1, 4, 16];
 
 impl Default for PerformanceSettings {
     fn default() -> Self {
@@ -574,6 +588,8 @@ impl Default for PerformanceSettings {
             opaque_alpha: 0.998,
             batch_size: 8,
             render_scale: 1.0,
+            temporal_phases: 1,
+            march_jitter: true,
         }
     }
 }
@@ -586,6 +602,7 @@ impl PerformanceSettings {
             fog_volume: false,
             early_termination: false,
             render_scale: 1.0,
+            temporal_phases: 1,
             ..Self::default()
         }
     }
@@ -798,6 +815,14 @@ impl Settings {
             0.25,
             1.0,
         )?;
+        if !TEMPORAL_PHASES.contains(&performance.temporal_phases) {
+            return Err(SettingsError::OutOfRange {
+                key: "performance.temporal_phases".into(),
+                value: performance.temporal_phases.to_string(),
+                allowed: "1 (off), 4 (one pixel of each 2x2 block a frame) or 16 (of each 4x4)"
+                    .into(),
+            });
+        }
         count_in(
             "performance.batch_size",
             performance.batch_size,

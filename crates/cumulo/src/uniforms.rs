@@ -150,11 +150,15 @@ pub struct FrameUniforms {
     pub shadow_params: [f32; 4],
     /// The near plane's distance along the view axis (may be 0 or negative for an
     /// orthographic camera); full-resolution pixels per pixel of this pass's target (1, or
-    /// 1 / `render_scale` for the clouds' smaller image); unused ×2.
+    /// 1 / `render_scale` for the clouds' smaller image); the offset (x, y) in
+    /// full-resolution pixels of this pass's pixels (0, or the phase's of temporal reuse).
     pub camera_near: [f32; 4],
+    /// Temporal reuse: 1 where the view march jitters its start (`performance.march_jitter`
+    /// with reuse on); the frame's jitter seed in [0, 1); unused ×2.
+    pub temporal: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 896);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 912);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -288,6 +292,7 @@ impl FrameUniforms {
             ],
             light_eye: with_w(light.eye.into(), light.half_width),
             camera_near: [camera.near_distance(), 1.0, 0.0, 0.0],
+            temporal: [0.0; 4],
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

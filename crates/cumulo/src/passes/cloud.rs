@@ -63,6 +63,8 @@ fn linear_sampler(
 pub struct Cloud {
     back_to_front: wgpu::RenderPipeline,
     front_to_back: wgpu::RenderPipeline,
+    /// Front to back with the cloud depth image of temporal reuse as a second target.
+    front_to_back_depth: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     snapshot_layout: wgpu::BindGroupLayout,
     volume_sampler: wgpu::Sampler,
@@ -76,6 +78,8 @@ pub enum Blending<'a> {
     /// Front to back into the accumulation image, skipping the pixels this bind group's
     /// opacity snapshot marks opaque.
     FrontToBack(&'a wgpu::BindGroup),
+    /// As `FrontToBack`, and the cloud's depth into the pass's second color attachment.
+    FrontToBackWithDepth(&'a wgpu::BindGroup),
 }
 
 impl Cloud {
@@ -129,23 +133,29 @@ impl Cloud {
             "Cloud::front_to_back_layout",
             &[frame_layout, &inputs_layout, &snapshot_layout],
         );
-        let front_to_back = QuadPipeline {
-            label: "Cloud::front_to_back",
+        let instances = [Some(sphere_instance_layout())];
+        let front_to_back_pipeline = |label, fragment_entry| QuadPipeline {
+            label,
             layout: &front_to_back_layout,
             module: &module,
-            fragment_entry: "fs_front_to_back",
-            vertex_buffers: &[Some(sphere_instance_layout())],
+            fragment_entry,
+            vertex_buffers: &instances,
             format: ACCUMULATION_FORMAT,
             blend: Some(wgpu::BlendState {
                 color: UNDER,
                 alpha: UNDER,
             }),
             depth: None,
-        }
-        .build(device);
+        };
+        let front_to_back =
+            front_to_back_pipeline("Cloud::front_to_back", "fs_front_to_back").build(device);
+        let front_to_back_depth =
+            front_to_back_pipeline("Cloud::front_to_back_depth", "fs_front_to_back_depth")
+                .build_with_cloud_depth(device);
         Self {
             back_to_front,
             front_to_back,
+            front_to_back_depth,
             inputs_layout,
             snapshot_layout,
             volume_sampler: volume_sampler(device),
@@ -207,6 +217,10 @@ impl Cloud {
             Blending::BackToFront => pass.set_pipeline(&self.back_to_front),
             Blending::FrontToBack(snapshot) => {
                 pass.set_pipeline(&self.front_to_back);
+                pass.set_bind_group(2, snapshot, &[]);
+            }
+            Blending::FrontToBackWithDepth(snapshot) => {
+                pass.set_pipeline(&self.front_to_back_depth);
                 pass.set_bind_group(2, snapshot, &[]);
             }
         }

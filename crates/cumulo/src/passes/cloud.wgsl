@@ -211,8 +211,7 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
 // leaves without effect.
 @group(2) @binding(0) var opacity_snapshot: texture_2d<f32>;
 
-@fragment
-fn fs_front_to_back(in: VertexOutput) -> @location(0) vec4f {
+fn front_to_back(in: VertexOutput) -> vec4f {
     let covered = textureLoad(opacity_snapshot, vec2i(in.clip.xy), 0).a;
     var color = vec4f(0.0);
     if covered < frame.opaque_alpha {
@@ -220,4 +219,25 @@ fn fs_front_to_back(in: VertexOutput) -> @location(0) vec4f {
     }
     let alpha = max(color.a, 0.0);
     return vec4f(color.rgb * alpha, alpha);
+}
+
+@fragment
+fn fs_front_to_back(in: VertexOutput) -> @location(0) vec4f {
+    return front_to_back(in);
+}
+
+// Temporal reuse's layer: the accumulation, and in a second image blended the same way the
+// distance along the view ray to the billboard's sphere centre times the fragment's alpha
+// (red) and its alpha: red / alpha is the cloud's transmittance-weighted depth.
+struct LayerOutput {
+    @location(0) color: vec4f,
+    @location(1) depth: vec4f,
+}
+
+@fragment
+fn fs_front_to_back_depth(in: VertexOutput) -> LayerOutput {
+    let color = front_to_back(in);
+    let ray = view_ray_through(in.world);
+    let distance = dot(in.center - ray.origin, ray.direction);
+    return LayerOutput(color, vec4f(distance * color.a, 0.0, 0.0, color.a));
 }

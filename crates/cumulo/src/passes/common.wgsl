@@ -81,8 +81,10 @@ struct Frame {
     // The shadow map: paper extinction, steps, texels per side, 1 when made.
     shadow_params: vec4f,
     // The near plane's distance along the view axis (x); full-resolution pixels per pixel of
-    // this pass's target (y).
+    // this pass's target (y); the offset of this pass's pixels in full-resolution pixels (zw).
     camera_near: vec4f,
+    // Temporal reuse: 1 where the view march jitters its start; the frame's seed; unused ×2.
+    temporal: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
@@ -130,7 +132,7 @@ fn scene_distance_at(pixel: vec2f) -> f32 {
     if frame.scene_flags.x == 0u {
         return NO_SCENE;
     }
-    let full = vec2i(pixel * frame.camera_near.y);
+    let full = vec2i(pixel * frame.camera_near.y + frame.camera_near.zw);
     return textureLoad(scene_distance, min(full, vec2i(textureDimensions(scene_distance)) - 1), 0).r;
 }
 

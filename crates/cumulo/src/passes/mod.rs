@@ -9,6 +9,7 @@
 //! | 1 | 0 or 1 | the host's depth (projected or view depth) | scene depth |
 //! | 1 | 0..2 | volume or extinction grid + sampler, shadow map (storage) | cloud shadow |
 //! | 1 | 0 | the clouds' smaller image (`render_scale`) | upsample |
+//! | 1 | 0..4 | layer, layer's cloud depth, history, sampler, temporal uniforms | temporal |
 //! | 1 | 0 | volume level 0 as `array<atomic<u32>>` | voxelize, highlight |
 //! | 1 | 1 | position map | highlight |
 //! | 1 | 0..4 | volume texture + sampler, noise texture + sampler, light volume | cloud |
@@ -36,6 +37,7 @@ pub mod physical_density;
 pub mod physical_light;
 pub mod scene_depth;
 pub mod sky;
+pub mod temporal;
 pub mod upsample;
 pub mod voxelize;
 pub mod voxels;
@@ -113,6 +115,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("scene_depth", scene_depth::source()),
         ("cloud_shadow", cloud_shadow::source()),
         ("upsample", upsample::source()),
+        ("temporal", temporal::source()),
         ("debug", debug::source()),
         ("voxels", voxels::source()),
     ]
@@ -343,8 +346,38 @@ pub(crate) struct QuadPipeline<'a> {
     pub depth: Option<wgpu::DepthStencilState>,
 }
 
+/// The format of temporal reuse's cloud depth image, the second target of the passes that
+/// draw its layer: depth times coverage, and coverage.
+pub const CLOUD_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 impl QuadPipeline<'_> {
     pub fn build(self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+        self.build_targets(device, false)
+    }
+
+    /// The pipeline with a second target, the cloud depth image of temporal reuse, blended
+    /// like the first.
+    pub fn build_with_cloud_depth(self, device: &wgpu::Device) -> wgpu::RenderPipeline {
+        self.build_targets(device, true)
+    }
+
+    fn build_targets(self, device: &wgpu::Device, cloud_depth: bool) -> wgpu::RenderPipeline {
+        let color = Some(wgpu::ColorTargetState {
+            format: self.format,
+            blend: self.blend,
+            write_mask: wgpu::ColorWrites::ALL,
+        });
+        let depth = Some(wgpu::ColorTargetState {
+            format: CLOUD_DEPTH_FORMAT,
+            blend: self.blend,
+            write_mask: wgpu::ColorWrites::ALL,
+        });
+        let targets = [color, depth];
+        let targets = if cloud_depth {
+            &targets[..]
+        } else {
+            &targets[..1]
+        };
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(self.label),
             layout: Some(self.layout),
@@ -361,11 +394,7 @@ impl QuadPipeline<'_> {
                 module: self.module,
                 entry_point: Some(self.fragment_entry),
                 compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: self.format,
-                    blend: self.blend,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
+                targets,
             }),
             multiview_mask: None,
             cache: None,

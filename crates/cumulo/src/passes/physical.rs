@@ -21,6 +21,8 @@ pub(crate) fn source() -> String {
 /// The pass's pipeline and layout.
 pub struct Physical {
     pipeline: wgpu::RenderPipeline,
+    /// The march into temporal reuse's layer, with its cloud depth as a second target.
+    layer_pipeline: wgpu::RenderPipeline,
     inputs_layout: wgpu::BindGroupLayout,
     grid_sampler: wgpu::Sampler,
 }
@@ -48,19 +50,22 @@ impl Physical {
             &[frame_layout, &inputs_layout],
         );
         let module = shader_module(device, "Physical::shader", source());
-        let pipeline = QuadPipeline {
-            label: "Physical::pipeline",
+        let build = |label, fragment_entry| QuadPipeline {
+            label,
             layout: &layout,
             module: &module,
-            fragment_entry: "fs_main",
+            fragment_entry,
             vertex_buffers: &[],
             format,
             blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
             depth: None,
-        }
-        .build(device);
+        };
+        let pipeline = build("Physical::pipeline", "fs_main").build(device);
+        let layer_pipeline =
+            build("Physical::layer_pipeline", "fs_layer_depth").build_with_cloud_depth(device);
         Self {
             pipeline,
+            layer_pipeline,
             inputs_layout,
             grid_sampler: super::cloud::volume_sampler(device),
         }
@@ -84,14 +89,20 @@ impl Physical {
         })
     }
 
-    /// Draws the whole target: the march over the background.
+    /// Draws the whole target: the march over the background; with `cloud_depth`, the
+    /// cloud's depth into the pass's second color attachment as well.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         frame: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
+        cloud_depth: bool,
     ) {
-        pass.set_pipeline(&self.pipeline);
+        pass.set_pipeline(if cloud_depth {
+            &self.layer_pipeline
+        } else {
+            &self.pipeline
+        });
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
         pass.draw(0..3, 0..1);

@@ -106,8 +106,24 @@ fn sky_scattering(direction: vec3f, m_xy: vec4f, m_z: vec2f, embedded: f32) -> v
     return mix(back, forward, frame.physical_phase.z);
 }
 
-@fragment
-fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+// What a view ray's march gathers: the radiance toward the eye, the transmittance, the
+// distance along the ray weighted by each step's share of the opacity (divided by it: the
+// cloud's transmittance-weighted depth, or 0 where the ray saw no cloud), and the ray.
+struct March {
+    radiance: vec3f,
+    transmittance: f32,
+    depth: f32,
+    direction: vec3f,
+    scene: f32,
+}
+
+// A hash of a pixel in [0, 1): interleaved gradient noise (Jimenez 2014), whose neighbours
+// differ evenly, so that the jittered starts look like fine blue-ish noise, not clumps.
+fn interleaved_gradient_noise(pixel: vec2f) -> f32 {
+    return fract(52.9829189 * fract(dot(pixel, vec2f(0.06711056, 0.00583715))));
+}
+
+fn march(in: VertexOutput) -> March {
     let ray = view_ray_ndc(in.ndc);
     let direction = ray.direction;
     let eye = ray.origin;
@@ -118,6 +134,14 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     let start = max(span.x, 0.0);
     var radiance = vec3f(0.0);
     var transmittance = 1.0;
+    var weighted_depth = 0.0;
+    // Temporal reuse: the samples' place within their steps, per pixel and frame (else the
+    // middle of each step).
+    var within = 0.5;
+    if frame.temporal.x != 0.0 {
+        let full = in.clip.xy * frame.camera_near.y + frame.camera_near.zw;
+        within = fract(interleaved_gradient_noise(floor(full)) + frame.temporal.y);
+    }
     if span.y > start {
         let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
         let steps = max(1u, u32(ceil((span.y - start) / diagonal * frame.physical_sky_top.w)));
@@ -126,7 +150,8 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
         let cos_theta = dot(frame.light_direction.xyz, -direction);
         let albedo = frame.physical_medium.y;
         for (var i = 0u; i < steps; i++) {
-            let p = eye + direction * (start + (f32(i) + 0.5) * ds);
+            let distance = start + (f32(i) + within) * ds;
+            let p = eye + direction * distance;
             let uvw = grid_uvw(p);
             let sigma_t = textureSampleLevel(density, grid_sampler, uvw, 0.0).r;
             if sigma_t <= 1e-6 {
@@ -142,11 +167,34 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
             let step_transmittance = exp(-sigma_t * ds);
             // ∫ T σs J over the step, with σs = albedo σt: albedo J (1 - exp(-σt ds)).
             radiance += transmittance * albedo * scattered * (1.0 - step_transmittance);
+            weighted_depth += transmittance * (1.0 - step_transmittance) * distance;
             transmittance *= step_transmittance;
             if transmittance < 1e-4 {
                 break;
             }
         }
     }
-    return physical_output(radiance, transmittance, direction, scene);
+    let depth = weighted_depth / max(1.0 - transmittance, 1e-6);
+    return March(radiance, transmittance, depth, direction, scene);
+}
+
+@fragment
+fn fs_main(in: VertexOutput) -> @location(0) vec4f {
+    let m = march(in);
+    return physical_output(m.radiance, m.transmittance, m.direction, m.scene);
+}
+
+// Temporal reuse's layer: the march's premultiplied radiance and coverage, and in a second
+// image its depth times its coverage (red) and its coverage, as the paper layer's.
+struct LayerOutput {
+    @location(0) color: vec4f,
+    @location(1) depth: vec4f,
+}
+
+@fragment
+fn fs_layer_depth(in: VertexOutput) -> LayerOutput {
+    let m = march(in);
+    let coverage = 1.0 - m.transmittance;
+    let color = physical_output(m.radiance, m.transmittance, m.direction, m.scene);
+    return LayerOutput(color, vec4f(m.depth * coverage, 0.0, 0.0, coverage));
 }

@@ -12,6 +12,7 @@ pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
         PHYSICAL_COMMON_WGSL,
+        include_str!("layer_filter.wgsl"),
         include_str!("upsample.wgsl"),
     ])
 }
