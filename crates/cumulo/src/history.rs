@@ -120,10 +120,11 @@ pub struct FrameHistory {
     /// Whether the history holds the earlier frames of this view (else the frame is filled
     /// from its own layer alone, as after a cut).
     pub valid: bool,
-    /// The frame's number since the renderer was made, for the march's jitter.
+    /// The frame's number since the renderer was made.
     pub frame: u64,
     /// Frames since the history began (0 for a frame that starts it): below the phase count,
-    /// this frame's pixels are drawn for the first time since then.
+    /// this frame's pixels are drawn for the first time since then; it seeds the march's
+    /// jitter, so that a history drawn from the same start is the same.
     pub age: u64,
 }
 

@@ -628,7 +628,7 @@ impl Renderer {
         layer.camera_near[3] = per_history_pixel * (reuse.offset.1 as f32 + 0.5 - 0.5 * k);
         let jitter = physical && self.settings.performance.march_jitter;
         // The golden ratio's fraction spreads the frames' jitter evenly over [0, 1).
-        let seed = (reuse.frame as f64 * 0.618_033_988_749_895).fract() as f32;
+        let seed = (reuse.age as f64 * 0.618_033_988_749_895).fract() as f32;
         layer.temporal = [f32::from(u8::from(jitter)), seed, 0.0, 0.0];
         queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
         let previous = self.temporal.previous_camera().unwrap_or(frame.camera);

@@ -799,29 +799,48 @@ fn render_scale_keeps_the_scene_edges() {
         let read = |bytes: Vec<u8>| pixels_of(&bytes, format);
         let colors = ([0.2, 0.3, 0.5], [0.8, 0.15, 0.1]);
         let mut full_resolution = Vec::new();
-        for scale in [1.0, 0.5, 0.25] {
+        // Render scale, then temporal reuse (its frames 1 and 8: the layer alone, then the
+        // history), and both at once.
+        for (scale, phases, frames) in [
+            (1.0, 1, 1),
+            (0.5, 1, 1),
+            (0.25, 1, 1),
+            (1.0, 4, 1),
+            (1.0, 4, 8),
+            (1.0, 16, 1),
+            (1.0, 16, 8),
+            (0.5, 4, 8),
+        ] {
             settings.performance.render_scale = scale;
+            settings.performance.temporal_phases = phases;
             let mut renderer =
                 Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
             let d = wall_depths(&renderer, &camera)[0].1;
             let host = Host::draw(&gpu, format, &camera, Some(d), colors);
             let drawn = read(gpu.read_texture(&host.target, 0));
-            let image = read(render_into(
-                &gpu,
-                &mut renderer,
-                &host,
-                &camera,
-                Some(SceneDepth {
-                    texture: &host.depth,
-                    encoding: DepthEncoding::Projected,
-                }),
-                Background::Keep,
-            ));
+            let image = (0..frames)
+                .map(|_| {
+                    // Each frame over a fresh copy of the host's image.
+                    let host = Host::draw(&gpu, format, &camera, Some(d), colors);
+                    read(render_into(
+                        &gpu,
+                        &mut renderer,
+                        &host,
+                        &camera,
+                        Some(SceneDepth {
+                            texture: &host.depth,
+                            encoding: DepthEncoding::Projected,
+                        }),
+                        Background::Keep,
+                    ))
+                })
+                .last()
+                .expect("a frame");
             assert_no_wgpu_errors(&gpu);
             let leaked = (0..image.len())
                 .filter(|&i| on_wall(i as u32 % WIDTH) && image[i][..3] != drawn[i][..3])
                 .count();
-            if scale == 1.0 {
+            if (scale, phases) == (1.0, 1) {
                 full_resolution = image.clone();
             }
             let (mut error, mut cloud) = (0.0f64, 0usize);
@@ -837,12 +856,13 @@ fn render_scale_keeps_the_scene_edges() {
             }
             let mean = error / cloud.max(1) as f64;
             eprintln!(
-                "{lighting:?} at render scale {scale}: {leaked} wall pixels changed; off the \
-                 wall, {cloud} cloud pixels differ from full resolution by {mean:.4} on average"
+                "{lighting:?} at render scale {scale}, {phases} phases, frame {frames}: \
+                 {leaked} wall pixels changed; off the wall, {cloud} cloud pixels differ from \
+                 full resolution by {mean:.4} on average"
             );
             assert_eq!(
                 leaked, 0,
-                "{lighting:?} at {scale}: cloud leaked onto the wall"
+                "{lighting:?} at {scale}, {phases} phases: cloud leaked onto the wall"
             );
             assert!(cloud > 200, "{lighting:?}: too few cloud pixels");
             let bound = if format == float { 0.08 } else { 0.04 };

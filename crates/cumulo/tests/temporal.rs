@@ -82,15 +82,22 @@ fn yaw_for_pixels(settings: &Settings, pixels: f32) -> f32 {
     (pixels * 2.0 * tan_half_x / WIDTH as f32).atan()
 }
 
+/// The full-resolution frame drawn front to back, as the layer is: the reuse's converged
+/// image must equal it; the default back-to-front frame differs from it by the blending's
+/// rounding (about 0.47/255 in paper lighting, docs/PERFORMANCE.md).
+fn front_to_back(settings: &Settings) -> Settings {
+    let mut settings = settings.clone();
+    settings.performance.early_termination = true;
+    settings
+}
+
 #[test]
 fn still_frames_converge_to_full_resolution() {
     let gpu = gpu();
     for lighting in [Lighting::Paper, Lighting::Physical] {
         let settings = scene(lighting);
         let camera = Camera::from(&settings.camera);
-        let mut ft = settings.clone();
-        ft.performance.early_termination = std::env::var("FTB").is_ok();
-        let reference = Frames::new(&gpu, &ft, 1).draw(&gpu, &camera, 0.0);
+        let reference = Frames::new(&gpu, &front_to_back(&settings), 1).draw(&gpu, &camera, 0.0);
         for phases in [4, 16] {
             let mut reuse = Frames::new(&gpu, &settings, phases);
             let first = reuse.draw(&gpu, &camera, 0.0);
@@ -103,14 +110,72 @@ fn still_frames_converge_to_full_resolution() {
             let (mean, share) = difference(&last, &reference);
             eprintln!(
                 "{lighting:?}, {phases} phases: first frame {first_mean:.3}/255, {:.2}% over \
-                 8/255; after 16 frames {mean:.3}/255, {:.2}%",
+                 8/255; after 16 frames {mean:.3}/255, {:.3}%",
                 first_share * 100.0,
                 share * 100.0
+            );
+            // Paper lighting draws each pixel exactly once in 16 frames; physical lighting's
+            // jittered march averages its samples, which differ from the unjittered steps.
+            let bound = match lighting {
+                Lighting::Paper => 0.02,
+                Lighting::Physical => 0.1,
+            };
+            assert!(
+                mean < bound && share < 0.001,
+                "{lighting:?}, {phases} phases: after 16 frames {mean}/255, {share} of pixels off"
+            );
+            assert!(
+                first_mean > 4.0 * mean,
+                "{lighting:?}, {phases} phases: the history added nothing ({first_mean} then \
+                 {mean})"
             );
         }
     }
 }
 
+#[test]
+fn still_frames_do_not_flicker() {
+    let gpu = gpu();
+    for lighting in [Lighting::Paper, Lighting::Physical] {
+        let settings = scene(lighting);
+        let camera = Camera::from(&settings.camera);
+        for phases in [4, 16] {
+            let mut reuse = Frames::new(&gpu, &settings, phases);
+            for _ in 0..16 {
+                reuse.draw(&gpu, &camera, 0.0);
+            }
+            let frames: Vec<Vec<u8>> = (0..60).map(|_| reuse.draw(&gpu, &camera, 0.0)).collect();
+            assert_no_wgpu_errors(&gpu);
+            let (mut sum, mut worst) = (0.0f64, 0.0f64);
+            let values = (WIDTH * HEIGHT * 4) as usize;
+            for i in (0..values).filter(|i| i % 4 != 3) {
+                let mean = frames.iter().map(|f| f64::from(f[i])).sum::<f64>() / 60.0;
+                let variance = frames
+                    .iter()
+                    .map(|f| (f64::from(f[i]) - mean).powi(2))
+                    .sum::<f64>()
+                    / 60.0;
+                sum += variance.sqrt();
+                worst = worst.max(variance.sqrt());
+            }
+            let mean_deviation = sum / (values / 4 * 3) as f64;
+            eprintln!(
+                "{lighting:?}, {phases} phases: per-pixel standard deviation over 60 still \
+                 frames: mean {mean_deviation:.4}/255, worst {worst:.3}/255"
+            );
+            assert!(
+                mean_deviation < 0.1 && worst < 3.0,
+                "{lighting:?}, {phases} phases flickers: mean {mean_deviation}, worst {worst}"
+            );
+        }
+    }
+}
+
+/// During a pan of 2 pixels a frame (16 a frame at 1280 pixels across) and an orbit of 1
+/// degree a frame around the cloud, both with the wind blowing (time 1/30 s a frame), each
+/// frame after the first 8 is compared with the full-resolution frame of its camera and time,
+/// and with the full-resolution frame of 8 frames before: it must be near the first and
+/// at least 1.2 times farther from the second (the image follows the motion, no trail of the old view).
 #[test]
 fn pans_and_orbits_do_not_ghost() {
     let gpu = gpu();
@@ -123,65 +188,113 @@ fn pans_and_orbits_do_not_ghost() {
             for motion in ["pan", "orbit"] {
                 let mut full = Frames::new(&gpu, &settings, 1);
                 let mut reuse = Frames::new(&gpu, &settings, phases);
-                let (mut worst, mut sum, mut frames) = (0.0f64, 0.0, 0);
+                let mut references = Vec::new();
+                let (mut worst, mut sum, mut frames, mut stale) = (0.0f64, 0.0, 0, f64::MAX);
                 for frame in 0..24 {
                     let t = frame as f32;
                     let camera = match motion {
                         "pan" => panned(&base, yaw * t),
-                        _ => orbited(&base, centre, (1.0f32).to_radians() * t),
+                        _ => orbited(&base, centre, 1f32.to_radians() * t),
                     };
                     let time = t / 30.0;
                     let image = reuse.draw(&gpu, &camera, time);
+                    references.push(full.draw(&gpu, &camera, time));
                     if frame < 8 {
                         continue;
                     }
-                    let (mean, _) = difference(&image, &full.draw(&gpu, &camera, time));
+                    let (mean, _) = difference(&image, &references[frame]);
+                    let (old, _) = difference(&image, &references[frame - 8]);
                     worst = worst.max(mean);
+                    stale = stale.min(old);
                     sum += mean;
                     frames += 1;
                 }
                 assert_no_wgpu_errors(&gpu);
+                let mean = sum / frames as f64;
                 eprintln!(
-                    "{lighting:?}, {phases} phases, {motion}: mean {:.3}/255, worst frame \
-                     {worst:.3}/255",
-                    sum / frames as f64
+                    "{lighting:?}, {phases} phases, {motion}: against the same camera mean \
+                     {mean:.3}/255, worst frame {worst:.3}/255; against 8 frames before at \
+                     least {stale:.3}/255"
+                );
+                let bound = match (lighting, phases) {
+                    (Lighting::Paper, 4) => 1.0,
+                    (Lighting::Paper, _) => 2.0,
+                    (Lighting::Physical, 4) => 0.6,
+                    (Lighting::Physical, _) => 1.3,
+                };
+                assert!(
+                    worst < bound,
+                    "{lighting:?}, {phases} phases, {motion}: worst frame {worst}/255 (bound \
+                     {bound})"
+                );
+                assert!(
+                    stale > 1.2 * worst,
+                    "{lighting:?}, {phases} phases, {motion}: as near the old view ({stale}) as \
+                     the current ({worst})"
                 );
             }
         }
     }
 }
 
+/// After a cut (a jump the history cannot follow), a reset, or a settings change, the frame is
+/// exactly the first frame of a renderer that never saw the old view.
 #[test]
-fn debug_drawn_pixels() {
+fn nothing_of_the_old_view_survives_a_cut() {
     let gpu = gpu();
-    let mut settings = scene(Lighting::Paper);
-    settings.performance.early_termination = true;
-    let camera = Camera::from(&settings.camera);
-    let reference = Frames::new(&gpu, &settings, 1).draw(&gpu, &camera, 0.0);
-    let mut reuse = Frames::new(&gpu, &settings, 16);
-    for frame in 0..16u64 {
-        let image = reuse.draw(&gpu, &camera, 0.0);
-        let (ox, oy) = cumulo::history::phase_offset(16, frame);
-        let (mut drawn, mut other, mut nd, mut no) = (0u64, 0u64, 0, 0);
-        for (i, (a, b)) in image
-            .chunks_exact(4)
-            .zip(reference.chunks_exact(4))
-            .enumerate()
-        {
-            let (x, y) = (i as u32 % WIDTH, i as u32 / WIDTH);
-            let d: u64 = (0..3).map(|c| u64::from(a[c].abs_diff(b[c]))).sum();
-            if x % 4 == ox && y % 4 == oy {
-                drawn += d;
-                nd += 1;
-            } else {
-                other += d;
-                no += 1;
+    for lighting in [Lighting::Paper, Lighting::Physical] {
+        let settings = scene(lighting);
+        let a = Camera::from(&settings.camera);
+        let centre = Vec3::from(settings.volume.position);
+        let b = orbited(&a, centre, 90f32.to_radians());
+        let phases = 4;
+        let fresh = |settings: &Settings, camera: &Camera| {
+            Frames::new(&gpu, settings, phases).draw(&gpu, camera, 0.0)
+        };
+        let mut reuse = Frames::new(&gpu, &settings, phases);
+        let converged = |reuse: &mut Frames| {
+            for _ in 0..8 {
+                reuse.draw(&gpu, &a, 0.0);
             }
-        }
-        eprintln!(
-            "frame {frame} ({ox},{oy}): drawn {:.3} other {:.3}",
-            drawn as f64 / (3.0 * nd as f64),
-            other as f64 / (3.0 * no as f64)
+        };
+        converged(&mut reuse);
+        let cut = reuse.draw(&gpu, &b, 0.0);
+        assert_eq!(
+            difference(&cut, &fresh(&settings, &b)).0,
+            0.0,
+            "{lighting:?}: the cut frame kept some of the old view"
         );
+        // A small step is no cut: the history stays, unless the host resets it.
+        converged(&mut reuse);
+        let step = panned(&a, 0.01);
+        let kept = reuse.draw(&gpu, &step, 0.0);
+        assert_ne!(
+            difference(&kept, &fresh(&settings, &step)).0,
+            0.0,
+            "{lighting:?}: a small step threw the history away"
+        );
+        converged(&mut reuse);
+        reuse.renderer.reset_history();
+        let reset = reuse.draw(&gpu, &step, 0.0);
+        assert_eq!(
+            difference(&reset, &fresh(&settings, &step)).0,
+            0.0,
+            "{lighting:?}: reset_history kept some of the old view"
+        );
+        converged(&mut reuse);
+        let mut changed = settings.clone();
+        changed.performance.temporal_phases = phases;
+        changed.sun.position[0] += 20.0;
+        reuse
+            .renderer
+            .set_settings(&gpu.device, &gpu.queue, &changed)
+            .expect("settings");
+        let after = reuse.draw(&gpu, &a, 0.0);
+        assert_eq!(
+            difference(&after, &fresh(&changed, &a)).0,
+            0.0,
+            "{lighting:?}: the frame after a settings change kept the old settings' clouds"
+        );
+        assert_no_wgpu_errors(&gpu);
     }
 }

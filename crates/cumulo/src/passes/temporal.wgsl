@@ -44,6 +44,31 @@ fn fallback_depth(ray: Ray) -> f32 {
     return distance(ray.origin, frame.volume_center.xyz);
 }
 
+// The history at `uv` by a Catmull-Rom filter (sharper than bilinear, so that a moving camera
+// does not blur the history frame after frame), from five bilinear reads (the corner taps
+// of the 4x4 footprint, whose weights are small, are left out).
+fn history_catmull_rom(uv: vec2f) -> vec4f {
+    let size = vec2f(textureDimensions(history));
+    let position = uv * size;
+    let centre = floor(position - 0.5) + 0.5;
+    let f = position - centre;
+    let w0 = f * (-0.5 + f * (1.0 - 0.5 * f));
+    let w1 = 1.0 + f * f * (-2.5 + 1.5 * f);
+    let w2 = f * (0.5 + f * (2.0 - 1.5 * f));
+    let w3 = f * f * (-0.5 + 0.5 * f);
+    let w12 = w1 + w2;
+    let middle = (centre + w2 / w12) / size;
+    let before = (centre - 1.0) / size;
+    let after = (centre + 2.0) / size;
+    let sum = textureSampleLevel(history, history_sampler, vec2f(middle.x, before.y), 0.0) * (w12.x * w0.y)
+        + textureSampleLevel(history, history_sampler, vec2f(before.x, middle.y), 0.0) * (w0.x * w12.y)
+        + textureSampleLevel(history, history_sampler, middle, 0.0) * (w12.x * w12.y)
+        + textureSampleLevel(history, history_sampler, vec2f(after.x, middle.y), 0.0) * (w3.x * w12.y)
+        + textureSampleLevel(history, history_sampler, vec2f(middle.x, after.y), 0.0) * (w12.x * w3.y);
+    let weight = w12.x * w0.y + w0.x * w12.y + w12.x * w12.y + w3.x * w12.y + w12.x * w3.y;
+    return max(sum / weight, vec4f(0.0));
+}
+
 @fragment
 fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
     let pixel = position.xy;
@@ -111,7 +136,7 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
         if any(uv < vec2f(0.0)) || any(uv > vec2f(1.0)) {
             return current;
         }
-        past = clamp(textureSampleLevel(history, history_sampler, uv, 0.0), low, high);
+        past = clamp(history_catmull_rom(uv), low, high);
     }
     if drawn {
         return mix(past, current, temporal.params.x);
