@@ -102,11 +102,33 @@ pub struct Comparison {
     pub image_mean_difference: f64,
     /// The share of pixels where a channel differs by more than 16/255.
     pub image_share_over_16: f64,
+    /// Where the configuration draws the clouds at fewer pixels (`render_scale` below 1 or
+    /// temporal reuse): the same `performance` at full resolution, measured in the same run.
+    pub full_resolution: Option<FullResolution>,
+}
+
+/// The optimised frame against the same settings at full resolution (no render scale, no
+/// temporal reuse).
+#[derive(Clone, Debug, Serialize)]
+pub struct FullResolution {
+    /// Median frame at full resolution, ms.
+    pub full_resolution_ms: f64,
+    /// `full_resolution_ms / optimised_ms`.
+    pub speedup: f64,
+    /// The two last frames' mean absolute difference, in 1/255 steps.
+    pub image_mean_difference: f64,
+    /// The share of pixels where a channel differs by more than 16/255.
+    pub image_share_over_16: f64,
 }
 
 impl Comparison {
-    /// Compares two measurements of the same configuration.
-    pub fn new(first: &Measurement, optimised: &Measurement) -> Self {
+    /// Compares two measurements of the same configuration, and the optimised one with its
+    /// full-resolution twin where there is one.
+    pub fn new(
+        first: &Measurement,
+        optimised: &Measurement,
+        full_resolution: Option<&Measurement>,
+    ) -> Self {
         let (mean, share) = image_difference(&first.last_image, &optimised.last_image);
         Self {
             label: optimised.label.clone(),
@@ -115,8 +137,30 @@ impl Comparison {
             speedup: first.frame_ms() / optimised.frame_ms(),
             image_mean_difference: mean,
             image_share_over_16: share,
+            full_resolution: full_resolution.map(|full| {
+                let (mean, share) = image_difference(&full.last_image, &optimised.last_image);
+                FullResolution {
+                    full_resolution_ms: full.frame_ms(),
+                    speedup: full.frame_ms() / optimised.frame_ms(),
+                    image_mean_difference: mean,
+                    image_share_over_16: share,
+                }
+            }),
         }
     }
+}
+
+/// The plan's settings at full resolution (render scale 1, no temporal reuse), where the plan
+/// draws the clouds at fewer pixels.
+pub fn full_resolution_twin(plan: &BenchPlan) -> Option<BenchPlan> {
+    let performance = &plan.settings.performance;
+    if performance.render_scale >= 1.0 && performance.temporal_phases <= 1 {
+        return None;
+    }
+    let mut twin = plan.clone();
+    twin.settings.performance.render_scale = 1.0;
+    twin.settings.performance.temporal_phases = 1;
+    Some(twin)
 }
 
 /// Mean absolute difference (1/255 steps) and share of pixels more than 16/255 off, of two
@@ -215,15 +259,16 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sweep {
     /// `billboards`, `size`, `volume`, `light-map`, `steps`, `lighting` (`paper`,
-    /// `physical`), `scene` (`none`, `valley`: the demo world's terrain) or `render-scale`
-    /// (the clouds' share of the resolution per axis, 0.25 to 1).
+    /// `physical`), `scene` (`none`, `valley`: the demo world's terrain), `render-scale`
+    /// (the clouds' share of the resolution per axis, 0.25 to 1) or `temporal` (temporal
+    /// reuse's phases: 1, 4, 16).
     pub name: String,
     /// The values as written.
     pub values: Vec<String>,
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 8] = [
+pub const SWEEP_NAMES: [&str; 9] = [
     "billboards",
     "size",
     "volume",
@@ -232,6 +277,7 @@ pub const SWEEP_NAMES: [&str; 8] = [
     "lighting",
     "scene",
     "render-scale",
+    "temporal",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -322,6 +368,7 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 .parse()
                 .with_context(|| format!("sweep render-scale: `{value}` is not a number"))?;
         }
+        "temporal" => plan.settings.performance.temporal_phases = number()?,
         "scene" => {
             plan.settings.terrain.enabled = match value {
                 "none" => false,
@@ -397,6 +444,27 @@ pub fn comparison_table(comparisons: &[Comparison]) -> String {
             c.image_mean_difference,
             c.image_share_over_16 * 100.0
         );
+    }
+    let fewer: Vec<_> = comparisons
+        .iter()
+        .filter_map(|c| c.full_resolution.as_ref().map(|full| (c, full)))
+        .collect();
+    if !fewer.is_empty() {
+        out += &format!(
+            "\n{:<22} {:>16} {:>12} {:>8} {:>14} {:>14}\n",
+            "against full res.", "full res. ms", "optimised ms", "speedup", "mean diff/255", "px >16/255"
+        );
+        for (c, full) in fewer {
+            out += &format!(
+                "{:<22} {:>16.2} {:>12.2} {:>7.2}x {:>14.3} {:>13.4}%\n",
+                c.label,
+                full.full_resolution_ms,
+                c.optimised_ms,
+                full.speedup,
+                full.image_mean_difference,
+                full.image_share_over_16 * 100.0
+            );
+        }
     }
     out
 }

@@ -46,6 +46,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 settings: args.settings.clone(),
                 scene: args.scene,
                 render_scale: args.render_scale,
+                temporal_phases: args.temporal_phases,
                 ..SceneArgs::default()
             })?;
             viewer::run(ViewerOptions {
@@ -89,6 +90,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     size: (1280, 720),
                     scene: None,
                     render_scale: None,
+                    temporal_phases: None,
                 },
                 time: 0.0,
                 output: "clouds.png".into(),
@@ -146,6 +148,12 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
             .validate()
             .context("--render-scale (allowed: 0.25 to 1)")?;
     }
+    if let Some(phases) = scene.temporal_phases {
+        settings.performance.temporal_phases = phases;
+        settings
+            .validate()
+            .context("--temporal-phases (allowed: 1, 4 or 16)")?;
+    }
     Ok(settings)
 }
 
@@ -198,14 +206,22 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     let camera = Camera::from(&settings.camera);
     let mut world = World::new(&context.device, target_format, &settings);
     let pixels = match args.debug {
-        None => render_world_and_read(
-            &context,
-            &mut renderer,
-            &mut world,
-            &target,
-            &camera,
-            args.time,
-        )?,
+        None => {
+            // With temporal reuse, one frame per phase draws every pixel of the still once.
+            let frames = settings.performance.temporal_phases.max(1);
+            let mut pixels = Vec::new();
+            for _ in 0..frames {
+                pixels = render_world_and_read(
+                    &context,
+                    &mut renderer,
+                    &mut world,
+                    &target,
+                    &camera,
+                    args.time,
+                )?;
+            }
+            pixels
+        }
         Some(image) => {
             let mut encoder = context.device.create_command_encoder(&Default::default());
             match debug_view(image) {
@@ -479,29 +495,54 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
         args.warmup,
         if args.orbit { "orbiting" } else { "still" }
     );
-    let runs_per_plan = if args.compare { 2 } else { 1 };
-    let progress = ProgressBar::new((plans.len() * runs_per_plan) as u64);
+    let runs: usize = if args.compare { 3 * plans.len() } else { plans.len() };
+    let progress = ProgressBar::new(runs as u64);
     let mut measurements = Vec::new();
     let mut first_implementation = Vec::new();
+    let mut full_resolution = Vec::new();
+    // Each configuration is measured once per run: a sweep's first implementation, or its
+    // full-resolution twin, is often a configuration already measured.
+    let mut measured: Vec<(bench::BenchPlan, bench::Measurement)> = Vec::new();
+    let mut measure_once = |plan: &bench::BenchPlan, label: String| -> Result<bench::Measurement> {
+        let same = |(done, _): &&(bench::BenchPlan, bench::Measurement)| {
+            done.settings == plan.settings && done.size == plan.size
+        };
+        if let Some((_, earlier)) = measured.iter().find(same) {
+            let mut again = earlier.clone();
+            again.label = label;
+            return Ok(again);
+        }
+        let measurement = bench::measure(&context, plan, &label)?;
+        measured.push((plan.clone(), measurement.clone()));
+        Ok(measurement)
+    };
     for (label, plan) in &plans {
         progress.set_message(label.clone());
         if args.compare {
             let mut first = plan.clone();
             first.settings.performance = cumulo::PerformanceSettings::first_implementation();
-            let first_label = format!("{label} (first impl.)");
-            first_implementation.push(bench::measure(&context, &first, &first_label)?);
+            first_implementation.push(measure_once(&first, format!("{label} (first impl.)"))?);
+            progress.inc(1);
+            // The same settings at full resolution, where this plan draws fewer pixels.
+            let twin = match bench::full_resolution_twin(plan) {
+                Some(twin) => Some(measure_once(&twin, format!("{label} (full res.)"))?),
+                None => None,
+            };
+            full_resolution.push(twin);
             progress.inc(1);
         }
-        measurements.push(bench::measure(&context, plan, label)?);
+        measurements.push(measure_once(plan, label.clone())?);
         progress.inc(1);
     }
     progress.finish_and_clear();
     let comparisons: Vec<bench::Comparison> = first_implementation
         .iter()
         .zip(&measurements)
-        .map(|(first, optimised)| bench::Comparison::new(first, optimised))
+        .zip(&full_resolution)
+        .map(|((first, optimised), full)| bench::Comparison::new(first, optimised, full.as_ref()))
         .collect();
     let mut all = first_implementation.clone();
+    all.extend(full_resolution.iter().flatten().cloned());
     all.extend(measurements.iter().cloned());
     print!("{}", bench::table(&all));
     if args.compare {

@@ -115,6 +115,11 @@ struct SceneArgs {
     /// (`performance.render_scale`; 0.5 draws a quarter of the pixels).
     #[arg(long)]
     render_scale: Option<f32>,
+    /// Temporal reuse: draw one pixel of every 2x2 (4) or 4x4 (16) block a frame and reuse
+    /// the earlier frames for the rest, or 1 for off (`performance.temporal_phases`). A still
+    /// `render` draws as many frames as phases, so its image is the converged one.
+    #[arg(long)]
+    temporal_phases: Option<u32>,
 }
 
 /// The demo worlds of `--scene`.
@@ -168,6 +173,9 @@ struct ViewArgs {
     /// The clouds' resolution per axis as a share of the view's, in [0.25, 1].
     #[arg(long)]
     render_scale: Option<f32>,
+    /// Temporal reuse: 1 (off), 4 or 16 phases (`performance.temporal_phases`).
+    #[arg(long)]
+    temporal_phases: Option<u32>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,

@@ -999,6 +999,22 @@ mod tests {
     }
 
     #[test]
+    fn temporal_phases_are_one_four_or_sixteen() {
+        for phases in [1, 4, 16] {
+            let text = format!("[performance]\ntemporal_phases = {phases}\n");
+            Settings::from_toml_str(&text).expect("allowed");
+        }
+        for phases in [0, 2, 8, 64] {
+            let text = format!("[performance]\ntemporal_phases = {phases}\n");
+            let message = Settings::from_toml_str(&text)
+                .expect_err("must be refused")
+                .to_string();
+            assert!(message.contains("performance.temporal_phases"), "{message}");
+            assert!(message.contains("1 (off), 4"), "{message}");
+        }
+    }
+
+    #[test]
     fn non_finite_and_inverted_values_are_rejected() {
         let mut settings = Settings::default();
         settings.noise.scale = f32::NAN;

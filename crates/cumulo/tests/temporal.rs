@@ -217,10 +217,10 @@ fn pans_and_orbits_do_not_ghost() {
                      least {stale:.3}/255"
                 );
                 let bound = match (lighting, phases) {
-                    (Lighting::Paper, 4) => 1.0,
-                    (Lighting::Paper, _) => 2.0,
-                    (Lighting::Physical, 4) => 0.6,
-                    (Lighting::Physical, _) => 1.3,
+                    (Lighting::Paper, 4) => 0.8,
+                    (Lighting::Paper, _) => 1.6,
+                    (Lighting::Physical, 4) => 0.5,
+                    (Lighting::Physical, _) => 1.1,
                 };
                 assert!(
                     worst < bound,

@@ -465,6 +465,21 @@ impl ViewerApp {
             egui::Slider::new(&mut performance.render_scale, 0.25..=1.0)
                 .text("clouds' share of the resolution"),
         );
+        ui.horizontal(|ui| {
+            ui.label("temporal reuse");
+            for (phases, name) in [(1, "off"), (4, "1 of 2x2"), (16, "1 of 4x4")] {
+                ui.selectable_value(&mut performance.temporal_phases, phases, name);
+            }
+        })
+        .response
+        .on_hover_text(
+            "Draw one pixel of every block a frame and reuse the earlier frames for the rest \
+             (reprojected, clamped to this frame's neighbourhood).",
+        );
+        ui.checkbox(
+            &mut performance.march_jitter,
+            "jitter the physical march (with temporal reuse)",
+        );
         if ui.button("first implementation").clicked() {
             *performance = cumulo::PerformanceSettings::first_implementation();
         }

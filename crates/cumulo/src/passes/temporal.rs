@@ -24,6 +24,13 @@ pub(crate) fn source() -> String {
 /// The format of the history images.
 pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
+/// Under a moving camera, the share of this frame's own upsampled layer in a pixel it did not
+/// draw (the rest is the reprojected, clamped history): the history is resampled every frame,
+/// the layer not at all, and their errors partly cancel (a pan of 2 pixels a frame at 160x90,
+/// 16 phases: mean error 1.30/255 with none, 1.29 with 0.25, 1.40 with 0.5; an orbit of 1°
+/// a frame: 1.72, 1.25, 1.31).
+const MOVING_SPATIAL_SHARE: f32 = 0.25;
+
 /// The resolve's uniforms (`Temporal` in temporal.wgsl).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -32,7 +39,8 @@ pub struct TemporalUniforms {
     pub previous_clip_from_world: [[f32; 4]; 4],
     /// Pixels per block side; the block pixel drawn (x, y); 1 where the history is valid.
     pub block: [u32; 4],
-    /// The share of this frame's value at its drawn pixels; 1 where the camera moved.
+    /// The share of this frame's value at its drawn pixels; 1 where the camera moved; the
+    /// share of this frame's upsampled layer in the other pixels under a moving camera.
     pub params: [f32; 4],
 }
 
@@ -52,7 +60,12 @@ impl TemporalUniforms {
                 history.offset.1,
                 u32::from(history.valid),
             ],
-            params: [drawn_weight, f32::from(u8::from(camera_moved)), 0.0, 0.0],
+            params: [
+                drawn_weight,
+                f32::from(u8::from(camera_moved)),
+                MOVING_SPATIAL_SHARE,
+                0.0,
+            ],
         }
     }
 }

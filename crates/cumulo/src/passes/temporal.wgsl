@@ -6,7 +6,8 @@
 // transmittance-weighted depth from this frame's layer, is projected by the previous frame's
 // camera, and the history is read there, clamped to the range of this frame's 3x3 layer
 // texels around the pixel (those on the pixel's own host surface), which bounds what the
-// clouds' own motion and disocclusions can leave behind. Where the previous frame's camera
+// clouds' own motion and disocclusions can leave behind, and mixed with a share of this
+// frame's upsampled layer. Where the previous frame's camera
 // sees the point off screen, after a cut, a reset or a resize, the pixel takes the layer
 // upsampled by the nearest-depth filter (layer_filter.wgsl).
 
@@ -18,7 +19,8 @@ struct Temporal {
     block: vec4u,
     // The share of this frame's value at the pixels it drew (1, or less where the march
     // jitters); 1 where the camera moved since the previous frame (clamp the history), 0
-    // where it stands still (each pixel is redrawn within k x k frames); unused ×2.
+    // where it stands still (each pixel is redrawn within k x k frames); under a moving
+    // camera, the share of this frame's upsampled layer in the pixels it did not draw; unused.
     params: vec4f,
 }
 
@@ -137,6 +139,9 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
             return current;
         }
         past = clamp(history_catmull_rom(uv), low, high);
+        if !drawn {
+            past = mix(past, current, temporal.params.z);
+        }
     }
     if drawn {
         return mix(past, current, temporal.params.x);
