@@ -452,7 +452,12 @@ pub fn comparison_table(comparisons: &[Comparison]) -> String {
     if !fewer.is_empty() {
         out += &format!(
             "\n{:<22} {:>16} {:>12} {:>8} {:>14} {:>14}\n",
-            "against full res.", "full res. ms", "optimised ms", "speedup", "mean diff/255", "px >16/255"
+            "against full res.",
+            "full res. ms",
+            "optimised ms",
+            "speedup",
+            "mean diff/255",
+            "px >16/255"
         );
         for (c, full) in fewer {
             out += &format!(

@@ -495,7 +495,11 @@ fn bench(backend: Option<Backend>, args: &BenchArgs) -> Result<()> {
         args.warmup,
         if args.orbit { "orbiting" } else { "still" }
     );
-    let runs: usize = if args.compare { 3 * plans.len() } else { plans.len() };
+    let runs: usize = if args.compare {
+        3 * plans.len()
+    } else {
+        plans.len()
+    };
     let progress = ProgressBar::new(runs as u64);
     let mut measurements = Vec::new();
     let mut first_implementation = Vec::new();

@@ -39,6 +39,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if phases == 0 {
             settings.performance.render_scale = 0.25;
         }
+        // Every frame here drawn front to back, as the smaller images are, so that the
+        // differences are the reuse's and the upsample's, not the blending's rounding.
+        settings.performance.early_termination = true;
         let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
         let mut pixels = Vec::new();
         for frame in 0..FRAMES {
@@ -59,10 +62,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             n => format!("pan-temporal-{n}"),
         };
         let name = format!("{stem}.png");
-        image::save_buffer(folder.join(&name), &pixels, WIDTH, HEIGHT, image::ColorType::Rgba8)?;
+        image::save_buffer(
+            folder.join(&name),
+            &pixels,
+            WIDTH,
+            HEIGHT,
+            image::ColorType::Rgba8,
+        )?;
         if phases == 1 {
             last = pixels;
         } else {
+            let (mut sum, mut over) = (0u64, 0u64);
+            for (a, b) in pixels.chunks_exact(4).zip(last.chunks_exact(4)) {
+                let d: Vec<u8> = (0..3).map(|c| a[c].abs_diff(b[c])).collect();
+                sum += d.iter().map(|&x| u64::from(x)).sum::<u64>();
+                over += u64::from(d.iter().any(|&x| x > 8));
+            }
+            let count = u64::from(WIDTH * HEIGHT);
+            println!(
+                "{stem}: mean difference from full resolution {:.3}/255, {:.2}% of pixels over \
+                 8/255",
+                sum as f64 / (3 * count) as f64,
+                100.0 * over as f64 / count as f64
+            );
             let magnified: Vec<u8> = pixels
                 .chunks_exact(4)
                 .zip(last.chunks_exact(4))

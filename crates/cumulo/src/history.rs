@@ -301,8 +301,14 @@ mod tests {
     fn extra_memory_counts_every_image() {
         let (w, h) = (1920u64, 1080u64);
         // Render scale alone: paper's accumulation and snapshot, physical's layer.
-        assert_eq!(extra_image_bytes(1920, 1080, 0.5, 1, false), 8 * 2 * (w / 2) * (h / 2));
-        assert_eq!(extra_image_bytes(1920, 1080, 0.5, 1, true), 8 * (w / 2) * (h / 2));
+        assert_eq!(
+            extra_image_bytes(1920, 1080, 0.5, 1, false),
+            8 * 2 * (w / 2) * (h / 2)
+        );
+        assert_eq!(
+            extra_image_bytes(1920, 1080, 0.5, 1, true),
+            8 * (w / 2) * (h / 2)
+        );
         assert_eq!(extra_image_bytes(1920, 1080, 1.0, 1, true), 0);
         // Temporal reuse: two histories at full size, the layer's images and its depth.
         let layer = (w / 2) * (h / 2);

@@ -186,7 +186,7 @@ fn pans_and_orbits_do_not_ghost() {
         let yaw = yaw_for_pixels(&settings, 2.0);
         for phases in [4, 16] {
             for motion in ["pan", "orbit"] {
-                let mut full = Frames::new(&gpu, &settings, 1);
+                let mut full = Frames::new(&gpu, &front_to_back(&settings), 1);
                 let mut reuse = Frames::new(&gpu, &settings, phases);
                 let mut references = Vec::new();
                 let (mut worst, mut sum, mut frames, mut stale) = (0.0f64, 0.0, 0, f64::MAX);
@@ -217,8 +217,8 @@ fn pans_and_orbits_do_not_ghost() {
                      least {stale:.3}/255"
                 );
                 let bound = match (lighting, phases) {
-                    (Lighting::Paper, 4) => 0.8,
-                    (Lighting::Paper, _) => 1.6,
+                    (Lighting::Paper, 4) => 0.6,
+                    (Lighting::Paper, _) => 1.5,
                     (Lighting::Physical, 4) => 0.5,
                     (Lighting::Physical, _) => 1.1,
                 };

@@ -24,11 +24,13 @@ pub(crate) fn source() -> String {
 /// The format of the history images.
 pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-/// Under a moving camera, the share of this frame's own upsampled layer in a pixel it did not
-/// draw (the rest is the reprojected, clamped history): the history is resampled every frame,
-/// the layer not at all, and their errors partly cancel (a pan of 2 pixels a frame at 160x90,
-/// 16 phases: mean error 1.30/255 with none, 1.29 with 0.25, 1.40 with 0.5; an orbit of 1°
-/// a frame: 1.72, 1.25, 1.31).
+/// Under a moving camera, the least share of this frame's own upsampled layer in a pixel it did
+/// not draw (the rest is the reprojected, clamped history), while the history moves by up to a
+/// block side a frame; it rises to all of it at two block sides a frame, where the resampled
+/// history is worth less than the layer. Measured against full-resolution frames (front to
+/// back): a pan of 2 pixels a frame at 160x90 with 16 phases, mean error 1.30/255 with none,
+/// 1.17 with 0.25; an orbit of 1° a frame 1.72 and 1.15; a pan of 8 pixels a frame at 640x360,
+/// 0.35 with 0.25 alone, 0.20 with the rise (render scale 1/4: 0.19).
 const MOVING_SPATIAL_SHARE: f32 = 0.25;
 
 /// The resolve's uniforms (`Temporal` in temporal.wgsl).

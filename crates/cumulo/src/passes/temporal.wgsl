@@ -140,7 +140,12 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
         }
         past = clamp(history_catmull_rom(uv), low, high);
         if !drawn {
-            past = mix(past, current, temporal.params.z);
+            // The faster the history moves across the image, the more it is blurred by its
+            // resampling and the less it is worth: the least share of this frame's layer up to
+            // a block side per frame, all of it from two block sides per frame.
+            let moved = length(uv * frame.viewport.xy - pixel);
+            let share = mix(temporal.params.z, 1.0, saturate((moved - kf) / kf));
+            past = mix(past, current, share);
         }
     }
     if drawn {
