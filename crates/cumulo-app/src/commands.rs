@@ -46,7 +46,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 settings: args.settings.clone(),
                 scene: args.scene,
                 render_scale: args.render_scale,
-                temporal_phases: args.temporal_phases,
+                temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
                 ..SceneArgs::default()
             })?;
             viewer::run(ViewerOptions {
@@ -65,7 +65,11 @@ pub fn run(cli: Cli) -> Result<()> {
             if viewer::display_available() {
                 let options = ViewerOptions {
                     backends: viewer_backends(cli.backend),
-                    settings: presets::preset("default")?,
+                    settings: {
+                        let mut settings = presets::preset("default")?;
+                        settings.performance.temporal_phases = VIEWER_TEMPORAL_PHASES;
+                        settings
+                    },
                     exit_after_frames: None,
                     screenshot: None,
                     vsync: true,
@@ -135,6 +139,11 @@ fn open_context(choice: Option<Backend>) -> Result<GpuContext> {
         None => bail!("no GPU backend to try"),
     }
 }
+
+/// The viewer's temporal reuse unless `--temporal-phases` says otherwise: one pixel of every
+/// 4x4 block a frame, so that an interactive view stays interactive on a slow device
+/// (docs/PERFORMANCE.md); a still view converges to the full-resolution image in 16 frames.
+const VIEWER_TEMPORAL_PHASES: u32 = 16;
 
 fn load_settings(scene: &SceneArgs) -> Result<Settings> {
     let mut settings = match &scene.settings {

@@ -173,7 +173,8 @@ struct ViewArgs {
     /// The clouds' resolution per axis as a share of the view's, in [0.25, 1].
     #[arg(long)]
     render_scale: Option<f32>,
-    /// Temporal reuse: 1 (off), 4 or 16 phases (`performance.temporal_phases`).
+    /// Temporal reuse: 1 (off), 4 or 16 phases (`performance.temporal_phases`); the viewer
+    /// uses 16 unless told otherwise (the Performance panel changes it live).
     #[arg(long)]
     temporal_phases: Option<u32>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
