@@ -796,6 +796,17 @@ impl Renderer {
         self.reuse = None;
         let phases = performance.temporal_phases;
         if phases > 1 {
+            let layer = history::layer_size(scaled, history::block_side(phases));
+            if self
+                .history
+                .as_ref()
+                .map(|images| (images.size, images.layer_size))
+                != Some((scaled, layer))
+            {
+                // New images hold no earlier frame.
+                self.history = Some(HistoryImages::new(device, scaled, layer));
+                self.temporal.reset();
+            }
             let reuse = self.temporal.begin_frame(
                 &frame.camera,
                 scaled,
@@ -803,17 +814,11 @@ impl Renderer {
                 frame.scene_depth.is_some(),
                 Vec3::from(self.settings.volume.position),
             );
-            let layer = history::layer_size(scaled, reuse.side);
-            if self
-                .history
-                .as_ref()
-                .map(|images| (images.size, images.layer_size))
-                != Some((scaled, layer))
-            {
-                self.history = Some(HistoryImages::new(device, scaled, layer));
-            }
             self.reuse = Some(reuse);
             self.scaled = Some(layer);
+        } else {
+            // Reuse switched off: its images are freed.
+            self.history = None;
         }
         // Paper lighting's smaller image is the front-to-back accumulation.
         if self.scaled.is_some() {

@@ -154,7 +154,13 @@ fn small_settings() -> impl Strategy<Value = Settings> {
             any::<bool>(),
             any::<bool>(),
         ),
-        (0.1f32..12.0, 0.005f32..2.2, -0.2f32..0.2),
+        (
+            0.1f32..12.0,
+            0.005f32..2.2,
+            -0.2f32..0.2,
+            prop_oneof![Just(1u32), Just(4), Just(16), Just(2), 0u32..20],
+            prop_oneof![Just(1.0f32), Just(0.5), Just(0.25), 0.1f32..1.2],
+        ),
     )
         .prop_map(|(a, b, sun, cone, fluff)| {
             let (preset, count, resolution) = a;
@@ -174,6 +180,8 @@ fn small_settings() -> impl Strategy<Value = Settings> {
             s.billboards.radius_max = fluff.0.max(s.billboards.radius_min);
             s.volume.fluffiness = fluff.1;
             s.noise.wind = [fluff.2, 0.0, -fluff.2];
+            s.performance.temporal_phases = fluff.3;
+            s.performance.render_scale = fluff.4;
             s
         })
 }

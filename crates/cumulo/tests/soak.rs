@@ -26,8 +26,11 @@ fn settings_at(i: u32) -> Settings {
         2 => s.billboards.count = 40,  // a bigger instance buffer
         3 => s.volume.resolution = 16, // a smaller volume: rebuilt
         4 => s.noise.octaves = 2,
-        5 => s.noise.seed = 3,                   // a new noise texture
-        6 => s.volume.light_map_resolution = 32, // a smaller light map: rebuilt
+        5 => s.noise.seed = 3, // a new noise texture
+        6 => {
+            s.volume.light_map_resolution = 32; // a smaller light map: rebuilt
+            s.performance.temporal_phases = 4; // history images made, then dropped
+        }
         _ => s.sun.position = [40.0, 10.0, 10.0],
     }
     s
