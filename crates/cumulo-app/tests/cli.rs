@@ -269,51 +269,54 @@ fn presets_and_info_and_the_plain_command() {
 
 /// wgpu's GL backend (Mesa llvmpipe here) renders the same image as Vulkan: the volume is
 /// written through storage buffers, so GL's slice-0-only 3D storage textures do not matter.
+/// With temporal reuse of 16 phases (`render` then draws 16 frames, the converged still),
+/// both backends give that image too: the layer's two targets, the resolve and the upsample.
 #[test]
 fn gl_backend_renders_what_vulkan_renders() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let vulkan = cumulo(
-        dir.path(),
-        &[
-            "--backend",
-            "vulkan",
-            "render",
-            "--size",
-            "80x45",
-            "-o",
-            "vk.png",
-        ],
-    );
-    assert!(vulkan.status.success(), "{}", stderr(&vulkan));
-    let gl = cumulo(
-        dir.path(),
-        &[
-            "--backend",
-            "gl",
-            "render",
-            "--size",
-            "80x45",
-            "-o",
-            "gl.png",
-        ],
-    );
-    assert!(gl.status.success(), "{}", stderr(&gl));
-    let a = image::open(dir.path().join("vk.png"))
-        .expect("png")
-        .to_rgba8();
-    let b = image::open(dir.path().join("gl.png"))
-        .expect("png")
-        .to_rgba8();
-    let total: u64 = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| u64::from(x.abs_diff(*y)))
-        .sum();
-    let mean = total as f64 / a.as_raw().len() as f64;
+    let render = |backend: &str, phases: &str, output: &str| {
+        let run = cumulo(
+            dir.path(),
+            &[
+                "--backend",
+                backend,
+                "render",
+                "--size",
+                "80x45",
+                "--temporal-phases",
+                phases,
+                "-o",
+                output,
+            ],
+        );
+        assert!(run.status.success(), "{}", stderr(&run));
+        image::open(dir.path().join(output))
+            .expect("png")
+            .to_rgba8()
+    };
+    let mean_difference = |a: &image::RgbaImage, b: &image::RgbaImage| {
+        let total: u64 = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(x, y)| u64::from(x.abs_diff(*y)))
+            .sum();
+        total as f64 / a.as_raw().len() as f64
+    };
+    let vulkan = render("vulkan", "1", "vk.png");
+    for (phases, output) in [("1", "gl.png"), ("16", "gl-temporal.png")] {
+        let gl = render("gl", phases, output);
+        let mean = mean_difference(&vulkan, &gl);
+        assert!(
+            mean < 0.5,
+            "GL with {phases} phases differs from Vulkan by {mean}/255 on average"
+        );
+    }
+    let temporal = render("vulkan", "16", "vk-temporal.png");
+    let mean = mean_difference(&vulkan, &temporal);
     assert!(
         mean < 0.5,
-        "GL differs from Vulkan by {mean}/255 on average"
+        "16 phases differ from the full-resolution frame by {mean}/255 on average"
     );
 }
 

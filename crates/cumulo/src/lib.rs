@@ -35,6 +35,7 @@
 //! module and WGSL file per GPU pass), [`renderer`] (the frame), [`reference`] (CPU ports of
 //! the passes, in shader-like Rust, that the tests compare the GPU against).
 
+pub mod daylight;
 pub mod error;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
@@ -59,7 +60,7 @@ pub use passes::voxels::VoxelViewOptions;
 pub use renderer::{Renderer, Target};
 pub use scene::Camera;
 pub use settings::{
-    Lighting, PerformanceSettings, PhysicalSettings, Settings, ShadowSettings, TerrainSettings,
-    ToneMap,
+    DaylightSettings, Lighting, PerformanceSettings, PhysicalSettings, Settings, ShadowSettings,
+    TerrainSettings, ToneMap,
 };
 pub use view::{AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth};

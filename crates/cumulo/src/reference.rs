@@ -737,7 +737,14 @@ impl<'a> ReferenceFrame<'a> {
         let eye = Vec4::from(u.camera_position).truncate();
         let depth = (sphere.center - eye).dot(Vec4::from(u.camera_forward).truncate());
         let fade = ((depth - u.camera_near[0]) / sphere.radius).clamp(0.0, 1.0);
-        let color = Vec4::new(color.x, color.y, color.z, color.w * fade);
+        // The daylight's tint (white without it).
+        let tint = Vec4::from(u.paper_tint);
+        let color = Vec4::new(
+            color.x * tint.x,
+            color.y * tint.y,
+            color.z * tint.z,
+            color.w * fade,
+        );
         Some(color.clamp(Vec4::ZERO, Vec4::ONE))
     }
 }

@@ -7,6 +7,7 @@ use std::task::{Context, Poll, Waker};
 
 use glam::Vec3;
 
+use crate::daylight;
 use crate::error::Error;
 use crate::history::{self, FrameHistory, HistoryImages, TemporalState};
 use crate::noise::NoiseVolume;
@@ -258,6 +259,9 @@ fn present<'a, 'v>(
 /// Renders clouds into a target it is handed. One per target format; create it once, then call
 /// [`Renderer::render`] every frame.
 pub struct Renderer {
+    /// The settings as the caller set them.
+    requested: Settings,
+    /// The settings drawn: `requested` with `[daylight]` applied (`daylight::apply`).
     settings: Settings,
     output_srgb: bool,
     /// Whether the target keeps linear HDR values (`Rgba16Float`).
@@ -376,6 +380,8 @@ impl Renderer {
         }
         settings.validate()?;
         check_limits(device, settings)?;
+        let requested = settings.clone();
+        let settings = &daylight::apply(settings);
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let frame_layout = frame_bind_group_layout(device);
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -427,6 +433,7 @@ impl Renderer {
         }
         let spheres = cloud_spheres(settings);
         let mut renderer = Self {
+            requested,
             settings: settings.clone(),
             output_srgb: target_format.is_srgb(),
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
@@ -464,8 +471,14 @@ impl Renderer {
         Ok(renderer)
     }
 
-    /// The settings being rendered.
+    /// The settings being rendered, as they were set.
     pub fn settings(&self) -> &Settings {
+        &self.requested
+    }
+
+    /// The settings as drawn: with `[daylight]` enabled, its sun and sky replace the settings'
+    /// own (`daylight::apply`); a host lighting its scene by cumulo's sun reads them here.
+    pub fn effective_settings(&self) -> &Settings {
         &self.settings
     }
 
@@ -490,9 +503,11 @@ impl Renderer {
         settings.validate()?;
         check_limits(device, settings)?;
         self.prepared = None;
-        if *settings != self.settings {
+        if *settings != self.requested {
             self.temporal.reset();
         }
+        self.requested = settings.clone();
+        let settings = &daylight::apply(settings);
         let old = &self.settings;
         let resized = old.volume.resolution != settings.volume.resolution
             || old.volume.mip_levels != settings.volume.mip_levels

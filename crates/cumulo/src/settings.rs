@@ -49,6 +49,57 @@ pub struct Settings {
     /// The demo world of the cumulo app (`--scene valley`): a terrain the clouds hang over. The
     /// library itself draws no terrain; a host draws its own world.
     pub terrain: TerrainSettings,
+    /// Time of day: the sun and the sky from the sun's angles or the calendar (`daylight.rs`).
+    pub daylight: DaylightSettings,
+}
+
+/// Time of day (`daylight.rs`). Where `enabled`, it replaces `sun.position`, the sun disc's
+/// colours, `sky.color`, `physical.sun_irradiance`, `physical.sky_top` and
+/// `physical.sky_bottom`, and tints paper lighting's clouds by the sun and the sky.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DaylightSettings {
+    /// Take the sun and the sky from the time of day.
+    pub enabled: bool,
+    /// Take the sun's angles from `latitude_degrees`, `day_of_year` and `hour`; else from
+    /// `azimuth_degrees` and `elevation_degrees`.
+    pub from_calendar: bool,
+    /// The sun's azimuth, degrees clockwise from north (-z; east is +x), in [-360, 360].
+    pub azimuth_degrees: f32,
+    /// The sun's elevation above the horizon, degrees, in [-90, 90]; below 0 is dusk and night.
+    pub elevation_degrees: f32,
+    /// Latitude, degrees north, in [-90, 90].
+    pub latitude_degrees: f32,
+    /// Day of the year, in [1, 366] (172: the northern summer solstice).
+    pub day_of_year: u32,
+    /// Local solar time, hours, in [0, 24] (12: the sun at its highest).
+    pub hour: f32,
+    /// Haze of the air (Preetham et al.'s turbidity), in [1.7, 10]: 2 very clear, 3 clear,
+    /// 6 hazy.
+    pub turbidity: f32,
+    /// Distance of the sun's position (the light camera's eye) from the volume's centre,
+    /// world units, in [1, 1000].
+    pub sun_distance: f32,
+    /// Multiply `physical.exposure` (and the paper's sky) as an eye adapts to the light: dusk
+    /// and night are brightened, partly (`daylight::exposure_factor`).
+    pub auto_exposure: bool,
+}
+
+impl Default for DaylightSettings {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            from_calendar: false,
+            azimuth_degrees: 135.0,
+            elevation_degrees: 35.0,
+            latitude_degrees: 47.0,
+            day_of_year: 172,
+            hour: 15.0,
+            turbidity: 3.0,
+            sun_distance: 60.0,
+            auto_exposure: true,
+        }
+    }
 }
 
 /// The cumulo app's demo world: a seeded height field, a valley between hills, lit by the same
@@ -792,6 +843,30 @@ impl Settings {
         vec3_in("terrain.low_color", terrain.low_color, 0.0, 1.0)?;
         vec3_in("terrain.high_color", terrain.high_color, 0.0, 1.0)?;
 
+        let daylight = &self.daylight;
+        in_range(
+            "daylight.azimuth_degrees",
+            daylight.azimuth_degrees,
+            -360.0,
+            360.0,
+        )?;
+        in_range(
+            "daylight.elevation_degrees",
+            daylight.elevation_degrees,
+            -90.0,
+            90.0,
+        )?;
+        in_range(
+            "daylight.latitude_degrees",
+            daylight.latitude_degrees,
+            -90.0,
+            90.0,
+        )?;
+        count_in("daylight.day_of_year", daylight.day_of_year, 1, 366)?;
+        in_range("daylight.hour", daylight.hour, 0.0, 24.0)?;
+        in_range("daylight.turbidity", daylight.turbidity, 1.7, 10.0)?;
+        in_range("daylight.sun_distance", daylight.sun_distance, 1.0, 1000.0)?;
+
         let shadows = &self.shadows;
         count_in("shadows.resolution", shadows.resolution, 8, 2048)?;
         count_in("shadows.steps", shadows.steps, 4, 1024)?;
@@ -996,6 +1071,28 @@ mod tests {
         assert!(message.contains("cone_trace.steps"), "{message}");
         assert!(message.contains("99"), "{message}");
         assert!(message.contains("[1, 64]"), "{message}");
+    }
+
+    #[test]
+    fn daylight_values_out_of_range_are_refused_by_name() {
+        for (text, key) in [
+            (
+                "[daylight]\nlatitude_degrees = 95.0\n",
+                "daylight.latitude_degrees",
+            ),
+            ("[daylight]\nday_of_year = 0\n", "daylight.day_of_year"),
+            ("[daylight]\nhour = 25.0\n", "daylight.hour"),
+            ("[daylight]\nturbidity = 0.5\n", "daylight.turbidity"),
+            (
+                "[daylight]\nelevation_degrees = nan\n",
+                "daylight.elevation_degrees",
+            ),
+        ] {
+            let message = Settings::from_toml_str(text)
+                .expect_err("must be refused")
+                .to_string();
+            assert!(message.contains(key), "{text}: {message}");
+        }
     }
 
     #[test]

@@ -156,9 +156,12 @@ pub struct FrameUniforms {
     /// Temporal reuse: 1 where the view march jitters its start (`performance.march_jitter`
     /// with reuse on); the frame's jitter seed in [0, 1); unused ×2.
     pub temporal: [f32; 4],
+    /// Paper lighting's clouds are multiplied by this colour (rgb; white without
+    /// `[daylight]`); unused.
+    pub paper_tint: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 912);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 928);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -293,6 +296,7 @@ impl FrameUniforms {
             light_eye: with_w(light.eye.into(), light.half_width),
             camera_near: [camera.near_distance(), 1.0, 0.0, 0.0],
             temporal: [0.0; 4],
+            paper_tint: with_w(crate::daylight::paper_tint(settings), 0.0),
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

@@ -94,7 +94,7 @@ impl World {
             target.view,
             depth_view,
             &matrices,
-            renderer.settings(),
+            renderer.effective_settings(),
             renderer.cloud_shadow(),
         );
         renderer.render_frame(

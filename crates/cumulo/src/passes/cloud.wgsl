@@ -190,6 +190,7 @@ fn shade(in: VertexOutput) -> vec4f {
         color = vec4f(1.0, 1.0, 1.0, s * visible);
     }
     color.a *= in.near_fade;
+    color = vec4f(color.rgb * frame.paper_tint.rgb, color.a);
     return to_target(saturate(color));
 }
 

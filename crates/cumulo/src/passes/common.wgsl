@@ -85,6 +85,8 @@ struct Frame {
     camera_near: vec4f,
     // Temporal reuse: 1 where the view march jitters its start; the frame's seed; unused ×2.
     temporal: vec4f,
+    // Paper lighting's clouds are multiplied by this colour (rgb; white without daylight).
+    paper_tint: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
