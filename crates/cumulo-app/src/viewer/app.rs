@@ -109,6 +109,8 @@ pub struct ViewerApp {
     editor: SettingsEditor,
     camera: CameraController,
     clock: Clock,
+    /// Hours of the day per second while the time of day plays (0: still).
+    day_hours_per_second: f32,
     selection: BillboardSelection,
     view_mode: ViewMode,
     inset: Option<DebugView>,
@@ -179,6 +181,7 @@ impl ViewerApp {
             editor: SettingsEditor::new(settings),
             camera,
             clock: Clock::default(),
+            day_hours_per_second: 0.0,
             selection: BillboardSelection::default(),
             view_mode: ViewMode::Cloud,
             inset: None,
@@ -401,6 +404,9 @@ impl ViewerApp {
                 .default_open(true)
                 .show(ui, |ui| panels::cone_trace(ui, &mut self.editor));
             egui::CollapsingHeader::new("Noise").show(ui, |ui| panels::noise(ui, &mut self.editor));
+            egui::CollapsingHeader::new("Time of day").show(ui, |ui| {
+                panels::daylight(ui, &mut self.editor, &mut self.day_hours_per_second)
+            });
             egui::CollapsingHeader::new("World").show(ui, |ui| panels::world(ui, &mut self.editor));
             egui::CollapsingHeader::new("Camera").show(ui, |ui| self.camera_panel(ui));
             egui::CollapsingHeader::new("Performance").show(ui, |ui| self.performance_panel(ui));
@@ -726,6 +732,10 @@ impl eframe::App for ViewerApp {
             self.frame_seconds.pop_front();
         }
         self.clock.advance(dt.min(0.1));
+        let day = &mut self.editor.draft.daylight;
+        if day.enabled && day.from_calendar && self.day_hours_per_second > 0.0 {
+            day.hour = (day.hour + self.day_hours_per_second * dt.min(0.1)).rem_euclid(24.0);
+        }
         self.handle_keys(&ctx);
         self.finish_screenshot(&ctx);
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));

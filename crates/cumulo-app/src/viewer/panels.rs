@@ -307,6 +307,36 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
 }
 
 /// World: the demo terrain (`[terrain]`) and the cloud's shadow map (`[shadows]`).
+/// The time of day (`[daylight]`): the sun from its angles or the calendar, the air's haze.
+/// With `play_hours_per_second` above 0 the day runs by itself (the hour advances and wraps).
+pub fn daylight(ui: &mut Ui, editor: &mut SettingsEditor, play_hours_per_second: &mut f32) {
+    let day = &mut editor.draft.daylight;
+    ui.checkbox(&mut day.enabled, "sun and sky from the time of day");
+    ui.add_enabled_ui(day.enabled, |ui| {
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut day.from_calendar, false, "angles");
+            ui.selectable_value(&mut day.from_calendar, true, "calendar");
+        });
+        if day.from_calendar {
+            ui.add(Slider::new(&mut day.hour, 0.0..=24.0).text("hour (solar time)"));
+            ui.add(Slider::new(&mut day.day_of_year, 1..=366).text("day of the year"));
+            ui.add(Slider::new(&mut day.latitude_degrees, -90.0..=90.0).text("latitude °N"));
+            ui.add(
+                Slider::new(play_hours_per_second, 0.0..=2.0).text("play the day (hours per s)"),
+            );
+        } else {
+            ui.add(Slider::new(&mut day.azimuth_degrees, 0.0..=360.0).text("sun azimuth °"));
+            ui.add(Slider::new(&mut day.elevation_degrees, -90.0..=90.0).text("sun elevation °"));
+        }
+        ui.add(Slider::new(&mut day.turbidity, 1.7..=10.0).text("turbidity (haze)"));
+        ui.add(Slider::new(&mut day.sun_distance, 1.0..=1000.0).text("sun distance"));
+        ui.checkbox(&mut day.auto_exposure, "adapt the exposure to the light");
+    });
+    if day.enabled && day.from_calendar && *play_hours_per_second > 0.0 {
+        ui.ctx().request_repaint();
+    }
+}
+
 pub fn world(ui: &mut Ui, editor: &mut SettingsEditor) {
     let terrain = &mut editor.draft.terrain;
     ui.checkbox(&mut terrain.enabled, "terrain (the demo valley)");
