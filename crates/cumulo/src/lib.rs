@@ -37,6 +37,7 @@
 
 pub mod daylight;
 pub mod error;
+pub mod field;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
 pub mod history;

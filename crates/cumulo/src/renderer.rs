@@ -472,6 +472,8 @@ impl Renderer {
     }
 
     /// The settings being rendered, as they were set.
+    // `settings` is the drawn copy, with the daylight applied; the caller gets back its own.
+    #[allow(clippy::misnamed_getters)]
     pub fn settings(&self) -> &Settings {
         &self.requested
     }

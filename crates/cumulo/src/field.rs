@@ -1,0 +1,490 @@
+//! The cloud field of a whole sky (issue 13, the first part): where clouds are over an area,
+//! of which type, how far along their lives, as a deterministic function of the seed and the
+//! time. The renderer does not draw a field yet (one cloud per `Renderer` today, docs/SKY.md);
+//! this is the model the sky's passes will draw, tested on its own.
+//!
+//! The field is periodic: a square of side `area` repeated, so a cloud the wind carries out of
+//! one side comes back in at the other and nothing ever resets or shows a seam.
+//! [`Field::clouds_at`] reports each cloud at its image nearest the viewer. The square is split
+//! into cells; each cell holds as many slots as the coverage needs, and each slot lives a
+//! sequence of clouds: a life of
+//! random length around `lifetime` seconds, then a gap, born at a random point of its cell and
+//! carried by the wind. The gaps are sized so that the share of the sky under cloud is
+//! `coverage` on average. Through its life a cloud grows in (its billboards swell from 30% of
+//! their size and its density rises from 0), matures, and dissolves, each over a quarter of the
+//! life.
+
+use glam::{Vec2, Vec3};
+
+use crate::error::SettingsError;
+use crate::scene::Sphere;
+
+/// The types of cloud in a field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum CloudType {
+    /// Small fair-weather cumulus: about as tall as wide.
+    Cumulus,
+    /// Wide, flat stratocumulus.
+    Stratocumulus,
+    /// Towering cumulus: taller than wide.
+    Towering,
+}
+
+impl CloudType {
+    /// Half extents (x, y, z) at maturity, in units of the field's cell.
+    pub fn half_extent(self) -> Vec3 {
+        match self {
+            Self::Cumulus => Vec3::new(0.3, 0.25, 0.3),
+            Self::Stratocumulus => Vec3::new(0.5, 0.12, 0.45),
+            Self::Towering => Vec3::new(0.3, 0.6, 0.3),
+        }
+    }
+}
+
+/// What a field is made from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldParams {
+    /// The field's seed.
+    pub seed: u64,
+    /// Side of the periodic square, world units, in [1, 1e7].
+    pub area: f32,
+    /// Side of a cell, world units, in [area / 1000, area]: the size of a cumulus is about a
+    /// third of it.
+    pub cell: f32,
+    /// Height of the cloud layer's base, world units, in [-1e5, 1e5].
+    pub altitude: f32,
+    /// Share of the sky under cloud on average, in [0, 1] (0 clear, 1 overcast).
+    pub coverage: f32,
+    /// Weights of cumulus, stratocumulus and towering cumulus, each in [0, 1], not all 0.
+    pub mix: [f32; 3],
+    /// Wind over the ground (x, z), world units per second, each in [-1e4, 1e4].
+    pub wind: [f32; 2],
+    /// Mean life of a cloud, seconds, in [1, 1e6].
+    pub lifetime: f32,
+}
+
+impl Default for FieldParams {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            area: 20_000.0,
+            cell: 1_000.0,
+            altitude: 1_500.0,
+            coverage: 0.3,
+            mix: [1.0, 0.3, 0.1],
+            wind: [8.0, 3.0],
+            lifetime: 900.0,
+        }
+    }
+}
+
+impl FieldParams {
+    /// Refuses values no field can come from, naming the value and what is allowed.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let range = |key: &str, value: f32, min: f32, max: f32| {
+            if value.is_finite() && (min..=max).contains(&value) {
+                Ok(())
+            } else {
+                Err(SettingsError::OutOfRange {
+                    key: key.into(),
+                    value: value.to_string(),
+                    allowed: format!("a number in [{min}, {max}]"),
+                })
+            }
+        };
+        range("field.area", self.area, 1.0, 1e7)?;
+        range("field.cell", self.cell, self.area / 1000.0, self.area)?;
+        range("field.altitude", self.altitude, -1e5, 1e5)?;
+        range("field.coverage", self.coverage, 0.0, 1.0)?;
+        for (i, weight) in self.mix.iter().enumerate() {
+            range(&format!("field.mix[{i}]"), *weight, 0.0, 1.0)?;
+        }
+        if self.mix.iter().sum::<f32>() <= 0.0 {
+            return Err(SettingsError::OutOfRange {
+                key: "field.mix".into(),
+                value: format!("{:?}", self.mix),
+                allowed: "weights with at least one above 0".into(),
+            });
+        }
+        range("field.wind[0]", self.wind[0], -1e4, 1e4)?;
+        range("field.wind[1]", self.wind[1], -1e4, 1e4)?;
+        range("field.lifetime", self.lifetime, 1.0, 1e6)
+    }
+
+    fn cells_per_side(&self) -> u32 {
+        (self.area / self.cell).round().max(1.0) as u32
+    }
+}
+
+/// One cloud of the field at one moment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FieldCloud {
+    /// Which cloud: its slot and its life's number there (the same across frames).
+    pub id: (u32, u64),
+    /// Its type.
+    pub kind: CloudType,
+    /// Its centre, world units (the image of the periodic field nearest the viewer).
+    pub centre: Vec3,
+    /// Half extents at maturity, world units.
+    pub half_extent: Vec3,
+    /// The billboards' size as a share of their size at maturity, in [0.3, 1].
+    pub growth: f32,
+    /// Its density as a share of a mature cloud's, in [0, 1].
+    pub density: f32,
+    /// A seed for its billboards.
+    pub seed: u64,
+}
+
+/// A seeded, periodic field of clouds.
+#[derive(Clone, Debug)]
+pub struct Field {
+    params: FieldParams,
+    /// Slots per cell: as many as the coverage needs with each busy at most all the time.
+    slots_per_cell: u32,
+    /// The share of each slot's time that holds a cloud (life over life plus gap).
+    active_share: f32,
+}
+
+/// A hash of the seed and a few numbers into [0, 1) (SplitMix64).
+fn unit(seed: u64, a: u64, b: u64, c: u64) -> f32 {
+    let mut z = seed
+        ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9)
+        ^ c.wrapping_mul(0x94D0_49BB_1331_11EB);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// The life envelope at `phase` in [0, 1] of a life: grows over the first quarter, dissolves
+/// over the last, smoothly.
+fn envelope(phase: f32) -> f32 {
+    let rise = (phase / 0.25).clamp(0.0, 1.0);
+    let fall = ((1.0 - phase) / 0.25).clamp(0.0, 1.0);
+    let smooth = |x: f32| x * x * (3.0 - 2.0 * x);
+    smooth(rise).min(smooth(fall))
+}
+
+/// The mean of [`envelope`] over a life.
+const ENVELOPE_MEAN: f32 = 0.75;
+
+impl Field {
+    /// A field of `params`, refused where they are out of range.
+    pub fn new(params: &FieldParams) -> Result<Self, SettingsError> {
+        params.validate()?;
+        // The mean footprint of a cloud (its ellipse at maturity), as a share of a cell.
+        let weights = params.mix;
+        let total: f32 = weights.iter().sum();
+        let footprint: f32 = [
+            CloudType::Cumulus,
+            CloudType::Stratocumulus,
+            CloudType::Towering,
+        ]
+        .iter()
+        .zip(weights)
+        .map(|(kind, w)| {
+            let e = kind.half_extent();
+            w / total * std::f32::consts::PI * e.x * e.z
+        })
+        .sum();
+        // Clouds placed at random overlap: a share c of the sky under cloud needs footprints
+        // summing to -ln(1 - c) of it (as for discs placed independently).
+        let summed = -(1.0 - params.coverage.min(0.98)).ln();
+        let needed = summed / (footprint * ENVELOPE_MEAN);
+        let slots_per_cell = needed.ceil().max(1.0) as u32;
+        Ok(Self {
+            params: params.clone(),
+            slots_per_cell,
+            active_share: (needed / slots_per_cell as f32).clamp(0.0, 1.0),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FieldParams {
+        &self.params
+    }
+
+    /// The share of each slot's time that holds a cloud.
+    pub fn active_share(&self) -> f32 {
+        self.active_share
+    }
+
+    /// Every cloud alive at `time` seconds, at its periodic image nearest `viewer` (x, z).
+    pub fn clouds_at(&self, time: f32, viewer: Vec3) -> Vec<FieldCloud> {
+        let p = &self.params;
+        let side = p.cells_per_side();
+        let cell = p.area / side as f32;
+        let wind = Vec2::from(p.wind);
+        let mut clouds = Vec::new();
+        if self.active_share <= 0.0 {
+            return clouds;
+        }
+        let time = f64::from(time);
+        for slot in 0..side * side * self.slots_per_cell {
+            let s = u64::from(slot);
+            // The slot's lives repeat every `period` (a life, then a gap), offset at random.
+            let life = f64::from(p.lifetime) * f64::from(0.6 + 0.8 * unit(p.seed, s, 0, 1));
+            let period = life / f64::from(self.active_share);
+            let offset = period * f64::from(unit(p.seed, s, 0, 2));
+            let since = time + offset;
+            let number = since.div_euclid(period);
+            let into = since - number * period;
+            if into >= life {
+                continue;
+            }
+            let n = number as i64 as u64;
+            let phase = (into / life) as f32;
+            let value = envelope(phase);
+            let in_layer = slot % (side * side);
+            let (cx, cz) = (in_layer % side, in_layer / side);
+            let born = Vec2::new(
+                (cx as f32 + unit(p.seed, s, n, 3)) * cell - 0.5 * p.area,
+                (cz as f32 + unit(p.seed, s, n, 4)) * cell - 0.5 * p.area,
+            );
+            let drifted = born + wind * into as f32;
+            // The periodic image nearest the viewer.
+            let relative = drifted - Vec2::new(viewer.x, viewer.z);
+            let wrapped = relative - (relative / p.area).round() * p.area;
+            let position = Vec2::new(viewer.x, viewer.z) + wrapped;
+            let kind = self.kind_of(unit(p.seed, s, n, 5));
+            let half_extent = kind.half_extent() * cell * (0.8 + 0.4 * unit(p.seed, s, n, 6));
+            clouds.push(FieldCloud {
+                id: (slot, n),
+                kind,
+                centre: Vec3::new(position.x, p.altitude + half_extent.y, position.y),
+                half_extent,
+                growth: 0.3 + 0.7 * value,
+                density: value,
+                seed: p.seed ^ (s << 32) ^ n.wrapping_mul(0x2545_F491_4F6C_DD1D),
+            });
+        }
+        clouds
+    }
+
+    fn kind_of(&self, u: f32) -> CloudType {
+        let w = self.params.mix;
+        let total: f32 = w.iter().sum();
+        let x = u * total;
+        if x < w[0] {
+            CloudType::Cumulus
+        } else if x < w[0] + w[1] {
+            CloudType::Stratocumulus
+        } else {
+            CloudType::Towering
+        }
+    }
+}
+
+/// The billboards of a field cloud: `count` spheres inside its ellipsoid, denser and larger
+/// toward its centre and flat at its base, sized by its growth.
+pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
+    let e = cloud.half_extent;
+    let smallest = e.min_element();
+    (0..u64::from(count))
+        .map(|i| {
+            let u = |k| unit(cloud.seed, i, k, 7) * 2.0 - 1.0;
+            // A point in the unit ball, pulled toward the centre, the lower half flattened.
+            let mut p = Vec3::new(u(0), u(1), u(2));
+            if p.length() > 1.0 {
+                p /= p.length();
+            }
+            p *= 0.75;
+            if p.y < 0.0 {
+                p.y *= 0.3;
+            }
+            let radius = smallest * (0.45 + 0.35 * (1.0 - p.length())) * cloud.growth;
+            Sphere {
+                center: cloud.centre + p * e,
+                radius,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> FieldParams {
+        FieldParams {
+            area: 10_000.0,
+            cell: 500.0,
+            ..FieldParams::default()
+        }
+    }
+
+    #[test]
+    fn the_same_seed_and_time_give_the_same_field() {
+        let field = Field::new(&params()).expect("valid");
+        let a = field.clouds_at(1234.5, Vec3::ZERO);
+        assert!(!a.is_empty());
+        assert_eq!(a, field.clouds_at(1234.5, Vec3::ZERO));
+        let other = Field::new(&FieldParams {
+            seed: 2,
+            ..params()
+        })
+        .expect("valid");
+        assert_ne!(a, other.clouds_at(1234.5, Vec3::ZERO));
+    }
+
+    /// Between two times every cloud alive at both has moved by the wind times the time, in
+    /// the periodic field: no teleport, no reset, also across the wrap.
+    #[test]
+    fn clouds_drift_with_the_wind_across_the_wrap() {
+        let p = params();
+        let field = Field::new(&p).expect("valid");
+        let wind = Vec2::from(p.wind);
+        let mut checked = 0;
+        let mut wrapped = 0;
+        for step in 0..200 {
+            let (t0, t1) = (step as f32 * 30.0, step as f32 * 30.0 + 7.5);
+            let before = field.clouds_at(t0, Vec3::ZERO);
+            let after = field.clouds_at(t1, Vec3::ZERO);
+            for a in &before {
+                let Some(b) = after.iter().find(|b| b.id == a.id) else {
+                    continue;
+                };
+                let moved = Vec2::new(b.centre.x - a.centre.x, b.centre.z - a.centre.z);
+                let periodic = moved - (moved / p.area).round() * p.area;
+                assert!(
+                    (periodic - wind * 7.5).length() < 0.05,
+                    "cloud {:?} moved {moved} for {}",
+                    a.id,
+                    wind * 7.5
+                );
+                wrapped += usize::from((moved - periodic).length() > 1.0);
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000, "{checked}");
+        assert!(wrapped > 0, "no cloud crossed the wrap in the test");
+    }
+
+    /// Over an hour, each cloud's size and density change by little from second to second,
+    /// and the share of the sky under cloud stays near the coverage.
+    #[test]
+    fn clouds_form_and_fade_smoothly_and_keep_the_coverage() {
+        for coverage in [0.1, 0.3, 0.6, 0.9] {
+            let p = FieldParams {
+                coverage,
+                ..params()
+            };
+            let field = Field::new(&p).expect("valid");
+            let density_by_id = |clouds: &[FieldCloud]| {
+                clouds
+                    .iter()
+                    .map(|c| (c.id, c.density))
+                    .collect::<std::collections::HashMap<_, _>>()
+            };
+            let mut previous = density_by_id(&field.clouds_at(0.0, Vec3::ZERO));
+            let mut shares = Vec::new();
+            for second in 1..=3600 {
+                let now = field.clouds_at(second as f32, Vec3::ZERO);
+                for cloud in &now {
+                    // A cloud born this second starts from nothing.
+                    let before = previous.get(&cloud.id).copied().unwrap_or(0.0);
+                    let change = (cloud.density - before).abs();
+                    assert!(change < 0.02, "cloud {:?} changed by {change}", cloud.id);
+                }
+                if second % 600 == 0 {
+                    shares.push(covered_share(&p, &now));
+                }
+                previous = density_by_id(&now);
+            }
+            let mean = shares.iter().sum::<f32>() / shares.len() as f32;
+            assert!(
+                (mean - coverage).abs() < 0.1,
+                "coverage {coverage}: the sky was {mean:.3} under cloud ({shares:.3?})"
+            );
+        }
+    }
+
+    /// The share of the field's ground under at least one cloud's footprint (its ellipse
+    /// scaled by its density), on a 100x100 grid.
+    fn covered_share(p: &FieldParams, clouds: &[FieldCloud]) -> f32 {
+        let n = 100;
+        let mut covered = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let x = (i as f32 + 0.5) / n as f32 * p.area - 0.5 * p.area;
+                let z = (j as f32 + 0.5) / n as f32 * p.area - 0.5 * p.area;
+                let under = clouds.iter().any(|c| {
+                    let mut d = Vec2::new(x - c.centre.x, z - c.centre.z);
+                    d -= (d / p.area).round() * p.area;
+                    let r = Vec2::new(c.half_extent.x, c.half_extent.z) * c.density.sqrt();
+                    r.min_element() > 0.0 && (d / r).length_squared() <= 1.0
+                });
+                covered += usize::from(under);
+            }
+        }
+        covered as f32 / (n * n) as f32
+    }
+
+    #[test]
+    fn a_clear_sky_has_no_clouds_and_bad_values_are_refused() {
+        let clear = Field::new(&FieldParams {
+            coverage: 0.0,
+            ..params()
+        })
+        .expect("valid");
+        assert!(clear.clouds_at(100.0, Vec3::ZERO).is_empty());
+        for (bad, key) in [
+            (
+                FieldParams {
+                    coverage: 1.5,
+                    ..params()
+                },
+                "field.coverage",
+            ),
+            (
+                FieldParams {
+                    coverage: f32::NAN,
+                    ..params()
+                },
+                "field.coverage",
+            ),
+            (
+                FieldParams {
+                    mix: [0.0; 3],
+                    ..params()
+                },
+                "field.mix",
+            ),
+            (
+                FieldParams {
+                    area: 1e7,
+                    cell: 1e3,
+                    ..params()
+                },
+                "field.cell",
+            ),
+        ] {
+            let message = Field::new(&bad).expect_err("refused").to_string();
+            assert!(message.contains(key), "{message}");
+        }
+    }
+
+    #[test]
+    fn billboards_fill_the_cloud_and_swell_with_it() {
+        let field = Field::new(&params()).expect("valid");
+        let cloud = field.clouds_at(500.0, Vec3::ZERO)[0];
+        let spheres = billboards(&cloud, 64);
+        assert_eq!(spheres.len(), 64);
+        for s in &spheres {
+            let d = (s.center - cloud.centre) / cloud.half_extent;
+            assert!(d.length() <= 1.0 + 1e-4, "{d}");
+            assert!(s.radius > 0.0);
+        }
+        let young = FieldCloud {
+            growth: 0.3,
+            ..cloud
+        };
+        let grown = FieldCloud {
+            growth: 1.0,
+            ..cloud
+        };
+        let size = |c: &FieldCloud| billboards(c, 64).iter().map(|s| s.radius).sum::<f32>();
+        assert!((size(&grown) / size(&young) - 1.0 / 0.3).abs() < 1e-3);
+    }
+}
