@@ -32,6 +32,14 @@ fn color(ui: &mut Ui, label: &str, value: &mut [f32; 3]) {
 
 /// Sun: position (or azimuth/elevation), disc colors and radii.
 pub fn sun(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let by_daylight = editor.draft.daylight.enabled;
+    if by_daylight {
+        ui.label("The time of day places and colours the sun (Time of day panel).");
+    }
+    ui.add_enabled_ui(!by_daylight, |ui| sun_controls(ui, editor));
+}
+
+fn sun_controls(ui: &mut Ui, editor: &mut SettingsEditor) {
     let (mut azimuth, mut elevation) = editor.sun_azimuth_elevation();
     let azimuth_changed = ui
         .add(Slider::new(&mut azimuth, -180.0..=180.0).text("azimuth °"))
