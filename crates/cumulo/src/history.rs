@@ -126,6 +126,9 @@ pub struct FrameHistory {
     /// this frame's pixels are drawn for the first time since then; it seeds the march's
     /// jitter, so that a history drawn from the same start is the same.
     pub age: u64,
+    /// Whether the light changed since the last frame (only `[daylight]`): the history is
+    /// kept but clamped to this frame, as under a moving camera.
+    pub relit: bool,
 }
 
 /// What temporal reuse remembers between frames.
@@ -134,6 +137,8 @@ pub struct TemporalState {
     frame: u64,
     /// The frame that began the history.
     began: u64,
+    /// The light changed since the last frame.
+    relit: bool,
     previous: Option<Remembered>,
     reset: bool,
 }
@@ -150,6 +155,12 @@ impl TemporalState {
     /// Forgets the history: the next frame starts from its own layer.
     pub fn reset(&mut self) {
         self.reset = true;
+    }
+
+    /// The light changed but not the clouds (`[daylight]` alone): the next frame keeps the
+    /// history, clamped to what it draws.
+    pub fn relight(&mut self) {
+        self.relit = true;
     }
 
     /// The camera of the last frame that used the history.
@@ -186,6 +197,7 @@ impl TemporalState {
             valid,
             frame: self.frame,
             age: self.frame - self.began,
+            relit: std::mem::take(&mut self.relit),
         };
         self.frame += 1;
         frame

@@ -506,7 +506,14 @@ impl Renderer {
         check_limits(device, settings)?;
         self.prepared = None;
         if *settings != self.requested {
-            self.temporal.reset();
+            // The time of day alone relights the same clouds: the history stays, clamped.
+            let mut same_clouds = settings.clone();
+            same_clouds.daylight = self.requested.daylight.clone();
+            if same_clouds == self.requested {
+                self.temporal.relight();
+            } else {
+                self.temporal.reset();
+            }
         }
         self.requested = settings.clone();
         let settings = &daylight::apply(settings);
@@ -652,7 +659,7 @@ impl Renderer {
         let resolve = TemporalUniforms::new(
             &reuse,
             previous.clip_from_world(),
-            previous != frame.camera,
+            previous != frame.camera || reuse.relit,
             // A jittered march averages its samples from the second time a pixel is drawn.
             if jitter && reuse.age >= u64::from(self.settings.performance.temporal_phases) {
                 0.5

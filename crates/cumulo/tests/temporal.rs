@@ -238,7 +238,8 @@ fn pans_and_orbits_do_not_ghost() {
 }
 
 /// After a cut (a jump the history cannot follow), a reset, or a settings change, the frame is
-/// exactly the first frame of a renderer that never saw the old view.
+/// exactly the first frame of a renderer that never saw the old view; a new time of day alone
+/// relights the history instead.
 #[test]
 fn nothing_of_the_old_view_survives_a_cut() {
     let gpu = gpu();
@@ -280,6 +281,27 @@ fn nothing_of_the_old_view_survives_a_cut() {
             difference(&reset, &fresh(&settings, &step)).0,
             0.0,
             "{lighting:?}: reset_history kept some of the old view"
+        );
+        // The time of day alone keeps the history (the same clouds, relit).
+        converged(&mut reuse);
+        let mut later = settings.clone();
+        later.performance.temporal_phases = phases;
+        later.daylight.enabled = true;
+        reuse
+            .renderer
+            .set_settings(&gpu.device, &gpu.queue, &later)
+            .expect("settings");
+        reuse.draw(&gpu, &a, 0.0);
+        later.daylight.elevation_degrees += 1.0;
+        reuse
+            .renderer
+            .set_settings(&gpu.device, &gpu.queue, &later)
+            .expect("settings");
+        let relit = reuse.draw(&gpu, &a, 0.0);
+        assert_ne!(
+            difference(&relit, &fresh(&later, &a)).0,
+            0.0,
+            "{lighting:?}: a new hour threw the history away"
         );
         converged(&mut reuse);
         let mut changed = settings.clone();
