@@ -126,9 +126,10 @@ pub struct FrameHistory {
     /// this frame's pixels are drawn for the first time since then; it seeds the march's
     /// jitter, so that a history drawn from the same start is the same.
     pub age: u64,
-    /// Whether the light changed since the last frame (only `[daylight]`): the history is
-    /// kept but clamped to this frame, as under a moving camera.
-    pub relit: bool,
+    /// Whether the clouds' look changed since the last frame without a cut: a new time (the
+    /// wind moves the noise) or a new time of day. The history is kept but clamped to this
+    /// frame, as under a moving camera.
+    pub changed: bool,
 }
 
 /// What temporal reuse remembers between frames.
@@ -139,6 +140,8 @@ pub struct TemporalState {
     began: u64,
     /// The light changed since the last frame.
     relit: bool,
+    /// The last frame's time (its bits).
+    time: Option<u32>,
     previous: Option<Remembered>,
     reset: bool,
 }
@@ -170,14 +173,18 @@ impl TemporalState {
 
     /// Decides this frame's phase and whether its history is valid, and remembers its
     /// camera for the next.
+    #[allow(clippy::too_many_arguments)]
     pub fn begin_frame(
         &mut self,
         camera: &CameraMatrices,
+        time: f32,
         history: (u32, u32),
         phases: u32,
         scene_depth: bool,
         cloud_centre: Vec3,
     ) -> FrameHistory {
+        let new_time = self.time.is_some_and(|t| t != time.to_bits());
+        self.time = Some(time.to_bits());
         let valid = !self.reset
             && self.previous.is_some_and(|p| {
                 p.history == history
@@ -197,7 +204,7 @@ impl TemporalState {
             valid,
             frame: self.frame,
             age: self.frame - self.began,
-            relit: std::mem::take(&mut self.relit),
+            changed: std::mem::take(&mut self.relit) || new_time,
         };
         self.frame += 1;
         frame
@@ -427,7 +434,7 @@ mod tests {
         let centre = Vec3::ZERO;
         let mut state = TemporalState::default();
         let begin = |state: &mut TemporalState, size, phases| {
-            let frame = state.begin_frame(&camera, size, phases, false, centre);
+            let frame = state.begin_frame(&camera, 0.0, size, phases, false, centre);
             state.end_frame(&camera, size, phases, false);
             frame
         };

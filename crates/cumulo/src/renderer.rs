@@ -659,7 +659,7 @@ impl Renderer {
         let resolve = TemporalUniforms::new(
             &reuse,
             previous.clip_from_world(),
-            previous != frame.camera || reuse.relit,
+            previous != frame.camera || reuse.changed,
             // A jittered march averages its samples from the second time a pixel is drawn.
             if jitter && reuse.age >= u64::from(self.settings.performance.temporal_phases) {
                 0.5
@@ -833,6 +833,7 @@ impl Renderer {
             }
             let reuse = self.temporal.begin_frame(
                 &frame.camera,
+                frame.time,
                 scaled,
                 phases,
                 frame.scene_depth.is_some(),

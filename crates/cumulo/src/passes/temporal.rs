@@ -41,17 +41,18 @@ pub struct TemporalUniforms {
     pub previous_clip_from_world: [[f32; 4]; 4],
     /// Pixels per block side; the block pixel drawn (x, y); 1 where the history is valid.
     pub block: [u32; 4],
-    /// The share of this frame's value at its drawn pixels; 1 where the camera moved; the
-    /// share of this frame's upsampled layer in the other pixels under a moving camera.
+    /// The share of this frame's value at its drawn pixels; 1 where the camera moved or the
+    /// clouds changed; the share of this frame's upsampled layer in the other pixels then.
     pub params: [f32; 4],
 }
 
 impl TemporalUniforms {
-    /// The uniforms of a frame of `history`, whose previous camera was `previous`.
+    /// The uniforms of a frame of `history`, whose previous camera was `previous`; `moved`
+    /// where the camera moved or the clouds changed since then.
     pub fn new(
         history: &FrameHistory,
         previous: Mat4,
-        camera_moved: bool,
+        moved: bool,
         drawn_weight: f32,
     ) -> Self {
         Self {
@@ -64,7 +65,7 @@ impl TemporalUniforms {
             ],
             params: [
                 drawn_weight,
-                f32::from(u8::from(camera_moved)),
+                f32::from(u8::from(moved)),
                 MOVING_SPATIAL_SHARE,
                 0.0,
             ],

@@ -18,8 +18,9 @@ struct Temporal {
     // holds the earlier frames of this view.
     block: vec4u,
     // The share of this frame's value at the pixels it drew (1, or less where the march
-    // jitters); 1 where the camera moved since the previous frame (clamp the history), 0
-    // where it stands still (each pixel is redrawn within k x k frames); under a moving
+    // jitters); 1 where the camera moved or the clouds changed since the previous frame
+    // (clamp the history), 0 where all stands still (each pixel is redrawn within k x k
+    // frames); under a moving
     // camera, the share of this frame's upsampled layer in the pixels it did not draw; unused.
     params: vec4f,
 }
@@ -118,8 +119,8 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
     }
     var past: vec4f;
     if temporal.params.y == 0.0 {
-        // A still camera: the history's own pixel, unfiltered (each is redrawn within k x k
-        // frames, which bounds how far the clouds' motion can lag).
+        // A still camera at a still time: the history's own pixel, unfiltered (it is the
+        // full-resolution value once drawn).
         past = textureLoad(history, vec2i(pixel), 0);
     } else {
         let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
