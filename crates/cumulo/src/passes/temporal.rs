@@ -49,12 +49,7 @@ pub struct TemporalUniforms {
 impl TemporalUniforms {
     /// The uniforms of a frame of `history`, whose previous camera was `previous`; `moved`
     /// where the camera moved or the clouds changed since then.
-    pub fn new(
-        history: &FrameHistory,
-        previous: Mat4,
-        moved: bool,
-        drawn_weight: f32,
-    ) -> Self {
+    pub fn new(history: &FrameHistory, previous: Mat4, moved: bool, drawn_weight: f32) -> Self {
         Self {
             previous_clip_from_world: previous.to_cols_array_2d(),
             block: [
