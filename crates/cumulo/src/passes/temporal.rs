@@ -24,7 +24,8 @@ pub(crate) fn source() -> String {
 /// The format of the history images.
 pub const HISTORY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
-/// Under a moving camera, the least share of this frame's own upsampled layer in a pixel it did
+/// Under a moving camera (or changing clouds), the least share of this frame's own upsampled
+/// layer in a pixel it did
 /// not draw (the rest is the reprojected, clamped history), while the history moves by up to a
 /// block side a frame; it rises to all of it at two block sides a frame, where the resampled
 /// history is worth less than the layer. Measured against full-resolution frames (front to
