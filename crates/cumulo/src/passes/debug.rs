@@ -3,7 +3,10 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::{compose, pipeline_layout, shader_module, texture_entry, QuadPipeline, COMMON_WGSL};
+use super::{
+    compose, pipeline_layout, shader_module, texture_entry, uniform_entry, QuadPipeline,
+    COMMON_WGSL,
+};
 
 pub(crate) fn source() -> String {
     compose(&[COMMON_WGSL, include_str!("debug.wgsl")])
@@ -85,16 +88,7 @@ impl Debug {
                 texture_entry(0, fragment, wgpu::TextureViewDimension::D2, unfilterable),
                 texture_entry(2, fragment, wgpu::TextureViewDimension::D3, unfilterable),
                 texture_entry(3, fragment, wgpu::TextureViewDimension::D3, unfilterable),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: fragment,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform_entry(4, fragment),
             ],
         });
         let layout = pipeline_layout(

@@ -7,7 +7,7 @@
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use super::{compose, pipeline_layout, shader_module, storage_buffer_entry};
+use super::{compose, pipeline_layout, shader_module, storage_buffer_entry, uniform_entry};
 use crate::volume::{LevelLayout, Volume};
 
 pub(crate) fn source() -> String {
@@ -52,16 +52,7 @@ impl Mips {
             label: Some("Mips::layout"),
             entries: &[
                 storage_buffer_entry(0, wgpu::ShaderStages::COMPUTE),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform_entry(1, wgpu::ShaderStages::COMPUTE),
             ],
         });
         let pipeline_layout = pipeline_layout(device, "Mips::pipeline_layout", &[&layout]);

@@ -8,7 +8,7 @@ use glam::Mat4;
 
 use super::{
     compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, texture_binding,
-    texture_entry, QuadPipeline, COMMON_WGSL, FILTERABLE, PHYSICAL_COMMON_WGSL,
+    texture_entry, uniform_entry, QuadPipeline, COMMON_WGSL, FILTERABLE, PHYSICAL_COMMON_WGSL,
 };
 use crate::history::FrameHistory;
 
@@ -100,16 +100,7 @@ impl Temporal {
                 texture_entry(1, fragment, d2, exact),
                 texture_entry(2, fragment, d2, FILTERABLE),
                 sampler_entry(3, fragment),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 4,
-                    visibility: fragment,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform_entry(4, fragment),
             ],
         });
         let pipeline_layout = pipeline_layout(

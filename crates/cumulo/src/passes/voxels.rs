@@ -4,8 +4,8 @@
 use bytemuck::{Pod, Zeroable};
 
 use super::{
-    compose, pipeline_layout, shader_module, texture_entry, QuadPipeline, COMMON_WGSL,
-    LIGHT_DEPTH_FORMAT,
+    compose, pipeline_layout, shader_module, texture_entry, uniform_entry, QuadPipeline,
+    COMMON_WGSL, LIGHT_DEPTH_FORMAT,
 };
 
 pub(crate) fn source() -> String {
@@ -66,16 +66,7 @@ impl Voxels {
                     wgpu::TextureViewDimension::D3,
                     wgpu::TextureSampleType::Float { filterable: false },
                 ),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform_entry(1, wgpu::ShaderStages::FRAGMENT),
             ],
         });
         let layout = pipeline_layout(
