@@ -2,12 +2,15 @@
 //! --features window [-- PRESET]` (default `valley-sky`). Fly with W A S D, Q and E (down and
 //! up), the arrow keys to turn; C cycles the sky's coverage and L switches the lighting at run
 //! time (a system editing the `CumuloClouds` component). `-- PRESET --screenshot OUT.png`
-//! saves the window after a few frames and closes.
+//! saves the window after a few frames and closes. The valley's ground is a
+//! `CloudShadowMaterial`: with a one-cloud preset (`valley`), the cloud's shadow lies on it.
 
 use bevy::asset::RenderAssetUsages;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use cumulo_bevy::{CumuloClouds, CumuloPlugin, DepthPrepass};
+use cumulo_bevy::{
+    CloudShadowExtension, CloudShadowMaterial, CumuloClouds, CumuloPlugin, DepthPrepass,
+};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -111,9 +114,15 @@ fn setup(
     mut commands: Commands,
     preset: Res<Preset>,
     mut meshes: ResMut<Assets<Mesh>>,
-    mut materials: ResMut<Assets<StandardMaterial>>,
+    mut materials: ResMut<Assets<CloudShadowMaterial>>,
 ) {
     let settings = &preset.0;
+    // A sky keeps this sun; one cloud is lit from where its preset puts the sun.
+    let light_direction = if settings.field.enabled {
+        Vec3::new(0.3, -0.7, 0.6)
+    } else {
+        Vec3::from(settings.volume.position) - Vec3::from(settings.sun.position)
+    };
     commands.spawn((
         Camera3d::default(),
         Msaa::Off,
@@ -134,14 +143,17 @@ fn setup(
             shadow_maps_enabled: true,
             ..default()
         },
-        Transform::default().looking_to(Vec3::new(0.3, -0.7, 0.6), Vec3::Y),
+        Transform::default().looking_to(light_direction, Vec3::Y),
     ));
     commands.spawn((
         Mesh3d(meshes.add(valley_mesh())),
-        MeshMaterial3d(materials.add(StandardMaterial {
-            base_color: Color::srgb(0.25, 0.42, 0.18),
-            perceptual_roughness: 0.95,
-            ..default()
+        MeshMaterial3d(materials.add(CloudShadowMaterial {
+            base: StandardMaterial {
+                base_color: Color::srgb(0.25, 0.42, 0.18),
+                perceptual_roughness: 0.95,
+                ..default()
+            },
+            extension: CloudShadowExtension::default(),
         })),
     ));
 }
