@@ -1,5 +1,5 @@
-//! cumulo settings as a Bevy asset: a `.toml` file (the viewer's format, `extends` included)
-//! loaded through the `AssetServer`, applied to the cameras that name it, and applied again
+//! cumulo settings as a Bevy asset: a `.toml` file (the viewer's format; `extends` names a
+//! preset or another asset, relative to the file) loaded through the `AssetServer`, applied to the cameras that name it, and applied again
 //! when it changes on disk (with Bevy's `file_watcher` feature, this crate's `hot-reload`) or
 //! is reloaded. A file that does not parse is refused by name and the settings drawn stay.
 //!
@@ -16,7 +16,7 @@
 //! ```
 
 use bevy::asset::io::Reader;
-use bevy::asset::{AssetLoader, LoadContext};
+use bevy::asset::{AssetLoadFailedEvent, AssetLoader, AssetPath, LoadContext};
 use bevy::prelude::*;
 
 use crate::CumuloClouds;
@@ -37,7 +37,13 @@ pub enum CloudSettingsError {
     /// The TOML does not describe valid settings.
     #[error("the cloud settings were refused: {0}")]
     Settings(#[from] cumulo::SettingsError),
+    /// `extends` named more files than [`MAX_BASES`].
+    #[error("the cloud settings extend more than {MAX_BASES} files")]
+    TooManyBases,
 }
+
+/// The most files one settings file's `extends` chain may read.
+pub const MAX_BASES: usize = 16;
 
 /// Loads `.toml` files as [`CloudSettings`] (`cumulo::Settings::from_toml_str`).
 #[derive(Default, TypePath)]
@@ -52,12 +58,48 @@ impl AssetLoader for CloudSettingsLoader {
         &self,
         reader: &mut dyn Reader,
         _settings: &(),
-        _context: &mut LoadContext<'_>,
+        context: &mut LoadContext<'_>,
     ) -> Result<CloudSettings, CloudSettingsError> {
         let mut bytes = Vec::new();
         reader.read_to_end(&mut bytes).await?;
         let text = std::str::from_utf8(&bytes)?;
-        Ok(CloudSettings(cumulo::Settings::from_toml_str(text)?))
+        let own = context.path().clone_owned();
+        // `extends` names a preset or another asset (relative to this file): the settings
+        // are resolved again each time a base is missing, after reading it through the
+        // asset server (which then reloads this file when the base changes).
+        let mut bases: Vec<(String, Result<(String, String), String>)> = Vec::new();
+        for _ in 0..MAX_BASES {
+            let mut wanted = None;
+            let resolved = cumulo::presets::settings_from_toml(
+                text,
+                &own.to_string(),
+                &mut |name| match bases.iter().find(|(asked, _)| asked == name) {
+                    Some((_, Ok((id, text)))) => Some(Ok(cumulo::presets::Base {
+                        id: id.clone(),
+                        text: text.clone(),
+                    })),
+                    Some((_, Err(message))) => Some(Err(message.clone())),
+                    None => {
+                        wanted = Some(name.to_string());
+                        None
+                    }
+                },
+            );
+            let name = match (resolved, wanted) {
+                (Ok(settings), _) => return Ok(CloudSettings(settings)),
+                (Err(error), None) => return Err(error.into()),
+                (Err(_), Some(name)) => name,
+            };
+            let path = own.resolve_embed(&AssetPath::from(name.clone()));
+            let base = match context.read_asset_bytes(path.clone()).await {
+                Ok(bytes) => String::from_utf8(bytes)
+                    .map(|text| (path.to_string(), text))
+                    .map_err(|_| format!("{path} is not UTF-8 text")),
+                Err(error) => Err(format!("{path} cannot be read: {error}")),
+            };
+            bases.push((name, base));
+        }
+        Err(CloudSettingsError::TooManyBases)
     }
 
     fn extensions(&self) -> &[&str] {
@@ -83,6 +125,7 @@ impl Plugin for SettingsAssetPlugin {
 /// camera whose handle was just set to a file already loaded.
 fn apply_settings_files(
     mut events: MessageReader<AssetEvent<CloudSettings>>,
+    mut failures: MessageReader<AssetLoadFailedEvent<CloudSettings>>,
     files: Res<Assets<CloudSettings>>,
     mut cameras: Query<(Ref<CloudSettingsHandle>, &mut CumuloClouds)>,
 ) {
@@ -95,6 +138,12 @@ fn apply_settings_files(
             _ => None,
         })
         .collect();
+    for failure in failures.read() {
+        error!(
+            "cumulo: {} was refused, the clouds keep their settings: {}",
+            failure.path, failure.error
+        );
+    }
     for (handle, mut clouds) in &mut cameras {
         let id = handle.0.id();
         if !(handle.is_changed() || changed.contains(&id)) {
