@@ -12,7 +12,6 @@ use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
-use bevy::window::ExitCondition;
 use cumulo_bevy::{
     CloudShadowExtension, CloudShadowMaterial, CumuloClouds, CumuloPlugin, DepthPrepass,
 };
@@ -30,87 +29,83 @@ fn main() -> Result<(), String> {
     let pixels: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
     let sink = Arc::clone(&pixels);
     let mut app = App::new();
-    app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: None,
-        exit_condition: ExitCondition::DontExit,
-        ..default()
-    }))
-    .add_plugins(CumuloPlugin)
-    .insert_resource(ClearColor(Color::srgb(0.45, 0.6, 0.85)))
-    // The sky's light, in the sunlight exposure: what lights the ground in a cloud's shadow.
-    .insert_resource(bevy::light::GlobalAmbientLight {
-        color: Color::srgb(0.6, 0.75, 1.0),
-        brightness: 12_000.0,
-        ..default()
-    })
-    .add_systems(
-        Startup,
-        move |mut commands: Commands,
-              mut images: ResMut<Assets<Image>>,
-              mut meshes: ResMut<Assets<Mesh>>,
-              mut materials: ResMut<Assets<CloudShadowMaterial>>| {
-            let mut image =
-                Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
-            image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-            let handle = images.add(image);
-            let view = View::of(&settings);
-            commands.spawn((
-                Camera3d::default(),
-                RenderTarget::Image(handle.clone().into()),
-                Tonemapping::None,
-                // Exposed for the 100000 lux of direct sunlight.
-                bevy::camera::Exposure::SUNLIGHT,
-                Msaa::Off,
-                DepthPrepass,
-                Projection::Perspective(PerspectiveProjection {
-                    fov: settings.camera.fov_y_degrees.to_radians(),
-                    near: settings.camera.near,
-                    ..default()
-                }),
-                Transform::from_translation(view.eye).looking_at(view.target, Vec3::Y),
-                CumuloClouds {
-                    fixed_time: Some(60.0),
-                    ..CumuloClouds::new(settings.clone())
-                },
-            ));
-            commands.spawn((
-                DirectionalLight {
-                    illuminance: 100_000.0,
-                    // Bevy applies a material's cloud shadow where it applies its own.
-                    shadow_maps_enabled: true,
-                    ..default()
-                },
-                Transform::default().looking_to(-view.toward_sun, Vec3::Y),
-            ));
-            let mut material = |color: Color| {
-                MeshMaterial3d(materials.add(CloudShadowMaterial {
-                    base: StandardMaterial::from(color),
-                    extension: CloudShadowExtension::default(),
-                }))
-            };
-            commands.spawn((
-                Mesh3d(meshes.add(Plane3d::default().mesh().size(2000.0, 2000.0))),
-                material(Color::srgb(0.25, 0.45, 0.2)),
-                Transform::from_translation(view.ground),
-            ));
-            for i in 0..6 {
-                let at = view.boxes + Vec3::new(-8.0 + 3.5 * i as f32, 1.0, -2.0 * i as f32);
+    app.add_plugins(cumulo_bevy::headless_plugins())
+        .add_plugins(CumuloPlugin)
+        .insert_resource(ClearColor(Color::srgb(0.45, 0.6, 0.85)))
+        // The sky's light, in the sunlight exposure: what lights the ground in a cloud's shadow.
+        .insert_resource(bevy::light::GlobalAmbientLight {
+            color: Color::srgb(0.6, 0.75, 1.0),
+            brightness: 12_000.0,
+            ..default()
+        })
+        .add_systems(
+            Startup,
+            move |mut commands: Commands,
+                  mut images: ResMut<Assets<Image>>,
+                  mut meshes: ResMut<Assets<Mesh>>,
+                  mut materials: ResMut<Assets<CloudShadowMaterial>>| {
+                let mut image =
+                    Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
+                image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+                let handle = images.add(image);
+                let view = View::of(&settings);
                 commands.spawn((
-                    Mesh3d(meshes.add(Cuboid::new(1.5, 2.0 + i as f32, 1.5))),
-                    material(Color::srgb(0.7, 0.65, 0.6)),
-                    Transform::from_translation(at),
+                    Camera3d::default(),
+                    RenderTarget::Image(handle.clone().into()),
+                    Tonemapping::None,
+                    // Exposed for the 100000 lux of direct sunlight.
+                    bevy::camera::Exposure::SUNLIGHT,
+                    Msaa::Off,
+                    DepthPrepass,
+                    Projection::Perspective(PerspectiveProjection {
+                        fov: settings.camera.fov_y_degrees.to_radians(),
+                        near: settings.camera.near,
+                        ..default()
+                    }),
+                    Transform::from_translation(view.eye).looking_at(view.target, Vec3::Y),
+                    CumuloClouds {
+                        fixed_time: Some(60.0),
+                        ..CumuloClouds::new(settings.clone())
+                    },
                 ));
-            }
-            let sink = Arc::clone(&sink);
-            commands.spawn(Readback::texture(handle)).observe(
-                move |event: On<ReadbackComplete>| {
-                    if let Ok(mut pixels) = sink.lock() {
-                        *pixels = Some(event.data.clone());
-                    }
-                },
-            );
-        },
-    );
+                commands.spawn((
+                    DirectionalLight {
+                        illuminance: 100_000.0,
+                        // Bevy applies a material's cloud shadow where it applies its own.
+                        shadow_maps_enabled: true,
+                        ..default()
+                    },
+                    Transform::default().looking_to(-view.toward_sun, Vec3::Y),
+                ));
+                let mut material = |color: Color| {
+                    MeshMaterial3d(materials.add(CloudShadowMaterial {
+                        base: StandardMaterial::from(color),
+                        extension: CloudShadowExtension::default(),
+                    }))
+                };
+                commands.spawn((
+                    Mesh3d(meshes.add(Plane3d::default().mesh().size(2000.0, 2000.0))),
+                    material(Color::srgb(0.25, 0.45, 0.2)),
+                    Transform::from_translation(view.ground),
+                ));
+                for i in 0..6 {
+                    let at = view.boxes + Vec3::new(-8.0 + 3.5 * i as f32, 1.0, -2.0 * i as f32);
+                    commands.spawn((
+                        Mesh3d(meshes.add(Cuboid::new(1.5, 2.0 + i as f32, 1.5))),
+                        material(Color::srgb(0.7, 0.65, 0.6)),
+                        Transform::from_translation(at),
+                    ));
+                }
+                let sink = Arc::clone(&sink);
+                commands.spawn(Readback::texture(handle)).observe(
+                    move |event: On<ReadbackComplete>| {
+                        if let Ok(mut pixels) = sink.lock() {
+                            *pixels = Some(event.data.clone());
+                        }
+                    },
+                );
+            },
+        );
     app.finish();
     app.cleanup();
     for _ in 0..8 {

@@ -1,5 +1,5 @@
 //! A valley under a sky of cumulo's clouds, in a window: `cargo run --example valley
-//! --features window [-- PRESET]` (default `valley-sky`). Fly with W A S D, Q and E (down and
+//! [-- PRESET]` (default `valley-sky`; the crate's default `window` feature). Fly with W A S D, Q and E (down and
 //! up), the arrow keys to turn; C cycles the sky's coverage and L switches the lighting at run
 //! time (a system editing the `CumuloClouds` component). `-- PRESET --screenshot OUT.png`
 //! saves the window after a few frames and closes. The valley's ground is a

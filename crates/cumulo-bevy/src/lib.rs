@@ -180,6 +180,20 @@ pub fn lit_by(
     lit
 }
 
+/// Bevy's `DefaultPlugins` for an app without a window (offline renders, tests, servers): no
+/// primary window, no exit when there is none, and no windowing event loop (the `window`
+/// feature's winit needs a display). Drive it with `app.update()` and render into images.
+pub fn headless_plugins() -> bevy::app::PluginGroupBuilder {
+    let plugins = DefaultPlugins.set(WindowPlugin {
+        primary_window: None,
+        exit_condition: bevy::window::ExitCondition::DontExit,
+        ..default()
+    });
+    #[cfg(feature = "window")]
+    let plugins = plugins.disable::<bevy::winit::WinitPlugin>();
+    plugins
+}
+
 /// Bevy's view as cumulo's camera matrices.
 pub fn camera_matrices(view: &bevy::render::view::ExtractedView) -> cumulo::view::CameraMatrices {
     let view_from_world = view.world_from_view.to_matrix().inverse();

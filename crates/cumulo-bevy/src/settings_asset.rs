@@ -45,6 +45,9 @@ pub enum CloudSettingsError {
 /// The most files one settings file's `extends` chain may read.
 pub const MAX_BASES: usize = 16;
 
+/// A base file an `extends` asked for: its path and text, or why it cannot be read.
+type FoundBase = Result<(String, String), String>;
+
 /// Loads `.toml` files as [`CloudSettings`] (`cumulo::Settings::from_toml_str`).
 #[derive(Default, TypePath)]
 pub struct CloudSettingsLoader;
@@ -67,7 +70,7 @@ impl AssetLoader for CloudSettingsLoader {
         // `extends` names a preset or another asset (relative to this file): the settings
         // are resolved again each time a base is missing, after reading it through the
         // asset server (which then reloads this file when the base changes).
-        let mut bases: Vec<(String, Result<(String, String), String>)> = Vec::new();
+        let mut bases: Vec<(String, FoundBase)> = Vec::new();
         for _ in 0..MAX_BASES {
             let mut wanted = None;
             let resolved = cumulo::presets::settings_from_toml(

@@ -10,7 +10,6 @@ use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
-use bevy::window::ExitCondition;
 use cumulo::headless::GpuContext;
 use cumulo_bevy::{CumuloClouds, CumuloPlugin, DepthPrepass};
 
@@ -59,72 +58,64 @@ fn bevy_frames(
     let pixels: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
     let sink = Arc::clone(&pixels);
     let mut app = App::new();
-    app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: None,
-                exit_condition: ExitCondition::DontExit,
-                ..default()
-            })
-            .disable::<bevy::log::LogPlugin>(),
-    )
-    .add_plugins(CumuloPlugin)
-    .insert_resource(ClearColor(Color::srgb(CLEAR[0], CLEAR[1], CLEAR[2])))
-    .add_systems(
-        Startup,
-        move |mut commands: Commands,
-              mut images: ResMut<Assets<Image>>,
-              mut meshes: ResMut<Assets<Mesh>>,
-              mut materials: ResMut<Assets<StandardMaterial>>| {
-            let settings = clouds.clone().unwrap_or_else(settings);
-            let mut image =
-                Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
-            image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-            let handle = images.add(image);
-            let transform = camera_transform(&settings);
-            let mut camera = commands.spawn((
-                Camera3d::default(),
-                RenderTarget::Image(handle.clone().into()),
-                Tonemapping::None,
-                Msaa::Off,
-                DepthPrepass,
-                Projection::Perspective(projection(&settings)),
-                transform,
-            ));
-            if clouds.is_some() {
-                camera.insert(CumuloClouds {
-                    follow_light: false,
-                    fixed_time: Some(TIME),
-                    ..CumuloClouds::new(settings.clone())
-                });
-            }
-            // A red cube a third of the way to the cloud, right of the centre.
-            let forward = transform.forward().as_vec3();
-            let right = transform.right().as_vec3();
-            let eye = transform.translation;
-            let distance = eye.distance(Vec3::from(settings.volume.position));
-            commands.spawn((
-                Mesh3d(meshes.add(Cuboid::new(1.0, 1.0, 1.0))),
-                MeshMaterial3d(materials.add(StandardMaterial {
-                    base_color: Color::srgb(0.9, 0.1, 0.1),
-                    unlit: true,
-                    ..default()
-                })),
-                Transform::from_translation(
-                    eye + forward * distance * 0.3 + right * distance * 0.06,
-                )
-                .with_scale(Vec3::splat(distance * 0.08)),
-            ));
-            let sink = Arc::clone(&sink);
-            commands.spawn(Readback::texture(handle)).observe(
-                move |event: On<ReadbackComplete>| {
-                    if let Ok(mut pixels) = sink.lock() {
-                        *pixels = Some(event.data.clone());
-                    }
-                },
-            );
-        },
-    );
+    app.add_plugins(cumulo_bevy::headless_plugins().disable::<bevy::log::LogPlugin>())
+        .add_plugins(CumuloPlugin)
+        .insert_resource(ClearColor(Color::srgb(CLEAR[0], CLEAR[1], CLEAR[2])))
+        .add_systems(
+            Startup,
+            move |mut commands: Commands,
+                  mut images: ResMut<Assets<Image>>,
+                  mut meshes: ResMut<Assets<Mesh>>,
+                  mut materials: ResMut<Assets<StandardMaterial>>| {
+                let settings = clouds.clone().unwrap_or_else(settings);
+                let mut image =
+                    Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
+                image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+                let handle = images.add(image);
+                let transform = camera_transform(&settings);
+                let mut camera = commands.spawn((
+                    Camera3d::default(),
+                    RenderTarget::Image(handle.clone().into()),
+                    Tonemapping::None,
+                    Msaa::Off,
+                    DepthPrepass,
+                    Projection::Perspective(projection(&settings)),
+                    transform,
+                ));
+                if clouds.is_some() {
+                    camera.insert(CumuloClouds {
+                        follow_light: false,
+                        fixed_time: Some(TIME),
+                        ..CumuloClouds::new(settings.clone())
+                    });
+                }
+                // A red cube a third of the way to the cloud, right of the centre.
+                let forward = transform.forward().as_vec3();
+                let right = transform.right().as_vec3();
+                let eye = transform.translation;
+                let distance = eye.distance(Vec3::from(settings.volume.position));
+                commands.spawn((
+                    Mesh3d(meshes.add(Cuboid::new(1.0, 1.0, 1.0))),
+                    MeshMaterial3d(materials.add(StandardMaterial {
+                        base_color: Color::srgb(0.9, 0.1, 0.1),
+                        unlit: true,
+                        ..default()
+                    })),
+                    Transform::from_translation(
+                        eye + forward * distance * 0.3 + right * distance * 0.06,
+                    )
+                    .with_scale(Vec3::splat(distance * 0.08)),
+                ));
+                let sink = Arc::clone(&sink);
+                commands.spawn(Readback::texture(handle)).observe(
+                    move |event: On<ReadbackComplete>| {
+                        if let Ok(mut pixels) = sink.lock() {
+                            *pixels = Some(event.data.clone());
+                        }
+                    },
+                );
+            },
+        );
     app.finish();
     app.cleanup();
     for _ in 0..12 {

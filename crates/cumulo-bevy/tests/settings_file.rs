@@ -7,7 +7,6 @@ use std::path::PathBuf;
 
 use bevy::asset::{AssetLoadFailedEvent, AssetPlugin};
 use bevy::prelude::*;
-use bevy::window::ExitCondition;
 use cumulo_bevy::{CloudFrame, CloudSettings, CloudSettingsHandle, CumuloClouds, CumuloPlugin};
 
 /// The load failures seen, as text.
@@ -31,12 +30,7 @@ fn folder() -> PathBuf {
 fn app(dir: &std::path::Path) -> App {
     let mut app = App::new();
     app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: None,
-                exit_condition: ExitCondition::DontExit,
-                ..default()
-            })
+        cumulo_bevy::headless_plugins()
             .set(AssetPlugin {
                 file_path: dir.to_string_lossy().into_owned(),
                 watch_for_changes_override: Some(cfg!(feature = "hot-reload")),

@@ -14,7 +14,6 @@ use bevy::light::GlobalAmbientLight;
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
-use bevy::window::ExitCondition;
 use cumulo::headless::GpuContext;
 use cumulo_bevy::{
     CloudShadowExtension, CloudShadowMap, CloudShadowMaterial, CumuloClouds, CumuloPlugin,
@@ -70,21 +69,13 @@ fn ground_frame(settings: &cumulo::Settings, shadowed: bool) -> (Vec<u8>, bool) 
     let pixels: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
     let sink = Arc::clone(&pixels);
     let mut app = App::new();
-    app.add_plugins(
-        DefaultPlugins
-            .set(WindowPlugin {
-                primary_window: None,
-                exit_condition: ExitCondition::DontExit,
-                ..default()
-            })
-            .disable::<bevy::log::LogPlugin>(),
-    )
-    .add_plugins(CumuloPlugin)
-    .insert_resource(GlobalAmbientLight {
-        brightness: 0.0,
-        ..default()
-    })
-    .insert_resource(ClearColor(Color::BLACK));
+    app.add_plugins(cumulo_bevy::headless_plugins().disable::<bevy::log::LogPlugin>())
+        .add_plugins(CumuloPlugin)
+        .insert_resource(GlobalAmbientLight {
+            brightness: 0.0,
+            ..default()
+        })
+        .insert_resource(ClearColor(Color::BLACK));
     let settings = settings.clone();
     app.add_systems(
         Startup,
