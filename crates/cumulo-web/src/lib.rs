@@ -1,0 +1,140 @@
+//! cumulo in the browser: a page that renders a preset through WebGPU into a canvas, every
+//! animation frame, with the library's own `Renderer` (docs/WEB.md).
+//!
+//! The page takes its options from the URL's query (`?preset=paper-fig9&size=640x360&time=1`,
+//! [`PageOptions::from_query`]); where the browser or its device lacks something, it says so
+//! on the page instead of leaving a blank canvas. With `report=1` the page posts its first
+//! frame, the canvas as a PNG, to `/result` on the server that served it (the test's check).
+//!
+//! The parsing and checks are plain Rust and tested natively; the page itself is built for
+//! `wasm32-unknown-unknown` only (`cargo run -p xtask -- web`).
+
+#[cfg(target_arch = "wasm32")]
+mod page;
+
+/// What the page draws, from its URL's query.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PageOptions {
+    /// The preset drawn.
+    pub preset: String,
+    /// The canvas's width in pixels.
+    pub width: u32,
+    /// The canvas's height in pixels.
+    pub height: u32,
+    /// A fixed animation time in seconds; `None`: the clock runs.
+    pub time: Option<f32>,
+    /// Post the first frame to `/result`.
+    pub report: bool,
+}
+
+impl Default for PageOptions {
+    fn default() -> Self {
+        Self {
+            preset: "paper-fig9".into(),
+            width: 1280,
+            height: 720,
+            time: None,
+            report: false,
+        }
+    }
+}
+
+/// The largest canvas side the page accepts.
+pub const MAX_SIDE: u32 = 4096;
+
+impl PageOptions {
+    /// Options from a URL query (`?a=b&c=d`, the `?` optional). Unknown keys and bad values are
+    /// errors naming the key and what is allowed.
+    pub fn from_query(query: &str) -> Result<Self, String> {
+        let mut options = Self::default();
+        let query = query.strip_prefix('?').unwrap_or(query);
+        for pair in query.split('&').filter(|pair| !pair.is_empty()) {
+            let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+            match key {
+                "preset" => {
+                    cumulo::presets::preset_text(value).map_err(|e| e.to_string())?;
+                    options.preset = value.to_string();
+                }
+                "size" => {
+                    let parsed = value
+                        .split_once('x')
+                        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+                    match parsed {
+                        Some((w, h))
+                            if (1..=MAX_SIDE).contains(&w) && (1..=MAX_SIDE).contains(&h) =>
+                        {
+                            options.width = w;
+                            options.height = h;
+                        }
+                        _ => {
+                            return Err(format!(
+                                "size `{value}`: give WIDTHxHEIGHT, each 1 to {MAX_SIDE}"
+                            ))
+                        }
+                    }
+                }
+                "time" => match value.parse::<f32>() {
+                    Ok(time) if time.is_finite() && time >= 0.0 => options.time = Some(time),
+                    _ => {
+                        return Err(format!(
+                            "time `{value}`: give a finite number of seconds, 0 or more"
+                        ))
+                    }
+                },
+                "report" => options.report = value == "1" || value == "true",
+                other => {
+                    return Err(format!(
+                        "unknown option `{other}`: the options are preset, size, time, report"
+                    ))
+                }
+            }
+        }
+        Ok(options)
+    }
+
+    /// The preset's settings.
+    pub fn settings(&self) -> Result<cumulo::Settings, String> {
+        cumulo::presets::preset(&self.preset).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_query_sets_the_page() {
+        let options = PageOptions::from_query("?preset=paper-fig8&size=640x360&time=1.5&report=1")
+            .expect("valid");
+        assert_eq!(
+            options,
+            PageOptions {
+                preset: "paper-fig8".into(),
+                width: 640,
+                height: 360,
+                time: Some(1.5),
+                report: true,
+            }
+        );
+        assert_eq!(
+            PageOptions::from_query("").expect("empty"),
+            PageOptions::default()
+        );
+    }
+
+    #[test]
+    fn a_bad_query_is_refused_by_name() {
+        for (query, names) in [
+            ("preset=nope", "nope"),
+            ("size=0x10", "size"),
+            ("size=640", "size"),
+            ("size=5000x10", "size"),
+            ("time=nan", "time"),
+            ("time=-1", "time"),
+            ("colour=red", "colour"),
+        ] {
+            let error = PageOptions::from_query(query).expect_err(query);
+            assert!(error.contains(names), "{query}: {error}");
+        }
+    }
+}

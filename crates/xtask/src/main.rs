@@ -1,0 +1,48 @@
+//! `cargo run -p xtask -- web [--port PORT]`: builds the browser page and serves it on
+//! 127.0.0.1 until stopped (docs/WEB.md).
+
+use anyhow::{bail, Result};
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match args.first().map(String::as_str) {
+        Some("web") => {
+            let mut port = 8080u16;
+            let mut build_only = false;
+            let mut rest = args[1..].iter();
+            while let Some(arg) = rest.next() {
+                match arg.as_str() {
+                    "--port" => {
+                        let value = rest.next().map(String::as_str).unwrap_or("");
+                        port = match value.parse() {
+                            Ok(port) => port,
+                            Err(_) => bail!("--port `{value}`: give a port number, 0 to 65535"),
+                        };
+                    }
+                    "--build-only" => build_only = true,
+                    other => {
+                        bail!("unknown option `{other}`: web takes --port PORT and --build-only")
+                    }
+                }
+            }
+            let site = xtask::build_page()?;
+            println!("built {}", site.display());
+            if build_only {
+                return Ok(());
+            }
+            let server = xtask::Server::start(&site, port)?;
+            println!("serving cumulo on {} (Ctrl+C stops)", server.url(""));
+            println!("open it in a browser with WebGPU; options: ?preset=paper-fig9&size=1280x720&time=1");
+            loop {
+                match server.next_report(std::time::Duration::from_secs(3600)) {
+                    Some(xtask::Report::Frame(pixels)) => {
+                        println!("the page posted a frame ({} bytes)", pixels.len())
+                    }
+                    Some(xtask::Report::Error(message)) => println!("the page says: {message}"),
+                    None => {}
+                }
+            }
+        }
+        _ => bail!("usage: cargo run -p xtask -- web [--port PORT] [--build-only]"),
+    }
+}
