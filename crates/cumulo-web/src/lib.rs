@@ -4,13 +4,21 @@
 //! The page takes its options from the URL's query (`?preset=paper-fig9&size=640x360&time=1`,
 //! [`PageOptions::from_query`]); where the browser or its device lacks something, it says so
 //! on the page instead of leaving a blank canvas. With `report=1` the page posts its first
-//! frame, the canvas as a PNG, to `/result` on the server that served it (the test's check).
+//! frame (the canvas's texture read back, RGBA8) to `/result` on the server that served it
+//! (the test's check), and with `frames=N` the median time between its first N frames to
+//! `/timing`.
+
 //!
 //! The parsing and checks are plain Rust and tested natively; the page itself is built for
 //! `wasm32-unknown-unknown` only (`cargo run -p xtask -- web`).
 
 #[cfg(target_arch = "wasm32")]
 mod page;
+
+/// The presets the page can show, for its menu.
+pub fn preset_names() -> Vec<&'static str> {
+    cumulo::presets::NAMES.to_vec()
+}
 
 /// What the page draws, from its URL's query.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,6 +33,9 @@ pub struct PageOptions {
     pub time: Option<f32>,
     /// Post the first frame to `/result`.
     pub report: bool,
+    /// With `report`: after this many frames, post the median time between frames to
+    /// `/timing` (0: no timing).
+    pub timing_frames: u32,
 }
 
 impl Default for PageOptions {
@@ -35,6 +46,7 @@ impl Default for PageOptions {
             height: 720,
             time: None,
             report: false,
+            timing_frames: 0,
         }
     }
 }
@@ -82,10 +94,14 @@ impl PageOptions {
                     }
                 },
                 "report" => options.report = value == "1" || value == "true",
+                "frames" => match value.parse::<u32>() {
+                    Ok(frames) if (2..=10_000).contains(&frames) => options.timing_frames = frames,
+                    _ => return Err(format!("frames `{value}`: give a count, 2 to 10000")),
+                },
                 other => {
                     return Err(format!(
-                        "unknown option `{other}`: the options are preset, size, time, report"
-                    ))
+                    "unknown option `{other}`: the options are preset, size, time, report, frames"
+                ))
                 }
             }
         }
@@ -104,8 +120,9 @@ mod tests {
 
     #[test]
     fn the_query_sets_the_page() {
-        let options = PageOptions::from_query("?preset=paper-fig8&size=640x360&time=1.5&report=1")
-            .expect("valid");
+        let options =
+            PageOptions::from_query("?preset=paper-fig8&size=640x360&time=1.5&report=1&frames=30")
+                .expect("valid");
         assert_eq!(
             options,
             PageOptions {
@@ -114,6 +131,7 @@ mod tests {
                 height: 360,
                 time: Some(1.5),
                 report: true,
+                timing_frames: 30,
             }
         );
         assert_eq!(
@@ -132,6 +150,7 @@ mod tests {
             ("time=nan", "time"),
             ("time=-1", "time"),
             ("colour=red", "colour"),
+            ("frames=1", "frames"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

@@ -42,6 +42,15 @@ fn post_body(path: &str, body: &JsValue) {
     }
 }
 
+/// The presets' names, for the page's menu.
+#[wasm_bindgen]
+pub fn presets() -> js_sys::Array {
+    crate::preset_names()
+        .into_iter()
+        .map(JsValue::from_str)
+        .collect()
+}
+
 #[wasm_bindgen(start)]
 pub fn start() {
     // A panic would otherwise leave only "unreachable" in the console and a still canvas.
@@ -78,6 +87,8 @@ struct Page {
     camera: cumulo::Camera,
     started: f64,
     frames: u32,
+    /// When each frame was drawn (ms), for `frames=N`.
+    frame_times: Vec<f64>,
     /// wgpu errors seen, shown on the page.
     errors: Arc<Mutex<Vec<String>>>,
 }
@@ -188,6 +199,7 @@ async fn run(options: PageOptions) -> Result<(), String> {
         camera,
         started,
         frames: 0,
+        frame_times: Vec::new(),
         errors,
     }));
     animate(page);
@@ -254,6 +266,25 @@ impl Page {
         buffer
     }
 
+    /// With `frames=N`: records when this frame was drawn and, at the Nth, posts the median
+    /// time between frames.
+    fn time_frame(&mut self, now: f64) {
+        let wanted = self.options.timing_frames as usize;
+        if !self.options.report || wanted == 0 || self.frame_times.len() >= wanted {
+            return;
+        }
+        self.frame_times.push(now);
+        if self.frame_times.len() == wanted {
+            let mut gaps: Vec<f64> = self.frame_times.windows(2).map(|w| w[1] - w[0]).collect();
+            gaps.sort_by(f64::total_cmp);
+            let median = gaps[gaps.len() / 2];
+            post(
+                "/timing",
+                format!("median {median:.1} ms between {} frames", gaps.len() + 1),
+            );
+        }
+    }
+
     fn frame(&mut self, now: f64) -> Result<(), String> {
         if let Some(error) = self.errors.lock().ok().and_then(|e| e.first().cloned()) {
             return Err(format!("WebGPU reported an error: {error}"));
@@ -291,6 +322,7 @@ impl Page {
         self.queue.submit([encoder.finish()]);
         self.renderer.after_submit();
         self.frames += 1;
+        self.time_frame(now);
         if let Some(buffer) = readback {
             // The canvas's first frame goes to the test's server.
             let padded_row = padded_row(self.options.width);

@@ -159,6 +159,8 @@ pub enum Report {
     Frame(Vec<u8>),
     /// `POST /error`: the message the page shows.
     Error(String),
+    /// `POST /timing`: the median time between the page's first frames.
+    Timing(String),
 }
 
 /// A static file server on 127.0.0.1 for the page, which also takes the page's reports.
@@ -241,6 +243,7 @@ fn answer(stream: TcpStream, site: &Path, reports: &mpsc::Sender<Report>) -> Res
         let report = match path {
             "/result" => Report::Frame(body),
             "/error" => Report::Error(String::from_utf8_lossy(&body).into_owned()),
+            "/timing" => Report::Timing(String::from_utf8_lossy(&body).into_owned()),
             _ => {
                 return respond(
                     &mut stream,

@@ -1,5 +1,7 @@
 //! `cargo run -p xtask -- web [--port PORT]`: builds the browser page and serves it on
-//! 127.0.0.1 until stopped (docs/WEB.md).
+//! 127.0.0.1 until stopped (docs/WEB.md). `cargo run -p xtask -- web-timing [QUERY] [OUT.rgba]`
+//! opens it in headless Chromium (WebGPU on SwiftShader) and prints the median time between
+//! its first frames.
 
 use anyhow::{bail, Result};
 
@@ -39,10 +41,42 @@ fn main() -> Result<()> {
                         println!("the page posted a frame ({} bytes)", pixels.len())
                     }
                     Some(xtask::Report::Error(message)) => println!("the page says: {message}"),
+                    Some(xtask::Report::Timing(text)) => println!("the page's frames: {text}"),
                     None => {}
                 }
             }
         }
-        _ => bail!("usage: cargo run -p xtask -- web [--port PORT] [--build-only]"),
+        Some("web-timing") => {
+            let query = args
+                .get(1)
+                .cloned()
+                .unwrap_or_else(|| "?preset=paper-fig9&size=640x360&frames=31".into());
+            let query = format!("{query}&report=1");
+            let site = xtask::build_page()?;
+            let chromium = xtask::ensure_chromium()?;
+            let server = xtask::Server::start(&site, 0)?;
+            let profile = xtask::web_target_dir().join(format!("profile-{}", server.port));
+            let _browser = xtask::open_headless(&chromium, &server.url(&query), &profile)?;
+            let mut timing = None;
+            while timing.is_none() {
+                match server.next_report(std::time::Duration::from_secs(600)) {
+                    Some(xtask::Report::Timing(text)) => timing = Some(text),
+                    Some(xtask::Report::Frame(pixels)) => {
+                        if let Some(out) = args.get(2) {
+                            std::fs::write(out, &pixels)?;
+                            println!("wrote the first frame to {out} (RGBA8, {} bytes)", pixels.len());
+                        }
+                    }
+                    Some(xtask::Report::Error(message)) => bail!("the page says: {message}"),
+                    None => bail!("the page reported no timing within 10 minutes"),
+                }
+            }
+            let _ = std::fs::remove_dir_all(&profile);
+            println!("{query}: {}", timing.unwrap_or_default());
+            Ok(())
+        }
+        _ => bail!(
+            "usage: cargo run -p xtask -- web [--port PORT] [--build-only]\n       cargo run -p xtask -- web-timing [QUERY] [OUT.rgba]"
+        ),
     }
 }

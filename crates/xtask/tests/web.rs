@@ -54,7 +54,9 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
     let query = format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1");
     let pixels = match page_report(&query) {
         Report::Frame(pixels) => pixels,
-        Report::Error(message) => panic!("the page could not draw: {message}"),
+        Report::Error(message) | Report::Timing(message) => {
+            panic!("the page could not draw: {message}")
+        }
     };
     assert_eq!(
         pixels.len(),
@@ -118,6 +120,6 @@ fn web_page_says_what_is_wrong_with_a_bad_address() {
                 "the message names the value: {message}"
             )
         }
-        Report::Frame(_) => panic!("a frame was drawn for an unknown preset"),
+        Report::Frame(_) | Report::Timing(_) => panic!("the page drew for an unknown preset"),
     }
 }
