@@ -1,12 +1,12 @@
 #!/bin/sh
 # Installs the Debian/Ubuntu packages cumulo needs on a machine without a GPU driver: Mesa's
 # software Vulkan (lavapipe) and GL (llvmpipe). With --test, also a virtual X display and the X11
-# libraries the viewer's test loads. Packages already installed are skipped; as root it runs
+# libraries the viewer's test loads, and Chromium for the browser page's test (docs/WEB.md). Packages already installed are skipped; as root it runs
 # apt-get itself, as a user through sudo.
 set -eu
 packages="mesa-vulkan-drivers libegl1 libgl1-mesa-dri"
 if [ "${1:-}" = "--test" ]; then
-  packages="$packages xvfb xauth libx11-xcb1 libxcursor1 libxi6 libxrandr2 libxkbcommon-x11-0"
+  packages="$packages xvfb xauth libx11-xcb1 libxcursor1 libxi6 libxrandr2 libxkbcommon-x11-0 chromium"
 fi
 need=""
 for package in $packages; do
