@@ -20,6 +20,12 @@ pub fn preset_names() -> Vec<&'static str> {
     cumulo::presets::NAMES.to_vec()
 }
 
+/// Settings from the text of a file the page was given (`extends` may name a preset; the
+/// page has no other files). An error names what is wrong; the caller keeps its settings.
+pub fn settings_from_file_text(text: &str) -> Result<cumulo::Settings, String> {
+    cumulo::presets::settings_from_toml(text, "the file", &mut |_| None).map_err(|e| e.to_string())
+}
+
 /// What the page draws, from its URL's query.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PageOptions {
@@ -36,6 +42,9 @@ pub struct PageOptions {
     /// With `report`: after this many frames, post the median time between frames to
     /// `/timing` (0: no timing).
     pub timing_frames: u32,
+    /// A settings file on the page's server to load after the first frame, as the page's
+    /// "Load settings" does with a file the user picks.
+    pub settings_file: Option<String>,
 }
 
 impl Default for PageOptions {
@@ -47,6 +56,7 @@ impl Default for PageOptions {
             time: None,
             report: false,
             timing_frames: 0,
+            settings_file: None,
         }
     }
 }
@@ -94,13 +104,26 @@ impl PageOptions {
                     }
                 },
                 "report" => options.report = value == "1" || value == "true",
+                "settings" => {
+                    let plain = !value.is_empty()
+                        && value
+                            .chars()
+                            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+                        && !value.starts_with('.');
+                    if !plain {
+                        return Err(format!(
+                            "settings `{value}`: give a file name beside the page (letters, digits, - _ .)"
+                        ));
+                    }
+                    options.settings_file = Some(value.to_string());
+                }
                 "frames" => match value.parse::<u32>() {
                     Ok(frames) if (2..=10_000).contains(&frames) => options.timing_frames = frames,
                     _ => return Err(format!("frames `{value}`: give a count, 2 to 10000")),
                 },
                 other => {
                     return Err(format!(
-                    "unknown option `{other}`: the options are preset, size, time, report, frames"
+                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings"
                 ))
                 }
             }
@@ -132,12 +155,23 @@ mod tests {
                 time: Some(1.5),
                 report: true,
                 timing_frames: 30,
+                settings_file: None,
             }
         );
         assert_eq!(
             PageOptions::from_query("").expect("empty"),
             PageOptions::default()
         );
+    }
+
+    #[test]
+    fn a_settings_file_is_read_or_refused_by_name() {
+        let settings =
+            settings_from_file_text("extends = \"paper-fig8\"\n[noise]\nopacity = 2.0\n")
+                .expect("valid");
+        assert_eq!(settings.noise.opacity, 2.0);
+        let error = settings_from_file_text("[noise]\noctaves = 99\n").expect_err("bad");
+        assert!(error.contains("noise.octaves"), "{error}");
     }
 
     #[test]
@@ -151,6 +185,7 @@ mod tests {
             ("time=-1", "time"),
             ("colour=red", "colour"),
             ("frames=1", "frames"),
+            ("settings=../x.toml", "settings"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

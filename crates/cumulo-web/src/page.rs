@@ -42,6 +42,56 @@ fn post_body(path: &str, body: &JsValue) {
     }
 }
 
+thread_local! {
+    /// Settings text handed to the page (its "Load settings" or `settings=FILE`), applied at
+    /// the next frame.
+    static INBOX: RefCell<Option<String>> = const { RefCell::new(None) };
+    /// The settings drawn now, as TOML, for "Save settings".
+    static CURRENT: RefCell<String> = const { RefCell::new(String::new()) };
+}
+
+/// Hands settings TOML to the page: applied at the next frame if valid; otherwise the page
+/// shows why and keeps drawing what it drew.
+#[wasm_bindgen]
+pub fn load_settings(text: String) {
+    INBOX.with(|inbox| *inbox.borrow_mut() = Some(text));
+}
+
+/// The settings drawn now, as TOML (every key written).
+#[wasm_bindgen]
+pub fn settings_toml() -> String {
+    CURRENT.with(|current| current.borrow().clone())
+}
+
+/// Fetches `name` from the page's server and hands it to [`load_settings`].
+fn fetch_settings(name: String) {
+    wasm_bindgen_futures::spawn_local(async move {
+        let text = async {
+            let window = web_sys::window().ok_or("no window")?;
+            let response: web_sys::Response =
+                wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(&name))
+                    .await
+                    .map_err(|_| "the request failed")?
+                    .dyn_into()
+                    .map_err(|_| "not a response")?;
+            if !response.ok() {
+                return Err("the server has no such file");
+            }
+            let text = wasm_bindgen_futures::JsFuture::from(
+                response.text().map_err(|_| "the response has no text")?,
+            )
+            .await
+            .map_err(|_| "the file could not be read")?;
+            text.as_string().ok_or("the file is not text")
+        }
+        .await;
+        match text {
+            Ok(text) => load_settings(text),
+            Err(why) => post("/settings", format!("refused: {name}: {why}")),
+        }
+    });
+}
+
 /// The presets' names, for the page's menu.
 #[wasm_bindgen]
 pub fn presets() -> js_sys::Array {
@@ -89,6 +139,8 @@ struct Page {
     frames: u32,
     /// When each frame was drawn (ms), for `frames=N`.
     frame_times: Vec<f64>,
+    /// Post the next frame too (after a settings file was handed over, with `report`).
+    report_next: bool,
     /// wgpu errors seen, shown on the page.
     errors: Arc<Mutex<Vec<String>>>,
 }
@@ -181,6 +233,7 @@ async fn run(options: PageOptions) -> Result<(), String> {
     let renderer =
         cumulo::Renderer::new(&device, &queue, format, &settings).map_err(|e| e.to_string())?;
     let camera = cumulo::Camera::from(&settings.camera);
+    CURRENT.with(|current| *current.borrow_mut() = settings.to_toml_string());
     let started = window.performance().map_or(0.0, |p| p.now());
     status(&format!(
         "{} at {}x{} on {} ({:?})",
@@ -200,6 +253,7 @@ async fn run(options: PageOptions) -> Result<(), String> {
         started,
         frames: 0,
         frame_times: Vec::new(),
+        report_next: false,
         errors,
     }));
     animate(page);
@@ -266,6 +320,43 @@ impl Page {
         buffer
     }
 
+    /// Applies settings handed to the page since the last frame, or says why not and keeps
+    /// the current ones; with `settings=FILE`, asks for the file after the first frame.
+    fn take_settings(&mut self) {
+        if self.frames == 1 {
+            if let Some(name) = self.options.settings_file.clone() {
+                fetch_settings(name);
+            }
+        }
+        let Some(text) = INBOX.with(|inbox| inbox.borrow_mut().take()) else {
+            return;
+        };
+        let outcome = crate::settings_from_file_text(&text).and_then(|settings| {
+            self.renderer
+                .set_settings(&self.device, &self.queue, &settings)
+                .map_err(|e| e.to_string())?;
+            self.camera = cumulo::Camera::from(&settings.camera);
+            CURRENT.with(|current| *current.borrow_mut() = settings.to_toml_string());
+            Ok(())
+        });
+        match &outcome {
+            Ok(()) => status("the settings file was applied"),
+            Err(message) => status(&format!(
+                "the settings file was refused, the clouds keep their settings: {message}"
+            )),
+        }
+        if self.options.report {
+            post(
+                "/settings",
+                match outcome {
+                    Ok(()) => "applied".into(),
+                    Err(message) => format!("refused: {message}"),
+                },
+            );
+            self.report_next = true;
+        }
+    }
+
     /// With `frames=N`: records when this frame was drawn and, at the Nth, posts the median
     /// time between frames.
     fn time_frame(&mut self, now: f64) {
@@ -316,9 +407,11 @@ impl Page {
                 time,
             )
             .map_err(|e| e.to_string())?;
+        self.take_settings();
         let format = frame.texture.format();
-        let readback = (self.options.report && self.frames == 0)
-            .then(|| self.copy_back(&mut encoder, &frame.texture));
+        let wanted = self.frames == 0 || std::mem::take(&mut self.report_next);
+        let readback =
+            (self.options.report && wanted).then(|| self.copy_back(&mut encoder, &frame.texture));
         self.queue.submit([encoder.finish()]);
         self.renderer.after_submit();
         self.frames += 1;

@@ -161,6 +161,9 @@ pub enum Report {
     Error(String),
     /// `POST /timing`: the median time between the page's first frames.
     Timing(String),
+    /// `POST /settings`: what became of a settings file handed to the page (`applied` or
+    /// `refused: WHY`).
+    Settings(String),
 }
 
 /// A static file server on 127.0.0.1 for the page, which also takes the page's reports.
@@ -244,6 +247,7 @@ fn answer(stream: TcpStream, site: &Path, reports: &mpsc::Sender<Report>) -> Res
             "/result" => Report::Frame(body),
             "/error" => Report::Error(String::from_utf8_lossy(&body).into_owned()),
             "/timing" => Report::Timing(String::from_utf8_lossy(&body).into_owned()),
+            "/settings" => Report::Settings(String::from_utf8_lossy(&body).into_owned()),
             _ => {
                 return respond(
                     &mut stream,

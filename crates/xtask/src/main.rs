@@ -42,6 +42,7 @@ fn main() -> Result<()> {
                     }
                     Some(xtask::Report::Error(message)) => println!("the page says: {message}"),
                     Some(xtask::Report::Timing(text)) => println!("the page's frames: {text}"),
+                    Some(xtask::Report::Settings(text)) => println!("a settings file: {text}"),
                     None => {}
                 }
             }
@@ -68,6 +69,7 @@ fn main() -> Result<()> {
                         }
                     }
                     Some(xtask::Report::Error(message)) => bail!("the page says: {message}"),
+                    Some(xtask::Report::Settings(_)) => {}
                     None => bail!("the page reported no timing within 10 minutes"),
                 }
             }

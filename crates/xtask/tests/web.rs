@@ -13,21 +13,33 @@ const WIDTH: u32 = 320;
 const HEIGHT: u32 = 180;
 const TIME: f32 = 1.0;
 
-/// Opens the page with `query` and returns what it reported (waiting up to 5 minutes:
-/// SwiftShader compiles the shaders on the CPU).
-fn page_report(query: &str) -> Report {
-    // Built once for the tests of this run.
+/// The page, built once for the tests of this run.
+fn site() -> &'static std::path::Path {
     static SITE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    let site = SITE.get_or_init(|| xtask::build_page().expect("the page builds"));
+    SITE.get_or_init(|| xtask::build_page().expect("the page builds"))
+}
+
+/// The page opened with `query` in headless Chromium, and the server that hears its reports.
+fn open_page(query: &str) -> (Server, xtask::Browser) {
     let chromium = xtask::ensure_chromium().expect("chromium");
-    let server = Server::start(site, 0).expect("server");
+    let server = Server::start(site(), 0).expect("server");
     let profile = xtask::web_target_dir().join(format!("profile-{}", server.port));
-    let _browser = xtask::open_headless(&chromium, &server.url(query), &profile).expect("browser");
-    let report = server
+    let browser = xtask::open_headless(&chromium, &server.url(query), &profile).expect("browser");
+    (server, browser)
+}
+
+/// The page's next report (waiting up to 5 minutes: SwiftShader compiles the shaders and
+/// draws on the CPU).
+fn next(server: &Server) -> Report {
+    server
         .next_report(Duration::from_secs(300))
-        .expect("the page reported within 5 minutes");
-    let _ = std::fs::remove_dir_all(&profile);
-    report
+        .expect("the page reported within 5 minutes")
+}
+
+/// Opens the page with `query` and returns the first thing it reported.
+fn page_report(query: &str) -> Report {
+    let (server, _browser) = open_page(query);
+    next(&server)
 }
 
 /// The native frame: the library on this machine's device, into an `Rgba8Unorm` target (the
@@ -48,30 +60,22 @@ fn native_frame(preset: &str) -> Vec<u8> {
         .expect("frame")
 }
 
-#[test]
-fn web_page_draws_the_preset_as_the_native_renderer_does() {
-    let preset = "paper-fig9";
-    let query = format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1");
-    let pixels = match page_report(&query) {
-        Report::Frame(pixels) => pixels,
-        Report::Error(message) | Report::Timing(message) => {
-            panic!("the page could not draw: {message}")
-        }
-    };
+/// Checks a frame the page posted against the native frame of `preset`: the cloud in both,
+/// a mean difference under 1/255 and under 1% of values more than 8/255 apart.
+fn assert_matches_native(pixels: Vec<u8>, preset: &str, what: &str) {
     assert_eq!(
         pixels.len(),
         (WIDTH * HEIGHT * 4) as usize,
         "the canvas's size"
     );
     let page = image::RgbaImage::from_raw(WIDTH, HEIGHT, pixels).expect("an image");
-    // Kept for a look: target/web/page-PRESET.png.
-    let _ = page.save(xtask::web_target_dir().join(format!("page-{preset}.png")));
+    // Kept for a look: target/web/page-WHAT.png.
+    let _ = page.save(xtask::web_target_dir().join(format!("page-{what}.png")));
     let native = native_frame(preset);
     let sky = [native[0], native[1], native[2]];
     let (mut cloud, mut sum, mut over, mut worst) = (0usize, 0.0f64, 0usize, 0u8);
     for (p, n) in page.as_raw().chunks_exact(4).zip(native.chunks_exact(4)) {
-        let far_from_sky = (0..3).any(|c| n[c].abs_diff(sky[c]) > 24);
-        if far_from_sky {
+        if (0..3).any(|c| n[c].abs_diff(sky[c]) > 24) {
             cloud += 1;
         }
         for c in 0..3 {
@@ -92,7 +96,7 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
         .filter(|p| (0..3).any(|c| p[c].abs_diff(sky[c]) > 24))
         .count();
     println!(
-        "page vs native: mean {mean:.3}/255, {:.2}% over 8/255, worst {worst}; cloud pixels: native {cloud}, page {page_cloud}",
+        "{what}: page vs native: mean {mean:.3}/255, {:.2}% over 8/255, worst {worst}; cloud pixels: native {cloud}, page {page_cloud}",
         share_over * 100.0
     );
     assert!(
@@ -103,12 +107,52 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
         page_cloud > 2000,
         "the page shows the cloud ({page_cloud} px)"
     );
-    assert!(mean < 1.0, "mean difference {mean}/255");
+    assert!(mean < 1.0, "{what}: mean difference {mean}/255");
     assert!(
         share_over < 0.01,
-        "{:.2}% of values differ by more than 8/255",
+        "{what}: {:.2}% of values differ by more than 8/255",
         share_over * 100.0
     );
+}
+
+#[test]
+fn web_page_draws_the_preset_as_the_native_renderer_does() {
+    let preset = "paper-fig9";
+    let query = format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1");
+    match page_report(&query) {
+        Report::Frame(pixels) => assert_matches_native(pixels, preset, "first-frame"),
+        Report::Error(message) | Report::Timing(message) | Report::Settings(message) => {
+            panic!("the page could not draw: {message}")
+        }
+    }
+}
+
+#[test]
+fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
+    // The file the page loads after its first frame, as "load settings" would.
+    std::fs::write(site().join("bad-settings.toml"), "[noise]\noctaves = 99\n").expect("write");
+    let preset = "paper-fig9";
+    let query = format!(
+        "?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings=bad-settings.toml"
+    );
+    let (server, _browser) = open_page(&query);
+    let mut frames = Vec::new();
+    let mut outcome = None;
+    while frames.len() < 2 {
+        match next(&server) {
+            Report::Frame(pixels) => frames.push(pixels),
+            Report::Settings(text) => outcome = Some(text),
+            Report::Error(message) => panic!("the page stopped: {message}"),
+            Report::Timing(_) => {}
+        }
+    }
+    let outcome = outcome.expect("the page said what became of the file");
+    assert!(
+        outcome.starts_with("refused") && outcome.contains("noise.octaves"),
+        "the error names the value: {outcome}"
+    );
+    // The frame after the refusal is still the preset's.
+    assert_matches_native(frames.pop().expect("a frame"), preset, "after-a-bad-file");
 }
 
 #[test]
@@ -120,6 +164,8 @@ fn web_page_says_what_is_wrong_with_a_bad_address() {
                 "the message names the value: {message}"
             )
         }
-        Report::Frame(_) | Report::Timing(_) => panic!("the page drew for an unknown preset"),
+        Report::Frame(_) | Report::Timing(_) | Report::Settings(_) => {
+            panic!("the page drew for an unknown preset")
+        }
     }
 }
