@@ -21,8 +21,12 @@ fn collect_failures(
         .extend(failures.read().map(|failure| failure.error.to_string()));
 }
 
-fn folder() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cumulo-bevy-settings-{}", std::process::id()));
+/// A folder of this test's own: the tests run at once, and each removes its folder at the end.
+fn folder(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "cumulo-bevy-settings-{}-{test}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).expect("temporary folder");
     dir
 }
@@ -76,7 +80,7 @@ fn clouds(app: &mut App) -> (cumulo::Settings, Option<cumulo::Settings>) {
 
 #[test]
 fn a_settings_file_is_applied_reloaded_and_a_bad_one_refused() {
-    let dir = folder();
+    let dir = folder("applied");
     let file = dir.join("sky.toml");
     // The file extends another file, which extends a preset.
     std::fs::write(
@@ -144,8 +148,7 @@ fn a_settings_file_is_applied_reloaded_and_a_bad_one_refused() {
 #[cfg(feature = "hot-reload")]
 #[test]
 fn a_settings_file_changed_on_disk_is_hot_reloaded() {
-    let dir = folder().join("watched");
-    std::fs::create_dir_all(&dir).expect("folder");
+    let dir = folder("watched");
     let file = dir.join("sky.toml");
     std::fs::write(&file, "[noise]\nopacity = 2.5\n").expect("write");
     let mut app = app(&dir);
