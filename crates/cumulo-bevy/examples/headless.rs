@@ -10,8 +10,6 @@ use std::sync::{Arc, Mutex};
 use bevy::camera::RenderTarget;
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
-use bevy::render::gpu_readback::{Readback, ReadbackComplete};
-use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use cumulo_bevy::{
     CloudShadowExtension, CloudShadowMaterial, CumuloClouds, CumuloPlugin, DepthPrepass,
 };
@@ -44,10 +42,7 @@ fn main() -> Result<(), String> {
                   mut images: ResMut<Assets<Image>>,
                   mut meshes: ResMut<Assets<Mesh>>,
                   mut materials: ResMut<Assets<CloudShadowMaterial>>| {
-                let mut image =
-                    Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
-                image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-                let handle = images.add(image);
+                let handle = cumulo_bevy::readable_target(&mut images, WIDTH, HEIGHT);
                 let view = View::of(&settings);
                 commands.spawn((
                     Camera3d::default(),
@@ -96,14 +91,7 @@ fn main() -> Result<(), String> {
                         Transform::from_translation(at),
                     ));
                 }
-                let sink = Arc::clone(&sink);
-                commands.spawn(Readback::texture(handle)).observe(
-                    move |event: On<ReadbackComplete>| {
-                        if let Ok(mut pixels) = sink.lock() {
-                            *pixels = Some(event.data.clone());
-                        }
-                    },
-                );
+                cumulo_bevy::read_back_into(&mut commands, handle, Arc::clone(&sink));
             },
         );
     app.finish();

@@ -194,6 +194,31 @@ pub fn headless_plugins() -> bevy::app::PluginGroupBuilder {
     plugins
 }
 
+/// An sRGB image of `width` x `height` a camera can render into and the CPU can read back
+/// (for headless apps: give it to the camera as `RenderTarget::Image`).
+pub fn readable_target(images: &mut Assets<Image>, width: u32, height: u32) -> Handle<Image> {
+    use bevy::render::render_resource::{TextureFormat, TextureUsages};
+    let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba8UnormSrgb, None);
+    image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    images.add(image)
+}
+
+/// Reads `image` back every frame into `sink`: the latest frame's RGBA8 rows, top to bottom.
+pub fn read_back_into(
+    commands: &mut Commands,
+    image: Handle<Image>,
+    sink: std::sync::Arc<std::sync::Mutex<Option<Vec<u8>>>>,
+) {
+    use bevy::render::gpu_readback::{Readback, ReadbackComplete};
+    commands
+        .spawn(Readback::texture(image))
+        .observe(move |event: On<ReadbackComplete>| {
+            if let Ok(mut pixels) = sink.lock() {
+                *pixels = Some(event.data.clone());
+            }
+        });
+}
+
 /// Bevy's view as cumulo's camera matrices.
 pub fn camera_matrices(view: &bevy::render::view::ExtractedView) -> cumulo::view::CameraMatrices {
     let view_from_world = view.world_from_view.to_matrix().inverse();

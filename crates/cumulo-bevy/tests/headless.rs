@@ -8,8 +8,6 @@ use std::sync::{Arc, Mutex};
 use bevy::camera::{CameraProjection, RenderTarget};
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
-use bevy::render::gpu_readback::{Readback, ReadbackComplete};
-use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use cumulo::headless::GpuContext;
 use cumulo_bevy::{CumuloClouds, CumuloPlugin, DepthPrepass};
 
@@ -68,10 +66,7 @@ fn bevy_frames(
                   mut meshes: ResMut<Assets<Mesh>>,
                   mut materials: ResMut<Assets<StandardMaterial>>| {
                 let settings = clouds.clone().unwrap_or_else(settings);
-                let mut image =
-                    Image::new_target_texture(WIDTH, HEIGHT, TextureFormat::Rgba8UnormSrgb, None);
-                image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-                let handle = images.add(image);
+                let handle = cumulo_bevy::readable_target(&mut images, WIDTH, HEIGHT);
                 let transform = camera_transform(&settings);
                 let mut camera = commands.spawn((
                     Camera3d::default(),
@@ -106,14 +101,7 @@ fn bevy_frames(
                     )
                     .with_scale(Vec3::splat(distance * 0.08)),
                 ));
-                let sink = Arc::clone(&sink);
-                commands.spawn(Readback::texture(handle)).observe(
-                    move |event: On<ReadbackComplete>| {
-                        if let Ok(mut pixels) = sink.lock() {
-                            *pixels = Some(event.data.clone());
-                        }
-                    },
-                );
+                cumulo_bevy::read_back_into(&mut commands, handle, Arc::clone(&sink));
             },
         );
     app.finish();

@@ -12,8 +12,6 @@ use bevy::camera::{RenderTarget, ScalingMode};
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::light::GlobalAmbientLight;
 use bevy::prelude::*;
-use bevy::render::gpu_readback::{Readback, ReadbackComplete};
-use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use cumulo::headless::GpuContext;
 use cumulo_bevy::{
     CloudShadowExtension, CloudShadowMap, CloudShadowMaterial, CumuloClouds, CumuloPlugin,
@@ -84,10 +82,7 @@ fn ground_frame(settings: &cumulo::Settings, shadowed: bool) -> (Vec<u8>, bool) 
               mut meshes: ResMut<Assets<Mesh>>,
               mut plain: ResMut<Assets<StandardMaterial>>,
               mut clouded: ResMut<Assets<CloudShadowMaterial>>| {
-            let mut image =
-                Image::new_target_texture(SIZE, SIZE, TextureFormat::Rgba8UnormSrgb, None);
-            image.texture_descriptor.usage |= TextureUsages::COPY_SRC;
-            let handle = images.add(image);
+            let handle = cumulo_bevy::readable_target(&mut images, SIZE, SIZE);
             let centre = shadow_centre(&settings);
             // Below the cloud, so the clouds it draws are behind it: only the ground is seen.
             let eye = centre + Vec3::Y * 2.0;
@@ -141,14 +136,7 @@ fn ground_frame(settings: &cumulo::Settings, shadowed: bool) -> (Vec<u8>, bool) 
             } else {
                 commands.spawn((mesh, MeshMaterial3d(plain.add(base)), place));
             }
-            let sink = Arc::clone(&sink);
-            commands.spawn(Readback::texture(handle)).observe(
-                move |event: On<ReadbackComplete>| {
-                    if let Ok(mut pixels) = sink.lock() {
-                        *pixels = Some(event.data.clone());
-                    }
-                },
-            );
+            cumulo_bevy::read_back_into(&mut commands, handle, Arc::clone(&sink));
         },
     );
     app.finish();
