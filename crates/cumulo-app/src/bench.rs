@@ -4,11 +4,11 @@
 
 use std::time::Instant;
 
-use crate::world::World;
 use anyhow::{bail, Context, Result};
 use cumulo::headless::{GpuContext, OffscreenTarget};
 use cumulo::timing::TIMED_PASSES;
 use cumulo::{Camera, Renderer, Settings};
+use cumulo_viewer::world::World;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 

@@ -10,12 +10,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::bench::{self, BenchPlan};
 use crate::fidelity::{self, FIGURES};
 use crate::output::{self, ImageFormat};
-use crate::viewer::{self, ViewerOptions};
-use crate::world::World;
+use crate::viewer;
 use crate::{
     AnimateArgs, Backend, BenchArgs, Cli, Command, DebugImage, ExportDensityArgs, FidelityArgs,
     PresetAction, RenderArgs, SceneArgs, WorldScene,
 };
+use cumulo_viewer::world::World;
+use cumulo_viewer::ViewerOptions;
 
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
@@ -49,36 +50,33 @@ pub fn run(cli: Cli) -> Result<()> {
                 temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
                 ..SceneArgs::default()
             })?;
-            viewer::run(ViewerOptions {
-                backends: viewer_backends(cli.backend),
-                settings,
-                exit_after_frames: args.exit_after_frames,
-                screenshot: args.screenshot.clone(),
-                vsync: !args.no_vsync,
-                window_size: args.window_size,
-                resize_to: args.resize_to,
-                show_quads: args.show_quads,
-                lose_device_after: args.lose_device_after,
-            })
+            viewer::run(
+                viewer_backends(cli.backend),
+                args.window_size,
+                ViewerOptions {
+                    settings,
+                    exit_after_frames: args.exit_after_frames,
+                    screenshot: args.screenshot.as_ref().map(|p| p.display().to_string()),
+                    vsync: !args.no_vsync,
+                    resize_to: args.resize_to,
+                    show_quads: args.show_quads,
+                    lose_device_after: args.lose_device_after,
+                    ..ViewerOptions::default()
+                },
+            )
         }
         None => {
             if viewer::display_available() {
                 let options = ViewerOptions {
-                    backends: viewer_backends(cli.backend),
                     settings: {
                         let mut settings = presets::preset("default")?;
                         settings.performance.temporal_phases = VIEWER_TEMPORAL_PHASES;
                         settings
                     },
-                    exit_after_frames: None,
-                    screenshot: None,
                     vsync: true,
-                    window_size: (1280, 800),
-                    resize_to: None,
-                    show_quads: false,
-                    lose_device_after: None,
+                    ..ViewerOptions::default()
                 };
-                match viewer::run(options) {
+                match viewer::run(viewer_backends(cli.backend), (1280, 800), options) {
                     Ok(()) => return Ok(()),
                     Err(e) => eprintln!("cumulo: {e:#}; rendering headless instead."),
                 }
@@ -427,7 +425,7 @@ fn animate(backend: Option<Backend>, args: &AnimateArgs) -> Result<()> {
     // With the valley, the camera flies from the valley up through the cloud; else it stays.
     let camera_of = |index: u32| {
         if world_flies(&settings) {
-            crate::world::flight(&settings, index as f32 / (args.frames - 1).max(1) as f32)
+            cumulo_viewer::world::flight(&settings, index as f32 / (args.frames - 1).max(1) as f32)
         } else {
             Camera::from(&settings.camera)
         }

@@ -25,7 +25,6 @@ mod output;
 mod plot;
 mod settings_file;
 mod viewer;
-mod world;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,12 +1,13 @@
-//! cumulo in the browser: a page that renders a preset through WebGPU into a canvas, every
-//! animation frame, with the library's own `Renderer` (docs/WEB.md).
+//! cumulo in the browser: the viewer (`cumulo-viewer`, the panels of `cumulo view`) on a
+//! WebGPU canvas, drawing with the library's own `Renderer` (docs/WEB.md).
 //!
-//! The page takes its options from the URL's query (`?preset=paper-fig9&size=640x360&time=1`,
+//! The page takes its first options from the URL's query (`?preset=paper-fig9&time=1`,
 //! [`PageOptions::from_query`]); where the browser or its device lacks something, it says so
 //! on the page instead of leaving a blank canvas. With `report=1` the page posts its first
-//! frame (the canvas's texture read back, RGBA8) to `/result` on the server that served it
-//! (the test's check), and with `frames=N` the median time between its first N frames to
-//! `/timing`.
+//! cloud image (read back, RGBA8) to `/result` on the server that served it (the test's
+//! check), what became of a settings file to `/settings`, what it saves (settings, screenshots)
+//! to `/saved/NAME` instead of downloading it, and with `frames=N` the median time between its
+//! first N frames to `/timing`.
 
 //!
 //! The parsing and checks are plain Rust and tested natively; the page itself is built for
@@ -29,14 +30,15 @@ pub fn settings_from_file_text(text: &str) -> Result<cumulo::Settings, String> {
 /// What the page draws, from its URL's query.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PageOptions {
-    /// The preset drawn.
+    /// The preset shown first.
     pub preset: String,
-    /// The canvas's width in pixels.
-    pub width: u32,
-    /// The canvas's height in pixels.
-    pub height: u32,
-    /// A fixed animation time in seconds; `None`: the clock runs.
+    /// The cloud image's size in pixels, whatever the view's (`None`: the view's own).
+    pub size: Option<(u32, u32)>,
+    /// Start paused at this animation time in seconds; `None`: the clock runs.
     pub time: Option<f32>,
+    /// With `report`: take a screenshot of the page (the panels and the cloud) through the
+    /// viewer's screenshot path after this many frames.
+    pub screenshot_after: Option<u32>,
     /// Post the first frame to `/result`.
     pub report: bool,
     /// With `report`: after this many frames, post the median time between frames to
@@ -51,9 +53,9 @@ impl Default for PageOptions {
     fn default() -> Self {
         Self {
             preset: "paper-fig9".into(),
-            width: 1280,
-            height: 720,
+            size: None,
             time: None,
+            screenshot_after: None,
             report: false,
             timing_frames: 0,
             settings_file: None,
@@ -85,8 +87,7 @@ impl PageOptions {
                         Some((w, h))
                             if (1..=MAX_SIDE).contains(&w) && (1..=MAX_SIDE).contains(&h) =>
                         {
-                            options.width = w;
-                            options.height = h;
+                            options.size = Some((w, h));
                         }
                         _ => {
                             return Err(format!(
@@ -104,6 +105,16 @@ impl PageOptions {
                     }
                 },
                 "report" => options.report = value == "1" || value == "true",
+                "screenshot" => match value.parse::<u32>() {
+                    Ok(frames) if (1..=10_000).contains(&frames) => {
+                        options.screenshot_after = Some(frames)
+                    }
+                    _ => {
+                        return Err(format!(
+                            "screenshot `{value}`: give the frame to take it at, 1 to 10000"
+                        ))
+                    }
+                },
                 "settings" => {
                     let plain = !value.is_empty()
                         && value
@@ -123,7 +134,7 @@ impl PageOptions {
                 },
                 other => {
                     return Err(format!(
-                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings"
+                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot"
                 ))
                 }
             }
@@ -135,6 +146,20 @@ impl PageOptions {
     pub fn settings(&self) -> Result<cumulo::Settings, String> {
         cumulo::presets::preset(&self.preset).map_err(|e| e.to_string())
     }
+
+    /// How the page's viewer starts.
+    pub fn viewer_options(&self) -> Result<cumulo_viewer::ViewerOptions, String> {
+        Ok(cumulo_viewer::ViewerOptions {
+            settings: self.settings()?,
+            cloud_size: self.size,
+            time: self.time,
+            exit_after_frames: self.screenshot_after,
+            screenshot: self
+                .screenshot_after
+                .map(|_| "cumulo-screenshot.png".to_string()),
+            ..cumulo_viewer::ViewerOptions::default()
+        })
+    }
 }
 
 #[cfg(test)]
@@ -143,16 +168,17 @@ mod tests {
 
     #[test]
     fn the_query_sets_the_page() {
-        let options =
-            PageOptions::from_query("?preset=paper-fig8&size=640x360&time=1.5&report=1&frames=30")
-                .expect("valid");
+        let options = PageOptions::from_query(
+            "?preset=paper-fig8&size=640x360&time=1.5&report=1&frames=30&screenshot=3",
+        )
+        .expect("valid");
         assert_eq!(
             options,
             PageOptions {
                 preset: "paper-fig8".into(),
-                width: 640,
-                height: 360,
+                size: Some((640, 360)),
                 time: Some(1.5),
+                screenshot_after: Some(3),
                 report: true,
                 timing_frames: 30,
                 settings_file: None,
@@ -161,6 +187,27 @@ mod tests {
         assert_eq!(
             PageOptions::from_query("").expect("empty"),
             PageOptions::default()
+        );
+    }
+
+    #[test]
+    fn the_query_starts_the_viewer() {
+        let options =
+            PageOptions::from_query("?preset=paper-fig8&size=320x180&time=2&screenshot=4")
+                .expect("valid");
+        let viewer = options.viewer_options().expect("a preset");
+        assert_eq!(
+            viewer.settings,
+            cumulo::presets::preset("paper-fig8").expect("preset")
+        );
+        assert_eq!(viewer.cloud_size, Some((320, 180)));
+        assert_eq!(viewer.time, Some(2.0));
+        assert_eq!(viewer.exit_after_frames, Some(4));
+        assert_eq!(viewer.screenshot.as_deref(), Some("cumulo-screenshot.png"));
+        let plain = PageOptions::default().viewer_options().expect("default");
+        assert_eq!(
+            (plain.cloud_size, plain.time, plain.screenshot),
+            (None, None, None)
         );
     }
 
@@ -186,6 +233,7 @@ mod tests {
             ("colour=red", "colour"),
             ("frames=1", "frames"),
             ("settings=../x.toml", "settings"),
+            ("screenshot=0", "screenshot"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

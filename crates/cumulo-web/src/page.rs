@@ -1,39 +1,40 @@
-//! The page on `wasm32-unknown-unknown`: WebGPU through wgpu, the library's `Renderer` into
-//! the canvas each animation frame, errors written on the page.
+//! The page on `wasm32-unknown-unknown`: the viewer (`cumulo-viewer`, the same panels as
+//! `cumulo view`) on a WebGPU canvas through eframe's web runner. Files are downloads and the
+//! browser's file picker; whatever keeps the viewer from starting is written on the page.
 
 use std::cell::RefCell;
 use std::rc::Rc;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
+use cumulo::Settings;
+use cumulo_viewer::{Pixels, Platform, ViewerApp};
+use eframe::{egui_wgpu, wgpu};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 
 use crate::PageOptions;
 
-/// Writes `text` into the page's status line (`#status`).
+/// Writes `text` into the page's status line (`#status`) and shows it.
 fn status(text: &str) {
     let element = web_sys::window()
         .and_then(|window| window.document())
         .and_then(|document| document.get_element_by_id("status"));
     if let Some(element) = element {
         element.set_text_content(Some(text));
+        let _ = element.set_attribute("class", "shown");
     }
 }
 
-/// Says on the page that the page cannot draw, and why; with `report`, posts it too.
+/// Says on the page that cumulo cannot run here, and why; with `report`, posts it too.
 fn fail(message: &str, report: bool) {
-    status(&format!("cumulo cannot draw here: {message}"));
+    status(&format!("cumulo cannot run here: {message}"));
     if report {
-        post("/error", message.to_string());
+        post("/error", &JsValue::from_str(message));
     }
 }
 
 /// Posts `body` to `path` on the server that served the page (the test's report).
-fn post(path: &str, body: String) {
-    post_body(path, &JsValue::from_str(&body));
-}
-
-fn post_body(path: &str, body: &JsValue) {
+fn post(path: &str, body: &JsValue) {
     let init = web_sys::RequestInit::new();
     init.set_method("POST");
     init.set_body(body);
@@ -42,29 +43,38 @@ fn post_body(path: &str, body: &JsValue) {
     }
 }
 
-thread_local! {
-    /// Settings text handed to the page (its "Load settings" or `settings=FILE`), applied at
-    /// the next frame.
-    static INBOX: RefCell<Option<String>> = const { RefCell::new(None) };
-    /// The settings drawn now, as TOML, for "Save settings".
-    static CURRENT: RefCell<String> = const { RefCell::new(String::new()) };
+fn post_bytes(path: &str, bytes: &[u8]) {
+    post(path, &js_sys::Uint8Array::from(bytes).into());
 }
 
-/// Hands settings TOML to the page: applied at the next frame if valid; otherwise the page
-/// shows why and keeps drawing what it drew.
-#[wasm_bindgen]
-pub fn load_settings(text: String) {
-    INBOX.with(|inbox| *inbox.borrow_mut() = Some(text));
+/// Offers `bytes` to the user as a download called `name`.
+fn download(name: &str, bytes: &[u8]) -> Result<(), String> {
+    let document = web_sys::window()
+        .and_then(|window| window.document())
+        .ok_or("no document")?;
+    let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
+    let blob = web_sys::Blob::new_with_u8_array_sequence(&parts)
+        .map_err(|_| "the browser refused to make the file")?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob)
+        .map_err(|_| "the browser refused to make the file's address")?;
+    let link: web_sys::HtmlAnchorElement = document
+        .create_element("a")
+        .map_err(|_| "no link")?
+        .dyn_into()
+        .map_err(|_| "no link")?;
+    link.set_href(&url);
+    link.set_download(name);
+    link.click();
+    let _ = web_sys::Url::revoke_object_url(&url);
+    Ok(())
 }
 
-/// The settings drawn now, as TOML (every key written).
-#[wasm_bindgen]
-pub fn settings_toml() -> String {
-    CURRENT.with(|current| current.borrow().clone())
-}
+/// A file handed to the page (picked by the user, or fetched for `settings=FILE`): its name and
+/// text, waiting for the viewer's next frame.
+type Inbox = Rc<RefCell<Option<(String, String)>>>;
 
-/// Fetches `name` from the page's server and hands it to [`load_settings`].
-fn fetch_settings(name: String) {
+/// Fetches `name` from the page's server into `inbox`; on failure, says so to the server.
+fn fetch_settings(name: String, inbox: Inbox) {
     wasm_bindgen_futures::spawn_local(async move {
         let text = async {
             let window = web_sys::window().ok_or("no window")?;
@@ -86,13 +96,130 @@ fn fetch_settings(name: String) {
         }
         .await;
         match text {
-            Ok(text) => load_settings(text),
-            Err(why) => post("/settings", format!("refused: {name}: {why}")),
+            Ok(text) => *inbox.borrow_mut() = Some((name, text)),
+            Err(why) => post(
+                "/settings",
+                &JsValue::from_str(&format!("refused: {name}: {why}")),
+            ),
         }
     });
 }
 
-/// The presets' names, for the page's menu.
+/// The page's `<input type=file id=load>`: what the user picks arrives in `inbox`.
+fn listen_for_picked_files(inbox: &Inbox) -> Result<(), String> {
+    let input = file_input()?;
+    let inbox = Rc::clone(inbox);
+    let picker = input.clone();
+    let on_change = Closure::<dyn FnMut()>::new(move || {
+        let Some(file) = picker.files().and_then(|files| files.get(0)) else {
+            return;
+        };
+        let inbox = Rc::clone(&inbox);
+        let name = file.name();
+        wasm_bindgen_futures::spawn_local(async move {
+            let text = wasm_bindgen_futures::JsFuture::from(file.text()).await;
+            let text = text.ok().and_then(|text| text.as_string());
+            *inbox.borrow_mut() = Some((name, text.unwrap_or_default()));
+        });
+        // The same file picked again is a change too.
+        picker.set_value("");
+    });
+    input
+        .add_event_listener_with_callback("change", on_change.as_ref().unchecked_ref())
+        .map_err(|_| "the file picker cannot be listened to")?;
+    on_change.forget();
+    Ok(())
+}
+
+fn file_input() -> Result<web_sys::HtmlInputElement, String> {
+    web_sys::window()
+        .and_then(|window| window.document())
+        .and_then(|document| document.get_element_by_id("load"))
+        .ok_or("the page has no file input #load")?
+        .dyn_into()
+        .map_err(|_| "#load is not an input".to_string())
+}
+
+fn now_ms() -> f64 {
+    web_sys::window()
+        .and_then(|window| window.performance())
+        .map_or(0.0, |performance| performance.now())
+}
+
+/// The browser as the viewer's platform.
+struct Browser {
+    options: PageOptions,
+    inbox: Inbox,
+    /// Post the next drawn frame too (after a settings file was handed over, with `report`).
+    report_next: bool,
+    /// When each frame was drawn (ms), for `frames=N`.
+    frame_times: Vec<f64>,
+}
+
+impl Platform for Browser {
+    fn save(&mut self, name: &str, bytes: &[u8]) -> Result<String, String> {
+        if self.options.report {
+            // Headless, nobody is there to take a download: the test's server takes it.
+            post_bytes(&format!("/saved/{name}"), bytes);
+            return Ok(format!("posted {name}"));
+        }
+        download(name, bytes).map(|()| format!("downloaded {name}"))
+    }
+
+    fn open_settings_file(&mut self, _name: &str) {
+        match file_input() {
+            Ok(input) => input.click(),
+            Err(e) => status(&e),
+        }
+    }
+
+    fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
+        let (name, text) = self.inbox.borrow_mut().take()?;
+        let settings = crate::settings_from_file_text(&text).map_err(|e| format!("{name}: {e}"));
+        Some((name, settings))
+    }
+
+    fn settings_file_outcome(&mut self, name: &str, outcome: Result<(), &str>) {
+        if self.options.report {
+            let text = match outcome {
+                Ok(()) => format!("applied {name}"),
+                Err(why) => format!("refused: {why}"),
+            };
+            post("/settings", &JsValue::from_str(&text));
+            self.report_next = true;
+        }
+    }
+
+    fn frame_drawn(&mut self, frame: u32) -> bool {
+        if frame == 0 {
+            if let Some(name) = self.options.settings_file.clone() {
+                fetch_settings(name, Rc::clone(&self.inbox));
+            }
+        }
+        let timing = self.options.timing_frames as usize;
+        if self.options.report && timing > 0 && self.frame_times.len() < timing {
+            self.frame_times.push(now_ms());
+            if self.frame_times.len() == timing {
+                let mut intervals: Vec<f64> =
+                    self.frame_times.windows(2).map(|w| w[1] - w[0]).collect();
+                intervals.sort_by(f64::total_cmp);
+                let median = intervals[intervals.len() / 2];
+                post("/timing", &JsValue::from_str(&format!("{median:.1}")));
+            }
+        }
+        self.options.report && (frame == 0 || std::mem::take(&mut self.report_next))
+    }
+
+    fn cloud_frame(&mut self, pixels: &Pixels) {
+        post_bytes("/result", &pixels.rgba);
+    }
+
+    fn file_field_hint(&self) -> &'static str {
+        "the name Save and screenshots download as; Load opens the browser's file picker"
+    }
+}
+
+/// The presets' names.
 #[wasm_bindgen]
 pub fn presets() -> js_sys::Array {
     crate::preset_names()
@@ -103,46 +230,31 @@ pub fn presets() -> js_sys::Array {
 
 #[wasm_bindgen(start)]
 pub fn start() {
-    // A panic would otherwise leave only "unreachable" in the console and a still canvas.
-    std::panic::set_hook(Box::new(|info| {
-        let message = format!("internal error: {info}");
-        status(&format!("cumulo stopped: {message}"));
-        post("/error", message);
-    }));
     let search = web_sys::window()
         .and_then(|window| window.location().search().ok())
         .unwrap_or_default();
+    let report = search.contains("report=1");
+    // A panic would otherwise leave only "unreachable" in the console and a still canvas.
+    std::panic::set_hook(Box::new(move |info| {
+        let message = format!("internal error: {info}");
+        status(&format!("cumulo stopped: {message}"));
+        if report {
+            post("/error", &JsValue::from_str(&message));
+        }
+    }));
+    let _ = eframe::WebLogger::init(log::LevelFilter::Warn);
     let options = match PageOptions::from_query(&search) {
         Ok(options) => options,
         Err(message) => {
-            fail(&message, search.contains("report=1"));
+            fail(&message, report);
             return;
         }
     };
     wasm_bindgen_futures::spawn_local(async move {
-        let report = options.report;
         if let Err(message) = run(options).await {
             fail(&message, report);
         }
     });
-}
-
-/// What each animation frame needs.
-struct Page {
-    options: PageOptions,
-    surface: wgpu::Surface<'static>,
-    device: wgpu::Device,
-    queue: wgpu::Queue,
-    renderer: cumulo::Renderer,
-    camera: cumulo::Camera,
-    started: f64,
-    frames: u32,
-    /// When each frame was drawn (ms), for `frames=N`.
-    frame_times: Vec<f64>,
-    /// Post the next frame too (after a settings file was handed over, with `report`).
-    report_next: bool,
-    /// wgpu errors seen, shown on the page.
-    errors: Arc<Mutex<Vec<String>>>,
 }
 
 async fn run(options: PageOptions) -> Result<(), String> {
@@ -153,10 +265,6 @@ async fn run(options: PageOptions) -> Result<(), String> {
         .ok_or("the page has no canvas #cumulo")?
         .dyn_into()
         .map_err(|_| "#cumulo is not a canvas")?;
-    canvas.set_width(options.width);
-    canvas.set_height(options.height);
-    let settings = options.settings()?;
-
     let has_webgpu = js_sys::Reflect::get(&window.navigator(), &JsValue::from_str("gpu"))
         .map(|gpu| !gpu.is_undefined())
         .unwrap_or(false);
@@ -167,295 +275,47 @@ async fn run(options: PageOptions) -> Result<(), String> {
                 .into(),
         );
     }
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-        backends: wgpu::Backends::BROWSER_WEBGPU,
-        ..wgpu::InstanceDescriptor::new_without_display_handle()
-    });
-    let surface = instance
-        .create_surface(wgpu::SurfaceTarget::Canvas(canvas.clone()))
-        .map_err(|e| format!("the canvas cannot show WebGPU: {e}"))?;
-    let adapter = instance
-        .request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            compatible_surface: Some(&surface),
-            ..Default::default()
-        })
-        .await
-        .map_err(|e| format!("no WebGPU adapter: {e}"))?;
-    cumulo::Renderer::check_adapter(&adapter).map_err(|e| e.to_string())?;
-    let (device, queue) = adapter
-        .request_device(&wgpu::DeviceDescriptor {
-            label: Some("cumulo::web_device"),
-            required_limits: cumulo::Renderer::required_limits(&adapter),
-            ..Default::default()
-        })
-        .await
-        .map_err(|e| format!("the WebGPU device could not be created: {e}"))?;
-    let errors: Arc<Mutex<Vec<String>>> = Arc::default();
-    let sink = Arc::clone(&errors);
-    device.on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
-        if let Ok(mut errors) = sink.lock() {
-            errors.push(error.to_string());
-        }
-    }));
-
-    device.set_device_lost_callback(|reason, message| {
-        let text = format!("the WebGPU device was lost ({reason:?}): {message}");
-        status(&text);
-        post("/error", text);
-    });
-    let capabilities = surface.get_capabilities(&adapter);
-    // The browser's preferred format first (Chromium's swap chains take bgra8unorm).
-    let format = capabilities
-        .formats
-        .iter()
-        .copied()
-        .find(|format| cumulo::renderer::SUPPORTED_TARGET_FORMATS.contains(format))
-        .ok_or_else(|| {
-            format!(
-                "the canvas offers no format cumulo draws into ({:?})",
-                capabilities.formats
-            )
-        })?;
-    let mut config = surface
-        .get_default_config(&adapter, options.width, options.height)
-        .ok_or("the canvas cannot be configured for this adapter")?;
-    config.format = format;
-    // COPY_SRC where the page reports its frame: the canvas's own texture is read back (WebGPU
-    // allows it on a canvas, though wgpu's capabilities list only RENDER_ATTACHMENT there).
-    config.usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
-    if options.report {
-        config.usage |= wgpu::TextureUsages::COPY_SRC;
-    }
-    config.alpha_mode = wgpu::CompositeAlphaMode::Opaque;
-    config.view_formats.clear();
-    surface.configure(&device, &config);
-    let renderer =
-        cumulo::Renderer::new(&device, &queue, format, &settings).map_err(|e| e.to_string())?;
-    let camera = cumulo::Camera::from(&settings.camera);
-    CURRENT.with(|current| *current.borrow_mut() = settings.to_toml_string());
-    let started = window.performance().map_or(0.0, |p| p.now());
-    status(&format!(
-        "{} at {}x{} on {} ({:?})",
-        options.preset,
-        options.width,
-        options.height,
-        adapter.get_info().name,
-        format
-    ));
-    let page = Rc::new(RefCell::new(Page {
+    let viewer_options = options.viewer_options()?;
+    let inbox: Inbox = Rc::default();
+    listen_for_picked_files(&inbox)?;
+    let platform = Browser {
         options,
-        surface,
-        device,
-        queue,
-        renderer,
-        camera,
-        started,
-        frames: 0,
-        frame_times: Vec::new(),
+        inbox,
         report_next: false,
-        errors,
-    }));
-    animate(page);
+        frame_times: Vec::new(),
+    };
+    let setup = egui_wgpu::WgpuSetupCreateNew {
+        device_descriptor: Arc::new(cumulo_viewer::device_descriptor),
+        instance_descriptor: wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::BROWSER_WEBGPU,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        },
+        ..egui_wgpu::WgpuSetupCreateNew::without_display_handle()
+    };
+    let web_options = eframe::WebOptions {
+        wgpu_options: egui_wgpu::WgpuConfiguration {
+            wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let runner = eframe::WebRunner::new();
+    runner
+        .start(
+            canvas,
+            web_options,
+            Box::new(move |cc| {
+                let app = ViewerApp::new(cc, viewer_options, Box::new(platform))
+                    .map_err(|e| format!("{e:#}"))?;
+                Ok(Box::new(app))
+            }),
+        )
+        .await
+        .map_err(|e| {
+            e.as_string()
+                .unwrap_or_else(|| format!("the viewer could not start: {e:?}"))
+        })?;
+    // The runner lives as long as the page.
+    std::mem::forget(runner);
     Ok(())
-}
-
-/// The animation frame's callback, which asks for itself again.
-type FrameCallback = Rc<RefCell<Option<Closure<dyn FnMut(f64)>>>>;
-
-/// Draws a frame now and asks for the next one.
-fn animate(page: Rc<RefCell<Page>>) {
-    let callback: FrameCallback = Rc::default();
-    let next = Rc::clone(&callback);
-    *callback.borrow_mut() = Some(Closure::new(move |now: f64| {
-        let drawn = page.borrow_mut().frame(now);
-        let keep_going = match drawn {
-            Ok(()) => true,
-            Err(message) => {
-                let report = page.borrow().options.report;
-                fail(&message, report);
-                false
-            }
-        };
-        if keep_going {
-            request_frame(&next);
-        }
-    }));
-    request_frame(&callback);
-}
-
-fn request_frame(callback: &FrameCallback) {
-    if let (Some(window), Some(closure)) = (web_sys::window(), callback.borrow().as_ref()) {
-        let _ = window.request_animation_frame(closure.as_ref().unchecked_ref());
-    }
-}
-
-impl Page {
-    /// Records a copy of the canvas's texture (this frame, as shown) into a buffer to read;
-    /// returns the buffer and its padded row length.
-    fn copy_back(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        texture: &wgpu::Texture,
-    ) -> wgpu::Buffer {
-        let (width, height) = (self.options.width, self.options.height);
-        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("cumulo::web_readback"),
-            size: u64::from(padded_row(width) * height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        encoder.copy_texture_to_buffer(
-            texture.as_image_copy(),
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded_row(width)),
-                    rows_per_image: Some(height),
-                },
-            },
-            texture.size(),
-        );
-        buffer
-    }
-
-    /// Applies settings handed to the page since the last frame, or says why not and keeps
-    /// the current ones; with `settings=FILE`, asks for the file after the first frame.
-    fn take_settings(&mut self) {
-        if self.frames == 1 {
-            if let Some(name) = self.options.settings_file.clone() {
-                fetch_settings(name);
-            }
-        }
-        let Some(text) = INBOX.with(|inbox| inbox.borrow_mut().take()) else {
-            return;
-        };
-        let outcome = crate::settings_from_file_text(&text).and_then(|settings| {
-            self.renderer
-                .set_settings(&self.device, &self.queue, &settings)
-                .map_err(|e| e.to_string())?;
-            self.camera = cumulo::Camera::from(&settings.camera);
-            CURRENT.with(|current| *current.borrow_mut() = settings.to_toml_string());
-            Ok(())
-        });
-        match &outcome {
-            Ok(()) => status("the settings file was applied"),
-            Err(message) => status(&format!(
-                "the settings file was refused, the clouds keep their settings: {message}"
-            )),
-        }
-        if self.options.report {
-            post(
-                "/settings",
-                match outcome {
-                    Ok(()) => "applied".into(),
-                    Err(message) => format!("refused: {message}"),
-                },
-            );
-            self.report_next = true;
-        }
-    }
-
-    /// With `frames=N`: records when this frame was drawn and, at the Nth, posts the median
-    /// time between frames.
-    fn time_frame(&mut self, now: f64) {
-        let wanted = self.options.timing_frames as usize;
-        if !self.options.report || wanted == 0 || self.frame_times.len() >= wanted {
-            return;
-        }
-        self.frame_times.push(now);
-        if self.frame_times.len() == wanted {
-            let mut gaps: Vec<f64> = self.frame_times.windows(2).map(|w| w[1] - w[0]).collect();
-            gaps.sort_by(f64::total_cmp);
-            let median = gaps[gaps.len() / 2];
-            post(
-                "/timing",
-                format!("median {median:.1} ms between {} frames", gaps.len() + 1),
-            );
-        }
-    }
-
-    fn frame(&mut self, now: f64) -> Result<(), String> {
-        if let Some(error) = self.errors.lock().ok().and_then(|e| e.first().cloned()) {
-            return Err(format!("WebGPU reported an error: {error}"));
-        }
-        let frame = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(frame)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(frame) => frame,
-            wgpu::CurrentSurfaceTexture::Timeout => return Ok(()),
-            wgpu::CurrentSurfaceTexture::Occluded => return Ok(()),
-            _ => return Err("the canvas gave no frame (outdated or lost)".into()),
-        };
-        let view = frame.texture.create_view(&Default::default());
-        let time = self
-            .options
-            .time
-            .unwrap_or(((now - self.started) / 1000.0) as f32);
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        self.renderer
-            .render(
-                &self.device,
-                &self.queue,
-                &mut encoder,
-                &cumulo::Target {
-                    view: &view,
-                    width: self.options.width,
-                    height: self.options.height,
-                },
-                &self.camera,
-                time,
-            )
-            .map_err(|e| e.to_string())?;
-        self.take_settings();
-        let format = frame.texture.format();
-        let wanted = self.frames == 0 || std::mem::take(&mut self.report_next);
-        let readback =
-            (self.options.report && wanted).then(|| self.copy_back(&mut encoder, &frame.texture));
-        self.queue.submit([encoder.finish()]);
-        self.renderer.after_submit();
-        self.frames += 1;
-        self.time_frame(now);
-        if let Some(buffer) = readback {
-            // The canvas's first frame goes to the test's server.
-            let padded_row = padded_row(self.options.width);
-            let (width, height) = (self.options.width, self.options.height);
-            let swap = format == wgpu::TextureFormat::Bgra8Unorm;
-            let mapped = buffer.clone();
-            let errors = Arc::clone(&self.errors);
-            buffer
-                .slice(..)
-                .map_async(wgpu::MapMode::Read, move |result| {
-                    if let Err(error) = result {
-                        let seen = errors.lock().map(|e| e.join("; ")).unwrap_or_default();
-                        post(
-                            "/error",
-                            format!("the canvas could not be read back: {error} ({seen})"),
-                        );
-                        return;
-                    }
-                    let Ok(rows) = mapped.slice(..).get_mapped_range() else {
-                        post("/error", "the canvas's copy could not be mapped".into());
-                        return;
-                    };
-                    let mut pixels = Vec::with_capacity((width * height * 4) as usize);
-                    for row in rows.chunks(padded_row as usize).take(height as usize) {
-                        pixels.extend_from_slice(&row[..(width * 4) as usize]);
-                    }
-                    drop(rows);
-                    mapped.unmap();
-                    if swap {
-                        pixels.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
-                    }
-                    post_body("/result", &js_sys::Uint8Array::from(&pixels[..]).into());
-                });
-        }
-        self.queue.present(frame);
-        Ok(())
-    }
-}
-
-/// A row of `width` RGBA8 pixels, padded as buffer copies need.
-fn padded_row(width: u32) -> u32 {
-    (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }

@@ -107,7 +107,7 @@ impl Default for DaylightSettings {
 }
 
 /// The cumulo app's demo world: a seeded height field, a valley between hills, lit by the same
-/// sun and shadowed by the clouds (`crates/cumulo-app/src/world`).
+/// sun and shadowed by the clouds (`crates/cumulo-viewer/src/world`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TerrainSettings {

@@ -152,11 +152,20 @@ pub fn build_page() -> Result<PathBuf> {
     Ok(site)
 }
 
-/// What the page posted back: its first frame or why it cannot draw.
+/// What the page posted back: a cloud image, a file it saved, or why it cannot draw.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Report {
-    /// `POST /result`: the canvas's first frame, RGBA8 rows top to bottom (sRGB-encoded).
+    /// `POST /result`: the viewer's cloud image (the first frame, and the one after a settings
+    /// file), RGBA8 rows top to bottom (sRGB-encoded).
     Frame(Vec<u8>),
+    /// `POST /saved/NAME`: a file the page saved (Save, the screenshot button), which it
+    /// would otherwise offer as a download.
+    Saved {
+        /// The file's name.
+        name: String,
+        /// Its bytes.
+        bytes: Vec<u8>,
+    },
     /// `POST /error`: the message the page shows.
     Error(String),
     /// `POST /timing`: the median time between the page's first frames.
@@ -248,6 +257,10 @@ fn answer(stream: TcpStream, site: &Path, reports: &mpsc::Sender<Report>) -> Res
             "/error" => Report::Error(String::from_utf8_lossy(&body).into_owned()),
             "/timing" => Report::Timing(String::from_utf8_lossy(&body).into_owned()),
             "/settings" => Report::Settings(String::from_utf8_lossy(&body).into_owned()),
+            saved if saved.starts_with("/saved/") => Report::Saved {
+                name: saved["/saved/".len()..].to_string(),
+                bytes: body,
+            },
             _ => {
                 return respond(
                     &mut stream,
@@ -319,7 +332,7 @@ pub fn ensure_chromium() -> Result<PathBuf> {
 /// Chromium's flags for WebGPU on SwiftShader, headless, on these machines (docs/WEB.md).
 /// Without the Vulkan ones, a WebGPU adapter and device exist but configuring a canvas
 /// destroys the device ("Unable to create shared image").
-pub const CHROMIUM_FLAGS: [&str; 9] = [
+pub const CHROMIUM_FLAGS: [&str; 10] = [
     "--headless=new",
     "--no-sandbox",
     "--enable-unsafe-webgpu",
@@ -329,6 +342,8 @@ pub const CHROMIUM_FLAGS: [&str; 9] = [
     "--use-angle=vulkan",
     "--enable-unsafe-swiftshader",
     "--disable-dev-shm-usage",
+    // The page's viewport: room for the viewer's panels beside the cloud.
+    "--window-size=1024,640",
 ];
 
 /// Opens `url` in headless chromium; the returned child is killed when dropped.

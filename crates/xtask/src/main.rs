@@ -34,7 +34,7 @@ fn main() -> Result<()> {
             }
             let server = xtask::Server::start(&site, port)?;
             println!("serving cumulo on {} (Ctrl+C stops)", server.url(""));
-            println!("open it in a browser with WebGPU; options: ?preset=paper-fig9&size=1280x720&time=1");
+            println!("open it in a browser with WebGPU; first options: ?preset=paper-fig9&time=1");
             loop {
                 match server.next_report(std::time::Duration::from_secs(3600)) {
                     Some(xtask::Report::Frame(pixels)) => {
@@ -43,6 +43,9 @@ fn main() -> Result<()> {
                     Some(xtask::Report::Error(message)) => println!("the page says: {message}"),
                     Some(xtask::Report::Timing(text)) => println!("the page's frames: {text}"),
                     Some(xtask::Report::Settings(text)) => println!("a settings file: {text}"),
+                    Some(xtask::Report::Saved { name, bytes }) => {
+                        println!("the page saved {name} ({} bytes)", bytes.len())
+                    }
                     None => {}
                 }
             }
@@ -69,7 +72,7 @@ fn main() -> Result<()> {
                         }
                     }
                     Some(xtask::Report::Error(message)) => bail!("the page says: {message}"),
-                    Some(xtask::Report::Settings(_)) => {}
+                    Some(xtask::Report::Settings(_) | xtask::Report::Saved { .. }) => {}
                     None => bail!("the page reported no timing within 10 minutes"),
                 }
             }

@@ -1,9 +1,11 @@
 //! The browser page, tested in headless Chromium with WebGPU on SwiftShader: the page built as
-//! `cargo run -p xtask -- web` builds it, served on 127.0.0.1, opened headless; its first
-//! canvas frame (posted back as a PNG) must show the cloud and match the native render of the
-//! same preset, size and time on this machine's Vulkan device (lavapipe without a GPU). A bad
-//! option in the address must be shown on the page, not leave a blank canvas.
-//! `cargo test --workspace web` runs these.
+//! `cargo run -p xtask -- web` builds it, served on 127.0.0.1, opened headless. The viewer's
+//! first cloud image (read back in the page and posted) must show the cloud and match the
+//! native render of the same preset, size and time on this machine's Vulkan device (lavapipe
+//! without a GPU); a bad settings file must be refused with the settings kept; the screenshot
+//! button's path must save the page with its panels and the cloud; a bad option in the address
+//! must be shown on the page, not leave a blank canvas. `cargo test --workspace web` runs
+//! these.
 
 use std::time::Duration;
 
@@ -121,9 +123,7 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
     let query = format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1");
     match page_report(&query) {
         Report::Frame(pixels) => assert_matches_native(pixels, preset, "first-frame"),
-        Report::Error(message) | Report::Timing(message) | Report::Settings(message) => {
-            panic!("the page could not draw: {message}")
-        }
+        other => panic!("the page could not draw: {other:?}"),
     }
 }
 
@@ -143,7 +143,7 @@ fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
             Report::Frame(pixels) => frames.push(pixels),
             Report::Settings(text) => outcome = Some(text),
             Report::Error(message) => panic!("the page stopped: {message}"),
-            Report::Timing(_) => {}
+            Report::Timing(_) | Report::Saved { .. } => {}
         }
     }
     let outcome = outcome.expect("the page said what became of the file");
@@ -164,8 +164,77 @@ fn web_page_says_what_is_wrong_with_a_bad_address() {
                 "the message names the value: {message}"
             )
         }
-        Report::Frame(_) | Report::Timing(_) | Report::Settings(_) => {
-            panic!("the page drew for an unknown preset")
+        other => panic!("the page drew for an unknown preset: {other:?}"),
+    }
+}
+
+#[test]
+fn web_page_screenshot_shows_the_viewer_panels_and_the_cloud() {
+    // The viewer's own screenshot path (the Screenshot button, F12) at frame 3; headless, the
+    // page posts the file it would download.
+    let (server, _browser) = open_page("?preset=paper-fig9&time=1&report=1&screenshot=3");
+    let png = loop {
+        match next(&server) {
+            Report::Saved { name, bytes } => {
+                assert_eq!(name, "cumulo-screenshot.png");
+                break bytes;
+            }
+            Report::Error(message) => panic!("the page stopped: {message}"),
+            _ => {}
+        }
+    };
+    let image = image::load_from_memory(&png)
+        .expect("the screenshot is a PNG")
+        .to_rgba8();
+    let _ = image.save(xtask::web_target_dir().join("page-screenshot.png"));
+    let (width, height) = image.dimensions();
+    println!("screenshot {width}x{height}");
+    assert!(
+        width >= 800 && height >= 400,
+        "the screenshot is the page's canvas ({width}x{height})"
+    );
+    // The settings panel on the left: egui's dark panel with lighter text on it.
+    let (mut dark, mut text, mut panel) = (0, 0, 0);
+    for x in 10..300 {
+        for y in 80..height - 20 {
+            panel += 1;
+            let [r, g, b, _] = image.get_pixel(x, y).0;
+            if r.abs_diff(g) < 6 && g.abs_diff(b) < 6 {
+                if r < 60 {
+                    dark += 1;
+                } else if r > 140 {
+                    text += 1;
+                }
+            }
         }
     }
+    println!("panel: {dark} dark and {text} text pixels of {panel}");
+    assert!(
+        dark * 2 > panel,
+        "no dark UI panel on the left ({dark} of {panel} pixels)"
+    );
+    assert!(text > 500, "no text in the panel ({text} pixels)");
+    // The view on the right: the paper's sky and the bright cloud.
+    let (mut sky, mut cloud, mut total) = (0, 0, 0);
+    for x in (400..width - 20).step_by(2) {
+        for y in (100..height - 20).step_by(2) {
+            total += 1;
+            let [r, g, b, _] = image.get_pixel(x, y).0;
+            if r.abs_diff(51) <= 3 && g.abs_diff(77) <= 3 && b.abs_diff(128) <= 3 {
+                sky += 1;
+            }
+            if r > 150 && g > 150 && b > 150 {
+                cloud += 1;
+            }
+        }
+    }
+    println!("view: {sky} sky and {cloud} cloud pixels of {total}");
+    assert!(
+        sky * 10 > total,
+        "too little sky in the view: {sky} of {total}"
+    );
+    assert!(
+        cloud * 50 > total,
+        "no bright cloud in the view: {cloud} of {total}"
+    );
 }

@@ -1,57 +1,16 @@
-//! `cumulo view`: the interactive viewer (eframe/egui on wgpu). Every field of `Settings` has a
-//! control, the camera orbits or flies, time plays, scrubs and changes speed, and the paper's
-//! debug views show the pipeline's intermediate images. The cloud is drawn by the library's
-//! `Renderer::render` into a texture the UI shows, the same path as the CLI and the tests.
+//! `cumulo view`: the viewer library (`cumulo-viewer`) in a native window, with its files on
+//! disk. The panels, cameras and clock are the library's; this shell opens the window, says
+//! what happened when the device is lost, and reads and writes files.
 
-mod app;
-mod camera;
-mod editor;
-mod panels;
-
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{anyhow, Result};
 use cumulo::Settings;
+use cumulo_viewer::{device_was_lost, Platform, ViewerApp, ViewerOptions};
 use eframe::{egui, egui_wgpu, wgpu};
 
-/// How the viewer starts.
-#[derive(Clone, Debug)]
-pub struct ViewerOptions {
-    /// The GPU backends to look for an adapter in.
-    pub backends: wgpu::Backends,
-    /// The settings shown first.
-    pub settings: Settings,
-    /// Close the window after this many frames (for automation).
-    pub exit_after_frames: Option<u32>,
-    /// With `exit_after_frames`: save a screenshot of the window there first.
-    pub screenshot: Option<PathBuf>,
-    /// Wait for the display's refresh (vsync).
-    pub vsync: bool,
-    /// Window size in points.
-    pub window_size: (u32, u32),
-    /// Resize the window to this size at the second frame (exercises resizing in scripts).
-    pub resize_to: Option<(u32, u32)>,
-    /// Start with the billboard quads drawn (the paper's Figure 1a).
-    pub show_quads: bool,
-    /// Fault injection: destroy the GPU device at this frame (tests the device-lost path).
-    pub lose_device_after: Option<u32>,
-}
-
-/// Set when the viewer closed because the GPU device was lost.
-pub(crate) static DEVICE_LOST: AtomicBool = AtomicBool::new(false);
-
-/// The viewer's device, kept to ask it after a crash whether it was lost.
-pub(crate) static VIEWER_DEVICE: std::sync::OnceLock<wgpu::Device> = std::sync::OnceLock::new();
-
-/// Whether the viewer's device has been lost (polling it delivers a pending loss).
-fn device_was_lost() -> bool {
-    if let Some(device) = VIEWER_DEVICE.get() {
-        let _ = device.poll(wgpu::PollType::Poll);
-    }
-    DEVICE_LOST.load(Ordering::SeqCst)
-}
+use crate::output::write_atomically;
 
 /// Whether a window can be opened here: an X11 or Wayland display is named.
 pub fn display_available() -> bool {
@@ -60,29 +19,44 @@ pub fn display_available() -> bool {
         .any(|name| std::env::var_os(name).is_some_and(|v| !v.is_empty()))
 }
 
-pub(crate) fn surface_config(vsync: bool) -> egui_wgpu::SurfaceConfig {
-    egui_wgpu::SurfaceConfig {
-        present_mode: if vsync {
-            wgpu::PresentMode::AutoVsync
-        } else {
-            wgpu::PresentMode::AutoNoVsync
-        },
-        desired_maximum_frame_latency: None,
+/// Files on disk: Save writes the path in the file field atomically, Load reads it (with
+/// `extends` resolved against the file's folder).
+#[derive(Default)]
+struct Files {
+    opened: Option<(String, Result<Settings, String>)>,
+}
+
+impl Platform for Files {
+    fn save(&mut self, name: &str, bytes: &[u8]) -> Result<String, String> {
+        let path = Path::new(name);
+        write_atomically(path, |writer| {
+            std::io::Write::write_all(writer, bytes).map_err(anyhow::Error::from)
+        })
+        .map(|()| format!("wrote {}", path.display()))
+        .map_err(|e| format!("{e:#}"))
+    }
+
+    fn open_settings_file(&mut self, name: &str) {
+        let loaded = crate::settings_file::load(Path::new(name)).map_err(|e| format!("{e:#}"));
+        self.opened = Some((name.to_string(), loaded));
+    }
+
+    fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
+        self.opened.take()
     }
 }
 
-/// Opens the viewer and returns when its window closes.
-pub fn run(options: ViewerOptions) -> Result<()> {
+/// Opens the viewer in a window of `window_size` points on an adapter of `backends`, and
+/// returns when the window closes.
+pub fn run(
+    backends: wgpu::Backends,
+    window_size: (u32, u32),
+    options: ViewerOptions,
+) -> Result<()> {
     let setup = egui_wgpu::WgpuSetupCreateNew {
-        // The renderer wants the adapter's own limits (big volumes and light maps).
-        device_descriptor: Arc::new(|adapter: &wgpu::Adapter| wgpu::DeviceDescriptor {
-            label: Some("cumulo::viewer_device"),
-            required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }),
+        device_descriptor: Arc::new(cumulo_viewer::device_descriptor),
         instance_descriptor: wgpu::InstanceDescriptor {
-            backends: options.backends,
+            backends,
             ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
         },
         ..egui_wgpu::WgpuSetupCreateNew::without_display_handle()
@@ -90,10 +64,10 @@ pub fn run(options: ViewerOptions) -> Result<()> {
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("cumulo")
-            .with_inner_size([options.window_size.0 as f32, options.window_size.1 as f32]),
+            .with_inner_size([window_size.0 as f32, window_size.1 as f32]),
         renderer: eframe::Renderer::Wgpu,
         wgpu_options: egui_wgpu::WgpuConfiguration {
-            surface: surface_config(options.vsync),
+            surface: cumulo_viewer::surface_config(options.vsync),
             wgpu_setup: egui_wgpu::WgpuSetup::CreateNew(setup),
             ..Default::default()
         },
@@ -111,7 +85,8 @@ pub fn run(options: ViewerOptions) -> Result<()> {
             "cumulo",
             native,
             Box::new(move |cc| {
-                let app = app::ViewerApp::new(cc, options).map_err(|e| format!("{e:#}"))?;
+                let app = ViewerApp::new(cc, options, Box::<Files>::default())
+                    .map_err(|e| format!("{e:#}"))?;
                 Ok(Box::new(app))
             }),
         )
@@ -127,5 +102,42 @@ pub fn run(options: ViewerOptions) -> Result<()> {
         Err(_) => Err(anyhow!(
             "the viewer stopped on an internal error (see above)"
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn files_load_resolve_extends_refuse_bad_ones_and_save_atomically() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let base = dir.path().join("base.toml");
+        std::fs::write(&base, "extends = \"paper-fig9\"\n[noise]\nopacity = 2.0\n").expect("write");
+        let mine = dir.path().join("mine.toml");
+        std::fs::write(&mine, "extends = \"base.toml\"\n[noise]\noctaves = 6\n").expect("write");
+        let mut files = Files::default();
+        files.open_settings_file(&mine.display().to_string());
+        let (_, loaded) = files.take_settings_file().expect("arrived");
+        let settings = loaded.expect("valid");
+        assert_eq!((settings.noise.opacity, settings.noise.octaves), (2.0, 6));
+        assert!(files.take_settings_file().is_none(), "taken once");
+
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, "[noise]\noctaves = 99\n").expect("write");
+        files.open_settings_file(&bad.display().to_string());
+        let (_, refused) = files.take_settings_file().expect("arrived");
+        let error = refused.expect_err("refused");
+        assert!(error.contains("noise.octaves"), "{error}");
+
+        let saved = dir.path().join("saved.toml");
+        let text = settings.to_toml_string();
+        let done = files
+            .save(&saved.display().to_string(), text.as_bytes())
+            .expect("saved");
+        assert!(done.contains("saved.toml"), "{done}");
+        assert_eq!(std::fs::read_to_string(&saved).expect("read"), text);
+        let missing = dir.path().join("missing/x.toml");
+        assert!(files.save(&missing.display().to_string(), b"x").is_err());
     }
 }

@@ -4,7 +4,7 @@
 use cumulo::settings::Billboard;
 use eframe::egui::{self, DragValue, Slider, Ui};
 
-use super::editor::SettingsEditor;
+use crate::editor::SettingsEditor;
 
 fn vec3(ui: &mut Ui, label: &str, value: &mut [f32; 3], speed: f64, range: (f32, f32)) {
     ui.horizontal(|ui| {

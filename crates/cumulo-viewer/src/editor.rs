@@ -1,16 +1,11 @@
 //! What the viewer's controls do to the settings, apart from any window: a draft that the
 //! panels edit, applied to the renderer only when it validates, plus the billboard editing,
-//! the sun's azimuth/elevation, loading and saving TOML, and the clock.
+//! the sun's azimuth/elevation, settings files, and the clock.
 
-use std::path::Path;
-
-use anyhow::{Context, Result};
 use cumulo::scene::billboards;
 use cumulo::settings::Billboard;
 use cumulo::{presets, Settings};
 use glam::Vec3;
-
-use crate::output::write_atomically;
 
 /// The settings being edited, and the last ones that validated.
 #[derive(Clone, Debug)]
@@ -66,29 +61,21 @@ impl SettingsEditor {
         }
     }
 
-    /// Loads a TOML file; on any error the current settings stay and `error` says why.
-    pub fn load_file(&mut self, path: &Path) {
-        let loaded = crate::settings_file::load(path);
+    /// Takes the settings of a file called `name`, or keeps the current ones and says why the
+    /// file was refused.
+    pub fn load(&mut self, name: &str, loaded: Result<Settings, String>) {
         match loaded {
             Ok(settings) => {
                 self.replace(settings);
-                self.status = Some(format!("loaded {}", path.display()));
+                self.status = Some(format!("loaded {name}"));
             }
-            Err(e) => self.error = Some(format!("{e:#}")),
+            Err(e) => self.error = Some(e),
         }
     }
 
-    /// Saves the applied settings as TOML, atomically.
-    pub fn save_file(&mut self, path: &Path) -> Result<()> {
-        let text = self.applied.to_toml_string();
-        let result = write_atomically(path, |writer| {
-            std::io::Write::write_all(writer, text.as_bytes()).context("writing the settings")
-        });
-        match &result {
-            Ok(()) => self.status = Some(format!("saved {}", path.display())),
-            Err(e) => self.error = Some(format!("{e:#}")),
-        }
-        result
+    /// Goes back to the settings the renderer draws (after it refused a loaded file).
+    pub fn revert(&mut self) {
+        self.draft = self.applied.clone();
     }
 
     fn replace(&mut self, settings: Settings) {
@@ -236,29 +223,24 @@ mod tests {
     }
 
     #[test]
-    fn a_bad_file_keeps_the_settings_and_says_why_and_saving_round_trips() {
-        let dir = tempfile::tempdir().expect("tempdir");
+    fn a_refused_file_keeps_the_settings_and_says_why() {
         let mut editor = SettingsEditor::new(Settings::default());
         editor.draft.noise.octaves = 6;
         assert!(editor.apply());
-        let bad = dir.path().join("bad.toml");
-        std::fs::write(&bad, "[noise]\noctaves = 99\n").expect("write");
-        editor.load_file(&bad);
+        let text = "[noise]\noctaves = 99\n";
+        let refused = cumulo::presets::settings_from_toml(text, "bad.toml", &mut |_| None)
+            .map_err(|e| e.to_string());
+        editor.load("bad.toml", refused);
         assert_eq!(editor.applied.noise.octaves, 6);
-        assert!(editor
-            .error
-            .as_deref()
-            .unwrap_or("")
-            .contains("noise.octaves"));
-        let good = dir.path().join("good.toml");
-        editor.save_file(&good).expect("save");
+        let error = editor.error.clone().unwrap_or_default();
+        assert!(error.contains("noise.octaves"), "{error}");
+        let saved = editor.applied.to_toml_string();
         let mut other = SettingsEditor::new(Settings::default());
-        other.load_file(&good);
+        let read = cumulo::presets::settings_from_toml(&saved, "good.toml", &mut |_| None)
+            .map_err(|e| e.to_string());
+        other.load("good.toml", read);
         assert_eq!(other.applied, editor.applied);
-        assert!(editor
-            .save_file(&dir.path().join("missing/x.toml"))
-            .is_err());
-        assert!(editor.error.is_some());
+        assert_eq!(other.status.as_deref(), Some("loaded good.toml"));
     }
 
     #[test]

@@ -2,19 +2,26 @@
 //! the library's own entry point into an offscreen texture that egui shows.
 
 use std::collections::VecDeque;
-use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use crate::world::World;
 use cumulo::{presets, Camera, DebugView, Renderer, Target, VoxelViewOptions};
 use eframe::egui::{self, Color32, Key, Pos2, Rect, Sense, Stroke, Vec2};
 use eframe::{egui_wgpu, wgpu};
 
-use super::camera::{CameraController, CameraMode, FlyInput};
-use super::editor::{Clock, SettingsEditor};
-use super::panels::{self, BillboardSelection};
-use super::ViewerOptions;
-use crate::output::write_png;
+use crate::camera::{CameraController, CameraMode, FlyInput};
+use crate::editor::{Clock, SettingsEditor};
+use crate::panels::{self, BillboardSelection};
+use crate::readback::Readback;
+use crate::world::World;
+use crate::{png_bytes, Platform, ViewerOptions};
+
+/// What a cloud image on its way back to the CPU is for.
+enum ReadFor {
+    /// "Cloud only": saved as a PNG under this name.
+    Save(String),
+    /// Handed to the platform ([`Platform::cloud_frame`]).
+    Platform,
+}
 
 /// The cloud's offscreen image: a unorm texture the renderer draws the paper's values into and
 /// egui samples as it is (egui treats texture bytes as gamma-encoded, so it shows exactly those
@@ -125,16 +132,26 @@ pub struct ViewerApp {
     options: ViewerOptions,
     wgpu_errors: Arc<Mutex<Vec<String>>>,
     screenshot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
-    screenshot_path: Option<PathBuf>,
+    screenshot_name: Option<String>,
     screenshot_count: u32,
+    /// Cloud images being read back.
+    readbacks: Vec<(Readback, ReadFor)>,
     exit_requested: bool,
     /// Set by wgpu when the device is lost: the viewer then says so and closes.
     device_lost: Arc<Mutex<Option<String>>>,
+    /// Where files go and come from.
+    platform: Box<dyn Platform>,
+    /// A settings file just taken, whose outcome the platform hears after it is applied.
+    loaded_file: Option<String>,
 }
 
 impl ViewerApp {
     /// Creates the renderer on eframe's device; refuses an adapter that cannot run the passes.
-    pub fn new(cc: &eframe::CreationContext<'_>, options: ViewerOptions) -> anyhow::Result<Self> {
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        options: ViewerOptions,
+        platform: Box<dyn Platform>,
+    ) -> anyhow::Result<Self> {
         let render_state = cc
             .wgpu_render_state
             .clone()
@@ -145,22 +162,25 @@ impl ViewerApp {
         render_state
             .device
             .on_uncaptured_error(Arc::new(move |error: wgpu::Error| {
-                eprintln!("wgpu error: {error}");
+                log_error(&format!("wgpu error: {error}"));
                 if let Ok(mut errors) = sink.lock() {
                     errors.push(error.to_string());
                 }
             }));
-        let _ = super::VIEWER_DEVICE.set(render_state.device.clone());
+        let _ = crate::VIEWER_DEVICE.set(render_state.device.clone());
         let device_lost = Arc::new(Mutex::new(None));
         let lost = Arc::clone(&device_lost);
         render_state
             .device
             .set_device_lost_callback(move |reason, message| {
-                super::DEVICE_LOST.store(true, std::sync::atomic::Ordering::SeqCst);
+                crate::DEVICE_LOST.store(true, std::sync::atomic::Ordering::SeqCst);
                 if let Ok(mut lost) = lost.lock() {
                     *lost = Some(format!("{reason:?}: {message}"));
                 }
             });
+        // Dark panels everywhere (a browser would otherwise follow its light scheme): the
+        // cloud reads best beside them.
+        cc.egui_ctx.set_theme(egui::Theme::Dark);
         let settings = options.settings.clone();
         let renderer = Renderer::new(
             &render_state.device,
@@ -186,7 +206,14 @@ impl ViewerApp {
             world,
             editor: SettingsEditor::new(settings),
             camera,
-            clock: Clock::default(),
+            clock: match options.time {
+                Some(time) => Clock {
+                    time,
+                    playing: false,
+                    speed: 1.0,
+                },
+                None => Clock::default(),
+            },
             day_hours_per_second: 0.0,
             selection: BillboardSelection::default(),
             view_mode: ViewMode::Cloud,
@@ -202,16 +229,50 @@ impl ViewerApp {
             options,
             wgpu_errors,
             screenshot: Arc::new(Mutex::new(None)),
-            screenshot_path: None,
+            screenshot_name: None,
             screenshot_count: 0,
+            readbacks: Vec::new(),
             exit_requested: false,
             device_lost,
+            platform,
+            loaded_file: None,
         })
     }
 
     /// Hands the draft to the renderer when it validates; keeps the renderer's settings on
     /// any refusal, with the reason shown.
     fn apply_settings(&mut self) {
+        self.apply_draft();
+        if let Some(name) = self.loaded_file.take() {
+            if self.renderer.settings() == &self.editor.applied {
+                self.platform.settings_file_outcome(&name, Ok(()));
+            } else {
+                // The renderer refused the file (a limit of this device): back to what it draws.
+                self.editor.revert();
+                let error = self.editor.error.clone().unwrap_or_default();
+                self.platform.settings_file_outcome(&name, Err(&error));
+            }
+        }
+    }
+
+    /// A settings file that has arrived: taken when it is valid, refused by name when not.
+    fn take_settings_file(&mut self) {
+        let Some((name, loaded)) = self.platform.take_settings_file() else {
+            return;
+        };
+        match loaded {
+            Ok(settings) => {
+                self.editor.load(&name, Ok(settings));
+                self.loaded_file = Some(name);
+            }
+            Err(error) => {
+                self.platform.settings_file_outcome(&name, Err(&error));
+                self.editor.load(&name, Err(error));
+            }
+        }
+    }
+
+    fn apply_draft(&mut self) {
         let reset_camera = self.editor.applied.camera != self.renderer.settings().camera;
         self.editor.apply();
         if self.renderer.settings() == &self.editor.applied {
@@ -271,17 +332,14 @@ impl ViewerApp {
     }
 
     /// Saves a PNG: the whole window (with the UI) or the cloud alone.
-    fn request_screenshot(&mut self, ctx: &egui::Context, with_ui: bool, path: Option<PathBuf>) {
-        let path = path.unwrap_or_else(|| {
+    fn request_screenshot(&mut self, ctx: &egui::Context, with_ui: bool, name: Option<String>) {
+        let name = name.unwrap_or_else(|| {
             self.screenshot_count += 1;
-            PathBuf::from(format!(
-                "cumulo-screenshot-{:03}.png",
-                self.screenshot_count
-            ))
+            format!("cumulo-screenshot-{:03}.png", self.screenshot_count)
         });
         if with_ui {
             let slot = Arc::clone(&self.screenshot);
-            self.screenshot_path = Some(path);
+            self.screenshot_name = Some(name);
             ctx.request_screenshot(move |image| {
                 if let Ok(mut slot) = slot.lock() {
                     *slot = Some(image);
@@ -289,21 +347,34 @@ impl ViewerApp {
             });
             ctx.request_repaint();
         } else if let Some(cloud) = &self.cloud {
-            let pixels = cumulo::headless::read_texture(
+            let read = Readback::start(
                 &self.render_state.device,
                 &self.render_state.queue,
                 &cloud.texture,
-                0,
             );
-            let result = write_png(&path, cloud.size[0], cloud.size[1], &pixels);
-            self.report(result, &path);
+            self.readbacks.push((read, ReadFor::Save(name)));
         }
     }
 
-    fn report(&mut self, result: anyhow::Result<()>, path: &std::path::Path) {
+    /// Saves `rgba` as a PNG through the platform; returns what the status line says.
+    fn save_png(
+        &mut self,
+        name: &str,
+        width: u32,
+        height: u32,
+        rgba: &[u8],
+    ) -> Result<String, String> {
+        let result = png_bytes(width, height, rgba)
+            .map_err(|e| format!("{e:#}"))
+            .and_then(|bytes| self.platform.save(name, &bytes));
+        self.report(&result);
+        result
+    }
+
+    fn report(&mut self, result: &Result<String, String>) {
         match result {
-            Ok(()) => self.editor.status = Some(format!("wrote {}", path.display())),
-            Err(e) => self.editor.error = Some(format!("{e:#}")),
+            Ok(done) => self.editor.status = Some(done.clone()),
+            Err(e) => self.editor.error = Some(e.clone()),
         }
     }
 
@@ -312,21 +383,36 @@ impl ViewerApp {
         let Some(image) = self.screenshot.lock().ok().and_then(|mut slot| slot.take()) else {
             return;
         };
-        let Some(path) = self.screenshot_path.take() else {
+        let Some(name) = self.screenshot_name.take() else {
             return;
         };
         let pixels: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
         let [width, height] = image.size;
-        let result = write_png(&path, width as u32, height as u32, &pixels);
+        let result = self.save_png(&name, width as u32, height as u32, &pixels);
         if self.exit_requested {
-            if let Err(e) = &result {
-                eprintln!("error: {e:#}");
-            } else {
-                println!("wrote {}", path.display());
+            match &result {
+                Ok(done) => println!("{done}"),
+                Err(e) => log_error(&format!("error: {e}")),
             }
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
-        self.report(result, &path);
+    }
+
+    /// Hands on the cloud images that have come back from the GPU.
+    fn finish_readbacks(&mut self) {
+        let device = self.render_state.device.clone();
+        let mut waiting = Vec::new();
+        for (read, purpose) in std::mem::take(&mut self.readbacks) {
+            match (read.try_finish(&device), purpose) {
+                (None, purpose) => waiting.push((read, purpose)),
+                (Some(Ok(pixels)), ReadFor::Save(name)) => {
+                    let _ = self.save_png(&name, pixels.width, pixels.height, &pixels.rgba);
+                }
+                (Some(Ok(pixels)), ReadFor::Platform) => self.platform.cloud_frame(&pixels),
+                (Some(Err(e)), _) => self.editor.error = Some(e),
+            }
+        }
+        self.readbacks = waiting;
     }
 
     fn top_bar(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
@@ -344,13 +430,16 @@ impl ViewerApp {
             if let Some(name) = chosen {
                 self.editor.load_preset(name);
             }
-            ui.add(egui::TextEdit::singleline(&mut self.file_path).desired_width(180.0));
+            ui.add(egui::TextEdit::singleline(&mut self.file_path).desired_width(180.0))
+                .on_hover_text(self.platform.file_field_hint());
             if ui.button("Load").clicked() {
-                self.editor.load_file(std::path::Path::new(&self.file_path));
+                self.platform.open_settings_file(&self.file_path);
             }
             if ui.button("Save").clicked() {
                 self.store_camera();
-                let _ = self.editor.save_file(std::path::Path::new(&self.file_path));
+                let text = self.editor.applied.to_toml_string();
+                let result = self.platform.save(&self.file_path, text.as_bytes());
+                self.report(&result);
             }
             ui.separator();
             if ui
@@ -388,7 +477,7 @@ impl ViewerApp {
                     .text("time s"),
             );
             if ui.checkbox(&mut self.vsync, "vsync").changed() {
-                frame.set_wgpu_surface_config(super::surface_config(self.vsync));
+                frame.set_wgpu_surface_config(crate::surface_config(self.vsync));
             }
         });
         if let Some(error) = &self.editor.error {
@@ -583,7 +672,7 @@ impl ViewerApp {
         if errors > 0 {
             ui.colored_label(
                 Color32::from_rgb(255, 110, 110),
-                format!("{errors} wgpu errors (see the terminal)"),
+                format!("{errors} wgpu errors (see the terminal or the browser's console)"),
             );
         }
     }
@@ -650,6 +739,10 @@ impl ViewerApp {
         if let Err(e) = result {
             self.editor.error = Some(e.to_string());
         }
+        if self.platform.frame_drawn(self.frames) {
+            let read = Readback::start(device, queue, &cloud.texture);
+            self.readbacks.push((read, ReadFor::Platform));
+        }
     }
 
     fn central_view(&mut self, ui: &mut egui::Ui) {
@@ -663,6 +756,10 @@ impl ViewerApp {
         if size[0] == 0 || size[1] == 0 {
             return; // minimised or squeezed to nothing: nothing to draw
         }
+        let size = self
+            .options
+            .cloud_size
+            .map_or(size, |(width, height)| [width, height]);
         if response.dragged() {
             let delta = response.drag_delta();
             if ui.input(|i| i.modifiers.ctrl) {
@@ -758,7 +855,13 @@ impl eframe::App for ViewerApp {
             self.render_state.device.destroy();
         }
         if let Some(reason) = self.device_lost.lock().ok().and_then(|lost| lost.clone()) {
-            eprintln!("cumulo: the GPU device was lost ({reason}); closing the viewer.");
+            if !self.exit_requested {
+                self.exit_requested = true;
+                log_error(&format!(
+                    "cumulo: the GPU device was lost ({reason}); closing the viewer."
+                ));
+                self.platform.device_lost(&reason);
+            }
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
             return;
         }
@@ -774,6 +877,8 @@ impl eframe::App for ViewerApp {
         }
         self.handle_keys(&ctx);
         self.finish_screenshot(&ctx);
+        self.finish_readbacks();
+        self.take_settings_file();
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));
         egui::Panel::left("settings")
             .resizable(true)
@@ -794,11 +899,20 @@ impl eframe::App for ViewerApp {
             if self.frames == limit && !self.exit_requested {
                 self.exit_requested = true;
                 match self.options.screenshot.clone() {
-                    Some(path) => self.request_screenshot(&ctx, true, Some(path)),
+                    Some(name) => self.request_screenshot(&ctx, true, Some(name)),
                     None => ctx.send_viewport_cmd(egui::ViewportCommand::Close),
                 }
             }
         }
         ctx.request_repaint();
     }
+}
+
+/// An error for whoever runs the viewer: the terminal natively, the console in the browser
+/// (eframe's web logger), where standard error goes nowhere.
+fn log_error(message: &str) {
+    #[cfg(target_arch = "wasm32")]
+    log::error!("{message}");
+    #[cfg(not(target_arch = "wasm32"))]
+    eprintln!("{message}");
 }
