@@ -47,6 +47,8 @@ pub struct PageOptions {
     /// A settings file on the page's server to load after the first frame, as the page's
     /// "Load settings" does with a file the user picks.
     pub settings_file: Option<String>,
+    /// Fault injection for the test: destroy the WebGPU device at this frame.
+    pub lose_device_after: Option<u32>,
 }
 
 impl Default for PageOptions {
@@ -59,6 +61,7 @@ impl Default for PageOptions {
             report: false,
             timing_frames: 0,
             settings_file: None,
+            lose_device_after: None,
         }
     }
 }
@@ -128,13 +131,17 @@ impl PageOptions {
                     }
                     options.settings_file = Some(value.to_string());
                 }
+                "lose" => match value.parse::<u32>() {
+                    Ok(frame) if frame <= 10_000 => options.lose_device_after = Some(frame),
+                    _ => return Err(format!("lose `{value}`: give a frame, 0 to 10000")),
+                },
                 "frames" => match value.parse::<u32>() {
                     Ok(frames) if (2..=10_000).contains(&frames) => options.timing_frames = frames,
                     _ => return Err(format!("frames `{value}`: give a count, 2 to 10000")),
                 },
                 other => {
                     return Err(format!(
-                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot"
+                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot, lose"
                 ))
                 }
             }
@@ -157,6 +164,7 @@ impl PageOptions {
             screenshot: self
                 .screenshot_after
                 .map(|_| "cumulo-screenshot.png".to_string()),
+            lose_device_after: self.lose_device_after,
             ..cumulo_viewer::ViewerOptions::default()
         })
     }
@@ -182,6 +190,7 @@ mod tests {
                 report: true,
                 timing_frames: 30,
                 settings_file: None,
+                lose_device_after: None,
             }
         );
         assert_eq!(
@@ -193,7 +202,7 @@ mod tests {
     #[test]
     fn the_query_starts_the_viewer() {
         let options =
-            PageOptions::from_query("?preset=paper-fig8&size=320x180&time=2&screenshot=4")
+            PageOptions::from_query("?preset=paper-fig8&size=320x180&time=2&screenshot=4&lose=7")
                 .expect("valid");
         let viewer = options.viewer_options().expect("a preset");
         assert_eq!(
@@ -204,6 +213,7 @@ mod tests {
         assert_eq!(viewer.time, Some(2.0));
         assert_eq!(viewer.exit_after_frames, Some(4));
         assert_eq!(viewer.screenshot.as_deref(), Some("cumulo-screenshot.png"));
+        assert_eq!(viewer.lose_device_after, Some(7));
         let plain = PageOptions::default().viewer_options().expect("default");
         assert_eq!(
             (plain.cloud_size, plain.time, plain.screenshot),
@@ -234,6 +244,7 @@ mod tests {
             ("frames=1", "frames"),
             ("settings=../x.toml", "settings"),
             ("screenshot=0", "screenshot"),
+            ("lose=x", "lose"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

@@ -214,6 +214,13 @@ impl Platform for Browser {
         post_bytes("/result", &pixels.rgba);
     }
 
+    fn device_lost(&mut self, reason: &str) {
+        fail(
+            &format!("the WebGPU device was lost ({reason}); reload the page"),
+            self.options.report,
+        );
+    }
+
     fn file_field_hint(&self) -> &'static str {
         "the name Save and screenshots download as; Load opens the browser's file picker"
     }
@@ -236,6 +243,10 @@ pub fn start() {
     let report = search.contains("report=1");
     // A panic would otherwise leave only "unreachable" in the console and a still canvas.
     std::panic::set_hook(Box::new(move |info| {
+        if cumulo_viewer::device_was_lost() {
+            // egui's painter gives up on a lost device; the page already says why.
+            return;
+        }
         let message = format!("internal error: {info}");
         status(&format!("cumulo stopped: {message}"));
         if report {

@@ -238,3 +238,23 @@ fn web_page_screenshot_shows_the_viewer_panels_and_the_cloud() {
         "no bright cloud in the view: {cloud} of {total}"
     );
 }
+
+#[test]
+fn web_page_says_so_when_the_device_is_lost() {
+    // The device destroyed at frame 2 (fault injection, the path a lost GPU takes): the page
+    // must say so instead of leaving a still canvas.
+    let (server, _browser) = open_page("?preset=paper-fig9&size=64x36&time=1&report=1&lose=2");
+    loop {
+        match next(&server) {
+            Report::Error(message) => {
+                assert!(
+                    message.contains("device was lost"),
+                    "the page says the device was lost: {message}"
+                );
+                break;
+            }
+            Report::Frame(_) => {}
+            other => panic!("unexpected report: {other:?}"),
+        }
+    }
+}
