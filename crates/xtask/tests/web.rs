@@ -44,17 +44,17 @@ fn page_report(query: &str) -> Report {
     next(&server)
 }
 
-/// The native frame: the library on this machine's device, into an `Rgba8Unorm` target (the
-/// page's canvas is non-sRGB too; cumulo encodes sRGB itself there).
-fn native_frame(preset: &str) -> Vec<u8> {
+/// The native frame of `settings`: the library on this machine's device, into an
+/// `Rgba8Unorm` target (the viewer's cloud image is non-sRGB too; cumulo encodes sRGB itself
+/// there).
+fn native_frame(settings: &cumulo::Settings) -> Vec<u8> {
     let context = pollster::block_on(cumulo::headless::GpuContext::new(
         wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN),
     ))
     .expect("device");
-    let settings = cumulo::presets::preset(preset).expect("preset");
     let format = wgpu::TextureFormat::Rgba8Unorm;
-    let mut renderer = cumulo::Renderer::new(&context.device, &context.queue, format, &settings)
-        .expect("renderer");
+    let mut renderer =
+        cumulo::Renderer::new(&context.device, &context.queue, format, settings).expect("renderer");
     let target = cumulo::headless::OffscreenTarget::new(&context.device, WIDTH, HEIGHT, format)
         .expect("target");
     let camera = cumulo::Camera::from(&settings.camera);
@@ -62,9 +62,13 @@ fn native_frame(preset: &str) -> Vec<u8> {
         .expect("frame")
 }
 
-/// Checks a frame the page posted against the native frame of `preset`: the cloud in both,
+fn preset(name: &str) -> cumulo::Settings {
+    cumulo::presets::preset(name).expect("preset")
+}
+
+/// Checks a frame the page posted against the native frame of `settings`: the cloud in both,
 /// a mean difference under 1/255 and under 1% of values more than 8/255 apart.
-fn assert_matches_native(pixels: Vec<u8>, preset: &str, what: &str) {
+fn assert_matches_native(pixels: Vec<u8>, settings: &cumulo::Settings, what: &str) {
     assert_eq!(
         pixels.len(),
         (WIDTH * HEIGHT * 4) as usize,
@@ -73,7 +77,7 @@ fn assert_matches_native(pixels: Vec<u8>, preset: &str, what: &str) {
     let page = image::RgbaImage::from_raw(WIDTH, HEIGHT, pixels).expect("an image");
     // Kept for a look: target/web/page-WHAT.png.
     let _ = page.save(xtask::web_target_dir().join(format!("page-{what}.png")));
-    let native = native_frame(preset);
+    let native = native_frame(settings);
     let sky = [native[0], native[1], native[2]];
     let (mut cloud, mut sum, mut over, mut worst) = (0usize, 0.0f64, 0usize, 0u8);
     for (p, n) in page.as_raw().chunks_exact(4).zip(native.chunks_exact(4)) {
@@ -122,7 +126,9 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
     let preset = "paper-fig9";
     let query = format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1");
     match page_report(&query) {
-        Report::Frame(pixels) => assert_matches_native(pixels, preset, "first-frame"),
+        Report::Frame(pixels) => {
+            assert_matches_native(pixels, &self::preset(preset), "first-frame")
+        }
         other => panic!("the page could not draw: {other:?}"),
     }
 }
@@ -152,7 +158,39 @@ fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
         "the error names the value: {outcome}"
     );
     // The frame after the refusal is still the preset's.
-    assert_matches_native(frames.pop().expect("a frame"), preset, "after-a-bad-file");
+    assert_matches_native(
+        frames.pop().expect("a frame"),
+        &self::preset(preset),
+        "after-a-bad-file",
+    );
+}
+
+#[test]
+fn web_page_applies_a_good_settings_file() {
+    // Another cloud under another sky, handed to the viewer's Load after the first frame.
+    let text =
+        "extends = \"paper-fig9\"\n[sky]\ncolor = [0.45, 0.25, 0.2]\n[billboards]\nseed = 7\n";
+    std::fs::write(site().join("good-settings.toml"), text).expect("write");
+    let query = format!(
+        "?preset=paper-fig9&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings=good-settings.toml"
+    );
+    let (server, _browser) = open_page(&query);
+    let mut frames = Vec::new();
+    let mut outcome = None;
+    while frames.len() < 2 {
+        match next(&server) {
+            Report::Frame(pixels) => frames.push(pixels),
+            Report::Settings(text) => outcome = Some(text),
+            Report::Error(message) => panic!("the page stopped: {message}"),
+            Report::Timing(_) | Report::Saved { .. } => {}
+        }
+    }
+    let outcome = outcome.expect("the page said what became of the file");
+    assert_eq!(outcome, "applied good-settings.toml");
+    let loaded = cumulo::presets::settings_from_toml(text, "good", &mut |_| None).expect("valid");
+    assert_ne!(loaded, self::preset("paper-fig9"));
+    // The frame after it is the file's, not the preset's.
+    assert_matches_native(frames.pop().expect("a frame"), &loaded, "after-a-good-file");
 }
 
 #[test]
