@@ -131,6 +131,8 @@ pub struct ViewerApp {
     vsync: bool,
     options: ViewerOptions,
     wgpu_errors: Arc<Mutex<Vec<String>>>,
+    /// How many of `wgpu_errors` the platform has heard of.
+    errors_told: usize,
     screenshot: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
     screenshot_name: Option<String>,
     screenshot_count: u32,
@@ -228,6 +230,7 @@ impl ViewerApp {
             vsync: options.vsync,
             options,
             wgpu_errors,
+            errors_told: 0,
             screenshot: Arc::new(Mutex::new(None)),
             screenshot_name: None,
             screenshot_count: 0,
@@ -395,6 +398,18 @@ impl ViewerApp {
                 Err(e) => log_error(&format!("error: {e}")),
             }
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    /// Tells the platform of the GPU errors reported since the last frame.
+    fn tell_gpu_errors(&mut self) {
+        let new: Vec<String> = match self.wgpu_errors.lock() {
+            Ok(errors) => errors.iter().skip(self.errors_told).cloned().collect(),
+            Err(_) => return,
+        };
+        self.errors_told += new.len();
+        for error in new {
+            self.platform.gpu_error(&error);
         }
     }
 
@@ -875,6 +890,7 @@ impl eframe::App for ViewerApp {
         if day.enabled && day.from_calendar && self.day_hours_per_second > 0.0 {
             day.hour = (day.hour + self.day_hours_per_second * dt.min(0.1)).rem_euclid(24.0);
         }
+        self.tell_gpu_errors();
         self.handle_keys(&ctx);
         self.finish_screenshot(&ctx);
         self.finish_readbacks();

@@ -84,6 +84,10 @@ pub trait Platform {
     /// The GPU device was lost: the viewer stops drawing (natively it also closes its window).
     fn device_lost(&mut self, _reason: &str) {}
 
+    /// A WebGPU/wgpu error the device reported (a validation error, out of memory); the
+    /// viewer goes on, logs it and counts it in Stats.
+    fn gpu_error(&mut self, _message: &str) {}
+
     /// The label of the file-name field beside Load and Save.
     fn file_field_hint(&self) -> &'static str {
         "the settings file's path"

@@ -221,6 +221,15 @@ impl Platform for Browser {
         );
     }
 
+    fn gpu_error(&mut self, message: &str) {
+        if self.options.report {
+            post(
+                "/error",
+                &JsValue::from_str(&format!("wgpu error: {message}")),
+            );
+        }
+    }
+
     fn file_field_hint(&self) -> &'static str {
         "the name Save and screenshots download as; Load opens the browser's file picker"
     }

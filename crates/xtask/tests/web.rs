@@ -44,46 +44,82 @@ fn page_report(query: &str) -> Report {
     next(&server)
 }
 
-/// The native frame of `settings`: the library on this machine's device, into an
-/// `Rgba8Unorm` target (the viewer's cloud image is non-sRGB too; cumulo encodes sRGB itself
-/// there).
-fn native_frame(settings: &cumulo::Settings) -> Vec<u8> {
+/// The native frame of `settings` at `size`, drawn as the viewer draws it (its demo world
+/// where the settings have a terrain, its camera controller's view): the library on this
+/// machine's device, into an `Rgba8Unorm` target (the viewer's cloud image is non-sRGB too;
+/// cumulo encodes sRGB itself there).
+fn native_frame(settings: &cumulo::Settings, (width, height): (u32, u32)) -> Vec<u8> {
     let context = pollster::block_on(cumulo::headless::GpuContext::new(
         wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN),
     ))
     .expect("device");
+    let (device, queue) = (&context.device, &context.queue);
     let format = wgpu::TextureFormat::Rgba8Unorm;
-    let mut renderer =
-        cumulo::Renderer::new(&context.device, &context.queue, format, settings).expect("renderer");
-    let target = cumulo::headless::OffscreenTarget::new(&context.device, WIDTH, HEIGHT, format)
-        .expect("target");
-    let camera = cumulo::Camera::from(&settings.camera);
-    cumulo::headless::render_and_read(&context, &mut renderer, &target, &camera, TIME)
-        .expect("frame")
+    let mut renderer = cumulo::Renderer::new(device, queue, format, settings).expect("renderer");
+    let mut world = cumulo_viewer::world::World::new(device, format, settings);
+    let target =
+        cumulo::headless::OffscreenTarget::new(device, width, height, format).expect("target");
+    let mode = if settings.field.enabled {
+        cumulo_viewer::CameraMode::Fly
+    } else {
+        cumulo_viewer::CameraMode::Orbit
+    };
+    let camera =
+        cumulo_viewer::CameraController::new(&cumulo::Camera::from(&settings.camera), mode)
+            .camera();
+    let mut encoder = device.create_command_encoder(&Default::default());
+    world
+        .render(
+            device,
+            queue,
+            &mut encoder,
+            &mut renderer,
+            &target.target(),
+            &camera,
+            TIME,
+        )
+        .expect("frame");
+    queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    context.read_texture(&target.texture, 0)
 }
 
 fn preset(name: &str) -> cumulo::Settings {
     cumulo::presets::preset(name).expect("preset")
 }
 
-/// Checks a frame the page posted against the native frame of `settings`: the cloud in both,
-/// a mean difference under 1/255 and under 1% of values more than 8/255 apart.
-fn assert_matches_native(pixels: Vec<u8>, settings: &cumulo::Settings, what: &str) {
+/// How a frame the page posted differs from the native one.
+struct Difference {
+    /// Mean absolute difference of the colour values, in 1/255.
+    mean: f64,
+    /// Share of the colour values more than 8/255 apart.
+    share_over: f64,
+    worst: u8,
+    /// Pixels away from the sky (the top-left pixel's colour) in the native frame and the page.
+    cloud_native: usize,
+    cloud_page: usize,
+}
+
+/// Compares the page's frame of `settings` at `size` with the native frame, keeping the page's
+/// in target/web/page-WHAT.png for a look.
+fn compare(
+    pixels: Vec<u8>,
+    settings: &cumulo::Settings,
+    size: (u32, u32),
+    what: &str,
+) -> Difference {
     assert_eq!(
         pixels.len(),
-        (WIDTH * HEIGHT * 4) as usize,
-        "the canvas's size"
+        (size.0 * size.1 * 4) as usize,
+        "{what}: the cloud image's size"
     );
-    let page = image::RgbaImage::from_raw(WIDTH, HEIGHT, pixels).expect("an image");
-    // Kept for a look: target/web/page-WHAT.png.
+    let page = image::RgbaImage::from_raw(size.0, size.1, pixels).expect("an image");
     let _ = page.save(xtask::web_target_dir().join(format!("page-{what}.png")));
-    let native = native_frame(settings);
+    let native = native_frame(settings, size);
     let sky = [native[0], native[1], native[2]];
-    let (mut cloud, mut sum, mut over, mut worst) = (0usize, 0.0f64, 0usize, 0u8);
+    let off_sky = |p: &[u8]| (0..3).any(|c| p[c].abs_diff(sky[c]) > 24);
+    let (mut sum, mut over, mut worst) = (0.0f64, 0usize, 0u8);
     for (p, n) in page.as_raw().chunks_exact(4).zip(native.chunks_exact(4)) {
-        if (0..3).any(|c| n[c].abs_diff(sky[c]) > 24) {
-            cloud += 1;
-        }
         for c in 0..3 {
             let d = p[c].abs_diff(n[c]);
             sum += f64::from(d);
@@ -93,31 +129,44 @@ fn assert_matches_native(pixels: Vec<u8>, settings: &cumulo::Settings, what: &st
             }
         }
     }
-    let values = (WIDTH * HEIGHT * 3) as f64;
-    let mean = sum / values;
-    let share_over = over as f64 / values;
-    let page_cloud = page
-        .as_raw()
-        .chunks_exact(4)
-        .filter(|p| (0..3).any(|c| p[c].abs_diff(sky[c]) > 24))
-        .count();
+    let values = (size.0 * size.1 * 3) as f64;
+    let difference = Difference {
+        mean: sum / values,
+        share_over: over as f64 / values,
+        worst,
+        cloud_native: native.chunks_exact(4).filter(|p| off_sky(p)).count(),
+        cloud_page: page.as_raw().chunks_exact(4).filter(|p| off_sky(p)).count(),
+    };
     println!(
-        "{what}: page vs native: mean {mean:.3}/255, {:.2}% over 8/255, worst {worst}; cloud pixels: native {cloud}, page {page_cloud}",
-        share_over * 100.0
+        "{what}: page vs native: mean {:.3}/255, {:.2}% over 8/255, worst {}; cloud pixels: native {}, page {}",
+        difference.mean,
+        difference.share_over * 100.0,
+        difference.worst,
+        difference.cloud_native,
+        difference.cloud_page
+    );
+    difference
+}
+
+/// Checks a frame the page posted against the native frame of `settings`: the cloud in both,
+/// a mean difference under 1/255 and under 1% of values more than 8/255 apart.
+fn assert_matches_native(pixels: Vec<u8>, settings: &cumulo::Settings, what: &str) {
+    let d = compare(pixels, settings, (WIDTH, HEIGHT), what);
+    assert!(
+        d.cloud_native > 2000,
+        "the native frame shows the cloud ({} px)",
+        d.cloud_native
     );
     assert!(
-        cloud > 2000,
-        "the native frame shows the cloud ({cloud} px)"
+        d.cloud_page > 2000,
+        "the page shows the cloud ({} px)",
+        d.cloud_page
     );
+    assert!(d.mean < 1.0, "{what}: mean difference {}/255", d.mean);
     assert!(
-        page_cloud > 2000,
-        "the page shows the cloud ({page_cloud} px)"
-    );
-    assert!(mean < 1.0, "{what}: mean difference {mean}/255");
-    assert!(
-        share_over < 0.01,
+        d.share_over < 0.01,
         "{what}: {:.2}% of values differ by more than 8/255",
-        share_over * 100.0
+        d.share_over * 100.0
     );
 }
 
@@ -295,4 +344,37 @@ fn web_page_says_so_when_the_device_is_lost() {
             other => panic!("unexpected report: {other:?}"),
         }
     }
+}
+
+#[test]
+fn web_page_draws_every_preset_as_the_native_renderer_does() {
+    // Every preset of the viewer's menu, small (the skies take seconds a frame on the CPU):
+    // the first cloud image in the page, without a WebGPU error, against the native frame.
+    let size = (96, 54);
+    let mut failures = Vec::new();
+    for name in cumulo::presets::NAMES {
+        let query = format!(
+            "?preset={name}&size={}x{}&time={TIME}&report=1",
+            size.0, size.1
+        );
+        match page_report(&query) {
+            Report::Frame(pixels) => {
+                let d = compare(pixels, &preset(name), size, name);
+                // Looser than the 320x180 checks above: at 96x54 a pixel is a larger share of
+                // an edge, and the skies' far clouds are a few pixels each.
+                if d.mean >= 2.0 || d.share_over >= 0.03 {
+                    failures.push(format!(
+                        "{name}: mean {:.3}/255, {:.2}% over 8/255",
+                        d.mean,
+                        d.share_over * 100.0
+                    ));
+                }
+            }
+            other => failures.push(format!("{name}: {other:?}")),
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "presets that differ in the page: {failures:#?}"
+    );
 }
