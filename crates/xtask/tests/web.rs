@@ -182,14 +182,12 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
     }
 }
 
-#[test]
-fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
-    // The file the page loads after its first frame, as "load settings" would.
-    std::fs::write(site().join("bad-settings.toml"), "[noise]\noctaves = 99\n").expect("write");
-    let preset = "paper-fig9";
-    let query = format!(
-        "?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings=bad-settings.toml"
-    );
+/// Opens the page on `preset` with the settings file `file` (beside the page) handed to the
+/// viewer's Load after the first frame; returns what the page said of the file and the cloud
+/// image of the frame after it.
+fn load_settings_file(preset: &str, file: &str) -> (String, Vec<u8>) {
+    let query =
+        format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings={file}");
     let (server, _browser) = open_page(&query);
     let mut frames = Vec::new();
     let mut outcome = None;
@@ -202,16 +200,21 @@ fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
         }
     }
     let outcome = outcome.expect("the page said what became of the file");
+    (outcome, frames.pop().expect("a frame"))
+}
+
+#[test]
+fn web_page_keeps_its_settings_when_a_bad_file_is_loaded() {
+    // The file the page loads after its first frame, as "load settings" would.
+    std::fs::write(site().join("bad-settings.toml"), "[noise]\noctaves = 99\n").expect("write");
+    let preset = "paper-fig9";
+    let (outcome, frame) = load_settings_file(preset, "bad-settings.toml");
     assert!(
         outcome.starts_with("refused") && outcome.contains("noise.octaves"),
         "the error names the value: {outcome}"
     );
     // The frame after the refusal is still the preset's.
-    assert_matches_native(
-        frames.pop().expect("a frame"),
-        &self::preset(preset),
-        "after-a-bad-file",
-    );
+    assert_matches_native(frame, &self::preset(preset), "after-a-bad-file");
 }
 
 #[test]
@@ -220,26 +223,12 @@ fn web_page_applies_a_good_settings_file() {
     let text =
         "extends = \"paper-fig9\"\n[sky]\ncolor = [0.45, 0.25, 0.2]\n[billboards]\nseed = 7\n";
     std::fs::write(site().join("good-settings.toml"), text).expect("write");
-    let query = format!(
-        "?preset=paper-fig9&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings=good-settings.toml"
-    );
-    let (server, _browser) = open_page(&query);
-    let mut frames = Vec::new();
-    let mut outcome = None;
-    while frames.len() < 2 {
-        match next(&server) {
-            Report::Frame(pixels) => frames.push(pixels),
-            Report::Settings(text) => outcome = Some(text),
-            Report::Error(message) => panic!("the page stopped: {message}"),
-            Report::Timing(_) | Report::Saved { .. } => {}
-        }
-    }
-    let outcome = outcome.expect("the page said what became of the file");
+    let (outcome, frame) = load_settings_file("paper-fig9", "good-settings.toml");
     assert_eq!(outcome, "applied good-settings.toml");
     let loaded = cumulo::presets::settings_from_toml(text, "good", &mut |_| None).expect("valid");
     assert_ne!(loaded, self::preset("paper-fig9"));
     // The frame after it is the file's, not the preset's.
-    assert_matches_native(frames.pop().expect("a frame"), &loaded, "after-a-good-file");
+    assert_matches_native(frame, &loaded, "after-a-good-file");
 }
 
 #[test]
