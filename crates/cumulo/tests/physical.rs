@@ -12,9 +12,13 @@ use common::{assert_no_wgpu_errors, gpu};
 use physical_scenes::{Comparison, FIT, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a scene's cloud pixels. Issue 10 asks
-/// for 15% on the held-out scenes; measured on lavapipe the worst is dense-low-sun (fit) at 17.9%, and thin-overhead (held out) at 16.8%
-/// (docs/PHYSICAL.md), so this bound guards what the model reaches, not the issue's goal.
+/// for 15% on the held-out scenes (checked over them together, below); measured on lavapipe the
+/// worst single scenes are dense-low-sun (fit) at 17.9% and thin-overhead (held out) at 16.8%
+/// (docs/PHYSICAL.md), so this bound guards what the model reaches on each scene.
 const MEAN_RELATIVE_ERROR: f64 = 0.20;
+/// The largest mean relative luminance error allowed over the held-out scenes together (issue
+/// 10: 15%; measured 10.9%).
+const HELD_OUT_MEAN_ERROR: f64 = 0.15;
 /// The bound for a camera inside the cloud (issue 10: 15%; measured 7.5% and 9.7%).
 const INSIDE_RELATIVE_ERROR: f64 = 0.15;
 /// The largest mean signed error (bias) allowed over the held-out scenes together.
@@ -36,11 +40,11 @@ fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
     comparison
 }
 
-/// Every scene within the bound; returns the scenes' biases.
-fn assert_scenes_close(names: &[&str]) -> Vec<f64> {
+/// Every scene within the bound; returns each scene's mean error and bias.
+fn assert_scenes_close(names: &[&str]) -> Vec<(f64, f64)> {
     let gpu = gpu();
     let mut failures = Vec::new();
-    let mut biases = Vec::new();
+    let mut errors = Vec::new();
     for name in names {
         let e = compare(&gpu, name).errors();
         let bound = if name.starts_with("inside") {
@@ -54,11 +58,11 @@ fn assert_scenes_close(names: &[&str]) -> Vec<f64> {
                 e.mean
             ));
         }
-        biases.push(e.bias);
+        errors.push((e.mean, e.bias));
     }
     assert_no_wgpu_errors(&gpu);
     assert!(failures.is_empty(), "over the bound: {failures:?}");
-    biases
+    errors
 }
 
 /// The scenes the weights were fitted on.
@@ -68,12 +72,19 @@ fn fit_scenes_match_the_path_tracer() {
 }
 
 /// The scenes held out of the fit, the camera inside the cloud among them: each within the
-/// bound, and no overall bias (cumulo neither darker nor brighter on average).
+/// bound, within the issue's 15% together, and no overall bias (cumulo neither darker nor
+/// brighter on average).
 #[test]
 fn held_out_scenes_match_the_path_tracer_without_bias() {
-    let biases = assert_scenes_close(&HELD_OUT);
-    let bias = biases.iter().sum::<f64>() / biases.len() as f64;
-    eprintln!("held-out scenes: mean bias {bias:+.3}");
+    let errors = assert_scenes_close(&HELD_OUT);
+    let n = errors.len() as f64;
+    let mean = errors.iter().map(|(mean, _)| mean).sum::<f64>() / n;
+    let bias = errors.iter().map(|(_, bias)| bias).sum::<f64>() / n;
+    eprintln!("held-out scenes: mean error {mean:.3}, mean bias {bias:+.3}");
+    assert!(
+        mean <= HELD_OUT_MEAN_ERROR,
+        "held-out mean error {mean:.3} (allowed {HELD_OUT_MEAN_ERROR})"
+    );
     assert!(
         bias.abs() <= HELD_OUT_BIAS,
         "held-out bias {bias:+.3} (allowed ±{HELD_OUT_BIAS})"

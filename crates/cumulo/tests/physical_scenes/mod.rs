@@ -28,13 +28,15 @@ pub const FIT: [&str; 6] = [
     "inside-cumulus",
 ];
 /// The scenes held out of the fit.
-pub const HELD_OUT: [&str; 6] = [
+pub const HELD_OUT: [&str; 8] = [
     "thin-overhead",
     "small-cloud",
     "below",
     "inside",
     "one-lobe",
     "back-low-thin",
+    "thin-high-side",
+    "mid-overhead",
 ];
 
 pub fn scene_path(name: &str) -> PathBuf {
