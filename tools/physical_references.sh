@@ -2,7 +2,7 @@
 # Regenerates the path-traced references of the physical-lighting test scenes
 # (crates/cumulo/tests/physical/*.toml) with Mitsuba 3: export each scene's extinction grid
 # with cumulo, render it with tools/mitsuba_reference.py, keep the EXR next to the scene.
-# Needs: pip install mitsuba (and apt-get install libllvm19 for the llvm_ad_rgb variant).
+# Needs: pip install mitsuba numpy (and apt-get install libllvm19 for the llvm_ad_rgb variant).
 # The test suite (crates/cumulo/tests/physical.rs) compares against the committed EXRs and
 # does not need Mitsuba.
 set -euo pipefail
