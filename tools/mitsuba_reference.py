@@ -9,7 +9,7 @@ directional sun with the sidecar's irradiance, and a constant sky of the sidecar
 scattering is simulated to `--max-depth` bounces. The output is a linear RGB EXR.
 
     pip install mitsuba numpy   # plus `apt-get install libllvm19` for the fast llvm_ad_rgb variant;
-                          # without it, pass --variant scalar_rgb (llvm_ad_rgb aborts on LLVM 15)
+                                # without it, pass --variant scalar_rgb (llvm_ad_rgb aborts on LLVM 15)
     cumulo export-density --settings scene.toml -o scene.f32
     python3 tools/mitsuba_reference.py scene.f32 -o scene-reference.exr --size 128x72 --spp 1024
 """

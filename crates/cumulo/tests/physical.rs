@@ -9,7 +9,7 @@ mod common;
 mod physical_scenes;
 
 use common::{assert_no_wgpu_errors, gpu};
-use physical_scenes::{Comparison, FIT, HELD_OUT};
+use physical_scenes::{Comparison, Errors, FIT, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a scene's cloud pixels. Issue 10 asks
 /// for 15% on the held-out scenes (checked over them together, below); measured on lavapipe the
@@ -40,8 +40,8 @@ fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
     comparison
 }
 
-/// Every scene within the bound; returns each scene's mean error and bias.
-fn assert_scenes_close(names: &[&str]) -> Vec<(f64, f64)> {
+/// Every scene within the bound; returns each scene's errors.
+fn assert_scenes_close(names: &[&str]) -> Vec<Errors> {
     let gpu = gpu();
     let mut failures = Vec::new();
     let mut errors = Vec::new();
@@ -58,7 +58,7 @@ fn assert_scenes_close(names: &[&str]) -> Vec<(f64, f64)> {
                 e.mean
             ));
         }
-        errors.push((e.mean, e.bias));
+        errors.push(e);
     }
     assert_no_wgpu_errors(&gpu);
     assert!(failures.is_empty(), "over the bound: {failures:?}");
@@ -78,8 +78,8 @@ fn fit_scenes_match_the_path_tracer() {
 fn held_out_scenes_match_the_path_tracer_without_bias() {
     let errors = assert_scenes_close(&HELD_OUT);
     let n = errors.len() as f64;
-    let mean = errors.iter().map(|(mean, _)| mean).sum::<f64>() / n;
-    let bias = errors.iter().map(|(_, bias)| bias).sum::<f64>() / n;
+    let mean = errors.iter().map(|e| e.mean).sum::<f64>() / n;
+    let bias = errors.iter().map(|e| e.bias).sum::<f64>() / n;
     eprintln!("held-out scenes: mean error {mean:.3}, mean bias {bias:+.3}");
     assert!(
         mean <= HELD_OUT_MEAN_ERROR,
