@@ -18,14 +18,16 @@ pub const HEIGHT: u32 = 72;
 /// the cloud counts every pixel.
 pub const CLOUD_COVERAGE: f32 = 0.2;
 
-/// The scenes the multiple-scattering weights were fitted on.
-pub const FIT: [&str; 6] = [
+/// The scenes the multiple-scattering weights are fitted on. The current weights were fitted
+/// on the first six; thin-front, the set's one thin cloud, was added after that fit (docs/PHYSICAL.md).
+pub const FIT: [&str; 7] = [
     "front-lit",
     "side-lit",
     "back-lit",
     "wide-cloud",
     "dense-low-sun",
     "inside-cumulus",
+    "thin-front",
 ];
 /// The scenes held out of the fit.
 pub const HELD_OUT: [&str; 8] = [
