@@ -59,12 +59,12 @@ fn evaluate(gpu: &GpuContext, names: &[&str], changes: &[(String, f64)]) -> Vec<
 }
 
 /// What the search minimizes: over the fit scenes, the mean of each scene's mean error plus
-/// its bias's size, and the worst scene's, half each.
+/// its bias's size. (Until 2026-12-18 it was half that and half the worst scene's, which let
+/// the one scene that no setting moves much, dense-low-sun, set every cloud's brightness:
+/// docs/PHYSICAL.md.)
 fn cost(errors: &[Errors]) -> f64 {
     let each = errors.iter().map(|e| e.mean + e.bias.abs());
-    let worst = each.clone().fold(0.0, f64::max);
-    let mean = each.sum::<f64>() / errors.len().max(1) as f64;
-    0.5 * (worst + mean)
+    each.sum::<f64>() / errors.len().max(1) as f64
 }
 
 fn report(title: &str, names: &[&str], errors: &[Errors]) {

@@ -11,15 +11,16 @@ mod physical_scenes;
 use common::{assert_no_wgpu_errors, gpu};
 use physical_scenes::{Comparison, Errors, FIT, HELD_OUT};
 
-/// The largest mean relative luminance error allowed over a scene's cloud pixels. Issue 10 asks
-/// for 15% on the held-out scenes (checked over them together, below); measured on lavapipe the
-/// worst single scenes are dense-low-sun (fit) at 17.9% and thin-overhead (held out) at 16.8%
-/// (docs/PHYSICAL.md), so this bound guards what the model reaches on each scene.
-const MEAN_RELATIVE_ERROR: f64 = 0.20;
-/// The largest mean relative luminance error allowed over the held-out scenes together (issue
-/// 10: 15%; measured 10.9%).
-const HELD_OUT_MEAN_ERROR: f64 = 0.15;
-/// The bound for a camera inside the cloud (issue 10: 15%; measured 7.5% and 9.7%).
+/// The largest mean relative luminance error allowed over a fit scene's cloud pixels: measured
+/// on lavapipe, the worst is dense-low-sun at 19.5% (docs/PHYSICAL.md).
+const FIT_RELATIVE_ERROR: f64 = 0.20;
+/// The largest mean relative luminance error allowed over a held-out scene's cloud pixels (issue
+/// 10: 15%; measured at most 14.3%, thin-overhead).
+const HELD_OUT_RELATIVE_ERROR: f64 = 0.15;
+/// The largest mean relative luminance error allowed over the held-out scenes together
+/// (measured 10.6%).
+const HELD_OUT_MEAN_ERROR: f64 = 0.12;
+/// The bound for a camera inside the cloud (issue 10: 15%; measured 7.3% and 9.2%).
 const INSIDE_RELATIVE_ERROR: f64 = 0.15;
 /// The largest mean signed error (bias) allowed over the held-out scenes together.
 const HELD_OUT_BIAS: f64 = 0.05;
@@ -40,17 +41,18 @@ fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
     comparison
 }
 
-/// Every scene within the bound; returns each scene's errors.
-fn assert_scenes_close(names: &[&str]) -> Vec<Errors> {
+/// Every scene within `bound` (a camera inside the cloud within the inside bound, if lower);
+/// returns each scene's errors.
+fn assert_scenes_close(names: &[&str], bound: f64) -> Vec<Errors> {
     let gpu = gpu();
     let mut failures = Vec::new();
     let mut errors = Vec::new();
     for name in names {
         let e = compare(&gpu, name).errors();
         let bound = if name.starts_with("inside") {
-            INSIDE_RELATIVE_ERROR
+            bound.min(INSIDE_RELATIVE_ERROR)
         } else {
-            MEAN_RELATIVE_ERROR
+            bound
         };
         if e.mean > bound {
             failures.push(format!(
@@ -68,15 +70,15 @@ fn assert_scenes_close(names: &[&str]) -> Vec<Errors> {
 /// The scenes the weights were fitted on.
 #[test]
 fn fit_scenes_match_the_path_tracer() {
-    assert_scenes_close(&FIT);
+    assert_scenes_close(&FIT, FIT_RELATIVE_ERROR);
 }
 
 /// The scenes held out of the fit, the camera inside the cloud among them: each within the
-/// bound, within the issue's 15% together, and no overall bias (cumulo neither darker nor
-/// brighter on average).
+/// issue's 15%, closer together, and no overall bias (cumulo neither darker nor brighter on
+/// average).
 #[test]
 fn held_out_scenes_match_the_path_tracer_without_bias() {
-    let errors = assert_scenes_close(&HELD_OUT);
+    let errors = assert_scenes_close(&HELD_OUT, HELD_OUT_RELATIVE_ERROR);
     let n = errors.len() as f64;
     let mean = errors.iter().map(|e| e.mean).sum::<f64>() / n;
     let bias = errors.iter().map(|e| e.bias).sum::<f64>() / n;
