@@ -80,9 +80,7 @@ fn report(title: &str, names: &[&str], errors: &[Errors]) {
             e.pixels
         );
     }
-    let n = errors.len().max(1) as f64;
-    let mean = errors.iter().map(|e| e.mean).sum::<f64>() / n;
-    let bias = errors.iter().map(|e| e.bias).sum::<f64>() / n;
+    let (mean, bias) = physical_scenes::mean_and_bias(errors);
     println!(
         "  all            {:5.1}%                  {:+5.1}%",
         mean * 100.0,

@@ -79,9 +79,7 @@ fn fit_scenes_match_the_path_tracer() {
 #[test]
 fn held_out_scenes_match_the_path_tracer_without_bias() {
     let errors = assert_scenes_close(&HELD_OUT, HELD_OUT_RELATIVE_ERROR);
-    let n = errors.len() as f64;
-    let mean = errors.iter().map(|e| e.mean).sum::<f64>() / n;
-    let bias = errors.iter().map(|e| e.bias).sum::<f64>() / n;
+    let (mean, bias) = physical_scenes::mean_and_bias(&errors);
     eprintln!("held-out scenes: mean error {mean:.3}, mean bias {bias:+.3}");
     assert!(
         mean <= HELD_OUT_MEAN_ERROR,

@@ -18,8 +18,8 @@ pub const HEIGHT: u32 = 72;
 /// the cloud counts every pixel.
 pub const CLOUD_COVERAGE: f32 = 0.2;
 
-/// The scenes the multiple-scattering weights are fitted on. The current weights were fitted
-/// on the first six; thin-front, the set's one thin cloud, was added after that fit (docs/PHYSICAL.md).
+/// The scenes the multiple-scattering weights are fitted on (thin-front, the one thin cloud,
+/// since 2026-12-18: docs/PHYSICAL.md).
 pub const FIT: [&str; 7] = [
     "front-lit",
     "side-lit",
@@ -123,6 +123,14 @@ pub struct Errors {
     pub bias: f64,
     /// Pixels compared.
     pub pixels: usize,
+}
+
+/// Over several scenes, the mean of their mean errors and the mean of their biases.
+pub fn mean_and_bias(errors: &[Errors]) -> (f64, f64) {
+    let n = errors.len().max(1) as f64;
+    let mean = errors.iter().map(|e| e.mean).sum::<f64>() / n;
+    let bias = errors.iter().map(|e| e.bias).sum::<f64>() / n;
+    (mean, bias)
 }
 
 impl Comparison {
