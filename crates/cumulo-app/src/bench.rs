@@ -261,7 +261,7 @@ pub fn measure(context: &GpuContext, plan: &BenchPlan, label: &str) -> Result<Me
             let stats = sky.stats();
             [stats.clouds, stats.culled, stats.drawn]
         }),
-        cloud_pool_bytes: renderer.cloudscape().map(cumulo::Cloudscape::gpu_bytes),
+        cloud_pool_bytes: renderer.cloudscape().map(|_| renderer.gpu_bytes()),
         last_image,
     })
 }

@@ -214,13 +214,8 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     let mut world = World::new(&context.device, target_format, &settings);
     let pixels = match args.debug {
         None => {
-            // With temporal reuse, one frame per phase draws every pixel of the still once (a
-            // sky draws every pixel each frame).
-            let frames = if settings.field.enabled {
-                1
-            } else {
-                settings.performance.temporal_phases.max(1)
-            };
+            // With temporal reuse, one frame per phase draws every pixel of the still once.
+            let frames = settings.performance.temporal_phases.max(1);
             let mut pixels = Vec::new();
             for _ in 0..frames {
                 pixels = render_world_and_read(
@@ -272,13 +267,13 @@ fn render(backend: Option<Backend>, args: &RenderArgs) -> Result<()> {
     }
     say!("wrote {} ({width}x{height})", args.output.display());
     if let Some(sky) = renderer.cloudscape() {
-        say!("{}", describe_cloudscape(sky));
+        say!("{}", describe_cloudscape(sky, renderer.gpu_bytes()));
     }
     Ok(())
 }
 
-/// One line on what a cloudscape's last frame drew.
-pub fn describe_cloudscape(sky: &cumulo::Cloudscape) -> String {
+/// One line on what a cloudscape's last frame drew, with the renderer's GPU bytes.
+pub fn describe_cloudscape(sky: &cumulo::Cloudscape, gpu_bytes: u64) -> String {
     let stats = sky.stats();
     format!(
         "cloudscape: {} clouds alive, {} outside the view (culled), {} drawn ({} voxelized; by \
@@ -290,7 +285,7 @@ pub fn describe_cloudscape(sky: &cumulo::Cloudscape) -> String {
         stats.per_lod,
         stats.capped,
         stats.slots,
-        sky.gpu_bytes() as f64 / 1e6
+        gpu_bytes as f64 / 1e6
     )
 }
 
@@ -309,6 +304,13 @@ fn export_density(backend: Option<Backend>, args: &ExportDensityArgs) -> Result<
         ..SceneArgs::default()
     })?;
     settings.lighting = cumulo::Lighting::Physical;
+    if settings.field.enabled {
+        bail!(
+            "export-density writes one cloud's grid, and these settings draw a sky ([field]): \
+             exporting a whole sky is not built yet; export a settings file without [field] \
+             (one cloud)"
+        );
+    }
     let context = open_context(backend)?;
     let format = wgpu::TextureFormat::Rgba16Float;
     let target = OffscreenTarget::new(&context.device, 16, 16, format)?;

@@ -420,8 +420,8 @@ fn no_adapter_says_how_to_fix_it() {
 
 /// `export-density` writes the extinction grid (f32, dims³ values, non-negative, not empty)
 /// and a sidecar that parses and names the dims, the box, the camera, the sun and the medium;
-/// a paper preset is exported as its physical-lighting version; a wrong extension is refused
-/// before anything is written.
+/// a paper preset is exported as its physical-lighting version; a wrong extension and a sky
+/// are refused before anything is written.
 #[test]
 fn export_density_writes_the_grid_and_its_sidecar() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -475,6 +475,21 @@ fn export_density_writes_the_grid_and_its_sidecar() {
     );
     assert_fails_with(&wrong, &["grid.raw", ".f32"]);
     assert!(!dir.path().join("grid.raw").exists());
+    // A sky's grids are not one cloud's: refused, nothing written (it wrote the phantom
+    // single cloud's 64³ zeros before).
+    let sky = cumulo(
+        dir.path(),
+        &[
+            "export-density",
+            "--preset",
+            "scattered-cumulus",
+            "-o",
+            "sky.f32",
+        ],
+    );
+    assert_fails_with(&sky, &["[field]", "export-density"]);
+    assert!(!dir.path().join("sky.f32").exists());
+    assert!(!dir.path().join("sky.json").exists());
 }
 
 #[test]

@@ -563,12 +563,6 @@ impl ViewerApp {
     }
 
     fn performance_panel(&mut self, ui: &mut egui::Ui) {
-        if self.editor.draft.field.enabled {
-            ui.label(
-                "A sky draws each cloud at full resolution: render scale and temporal reuse \
-                 apply to one cloud only for now (docs/SKY.md).",
-            );
-        }
         let performance = &mut self.editor.draft.performance;
         ui.checkbox(
             &mut performance.light_volume,
@@ -660,7 +654,7 @@ impl ViewerApp {
                     "by level of detail {:?}; {} slots, {:.1} MB",
                     stats.per_lod,
                     stats.slots,
-                    sky.gpu_bytes() as f64 / 1e6
+                    self.renderer.gpu_bytes() as f64 / 1e6
                 ));
             }
             None => {

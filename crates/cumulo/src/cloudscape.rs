@@ -1,38 +1,35 @@
-//! A cloudscape: the clouds of a [`Field`] (and any hand-placed ones) drawn into one frame.
+//! A cloudscape: the clouds of a [`Field`] (and any hand-placed ones) that one view draws,
+//! chosen on the CPU as a plain value ([`Cloudscape::select`]) before any GPU work, then drawn
+//! by the renderer's one frame path with every other cloud (`renderer.rs`).
 //!
-//! Each frame, in order:
+//! Each frame's selection, in order:
 //! 1. **the field at this time** — every cloud alive, at its image nearest the eye
 //!    ([`Field::clouds_at`]);
-//! 2. **culling** — a cloud whose bounding sphere lies wholly outside the camera's frustum is
-//!    neither voxelized nor drawn ([`CloudscapeStats::culled`]);
+//! 2. **culling** — a cloud whose bounding sphere lies wholly outside the camera's frustum, or
+//!    whose box covers no pixel, is neither voxelized nor drawn ([`CloudscapeStats::culled`]);
 //! 3. **level of detail** — each cloud left gets a level from the size of its voxels on screen
 //!    ([`lod_of`]): level `k` has `2^-k` of the volume's resolution (its coarsest mip the same
 //!    size in the world, the cone trace the same in world units) and of the billboards (the
 //!    largest kept);
-//! 4. **a slot of the pool** — the renderers are a pool of per-cloud resources (volume, light
-//!    map, grids, uniforms) sharing one set of pipelines and one noise texture; a cloud keeps
-//!    its slot while it stays in view, and a slot freed by a cloud leaving the view is taken by
-//!    the next cloud of its level;
-//! 5. **the clouds far to near** — the farthest over the frame's background, every nearer one
-//!    over what is drawn (physical lighting's march only within its box's projection).
+//! 4. **the cap** — the nearest `field.max_visible` are kept ([`CloudscapeStats::capped`]);
+//! 5. **far to near** — the order the renderer draws them in, each with the settings it is
+//!    drawn with ([`cloud_settings`]) and the pixels its box covers.
 //!
-//! Each cloud is re-voxelized from the sun every frame, as the paper's method does, so the
-//! clouds can grow, drift and fade with no precomputation.
+//! The renderer keeps a pool of per-cloud resources (`cloud_resources.rs`): a cloud keeps its
+//! slot while it stays in view, and a slot freed by a cloud leaving the view is taken by the
+//! next cloud of its level. Each cloud is re-voxelized from the sun every frame, as the paper's
+//! method does, so the clouds can grow, drift and fade with no precomputation.
 //!
-//! Not here yet: temporal reuse and `render_scale` for a cloudscape (each cloud would need its
-//! own history; a cloudscape draws at full resolution), cloud shadows from a cloudscape, and
-//! clouds that overlap on screen are ordered by their centres (not per billboard across clouds).
-
-use std::sync::Arc;
+//! Not here yet: light passing between clouds, cloud shadows from a cloudscape, and clouds
+//! that overlap on screen are ordered by their centres (not per billboard across clouds).
 
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::Error;
 use crate::field::{billboard_count, billboards, CloudType, Field, FieldCloud, FieldParams};
-use crate::renderer::{check_limits, check_target_and_time, Passes, Renderer};
 use crate::scene::Sphere;
-use crate::settings::{Billboard, Lighting, Settings};
-use crate::view::{Background, CameraMatrices, FrameInputs};
+use crate::settings::{Billboard, Settings};
+use crate::view::CameraMatrices;
 
 /// The most detail levels below the full one.
 pub const MAX_LOD: u32 = 3;
@@ -46,7 +43,8 @@ pub const MIN_LOD_RESOLUTION: u32 = 16;
 pub struct CloudscapeStats {
     /// Clouds alive at the frame's time (field and hand-placed).
     pub clouds: u32,
-    /// Clouds wholly outside the camera's frustum: neither voxelized nor drawn.
+    /// Clouds wholly outside the camera's frustum, or covering no pixel: neither voxelized nor
+    /// drawn.
     pub culled: u32,
     /// Clouds in view beyond `field.max_visible` (the farthest), not drawn.
     pub capped: u32,
@@ -56,68 +54,59 @@ pub struct CloudscapeStats {
     pub voxelized: u32,
     /// Clouds drawn at each level of detail.
     pub per_lod: [u32; MAX_LOD as usize + 1],
-    /// Slots in the pool (each one cloud's resources).
+    /// Slots in the renderer's pool (each one cloud's resources).
     pub slots: u32,
 }
 
-/// One cloud's resources in the pool.
-struct Slot {
-    renderer: Renderer,
-    /// The level of detail its resources are sized for.
-    lod: u32,
-    /// The cloud it drew last.
-    cloud: Option<(u32, u64)>,
-    /// The frame it last drew.
-    last_frame: u64,
+/// A cloud one view draws this frame: which cloud, at which level, with which settings, over
+/// which pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SelectedCloud {
+    /// The cloud.
+    pub cloud: FieldCloud,
+    /// Its centre's distance from the eye.
+    pub distance: f32,
+    /// The continuous level of detail ([`lod_level`]), and its whole part.
+    pub level: f32,
+    /// The whole level: the size of the resources it is drawn with.
+    pub lod: u32,
+    /// Half the box its billboards fit in ([`half_box`]).
+    pub half_box: Vec3,
+    /// The settings it is drawn with ([`cloud_settings`]).
+    pub settings: Settings,
+    /// The target pixels its box covers (x, y, width, height).
+    pub rect: [u32; 4],
 }
 
-/// A cloud of this frame that is in view.
-struct Visible {
-    cloud: FieldCloud,
-    distance: f32,
-    /// The continuous level of detail, and its whole part.
-    level: f32,
-    lod: u32,
-    half_box: Vec3,
+/// The clouds a view draws this frame, far to near, and what the selection counted.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Selection {
+    /// The clouds to draw, far to near.
+    pub clouds: Vec<SelectedCloud>,
+    /// The counts (`drawn` and `per_lod` filled; `voxelized` and `slots` are the renderer's).
+    pub stats: CloudscapeStats,
 }
 
-/// Draws a cloudscape (`[field]`) into a target it is handed. One per target format.
+/// A cloudscape (`[field]`): its settings and field, and what its last frame drew. It holds no
+/// GPU resources: the renderer draws what [`Cloudscape::select`] chooses.
 pub struct Cloudscape {
-    passes: Arc<Passes>,
     settings: Settings,
     field: Field,
-    slots: Vec<Slot>,
-    /// Draws the background where no cloud is in view.
-    backdrop: Option<Renderer>,
-    frame: u64,
     stats: CloudscapeStats,
 }
 
-/// Slots unused for this many frames are freed.
-const SLOT_KEEP_FRAMES: u64 = 120;
-
 impl Cloudscape {
-    /// A cloudscape of `settings` (its `[field]`, lit and shaded as `settings` says) for targets
-    /// of `target_format`.
-    pub fn new(
-        device: &wgpu::Device,
-        target_format: wgpu::TextureFormat,
-        settings: &Settings,
-    ) -> Result<Self, Error> {
+    /// A cloudscape of `settings` (its `[field]`, lit and shaded as `settings` says).
+    pub fn new(settings: &Settings) -> Result<Self, Error> {
         settings.validate()?;
-        check_limits(device, settings)?;
-        Self::with_passes(&Passes::new(device, target_format)?, settings)
+        Self::checked(settings)
     }
 
-    /// A cloudscape drawing with `passes`; the settings are already checked.
-    pub(crate) fn with_passes(passes: &Arc<Passes>, settings: &Settings) -> Result<Self, Error> {
+    /// A cloudscape of settings already validated.
+    pub(crate) fn checked(settings: &Settings) -> Result<Self, Error> {
         Ok(Self {
-            passes: Arc::clone(passes),
             field: Field::new(&settings.field)?,
             settings: settings.clone(),
-            slots: Vec::new(),
-            backdrop: None,
-            frame: 0,
             stats: CloudscapeStats::default(),
         })
     }
@@ -127,30 +116,10 @@ impl Cloudscape {
         &self.settings
     }
 
-    /// Replaces the settings; on an error the previous ones stay in force. The pool is kept
-    /// where the volumes' sizes stay.
-    pub fn set_settings(
-        &mut self,
-        device: &wgpu::Device,
-        settings: &Settings,
-    ) -> Result<(), Error> {
+    /// Replaces the settings; on an error the previous ones stay in force.
+    pub fn set_settings(&mut self, settings: &Settings) -> Result<(), Error> {
         settings.validate()?;
-        check_limits(device, settings)?;
-        let field = Field::new(&settings.field)?;
-        let sizes = |s: &Settings| {
-            (
-                s.volume.resolution,
-                s.volume.mip_levels,
-                s.volume.light_map_resolution,
-                s.physical.density_resolution,
-                s.lighting,
-            )
-        };
-        if sizes(settings) != sizes(&self.settings) {
-            self.slots.clear();
-            self.backdrop = None;
-        }
-        self.field = field;
+        self.field = Field::new(&settings.field)?;
         self.settings = settings.clone();
         Ok(())
     }
@@ -160,14 +129,9 @@ impl Cloudscape {
         self.stats
     }
 
-    /// Bytes of GPU memory the pool holds (every slot's cloud resources; not the pipelines or
-    /// the shared noise texture).
-    pub fn gpu_bytes(&self) -> u64 {
-        self.slots
-            .iter()
-            .map(|slot| slot.renderer.gpu_bytes())
-            .chain(self.backdrop.iter().map(Renderer::gpu_bytes))
-            .sum()
+    /// Records what the renderer's frame did.
+    pub(crate) fn set_stats(&mut self, stats: CloudscapeStats) {
+        self.stats = stats;
     }
 
     /// Every cloud alive at `time`, at its image nearest `eye`: the field's, then the
@@ -193,40 +157,53 @@ impl Cloudscape {
         clouds
     }
 
-    /// Records one frame of `frame` (as [`Renderer::render_frame`]): the clouds in view, far
-    /// to near, over the frame's background.
-    pub fn render_frame(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        frame: &FrameInputs<'_>,
-    ) -> Result<CloudscapeStats, Error> {
-        check_target_and_time(&frame.target, frame.time)?;
-        frame.camera.check()?;
-        self.frame += 1;
-        let eye = frame.camera.position();
-        let clouds = self.clouds_at(frame.time, eye);
-        let planes = frustum_planes(&frame.camera.clip_from_world());
+    /// The clouds `camera` sees at `time` on a target of `width` x `height`, far to near: the
+    /// field at this time, culled, each at its level of detail, capped, with its settings and
+    /// pixels. A plain value: no GPU work.
+    pub fn select(
+        &self,
+        camera: &CameraMatrices,
+        (width, height): (u32, u32),
+        time: f32,
+    ) -> Selection {
+        let eye = camera.position();
+        let clouds = self.clouds_at(time, eye);
+        let planes = frustum_planes(&camera.clip_from_world());
         let mut stats = CloudscapeStats {
             clouds: clouds.len() as u32,
             ..CloudscapeStats::default()
         };
         let base_resolution = self.settings.volume.resolution;
         let lod_enabled = self.settings.field.lod;
-        let mut visible: Vec<Visible> = clouds
+        let mut visible: Vec<(FieldCloud, f32, Vec3, [u32; 4])> = clouds
             .into_iter()
             .filter_map(|cloud| {
                 let half_box = half_box(&cloud);
-                if !sphere_in_frustum(&planes, cloud.centre, half_box.length()) {
+                let rect = sphere_in_frustum(&planes, cloud.centre, half_box.length())
+                    .then(|| box_rect(camera, (width, height), cloud.centre, half_box))
+                    .flatten();
+                let Some(rect) = rect else {
                     stats.culled += 1;
                     return None;
-                }
-                let distance = cloud.centre.distance(eye);
+                };
+                Some((cloud, cloud.centre.distance(eye), half_box, rect))
+            })
+            .collect();
+        // The nearest `max_visible`, then far to near.
+        visible.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let max_visible = self.settings.field.max_visible as usize;
+        if visible.len() > max_visible {
+            stats.capped = (visible.len() - max_visible) as u32;
+            visible.truncate(max_visible);
+        }
+        visible.reverse();
+        let clouds: Vec<SelectedCloud> = visible
+            .into_iter()
+            .map(|(cloud, distance, half_box, rect)| {
                 let level = if lod_enabled {
                     lod_level(
-                        &frame.camera,
-                        frame.target.height,
+                        camera,
+                        height,
                         cloud.centre,
                         half_box.max_element(),
                         base_resolution,
@@ -235,156 +212,21 @@ impl Cloudscape {
                 } else {
                     0.0
                 };
-                Some(Visible {
+                let lod = level.floor() as u32;
+                stats.drawn += 1;
+                stats.per_lod[lod as usize] += 1;
+                SelectedCloud {
+                    settings: cloud_settings(&self.settings, &cloud, half_box, level),
                     cloud,
                     distance,
                     level,
-                    lod: level.floor() as u32,
+                    lod,
                     half_box,
-                })
+                    rect,
+                }
             })
             .collect();
-        // The nearest `max_visible`, then far to near.
-        visible.sort_by(|a, b| a.distance.total_cmp(&b.distance));
-        let max_visible = self.settings.field.max_visible as usize;
-        if visible.len() > max_visible {
-            stats.capped = (visible.len() - max_visible) as u32;
-            visible.truncate(max_visible);
-        }
-        visible.reverse();
-        let assigned = self.assign_slots(device, queue, &visible);
-        let physical = self.settings.lighting == Lighting::Physical;
-        let voxelized_before: u64 = self.voxelizations();
-        // The background and the sun first, then every cloud over it (physical lighting's
-        // march only within the cloud's box).
-        let backdrop_settings = backdrop_settings(&self.settings, eye);
-        let backdrop = match &mut self.backdrop {
-            Some(renderer) => {
-                renderer.apply_settings(device, queue, &backdrop_settings);
-                renderer
-            }
-            empty => empty.insert(Renderer::with_passes(
-                device,
-                queue,
-                &self.passes,
-                &backdrop_settings,
-            )?),
-        };
-        backdrop.render_frame(device, queue, encoder, frame)?;
-        for (visible, slot_index) in visible.iter().zip(assigned) {
-            let slot = &mut self.slots[slot_index];
-            let scissor = if physical {
-                match scissor_rect(&frame.camera, frame, visible) {
-                    Some(rect) => Some(rect),
-                    None => continue,
-                }
-            } else {
-                None
-            };
-            slot.renderer.set_scissor(scissor);
-            slot.renderer.render_frame(
-                device,
-                queue,
-                encoder,
-                &FrameInputs {
-                    background: Background::Keep,
-                    ..*frame
-                },
-            )?;
-            stats.drawn += 1;
-            stats.per_lod[visible.lod as usize] += 1;
-        }
-        stats.voxelized = (self.voxelizations() - voxelized_before) as u32;
-        let now = self.frame;
-        self.slots
-            .retain(|slot| now - slot.last_frame <= SLOT_KEEP_FRAMES);
-        stats.slots = self.slots.len() as u32;
-        self.stats = stats;
-        Ok(stats)
-    }
-
-    /// Starts reading back each slot's GPU timestamps (after the frame's submit).
-    pub fn after_submit(&mut self) {
-        for slot in &mut self.slots {
-            slot.renderer.after_submit();
-        }
-        if let Some(backdrop) = &mut self.backdrop {
-            backdrop.after_submit();
-        }
-    }
-
-    /// Voxelizations of the clouds' slots so far.
-    fn voxelizations(&self) -> u64 {
-        self.slots
-            .iter()
-            .map(|slot| slot.renderer.voxelizations())
-            .sum()
-    }
-
-    /// A slot for each visible cloud (its own from the last frame where it kept its level,
-    /// else the least recently used free slot of its level, else a new one), its settings set
-    /// to the cloud's.
-    fn assign_slots(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        visible: &[Visible],
-    ) -> Vec<usize> {
-        let now = self.frame;
-        let mut taken = vec![false; self.slots.len()];
-        let mut assigned: Vec<Option<usize>> = visible
-            .iter()
-            .map(|v| {
-                let own = self
-                    .slots
-                    .iter()
-                    .position(|s| s.cloud == Some(v.cloud.id) && s.lod == v.lod)?;
-                taken[own] = true;
-                Some(own)
-            })
-            .collect();
-        for (v, slot) in visible.iter().zip(&mut assigned) {
-            if slot.is_some() {
-                continue;
-            }
-            let free = (0..self.slots.len())
-                .filter(|&i| !taken[i] && self.slots[i].lod == v.lod)
-                .min_by_key(|&i| self.slots[i].last_frame);
-            let index = match free {
-                Some(i) => i,
-                None => {
-                    let settings = cloud_settings(&self.settings, &v.cloud, v.half_box, v.level);
-                    let Ok(renderer) =
-                        Renderer::with_passes(device, queue, &self.passes, &settings)
-                    else {
-                        continue;
-                    };
-                    self.slots.push(Slot {
-                        renderer,
-                        lod: v.lod,
-                        cloud: None,
-                        last_frame: now,
-                    });
-                    taken.push(false);
-                    self.slots.len() - 1
-                }
-            };
-            taken[index] = true;
-            *slot = Some(index);
-        }
-        visible
-            .iter()
-            .zip(assigned)
-            .filter_map(|(v, slot)| {
-                let index = slot?;
-                let settings = cloud_settings(&self.settings, &v.cloud, v.half_box, v.level);
-                let slot = &mut self.slots[index];
-                slot.renderer.apply_settings(device, queue, &settings);
-                slot.cloud = Some(v.cloud.id);
-                slot.last_frame = now;
-                Some(index)
-            })
-            .collect()
+        Selection { clouds, stats }
     }
 }
 
@@ -529,7 +371,7 @@ fn cloud_billboards(cloud: &FieldCloud, full: u32, level: f32) -> Vec<Billboard>
 /// The settings of the backdrop, which draws the frame's background and the sun's disc before
 /// the clouds: an invisible cloud at the eye, the sun in its direction as far from the eye as
 /// the settings put it from their camera (so the disc is the size they give it).
-fn backdrop_settings(base: &Settings, eye: Vec3) -> Settings {
+pub(crate) fn backdrop_settings(base: &Settings, eye: Vec3) -> Settings {
     let cloud = FieldCloud {
         id: (u32::MAX, u64::MAX),
         kind: CloudType::Cumulus,
@@ -572,21 +414,22 @@ pub fn sphere_in_frustum(planes: &[Vec4], centre: Vec3, radius: f32) -> bool {
         .all(|plane| plane.truncate().dot(centre) + plane.w >= -radius)
 }
 
-/// The pixels a cloud's box covers on the target (x, y, width, height), the whole target where
-/// the box reaches behind the eye, or `None` where it covers none.
-fn scissor_rect(
+/// The pixels a box of half size `half_box` around `centre` covers on a target of `width` x
+/// `height` as `camera` sees it (x, y, width, height, with two pixels of margin), the whole
+/// target where the box reaches behind the eye, or `None` where it covers none.
+pub fn box_rect(
     camera: &CameraMatrices,
-    frame: &FrameInputs<'_>,
-    visible: &Visible,
+    (width, height): (u32, u32),
+    centre: Vec3,
+    half_box: Vec3,
 ) -> Option<[u32; 4]> {
-    let (width, height) = (frame.target.width, frame.target.height);
     let clip_from_world = camera.clip_from_world();
     let mut min = glam::Vec2::splat(f32::MAX);
     let mut max = glam::Vec2::splat(f32::MIN);
     for corner in 0..8 {
         let sign = |bit: u32| if corner & bit == 0 { -1.0 } else { 1.0 };
-        let offset = Vec3::new(sign(1), sign(2), sign(4)) * visible.half_box;
-        let clip = clip_from_world * (visible.cloud.centre + offset).extend(1.0);
+        let offset = Vec3::new(sign(1), sign(2), sign(4)) * half_box;
+        let clip = clip_from_world * (centre + offset).extend(1.0);
         if clip.w <= 1e-4 {
             return Some([0, 0, width, height]);
         }
@@ -649,6 +492,64 @@ mod tests {
             .fold(f32::MAX, f32::min);
         let across = ahead + Vec3::X * (right * 2.0 + 1.0);
         assert!(sphere_in_frustum(&planes, across, right * 2.0));
+    }
+
+    /// The selection is a plain value: every cloud alive is counted once (culled, capped or
+    /// drawn), the drawn are far to near, each rect lies in the target, each cloud's settings
+    /// are centred on it and its level is the one its size on screen gives.
+    #[test]
+    fn the_selection_counts_every_cloud_once_and_orders_far_to_near() {
+        let settings = crate::presets::preset("scattered-cumulus").expect("preset");
+        let mut sky = Cloudscape::new(&settings).expect("sky");
+        let camera = CameraMatrices::from_camera(&Camera::from(&settings.camera), 16.0 / 9.0);
+        let size = (320, 180);
+        let selection = sky.select(&camera, size, 100.0);
+        let stats = selection.stats;
+        assert!(stats.drawn > 10, "{stats:?}");
+        assert_eq!(stats.culled + stats.capped + stats.drawn, stats.clouds);
+        assert_eq!(selection.clouds.len() as u32, stats.drawn);
+        assert_eq!(stats.per_lod.iter().sum::<u32>(), stats.drawn);
+        for pair in selection.clouds.windows(2) {
+            assert!(pair[0].distance >= pair[1].distance, "not far to near");
+        }
+        for cloud in &selection.clouds {
+            let lod = lod_of(
+                &camera,
+                size.1,
+                cloud.cloud.centre,
+                cloud.half_box.max_element(),
+                settings.volume.resolution,
+                settings.field.lod_voxel_pixels,
+            );
+            assert_eq!(cloud.lod, lod);
+            let [x, y, w, h] = cloud.rect;
+            assert!(
+                w > 0 && h > 0 && x + w <= size.0 && y + h <= size.1,
+                "{:?}",
+                cloud.rect
+            );
+            assert_eq!(
+                cloud.settings.volume.position,
+                <[f32; 3]>::from(cloud.cloud.centre)
+            );
+            assert!(!cloud.settings.field.enabled);
+        }
+        // The cap keeps the nearest.
+        let mut capped = settings.clone();
+        capped.field.max_visible = 3;
+        sky.set_settings(&capped).expect("settings");
+        let few = sky.select(&camera, size, 100.0);
+        assert_eq!(few.stats.drawn, 3);
+        assert_eq!(few.stats.capped, stats.drawn + stats.capped - 3);
+        let nearest: Vec<_> = selection
+            .clouds
+            .iter()
+            .rev()
+            .take(3)
+            .map(|c| c.cloud.id)
+            .collect();
+        let kept: Vec<_> = few.clouds.iter().rev().map(|c| c.cloud.id).collect();
+        assert_eq!(kept, nearest);
     }
 
     #[test]

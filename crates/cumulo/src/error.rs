@@ -88,4 +88,14 @@ pub enum Error {
     /// The target texture format is not one the renderer draws into.
     #[error("target format {0:?} is not supported: use Rgba8Unorm, Bgra8Unorm, their sRGB forms, or Rgba16Float")]
     UnsupportedTargetFormat(wgpu::TextureFormat),
+    /// A view of one cloud (a debug view, the voxels) was asked of a sky whose frames have
+    /// drawn no cloud yet.
+    #[error(
+        "{what} shows one cloud: this sky ([field]) has drawn none yet; render a frame that \
+         sees a cloud first, or use settings without [field]"
+    )]
+    NoCloudDrawn {
+        /// What was asked for.
+        what: &'static str,
+    },
 }

@@ -5,8 +5,10 @@
 use std::sync::{mpsc, Arc, Mutex};
 
 use crate::error::Error;
-use crate::renderer::{check_target_size, Renderer, Target};
+use crate::limits::check_target_size;
+use crate::renderer::Renderer;
 use crate::scene::Camera;
+use crate::view::Target;
 
 /// A device, its queue and a record of every uncaptured wgpu error.
 pub struct GpuContext {

@@ -1,6 +1,6 @@
 //! Temporal reuse's state between frames (`performance.temporal_phases`): which sub-pixel phase
 //! a frame draws, the jittered camera that draws it, the camera of the frame before, whether
-//! the history may be used at all, and the images that carry the clouds from frame to frame.
+//! the history may be used at all (its images are the view's, `targets.rs`).
 //!
 //! A frame of `n` phases (4 or 16) splits the history image into blocks of `k` x `k` pixels
 //! (`k` = 2 or 4) and draws the clouds into a layer of one texel per block whose texel
@@ -227,127 +227,10 @@ impl TemporalState {
     }
 }
 
-/// The images of temporal reuse: the layer's cloud depth and the two history images, each
-/// written by one frame and read by the next.
-pub(crate) struct HistoryImages {
-    /// The history images' size (the target's, or `render_scale`'s).
-    pub size: (u32, u32),
-    /// The layer's size.
-    pub layer_size: (u32, u32),
-    /// The layer's cloud depth (`passes::CLOUD_DEPTH_FORMAT`).
-    pub cloud_depth: wgpu::TextureView,
-    images: [wgpu::TextureView; 2],
-    /// The image the last frame wrote.
-    latest: usize,
-}
-
-impl HistoryImages {
-    /// Bytes of GPU memory of the history images and the cloud depth.
-    pub fn gpu_bytes(&self) -> u64 {
-        [&self.cloud_depth, &self.images[0], &self.images[1]]
-            .into_iter()
-            .map(|view| crate::renderer::texture_bytes(view.texture()))
-            .sum()
-    }
-
-    pub fn new(device: &wgpu::Device, size: (u32, u32), layer_size: (u32, u32)) -> Self {
-        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
-        let image = |label| {
-            crate::passes::texture_2d(
-                device,
-                label,
-                size,
-                crate::passes::temporal::HISTORY_FORMAT,
-                usage,
-            )
-            .create_view(&Default::default())
-        };
-        Self {
-            size,
-            layer_size,
-            cloud_depth: crate::passes::texture_2d(
-                device,
-                "Temporal::cloud_depth",
-                layer_size,
-                crate::passes::CLOUD_DEPTH_FORMAT,
-                usage,
-            )
-            .create_view(&Default::default()),
-            images: [image("Temporal::history_a"), image("Temporal::history_b")],
-            latest: 0,
-        }
-    }
-
-    /// The history the last frame wrote.
-    pub fn previous(&self) -> &wgpu::TextureView {
-        &self.images[self.latest]
-    }
-
-    /// The history this frame writes.
-    pub fn next(&self) -> &wgpu::TextureView {
-        &self.images[1 - self.latest]
-    }
-
-    /// Makes this frame's history the one the next frame reads.
-    pub fn swap(&mut self) {
-        self.latest = 1 - self.latest;
-    }
-}
-
-/// The GPU memory, in bytes, that the clouds' images beyond the target cost at a target of
-/// `width` x `height`: the smaller image of `render_scale` (paper lighting: its accumulation
-/// and opacity snapshot; physical: its layer), and with temporal reuse the layer, its cloud
-/// depth and the two history images; every image 8 bytes a pixel (`Rgba16Float`). Paper
-/// lighting's full-size accumulation of `early_termination` (without either) is not counted.
-pub fn extra_image_bytes(
-    width: u32,
-    height: u32,
-    render_scale: f32,
-    temporal_phases: u32,
-    physical: bool,
-) -> u64 {
-    let pixels = |(w, h): (u32, u32)| u64::from(w) * u64::from(h);
-    let scaled = crate::passes::upsample::layer_size(width, height, render_scale);
-    let layer_images = if physical { 1 } else { 2 };
-    if temporal_phases > 1 {
-        let layer = layer_size(scaled, block_side(temporal_phases));
-        8 * (2 * pixels(scaled) + (layer_images + 1) * pixels(layer))
-    } else if scaled != (width, height) {
-        8 * layer_images * pixels(scaled)
-    } else {
-        0
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scene::Camera;
-
-    #[test]
-    fn extra_memory_counts_every_image() {
-        let (w, h) = (1920u64, 1080u64);
-        // Render scale alone: paper's accumulation and snapshot, physical's layer.
-        assert_eq!(
-            extra_image_bytes(1920, 1080, 0.5, 1, false),
-            8 * 2 * (w / 2) * (h / 2)
-        );
-        assert_eq!(
-            extra_image_bytes(1920, 1080, 0.5, 1, true),
-            8 * (w / 2) * (h / 2)
-        );
-        assert_eq!(extra_image_bytes(1920, 1080, 1.0, 1, true), 0);
-        // Temporal reuse: two histories at full size, the layer's images and its depth.
-        let layer = (w / 2) * (h / 2);
-        assert_eq!(
-            extra_image_bytes(1920, 1080, 1.0, 4, false),
-            8 * (2 * w * h + 3 * layer)
-        );
-        assert_eq!(
-            extra_image_bytes(1920, 1080, 1.0, 16, true),
-            8 * (2 * w * h + 2 * (w / 4) * (h / 4))
-        );
-    }
 
     #[test]
     fn every_phase_draws_a_different_pixel_of_the_block() {

@@ -32,18 +32,25 @@
 //! Crate layout: [`settings`] (what users edit), [`scene`] (billboards, cameras), [`view`]
 //! (what a host hands a frame), [`shadow`] (the cloud shadow and its WGSL),
 //! [`noise`] (the noise texture), [`volume`] (the 3D texture and its mips), [`passes`] (one
-//! module and WGSL file per GPU pass), [`renderer`] (the frame), [`reference`] (CPU ports of
-//! the passes, in shader-like Rust, that the tests compare the GPU against).
+//! module and WGSL file per GPU pass), [`renderer`] (the frame) and what it draws with, one
+//! owner each: [`pipelines`] (shared, per target format), [`cloud_resources`] (per cloud),
+//! [`targets`] (per view: its images and history); [`limits`] (what the device and the inputs
+//! allow), [`reference`] (CPU ports of the passes, in shader-like Rust, that the tests compare
+//! the GPU against).
 
+pub mod cloud_resources;
 pub mod cloudscape;
 pub mod daylight;
 pub mod error;
 pub mod field;
+mod gpu;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
 pub mod history;
+pub mod limits;
 pub mod noise;
 pub mod passes;
+pub mod pipelines;
 pub mod plan;
 pub mod presets;
 pub mod reference;
@@ -51,6 +58,7 @@ pub mod renderer;
 pub mod scene;
 pub mod settings;
 pub mod shadow;
+pub mod targets;
 pub mod timing;
 pub mod uniforms;
 pub mod view;
@@ -64,10 +72,13 @@ pub use field::FieldParams;
 pub use glam;
 pub use passes::debug::DebugView;
 pub use passes::voxels::VoxelViewOptions;
-pub use renderer::{Renderer, Target};
+pub use pipelines::Pipelines;
+pub use renderer::Renderer;
 pub use scene::Camera;
 pub use settings::{
     DaylightSettings, Lighting, PerformanceSettings, PhysicalSettings, Settings, ShadowSettings,
     TerrainSettings, ToneMap,
 };
-pub use view::{AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth};
+pub use view::{
+    AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth, Target,
+};

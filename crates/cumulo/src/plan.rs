@@ -9,13 +9,20 @@ use crate::scene::{Camera, Sphere};
 use crate::settings::Settings;
 use crate::view::CameraMatrices;
 
-/// The grids one frame uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The grids one frame uses (the default: none).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FramePlan {
     /// Light the fragments from the light volume.
     pub light_volume: bool,
     /// Grid points per axis of the fog volume the fog samples read, if it is used.
     pub fog_volume: Option<u32>,
+}
+
+impl FramePlan {
+    /// Whether the frame computes any grid.
+    pub fn uses_grids(&self) -> bool {
+        self.light_volume || self.fog_volume.is_some()
+    }
 }
 
 /// The frame's billboard fragments seen through `camera`'s matrices, estimated from the

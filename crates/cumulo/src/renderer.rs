@@ -1,440 +1,192 @@
-//! The renderer: long-lived pipelines, per-settings resources, and the frame as a short list
-//! of passes (SPEC.md §1-§4): clear, voxelize, highlight, mips, then sky and clouds.
+//! The renderer: the frame and its public API. A frame is a short list of stages over the
+//! clouds it draws (SPEC.md §1-§4; [`Renderer::render_frame`] lists them): a single cloud is a
+//! sky of one cloud, drawn by the same stages. What a frame draws with has three owners, each
+//! in its own module: the shared pipelines (`pipelines.rs`), the clouds' resources in a pool
+//! (`cloud_resources.rs`) and the view's images and history (`targets.rs`); which clouds a sky
+//! draws is chosen on the CPU (`cloudscape.rs`); the checks of what the device and the inputs
+//! allow are in `limits.rs`.
 
-use std::future::Future;
-use std::pin::pin;
-use std::sync::{Arc, Mutex};
-use std::task::{Context, Poll, Waker};
+use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::cloudscape::Cloudscape;
+use crate::cloud_resources::{span_of, CloudPool, CloudResources, SINGLE_CLOUD};
+use crate::cloudscape::{backdrop_settings, Cloudscape, CloudscapeStats};
 use crate::daylight;
 use crate::error::Error;
-use crate::history::{self, FrameHistory, HistoryImages, TemporalState};
+use crate::gpu::{self, color_attachment, present, srgb_to_linear};
+use crate::history::{self, FrameHistory};
+use crate::limits::{check_frame_inputs, check_target_and_time};
 use crate::noise::NoiseVolume;
-use crate::passes::cloud::{Blending, Cloud};
-use crate::passes::cloud_shadow::{self, CloudShadowPass};
-use crate::passes::composite::Composite;
-use crate::passes::debug::{Debug, DebugInputs, DebugView};
-use crate::passes::fog_volume::{self, FogVolume};
-use crate::passes::highlight::Highlight;
-use crate::passes::light_volume::{self, LightVolume};
-use crate::passes::mips::{MipChain, Mips};
-use crate::passes::physical::Physical;
-use crate::passes::physical_density::{self, PhysicalDensity};
-use crate::passes::physical_light::{self, PhysicalLight};
-use crate::passes::scene_depth::{self, SceneDepthPass, SceneDistanceImage};
-use crate::passes::sky::Sky;
-use crate::passes::temporal::{ResolveInputs, Temporal, TemporalUniforms};
-use crate::passes::upsample::{self, Upsample};
-use crate::passes::voxelize::{LightTargets, Voxelize};
-use crate::passes::voxels::{VoxelViewOptions, Voxels};
-use crate::passes::{
-    frame_bind_group_layout, texture_2d, ACCUMULATION_FORMAT, LIGHT_VOLUME_FORMAT,
-};
+use crate::passes::cloud::Blending;
+use crate::passes::debug::DebugView;
+use crate::passes::scene_depth::{self, SceneDistanceImage};
+use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
+use crate::passes::voxels::VoxelViewOptions;
+use crate::pipelines::Pipelines;
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
-use crate::scene::{cloud_spheres, Camera, Sphere};
+use crate::scene::{Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
-use crate::shadow::{self, CloudShadow};
-use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS, LIGHT_VOLUME};
+use crate::shadow::CloudShadow;
+use crate::targets::ViewTargets;
+use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS};
 use crate::uniforms::FrameUniforms;
 use crate::view::{AlphaMode, Background, CameraMatrices, FrameInputs};
-use crate::volume::{GridTexture, Volume};
 
-/// What a frame is drawn into: a view of a 2D texture of the renderer's target format.
-#[derive(Clone, Copy, Debug)]
-pub struct Target<'a> {
-    /// The view to draw into (e.g. the window's surface texture, or an offscreen texture).
-    pub view: &'a wgpu::TextureView,
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-}
+pub use crate::limits::{check_limits, check_target_size};
+pub use crate::pipelines::SUPPORTED_TARGET_FORMATS;
+pub use crate::view::Target;
 
-/// The formats a [`Renderer`] can draw into. On the sRGB forms the shaders undo the encoding so
-/// the stored bytes of the paper's colors keep their values, within the driver's sRGB
-/// precision (blending there happens in linear space, so translucent cloud pixels come out a
-/// little brighter); `Rgba16Float` holds the linear image for EXR.
-pub const SUPPORTED_TARGET_FORMATS: [wgpu::TextureFormat; 5] = [
-    wgpu::TextureFormat::Rgba8Unorm,
-    wgpu::TextureFormat::Rgba8UnormSrgb,
-    wgpu::TextureFormat::Bgra8Unorm,
-    wgpu::TextureFormat::Bgra8UnormSrgb,
-    wgpu::TextureFormat::Rgba16Float,
-];
-
-/// The format of the clouds' smaller image of `performance.render_scale` (physical lighting;
-/// paper lighting's is the front-to-back accumulation image, of the same format).
-const LAYER_FORMAT: wgpu::TextureFormat = ACCUMULATION_FORMAT;
-
-/// The smaller image of `performance.render_scale` and the uniforms of the passes drawing it.
-struct Layer {
-    size: (u32, u32),
-    view: wgpu::TextureView,
-}
-
-/// A buffer of sphere instances that grows when a cloud needs more room.
-struct SphereBuffer {
-    label: &'static str,
-    buffer: wgpu::Buffer,
-    capacity: usize,
-}
-
-impl SphereBuffer {
-    fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
-        let capacity = capacity.max(1);
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: (capacity * 16) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Self {
-            label,
-            buffer,
-            capacity,
-        }
-    }
-
-    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, spheres: &[[f32; 4]]) {
-        if spheres.len() > self.capacity {
-            *self = Self::new(device, self.label, spheres.len().next_power_of_two());
-        }
-        if !spheres.is_empty() {
-            queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(spheres));
-        }
-    }
-}
-
-/// Resources whose size depends on the settings: rebuilt when those change.
-struct SizedResources {
-    volume: Volume,
-    mip_chain: MipChain,
-    light: LightTargets,
-    noise: Arc<NoiseVolume>,
-    light_volume: GridTexture,
-    light_volume_inputs: wgpu::BindGroup,
-    fog_volume: GridTexture,
-    fog_volume_inputs: wgpu::BindGroup,
-    /// The grids of `lighting = "physical"`, only made for it.
-    physical: Option<PhysicalGrids>,
-    /// The cloud's shadow map, where `shadows.enabled`.
-    shadow: Option<ShadowMap>,
-    voxelize_inputs: wgpu::BindGroup,
-    highlight_inputs: wgpu::BindGroup,
-    cloud_inputs: wgpu::BindGroup,
-    debug_inputs: wgpu::BindGroup,
-    voxels_inputs: wgpu::BindGroup,
-}
-
-/// The extinction and lighting grids of physical lighting and their bind groups.
-struct PhysicalGrids {
-    density: GridTexture,
-    lighting: GridTexture,
-    density_inputs: wgpu::BindGroup,
-    light_inputs: wgpu::BindGroup,
-    march_inputs: wgpu::BindGroup,
-}
-
-/// The shadow map and the bind group of its pass.
-struct ShadowMap {
-    texture: wgpu::Texture,
-    view: wgpu::TextureView,
-    inputs: wgpu::BindGroup,
-}
-
-/// The passes' long-lived pipelines, for targets of one format: made once and shared by every
-/// renderer drawing into that format (a cloudscape's clouds, `cloudscape.rs`).
-pub(crate) struct Passes {
-    /// The noise volumes made so far, by seed and resolution, shared by the renderers.
-    noise: Mutex<Vec<SharedNoise>>,
-    target_format: wgpu::TextureFormat,
-    frame_layout: wgpu::BindGroupLayout,
-    voxelize: Voxelize,
-    highlight: Highlight,
-    mips: Mips,
-    sky: Sky,
-    cloud: Cloud,
-    light_volume: LightVolume,
-    fog_volume: FogVolume,
-    composite: Composite,
-    physical_density: PhysicalDensity,
-    physical_light: PhysicalLight,
-    physical: Physical,
-    cloud_shadow: CloudShadowPass,
-    upsample: Upsample,
-    temporal: Temporal,
-    /// The view march into the smaller `Rgba16Float` image of `render_scale` (the target's
-    /// own pipeline where the target is `Rgba16Float`).
-    physical_layer: Option<Physical>,
-    debug: Debug,
-    voxels: Voxels,
-}
-
-impl Passes {
-    /// Builds every pass's pipelines for targets of `target_format`, or says why the device
-    /// cannot.
-    pub(crate) fn new(
-        device: &wgpu::Device,
-        target_format: wgpu::TextureFormat,
-    ) -> Result<Arc<Self>, Error> {
-        if !SUPPORTED_TARGET_FORMATS.contains(&target_format) {
-            return Err(Error::UnsupportedTargetFormat(target_format));
-        }
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let frame_layout = &frame_bind_group_layout(device);
-        let passes = Arc::new(Self::build(device, frame_layout, target_format));
-        if let Some(Some(error)) = ready_now(scope.pop()) {
-            return Err(Error::Unsupported {
-                what: format!("creating the passes failed: {error}"),
-            });
-        }
-        Ok(passes)
-    }
-
-    /// The noise volume of `seed` and `resolution` and a view of its texture: generated
-    /// once, then shared (the last few kept).
-    fn noise(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        seed: u64,
-        resolution: u32,
-    ) -> (Arc<NoiseVolume>, wgpu::TextureView) {
-        let mut cache = self.noise.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(entry) = cache
-            .iter()
-            .find(|e| (e.seed, e.resolution) == (seed, resolution))
-        {
-            return (Arc::clone(&entry.volume), entry.view.clone());
-        }
-        let volume = Arc::new(NoiseVolume::generate(seed, resolution));
-        let view = volume
-            .create_texture(device, queue)
-            .create_view(&Default::default());
-        if cache.len() >= 4 {
-            cache.remove(0);
-        }
-        cache.push(SharedNoise {
-            seed,
-            resolution,
-            volume: Arc::clone(&volume),
-            view: view.clone(),
-        });
-        (volume, view)
-    }
-
-    fn build(
-        device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
-        target_format: wgpu::TextureFormat,
-    ) -> Self {
-        Self {
-            noise: Mutex::new(Vec::new()),
-            target_format,
-            frame_layout: frame_layout.clone(),
-            voxelize: Voxelize::new(device, frame_layout),
-            highlight: Highlight::new(device, frame_layout),
-            mips: Mips::new(device),
-            sky: Sky::new(device, frame_layout, target_format),
-            cloud: Cloud::new(device, frame_layout, target_format),
-            light_volume: LightVolume::new(device, frame_layout),
-            fog_volume: FogVolume::new(device, frame_layout),
-            physical_density: PhysicalDensity::new(device, frame_layout),
-            physical_light: PhysicalLight::new(device, frame_layout),
-            physical: Physical::new(device, frame_layout, target_format),
-            cloud_shadow: CloudShadowPass::new(device, frame_layout),
-            upsample: Upsample::new(device, frame_layout, target_format),
-            temporal: Temporal::new(device, frame_layout),
-            physical_layer: (target_format != LAYER_FORMAT)
-                .then(|| Physical::new(device, frame_layout, LAYER_FORMAT)),
-            composite: Composite::new(device, target_format),
-            debug: Debug::new(device, frame_layout, target_format),
-            voxels: Voxels::new(device, frame_layout, target_format),
-        }
-    }
-}
-
-/// A noise volume of [`Passes::noise`]'s cache.
-struct SharedNoise {
-    seed: u64,
-    resolution: u32,
-    volume: Arc<NoiseVolume>,
-    view: wgpu::TextureView,
-}
-
-/// The front-to-back accumulation image of `performance.early_termination` and the snapshot
-/// of its opacity that each batch reads, sized to the target.
-struct Accumulation {
-    size: (u32, u32),
-    image: wgpu::Texture,
-    image_view: wgpu::TextureView,
-    snapshot: wgpu::Texture,
-    snapshot_view: wgpu::TextureView,
-    snapshot_inputs: wgpu::BindGroup,
-    composite_inputs: wgpu::BindGroup,
-}
-
-impl Accumulation {
-    fn new(device: &wgpu::Device, passes: &Passes, width: u32, height: u32) -> Self {
-        let texture = |label, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: ACCUMULATION_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | usage,
-                view_formats: &[],
-            })
-        };
-        let image = texture("Accumulation::image", wgpu::TextureUsages::COPY_SRC);
-        let snapshot = texture("Accumulation::snapshot", wgpu::TextureUsages::COPY_DST);
-        let image_view = image.create_view(&Default::default());
-        let snapshot_view = snapshot.create_view(&Default::default());
-        Self {
-            size: (width, height),
-            snapshot_inputs: passes.cloud.bind_snapshot(device, &snapshot_view),
-            composite_inputs: passes.composite.bind(device, &image_view),
-            image,
-            image_view,
-            snapshot,
-            snapshot_view,
-        }
-    }
-}
-
-/// A compute pass of the grids entry of [`crate::timing::TIMED_PASSES`], `span` of it.
-fn begin_grid_pass<'e>(
-    encoder: &'e mut wgpu::CommandEncoder,
-    label: &str,
-    timer: Option<&mut GpuTimer>,
-    span: Span,
-) -> wgpu::ComputePass<'e> {
-    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-        label: Some(label),
-        timestamp_writes: timer.and_then(|t| t.compute_pass(LIGHT_VOLUME, span)),
-    })
-}
-
-/// A color attachment of `view` that clears it to `clear` or keeps what it holds.
-fn color_attachment(
-    view: &wgpu::TextureView,
-    clear: Option<wgpu::Color>,
-) -> Option<wgpu::RenderPassColorAttachment<'_>> {
-    Some(wgpu::RenderPassColorAttachment {
-        view,
-        depth_slice: None,
-        resolve_target: None,
-        ops: wgpu::Operations {
-            load: clear.map_or(wgpu::LoadOp::Load, wgpu::LoadOp::Clear),
-            store: wgpu::StoreOp::Store,
-        },
-    })
-}
-
-/// The color attachments of a pass without the trailing `None`s (an optional last
-/// attachment, absent, must not appear as an empty slot the pipeline does not have).
-fn present<'a, 'v>(
-    attachments: &'a [Option<wgpu::RenderPassColorAttachment<'v>>],
-) -> &'a [Option<wgpu::RenderPassColorAttachment<'v>>] {
-    let used = attachments
-        .iter()
-        .rposition(Option::is_some)
-        .map_or(0, |last| last + 1);
-    &attachments[..used]
-}
-
-/// Renders clouds into a target it is handed. One per target format; create it once, then call
+/// Renders clouds into a target it is handed: the one cloud of its settings, or the sky of
+/// their `[field]`. One per target format and view; create it once, then call
 /// [`Renderer::render`] every frame.
 pub struct Renderer {
     /// The settings as the caller set them.
     requested: Settings,
-    /// The settings drawn: `requested` with `[daylight]` applied (`daylight::apply`).
-    settings: Settings,
+    /// `requested` with `[daylight]` applied (`daylight::apply`).
+    effective: Settings,
+    /// The settings of this frame's background (the sky's colours, the sun's disc, the tone
+    /// map): `effective`, or for a sky the same sun seen from the eye.
+    drawn: Settings,
+    /// The pipelines, shared with every renderer of the same target format.
+    pipelines: Arc<Pipelines>,
     output_srgb: bool,
     /// Whether the target keeps linear HDR values (`Rgba16Float`).
     output_hdr: bool,
-    frame_buffer: wgpu::Buffer,
-    frame_layout: wgpu::BindGroupLayout,
-    /// The uniforms with the placeholder scene distance.
-    frame_bind_group: wgpu::BindGroup,
-    /// The scene distance image of the last frame that had a scene depth.
-    scene_distance: Option<SceneDistanceImage>,
-    /// Whether this frame's cloud passes read `scene_distance`.
-    scene_depth_on: bool,
+    /// The clouds' resources: the one cloud's slot, or a sky's pool.
+    pool: CloudPool,
+    /// This frame's clouds, far to near.
+    drawn_clouds: Vec<DrawnCloud>,
+    /// The view's images and temporal history.
+    view: ViewTargets,
     /// This frame's background.
     background: Background,
     /// The time (its bits) of a frame that [`Renderer::prepare`] recorded and no frame drew yet.
     prepared: Option<u32>,
-    /// The uniforms of the passes that draw the clouds' smaller image (`render_scale`).
-    layer_uniforms: wgpu::Buffer,
-    /// The 1x1 scene distance bound where a frame has no scene depth.
-    placeholder: wgpu::TextureView,
-    /// The smaller image of physical lighting, made for the first frame that needs it.
-    layer: Option<Layer>,
-    /// This frame's smaller image's size, where `render_scale` or temporal reuse makes one.
-    scaled: Option<(u32, u32)>,
-    /// Temporal reuse: what it remembers between frames, this frame's use of the history,
-    /// its images, and the uniforms of the passes drawing the history image.
-    temporal: TemporalState,
-    reuse: Option<FrameHistory>,
-    history: Option<HistoryImages>,
-    history_uniforms: wgpu::Buffer,
-    passes: Arc<Passes>,
-    /// The scene depth's pipelines, made for the first frame with a depth of each encoding.
-    scene_depth_pass: SceneDepthPass,
-    /// Temporal reuse's resolve uniforms.
-    resolve_uniforms: wgpu::Buffer,
-    sized: SizedResources,
-    spheres: Vec<Sphere>,
-    light_spheres: SphereBuffer,
-    camera_spheres: SphereBuffer,
-    sort_keys: Vec<(f32, u32)>,
-    sorted: Vec<[f32; 4]>,
-    /// The front-to-back image, made for the first target that needs it.
-    accumulation: Option<Accumulation>,
-    /// The grids this frame uses (`plan.rs`).
-    plan: FramePlan,
-    /// Whether the current volume holds a voxelization (`debug.voxelize = false` keeps it).
-    voxelized: bool,
     /// Per-pass GPU timestamps, where the device has them.
     timer: Option<GpuTimer>,
-    /// Where physical lighting's full-size march draws (`set_scissor`), or everywhere.
-    scissor: Option<[u32; 4]>,
-    /// Voxelizations recorded so far (a cloudscape counts the clouds it voxelized).
-    voxelizations: u64,
-    /// Where `field.enabled`: the cloudscape that draws the frames instead of the one cloud.
+    /// Where `field.enabled`: the sky whose clouds the frames draw instead of the one cloud.
     cloudscape: Option<Box<Cloudscape>>,
+    /// What this frame's selection of the sky counted.
+    sky_stats: Option<CloudscapeStats>,
+    /// Frames recorded.
+    frame: u64,
 }
 
-/// Polls a future once: wgpu's native error scopes resolve at once.
-pub(crate) fn ready_now<F: Future>(future: F) -> Option<F::Output> {
-    let mut future = pin!(future);
-    match future
-        .as_mut()
-        .poll(&mut Context::from_waker(Waker::noop()))
-    {
-        Poll::Ready(output) => Some(output),
-        Poll::Pending => None,
+/// A cloud this frame draws: its slot of the pool, the target pixels its box covers (`None`:
+/// all), and its centre.
+#[derive(Clone, Copy, Debug)]
+struct DrawnCloud {
+    slot: usize,
+    rect: Option<[u32; 4]>,
+    centre: Vec3,
+}
+
+/// What the uniforms of one frame's passes are made from.
+struct UniformContext<'a> {
+    frame: &'a FrameInputs<'a>,
+    output_srgb: bool,
+    output_hdr: bool,
+    /// The smaller image's size, where the clouds are drawn into one.
+    scaled: Option<(u32, u32)>,
+    reuse: Option<FrameHistory>,
+    history_size: Option<(u32, u32)>,
+    /// Whether physical lighting's march is jittered frame to frame.
+    march_jitter: bool,
+}
+
+impl UniformContext<'_> {
+    /// The uniforms of the passes drawing `settings` into the target.
+    fn full(&self, settings: &Settings, plan: &FramePlan) -> FrameUniforms {
+        let frame = self.frame;
+        let mut uniforms =
+            FrameUniforms::with_matrices(settings, &frame.camera, frame.time, self.output_srgb);
+        uniforms.physical_flags[3] = u32::from(self.output_hdr);
+        uniforms.set_viewport(frame.target.width, frame.target.height);
+        uniforms.scene_flags = [
+            u32::from(frame.scene_depth.is_some()),
+            u32::from(frame.camera.is_orthographic()),
+            match frame.background {
+                Background::Sky => 0,
+                Background::Keep => 1,
+                Background::Transparent(AlphaMode::Premultiplied) => 2,
+                Background::Transparent(AlphaMode::Straight) => 3,
+            },
+            u32::from(frame.camera.is_reverse_z()),
+        ];
+        uniforms.apply(plan);
+        uniforms
+    }
+
+    /// The uniforms of an image the clouds are drawn into before the upsample: its own size,
+    /// full-resolution pixels per pixel, and for physical lighting a transparent layer of
+    /// linear radiance.
+    fn image(
+        &self,
+        settings: &Settings,
+        plan: &FramePlan,
+        full: &FrameUniforms,
+        camera: &CameraMatrices,
+        (width, height): (u32, u32),
+    ) -> FrameUniforms {
+        let mut image =
+            FrameUniforms::with_matrices(settings, camera, self.frame.time, self.output_srgb);
+        image.scene_flags = full.scene_flags;
+        image.apply(plan);
+        image.set_viewport(width, height);
+        image.camera_near[1] = self.frame.target.width as f32 / width as f32;
+        if settings.lighting == Lighting::Physical {
+            image.scene_flags[2] = 2;
+            image.physical_flags[3] = 1;
+        }
+        image
+    }
+
+    /// The uniforms of the passes drawing `settings` into the smaller image, where there is
+    /// one: with temporal reuse, the camera jittered onto this frame's phase, its pixels offset
+    /// to it.
+    fn layer(
+        &self,
+        settings: &Settings,
+        plan: &FramePlan,
+        full: &FrameUniforms,
+    ) -> Option<FrameUniforms> {
+        let size = self.scaled?;
+        let camera = &self.frame.camera;
+        let (Some(reuse), Some(history)) = (self.reuse, self.history_size) else {
+            return Some(self.image(settings, plan, full, camera, size));
+        };
+        let jittered = history::jittered(camera, history, reuse.side, reuse.offset);
+        let mut layer = self.image(settings, plan, full, &jittered, size);
+        let per_history_pixel = self.frame.target.width as f32 / history.0 as f32;
+        let k = reuse.side as f32;
+        layer.camera_near[1] = per_history_pixel * k;
+        layer.camera_near[2] = per_history_pixel * (reuse.offset.0 as f32 + 0.5 - 0.5 * k);
+        layer.camera_near[3] = per_history_pixel * (reuse.offset.1 as f32 + 0.5 - 0.5 * k);
+        // The golden ratio's fraction spreads the frames' jitter evenly over [0, 1).
+        let seed = (reuse.age as f64 * 0.618_033_988_749_895).fract() as f32;
+        layer.temporal = [f32::from(u8::from(self.march_jitter)), seed, 0.0, 0.0];
+        Some(layer)
     }
 }
 
-fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
+/// `rect` (target pixels) in the pixels of an image of `image` over a target of `target`,
+/// grown by a pixel on each side for the filters.
+fn scale_rect(rect: [u32; 4], target: (u32, u32), image: (u32, u32)) -> [u32; 4] {
+    let [x, y, width, height] = rect;
+    let (sx, sy) = (
+        image.0 as f32 / target.0 as f32,
+        image.1 as f32 / target.1 as f32,
+    );
+    let x0 = ((x as f32 * sx).floor() as u32).saturating_sub(1);
+    let y0 = ((y as f32 * sy).floor() as u32).saturating_sub(1);
+    let x1 = (((x + width) as f32 * sx).ceil() as u32 + 1).min(image.0);
+    let y1 = (((y + height) as f32 * sy).ceil() as u32 + 1).min(image.1);
     [
-        sphere.center.x,
-        sphere.center.y,
-        sphere.center.z,
-        sphere.radius,
+        x0,
+        y0,
+        x1.saturating_sub(x0).max(1),
+        y1.saturating_sub(y0).max(1),
     ]
 }
 
@@ -442,31 +194,7 @@ impl Renderer {
     /// Checks that an adapter can run every pass. Call before requesting the device: the
     /// voxelization writes storage buffers from fragment shaders and runs compute passes.
     pub fn check_adapter(adapter: &wgpu::Adapter) -> Result<(), Error> {
-        let downlevel = adapter.get_downlevel_capabilities();
-        let needed = [
-            (wgpu::DownlevelFlags::COMPUTE_SHADERS, "compute shaders"),
-            (
-                wgpu::DownlevelFlags::FRAGMENT_WRITABLE_STORAGE,
-                "storage buffers written from fragment shaders",
-            ),
-            (
-                wgpu::DownlevelFlags::SHADER_F16_IN_F32,
-                "f16 packing in shaders (pack2x16float)",
-            ),
-        ];
-        for (flag, what) in needed {
-            if !downlevel.flags.contains(flag) {
-                let info = adapter.get_info();
-                return Err(Error::Unsupported {
-                    what: format!(
-                        "{what} are not available on {} ({:?}); use a Vulkan, Metal, DX12 or \
-                         WebGPU adapter, or Mesa's lavapipe (mesa-vulkan-drivers)",
-                        info.name, info.backend
-                    ),
-                });
-            }
-        }
-        Ok(())
+        crate::limits::check_adapter(adapter)
     }
 
     /// The limits to request a device with: the adapter's own, so the largest volumes, light
@@ -488,115 +216,79 @@ impl Renderer {
         }
         settings.validate()?;
         check_limits(device, settings)?;
-        let passes = Passes::new(device, target_format)?;
-        Self::with_passes(device, queue, &passes, settings)
+        let pipelines = Pipelines::new(device, target_format)?;
+        Self::with_checked(device, queue, &pipelines, settings)
     }
 
-    /// A renderer of `settings` drawing with `passes` (shared with other renderers of the
-    /// same target format); the settings are already validated.
-    pub(crate) fn with_passes(
+    /// A renderer of `settings` drawing with `pipelines` ([`Pipelines::new`]), which it shares
+    /// with every other renderer made with them: a host drawing several views of the same
+    /// target format compiles the pipelines once.
+    pub fn with_pipelines(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        passes: &Arc<Passes>,
+        pipelines: &Arc<Pipelines>,
         settings: &Settings,
     ) -> Result<Self, Error> {
-        let target_format = passes.target_format;
-        let requested = settings.clone();
-        let settings = &daylight::apply(settings);
-        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let frame_layout = passes.frame_layout.clone();
-        let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("Frame::uniforms"),
-            size: std::mem::size_of::<FrameUniforms>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let placeholder =
-            scene_depth::distance_texture(device, 1, 1).create_view(&Default::default());
-        let frame_bind_group =
-            scene_depth::frame_bind_group(device, &frame_layout, &frame_buffer, &placeholder);
-        let uniform_buffer = |label| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: std::mem::size_of::<FrameUniforms>() as u64,
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
+        settings.validate()?;
+        check_limits(device, settings)?;
+        Self::with_checked(device, queue, pipelines, settings)
+    }
+
+    /// [`Renderer::with_pipelines`] for settings already checked.
+    fn with_checked(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &Arc<Pipelines>,
+        settings: &Settings,
+    ) -> Result<Self, Error> {
+        let target_format = pipelines.target_format;
+        let cloudscape = match settings.field.enabled {
+            true => Some(Box::new(Cloudscape::checked(settings)?)),
+            false => None,
         };
-        let layer_uniforms = uniform_buffer("Frame::layer_uniforms");
-        let history_uniforms = uniform_buffer("Frame::history_uniforms");
-        let passes = Arc::clone(passes);
-        let sized = SizedResources::new(device, queue, &passes, settings);
-        if let Some(Some(error)) = ready_now(scope.pop()) {
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let view = ViewTargets::new(device, pipelines);
+        let mut pool = CloudPool::default();
+        if cloudscape.is_none() {
+            pool.assign(device, queue, pipelines, &[(SINGLE_CLOUD, 0, settings)], 0);
+        }
+        if let Some(Some(error)) = gpu::ready_now(scope.pop()) {
             return Err(Error::Unsupported {
                 what: format!("creating the renderer's resources failed: {error}"),
             });
         }
-        let spheres = cloud_spheres(settings);
-        let mut renderer = Self {
-            requested,
-            settings: settings.clone(),
+        let effective = daylight::apply(settings);
+        Ok(Self {
+            requested: settings.clone(),
+            drawn: effective.clone(),
+            effective,
+            pipelines: Arc::clone(pipelines),
             output_srgb: target_format.is_srgb(),
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
-            frame_buffer,
-            frame_layout,
-            frame_bind_group,
-            scene_distance: None,
-            scene_depth_on: false,
+            pool,
+            drawn_clouds: Vec::new(),
+            view,
             background: Background::Sky,
             prepared: None,
-            layer_uniforms,
-            placeholder,
-            layer: None,
-            scaled: None,
-            temporal: TemporalState::default(),
-            reuse: None,
-            history: None,
-            history_uniforms,
-            passes,
-            scene_depth_pass: SceneDepthPass::new(device),
-            resolve_uniforms: Temporal::uniform_buffer(device),
-            sized,
-            light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
-            camera_spheres: SphereBuffer::new(device, "Cloud::spheres", spheres.len()),
-            spheres,
-            sort_keys: Vec::new(),
-            sorted: Vec::new(),
-            accumulation: None,
-            plan: FramePlan {
-                light_volume: false,
-                fog_volume: None,
-            },
-            voxelized: false,
             timer: GpuTimer::new(device, queue),
-            scissor: None,
-            voxelizations: 0,
-            cloudscape: None,
-        };
-        renderer.cloudscape = renderer.make_cloudscape()?;
-        renderer.upload_light_spheres(device, queue);
-        Ok(renderer)
+            cloudscape,
+            sky_stats: None,
+            frame: 0,
+        })
     }
 
-    /// A cloudscape of the settings where `field.enabled`.
-    fn make_cloudscape(&self) -> Result<Option<Box<Cloudscape>>, Error> {
-        if !self.requested.field.enabled {
-            return Ok(None);
-        }
-        Ok(Some(Box::new(Cloudscape::with_passes(
-            &self.passes,
-            &self.requested,
-        )?)))
+    /// The pipelines this renderer draws with, to share with another renderer of the same
+    /// target format ([`Renderer::with_pipelines`]).
+    pub fn pipelines(&self) -> &Arc<Pipelines> {
+        &self.pipelines
     }
 
-    /// What the last frame of a cloudscape did (`field.enabled`), else `None`.
+    /// The sky (`field.enabled`) and what its last frame drew, else `None`.
     pub fn cloudscape(&self) -> Option<&Cloudscape> {
         self.cloudscape.as_deref()
     }
 
     /// The settings being rendered, as they were set.
-    // `settings` is the drawn copy, with the daylight applied; the caller gets back its own.
-    #[allow(clippy::misnamed_getters)]
     pub fn settings(&self) -> &Settings {
         &self.requested
     }
@@ -604,17 +296,29 @@ impl Renderer {
     /// The settings as drawn: with `[daylight]` enabled, its sun and sky replace the settings'
     /// own (`daylight::apply`); a host lighting its scene by cumulo's sun reads them here.
     pub fn effective_settings(&self) -> &Settings {
-        &self.settings
+        &self.effective
     }
 
-    /// The grids the last frame used (`performance` allows them; `plan.rs` decides).
+    /// The cloud the views of one cloud show: the settings' one cloud, or the nearest cloud a
+    /// sky's last frame drew (`None` before a sky drew any).
+    fn focus(&self) -> Option<&CloudResources> {
+        let slot = match &self.cloudscape {
+            None => 0,
+            Some(_) => self.drawn_clouds.last()?.slot,
+        };
+        self.pool.slots().get(slot).map(|s| &s.cloud)
+    }
+
+    /// The grids the last frame used for the cloud of [`Renderer::spheres`] (`performance`
+    /// allows them; `plan.rs` decides).
     pub fn frame_plan(&self) -> FramePlan {
-        self.plan
+        self.focus().map(|cloud| cloud.plan).unwrap_or_default()
     }
 
-    /// The cloud's spheres in world space, in draw order of the light pass.
+    /// The cloud's spheres in world space, in draw order of the light pass: the settings' one
+    /// cloud, or the nearest cloud a sky's last frame drew (none before it drew one).
     pub fn spheres(&self) -> &[Sphere] {
-        &self.spheres
+        self.focus().map_or(&[], |cloud| &cloud.spheres)
     }
 
     /// Replaces the settings. Resources are rebuilt only where a size or seed changed; on an
@@ -628,301 +332,37 @@ impl Renderer {
         settings.validate()?;
         check_limits(device, settings)?;
         match (&mut self.cloudscape, settings.field.enabled) {
-            (Some(sky), true) => sky.set_settings(device, settings)?,
+            (Some(sky), true) => sky.set_settings(settings)?,
             (sky, true) => {
-                *sky = Some(Box::new(Cloudscape::with_passes(&self.passes, settings)?));
+                *sky = Some(Box::new(Cloudscape::checked(settings)?));
+                self.pool.clear();
             }
-            (sky, false) => *sky = None,
+            (sky, false) => {
+                if sky.take().is_some() {
+                    self.pool.clear();
+                }
+            }
         }
-        self.apply_settings(device, queue, settings);
-        Ok(())
-    }
-
-    /// [`Renderer::set_settings`] without the checks, for settings a caller derived from
-    /// checked ones (a cloudscape's clouds, whose positions lie beyond a single cloud's ranges).
-    pub(crate) fn apply_settings(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        settings: &Settings,
-    ) {
         self.prepared = None;
         if *settings != self.requested {
             // The time of day alone relights the same clouds: the history stays, clamped.
             let mut same_clouds = settings.clone();
             same_clouds.daylight = self.requested.daylight.clone();
             if same_clouds == self.requested {
-                self.temporal.relight();
+                self.view.temporal.relight();
             } else {
-                self.temporal.reset();
+                self.view.temporal.reset();
             }
         }
         self.requested = settings.clone();
-        let settings = &daylight::apply(settings);
-        let old = &self.settings;
-        let resized = old.volume.resolution != settings.volume.resolution
-            || old.volume.mip_levels != settings.volume.mip_levels
-            || old.volume.light_map_resolution != settings.volume.light_map_resolution
-            || old.noise.seed != settings.noise.seed
-            || old.noise.resolution != settings.noise.resolution
-            || fog_volume::resolution(old) != fog_volume::resolution(settings)
-            || physical_grid_size(old) != physical_grid_size(settings)
-            || shadow_size(old) != shadow_size(settings);
-        if resized {
-            self.sized = SizedResources::new(device, queue, &self.passes, settings);
-            self.voxelized = false;
+        self.effective = daylight::apply(settings);
+        self.drawn = self.effective.clone();
+        if self.cloudscape.is_none() {
+            let wanted = [(SINGLE_CLOUD, 0, settings)];
+            self.pool
+                .assign(device, queue, &self.pipelines, &wanted, self.frame);
         }
-        if old.billboards != settings.billboards
-            || old.volume.position != settings.volume.position
-            || old.volume.fluffiness != settings.volume.fluffiness
-        {
-            self.spheres = cloud_spheres(settings);
-            self.settings = settings.clone();
-            self.upload_light_spheres(device, queue);
-        } else {
-            self.settings = settings.clone();
-        }
-    }
-
-    /// Limits physical lighting's full-size march to `rect` (x, y, width, height in target
-    /// pixels), or lifts the limit: a cloudscape draws each cloud over the ones behind it
-    /// only where its box projects.
-    pub(crate) fn set_scissor(&mut self, rect: Option<[u32; 4]>) {
-        self.scissor = rect;
-    }
-
-    fn upload_light_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
-        self.sorted.clear();
-        self.sorted.extend(self.spheres.iter().map(sphere_instance));
-        self.light_spheres.upload(device, queue, &self.sorted);
-    }
-
-    /// Sorts the spheres back to front as `camera` sees them (by distance from the eye, or
-    /// along the view axis for an orthographic camera) into the camera pass's buffer; with
-    /// `front_to_back`, in exactly the reverse order.
-    fn upload_sorted_spheres(
-        &mut self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        camera: &CameraMatrices,
-        front_to_back: bool,
-    ) {
-        let eye = camera.position();
-        let orthographic = camera.is_orthographic().then(|| camera.forward());
-        let key = |center: Vec3| match orthographic {
-            Some(forward) => (center - eye).dot(forward),
-            None => center.distance_squared(eye),
-        };
-        self.sort_keys.clear();
-        self.sort_keys.extend(
-            self.spheres
-                .iter()
-                .enumerate()
-                .map(|(i, s)| (key(s.center), i as u32)),
-        );
-        self.sort_keys
-            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        self.sorted.clear();
-        let spheres = &self.spheres;
-        self.sorted.extend(
-            self.sort_keys
-                .iter()
-                .map(|&(_, i)| sphere_instance(&spheres[i as usize])),
-        );
-        if front_to_back {
-            self.sorted.reverse();
-        }
-        self.camera_spheres.upload(device, queue, &self.sorted);
-    }
-
-    fn write_frame_uniforms(&self, queue: &wgpu::Queue, frame: &FrameInputs<'_>) {
-        let mut uniforms = FrameUniforms::with_matrices(
-            &self.settings,
-            &frame.camera,
-            frame.time,
-            self.output_srgb,
-        );
-        uniforms.physical_flags[3] = u32::from(self.output_hdr);
-        uniforms.set_viewport(frame.target.width, frame.target.height);
-        uniforms.scene_flags = [
-            u32::from(frame.scene_depth.is_some()),
-            u32::from(frame.camera.is_orthographic()),
-            match frame.background {
-                Background::Sky => 0,
-                Background::Keep => 1,
-                Background::Transparent(AlphaMode::Premultiplied) => 2,
-                Background::Transparent(AlphaMode::Straight) => 3,
-            },
-            u32::from(frame.camera.is_reverse_z()),
-        ];
-        uniforms.apply(&self.plan);
-        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
-        let physical = self.settings.lighting == Lighting::Physical;
-        // The image the clouds are drawn into before the upsample, and its uniforms: its own
-        // size, full-resolution pixels per pixel, and for physical lighting a transparent
-        // layer of linear radiance.
-        let image_uniforms = |camera: &CameraMatrices, (width, height): (u32, u32)| {
-            let mut image =
-                FrameUniforms::with_matrices(&self.settings, camera, frame.time, self.output_srgb);
-            image.scene_flags = uniforms.scene_flags;
-            image.apply(&self.plan);
-            image.set_viewport(width, height);
-            image.camera_near[1] = frame.target.width as f32 / width as f32;
-            if physical {
-                image.scene_flags[2] = 2;
-                image.physical_flags[3] = 1;
-            }
-            image
-        };
-        let (Some(layer_size), Some(reuse), Some(images)) =
-            (self.scaled, self.reuse, &self.history)
-        else {
-            if let Some(size) = self.scaled {
-                let layer = image_uniforms(&frame.camera, size);
-                queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
-            }
-            return;
-        };
-        // Temporal reuse: the history image's uniforms (the unjittered camera), and the
-        // layer's: the camera jittered onto this frame's phase, its pixels offset to it.
-        let history_image = image_uniforms(&frame.camera, images.size);
-        queue.write_buffer(
-            &self.history_uniforms,
-            0,
-            bytemuck::bytes_of(&history_image),
-        );
-        let jittered = history::jittered(&frame.camera, images.size, reuse.side, reuse.offset);
-        let mut layer = image_uniforms(&jittered, layer_size);
-        let per_history_pixel = history_image.camera_near[1];
-        let k = reuse.side as f32;
-        layer.camera_near[1] = per_history_pixel * k;
-        layer.camera_near[2] = per_history_pixel * (reuse.offset.0 as f32 + 0.5 - 0.5 * k);
-        layer.camera_near[3] = per_history_pixel * (reuse.offset.1 as f32 + 0.5 - 0.5 * k);
-        let jitter = physical && self.settings.performance.march_jitter;
-        // The golden ratio's fraction spreads the frames' jitter evenly over [0, 1).
-        let seed = (reuse.age as f64 * 0.618_033_988_749_895).fract() as f32;
-        layer.temporal = [f32::from(u8::from(jitter)), seed, 0.0, 0.0];
-        queue.write_buffer(&self.layer_uniforms, 0, bytemuck::bytes_of(&layer));
-        let previous = self.temporal.previous_camera().unwrap_or(frame.camera);
-        let resolve = TemporalUniforms::new(
-            &reuse,
-            previous.clip_from_world(),
-            previous != frame.camera || reuse.changed,
-            // A jittered march averages its samples from the second time a pixel is drawn.
-            if jitter && reuse.age >= u64::from(self.settings.performance.temporal_phases) {
-                0.5
-            } else {
-                1.0
-            },
-        );
-        queue.write_buffer(&self.resolve_uniforms, 0, bytemuck::bytes_of(&resolve));
-    }
-
-    /// The frame bind group of the passes drawing the smaller image: its uniforms, and this
-    /// frame's scene distance or the placeholder.
-    fn layer_group(&self, device: &wgpu::Device) -> wgpu::BindGroup {
-        self.image_group(device, &self.layer_uniforms)
-    }
-
-    /// The frame bind group of `uniforms` and this frame's scene distance or the placeholder.
-    fn image_group(&self, device: &wgpu::Device, uniforms: &wgpu::Buffer) -> wgpu::BindGroup {
-        let distance = match &self.scene_distance {
-            Some(image) if self.scene_depth_on => &image.view,
-            _ => &self.placeholder,
-        };
-        scene_depth::frame_bind_group(device, &self.frame_layout, uniforms, distance)
-    }
-
-    /// Forgets temporal reuse's history: the next frame is drawn from its own pixels alone,
-    /// as after a camera cut. Call it when the host's view jumps in a way the camera matrices
-    /// do not show (a teleport the cut test misses, a new scene behind the clouds).
-    /// [`Renderer::set_settings`] does it when the settings change.
-    pub fn reset_history(&mut self) {
-        self.temporal.reset();
-    }
-
-    /// Temporal reuse's resolve: this frame's layer and the reprojected history into the next
-    /// history image, which the upsample then lays into the target; `None` where the frame
-    /// does not reuse.
-    fn encode_resolve(
-        &self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        layer: &wgpu::TextureView,
-    ) -> Option<&wgpu::TextureView> {
-        let images = self.history.as_ref().filter(|_| self.reuse.is_some())?;
-        let frame = self.image_group(device, &self.history_uniforms);
-        self.passes.temporal.encode(
-            device,
-            encoder,
-            &frame,
-            &ResolveInputs {
-                layer,
-                cloud_depth: &images.cloud_depth,
-                history: images.previous(),
-                uniforms: &self.resolve_uniforms,
-            },
-            images.next(),
-        );
-        Some(images.next())
-    }
-
-    /// The frame bind group of the cloud passes: with this frame's scene distance, or the
-    /// placeholder.
-    fn shading_group(&self) -> &wgpu::BindGroup {
-        match &self.scene_distance {
-            Some(image) if self.scene_depth_on => &image.frame_group,
-            _ => &self.frame_bind_group,
-        }
-    }
-
-    /// Re-voxelizes the cloud from the light: clear, pass 1, pass 2, mips (SPEC.md §1); with
-    /// `timed`, each pass writes its GPU timestamps.
-    fn encode_voxelization(&mut self, encoder: &mut wgpu::CommandEncoder, timed: bool) {
-        self.voxelized = true;
-        self.voxelizations += 1;
-        let sized = &self.sized;
-        let mut timer = self.timer.as_mut().filter(|_| timed);
-        sized.volume.clear(encoder);
-        self.passes.voxelize.encode(
-            encoder,
-            &sized.light,
-            &self.frame_bind_group,
-            &sized.voxelize_inputs,
-            &self.light_spheres.buffer,
-            self.spheres.len() as u32,
-            timer.as_mut().and_then(|t| t.render_pass(0, Span::Whole)),
-        );
-        self.passes.highlight.encode(
-            encoder,
-            &self.frame_bind_group,
-            &sized.highlight_inputs,
-            sized.light.resolution,
-            timer.as_mut().and_then(|t| t.compute_pass(1, Span::Whole)),
-        );
-        self.passes.mips.encode(
-            encoder,
-            &sized.mip_chain,
-            &sized.volume,
-            timer.as_mut().and_then(|t| t.compute_pass(2, Span::Whole)),
-        );
-    }
-
-    /// The GPU milliseconds of each pass of a recent frame, where the device has timestamp
-    /// queries and [`Renderer::after_submit`] is called after each frame's submit.
-    pub fn gpu_timings(&self) -> Option<PassTimings> {
-        self.timer.as_ref().and_then(GpuTimer::latest)
-    }
-
-    /// Call after submitting the encoder of [`Renderer::render`]: starts reading that frame's
-    /// GPU timestamps back (without waiting for them).
-    pub fn after_submit(&mut self) {
-        if let Some(timer) = &mut self.timer {
-            timer.after_submit();
-        }
-        if let Some(sky) = &mut self.cloudscape {
-            sky.after_submit();
-        }
+        Ok(())
     }
 
     /// Records one frame at `time` seconds, seen by `camera`, into `target` over cumulo's sky.
@@ -945,7 +385,20 @@ impl Renderer {
     }
 
     /// Records one frame of `frame` (docs/INTEGRATION.md): the host's camera matrices, its
-    /// scene depth if any, over the background it asks for.
+    /// scene depth if any, over the background it asks for. The frame's stages, over every
+    /// cloud it draws (one, or a sky's):
+    /// 1. select the clouds of this view (a plain value, `cloudscape.rs`) and give each its
+    ///    slot of the pool;
+    /// 2. the view's images: `render_scale`'s smaller image, temporal reuse's history;
+    /// 3. each cloud's uniforms, grids plan and sorted billboards;
+    /// 4. prepare every cloud: voxelize, highlight, mips (each over all clouds), then the
+    ///    grids of physical lighting and the shadow maps;
+    /// 5. the scene depth, once;
+    /// 6. the background and every cloud: paper lighting's billboards (back to front over the
+    ///    sky, or front to back into the accumulation image, cloud by cloud near to far),
+    ///    physical lighting's march (over the target, or into the radiance image cloud by
+    ///    cloud far to near, in linear premultiplied radiance);
+    /// 7. the temporal resolve and the upsample or composite over the background, once.
     pub fn render_frame(
         &mut self,
         device: &wgpu::Device,
@@ -956,107 +409,309 @@ impl Renderer {
         let target = &frame.target;
         check_target_and_time(target, frame.time)?;
         frame.camera.check()?;
-        if let Some(sky) = &mut self.cloudscape {
-            if let Some(depth) = &frame.scene_depth {
-                depth.check(target)?;
-            }
-            return sky.render_frame(device, queue, encoder, frame).map(|_| ());
-        }
         if let Some(depth) = &frame.scene_depth {
             depth.check(target)?;
-            self.scene_depth_pass
-                .prepare(device, &self.frame_layout, depth.encoding)?;
+            self.pipelines
+                .scene_depth
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .prepare(device, &self.pipelines.frame_layout, depth.encoding)?;
         }
-        let mut performance = self.settings.performance;
+        self.frame += 1;
+        // 1. The clouds of this view.
+        let voxelized_before = self.voxelizations();
+        self.select_clouds(device, queue, frame);
+        // 2. The view's images.
+        let mut performance = self.effective.performance;
         // A layer of straight alpha is divided by its coverage after the front-to-back sum.
         if frame.background == Background::Transparent(AlphaMode::Straight) {
             performance.early_termination = true;
         }
-        let size = (target.width, target.height);
-        let scaled = upsample::layer_size(size.0, size.1, performance.render_scale);
-        self.scaled = (scaled != size).then_some(scaled);
-        self.reuse = None;
         let phases = performance.temporal_phases;
-        if phases > 1 {
-            let layer = history::layer_size(scaled, history::block_side(phases));
-            if self
-                .history
-                .as_ref()
-                .map(|images| (images.size, images.layer_size))
-                != Some((scaled, layer))
-            {
-                // New images hold no earlier frame.
-                self.history = Some(HistoryImages::new(device, scaled, layer));
-                self.temporal.reset();
-            }
-            let reuse = self.temporal.begin_frame(
-                &frame.camera,
-                frame.time,
-                scaled,
-                phases,
-                frame.scene_depth.is_some(),
-                Vec3::from(self.settings.volume.position),
-            );
-            self.reuse = Some(reuse);
-            self.scaled = Some(layer);
-        } else {
-            // Reuse switched off: its images are freed.
-            self.history = None;
+        let scene_depth = frame.scene_depth.is_some();
+        let physical = self.effective.lighting == Lighting::Physical;
+        let pivot = self.pivot(frame);
+        self.view
+            .begin_frame(device, frame, performance.render_scale, phases, pivot);
+        // A sky's physical clouds are blended in linear radiance, tone-mapped once: through the
+        // radiance image even at full size.
+        if physical && self.cloudscape.is_some() && self.view.scaled.is_none() {
+            self.view.scaled = Some((target.width, target.height));
         }
         // Paper lighting's smaller image is the front-to-back accumulation.
-        if self.scaled.is_some() {
+        if self.view.scaled.is_some() {
             performance.early_termination = true;
         }
-        let fragments =
-            estimated_fragments_for(&self.spheres, &frame.camera, target.width, target.height);
-        self.plan = plan(&self.settings, fragments);
         self.background = frame.background;
-        self.write_frame_uniforms(queue, frame);
-        self.upload_sorted_spheres(device, queue, &frame.camera, performance.early_termination);
+        // 3. Each cloud's uniforms and billboards.
+        self.write_uniforms(device, queue, frame, performance.early_termination);
+        // 4. Prepare every cloud.
         if self.prepared != Some(frame.time.to_bits()) {
             self.encode_preparation(encoder);
         }
         self.prepared = None;
-        self.scene_depth_on = false;
-        if let Some(depth) = &frame.scene_depth {
-            let size = (target.width, target.height);
-            if self.scene_distance.as_ref().map(|image| image.size) != Some(size) {
-                self.scene_distance = Some(SceneDistanceImage::new(
-                    device,
-                    &self.frame_layout,
-                    &self.frame_buffer,
-                    size.0,
-                    size.1,
-                ));
-            }
-            if let Some(image) = &self.scene_distance {
-                self.scene_depth_pass
-                    .encode(device, encoder, &self.frame_bind_group, depth, image);
-                self.scene_depth_on = true;
-            }
-        }
-        if self.settings.lighting == Lighting::Physical {
+        // 5. The scene depth.
+        self.encode_scene_depth(device, encoder, frame);
+        // 6 and 7. The background, the clouds, the resolve and the upsample.
+        if physical {
             self.encode_physical(device, encoder, target);
         } else {
             self.encode_paper(device, encoder, target, &performance);
         }
-        if let (Some(images), Some(_)) = (&mut self.history, self.reuse) {
-            images.swap();
-            self.temporal.end_frame(
-                &frame.camera,
-                images.size,
-                phases,
-                frame.scene_depth.is_some(),
-            );
-        }
+        self.view.end_frame(&frame.camera, phases, scene_depth);
         if let Some(timer) = &mut self.timer {
             timer.end_frame(encoder);
+        }
+        let voxelized = (self.voxelizations() - voxelized_before) as u32;
+        let slots = self.pool.free_unused(self.frame) as u32;
+        if let Some((sky, mut stats)) = self.cloudscape.as_mut().zip(self.sky_stats) {
+            stats.voxelized = voxelized;
+            stats.slots = slots;
+            sky.set_stats(stats);
         }
         Ok(())
     }
 
-    /// The paper's shading: the light and fog volumes where asked for, then the sky, the sun
-    /// and the billboards.
+    /// The clouds this frame draws, far to near, each in its slot of the pool: the settings'
+    /// one cloud, or the clouds of the sky that the view sees (`Cloudscape::select`).
+    fn select_clouds(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &FrameInputs<'_>,
+    ) {
+        let Some(sky) = &self.cloudscape else {
+            self.drawn_clouds = vec![DrawnCloud {
+                slot: 0,
+                rect: None,
+                centre: Vec3::from(self.drawn.volume.position),
+            }];
+            return;
+        };
+        let size = (frame.target.width, frame.target.height);
+        let selection = sky.select(&frame.camera, size, frame.time);
+        let wanted: Vec<_> = selection
+            .clouds
+            .iter()
+            .map(|c| (c.cloud.id, c.lod, &c.settings))
+            .collect();
+        let slots = self
+            .pool
+            .assign(device, queue, &self.pipelines, &wanted, self.frame);
+        self.drawn_clouds = selection
+            .clouds
+            .iter()
+            .zip(slots)
+            .map(|(cloud, slot)| DrawnCloud {
+                slot,
+                rect: Some(cloud.rect),
+                centre: cloud.cloud.centre,
+            })
+            .collect();
+        // The background's settings: the sky's, the sun in its direction from the eye.
+        self.drawn = daylight::apply(&backdrop_settings(&self.requested, frame.camera.position()));
+        self.sky_stats = Some(selection.stats);
+    }
+
+    /// The point temporal reuse measures a camera's move against: the nearest drawn cloud's
+    /// centre, or a point ahead of the eye where none is drawn.
+    fn pivot(&self, frame: &FrameInputs<'_>) -> Vec3 {
+        self.drawn_clouds.last().map_or_else(
+            || frame.camera.position() + frame.camera.forward() * 100.0,
+            |cloud| cloud.centre,
+        )
+    }
+
+    /// This frame's uniforms: the view's (its background's settings), then each drawn cloud's,
+    /// its grids plan and its billboards sorted for the camera.
+    fn write_uniforms(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &FrameInputs<'_>,
+        front_to_back: bool,
+    ) {
+        let target = &frame.target;
+        for drawn in &self.drawn_clouds {
+            let cloud = &mut self.pool.slots_mut()[drawn.slot].cloud;
+            let fragments =
+                estimated_fragments_for(&cloud.spheres, &frame.camera, target.width, target.height);
+            cloud.plan = plan(&cloud.settings, fragments);
+            cloud.upload_sorted_spheres(device, queue, &frame.camera, front_to_back);
+        }
+        let context = UniformContext {
+            frame,
+            output_srgb: self.output_srgb,
+            output_hdr: self.output_hdr,
+            scaled: self.view.scaled,
+            reuse: self.view.reuse,
+            history_size: self.view.history.as_ref().map(|images| images.size),
+            march_jitter: self.effective.lighting == Lighting::Physical
+                && self.effective.performance.march_jitter,
+        };
+        // One cloud: the view's uniforms are the cloud's own (the same plan), so its frame is
+        // what a frame of that cloud alone always was.
+        let view_plan = match (&self.cloudscape, self.drawn_clouds.first()) {
+            (None, Some(drawn)) => self.pool.slots()[drawn.slot].cloud.plan,
+            _ => FramePlan::default(),
+        };
+        let view = context.full(&self.drawn, &view_plan);
+        queue.write_buffer(&self.view.uniforms, 0, bytemuck::bytes_of(&view));
+        for drawn in &self.drawn_clouds {
+            let cloud = &self.pool.slots()[drawn.slot].cloud;
+            let full = context.full(&cloud.settings, &cloud.plan);
+            queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&full));
+            if let Some(layer) = context.layer(&cloud.settings, &cloud.plan, &full) {
+                queue.write_buffer(&cloud.layer_uniforms, 0, bytemuck::bytes_of(&layer));
+            }
+        }
+        let (Some(reuse), Some(size)) = (self.view.reuse, context.history_size) else {
+            return;
+        };
+        // Temporal reuse: the history image's uniforms (the unjittered camera) and the resolve's.
+        let history_image = context.image(&self.drawn, &view_plan, &view, &frame.camera, size);
+        queue.write_buffer(
+            &self.view.history_uniforms,
+            0,
+            bytemuck::bytes_of(&history_image),
+        );
+        let previous = self.view.temporal.previous_camera().unwrap_or(frame.camera);
+        let resolve = TemporalUniforms::new(
+            &reuse,
+            previous.clip_from_world(),
+            previous != frame.camera || reuse.changed,
+            // A jittered march averages its samples from the second time a pixel is drawn.
+            if context.march_jitter
+                && reuse.age >= u64::from(self.effective.performance.temporal_phases)
+            {
+                0.5
+            } else {
+                1.0
+            },
+        );
+        queue.write_buffer(&self.view.resolve_uniforms, 0, bytemuck::bytes_of(&resolve));
+    }
+
+    /// The frame bind group of `uniforms` and this frame's scene distance or the placeholder.
+    fn image_group(&self, device: &wgpu::Device, uniforms: &wgpu::Buffer) -> wgpu::BindGroup {
+        let distance = match &self.view.scene_distance {
+            Some(image) if self.view.scene_depth_on => &image.view,
+            _ => &self.pipelines.placeholder_distance,
+        };
+        scene_depth::frame_bind_group(device, &self.pipelines.frame_layout, uniforms, distance)
+    }
+
+    /// The frame bind group of the view's own passes: with this frame's scene distance, or the
+    /// placeholder.
+    fn view_group(&self) -> &wgpu::BindGroup {
+        match &self.view.scene_distance {
+            Some(image) if self.view.scene_depth_on => &image.frame_group,
+            _ => &self.view.frame_group,
+        }
+    }
+
+    /// The frame bind groups each drawn cloud's passes draw with, in the order drawn: into the
+    /// target (with this frame's scene distance where it has one) or, with `scaled`, into the
+    /// smaller image.
+    fn cloud_groups(&self, device: &wgpu::Device, scaled: bool) -> Vec<wgpu::BindGroup> {
+        self.drawn_clouds
+            .iter()
+            .map(|drawn| {
+                let cloud = &self.pool.slots()[drawn.slot].cloud;
+                if scaled {
+                    self.image_group(device, &cloud.layer_uniforms)
+                } else if self.view.scene_depth_on {
+                    self.image_group(device, &cloud.uniforms)
+                } else {
+                    cloud.frame_group.clone()
+                }
+            })
+            .collect()
+    }
+
+    /// Forgets temporal reuse's history: the next frame is drawn from its own pixels alone,
+    /// as after a camera cut. Call it when the host's view jumps in a way the camera matrices
+    /// do not show (a teleport the cut test misses, a new scene behind the clouds).
+    /// [`Renderer::set_settings`] does it when the settings change.
+    pub fn reset_history(&mut self) {
+        self.view.temporal.reset();
+    }
+
+    /// Temporal reuse's resolve: this frame's layer and the reprojected history into the next
+    /// history image, which the upsample then lays into the target; `None` where the frame
+    /// does not reuse.
+    fn encode_resolve(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        layer: &wgpu::TextureView,
+    ) -> Option<&wgpu::TextureView> {
+        let images = self.view.reused_history()?;
+        let frame = self.image_group(device, &self.view.history_uniforms);
+        self.pipelines.temporal.encode(
+            device,
+            encoder,
+            &frame,
+            &ResolveInputs {
+                layer,
+                cloud_depth: &images.cloud_depth,
+                history: images.previous(),
+                uniforms: &self.view.resolve_uniforms,
+            },
+            images.next(),
+        );
+        Some(images.next())
+    }
+
+    /// The GPU milliseconds of each pass of a recent frame, where the device has timestamp
+    /// queries and [`Renderer::after_submit`] is called after each frame's submit. Each entry
+    /// spans its passes over every cloud the frame drew.
+    pub fn gpu_timings(&self) -> Option<PassTimings> {
+        self.timer.as_ref().and_then(GpuTimer::latest)
+    }
+
+    /// Call after submitting the encoder of [`Renderer::render`]: starts reading that frame's
+    /// GPU timestamps back (without waiting for them).
+    pub fn after_submit(&mut self) {
+        if let Some(timer) = &mut self.timer {
+            timer.after_submit();
+        }
+    }
+
+    /// The host's depth turned into the distance along each view ray, once a frame, for the
+    /// cloud passes to read (where the frame has a scene depth).
+    fn encode_scene_depth(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameInputs<'_>,
+    ) {
+        self.view.scene_depth_on = false;
+        let Some(depth) = &frame.scene_depth else {
+            return;
+        };
+        let size = (frame.target.width, frame.target.height);
+        if self.view.scene_distance.as_ref().map(|image| image.size) != Some(size) {
+            self.view.scene_distance = Some(SceneDistanceImage::new(
+                device,
+                &self.pipelines.frame_layout,
+                &self.view.uniforms,
+                size.0,
+                size.1,
+            ));
+        }
+        if let Some(image) = &self.view.scene_distance {
+            self.pipelines
+                .scene_depth
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .encode(device, encoder, &self.view.frame_group, depth, image);
+            self.view.scene_depth_on = true;
+        }
+    }
+
+    /// The paper's shading: every cloud's light and fog volumes where asked for, then the sky,
+    /// the sun and the billboards.
     fn encode_paper(
         &mut self,
         device: &wgpu::Device,
@@ -1064,76 +719,57 @@ impl Renderer {
         target: &Target<'_>,
         performance: &PerformanceSettings,
     ) {
-        self.encode_grids(encoder);
+        let gridded: Vec<usize> = self
+            .drawn_clouds
+            .iter()
+            .map(|drawn| drawn.slot)
+            .filter(|&slot| self.pool.slots()[slot].cloud.plan.uses_grids())
+            .collect();
+        for (i, &slot) in gridded.iter().enumerate() {
+            self.pool.slots()[slot].cloud.encode_grids(
+                &self.pipelines,
+                encoder,
+                self.timer.as_mut(),
+                span_of(i, gridded.len()),
+            );
+        }
         if performance.early_termination {
             self.encode_front_to_back(device, encoder, target, performance.batch_size);
-        } else {
-            let mut pass = self.begin_sky_pass(encoder, target, true);
-            self.passes.cloud.draw(
+            return;
+        }
+        let groups = self.cloud_groups(device, false);
+        let mut pass = self.begin_sky_pass(encoder, target, true);
+        for (drawn, group) in self.drawn_clouds.iter().zip(&groups) {
+            let cloud = &self.pool.slots()[drawn.slot].cloud;
+            self.pipelines.cloud.draw(
                 &mut pass,
-                self.shading_group(),
-                &self.sized.cloud_inputs,
-                &self.camera_spheres.buffer,
-                0..self.spheres.len() as u32,
+                group,
+                &cloud.sized.cloud_inputs,
+                &cloud.camera_spheres.buffer,
+                0..cloud.spheres.len() as u32,
                 Blending::BackToFront,
             );
         }
     }
 
-    /// Physical lighting: the extinction grid, the lighting grid (each copied into its texture
-    /// before the next reads it), then the view march over the whole target.
-    fn encode_physical_grids(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        let Some(grids) = &self.sized.physical else {
-            return;
-        };
-        {
-            let mut pass = begin_grid_pass(
-                encoder,
-                "PhysicalDensity::pass",
-                self.timer.as_mut(),
-                Span::First,
-            );
-            self.passes.physical_density.dispatch(
-                &mut pass,
-                &self.frame_bind_group,
-                &grids.density_inputs,
-                &grids.density,
-            );
-        }
-        grids.density.copy_to_texture(encoder);
-        self.encode_shadow(encoder);
-        let Some(grids) = &self.sized.physical else {
-            return;
-        };
-        {
-            let mut pass = begin_grid_pass(
-                encoder,
-                "PhysicalLight::pass",
-                self.timer.as_mut(),
-                Span::Last,
-            );
-            self.passes.physical_light.dispatch(
-                &mut pass,
-                &self.frame_bind_group,
-                &grids.light_inputs,
-                &grids.lighting,
-            );
-        }
-        grids.lighting.copy_to_texture(encoder);
-    }
-
-    /// Physical lighting's view march over the whole target (after its grids).
+    /// Physical lighting's view march: over the whole target where one cloud is drawn at full
+    /// size, else into the radiance image, cloud by cloud far to near over the pixels each
+    /// one's box covers, then the resolve and the upsample over the sky.
     fn encode_physical(
         &mut self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         target: &Target<'_>,
     ) {
-        if self.scaled.is_some() {
+        if self.view.scaled.is_some() {
             self.encode_physical_scaled(device, encoder, target);
             return;
         }
-        let Some(grids) = &self.sized.physical else {
+        let groups = self.cloud_groups(device, false);
+        let (Some(drawn), Some(group)) = (self.drawn_clouds.first(), groups.first()) else {
+            return;
+        };
+        let Some(grids) = &self.pool.slots()[drawn.slot].cloud.sized.physical else {
             return;
         };
         let clear = self.physical_clear();
@@ -1148,82 +784,85 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if let Some([x, y, width, height]) = self.scissor {
-            pass.set_scissor_rect(x, y, width, height);
-        }
-        self.passes
+        self.pipelines
             .physical
-            .draw(&mut pass, self.shading_group(), &grids.march_inputs, false);
+            .draw(&mut pass, group, &grids.march_inputs, false);
     }
 
     /// The load operation of physical lighting's full-size pass: cumulo's sky is drawn by the
     /// march (or the upsample) itself, over transparent black; a host's pixels are kept.
     fn physical_clear(&self) -> Option<wgpu::Color> {
         match self.background {
-            Background::Sky if self.scene_depth_on => None,
+            Background::Sky if self.view.scene_depth_on => None,
             Background::Keep => None,
             Background::Sky | Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
         }
     }
 
-    /// Physical lighting at `render_scale`: the view march into the smaller image (linear
-    /// radiance, premultiplied), then the upsample composes it with the sky into the target.
+    /// Physical lighting through the radiance image (at `render_scale`, with temporal reuse, or
+    /// for a sky): every cloud's march into it (linear radiance, premultiplied, far to near),
+    /// then the upsample composes it with the sky into the target.
     fn encode_physical_scaled(
         &mut self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
         target: &Target<'_>,
     ) {
-        let Some(size) = self.scaled else {
+        let Some(size) = self.view.scaled else {
             return;
         };
-        if self.layer.as_ref().map(|l| l.size) != Some(size) {
-            let view = texture_2d(
-                device,
-                "Physical::layer",
-                size,
-                LAYER_FORMAT,
-                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            )
-            .create_view(&Default::default());
-            self.layer = Some(Layer { size, view });
-        }
-        let layer_group = self.layer_group(device);
-        let (Some(grids), Some(layer)) = (&self.sized.physical, &self.layer) else {
+        self.view.radiance(device, size);
+        let groups = self.cloud_groups(device, true);
+        let Some(layer) = &self.view.radiance else {
             return;
         };
-        let cloud_depth = cloud_depth_image(&self.history, self.reuse);
-        let transparent = Some(wgpu::Color::TRANSPARENT);
-        {
+        let cloud_depth = self.view.cloud_depth();
+        let march = self
+            .pipelines
+            .physical_radiance
+            .as_ref()
+            .unwrap_or(&self.pipelines.physical);
+        let marched: Vec<_> = self
+            .drawn_clouds
+            .iter()
+            .zip(&groups)
+            .filter_map(|(drawn, group)| {
+                let grids = self.pool.slots()[drawn.slot]
+                    .cloud
+                    .sized
+                    .physical
+                    .as_ref()?;
+                Some((drawn, group, grids))
+            })
+            .collect();
+        // The first pass clears the image (and draws the first cloud, if any).
+        for i in 0..marched.len().max(1) {
+            let load = |view| color_attachment(view, (i == 0).then_some(wgpu::Color::TRANSPARENT));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("Physical::layer_pass"),
-                color_attachments: present(&[
-                    color_attachment(&layer.view, transparent),
-                    cloud_depth.and_then(|view| color_attachment(view, transparent)),
-                ]),
+                label: Some("Physical::radiance_pass"),
+                color_attachments: present(&[load(&layer.view), cloud_depth.and_then(load)]),
                 depth_stencil_attachment: None,
                 timestamp_writes: self
                     .timer
                     .as_mut()
+                    .filter(|_| i == 0)
                     .and_then(|t| t.render_pass(CLOUDS, Span::First)),
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            self.passes
-                .physical_layer
-                .as_ref()
-                .unwrap_or(&self.passes.physical)
-                .draw(
-                    &mut pass,
-                    &layer_group,
-                    &grids.march_inputs,
-                    cloud_depth.is_some(),
-                );
+            let Some(&(drawn, group, grids)) = marched.get(i) else {
+                continue;
+            };
+            if let Some(rect) = drawn.rect {
+                let [x, y, width, height] = scale_rect(rect, (target.width, target.height), size);
+                pass.set_scissor_rect(x, y, width, height);
+            }
+            march.draw(&mut pass, group, &grids.march_inputs, cloud_depth.is_some());
         }
         let upsampled = self
             .encode_resolve(device, encoder, &layer.view)
             .unwrap_or(&layer.view);
-        let inputs = self.passes.upsample.bind(device, upsampled);
+        let inputs = self.pipelines.upsample.bind(device, upsampled);
         let clear = self.physical_clear();
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Upsample::pass"),
@@ -1236,16 +875,17 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        self.passes
+        self.pipelines
             .upsample
-            .draw(&mut pass, self.shading_group(), &inputs, true);
+            .draw(&mut pass, self.view_group(), &inputs, true);
     }
 
     /// Records what a frame at `time` needs before any camera looks at it: the voxelization, the
     /// grids of physical lighting and the cloud's shadow map. [`Renderer::render_frame`] does
     /// it itself; a host calls this first when its own scene reads this frame's shadow map
     /// ([`Renderer::cloud_shadow`]), then draws its scene, then calls `render_frame` with the
-    /// same time in the same encoder (docs/INTEGRATION.md).
+    /// same time in the same encoder (docs/INTEGRATION.md). A sky's clouds depend on the view,
+    /// so a sky prepares them in its frame.
     pub fn prepare(
         &mut self,
         queue: &wgpu::Queue,
@@ -1256,99 +896,97 @@ impl Renderer {
             return Err(Error::NonFiniteTime { time });
         }
         if self.cloudscape.is_some() {
-            // A cloudscape voxelizes the clouds in view during its frame.
             return Ok(());
         }
         // The preparation reads none of the camera's uniforms; the frame writes them again.
-        let camera = Camera::from(&self.settings.camera);
-        let uniforms = FrameUniforms::new(&self.settings, &camera, 1.0, time, self.output_srgb);
-        queue.write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniforms));
+        let cloud = &self.pool.slots()[0].cloud;
+        let camera = Camera::from(&cloud.settings.camera);
+        let uniforms = FrameUniforms::new(&cloud.settings, &camera, 1.0, time, self.output_srgb);
+        queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        self.drawn_clouds = vec![DrawnCloud {
+            slot: 0,
+            rect: None,
+            centre: Vec3::from(cloud.settings.volume.position),
+        }];
         self.encode_preparation(encoder);
         self.prepared = Some(time.to_bits());
         Ok(())
     }
 
-    /// The voxelization (where due), physical lighting's grids and the shadow map.
+    /// Every drawn cloud's preparation, stage by stage over all of them: voxelize, highlight,
+    /// mips (where due), then physical lighting's extinction grids and shadow maps, then its
+    /// lighting grids (or paper lighting's shadow maps).
     fn encode_preparation(&mut self, encoder: &mut wgpu::CommandEncoder) {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
-        if self.settings.debug.voxelize || !self.voxelized {
-            self.encode_voxelization(encoder, true);
+        let pipelines = &self.pipelines;
+        let slots = self.pool.slots_mut();
+        let due: Vec<usize> = self
+            .drawn_clouds
+            .iter()
+            .map(|drawn| drawn.slot)
+            .filter(|&slot| slots[slot].cloud.voxelization_due())
+            .collect();
+        let n = due.len();
+        for (i, &slot) in due.iter().enumerate() {
+            slots[slot].cloud.encode_voxelize(
+                pipelines,
+                encoder,
+                self.timer.as_mut(),
+                span_of(i, n),
+            );
         }
-        if self.settings.lighting == Lighting::Physical {
-            self.encode_physical_grids(encoder);
+        for (i, &slot) in due.iter().enumerate() {
+            slots[slot].cloud.encode_highlight(
+                pipelines,
+                encoder,
+                self.timer.as_mut(),
+                span_of(i, n),
+            );
+        }
+        for (i, &slot) in due.iter().enumerate() {
+            slots[slot]
+                .cloud
+                .encode_mips(pipelines, encoder, self.timer.as_mut(), span_of(i, n));
+        }
+        let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
+        let n = drawn.len();
+        if self.effective.lighting == Lighting::Physical {
+            // The grids entry's first timestamp at the first extinction grid, its last at the
+            // last lighting grid.
+            let first = |i: usize| (i == 0).then_some(Span::First);
+            let last = |i: usize| (i + 1 == n).then_some(Span::Last);
+            for (i, &slot) in drawn.iter().enumerate() {
+                slots[slot].cloud.encode_physical_density(
+                    pipelines,
+                    encoder,
+                    self.timer.as_mut(),
+                    first(i),
+                );
+            }
+            for (i, &slot) in drawn.iter().enumerate() {
+                slots[slot].cloud.encode_physical_light(
+                    pipelines,
+                    encoder,
+                    self.timer.as_mut(),
+                    last(i),
+                );
+            }
         } else {
-            self.encode_shadow(encoder);
+            for &slot in &drawn {
+                slots[slot].cloud.encode_shadow(pipelines, encoder);
+            }
         }
-    }
-
-    /// The shadow map, where `shadows.enabled`: after the voxelization (paper lighting) or the
-    /// extinction grid (physical).
-    fn encode_shadow(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        let Some(map) = &self.sized.shadow else {
-            return;
-        };
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("CloudShadow::pass"),
-            timestamp_writes: None,
-        });
-        self.passes.cloud_shadow.dispatch(
-            &mut pass,
-            &self.frame_bind_group,
-            &map.inputs,
-            map.texture.width(),
-        );
     }
 
     /// The cloud's shadow map as the last frame made it, and the matrix to read it
-    /// (shadow.rs), or `None` where `shadows.enabled` is off.
+    /// (shadow.rs), or `None` where `shadows.enabled` is off or the settings draw a sky.
     pub fn cloud_shadow(&self) -> Option<CloudShadow<'_>> {
         if self.cloudscape.is_some() {
             return None;
         }
-        self.sized.shadow.as_ref().map(|map| CloudShadow {
-            texture: &map.texture,
-            view: &map.view,
-            map_from_world: shadow::map_from_world(&self.settings),
-        })
-    }
-
-    /// The light and fog volumes, where `performance` asks for them: one compute pass, then
-    /// the copies into their textures.
-    fn encode_grids(&mut self, encoder: &mut wgpu::CommandEncoder) {
-        let light = self.plan.light_volume;
-        let fog = self.plan.fog_volume.is_some();
-        if !light && !fog {
-            return;
-        }
-        let sized = &self.sized;
-        {
-            let mut pass =
-                begin_grid_pass(encoder, "Grids::pass", self.timer.as_mut(), Span::Whole);
-            if light {
-                self.passes.light_volume.dispatch(
-                    &mut pass,
-                    &self.frame_bind_group,
-                    &sized.light_volume_inputs,
-                    &sized.light_volume,
-                );
-            }
-            if fog {
-                self.passes.fog_volume.dispatch(
-                    &mut pass,
-                    &self.frame_bind_group,
-                    &sized.fog_volume_inputs,
-                    &sized.fog_volume,
-                );
-            }
-        }
-        if light {
-            sized.light_volume.copy_to_texture(encoder);
-        }
-        if fog {
-            sized.fog_volume.copy_to_texture(encoder);
-        }
+        self.pool.slots().first()?.cloud.cloud_shadow()
     }
 
     /// Begins the clouds' pass over the frame's background: clears `target` to the sky and
@@ -1361,7 +999,7 @@ impl Renderer {
         target: &Target<'_>,
         whole_stage: bool,
     ) -> wgpu::RenderPass<'e> {
-        let sky = self.settings.sky.color;
+        let sky = self.drawn.sky.color;
         let [r, g, b] = if self.output_srgb {
             sky.map(srgb_to_linear)
         } else {
@@ -1374,7 +1012,7 @@ impl Renderer {
             .as_mut()
             .and_then(|t| t.render_pass(CLOUDS, span));
         // Behind a host's scene the sky is drawn where the scene has no geometry.
-        let sky_behind_scene = self.background == Background::Sky && self.scene_depth_on;
+        let sky_behind_scene = self.background == Background::Sky && self.view.scene_depth_on;
         let clear = match self.background {
             Background::Sky if !sky_behind_scene => Some(wgpu::Color { r, g, b, a: 1.0 }),
             Background::Sky | Background::Keep => None,
@@ -1391,17 +1029,18 @@ impl Renderer {
             })
             .forget_lifetime();
         if sky_behind_scene {
-            self.passes.sky.fill(&mut pass, self.shading_group());
+            self.pipelines.sky.fill(&mut pass, self.view_group());
         }
-        if self.settings.sun.visible && self.background == Background::Sky {
-            self.passes.sky.draw(&mut pass, self.shading_group());
+        if self.drawn.sun.visible && self.background == Background::Sky {
+            self.pipelines.sky.draw(&mut pass, self.view_group());
         }
         pass
     }
 
-    /// `performance.early_termination`: the billboards front to back into the accumulation
-    /// image in batches of `batch_size`, each batch skipping the pixels the earlier ones made
-    /// opaque; then the sky, the sun and the accumulated image over them.
+    /// `performance.early_termination`: every cloud's billboards front to back into the
+    /// accumulation image, cloud by cloud near to far, in batches of `batch_size`, each batch
+    /// skipping the pixels the earlier ones made opaque; then the sky, the sun and the
+    /// accumulated image over them.
     fn encode_front_to_back(
         &mut self,
         device: &wgpu::Device,
@@ -1409,16 +1048,14 @@ impl Renderer {
         target: &Target<'_>,
         batch_size: u32,
     ) {
-        let size = self.scaled.unwrap_or((target.width, target.height));
-        if self.accumulation.as_ref().map(|a| a.size) != Some(size) {
-            self.accumulation = Some(Accumulation::new(device, &self.passes, size.0, size.1));
-        }
-        let layer_group = self.scaled.map(|_| self.layer_group(device));
-        let Some(accumulation) = &self.accumulation else {
+        let size = self.view.scaled.unwrap_or((target.width, target.height));
+        self.view.accumulation(device, &self.pipelines, size);
+        let groups = self.cloud_groups(device, self.view.scaled.is_some());
+        let Some(accumulation) = &self.view.accumulation else {
             return;
         };
         let transparent = Some(wgpu::Color::TRANSPARENT);
-        let cloud_depth = cloud_depth_image(&self.history, self.reuse);
+        let cloud_depth = self.view.cloud_depth();
         encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("Accumulation::clear"),
             color_attachments: present(&[
@@ -1434,40 +1071,45 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        let count = self.spheres.len() as u32;
-        let mut first = 0;
-        while first < count {
-            if first > 0 {
-                encoder.copy_texture_to_texture(
-                    accumulation.image.as_image_copy(),
-                    accumulation.snapshot.as_image_copy(),
-                    accumulation.image.size(),
+        let mut batches = 0;
+        for (drawn, group) in self.drawn_clouds.iter().zip(&groups).rev() {
+            let cloud = &self.pool.slots()[drawn.slot].cloud;
+            let count = cloud.spheres.len() as u32;
+            let mut first = 0;
+            while first < count {
+                if batches > 0 {
+                    encoder.copy_texture_to_texture(
+                        accumulation.image.as_image_copy(),
+                        accumulation.snapshot.as_image_copy(),
+                        accumulation.image.size(),
+                    );
+                }
+                batches += 1;
+                let last = count.min(first.saturating_add(batch_size));
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("Cloud::front_to_back_batch"),
+                    color_attachments: present(&[
+                        color_attachment(&accumulation.image_view, None),
+                        cloud_depth.and_then(|view| color_attachment(view, None)),
+                    ]),
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                self.pipelines.cloud.draw(
+                    &mut pass,
+                    group,
+                    &cloud.sized.cloud_inputs,
+                    &cloud.camera_spheres.buffer,
+                    first..last,
+                    match cloud_depth {
+                        Some(_) => Blending::FrontToBackWithDepth(&accumulation.snapshot_inputs),
+                        None => Blending::FrontToBack(&accumulation.snapshot_inputs),
+                    },
                 );
+                first = last;
             }
-            let last = count.min(first.saturating_add(batch_size));
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("Cloud::front_to_back_batch"),
-                color_attachments: present(&[
-                    color_attachment(&accumulation.image_view, None),
-                    cloud_depth.and_then(|view| color_attachment(view, None)),
-                ]),
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            self.passes.cloud.draw(
-                &mut pass,
-                layer_group.as_ref().unwrap_or(self.shading_group()),
-                &self.sized.cloud_inputs,
-                &self.camera_spheres.buffer,
-                first..last,
-                match cloud_depth {
-                    Some(_) => Blending::FrontToBackWithDepth(&accumulation.snapshot_inputs),
-                    None => Blending::FrontToBack(&accumulation.snapshot_inputs),
-                },
-            );
-            first = last;
         }
         let composite_inputs = accumulation.composite_inputs.clone();
         let straight = self.background == Background::Transparent(AlphaMode::Straight);
@@ -1475,23 +1117,25 @@ impl Renderer {
             .encode_resolve(device, encoder, &accumulation.image_view)
             .unwrap_or(&accumulation.image_view);
         let upsample_inputs = self
+            .view
             .scaled
-            .map(|_| self.passes.upsample.bind(device, upsampled));
+            .map(|_| self.pipelines.upsample.bind(device, upsampled));
         let mut pass = self.begin_sky_pass(encoder, target, false);
         match &upsample_inputs {
             Some(inputs) => {
-                self.passes
+                self.pipelines
                     .upsample
-                    .draw(&mut pass, self.shading_group(), inputs, false)
+                    .draw(&mut pass, self.view_group(), inputs, false)
             }
             None => self
-                .passes
+                .pipelines
                 .composite
                 .draw(&mut pass, &composite_inputs, straight),
         }
     }
 
-    /// The start of a debug frame: the frame's uniforms, and a fresh voxelization to look at.
+    /// The start of a debug frame: the frame's uniforms, and a fresh voxelization of the cloud
+    /// of [`Renderer::spheres`] to look at.
     fn begin_debug_frame(
         &mut self,
         queue: &wgpu::Queue,
@@ -1499,17 +1143,44 @@ impl Renderer {
         target: &Target<'_>,
         camera: &Camera,
         time: f32,
-    ) -> Result<(), Error> {
+        what: &'static str,
+    ) -> Result<usize, Error> {
         check_frame_inputs(target, camera, time)?;
+        let slot = match &self.cloudscape {
+            None => 0,
+            Some(_) => {
+                self.drawn_clouds
+                    .last()
+                    .ok_or(Error::NoCloudDrawn { what })?
+                    .slot
+            }
+        };
         self.background = Background::Sky;
-        self.scene_depth_on = false;
-        self.write_frame_uniforms(queue, &FrameInputs::new(*target, camera, time));
-        self.encode_voxelization(encoder, false);
-        Ok(())
+        self.view.scene_depth_on = false;
+        let frame = FrameInputs::new(*target, camera, time);
+        let context = UniformContext {
+            frame: &frame,
+            output_srgb: self.output_srgb,
+            output_hdr: self.output_hdr,
+            scaled: None,
+            reuse: None,
+            history_size: None,
+            march_jitter: false,
+        };
+        let cloud = &mut self
+            .pool
+            .slots_mut()
+            .get_mut(slot)
+            .ok_or(Error::NoCloudDrawn { what })?
+            .cloud;
+        let uniforms = context.full(&cloud.settings, &cloud.plan);
+        queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        cloud.encode_voxelization(&self.pipelines, encoder);
+        Ok(slot)
     }
 
-    /// Voxelizes the cloud and draws one of the intermediate images into `target` instead of
-    /// the cloud.
+    /// Voxelizes the cloud of [`Renderer::spheres`] and draws one of the intermediate images
+    /// into `target` instead of the clouds.
     pub fn render_debug(
         &mut self,
         queue: &wgpu::Queue,
@@ -1519,22 +1190,23 @@ impl Renderer {
         time: f32,
         view: DebugView,
     ) -> Result<(), Error> {
-        self.begin_debug_frame(queue, encoder, target, camera, time)?;
-        self.passes.debug.encode(
+        let slot = self.begin_debug_frame(queue, encoder, target, camera, time, "a debug view")?;
+        let cloud = &self.pool.slots()[slot].cloud;
+        self.pipelines.debug.encode(
             queue,
             encoder,
             target.view,
             [target.width, target.height],
-            &self.frame_bind_group,
-            &self.sized.debug_inputs,
+            &cloud.frame_group,
+            &cloud.sized.debug_inputs,
             view,
-            self.settings.volume.resolution,
+            cloud.settings.volume.resolution,
         );
         Ok(())
     }
 
-    /// Voxelizes the cloud and draws its voxels as cubes into `target` (the paper's Figure 3):
-    /// lit white, inside black.
+    /// Voxelizes the cloud of [`Renderer::spheres`] and draws its voxels as cubes into `target`
+    /// (the paper's Figure 3): lit white, inside black.
     #[allow(clippy::too_many_arguments)]
     pub fn render_voxels(
         &mut self,
@@ -1546,346 +1218,75 @@ impl Renderer {
         time: f32,
         options: VoxelViewOptions,
     ) -> Result<(), Error> {
-        self.begin_debug_frame(queue, encoder, target, camera, time)?;
-        let [r, g, b] = self.settings.sky.color.map(f64::from);
-        self.passes.voxels.encode(
+        let slot =
+            self.begin_debug_frame(queue, encoder, target, camera, time, "the voxel view")?;
+        let cloud = &self.pool.slots()[slot].cloud;
+        let [r, g, b] = cloud.settings.sky.color.map(f64::from);
+        self.pipelines.voxels.encode(
             device,
             queue,
             encoder,
             target,
-            &self.frame_bind_group,
-            &self.sized.voxels_inputs,
+            &cloud.frame_group,
+            &cloud.sized.voxels_inputs,
             wgpu::Color { r, g, b, a: 1.0 },
-            self.settings.volume.resolution,
+            cloud.settings.volume.resolution,
             options,
         );
         Ok(())
     }
 
-    /// The volume's 3D texture (all mips; red = lit, green = inside), for tests and tools.
-    pub fn volume_texture(&self) -> &wgpu::Texture {
-        &self.sized.volume.texture
+    /// The volume's 3D texture (all mips; red = lit, green = inside) of the cloud of
+    /// [`Renderer::spheres`], for tests and tools.
+    pub fn volume_texture(&self) -> Option<&wgpu::Texture> {
+        self.focus().map(|cloud| &cloud.sized.volume.texture)
     }
 
-    /// The light volume's 3D texture (`r16float`, the cone trace of each voxel), written each
-    /// frame where `performance.light_volume` is on.
-    pub fn light_volume_texture(&self) -> &wgpu::Texture {
-        &self.sized.light_volume.texture
+    /// The light volume's 3D texture (`r16float`, the cone trace of each voxel) of the cloud of
+    /// [`Renderer::spheres`], written each frame where `performance.light_volume` is on.
+    pub fn light_volume_texture(&self) -> Option<&wgpu::Texture> {
+        self.focus().map(|cloud| &cloud.sized.light_volume.texture)
     }
 
-    /// The fog volume's 3D texture (`rgba16float`: the octaves' summed gradient xyz and density),
-    /// written each frame where `performance.fog_volume` makes one (else 1³).
-    pub fn fog_volume_texture(&self) -> &wgpu::Texture {
-        &self.sized.fog_volume.texture
+    /// The fog volume's 3D texture (`rgba16float`: the octaves' summed gradient xyz and
+    /// density) of the cloud of [`Renderer::spheres`], written each frame where
+    /// `performance.fog_volume` makes one (else 1³).
+    pub fn fog_volume_texture(&self) -> Option<&wgpu::Texture> {
+        self.focus().map(|cloud| &cloud.sized.fog_volume.texture)
     }
 
     /// The extinction grid of physical lighting (`r16float`, σt per world unit at each grid
-    /// point, x fastest) as the last frame built it, or `None` in paper lighting.
+    /// point, x fastest) of the cloud of [`Renderer::spheres`] as the last frame built it, or
+    /// `None` in paper lighting.
     pub fn density_texture(&self) -> Option<&wgpu::Texture> {
-        self.sized
+        self.focus()?
+            .sized
             .physical
             .as_ref()
             .map(|grids| &grids.density.texture)
     }
 
-    /// The noise texture and the CPU bytes it was made from.
-    pub fn noise(&self) -> &NoiseVolume {
-        &self.sized.noise
+    /// The noise texture and the CPU bytes it was made from (of the cloud of
+    /// [`Renderer::spheres`]).
+    pub fn noise(&self) -> Option<&NoiseVolume> {
+        self.focus().map(|cloud| &*cloud.sized.noise)
     }
 
-    /// How many voxelizations this renderer has recorded.
-    pub(crate) fn voxelizations(&self) -> u64 {
-        self.voxelizations
+    /// How many voxelizations this renderer's clouds have recorded.
+    fn voxelizations(&self) -> u64 {
+        self.pool
+            .slots()
+            .iter()
+            .map(|s| s.cloud.voxelizations)
+            .sum()
     }
 
-    /// Bytes of GPU memory this renderer holds for its cloud: the volume and its packed
-    /// levels, the light map, the light and fog volumes, physical lighting's grids, the shadow
-    /// map, the sphere buffers, the front-to-back and history images (not the shared noise
-    /// texture or the pipelines).
+    /// Bytes of GPU memory this renderer holds: every cloud's resources in the pool (the
+    /// volume and its packed levels, the light map, the light and fog volumes, physical
+    /// lighting's grids, the shadow map, the sphere buffers) and the view's images (the
+    /// front-to-back, radiance, history and scene distance images); not the shared noise
+    /// texture or the pipelines.
     pub fn gpu_bytes(&self) -> u64 {
-        let sized = &self.sized;
-        let grid = |g: &GridTexture| g.buffer.size() + texture_bytes(&g.texture);
-        let mut bytes = texture_bytes(&sized.volume.texture)
-            + sized.volume.levels.size()
-            + texture_bytes(&sized.light.position_map)
-            + texture_bytes(&sized.light.depth)
-            + grid(&sized.light_volume)
-            + grid(&sized.fog_volume)
-            + self.light_spheres.buffer.size()
-            + self.camera_spheres.buffer.size();
-        if let Some(grids) = &sized.physical {
-            bytes += grid(&grids.density) + grid(&grids.lighting);
-        }
-        if let Some(map) = &sized.shadow {
-            bytes += texture_bytes(&map.texture);
-        }
-        if let Some(a) = &self.accumulation {
-            bytes += texture_bytes(&a.image) + texture_bytes(&a.snapshot);
-        }
-        if let Some(images) = &self.history {
-            bytes += images.gpu_bytes();
-        }
-        bytes
+        self.pool.gpu_bytes() + self.view.gpu_bytes()
     }
-}
-
-/// Bytes of every mip level of a texture.
-pub(crate) fn texture_bytes(texture: &wgpu::Texture) -> u64 {
-    let block = u64::from(
-        texture
-            .format()
-            .block_copy_size(Some(wgpu::TextureAspect::All))
-            .or_else(|| {
-                texture
-                    .format()
-                    .block_copy_size(Some(wgpu::TextureAspect::DepthOnly))
-            })
-            .unwrap_or(4),
-    );
-    (0..texture.mip_level_count())
-        .map(|level| {
-            let size = texture.size().mip_level_size(level, texture.dimension());
-            u64::from(size.width) * u64::from(size.height) * u64::from(size.depth_or_array_layers)
-        })
-        .sum::<u64>()
-        * block
-}
-
-impl SizedResources {
-    fn new(
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        passes: &Passes,
-        settings: &Settings,
-    ) -> Self {
-        let volume = Volume::new(
-            device,
-            settings.volume.resolution,
-            settings.volume.mip_levels,
-        );
-        let light = LightTargets::new(device, settings.volume.light_map_resolution);
-        let (noise, noise_view) = passes.noise(
-            device,
-            queue,
-            settings.noise.seed,
-            settings.noise.resolution,
-        );
-        let light_volume = light_volume::grid(device, settings.volume.resolution);
-        let fog_volume = fog_volume::grid(device, settings);
-        let physical = physical_grid_size(settings).map(|resolution| {
-            let density = physical_density::grid(device, resolution);
-            let lighting = physical_light::grid(device, resolution);
-            PhysicalGrids {
-                density_inputs: passes.physical_density.bind_inputs(
-                    device,
-                    &volume.view,
-                    &noise_view,
-                    &density,
-                ),
-                light_inputs: passes
-                    .physical_light
-                    .bind_inputs(device, &density, &lighting),
-                march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
-                density,
-                lighting,
-            }
-        });
-        let shadow = shadow_size(settings).map(|resolution| {
-            let texture = cloud_shadow::shadow_map(device, resolution);
-            let view = texture.create_view(&Default::default());
-            let medium = physical
-                .as_ref()
-                .map_or(&volume.view, |grids| &grids.density.view);
-            ShadowMap {
-                inputs: passes.cloud_shadow.bind_inputs(device, medium, &view),
-                texture,
-                view,
-            }
-        });
-        Self {
-            physical,
-            shadow,
-            mip_chain: passes.mips.chain(device, &volume),
-            voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
-            highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
-            cloud_inputs: passes.cloud.bind_inputs(
-                device,
-                &volume.view,
-                &noise_view,
-                &light_volume.view,
-                &fog_volume.view,
-            ),
-            fog_volume_inputs: passes
-                .fog_volume
-                .bind_inputs(device, &noise_view, &fog_volume),
-            light_volume_inputs: passes.light_volume.bind_inputs(
-                device,
-                &volume.view,
-                &light_volume,
-            ),
-            debug_inputs: passes.debug.bind_inputs(
-                device,
-                &DebugInputs {
-                    position_map: &light.position_view,
-                    volume: &volume.view,
-                    noise: &noise_view,
-                },
-            ),
-            voxels_inputs: passes.voxels.bind_inputs(device, &volume.view),
-            volume,
-            light,
-            noise,
-            light_volume,
-            fog_volume,
-        }
-    }
-}
-
-/// Temporal reuse's cloud depth image, where this frame (`reuse`) reuses the history.
-fn cloud_depth_image(
-    history: &Option<HistoryImages>,
-    reuse: Option<FrameHistory>,
-) -> Option<&wgpu::TextureView> {
-    history
-        .as_ref()
-        .filter(|_| reuse.is_some())
-        .map(|images| &images.cloud_depth)
-}
-
-/// Texels per side of the shadow map, where the settings make one.
-fn shadow_size(settings: &Settings) -> Option<u32> {
-    settings
-        .shadows
-        .enabled
-        .then_some(settings.shadows.resolution)
-}
-
-/// Grid points per axis of physical lighting's grids, where the settings use it.
-fn physical_grid_size(settings: &Settings) -> Option<u32> {
-    (settings.lighting == Lighting::Physical).then_some(settings.physical.density_resolution)
-}
-
-fn srgb_to_linear(c: f32) -> f32 {
-    if c <= 0.04045 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// Refuses what a frame is handed that no picture can come from: an empty target, a time that
-/// is not a finite number of seconds, a camera with a non-finite or degenerate pose or
-/// projection.
-fn check_frame_inputs(target: &Target<'_>, camera: &Camera, time: f32) -> Result<(), Error> {
-    check_target_and_time(target, time)?;
-    camera.check()
-}
-
-/// Refuses an empty target and a time that is not a finite number of seconds.
-pub(crate) fn check_target_and_time(target: &Target<'_>, time: f32) -> Result<(), Error> {
-    if target.width == 0 || target.height == 0 {
-        return Err(Error::EmptyTarget {
-            width: target.width,
-            height: target.height,
-        });
-    }
-    if !time.is_finite() {
-        return Err(Error::NonFiniteTime { time });
-    }
-    Ok(())
-}
-
-/// Refuses settings whose resources the device cannot hold, naming the limit.
-pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Error> {
-    let limits = device.limits();
-    let resolution = settings.volume.resolution;
-    let exceeds = |what, requested: u64, limit_name, limit: u64| {
-        if requested > limit {
-            Err(Error::LimitExceeded {
-                what,
-                requested,
-                limit_name,
-                limit,
-            })
-        } else {
-            Ok(())
-        }
-    };
-    exceeds(
-        "volume resolution",
-        resolution.into(),
-        "max_texture_dimension_3d",
-        limits.max_texture_dimension_3d.into(),
-    )?;
-    exceeds(
-        "noise resolution",
-        settings.noise.resolution.into(),
-        "max_texture_dimension_3d",
-        limits.max_texture_dimension_3d.into(),
-    )?;
-    exceeds(
-        "shadow map resolution",
-        settings.shadows.resolution.into(),
-        "max_texture_dimension_2d",
-        limits.max_texture_dimension_2d.into(),
-    )?;
-    exceeds(
-        "light map resolution",
-        settings.volume.light_map_resolution.into(),
-        "max_texture_dimension_2d",
-        limits.max_texture_dimension_2d.into(),
-    )?;
-    let volume_bytes = Volume::buffer_size(resolution, settings.volume.mip_levels);
-    exceeds(
-        "volume level buffer (bytes)",
-        volume_bytes,
-        "max_storage_buffer_binding_size",
-        limits.max_storage_buffer_binding_size,
-    )?;
-    exceeds(
-        "volume level buffer (bytes)",
-        volume_bytes,
-        "max_buffer_size",
-        limits.max_buffer_size,
-    )?;
-    let light_volume_bytes = GridTexture::buffer_size(resolution, LIGHT_VOLUME_FORMAT);
-    exceeds(
-        "light volume buffer (bytes)",
-        light_volume_bytes,
-        "max_storage_buffer_binding_size",
-        limits.max_storage_buffer_binding_size,
-    )?;
-    if let Some(resolution) = physical_grid_size(settings) {
-        exceeds(
-            "physical lighting grid (bytes)",
-            2 * GridTexture::buffer_size(resolution, physical_light::LIGHTING_FORMAT),
-            "max_storage_buffer_binding_size",
-            limits.max_storage_buffer_binding_size,
-        )?;
-    }
-    let billboards = (settings.billboards.count as usize + settings.billboards.extra.len()) as u64;
-    exceeds(
-        "billboard buffer (bytes)",
-        billboards.next_power_of_two() * 16,
-        "max_buffer_size",
-        limits.max_buffer_size,
-    )
-}
-
-/// Refuses a target size the device cannot render.
-pub fn check_target_size(device: &wgpu::Device, width: u32, height: u32) -> Result<(), Error> {
-    if width == 0 || height == 0 {
-        return Err(Error::EmptyTarget { width, height });
-    }
-    let limit = device.limits().max_texture_dimension_2d;
-    let largest = width.max(height);
-    if largest > limit {
-        return Err(Error::LimitExceeded {
-            what: "render target side",
-            requested: largest.into(),
-            limit_name: "max_texture_dimension_2d",
-            limit: limit.into(),
-        });
-    }
-    Ok(())
 }

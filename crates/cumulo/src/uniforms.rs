@@ -10,12 +10,7 @@ use crate::settings::{Lighting, Settings, ToneMap, MAX_OCTAVES};
 use crate::view::CameraMatrices;
 use crate::volume::GridTexture;
 
-/// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
-/// so every level can be copied into the 3D texture (wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`).
-pub fn padded_row_texels(level_dim: u32) -> u32 {
-    let bytes = level_dim * 4;
-    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4
-}
+pub use crate::volume::padded_row_texels;
 
 /// Per-frame uniforms. Vectors are `[f32; 4]` with `w` unused, so the layout needs no hidden
 /// padding; units as in [`Settings`].

@@ -8,8 +8,18 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::Error;
-use crate::renderer::Target;
 use crate::scene::Camera;
+
+/// What a frame is drawn into: a view of a 2D texture of the renderer's target format.
+#[derive(Clone, Copy, Debug)]
+pub struct Target<'a> {
+    /// The view to draw into (e.g. the window's surface texture, or an offscreen texture).
+    pub view: &'a wgpu::TextureView,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
 
 /// A camera as view and projection matrices, in wgpu's clip space (x, y in [-1, 1], depth in
 /// [0, 1]). Any projection the host uses works: perspective with standard or reverse-Z depth,

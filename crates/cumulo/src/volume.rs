@@ -7,8 +7,15 @@
 //! path work on wgpu's GL backend, where a 3D storage binding reaches only slice 0 (SPEC.md,
 //! "Portability facts"), and on WebGPU, where `r8unorm` is no storage format.
 
-use crate::passes::VOLUME_FORMAT;
-use crate::uniforms::padded_row_texels;
+/// The format of the volume's 3D texture: red = lit, green = inside (fractions in the mips).
+pub const VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// Texels per row of one level of the volume in the level buffer: rows are padded to 256 bytes
+/// so every level can be copied into the 3D texture (wgpu's `COPY_BYTES_PER_ROW_ALIGNMENT`).
+pub fn padded_row_texels(level_dim: u32) -> u32 {
+    let bytes = level_dim * 4;
+    bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4
+}
 
 /// Where one mip level lives in the level buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -203,7 +203,7 @@ fn medium(gpu: &GpuContext, renderer: &Renderer, settings: &Settings) -> Box<dyn
             })
         })
     } else {
-        let texture = renderer.volume_texture();
+        let texture = renderer.volume_texture().expect("one cloud");
         let dim = texture.width() >> 1;
         let texels = gpu.read_texture(texture, 1);
         let k = settings.shadows.paper_extinction;

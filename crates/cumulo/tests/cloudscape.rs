@@ -447,3 +447,164 @@ fn bad_field_values_are_refused_by_name() {
     );
     assert_no_wgpu_errors(&gpu);
 }
+
+/// Mean absolute difference (0-255, colour channels) over the pixels where either image differs
+/// from `backdrop` (the same view without clouds): the clouds' pixels, not the sky's.
+fn cloud_difference(a: &[u8], b: &[u8], backdrop: &[u8]) -> (f64, usize) {
+    let (mask_a, mask_b) = (cloud_mask(a, backdrop), cloud_mask(b, backdrop));
+    mean_difference(a, b, |i| mask_a[i] || mask_b[i])
+}
+
+/// Two placed clouds side by side ahead of the settings' camera, one nearer than the other,
+/// overlapping on screen.
+fn two_clouds(lighting: Lighting) -> Settings {
+    let base = sky(lighting);
+    let camera = Camera::from(&base.camera);
+    let forward = (camera.target - camera.position).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let cloud = |centre: Vec3, seed| PlacedCloud {
+        centre: centre.into(),
+        half_extent: [8.0, 4.0, 8.0],
+        kind: CloudType::Cumulus,
+        seed,
+    };
+    placed(
+        base,
+        vec![
+            cloud(camera.position + forward * 48.0 - right * 6.0, 5),
+            cloud(camera.position + forward * 30.0 + right * 3.0, 9),
+        ],
+    )
+}
+
+/// Render scale and temporal reuse now draw a sky too (they used to be switched off in one):
+/// at half scale the clouds' pixels stay near the full-resolution frame, and with 4 phases the
+/// still frames converge to it, in both lightings. Paper lighting's full frame is drawn front
+/// to back, as the smaller image is.
+#[test]
+fn a_sky_draws_at_render_scale_and_with_temporal_reuse() {
+    let gpu = gpu();
+    for lighting in [Lighting::Paper, Lighting::Physical] {
+        let mut settings = two_clouds(lighting);
+        settings.performance.early_termination = true;
+        let camera = Camera::from(&settings.camera);
+        let full = frame(&gpu, &mut common::renderer(&gpu, &settings), &camera, 5.0).0;
+        let mut clear = settings.clone();
+        clear.field.placed.clear();
+        let backdrop = frame(&gpu, &mut common::renderer(&gpu, &clear), &camera, 5.0).0;
+        let mut half = settings.clone();
+        half.performance.render_scale = 0.5;
+        let (scaled, stats) = frame(&gpu, &mut common::renderer(&gpu, &half), &camera, 5.0);
+        assert_eq!(stats.drawn, 2, "{stats:?}");
+        let (scale_error, pixels) = cloud_difference(&scaled, &full, &backdrop);
+        let mut reuse = settings.clone();
+        reuse.performance.temporal_phases = 4;
+        let mut renderer = common::renderer(&gpu, &reuse);
+        let first = frame(&gpu, &mut renderer, &camera, 5.0).0;
+        let mut last = first.clone();
+        for _ in 1..8 {
+            last = frame(&gpu, &mut renderer, &camera, 5.0).0;
+        }
+        let (first_error, _) = cloud_difference(&first, &full, &backdrop);
+        let (reuse_error, _) = cloud_difference(&last, &full, &backdrop);
+        eprintln!(
+            "{lighting:?}: {pixels} cloud pixels; render scale 1/2 {scale_error:.3}/255; \
+             4 phases: first frame {first_error:.3}/255, after 8 frames {reuse_error:.3}/255"
+        );
+        assert!(
+            pixels > 500,
+            "{lighting:?}: too few cloud pixels ({pixels})"
+        );
+        // Measured on lavapipe (deterministic over 3 runs): render scale paper 5.33/255,
+        // physical 2.17/255; converged paper 0.015/255, physical 0.031/255 (the jittered
+        // march). The bounds are those plus a quarter, and the temporal suite's bounds.
+        let (scale_bound, reuse_bound) = match lighting {
+            Lighting::Paper => (6.7, 0.05),
+            Lighting::Physical => (2.7, 0.1),
+        };
+        assert!(
+            scale_error < scale_bound,
+            "{lighting:?}: render scale {scale_error} (allowed {scale_bound})"
+        );
+        assert!(
+            scale_error > 0.05,
+            "{lighting:?}: render scale changed nothing: was it applied?"
+        );
+        assert!(
+            reuse_error < reuse_bound,
+            "{lighting:?}: after 8 frames {reuse_error} (allowed {reuse_bound})"
+        );
+        assert!(
+            first_error > 4.0 * reuse_error.max(0.05),
+            "{lighting:?}: the history added nothing ({first_error} then {reuse_error})"
+        );
+    }
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// A sky holds no phantom of the settings' own cloud: before its first frame it has no cloud
+/// to show (no billboards, no volume, a debug view refused by name), after a frame the views of
+/// one cloud show its nearest drawn cloud.
+#[test]
+fn a_sky_has_no_phantom_cloud() {
+    let gpu = gpu();
+    let settings = two_clouds(Lighting::Paper);
+    let camera = Camera::from(&settings.camera);
+    let mut renderer = common::renderer(&gpu, &settings);
+    assert!(renderer.spheres().is_empty());
+    assert!(renderer.volume_texture().is_none());
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let target = OffscreenTarget::new(&gpu.device, WIDTH, HEIGHT, format).expect("target");
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    let refused = renderer.render_debug(
+        &gpu.queue,
+        &mut encoder,
+        &target.target(),
+        &camera,
+        0.0,
+        cumulo::DebugView::PositionMap,
+    );
+    let message = refused.expect_err("a debug view of no cloud").to_string();
+    assert!(message.contains("[field]"), "{message}");
+    let (_, stats) = frame(&gpu, &mut renderer, &camera, 0.0);
+    assert_eq!(stats.drawn, 2);
+    assert!(!renderer.spheres().is_empty());
+    assert!(renderer.volume_texture().is_some());
+    // Two slots, each a cloud's, and the view's images: nothing for a cloud never drawn.
+    assert_eq!(stats.slots, 2);
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// Renderers made with one set of pipelines share them (a host with two views compiles them
+/// once) and draw what a renderer with its own draws, to the bit.
+#[test]
+fn renderers_share_one_set_of_pipelines() {
+    let gpu = gpu();
+    let settings = two_clouds(Lighting::Paper);
+    let camera = Camera::from(&settings.camera);
+    let mut own = common::renderer(&gpu, &settings);
+    let pipelines = own.pipelines().clone();
+    let mut shared =
+        Renderer::with_pipelines(&gpu.device, &gpu.queue, &pipelines, &settings).expect("renderer");
+    assert!(std::sync::Arc::ptr_eq(own.pipelines(), shared.pipelines()));
+    let single = cumulo::presets::preset("paper-fig9").expect("preset");
+    let mut other =
+        Renderer::with_pipelines(&gpu.device, &gpu.queue, &pipelines, &single).expect("renderer");
+    let a = frame(&gpu, &mut own, &camera, 2.0).0;
+    let b = frame(&gpu, &mut shared, &camera, 2.0).0;
+    assert!(
+        a == b,
+        "a renderer sharing the pipelines drew another frame"
+    );
+    let fig9 = common::render(&gpu, &mut other, &single, WIDTH, HEIGHT, 0.0);
+    let fig9_own = common::render(
+        &gpu,
+        &mut common::renderer(&gpu, &single),
+        &single,
+        WIDTH,
+        HEIGHT,
+        0.0,
+    );
+    assert!(fig9 == fig9_own);
+    assert_no_wgpu_errors(&gpu);
+}

@@ -35,16 +35,7 @@ fn difference_problem(actual: &[u8], expected: &[u8]) -> Option<String> {
     if actual.len() != expected.len() {
         return Some("no golden image of this size".into());
     }
-    let mut total = 0u64;
-    let mut outliers = 0usize;
-    for (a, e) in actual.chunks_exact(4).zip(expected.chunks_exact(4)) {
-        let worst = (0..3).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
-        total += (0..3).map(|c| u64::from(a[c].abs_diff(e[c]))).sum::<u64>();
-        outliers += usize::from(worst > OUTLIER_LEVEL);
-    }
-    let pixels = (WIDTH * HEIGHT) as f64;
-    let mean = total as f64 / (pixels * 3.0);
-    let outlier_fraction = outliers as f64 / pixels;
+    let (mean, outlier_fraction) = difference(actual, expected);
     (mean > MEAN_TOLERANCE || outlier_fraction > OUTLIER_FRACTION).then(|| {
         format!(
             "mean difference {mean:.3}/255 (allowed {MEAN_TOLERANCE}), {:.2}% pixels over \
@@ -53,6 +44,20 @@ fn difference_problem(actual: &[u8], expected: &[u8]) -> Option<String> {
             OUTLIER_FRACTION * 100.0
         )
     })
+}
+
+/// The mean absolute difference over the colour channels (0-255) and the share of pixels with
+/// a channel more than `OUTLIER_LEVEL` off.
+fn difference(actual: &[u8], expected: &[u8]) -> (f64, f64) {
+    let mut total = 0u64;
+    let mut outliers = 0usize;
+    for (a, e) in actual.chunks_exact(4).zip(expected.chunks_exact(4)) {
+        let worst = (0..3).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
+        total += (0..3).map(|c| u64::from(a[c].abs_diff(e[c]))).sum::<u64>();
+        outliers += usize::from(worst > OUTLIER_LEVEL);
+    }
+    let pixels = (WIDTH * HEIGHT) as f64;
+    (total as f64 / (pixels * 3.0), outliers as f64 / pixels)
 }
 
 #[test]
@@ -81,6 +86,13 @@ fn every_preset_matches_its_golden_image() {
             let expected = image::open(golden_dir().join(format!("{name}.png")))
                 .map(|i| i.to_rgba8().into_raw())
                 .unwrap_or_default();
+            if image.len() == expected.len() {
+                let (mean, outliers) = difference(image, &expected);
+                eprintln!(
+                    "{name} ({what}): mean {mean:.3}/255, {:.2}% over {OUTLIER_LEVEL}/255",
+                    outliers * 100.0
+                );
+            }
             if let Some(problem) = difference_problem(image, &expected) {
                 std::fs::create_dir_all(failure_dir()).expect("failure folder");
                 let path = failure_dir().join(format!("{name}-{}.png", what.replace(' ', "-")));

@@ -202,7 +202,14 @@ fn compare_pixels_as_set(
     let pixels = render(&gpu, &mut renderer, settings, width, height, time);
     let levels = read_volume_levels(&gpu, &renderer);
     assert_no_wgpu_errors(&gpu);
-    let frame = ReferenceFrame::new(settings, &levels, renderer.noise(), width, height, time);
+    let frame = ReferenceFrame::new(
+        settings,
+        &levels,
+        renderer.noise().expect("one cloud"),
+        width,
+        height,
+        time,
+    );
     let sky = [51u8, 77, 128];
     let (mut total, mut worst, mut count, mut over) = (0.0, 0u8, 0usize, 0usize);
     for y in (0..height).step_by(2) {
@@ -283,7 +290,7 @@ fn light_volume_matches_cpu_cone_trace_at_voxel_centers() {
     settings.cone_trace.lod_offset = 0.5;
     settings.cone_trace.body = 31.0 / 255.0;
     let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
-    let bytes = gpu.read_texture(renderer.light_volume_texture(), 0);
+    let bytes = gpu.read_texture(renderer.light_volume_texture().expect("one cloud"), 0);
     let gpu_values: Vec<f32> = bytes
         .chunks_exact(2)
         .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
@@ -326,8 +333,9 @@ fn fog_volume_matches_cpu_octave_sums_at_grid_points() {
     let (gpu, renderer, _) = voxelized_on_gpu(&settings);
     let camera = Camera::from(&settings.camera);
     let uniforms = FrameUniforms::new(&settings, &camera, 64.0 / 36.0, 0.0, false);
-    let cpu = reference::FogVolumeLevel::sum(&uniforms, renderer.noise()).expect("a fog volume");
-    let bytes = gpu.read_texture(renderer.fog_volume_texture(), 0);
+    let cpu = reference::FogVolumeLevel::sum(&uniforms, renderer.noise().expect("one cloud"))
+        .expect("a fog volume");
+    let bytes = gpu.read_texture(renderer.fog_volume_texture().expect("one cloud"), 0);
     let gpu_values: Vec<f32> = bytes
         .chunks_exact(2)
         .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
@@ -372,11 +380,25 @@ fn early_termination_skips_opaque_pixels_like_the_cpu() {
     settings.performance.batch_size = 3;
     compare_pixels_as_set(&settings, 96, 54, 0.0).assert_close("early termination at 0.9");
     let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
-    let skipping = ReferenceFrame::new(&settings, &levels, renderer.noise(), 96, 54, 0.0);
+    let skipping = ReferenceFrame::new(
+        &settings,
+        &levels,
+        renderer.noise().expect("one cloud"),
+        96,
+        54,
+        0.0,
+    );
     let mut exhaustive = settings.clone();
     exhaustive.performance.opaque_alpha = 1.0;
     exhaustive.performance.batch_size = 100_000;
-    let all = ReferenceFrame::new(&exhaustive, &levels, renderer.noise(), 96, 54, 0.0);
+    let all = ReferenceFrame::new(
+        &exhaustive,
+        &levels,
+        renderer.noise().expect("one cloud"),
+        96,
+        54,
+        0.0,
+    );
     let changed = (0..54)
         .flat_map(|y| (0..96).map(move |x| (x, y)))
         .filter(|&(x, y)| {
@@ -401,9 +423,12 @@ fn noise_texture_is_the_seeded_bytes() {
     let gpu = gpu();
     let renderer = renderer(&gpu, &settings);
     let expected = NoiseVolume::generate(1234, 16);
-    assert_eq!(renderer.noise(), &expected);
+    assert_eq!(renderer.noise(), Some(&expected));
     // Read the texture itself back through a copy.
-    let texture = renderer.noise().create_texture(&gpu.device, &gpu.queue);
+    let texture = renderer
+        .noise()
+        .expect("one cloud")
+        .create_texture(&gpu.device, &gpu.queue);
     let bytes = gpu.read_texture(&texture, 0);
     let expected_bytes: Vec<u8> = expected.texels.iter().map(|b| *b as u8).collect();
     assert_eq!(bytes.len(), expected_bytes.len());

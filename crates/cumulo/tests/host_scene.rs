@@ -46,6 +46,23 @@ fn small_cloud() -> Settings {
     settings
 }
 
+/// `settings` as a sky (`[field]`) of one placed cloud where the one cloud stands, about its
+/// size: the same scene through the sky's frame path.
+fn as_sky(settings: &Settings) -> Settings {
+    let mut sky = settings.clone();
+    sky.field.enabled = true;
+    sky.field.coverage = 0.0;
+    sky.field.billboards = 48;
+    sky.field.lod = false;
+    sky.field.placed = vec![cumulo::field::PlacedCloud {
+        centre: settings.volume.position,
+        half_extent: [5.0, 4.0, 5.0],
+        kind: cumulo::field::CloudType::Cumulus,
+        seed: 4,
+    }];
+    sky
+}
+
 /// The three cameras: standard depth, reverse-Z with an infinite far plane, orthographic.
 fn cameras(settings: &Settings) -> [(&'static str, CameraMatrices); 3] {
     let camera = Camera::from(&settings.camera);
@@ -364,7 +381,7 @@ fn paper_clouds_are_hidden_and_cut_by_the_scene_as_the_cpu_reference() {
             let frame = ReferenceFrame::with_camera(
                 &settings,
                 &levels,
-                renderer.noise(),
+                renderer.noise().expect("one cloud"),
                 [WIDTH, HEIGHT],
                 0.0,
                 &camera,
@@ -783,19 +800,26 @@ fn transparent_layers_composite_to_the_kept_frame() {
 /// Render scale (`performance.render_scale` 1/2 and 1/4): with the wall in front of the left
 /// half of the cloud, no cloud color reaches a wall pixel (the upsample keeps the depth edge),
 /// and off the wall the picture stays near the full-resolution one. Paper lighting into 8 bits,
-/// physical into `Rgba16Float`.
+/// physical into `Rgba16Float`; the one cloud, and a sky of one cloud in its place.
 #[test]
 fn render_scale_keeps_the_scene_edges() {
     let (unorm, float) = (
         wgpu::TextureFormat::Rgba8Unorm,
         wgpu::TextureFormat::Rgba16Float,
     );
-    for (lighting, format) in [(Lighting::Paper, unorm), (Lighting::Physical, float)] {
+    let cases = [(Lighting::Paper, unorm), (Lighting::Physical, float)];
+    for ((lighting, format), sky) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
         let mut settings = small_cloud();
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
         let gpu = gpu();
         let (_, camera) = cameras(&settings)[0];
+        // The wall's depth from the one cloud; the sky's one cloud stands where it does.
+        let single = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+        let d = wall_depths(&single, &camera)[0].1;
+        if sky {
+            settings = as_sky(&settings);
+        }
         let read = |bytes: Vec<u8>| pixels_of(&bytes, format);
         let colors = ([0.2, 0.3, 0.5], [0.8, 0.15, 0.1]);
         let mut full_resolution = Vec::new();
@@ -815,7 +839,6 @@ fn render_scale_keeps_the_scene_edges() {
             settings.performance.temporal_phases = phases;
             let mut renderer =
                 Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
-            let d = wall_depths(&renderer, &camera)[0].1;
             let host = Host::draw(&gpu, format, &camera, Some(d), colors);
             let drawn = read(gpu.read_texture(&host.target, 0));
             let image = (0..frames)
@@ -856,9 +879,10 @@ fn render_scale_keeps_the_scene_edges() {
             }
             let mean = error / cloud.max(1) as f64;
             eprintln!(
-                "{lighting:?} at render scale {scale}, {phases} phases, frame {frames}: \
+                "{lighting:?}{} at render scale {scale}, {phases} phases, frame {frames}: \
                  {leaked} wall pixels changed; off the wall, {cloud} cloud pixels differ from \
-                 full resolution by {mean:.4} on average"
+                 full resolution by {mean:.4} on average",
+                if sky { " (sky)" } else { "" }
             );
             assert_eq!(
                 leaked, 0,

@@ -22,7 +22,7 @@ const WORKGROUP_SIZE: u32 = 8;
 
 /// The shadow map of `resolution`² texels.
 pub fn shadow_map(device: &wgpu::Device, resolution: u32) -> wgpu::Texture {
-    super::texture_2d(
+    crate::gpu::texture_2d(
         device,
         "CloudShadow::map",
         (resolution, resolution),

@@ -42,30 +42,6 @@ pub mod upsample;
 pub mod voxelize;
 pub mod voxels;
 
-/// A 2D texture of one mip level and one sample.
-pub(crate) fn texture_2d(
-    device: &wgpu::Device,
-    label: &str,
-    (width, height): (u32, u32),
-    format: wgpu::TextureFormat,
-    usage: wgpu::TextureUsages,
-) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    })
-}
-
 /// Frame uniforms and helpers shared by every pass.
 pub(crate) const COMMON_WGSL: &str = include_str!("common.wgsl");
 /// The voxel cone trace, shared by the cloud and light-volume passes.
@@ -89,8 +65,7 @@ pub const LIGHT_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Flo
 pub const FOG_VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 /// The format of the front-to-back accumulation image of `performance.early_termination`.
 pub const ACCUMULATION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-/// The format of the volume's 3D texture: red = lit, green = inside (fractions in the mips).
-pub const VOLUME_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+pub use crate::volume::VOLUME_FORMAT;
 
 /// The WGSL source of a pass: the shared parts, then its own file.
 pub(crate) fn compose(parts: &[&str]) -> String {

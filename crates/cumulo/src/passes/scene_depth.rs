@@ -98,7 +98,7 @@ impl SceneDepthPass {
             compilation_options: Default::default(),
             cache: None,
         });
-        let errors = [validation, internal].map(|scope| crate::renderer::ready_now(scope.pop()));
+        let errors = [validation, internal].map(|scope| crate::gpu::ready_now(scope.pop()));
         if let Some(error) = errors.into_iter().flatten().flatten().next() {
             return Err(Error::Unsupported {
                 what: format!(
@@ -194,7 +194,7 @@ impl SceneDistanceImage {
 
 /// An `r32float` texture that the scene depth pass writes and the cloud passes read.
 pub fn distance_texture(device: &wgpu::Device, width: u32, height: u32) -> wgpu::Texture {
-    super::texture_2d(
+    crate::gpu::texture_2d(
         device,
         "SceneDepth::distance",
         (width, height),

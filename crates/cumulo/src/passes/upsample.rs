@@ -17,12 +17,6 @@ pub(crate) fn source() -> String {
     ])
 }
 
-/// The smaller image's size for a target of `width` x `height` at `scale`.
-pub fn layer_size(width: u32, height: u32, scale: f32) -> (u32, u32) {
-    let side = |n: u32| ((n as f32 * scale).ceil() as u32).clamp(1, n.max(1));
-    (side(width), side(height))
-}
-
 /// The two pipelines and the layer's layout.
 pub struct Upsample {
     paper: wgpu::RenderPipeline,

@@ -173,7 +173,7 @@ impl Voxels {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        target: &crate::renderer::Target<'_>,
+        target: &crate::view::Target<'_>,
         frame: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
         clear: wgpu::Color,

@@ -58,7 +58,7 @@ pub fn render(
 
 /// Every mip level of the renderer's volume, read back from the GPU.
 pub fn read_volume_levels(gpu: &GpuContext, renderer: &Renderer) -> Vec<VolumeLevel> {
-    let texture = renderer.volume_texture();
+    let texture = renderer.volume_texture().expect("one cloud has a volume");
     (0..texture.mip_level_count())
         .map(|mip| VolumeLevel {
             dim: texture.width() >> mip,

@@ -1,0 +1,742 @@
+//! One cloud's GPU resources, the second of the frame's three owners: its volume and light
+//! map, the light, fog and physical grids, its shadow map, its billboard buffers and the
+//! uniforms of the passes that draw it, and the passes that fill them before any camera looks
+//! at the cloud (the voxelization, SPEC.md §1; the grids; the shadow map). The one rule for
+//! rebuilding them is [`needs_new_resources`].
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::daylight;
+use crate::gpu::texture_bytes;
+use crate::noise::NoiseVolume;
+use crate::passes::cloud_shadow;
+use crate::passes::debug::DebugInputs;
+use crate::passes::fog_volume;
+use crate::passes::light_volume;
+use crate::passes::mips::MipChain;
+use crate::passes::physical_density;
+use crate::passes::physical_light;
+use crate::passes::scene_depth;
+use crate::passes::voxelize::LightTargets;
+use crate::pipelines::Pipelines;
+use crate::plan::FramePlan;
+use crate::scene::{cloud_spheres, Sphere};
+use crate::settings::{Lighting, Settings};
+use crate::shadow::{self, CloudShadow};
+use crate::timing::{GpuTimer, Span, LIGHT_VOLUME};
+use crate::uniforms::FrameUniforms;
+use crate::view::CameraMatrices;
+use crate::volume::{GridTexture, Volume};
+
+/// A buffer of sphere instances that grows when a cloud needs more room.
+pub(crate) struct SphereBuffer {
+    label: &'static str,
+    pub(crate) buffer: wgpu::Buffer,
+    capacity: usize,
+}
+
+impl SphereBuffer {
+    pub(crate) fn new(device: &wgpu::Device, label: &'static str, capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (capacity * 16) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Self {
+            label,
+            buffer,
+            capacity,
+        }
+    }
+
+    pub(crate) fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        spheres: &[[f32; 4]],
+    ) {
+        if spheres.len() > self.capacity {
+            *self = Self::new(device, self.label, spheres.len().next_power_of_two());
+        }
+        if !spheres.is_empty() {
+            queue.write_buffer(&self.buffer, 0, bytemuck::cast_slice(spheres));
+        }
+    }
+}
+
+/// A cloud's resources whose size depends on its settings: rebuilt when those change
+/// ([`needs_new_resources`]).
+pub(crate) struct SizedResources {
+    pub(crate) volume: Volume,
+    pub(crate) mip_chain: MipChain,
+    pub(crate) light: LightTargets,
+    pub(crate) noise: Arc<NoiseVolume>,
+    pub(crate) light_volume: GridTexture,
+    pub(crate) light_volume_inputs: wgpu::BindGroup,
+    pub(crate) fog_volume: GridTexture,
+    pub(crate) fog_volume_inputs: wgpu::BindGroup,
+    /// The grids of `lighting = "physical"`, only made for it.
+    pub(crate) physical: Option<PhysicalGrids>,
+    /// The cloud's shadow map, where `shadows.enabled`.
+    pub(crate) shadow: Option<ShadowMap>,
+    pub(crate) voxelize_inputs: wgpu::BindGroup,
+    pub(crate) highlight_inputs: wgpu::BindGroup,
+    pub(crate) cloud_inputs: wgpu::BindGroup,
+    pub(crate) debug_inputs: wgpu::BindGroup,
+    pub(crate) voxels_inputs: wgpu::BindGroup,
+}
+
+/// The extinction and lighting grids of physical lighting and their bind groups.
+pub(crate) struct PhysicalGrids {
+    pub(crate) density: GridTexture,
+    pub(crate) lighting: GridTexture,
+    pub(crate) density_inputs: wgpu::BindGroup,
+    pub(crate) light_inputs: wgpu::BindGroup,
+    pub(crate) march_inputs: wgpu::BindGroup,
+}
+
+/// The shadow map and the bind group of its pass.
+pub(crate) struct ShadowMap {
+    pub(crate) texture: wgpu::Texture,
+    pub(crate) view: wgpu::TextureView,
+    pub(crate) inputs: wgpu::BindGroup,
+}
+
+fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
+    [
+        sphere.center.x,
+        sphere.center.y,
+        sphere.center.z,
+        sphere.radius,
+    ]
+}
+
+impl SizedResources {
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        passes: &Pipelines,
+        settings: &Settings,
+    ) -> Self {
+        let volume = Volume::new(
+            device,
+            settings.volume.resolution,
+            settings.volume.mip_levels,
+        );
+        let light = LightTargets::new(device, settings.volume.light_map_resolution);
+        let (noise, noise_view) = passes.noise(
+            device,
+            queue,
+            settings.noise.seed,
+            settings.noise.resolution,
+        );
+        let light_volume = light_volume::grid(device, settings.volume.resolution);
+        let fog_volume = fog_volume::grid(device, settings);
+        let physical = physical_grid_size(settings).map(|resolution| {
+            let density = physical_density::grid(device, resolution);
+            let lighting = physical_light::grid(device, resolution);
+            PhysicalGrids {
+                density_inputs: passes.physical_density.bind_inputs(
+                    device,
+                    &volume.view,
+                    &noise_view,
+                    &density,
+                ),
+                light_inputs: passes
+                    .physical_light
+                    .bind_inputs(device, &density, &lighting),
+                march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
+                density,
+                lighting,
+            }
+        });
+        let shadow = shadow_size(settings).map(|resolution| {
+            let texture = cloud_shadow::shadow_map(device, resolution);
+            let view = texture.create_view(&Default::default());
+            let medium = physical
+                .as_ref()
+                .map_or(&volume.view, |grids| &grids.density.view);
+            ShadowMap {
+                inputs: passes.cloud_shadow.bind_inputs(device, medium, &view),
+                texture,
+                view,
+            }
+        });
+        Self {
+            physical,
+            shadow,
+            mip_chain: passes.mips.chain(device, &volume),
+            voxelize_inputs: passes.voxelize.bind_volume(device, &volume.levels),
+            highlight_inputs: passes.highlight.bind_inputs(device, &volume.levels, &light),
+            cloud_inputs: passes.cloud.bind_inputs(
+                device,
+                &volume.view,
+                &noise_view,
+                &light_volume.view,
+                &fog_volume.view,
+            ),
+            fog_volume_inputs: passes
+                .fog_volume
+                .bind_inputs(device, &noise_view, &fog_volume),
+            light_volume_inputs: passes.light_volume.bind_inputs(
+                device,
+                &volume.view,
+                &light_volume,
+            ),
+            debug_inputs: passes.debug.bind_inputs(
+                device,
+                &DebugInputs {
+                    position_map: &light.position_view,
+                    volume: &volume.view,
+                    noise: &noise_view,
+                },
+            ),
+            voxels_inputs: passes.voxels.bind_inputs(device, &volume.view),
+            volume,
+            light,
+            noise,
+            light_volume,
+            fog_volume,
+        }
+    }
+}
+
+/// Texels per side of the shadow map, where the settings make one.
+pub(crate) fn shadow_size(settings: &Settings) -> Option<u32> {
+    settings
+        .shadows
+        .enabled
+        .then_some(settings.shadows.resolution)
+}
+
+/// Grid points per axis of physical lighting's grids, where the settings use it.
+pub(crate) fn physical_grid_size(settings: &Settings) -> Option<u32> {
+    (settings.lighting == Lighting::Physical).then_some(settings.physical.density_resolution)
+}
+
+/// One cloud drawn by a renderer: the settings it is drawn with, its billboards, its
+/// resources, and the uniforms of the passes that draw it.
+pub(crate) struct CloudResources {
+    /// The settings as the caller set them.
+    pub(crate) requested: Settings,
+    /// The settings drawn: the caller's with `[daylight]` applied (`daylight::apply`).
+    pub(crate) settings: Settings,
+    /// The billboards in world space, in the light pass's order.
+    pub(crate) spheres: Vec<Sphere>,
+    light_spheres: SphereBuffer,
+    /// The billboards sorted for this frame's camera.
+    pub(crate) camera_spheres: SphereBuffer,
+    sort_keys: Vec<(f32, u32)>,
+    sorted: Vec<[f32; 4]>,
+    /// The frame's uniforms of this cloud, and of the passes drawing it into the smaller image
+    /// (`render_scale`, temporal reuse's layer).
+    pub(crate) uniforms: wgpu::Buffer,
+    pub(crate) layer_uniforms: wgpu::Buffer,
+    /// `uniforms` with the placeholder scene distance.
+    pub(crate) frame_group: wgpu::BindGroup,
+    pub(crate) sized: SizedResources,
+    /// The grids this frame uses (`plan.rs`).
+    pub(crate) plan: FramePlan,
+    /// Whether the volume holds a voxelization (`debug.voxelize = false` keeps it).
+    pub(crate) voxelized: bool,
+    /// Voxelizations recorded so far.
+    pub(crate) voxelizations: u64,
+}
+
+/// A uniform buffer of one [`FrameUniforms`].
+pub(crate) fn uniform_buffer(device: &wgpu::Device, label: &str) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: std::mem::size_of::<FrameUniforms>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// Whether going from `old` to `new` (both drawn settings) changes a size or seed of the
+/// cloud's resources, so that they are made anew.
+pub(crate) fn needs_new_resources(old: &Settings, new: &Settings) -> bool {
+    old.volume.resolution != new.volume.resolution
+        || old.volume.mip_levels != new.volume.mip_levels
+        || old.volume.light_map_resolution != new.volume.light_map_resolution
+        || old.noise.seed != new.noise.seed
+        || old.noise.resolution != new.noise.resolution
+        || fog_volume::resolution(old) != fog_volume::resolution(new)
+        || physical_grid_size(old) != physical_grid_size(new)
+        || shadow_size(old) != shadow_size(new)
+}
+
+impl CloudResources {
+    /// The resources of `settings` (the caller's; the daylight is applied here).
+    pub(crate) fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &Pipelines,
+        settings: &Settings,
+    ) -> Self {
+        let requested = settings.clone();
+        let settings = daylight::apply(settings);
+        let uniforms = uniform_buffer(device, "Frame::uniforms");
+        let frame_group = scene_depth::frame_bind_group(
+            device,
+            &pipelines.frame_layout,
+            &uniforms,
+            &pipelines.placeholder_distance,
+        );
+        let spheres = cloud_spheres(&settings);
+        let mut cloud = Self {
+            sized: SizedResources::new(device, queue, pipelines, &settings),
+            light_spheres: SphereBuffer::new(device, "Voxelize::spheres", spheres.len()),
+            camera_spheres: SphereBuffer::new(device, "Cloud::spheres", spheres.len()),
+            spheres,
+            sort_keys: Vec::new(),
+            sorted: Vec::new(),
+            uniforms,
+            layer_uniforms: uniform_buffer(device, "Frame::layer_uniforms"),
+            frame_group,
+            plan: FramePlan {
+                light_volume: false,
+                fog_volume: None,
+            },
+            voxelized: false,
+            voxelizations: 0,
+            requested,
+            settings,
+        };
+        cloud.upload_light_spheres(device, queue);
+        cloud
+    }
+
+    /// Draws `settings` (the caller's) from now on: the resources are made anew only where a
+    /// size or seed changed ([`needs_new_resources`]), the billboards only where they moved.
+    pub(crate) fn apply(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &Pipelines,
+        settings: &Settings,
+    ) {
+        self.requested = settings.clone();
+        let settings = daylight::apply(settings);
+        let old = &self.settings;
+        if needs_new_resources(old, &settings) {
+            self.sized = SizedResources::new(device, queue, pipelines, &settings);
+            self.voxelized = false;
+        }
+        let moved = old.billboards != settings.billboards
+            || old.volume.position != settings.volume.position
+            || old.volume.fluffiness != settings.volume.fluffiness;
+        self.settings = settings;
+        if moved {
+            self.spheres = cloud_spheres(&self.settings);
+            self.upload_light_spheres(device, queue);
+        }
+    }
+
+    fn upload_light_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
+        self.sorted.clear();
+        self.sorted.extend(self.spheres.iter().map(sphere_instance));
+        self.light_spheres.upload(device, queue, &self.sorted);
+    }
+
+    /// Sorts the billboards back to front as `camera` sees them (by distance from the eye, or
+    /// along the view axis for an orthographic camera) into the camera pass's buffer; with
+    /// `front_to_back`, in exactly the reverse order.
+    pub(crate) fn upload_sorted_spheres(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        camera: &CameraMatrices,
+        front_to_back: bool,
+    ) {
+        let eye = camera.position();
+        let orthographic = camera.is_orthographic().then(|| camera.forward());
+        let key = |center: Vec3| match orthographic {
+            Some(forward) => (center - eye).dot(forward),
+            None => center.distance_squared(eye),
+        };
+        self.sort_keys.clear();
+        self.sort_keys.extend(
+            self.spheres
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (key(s.center), i as u32)),
+        );
+        self.sort_keys
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        self.sorted.clear();
+        let spheres = &self.spheres;
+        self.sorted.extend(
+            self.sort_keys
+                .iter()
+                .map(|&(_, i)| sphere_instance(&spheres[i as usize])),
+        );
+        if front_to_back {
+            self.sorted.reverse();
+        }
+        self.camera_spheres.upload(device, queue, &self.sorted);
+    }
+
+    /// Whether this frame re-voxelizes the cloud (`debug.voxelize`, or no voxelization yet).
+    pub(crate) fn voxelization_due(&self) -> bool {
+        self.settings.debug.voxelize || !self.voxelized
+    }
+
+    /// The voxelization's first two passes (SPEC.md §1): the volume cleared, pass 1 (the
+    /// billboards from the light into the position map, marking the inside), pass 2 (the lit
+    /// shell). `span` is the pass's part of the timed entry, if any.
+    pub(crate) fn encode_voxelize(
+        &mut self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        self.voxelized = true;
+        self.voxelizations += 1;
+        let sized = &self.sized;
+        sized.volume.clear(encoder);
+        pipelines.voxelize.encode(
+            encoder,
+            &sized.light,
+            &self.frame_group,
+            &sized.voxelize_inputs,
+            &self.light_spheres.buffer,
+            self.spheres.len() as u32,
+            timer.zip(span).and_then(|(t, s)| t.render_pass(0, s)),
+        );
+    }
+
+    /// The voxelization's pass 2: the lit shell from the position map.
+    pub(crate) fn encode_highlight(
+        &self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        pipelines.highlight.encode(
+            encoder,
+            &self.frame_group,
+            &self.sized.highlight_inputs,
+            self.sized.light.resolution,
+            timer.zip(span).and_then(|(t, s)| t.compute_pass(1, s)),
+        );
+    }
+
+    /// The volume's mips, and its levels copied into its texture.
+    pub(crate) fn encode_mips(
+        &self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        pipelines.mips.encode(
+            encoder,
+            &self.sized.mip_chain,
+            &self.sized.volume,
+            timer.zip(span).and_then(|(t, s)| t.compute_pass(2, s)),
+        );
+    }
+
+    /// The whole voxelization, untimed: for the debug views.
+    pub(crate) fn encode_voxelization(
+        &mut self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+    ) {
+        self.encode_voxelize(pipelines, encoder, None, None);
+        self.encode_highlight(pipelines, encoder, None, None);
+        self.encode_mips(pipelines, encoder, None, None);
+    }
+
+    /// Physical lighting's extinction grid (copied into its texture), then the shadow map,
+    /// which reads it.
+    pub(crate) fn encode_physical_density(
+        &self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        let Some(grids) = &self.sized.physical else {
+            return;
+        };
+        {
+            let mut pass = begin_grid_pass(encoder, "PhysicalDensity::pass", timer, span);
+            pipelines.physical_density.dispatch(
+                &mut pass,
+                &self.frame_group,
+                &grids.density_inputs,
+                &grids.density,
+            );
+        }
+        grids.density.copy_to_texture(encoder);
+        self.encode_shadow(pipelines, encoder);
+    }
+
+    /// Physical lighting's lighting grid (after the extinction grid), copied into its texture.
+    pub(crate) fn encode_physical_light(
+        &self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        let Some(grids) = &self.sized.physical else {
+            return;
+        };
+        {
+            let mut pass = begin_grid_pass(encoder, "PhysicalLight::pass", timer, span);
+            pipelines.physical_light.dispatch(
+                &mut pass,
+                &self.frame_group,
+                &grids.light_inputs,
+                &grids.lighting,
+            );
+        }
+        grids.lighting.copy_to_texture(encoder);
+    }
+
+    /// The shadow map, where `shadows.enabled`: after the voxelization (paper lighting) or the
+    /// extinction grid (physical).
+    pub(crate) fn encode_shadow(&self, pipelines: &Pipelines, encoder: &mut wgpu::CommandEncoder) {
+        let Some(map) = &self.sized.shadow else {
+            return;
+        };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("CloudShadow::pass"),
+            timestamp_writes: None,
+        });
+        pipelines.cloud_shadow.dispatch(
+            &mut pass,
+            &self.frame_group,
+            &map.inputs,
+            map.texture.width(),
+        );
+    }
+
+    /// Paper lighting's light and fog volumes, where this frame's plan asks for them: one
+    /// compute pass, then the copies into their textures.
+    pub(crate) fn encode_grids(
+        &self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        timer: Option<&mut GpuTimer>,
+        span: Option<Span>,
+    ) {
+        let light = self.plan.light_volume;
+        let fog = self.plan.fog_volume.is_some();
+        if !light && !fog {
+            return;
+        }
+        let sized = &self.sized;
+        {
+            let mut pass = begin_grid_pass(encoder, "Grids::pass", timer, span);
+            if light {
+                pipelines.light_volume.dispatch(
+                    &mut pass,
+                    &self.frame_group,
+                    &sized.light_volume_inputs,
+                    &sized.light_volume,
+                );
+            }
+            if fog {
+                pipelines.fog_volume.dispatch(
+                    &mut pass,
+                    &self.frame_group,
+                    &sized.fog_volume_inputs,
+                    &sized.fog_volume,
+                );
+            }
+        }
+        if light {
+            sized.light_volume.copy_to_texture(encoder);
+        }
+        if fog {
+            sized.fog_volume.copy_to_texture(encoder);
+        }
+    }
+
+    /// The cloud's shadow map as the last frame made it and the matrix to read it, where
+    /// `shadows.enabled`.
+    pub(crate) fn cloud_shadow(&self) -> Option<CloudShadow<'_>> {
+        self.sized.shadow.as_ref().map(|map| CloudShadow {
+            texture: &map.texture,
+            view: &map.view,
+            map_from_world: shadow::map_from_world(&self.settings),
+        })
+    }
+
+    /// Bytes of GPU memory of the cloud's resources: the volume and its packed levels, the
+    /// light map, the light and fog volumes, physical lighting's grids, the shadow map and the
+    /// sphere buffers (not the shared noise texture).
+    pub(crate) fn gpu_bytes(&self) -> u64 {
+        let sized = &self.sized;
+        let grid = |g: &GridTexture| g.buffer.size() + texture_bytes(&g.texture);
+        let mut bytes = texture_bytes(&sized.volume.texture)
+            + sized.volume.levels.size()
+            + texture_bytes(&sized.light.position_map)
+            + texture_bytes(&sized.light.depth)
+            + grid(&sized.light_volume)
+            + grid(&sized.fog_volume)
+            + self.light_spheres.buffer.size()
+            + self.camera_spheres.buffer.size();
+        if let Some(grids) = &sized.physical {
+            bytes += grid(&grids.density) + grid(&grids.lighting);
+        }
+        if let Some(map) = &sized.shadow {
+            bytes += texture_bytes(&map.texture);
+        }
+        bytes
+    }
+}
+
+/// A compute pass of the grids entry of [`crate::timing::TIMED_PASSES`], `span` of it.
+fn begin_grid_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    timer: Option<&mut GpuTimer>,
+    span: Option<Span>,
+) -> wgpu::ComputePass<'e> {
+    encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(label),
+        timestamp_writes: timer
+            .zip(span)
+            .and_then(|(t, s)| t.compute_pass(LIGHT_VOLUME, s)),
+    })
+}
+
+/// The part of a timed entry that the `i`th of `n` passes of it is: the whole where it is the
+/// only one, else the first, the last, or none.
+pub(crate) fn span_of(i: usize, n: usize) -> Option<Span> {
+    match (i, n) {
+        (0, 1) => Some(Span::Whole),
+        (0, _) => Some(Span::First),
+        (i, n) if i + 1 == n => Some(Span::Last),
+        _ => None,
+    }
+}
+
+/// Who a slot of the pool draws: the settings' own cloud, or a cloud of a field (its id).
+pub(crate) type CloudId = (u32, u64);
+
+/// The id of the one cloud of settings without a `[field]`.
+pub(crate) const SINGLE_CLOUD: CloudId = (u32::MAX - 1, 0);
+
+/// Slots of a sky unused for this many frames are freed.
+const SLOT_KEEP_FRAMES: u64 = 120;
+
+/// One cloud's resources in the pool, and whom they drew last.
+pub(crate) struct Slot {
+    pub(crate) cloud: CloudResources,
+    /// The level of detail its resources are sized for.
+    lod: u32,
+    /// The cloud it drew last.
+    id: Option<CloudId>,
+    /// The frame it last drew.
+    last_frame: u64,
+}
+
+/// The clouds' resources, one slot per cloud drawn: a cloud keeps its slot while it stays in
+/// view; a slot freed by a cloud leaving the view is taken by the next cloud of its level
+/// (resized where its sizes differ, [`needs_new_resources`]); slots unused for
+/// `SLOT_KEEP_FRAMES` frames are freed.
+#[derive(Default)]
+pub(crate) struct CloudPool {
+    slots: Vec<Slot>,
+}
+
+impl CloudPool {
+    /// The slots.
+    pub(crate) fn slots(&self) -> &[Slot] {
+        &self.slots
+    }
+
+    /// The slots, to draw with.
+    pub(crate) fn slots_mut(&mut self) -> &mut [Slot] {
+        &mut self.slots
+    }
+
+    /// Forgets every slot.
+    pub(crate) fn clear(&mut self) {
+        self.slots.clear();
+    }
+
+    /// A slot for each of `wanted` (its id, level and settings), in its order: its own from the
+    /// last frame where it kept its level, else the least recently used free slot of its level,
+    /// else a new one; each slot's settings set to its cloud's. Returns the slots' indices.
+    pub(crate) fn assign(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        pipelines: &Pipelines,
+        wanted: &[(CloudId, u32, &Settings)],
+        frame: u64,
+    ) -> Vec<usize> {
+        let mut taken = vec![false; self.slots.len()];
+        let mut assigned: Vec<Option<usize>> = wanted
+            .iter()
+            .map(|&(id, lod, _)| {
+                let own = self
+                    .slots
+                    .iter()
+                    .position(|s| s.id == Some(id) && s.lod == lod)?;
+                taken[own] = true;
+                Some(own)
+            })
+            .collect();
+        for (&(_, lod, settings), slot) in wanted.iter().zip(&mut assigned) {
+            if slot.is_some() {
+                continue;
+            }
+            let free = (0..self.slots.len())
+                .filter(|&i| !taken[i] && self.slots[i].lod == lod)
+                .min_by_key(|&i| self.slots[i].last_frame);
+            let index = free.unwrap_or_else(|| {
+                self.slots.push(Slot {
+                    cloud: CloudResources::new(device, queue, pipelines, settings),
+                    lod,
+                    id: None,
+                    last_frame: frame,
+                });
+                taken.push(false);
+                self.slots.len() - 1
+            });
+            taken[index] = true;
+            *slot = Some(index);
+        }
+        wanted
+            .iter()
+            .zip(assigned)
+            .filter_map(|(&(id, _, settings), index)| {
+                let index = index?;
+                let slot = &mut self.slots[index];
+                if slot.id != Some(id) || slot.cloud.requested != *settings {
+                    slot.cloud.apply(device, queue, pipelines, settings);
+                }
+                slot.id = Some(id);
+                slot.last_frame = frame;
+                Some(index)
+            })
+            .collect()
+    }
+
+    /// Frees the slots unused since `frame - SLOT_KEEP_FRAMES`; returns how many are left.
+    /// Indices taken before are invalid after.
+    pub(crate) fn free_unused(&mut self, frame: u64) -> usize {
+        self.slots
+            .retain(|slot| frame - slot.last_frame <= SLOT_KEEP_FRAMES);
+        self.slots.len()
+    }
+
+    /// Bytes of GPU memory of every slot.
+    pub(crate) fn gpu_bytes(&self) -> u64 {
+        self.slots.iter().map(|s| s.cloud.gpu_bytes()).sum()
+    }
+}
