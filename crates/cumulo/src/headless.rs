@@ -113,20 +113,13 @@ impl OffscreenTarget {
         format: wgpu::TextureFormat,
     ) -> Result<Self, Error> {
         check_target_size(device, width, height)?;
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("Headless::target"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
+        let texture = crate::gpu::texture_2d(
+            device,
+            "Headless::target",
+            (width, height),
             format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let view = texture.create_view(&Default::default());
         Ok(Self {
             texture,

@@ -73,6 +73,17 @@ pub struct Renderer {
     frame: u64,
 }
 
+/// One stage of the clouds' preparation (a pass of each cloud's), recorded for every cloud in
+/// turn: the cloud, the pipelines, the encoder, the timer and the cloud's part of the stage's
+/// timed entry.
+type CloudStage = fn(
+    &mut CloudResources,
+    &Pipelines,
+    &mut wgpu::CommandEncoder,
+    Option<&mut GpuTimer>,
+    Option<Span>,
+);
+
 /// A cloud this frame draws: its slot of the pool, the target pixels its box covers (`None`:
 /// all), and its centre.
 #[derive(Clone, Copy, Debug)]
@@ -920,63 +931,65 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
-        let pipelines = &self.pipelines;
-        let slots = self.pool.slots_mut();
         let due: Vec<usize> = self
             .drawn_clouds
             .iter()
             .map(|drawn| drawn.slot)
-            .filter(|&slot| slots[slot].cloud.voxelization_due())
+            .filter(|&slot| self.pool.slots()[slot].cloud.voxelization_due())
             .collect();
-        let n = due.len();
-        for (i, &slot) in due.iter().enumerate() {
-            slots[slot].cloud.encode_voxelize(
-                pipelines,
-                encoder,
-                self.timer.as_mut(),
-                span_of(i, n),
-            );
-        }
-        for (i, &slot) in due.iter().enumerate() {
-            slots[slot].cloud.encode_highlight(
-                pipelines,
-                encoder,
-                self.timer.as_mut(),
-                span_of(i, n),
-            );
-        }
-        for (i, &slot) in due.iter().enumerate() {
-            slots[slot]
-                .cloud
-                .encode_mips(pipelines, encoder, self.timer.as_mut(), span_of(i, n));
-        }
         let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
-        let n = drawn.len();
+        let (n, m) = (due.len(), drawn.len());
+        let voxelization: [CloudStage; 3] = [
+            CloudResources::encode_voxelize,
+            |c, p, e, t, s| c.encode_highlight(p, e, t, s),
+            |c, p, e, t, s| c.encode_mips(p, e, t, s),
+        ];
+        for stage in voxelization {
+            self.run_stage(encoder, stage, &due, |i| span_of(i, n));
+        }
         if self.effective.lighting == Lighting::Physical {
             // The grids entry's first timestamp at the first extinction grid, its last at the
             // last lighting grid.
-            let first = |i: usize| (i == 0).then_some(Span::First);
-            let last = |i: usize| (i + 1 == n).then_some(Span::Last);
-            for (i, &slot) in drawn.iter().enumerate() {
-                slots[slot].cloud.encode_physical_density(
-                    pipelines,
-                    encoder,
-                    self.timer.as_mut(),
-                    first(i),
-                );
-            }
-            for (i, &slot) in drawn.iter().enumerate() {
-                slots[slot].cloud.encode_physical_light(
-                    pipelines,
-                    encoder,
-                    self.timer.as_mut(),
-                    last(i),
-                );
-            }
+            self.run_stage(
+                encoder,
+                |c, p, e, t, s| c.encode_physical_density(p, e, t, s),
+                &drawn,
+                |i| (i == 0).then_some(Span::First),
+            );
+            self.run_stage(
+                encoder,
+                |c, p, e, t, s| c.encode_physical_light(p, e, t, s),
+                &drawn,
+                |i| (i + 1 == m).then_some(Span::Last),
+            );
         } else {
-            for &slot in &drawn {
-                slots[slot].cloud.encode_shadow(pipelines, encoder);
-            }
+            self.run_stage(
+                encoder,
+                |c, p, e, _, _| c.encode_shadow(p, e),
+                &drawn,
+                |_| None,
+            );
+        }
+    }
+
+    /// Records `stage` for the clouds of `slots` in turn, the `i`th of them as `span(i)` of its
+    /// timed entry.
+    fn run_stage(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        stage: CloudStage,
+        slots: &[usize],
+        span: impl Fn(usize) -> Option<Span>,
+    ) {
+        for (i, &slot) in slots.iter().enumerate() {
+            let cloud = &mut self.pool.slots_mut()[slot].cloud;
+            stage(
+                cloud,
+                &self.pipelines,
+                encoder,
+                self.timer.as_mut(),
+                span(i),
+            );
         }
     }
 

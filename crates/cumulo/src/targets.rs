@@ -209,22 +209,15 @@ pub(crate) struct Accumulation {
 impl Accumulation {
     fn new(device: &wgpu::Device, pipelines: &Pipelines, width: u32, height: u32) -> Self {
         let texture = |label, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: ACCUMULATION_FORMAT,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            texture_2d(
+                device,
+                label,
+                (width, height),
+                ACCUMULATION_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
                     | wgpu::TextureUsages::TEXTURE_BINDING
                     | usage,
-                view_formats: &[],
-            })
+            )
         };
         let image = texture("Accumulation::image", wgpu::TextureUsages::COPY_SRC);
         let snapshot = texture("Accumulation::snapshot", wgpu::TextureUsages::COPY_DST);
