@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 10] = [
+pub const SWEEP_NAMES: [&str; 11] = [
     "billboards",
     "size",
     "volume",
@@ -290,6 +290,7 @@ pub const SWEEP_NAMES: [&str; 10] = [
     "scene",
     "render-scale",
     "temporal",
+    "revoxelize",
     "clouds",
 ];
 
@@ -400,6 +401,11 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 .with_context(|| format!("sweep render-scale: `{value}` is not a number"))?;
         }
         "temporal" => plan.settings.performance.temporal_phases = number()?,
+        "revoxelize" => {
+            plan.settings.performance.revoxelize_voxels = value
+                .parse()
+                .with_context(|| format!("sweep revoxelize: `{value}` is not a number"))?;
+        }
         "clouds" => {
             let count = number()?;
             plan.settings.field = cloud_sweep(&plan.settings, count, false);

@@ -603,6 +603,14 @@ impl ViewerApp {
             &mut performance.march_jitter,
             "jitter the physical march (with temporal reuse)",
         );
+        ui.add(
+            egui::Slider::new(&mut performance.revoxelize_voxels, 0.0..=4.0)
+                .text("re-voxelize past (voxels)"),
+        )
+        .on_hover_text(
+            "Re-voxelize a cloud only when its billboards or its lit side moved by more than \
+             this many voxels since; 0: every cloud every frame, as the paper does.",
+        );
         if ui.button("first implementation").clicked() {
             *performance = cumulo::PerformanceSettings::first_implementation();
         }

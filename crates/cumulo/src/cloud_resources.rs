@@ -22,7 +22,7 @@ use crate::passes::scene_depth;
 use crate::passes::voxelize::LightTargets;
 use crate::pipelines::Pipelines;
 use crate::plan::FramePlan;
-use crate::scene::{cloud_spheres, Sphere};
+use crate::scene::{cloud_spheres, LightCamera, Sphere};
 use crate::settings::{Lighting, Settings};
 use crate::shadow::{self, CloudShadow};
 use crate::timing::{GpuTimer, Span, LIGHT_VOLUME};
@@ -245,6 +245,47 @@ pub(crate) struct CloudResources {
     pub(crate) voxelized: bool,
     /// Voxelizations recorded so far.
     pub(crate) voxelizations: u64,
+    /// What the volume was last voxelized from.
+    voxelized_from: Option<VoxelSource>,
+}
+
+/// What a volume is voxelized from: the billboards relative to the volume's centre, the
+/// direction of the light and the volume's bounds. The voxelization moves with the volume, so a
+/// cloud that only drifts keeps it.
+#[derive(Clone, Debug, PartialEq)]
+struct VoxelSource {
+    spheres: Vec<(Vec3, f32)>,
+    light: Vec3,
+    bounds: ([f32; 3], [f32; 3]),
+}
+
+impl VoxelSource {
+    fn of(settings: &Settings, spheres: &[Sphere]) -> Self {
+        let centre = Vec3::from(settings.volume.position);
+        Self {
+            spheres: spheres
+                .iter()
+                .map(|s| (s.center - centre, s.radius))
+                .collect(),
+            light: LightCamera::new(settings).direction,
+            bounds: (settings.volume.bounds_min, settings.volume.bounds_max),
+        }
+    }
+
+    /// The most that a billboard's centre or radius, or the lit side under the light's turn
+    /// (its angle times `reach`, the volume's bounding sphere), moved from `before`, in world
+    /// units; infinite where the billboards' count or the bounds differ.
+    fn moved_from(&self, before: &Self, reach: f32) -> f32 {
+        if self.bounds != before.bounds || self.spheres.len() != before.spheres.len() {
+            return f32::INFINITY;
+        }
+        let turned = self.light.dot(before.light).clamp(-1.0, 1.0).acos() * reach;
+        self.spheres
+            .iter()
+            .zip(&before.spheres)
+            .map(|((c, r), (c0, r0))| c.distance(*c0).max((r - r0).abs()))
+            .fold(turned, f32::max)
+    }
 }
 
 /// A uniform buffer of one [`FrameUniforms`].
@@ -304,6 +345,7 @@ impl CloudResources {
             },
             voxelized: false,
             voxelizations: 0,
+            voxelized_from: None,
             requested,
             settings,
         };
@@ -381,9 +423,25 @@ impl CloudResources {
         self.camera_spheres.upload(device, queue, &self.sorted);
     }
 
-    /// Whether this frame re-voxelizes the cloud (`debug.voxelize`, or no voxelization yet).
+    /// Whether this frame re-voxelizes the cloud: where it holds no voxelization yet, and with
+    /// `debug.voxelize` where its billboards or its lit side moved by more than
+    /// `performance.revoxelize_voxels` voxels since (every frame at 0).
     pub(crate) fn voxelization_due(&self) -> bool {
-        self.settings.debug.voxelize || !self.voxelized
+        if !self.voxelized {
+            return true;
+        }
+        let tolerance = self.settings.performance.revoxelize_voxels;
+        if !self.settings.debug.voxelize {
+            return false;
+        }
+        let Some(before) = self.voxelized_from.as_ref().filter(|_| tolerance > 0.0) else {
+            return true;
+        };
+        let volume = &self.settings.volume;
+        let (min, max) = (Vec3::from(volume.bounds_min), Vec3::from(volume.bounds_max));
+        let voxel = (max - min).max_element() / volume.resolution as f32;
+        let reach = min.abs().max(max.abs()).length();
+        VoxelSource::of(&self.settings, &self.spheres).moved_from(before, reach) > tolerance * voxel
     }
 
     /// The voxelization's first two passes (SPEC.md §1): the volume cleared, pass 1 (the
@@ -398,6 +456,7 @@ impl CloudResources {
     ) {
         self.voxelized = true;
         self.voxelizations += 1;
+        self.voxelized_from = Some(VoxelSource::of(&self.settings, &self.spheres));
         let sized = &self.sized;
         sized.volume.clear(encoder);
         pipelines.voxelize.encode(

@@ -628,6 +628,12 @@ pub struct PerformanceSettings {
     /// per-frame offset within its first step, so that the history averages the steps'
     /// banding away.
     pub march_jitter: bool,
+    /// Re-voxelize a cloud only when its billboards (relative to its volume) or its lit side
+    /// (the direction of the sun, at the volume's bounding sphere) moved by more than this many
+    /// voxels since it was last voxelized, in [0, 4]. 0 re-voxelizes every cloud every frame,
+    /// as the paper does; a cloud that only drifts keeps its voxelization at any value (it
+    /// moves with its volume). The light, fog and physical grids are still made every frame.
+    pub revoxelize_voxels: f32,
 }
 
 /// The allowed values of `performance.temporal_phases`.
@@ -645,6 +651,7 @@ impl Default for PerformanceSettings {
             render_scale: 1.0,
             temporal_phases: 1,
             march_jitter: true,
+            revoxelize_voxels: 0.0,
         }
     }
 }
@@ -895,6 +902,12 @@ impl Settings {
             performance.render_scale,
             0.25,
             1.0,
+        )?;
+        in_range(
+            "performance.revoxelize_voxels",
+            performance.revoxelize_voxels,
+            0.0,
+            4.0,
         )?;
         if !TEMPORAL_PHASES.contains(&performance.temporal_phases) {
             return Err(SettingsError::OutOfRange {

@@ -608,3 +608,78 @@ fn renderers_share_one_set_of_pipelines() {
     assert!(fig9 == fig9_own);
     assert_no_wgpu_errors(&gpu);
 }
+
+/// `performance.revoxelize_voxels`: a cloud is re-voxelized only when its billboards or its
+/// lit side moved by more than that many voxels. The same time again re-voxelizes nothing and
+/// draws the same frame; the sun moved re-voxelizes every cloud; over a second of drift and
+/// growth (30 frames) the frames stay near those of a sky re-voxelized every frame, with fewer
+/// voxelizations.
+#[test]
+fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
+    let gpu = gpu();
+    let mut every = sky(Lighting::Paper);
+    every.performance.early_termination = true;
+    let mut settings = every.clone();
+    settings.performance.revoxelize_voxels = 0.25;
+    let camera = Camera::from(&settings.camera);
+    let mut renderer = common::renderer(&gpu, &settings);
+    let (first, stats) = frame(&gpu, &mut renderer, &camera, 100.0);
+    assert_eq!(stats.voxelized, stats.drawn, "{stats:?}");
+    let (again, still) = frame(&gpu, &mut renderer, &camera, 100.0);
+    assert_eq!(still.voxelized, 0, "{still:?}");
+    assert!(first == again, "the same time drew another frame");
+    let mut moved = settings.clone();
+    moved.daylight.azimuth_degrees += 10.0;
+    renderer
+        .set_settings(&gpu.device, &gpu.queue, &moved)
+        .expect("settings");
+    let (_, relit) = frame(&gpu, &mut renderer, &camera, 100.0);
+    assert_eq!(relit.voxelized, relit.drawn, "{relit:?}");
+    renderer
+        .set_settings(&gpu.device, &gpu.queue, &settings)
+        .expect("settings");
+    let mut reference = common::renderer(&gpu, &every);
+    let clear = placed(every.clone(), Vec::new());
+    let backdrop = frame(&gpu, &mut common::renderer(&gpu, &clear), &camera, 100.0).0;
+    let (mut worst, mut voxelized, mut all) = (0.0f64, 0, 0);
+    for step in 1..=30 {
+        let time = 100.0 + step as f32 / 30.0;
+        let (image, stats) = frame(&gpu, &mut renderer, &camera, time);
+        let (exact, exact_stats) = frame(&gpu, &mut reference, &camera, time);
+        voxelized += stats.voxelized;
+        all += exact_stats.voxelized;
+        worst = worst.max(cloud_difference(&image, &exact, &backdrop).0);
+    }
+    eprintln!(
+        "over 30 frames: {voxelized} voxelizations against {all}; the worst frame's cloud \
+         pixels {worst:.3}/255 from the sky re-voxelized every frame"
+    );
+    // 20 s later the clouds have drifted 1.7 units (about 4 voxels) with the wind, and grown
+    // little: the voxelizations move with their volumes. Measured: 18 of 49 re-voxelized (the
+    // grown and the ones whose level changed), 0.096/255 off; bounds half, and 0.25/255.
+    let (later, drifted) = frame(&gpu, &mut renderer, &camera, 121.0);
+    let (exact_later, _) = frame(&gpu, &mut reference, &camera, 121.0);
+    let drift_error = cloud_difference(&later, &exact_later, &backdrop).0;
+    eprintln!(
+        "20 s later: {} of {} clouds re-voxelized; cloud pixels {drift_error:.3}/255 off",
+        drifted.voxelized, drifted.drawn
+    );
+    assert!(
+        drifted.voxelized * 2 < drifted.drawn,
+        "a drift re-voxelized {} of {} clouds",
+        drifted.voxelized,
+        drifted.drawn
+    );
+    assert!(drift_error < 0.25, "after the drift: {drift_error}/255");
+    // Measured on lavapipe: 68 of 1440 voxelizations, the worst frame 0.089/255. The bounds
+    // are a tenth of them, and 0.2/255.
+    assert!(
+        voxelized * 10 < all,
+        "{voxelized} of {all}: little was kept"
+    );
+    assert!(
+        worst < 0.2,
+        "the kept voxelizations changed a frame by {worst}/255"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
