@@ -368,9 +368,9 @@ fn cloud_billboards(cloud: &FieldCloud, full: u32, level: f32) -> Vec<Billboard>
         .collect()
 }
 
-/// The settings of the backdrop, which draws the frame's background and the sun's disc before
-/// the clouds: an invisible cloud at the eye, the sun in its direction as far from the eye as
-/// the settings put it from their camera (so the disc is the size they give it).
+/// The settings of a sky's background (the view's uniforms: the sky's colours, the sun's disc,
+/// the tone map): an invisible cloud at the eye, the sun in its direction as far from the eye
+/// as the settings put it from their camera (so the disc is the size they give it).
 pub(crate) fn backdrop_settings(base: &Settings, eye: Vec3) -> Settings {
     let cloud = FieldCloud {
         id: (u32::MAX, u64::MAX),
