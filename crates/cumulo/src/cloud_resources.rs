@@ -786,12 +786,11 @@ impl CloudPool {
             .collect()
     }
 
-    /// Frees the slots unused since `frame - SLOT_KEEP_FRAMES`; returns how many are left.
-    /// Indices taken before are invalid after.
-    pub(crate) fn free_unused(&mut self, frame: u64) -> usize {
+    /// Frees the slots unused since `frame - SLOT_KEEP_FRAMES`. Indices taken before are
+    /// invalid after.
+    pub(crate) fn free_unused(&mut self, frame: u64) {
         self.slots
-            .retain(|slot| frame - slot.last_frame <= SLOT_KEEP_FRAMES);
-        self.slots.len()
+            .retain(|slot| frame.saturating_sub(slot.last_frame) <= SLOT_KEEP_FRAMES);
     }
 
     /// Bytes of GPU memory of every slot.

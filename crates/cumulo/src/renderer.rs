@@ -474,10 +474,9 @@ impl Renderer {
             timer.end_frame(encoder);
         }
         let voxelized = (self.voxelizations() - voxelized_before) as u32;
-        let slots = self.pool.free_unused(self.frame) as u32;
         if let Some((sky, mut stats)) = self.cloudscape.as_mut().zip(self.sky_stats) {
             stats.voxelized = voxelized;
-            stats.slots = slots;
+            stats.slots = self.pool.slots().len() as u32;
             sky.set_stats(stats);
         }
         Ok(())
@@ -501,6 +500,9 @@ impl Renderer {
         };
         let size = (frame.target.width, frame.target.height);
         let selection = sky.select(&frame.camera, size, frame.time);
+        // A sky frees the slots of clouds long out of view (before this frame's slots are
+        // taken, so that they stay valid until the next frame); the one cloud keeps its slot.
+        self.pool.free_unused(self.frame);
         let wanted: Vec<_> = selection
             .clouds
             .iter()

@@ -683,3 +683,24 @@ fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
     );
     assert_no_wgpu_errors(&gpu);
 }
+
+/// The one cloud of settings without `[field]` is a sky of one cloud whose slot is never freed:
+/// past the frames after which a sky frees the slots of clouds out of view (120), it is still
+/// drawn, the same as in its first frame.
+#[test]
+fn one_cloud_keeps_its_slot_past_the_pools_keep_frames() {
+    let gpu = gpu();
+    let mut settings = cumulo::presets::preset("paper-fig9").expect("preset");
+    settings.volume.resolution = 32;
+    settings.volume.light_map_resolution = 64;
+    settings.billboards.count = 16;
+    let mut renderer = common::renderer(&gpu, &settings);
+    let first = common::render(&gpu, &mut renderer, &settings, 32, 18, 0.0);
+    let mut last = first.clone();
+    for _ in 0..130 {
+        last = common::render(&gpu, &mut renderer, &settings, 32, 18, 0.0);
+    }
+    assert!(!renderer.spheres().is_empty());
+    assert!(first == last, "the 131st frame differs from the first");
+    assert_no_wgpu_errors(&gpu);
+}
