@@ -22,6 +22,22 @@ fn scene(lighting: Lighting) -> Settings {
     cumulo::presets::preset(name).expect("preset")
 }
 
+/// `settings` as a sky (`[field]`) of one placed cloud where the one cloud stands, about its
+/// size: the same view through the sky's frame path.
+fn as_sky(settings: &Settings) -> Settings {
+    let mut sky = settings.clone();
+    sky.field.enabled = true;
+    sky.field.coverage = 0.0;
+    sky.field.lod = false;
+    sky.field.placed = vec![cumulo::field::PlacedCloud {
+        centre: settings.volume.position,
+        half_extent: [4.0, 3.0, 4.0],
+        kind: cumulo::field::CloudType::Cumulus,
+        seed: 2,
+    }];
+    sky
+}
+
 /// A renderer and its target: the reuse at `phases`, or off.
 struct Frames {
     renderer: Renderer,
@@ -243,8 +259,15 @@ fn pans_and_orbits_do_not_ghost() {
 #[test]
 fn nothing_of_the_old_view_survives_a_cut() {
     let gpu = gpu();
-    for lighting in [Lighting::Paper, Lighting::Physical] {
-        let settings = scene(lighting);
+    let cases = [Lighting::Paper, Lighting::Physical];
+    // Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
+    for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
+        let settings = if sky {
+            as_sky(&scene(lighting))
+        } else {
+            scene(lighting)
+        };
+        let case = if sky { " (sky)" } else { "" };
         let a = Camera::from(&settings.camera);
         let centre = Vec3::from(settings.volume.position);
         let b = orbited(&a, centre, 90f32.to_radians());
@@ -259,11 +282,15 @@ fn nothing_of_the_old_view_survives_a_cut() {
             }
         };
         converged(&mut reuse);
+        if sky {
+            let drawn = reuse.renderer.cloudscape().map(|c| c.stats().drawn);
+            assert_eq!(drawn, Some(1), "{lighting:?}: the sky's cloud is not drawn");
+        }
         let cut = reuse.draw(&gpu, &b, 0.0);
         assert_eq!(
             difference(&cut, &fresh(&settings, &b)).0,
             0.0,
-            "{lighting:?}: the cut frame kept some of the old view"
+            "{lighting:?}{case}: the cut frame kept some of the old view"
         );
         // A small step is no cut: the history stays, unless the host resets it.
         converged(&mut reuse);
@@ -272,7 +299,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
         assert_ne!(
             difference(&kept, &fresh(&settings, &step)).0,
             0.0,
-            "{lighting:?}: a small step threw the history away"
+            "{lighting:?}{case}: a small step threw the history away"
         );
         converged(&mut reuse);
         reuse.renderer.reset_history();
@@ -280,7 +307,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
         assert_eq!(
             difference(&reset, &fresh(&settings, &step)).0,
             0.0,
-            "{lighting:?}: reset_history kept some of the old view"
+            "{lighting:?}{case}: reset_history kept some of the old view"
         );
         // The time of day alone keeps the history (the same clouds, relit).
         converged(&mut reuse);
@@ -301,7 +328,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
         assert_ne!(
             difference(&relit, &fresh(&later, &a)).0,
             0.0,
-            "{lighting:?}: a new hour threw the history away"
+            "{lighting:?}{case}: a new hour threw the history away"
         );
         converged(&mut reuse);
         let mut changed = settings.clone();
@@ -315,7 +342,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
         assert_eq!(
             difference(&after, &fresh(&changed, &a)).0,
             0.0,
-            "{lighting:?}: the frame after a settings change kept the old settings' clouds"
+            "{lighting:?}{case}: the frame after a settings change kept the old settings' clouds"
         );
         assert_no_wgpu_errors(&gpu);
     }
