@@ -446,85 +446,96 @@ fn paper_clouds_are_hidden_and_cut_by_the_scene_as_the_cpu_reference() {
     }
 }
 
-/// Linear view depth in a colour texture gives the picture of the depth buffer.
+/// Linear view depth in a colour texture gives the picture of the depth buffer, for one cloud
+/// and for a sky of one cloud in its place.
 #[test]
 fn linear_view_depth_gives_the_picture_of_the_depth_buffer() {
-    let settings = small_cloud();
     let gpu = gpu();
     let format = wgpu::TextureFormat::Rgba8Unorm;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
-    let (_, camera) = cameras(&settings)[0];
-    let d = wall_depths(&renderer, &camera)[1].1;
-    let host = Host::draw(&gpu, format, &camera, Some(d), (unit(SKY), unit(WALL)));
-    let projected = render_into(
-        &gpu,
-        &mut renderer,
-        &host,
-        &camera,
-        Some(SceneDepth {
-            texture: &host.depth,
-            encoding: DepthEncoding::Projected,
-        }),
-        Background::Keep,
-    );
-    let linear = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("linear depth"),
-        size: wgpu::Extent3d {
-            width: WIDTH,
-            height: HEIGHT,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::R32Float,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    let values: Vec<f32> = (0..HEIGHT)
-        .flat_map(|_| (0..WIDTH).map(|x| if on_wall(x) { d } else { 0.0 }))
-        .collect();
-    gpu.queue.write_texture(
-        linear.as_image_copy(),
-        bytemuck::cast_slice(&values),
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(WIDTH * 4),
-            rows_per_image: None,
-        },
-        linear.size(),
-    );
-    let host = Host::draw(&gpu, format, &camera, Some(d), (unit(SKY), unit(WALL)));
-    let from_linear = render_into(
-        &gpu,
-        &mut renderer,
-        &host,
-        &camera,
-        Some(SceneDepth {
-            texture: &linear,
-            encoding: DepthEncoding::ViewDepth,
-        }),
-        Background::Keep,
-    );
-    assert_no_wgpu_errors(&gpu);
-    let worst = projected
-        .iter()
-        .zip(&from_linear)
-        .map(|(a, b)| a.abs_diff(*b))
-        .max()
-        .unwrap_or(0);
-    let mean = projected
-        .iter()
-        .zip(&from_linear)
-        .map(|(a, b)| f64::from(a.abs_diff(*b)))
-        .sum::<f64>()
-        / projected.len() as f64;
-    eprintln!("view depth against depth buffer: mean {mean:.4}/255, worst {worst}/255");
-    // A fog sample right at the wall may fall on either side of it.
-    assert!(
+    let single = small_cloud();
+    let (_, camera) = cameras(&single)[0];
+    let one = Renderer::new(&gpu.device, &gpu.queue, format, &single).expect("renderer");
+    let d = wall_depths(&one, &camera)[1].1;
+    // The one cloud, and a sky of one cloud in its place.
+    for settings in [single.clone(), as_sky(&single)] {
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+        let host = Host::draw(&gpu, format, &camera, Some(d), (unit(SKY), unit(WALL)));
+        let projected = render_into(
+            &gpu,
+            &mut renderer,
+            &host,
+            &camera,
+            Some(SceneDepth {
+                texture: &host.depth,
+                encoding: DepthEncoding::Projected,
+            }),
+            Background::Keep,
+        );
+        let linear = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("linear depth"),
+            size: wgpu::Extent3d {
+                width: WIDTH,
+                height: HEIGHT,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let values: Vec<f32> = (0..HEIGHT)
+            .flat_map(|_| (0..WIDTH).map(|x| if on_wall(x) { d } else { 0.0 }))
+            .collect();
+        gpu.queue.write_texture(
+            linear.as_image_copy(),
+            bytemuck::cast_slice(&values),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(WIDTH * 4),
+                rows_per_image: None,
+            },
+            linear.size(),
+        );
+        let host = Host::draw(&gpu, format, &camera, Some(d), (unit(SKY), unit(WALL)));
+        let from_linear = render_into(
+            &gpu,
+            &mut renderer,
+            &host,
+            &camera,
+            Some(SceneDepth {
+                texture: &linear,
+                encoding: DepthEncoding::ViewDepth,
+            }),
+            Background::Keep,
+        );
+        assert_no_wgpu_errors(&gpu);
+        let worst = projected
+            .iter()
+            .zip(&from_linear)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap_or(0);
+        let mean = projected
+            .iter()
+            .zip(&from_linear)
+            .map(|(a, b)| f64::from(a.abs_diff(*b)))
+            .sum::<f64>()
+            / projected.len() as f64;
+        let case = if settings.field.enabled {
+            "sky"
+        } else {
+            "one cloud"
+        };
+        eprintln!("{case}: view depth against depth buffer: mean {mean:.4}/255, worst {worst}/255");
+        // A fog sample right at the wall may fall on either side of it.
+        assert!(
         mean < 0.1 && worst <= 12,
-        "view depth and depth buffer differ by {mean}/255 on average, {worst}/255 at worst"
+        "{case}: view depth and depth buffer differ by {mean}/255 on average, {worst}/255 at worst"
     );
+    }
 }
 
 /// Reads an `Rgba16Float` image as linear RGBA, an 8-bit one as RGBA in [0, 1].
