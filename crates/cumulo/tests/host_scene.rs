@@ -752,14 +752,19 @@ fn transparent_layers_composite_to_the_kept_frame() {
         wgpu::TextureFormat::Rgba8Unorm,
         wgpu::TextureFormat::Rgba16Float,
     );
-    for (lighting, format) in [
+    let cases = [
         (Lighting::Paper, unorm),
         (Lighting::Physical, float),
         (Lighting::Physical, unorm),
-    ] {
+    ];
+    // Each with the one cloud, and with a sky of one cloud in its place.
+    for ((lighting, format), sky) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
         let mut settings = small_cloud();
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
+        if sky {
+            settings = as_sky(&settings);
+        }
         let gpu = gpu();
         let mut renderer =
             Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
@@ -792,18 +797,19 @@ fn transparent_layers_composite_to_the_kept_frame() {
         let n = (kept.len() * 3) as f64;
         let (composite_error, straight_error) = (composite_error / n, straight_error / n);
         eprintln!(
-            "{lighting:?} into {format:?}: {covered} covered pixels; layer over the host vs \
+            "{lighting:?}{} into {format:?}: {covered} covered pixels; layer over the host vs \
              kept: mean relative difference {composite_error:.4}; straight x alpha vs \
-             premultiplied: {straight_error:.4}"
+             premultiplied: {straight_error:.4}",
+            if sky { " (sky)" } else { "" }
         );
         assert!(
             covered > 300,
-            "{lighting:?}: the cloud covers {covered} pixels"
+            "{lighting:?} (sky {sky}): the cloud covers {covered} pixels"
         );
         let bound = if format == float { 0.01 } else { 0.02 };
         assert!(
             composite_error < bound && straight_error < bound,
-            "{lighting:?}: {composite_error}, {straight_error}"
+            "{lighting:?} (sky {sky}): {composite_error}, {straight_error}"
         );
     }
 }
