@@ -561,104 +561,115 @@ fn linear_pixels(bytes: &[u8]) -> Vec<[f32; 4]> {
 /// Physical lighting into an HDR target, each camera: a wall in front is left exactly as the
 /// host drew it; a wall behind the cloud shows through it as the transparent layer of the
 /// same frame composited over it (`L + (1 - a) wall`, within f16 rounding); a wall through
-/// the middle leaves less cloud, never more, and only where it is.
+/// the middle leaves less cloud, never more, and only where it is. For the one cloud and for a
+/// sky of one cloud in its place.
 #[test]
 fn physical_clouds_are_hidden_and_cut_by_the_scene() {
-    let mut settings = small_cloud();
-    settings.lighting = Lighting::Physical;
-    settings.physical.density_resolution = 32;
+    let mut single = small_cloud();
+    single.lighting = Lighting::Physical;
+    single.physical.density_resolution = 32;
     let gpu = gpu();
     let format = wgpu::TextureFormat::Rgba16Float;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
-    let colors = ([0.0; 3], [0.8, 0.15, 0.1]);
-    for (camera_name, camera) in cameras(&settings) {
-        let host = Host::draw(&gpu, format, &camera, None, colors);
-        let layer = linear_pixels(&render_into(
-            &gpu,
-            &mut renderer,
-            &host,
-            &camera,
-            None,
-            Background::Transparent(AlphaMode::Premultiplied),
-        ));
-        let covered = layer.iter().filter(|p| p[3] > 0.2).count();
-        assert!(
-            covered > 300,
-            "{camera_name}: the cloud covers {covered} pixels"
-        );
-        for (wall_name, d) in wall_depths(&renderer, &camera) {
-            let host = Host::draw(&gpu, format, &camera, Some(d), colors);
-            let drawn = linear_pixels(&gpu.read_texture(&host.target, 0));
-            let depth = SceneDepth {
-                texture: &host.depth,
-                encoding: DepthEncoding::Projected,
-            };
-            let kept = linear_pixels(&render_into(
+    // The one cloud, and a sky of one cloud in its place.
+    for settings in [single.clone(), as_sky(&single)] {
+        let case = if settings.field.enabled {
+            "sky"
+        } else {
+            "one cloud"
+        };
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+        let colors = ([0.0; 3], [0.8, 0.15, 0.1]);
+        for (camera_name, camera) in cameras(&settings) {
+            let host = Host::draw(&gpu, format, &camera, None, colors);
+            let layer = linear_pixels(&render_into(
                 &gpu,
                 &mut renderer,
                 &host,
                 &camera,
-                Some(depth),
-                Background::Keep,
-            ));
-            let host = Host::draw(&gpu, format, &camera, Some(d), colors);
-            let cut = linear_pixels(&render_into(
-                &gpu,
-                &mut renderer,
-                &host,
-                &camera,
-                Some(SceneDepth {
-                    texture: &host.depth,
-                    encoding: DepthEncoding::Projected,
-                }),
+                None,
                 Background::Transparent(AlphaMode::Premultiplied),
             ));
-            assert_no_wgpu_errors(&gpu);
-            let (mut worst_composite, mut more_cloud, mut lost, mut there) =
-                (0.0f32, 0usize, 0.0f64, 0.0f64);
-            for (i, ((k, l), c)) in kept.iter().zip(&layer).zip(&cut).enumerate() {
-                let wall = drawn[i];
-                let x = i as u32 % WIDTH;
-                if !on_wall(x) {
-                    // Off the wall the cloud is the cloud of the frame without a scene.
-                    worst_composite = worst_composite.max((c[3] - l[3]).abs());
-                    continue;
-                }
-                match wall_name {
-                    "front" => assert_eq!(
-                        k[..3],
-                        wall[..3],
-                        "{camera_name}: the cloud drew over a wall in front of it at pixel {i}"
-                    ),
-                    "behind" => {
-                        for ch in 0..3 {
-                            let expected = l[ch] + (1.0 - l[3]) * wall[ch];
-                            let error = (k[ch] - expected).abs() / expected.max(0.05);
-                            worst_composite = worst_composite.max(error);
+            let covered = layer.iter().filter(|p| p[3] > 0.2).count();
+            assert!(
+                covered > 300,
+                "{case}, {camera_name}: the cloud covers {covered} pixels"
+            );
+            for (wall_name, d) in wall_depths(&renderer, &camera) {
+                let host = Host::draw(&gpu, format, &camera, Some(d), colors);
+                let drawn = linear_pixels(&gpu.read_texture(&host.target, 0));
+                let depth = SceneDepth {
+                    texture: &host.depth,
+                    encoding: DepthEncoding::Projected,
+                };
+                let kept = linear_pixels(&render_into(
+                    &gpu,
+                    &mut renderer,
+                    &host,
+                    &camera,
+                    Some(depth),
+                    Background::Keep,
+                ));
+                let host = Host::draw(&gpu, format, &camera, Some(d), colors);
+                let cut = linear_pixels(&render_into(
+                    &gpu,
+                    &mut renderer,
+                    &host,
+                    &camera,
+                    Some(SceneDepth {
+                        texture: &host.depth,
+                        encoding: DepthEncoding::Projected,
+                    }),
+                    Background::Transparent(AlphaMode::Premultiplied),
+                ));
+                assert_no_wgpu_errors(&gpu);
+                let (mut worst_composite, mut more_cloud, mut lost, mut there) =
+                    (0.0f32, 0usize, 0.0f64, 0.0f64);
+                for (i, ((k, l), c)) in kept.iter().zip(&layer).zip(&cut).enumerate() {
+                    let wall = drawn[i];
+                    let x = i as u32 % WIDTH;
+                    if !on_wall(x) {
+                        // Off the wall the cloud is the cloud of the frame without a scene.
+                        worst_composite = worst_composite.max((c[3] - l[3]).abs());
+                        continue;
+                    }
+                    match wall_name {
+                        "front" => assert_eq!(
+                            k[..3],
+                            wall[..3],
+                            "{case}, {camera_name}: the cloud drew over a wall in front of it at \
+                         pixel {i}"
+                        ),
+                        "behind" => {
+                            for ch in 0..3 {
+                                let expected = l[ch] + (1.0 - l[3]) * wall[ch];
+                                let error = (k[ch] - expected).abs() / expected.max(0.05);
+                                worst_composite = worst_composite.max(error);
+                            }
+                        }
+                        _ => {
+                            more_cloud += usize::from(c[3] > l[3] + 0.01);
+                            lost += f64::from(l[3] - c[3]);
+                            there += f64::from(l[3]);
                         }
                     }
-                    _ => {
-                        more_cloud += usize::from(c[3] > l[3] + 0.01);
-                        lost += f64::from(l[3] - c[3]);
-                        there += f64::from(l[3]);
-                    }
                 }
-            }
-            eprintln!(
-                "physical, {camera_name}, wall {wall_name}: worst difference {worst_composite:.4}, \
-                 coverage lost {lost:.1} of {there:.1}"
-            );
-            assert!(
-                worst_composite < 0.01,
-                "{camera_name} {wall_name}: {worst_composite}"
-            );
-            if wall_name == "inside" {
-                assert_eq!(more_cloud, 0, "{camera_name}: the wall added cloud");
-                assert!(
-                    lost > 0.1 * there,
-                    "{camera_name}: a wall through the cloud hid only {lost} of its coverage \
-                     {there}"
+                eprintln!(
+                    "physical, {case}, {camera_name}, wall {wall_name}: worst difference \
+                 {worst_composite:.4}, coverage lost {lost:.1} of {there:.1}"
                 );
+                assert!(
+                    worst_composite < 0.01,
+                    "{case}, {camera_name} {wall_name}: {worst_composite}"
+                );
+                if wall_name == "inside" {
+                    assert_eq!(more_cloud, 0, "{case}, {camera_name}: the wall added cloud");
+                    assert!(
+                        lost > 0.1 * there,
+                        "{case}, {camera_name}: a wall through the cloud hid only {lost} of its \
+                     coverage {there}"
+                    );
+                }
             }
         }
     }
