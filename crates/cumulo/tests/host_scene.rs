@@ -46,23 +46,6 @@ fn small_cloud() -> Settings {
     settings
 }
 
-/// `settings` as a sky (`[field]`) of one placed cloud where the one cloud stands, about its
-/// size: the same scene through the sky's frame path.
-fn as_sky(settings: &Settings) -> Settings {
-    let mut sky = settings.clone();
-    sky.field.enabled = true;
-    sky.field.coverage = 0.0;
-    sky.field.billboards = 48;
-    sky.field.lod = false;
-    sky.field.placed = vec![cumulo::field::PlacedCloud {
-        centre: settings.volume.position,
-        half_extent: [5.0, 4.0, 5.0],
-        kind: cumulo::field::CloudType::Cumulus,
-        seed: 4,
-    }];
-    sky
-}
-
 /// The three cameras: standard depth, reverse-Z with an infinite far plane, orthographic.
 fn cameras(settings: &Settings) -> [(&'static str, CameraMatrices); 3] {
     let camera = Camera::from(&settings.camera);
@@ -457,7 +440,7 @@ fn linear_view_depth_gives_the_picture_of_the_depth_buffer() {
     let one = Renderer::new(&gpu.device, &gpu.queue, format, &single).expect("renderer");
     let d = wall_depths(&one, &camera)[1].1;
     // The one cloud, and a sky of one cloud in its place.
-    for settings in [single.clone(), as_sky(&single)] {
+    for settings in [single.clone(), common::as_sky(&single)] {
         let mut renderer =
             Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
         let host = Host::draw(&gpu, format, &camera, Some(d), (unit(SKY), unit(WALL)));
@@ -571,7 +554,7 @@ fn physical_clouds_are_hidden_and_cut_by_the_scene() {
     let gpu = gpu();
     let format = wgpu::TextureFormat::Rgba16Float;
     // The one cloud, and a sky of one cloud in its place.
-    for settings in [single.clone(), as_sky(&single)] {
+    for settings in [single.clone(), common::as_sky(&single)] {
         let case = if settings.field.enabled {
             "sky"
         } else {
@@ -774,7 +757,7 @@ fn transparent_layers_composite_to_the_kept_frame() {
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
         if sky {
-            settings = as_sky(&settings);
+            settings = common::as_sky(&settings);
         }
         let gpu = gpu();
         let mut renderer =
@@ -846,7 +829,7 @@ fn render_scale_keeps_the_scene_edges() {
         let single = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
         let d = wall_depths(&single, &camera)[0].1;
         if sky {
-            settings = as_sky(&settings);
+            settings = common::as_sky(&settings);
         }
         let read = |bytes: Vec<u8>| pixels_of(&bytes, format);
         let colors = ([0.2, 0.3, 0.5], [0.8, 0.15, 0.1]);

@@ -22,22 +22,6 @@ fn scene(lighting: Lighting) -> Settings {
     cumulo::presets::preset(name).expect("preset")
 }
 
-/// `settings` as a sky (`[field]`) of one placed cloud where the one cloud stands, about its
-/// size: the same view through the sky's frame path.
-fn as_sky(settings: &Settings) -> Settings {
-    let mut sky = settings.clone();
-    sky.field.enabled = true;
-    sky.field.coverage = 0.0;
-    sky.field.lod = false;
-    sky.field.placed = vec![cumulo::field::PlacedCloud {
-        centre: settings.volume.position,
-        half_extent: [4.0, 3.0, 4.0],
-        kind: cumulo::field::CloudType::Cumulus,
-        seed: 2,
-    }];
-    sky
-}
-
 /// A renderer and its target: the reuse at `phases`, or off.
 struct Frames {
     renderer: Renderer,
@@ -263,7 +247,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
     // Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
     for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
         let settings = if sky {
-            as_sky(&scene(lighting))
+            common::as_sky(&scene(lighting))
         } else {
             scene(lighting)
         };

@@ -77,3 +77,20 @@ pub fn iou(a: &[bool], b: &[bool]) -> f64 {
         both as f64 / either as f64
     }
 }
+
+/// `settings` as a sky (`[field]`, no field clouds, no levels of detail) of one placed cumulus
+/// where the one cloud stands, about its size: the same scene through a sky's frame path.
+pub fn as_sky(settings: &Settings) -> Settings {
+    let mut sky = settings.clone();
+    sky.field.enabled = true;
+    sky.field.coverage = 0.0;
+    sky.field.billboards = 48;
+    sky.field.lod = false;
+    sky.field.placed = vec![cumulo::field::PlacedCloud {
+        centre: settings.volume.position,
+        half_extent: [5.0, 4.0, 5.0],
+        kind: cumulo::field::CloudType::Cumulus,
+        seed: 4,
+    }];
+    sky
+}
