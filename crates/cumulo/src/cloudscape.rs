@@ -26,7 +26,7 @@
 use glam::{Mat4, Vec3, Vec4};
 
 use crate::error::Error;
-use crate::field::{billboard_count, billboards, CloudType, Field, FieldCloud, FieldParams};
+use crate::field::{billboard_count, billboards, Field, FieldCloud, FieldParams};
 use crate::scene::Sphere;
 use crate::settings::{Billboard, Settings};
 use crate::view::CameraMatrices;
@@ -366,30 +366,6 @@ fn cloud_billboards(cloud: &FieldCloud, full: u32, level: f32) -> Vec<Billboard>
             radius: s.radius,
         })
         .collect()
-}
-
-/// The settings of a sky's background (the view's uniforms: the sky's colours, the sun's disc,
-/// the tone map): an invisible cloud at the eye, the sun in its direction as far from the eye
-/// as the settings put it from their camera (so the disc is the size they give it).
-pub(crate) fn backdrop_settings(base: &Settings, eye: Vec3) -> Settings {
-    let cloud = FieldCloud {
-        id: (u32::MAX, u64::MAX),
-        kind: CloudType::Cumulus,
-        centre: eye,
-        half_extent: Vec3::ONE,
-        growth: 0.3,
-        density: 0.0,
-        seed: 0,
-    };
-    let mut settings = cloud_settings(base, &cloud, half_box(&cloud), MAX_LOD as f32);
-    settings.billboards.extra.truncate(1);
-    let lit = crate::daylight::apply(base);
-    let direction =
-        (Vec3::from(lit.sun.position) - Vec3::from(lit.volume.position)).normalize_or(Vec3::Y);
-    let distance = Vec3::from(lit.sun.position).distance(Vec3::from(base.camera.position));
-    settings.daylight.sun_distance = distance.max(1.0);
-    settings.sun.position = (eye + direction * distance.max(1.0)).into();
-    settings
 }
 
 /// The six planes of a frustum (`a x + b y + c z + d >= 0` inside) from its clip-from-world

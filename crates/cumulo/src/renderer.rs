@@ -11,7 +11,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::cloud_resources::{span_of, CloudPool, CloudResources, SINGLE_CLOUD};
-use crate::cloudscape::{backdrop_settings, Cloudscape, CloudscapeStats};
+use crate::cloudscape::{Cloudscape, CloudscapeStats};
 use crate::daylight;
 use crate::error::Error;
 use crate::gpu::{self, color_attachment, present, srgb_to_linear};
@@ -179,6 +179,19 @@ impl UniformContext<'_> {
         layer.temporal = [f32::from(u8::from(self.march_jitter)), seed, 0.0, 0.0];
         Some(layer)
     }
+}
+
+/// The settings of a sky's background (the view's uniforms: the sky's colours, the sun's disc,
+/// the tone map): the drawn settings (`effective`) with the sun in its direction from the
+/// volume, but seen from `eye` and as far from it as the settings put it from their camera (so
+/// the disc is the size they give it).
+fn background_settings(effective: &Settings, requested: &Settings, eye: Vec3) -> Settings {
+    let sun = Vec3::from(effective.sun.position);
+    let direction = (sun - Vec3::from(effective.volume.position)).normalize_or(Vec3::Y);
+    let distance = sun.distance(Vec3::from(requested.camera.position)).max(1.0);
+    let mut settings = effective.clone();
+    settings.sun.position = (eye + direction * distance).into();
+    settings
 }
 
 /// `rect` (target pixels) in the pixels of an image of `image` over a target of `target`,
@@ -442,13 +455,17 @@ impl Renderer {
         let scene_depth = frame.scene_depth.is_some();
         let physical = self.effective.lighting == Lighting::Physical;
         let pivot = self.pivot(frame);
-        self.view
-            .begin_frame(device, frame, performance.render_scale, phases, pivot);
         // A sky's physical clouds are blended in linear radiance, tone-mapped once: through the
         // radiance image even at full size.
-        if physical && self.cloudscape.is_some() && self.view.scaled.is_none() {
-            self.view.scaled = Some((target.width, target.height));
-        }
+        let sky_radiance = physical && self.cloudscape.is_some();
+        self.view.begin_frame(
+            device,
+            frame,
+            performance.render_scale,
+            phases,
+            pivot,
+            sky_radiance,
+        );
         // Paper lighting's smaller image is the front-to-back accumulation.
         if self.view.scaled.is_some() {
             performance.early_termination = true;
@@ -491,11 +508,7 @@ impl Renderer {
         frame: &FrameInputs<'_>,
     ) {
         let Some(sky) = &self.cloudscape else {
-            self.drawn_clouds = vec![DrawnCloud {
-                slot: 0,
-                rect: None,
-                centre: Vec3::from(self.drawn.volume.position),
-            }];
+            self.drawn_clouds = vec![self.single_cloud()];
             return;
         };
         let size = (frame.target.width, frame.target.height);
@@ -521,9 +534,17 @@ impl Renderer {
                 centre: cloud.cloud.centre,
             })
             .collect();
-        // The background's settings: the sky's, the sun in its direction from the eye.
-        self.drawn = daylight::apply(&backdrop_settings(&self.requested, frame.camera.position()));
+        self.drawn = background_settings(&self.effective, &self.requested, frame.camera.position());
         self.sky_stats = Some(selection.stats);
+    }
+
+    /// The settings' one cloud (without `[field]`), in slot 0 and over the whole target.
+    fn single_cloud(&self) -> DrawnCloud {
+        DrawnCloud {
+            slot: 0,
+            rect: None,
+            centre: Vec3::from(self.effective.volume.position),
+        }
     }
 
     /// The point temporal reuse measures a camera's move against: the nearest drawn cloud's
@@ -824,7 +845,7 @@ impl Renderer {
         let Some(size) = self.view.scaled else {
             return;
         };
-        self.view.radiance(device, size);
+        self.view.ensure_radiance(device, size);
         let groups = self.cloud_groups(device, true);
         let Some(layer) = &self.view.radiance else {
             return;
@@ -916,11 +937,7 @@ impl Renderer {
         let camera = Camera::from(&cloud.settings.camera);
         let uniforms = FrameUniforms::new(&cloud.settings, &camera, 1.0, time, self.output_srgb);
         queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
-        self.drawn_clouds = vec![DrawnCloud {
-            slot: 0,
-            rect: None,
-            centre: Vec3::from(cloud.settings.volume.position),
-        }];
+        self.drawn_clouds = vec![self.single_cloud()];
         self.encode_preparation(encoder);
         self.prepared = Some(time.to_bits());
         Ok(())
@@ -1064,7 +1081,7 @@ impl Renderer {
         batch_size: u32,
     ) {
         let size = self.view.scaled.unwrap_or((target.width, target.height));
-        self.view.accumulation(device, &self.pipelines, size);
+        self.view.ensure_accumulation(device, &self.pipelines, size);
         let groups = self.cloud_groups(device, self.view.scaled.is_some());
         let Some(accumulation) = &self.view.accumulation else {
             return;

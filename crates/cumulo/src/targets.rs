@@ -75,7 +75,8 @@ impl ViewTargets {
     }
 
     /// Decides this frame's image sizes for `frame`'s target: the smaller image of
-    /// `render_scale`, and with `phases > 1` the history images (made anew, and the history
+    /// `render_scale` (at full size too where `always_image`: a sky's physical clouds, blended
+    /// in linear radiance), and with `phases > 1` the history images (made anew, and the history
     /// forgotten, where their size changed) and the jittered layer.
     pub(crate) fn begin_frame(
         &mut self,
@@ -84,10 +85,11 @@ impl ViewTargets {
         render_scale: f32,
         phases: u32,
         cloud_centre: Vec3,
+        always_image: bool,
     ) {
         let size = (frame.target.width, frame.target.height);
         let scaled = scaled_size(size.0, size.1, render_scale);
-        self.scaled = (scaled != size).then_some(scaled);
+        self.scaled = (scaled != size || always_image).then_some(scaled);
         self.reuse = None;
         if phases > 1 {
             let layer = history::layer_size(scaled, history::block_side(phases));
@@ -136,7 +138,7 @@ impl ViewTargets {
     }
 
     /// The accumulation image of `size`, made anew where its size changed.
-    pub(crate) fn accumulation(
+    pub(crate) fn ensure_accumulation(
         &mut self,
         device: &wgpu::Device,
         pipelines: &Pipelines,
@@ -148,7 +150,7 @@ impl ViewTargets {
     }
 
     /// The radiance image of `size`, made anew where its size changed.
-    pub(crate) fn radiance(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+    pub(crate) fn ensure_radiance(&mut self, device: &wgpu::Device, size: (u32, u32)) {
         if self.radiance.as_ref().map(|r| r.size) != Some(size) {
             self.radiance = Some(RadianceImage::new(device, size));
         }
