@@ -3,6 +3,7 @@
 use std::fs;
 
 use anyhow::{bail, Context, Result};
+use cumulo::grid::ExtinctionGrid;
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::{presets, Camera, DebugView, Renderer, Settings, VoxelViewOptions};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -277,13 +278,15 @@ pub fn describe_cloudscape(sky: &cumulo::Cloudscape, gpu_bytes: u64) -> String {
     let stats = sky.stats();
     format!(
         "cloudscape: {} clouds alive, {} outside the view (culled), {} drawn ({} voxelized; by \
-         level of detail {:?}), {} beyond field.max_visible; {} slots, {:.1} MB",
+         level of detail {:?}), {} beyond field.max_visible, {} out of view casting shadows \
+         into it; {} slots, {:.1} MB",
         stats.clouds,
         stats.culled,
         stats.drawn,
         stats.voxelized,
         stats.per_lod,
         stats.capped,
+        stats.casters,
         stats.slots,
         gpu_bytes as f64 / 1e6
     )
@@ -304,42 +307,67 @@ fn export_density(backend: Option<Backend>, args: &ExportDensityArgs) -> Result<
         ..SceneArgs::default()
     })?;
     settings.lighting = cumulo::Lighting::Physical;
-    if settings.field.enabled {
-        bail!(
-            "export-density writes one cloud's grid, and these settings draw a sky ([field]): \
-             exporting a whole sky is not built yet; export a settings file without [field] \
-             (one cloud)"
-        );
-    }
     let context = open_context(backend)?;
     let format = wgpu::TextureFormat::Rgba16Float;
-    let target = OffscreenTarget::new(&context.device, 16, 16, format)?;
+    // A sky's clouds are the view's: chosen and levelled at the references' size.
+    let (width, height) = if settings.field.enabled {
+        (128, 72)
+    } else {
+        (16, 16)
+    };
+    let target = OffscreenTarget::new(&context.device, width, height, format)?;
     let mut renderer = Renderer::new(&context.device, &context.queue, format, &settings)?;
     let camera = Camera::from(&settings.camera);
     render_and_read(&context, &mut renderer, &target, &camera, args.time)?;
-    let texture = renderer
-        .density_texture()
-        .context("physical lighting made no extinction grid")?;
-    let bytes = context.read_texture(texture, 0);
-    check_device_errors(&context)?;
-    let dim = settings.physical.density_resolution;
-    let expected = (dim as usize).pow(3) * 2;
-    if bytes.len() != expected {
-        bail!(
-            "reading the grid back gave {} bytes, not {expected}",
-            bytes.len()
+    // Every cloud the frame prepared: those it drew, and those out of view whose shadows
+    // reach into it (they light what is drawn).
+    let clouds = renderer.prepared_clouds();
+    let mut grids = Vec::with_capacity(clouds.len());
+    for cloud in &clouds {
+        let texture = cloud
+            .density
+            .context("physical lighting made no extinction grid")?;
+        let bytes = context.read_texture(texture, 0);
+        grids.push(
+            ExtinctionGrid::from_r16_bytes(
+                texture.width(),
+                cloud.bounds_min,
+                cloud.bounds_max,
+                &bytes,
+            )
+            .map_err(|e| anyhow::anyhow!("reading a cloud's grid back: {e}"))?,
         );
     }
-    let values: Vec<u8> = bytes
-        .chunks_exact(2)
-        .flat_map(|b| {
-            half::f16::from_le_bytes([b[0], b[1]])
-                .to_f32()
-                .to_le_bytes()
+    check_device_errors(&context)?;
+    let boxes: Vec<serde_json::Value> = clouds
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "bounds_min": c.bounds_min.to_array(),
+                "bounds_max": c.bounds_max.to_array(),
+                "drawn": c.drawn,
+            })
         })
         .collect();
+    let Some(grid) = ExtinctionGrid::union(&grids) else {
+        bail!(
+            "the view draws no cloud at time {} (camera at {:?} toward {:?}): nothing to \
+             export; move the camera or pick another time",
+            args.time,
+            settings.camera.position,
+            settings.camera.target
+        );
+    };
+    if grid.values.iter().all(|&v| v <= 0.0) {
+        bail!(
+            "every extinction value of the {} cloud(s) drawn is 0 at time {}: nothing to export",
+            clouds.len(),
+            args.time
+        );
+    }
+    let values: Vec<u8> = grid.values.iter().flat_map(|v| v.to_le_bytes()).collect();
     let sidecar_path = args.output.with_extension("json");
-    let sidecar = density_sidecar(&settings, dim, args.time);
+    let sidecar = density_sidecar(renderer.effective_settings(), &grid, &boxes, args.time);
     let text = serde_json::to_string_pretty(&sidecar).context("encoding the sidecar")?;
     output::write_atomically(&args.output, |writer| {
         std::io::Write::write_all(writer, &values).context("writing the grid")
@@ -347,28 +375,37 @@ fn export_density(backend: Option<Backend>, args: &ExportDensityArgs) -> Result<
     output::write_atomically(&sidecar_path, |writer| {
         std::io::Write::write_all(writer, text.as_bytes()).context("writing the sidecar")
     })?;
+    let [nx, ny, nz] = grid.dims;
     say!(
-        "wrote {} ({dim}³ extinction values) and {}",
+        "wrote {} ({nx}x{ny}x{nz} extinction values over {} cloud(s)) and {}",
         args.output.display(),
+        clouds.len(),
         sidecar_path.display()
     );
     Ok(())
 }
 
-/// What another renderer needs to render the exported grid as cumulo does.
-fn density_sidecar(settings: &cumulo::Settings, dim: u32, time: f32) -> serde_json::Value {
-    let center = glam::Vec3::from(settings.volume.position);
+/// What another renderer needs to render the exported grid as cumulo does: the grid's box,
+/// every cloud's box in it, the camera, the sun, the sky and the medium.
+fn density_sidecar(
+    settings: &cumulo::Settings,
+    grid: &ExtinctionGrid,
+    clouds: &[serde_json::Value],
+    time: f32,
+) -> serde_json::Value {
     let light = cumulo::scene::LightCamera::new(settings);
     let physical = &settings.physical;
     serde_json::json!({
         "format": concat!(
             "f32 little-endian, x fastest, then y, then z: the extinction coefficient sigma_t ",
             "(per world unit) at the center of each grid cell; trilinear between cell centers, ",
-            "zero outside the box"
+            "zero outside the box; a sky's is the sum of its clouds' grids over the union of ",
+            "their boxes (clouds)"
         ),
-        "dims": [dim, dim, dim],
-        "bounds_min": (center + glam::Vec3::from(settings.volume.bounds_min)).to_array(),
-        "bounds_max": (center + glam::Vec3::from(settings.volume.bounds_max)).to_array(),
+        "dims": grid.dims,
+        "bounds_min": grid.bounds_min.to_array(),
+        "bounds_max": grid.bounds_max.to_array(),
+        "clouds": clouds,
         "time": time,
         "camera": {
             "position": settings.camera.position,

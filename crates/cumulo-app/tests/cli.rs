@@ -420,8 +420,10 @@ fn no_adapter_says_how_to_fix_it() {
 
 /// `export-density` writes the extinction grid (f32, dims³ values, non-negative, not empty)
 /// and a sidecar that parses and names the dims, the box, the camera, the sun and the medium;
-/// a paper preset is exported as its physical-lighting version; a wrong extension and a sky
-/// are refused before anything is written.
+/// a paper preset is exported as its physical-lighting version; a sky is exported as the sum
+/// of the grids of the clouds its view prepares, over the union of their boxes (each listed in
+/// the sidecar); a wrong extension and a sky whose view holds no cloud are refused and nothing
+/// is written.
 #[test]
 fn export_density_writes_the_grid_and_its_sidecar() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -475,7 +477,7 @@ fn export_density_writes_the_grid_and_its_sidecar() {
     );
     assert_fails_with(&wrong, &["grid.raw", ".f32"]);
     assert!(!dir.path().join("grid.raw").exists());
-    // A sky's grids are not one cloud's: refused, nothing written (it wrote the phantom
+    // A sky: every cloud its view prepares, in one grid over their boxes (it wrote the phantom
     // single cloud's 64³ zeros before).
     let sky = cumulo(
         dir.path(),
@@ -487,9 +489,66 @@ fn export_density_writes_the_grid_and_its_sidecar() {
             "sky.f32",
         ],
     );
-    assert_fails_with(&sky, &["[field]", "export-density"]);
-    assert!(!dir.path().join("sky.f32").exists());
-    assert!(!dir.path().join("sky.json").exists());
+    assert!(sky.status.success(), "{}", stderr(&sky));
+    let sidecar: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("sky.json")).expect("sidecar"),
+    )
+    .expect("valid JSON");
+    let clouds = sidecar["clouds"].as_array().expect("the clouds' boxes");
+    assert!(clouds.len() > 10, "{} clouds", clouds.len());
+    let dims: Vec<u64> = sidecar["dims"]
+        .as_array()
+        .expect("dims")
+        .iter()
+        .filter_map(serde_json::Value::as_u64)
+        .collect();
+    let cells: u64 = dims.iter().product();
+    let bytes = std::fs::read(dir.path().join("sky.f32")).expect("grid");
+    assert_eq!(bytes.len() as u64, cells * 4, "{dims:?}");
+    let values: Vec<f32> = bytes
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect();
+    assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(values.iter().any(|v| *v > 0.1), "an empty sky grid");
+    // Every cloud's box lies in the grid's.
+    let corner = |v: &serde_json::Value, k: &str| -> Vec<f64> {
+        v[k].as_array()
+            .expect(k)
+            .iter()
+            .filter_map(serde_json::Value::as_f64)
+            .collect()
+    };
+    let (low, high) = (
+        corner(&sidecar, "bounds_min"),
+        corner(&sidecar, "bounds_max"),
+    );
+    for cloud in clouds {
+        let (a, b) = (corner(cloud, "bounds_min"), corner(cloud, "bounds_max"));
+        assert!(
+            (0..3).all(|i| a[i] >= low[i] - 1e-3 && b[i] <= high[i] + 1e-3),
+            "{cloud}"
+        );
+    }
+    // A sky whose view holds no cloud: refused, nothing written.
+    std::fs::write(
+        dir.path().join("clear.toml"),
+        "[field]\nenabled = true\ncoverage = 0.0\n",
+    )
+    .expect("settings");
+    let clear = cumulo(
+        dir.path(),
+        &[
+            "export-density",
+            "--settings",
+            "clear.toml",
+            "-o",
+            "clear.f32",
+        ],
+    );
+    assert_fails_with(&clear, &["draws no cloud", "nothing to export"]);
+    assert!(!dir.path().join("clear.f32").exists());
+    assert!(!dir.path().join("clear.json").exists());
 }
 
 #[test]

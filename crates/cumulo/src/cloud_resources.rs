@@ -19,6 +19,7 @@ use crate::passes::mips::MipChain;
 use crate::passes::physical_density;
 use crate::passes::physical_light;
 use crate::passes::scene_depth;
+use crate::passes::shadow_splat::SPLAT_FORMAT;
 use crate::passes::voxelize::LightTargets;
 use crate::pipelines::Pipelines;
 use crate::plan::FramePlan;
@@ -83,6 +84,10 @@ pub(crate) struct SizedResources {
     pub(crate) physical: Option<PhysicalGrids>,
     /// The cloud's shadow map, where `shadows.enabled`.
     pub(crate) shadow: Option<ShadowMap>,
+    /// The other clouds' optical depth toward the sun over the cloud's light square
+    /// (sky_shadow.rs): as large as the shadow map, else one texel of 0.
+    pub(crate) entry: wgpu::Texture,
+    pub(crate) entry_view: wgpu::TextureView,
     pub(crate) voxelize_inputs: wgpu::BindGroup,
     pub(crate) highlight_inputs: wgpu::BindGroup,
     pub(crate) cloud_inputs: wgpu::BindGroup,
@@ -99,11 +104,13 @@ pub(crate) struct PhysicalGrids {
     pub(crate) march_inputs: wgpu::BindGroup,
 }
 
-/// The shadow map and the bind group of its pass.
+/// The shadow map, the bind group of its pass, and of the splats that lay it over other
+/// clouds (sky_shadow.rs).
 pub(crate) struct ShadowMap {
     pub(crate) texture: wgpu::Texture,
     pub(crate) view: wgpu::TextureView,
     pub(crate) inputs: wgpu::BindGroup,
+    pub(crate) columns: wgpu::BindGroup,
 }
 
 fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
@@ -136,6 +143,15 @@ impl SizedResources {
         );
         let light_volume = light_volume::grid(device, settings.volume.resolution);
         let fog_volume = fog_volume::grid(device, settings);
+        let entry_size = shadow_size(settings).unwrap_or(1);
+        let entry = crate::gpu::texture_2d(
+            device,
+            "Cloud::entry",
+            (entry_size, entry_size),
+            SPLAT_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let entry_view = entry.create_view(&Default::default());
         let physical = physical_grid_size(settings).map(|resolution| {
             let density = physical_density::grid(device, resolution);
             let lighting = physical_light::grid(device, resolution);
@@ -146,9 +162,12 @@ impl SizedResources {
                     &noise_view,
                     &density,
                 ),
-                light_inputs: passes
-                    .physical_light
-                    .bind_inputs(device, &density, &lighting),
+                light_inputs: passes.physical_light.bind_inputs(
+                    device,
+                    &density,
+                    &lighting,
+                    &entry_view,
+                ),
                 march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
                 density,
                 lighting,
@@ -162,6 +181,7 @@ impl SizedResources {
                 .map_or(&volume.view, |grids| &grids.density.view);
             ShadowMap {
                 inputs: passes.cloud_shadow.bind_inputs(device, medium, &view),
+                columns: passes.shadow_splat.bind_columns(device, &view),
                 texture,
                 view,
             }
@@ -178,6 +198,7 @@ impl SizedResources {
                 &noise_view,
                 &light_volume.view,
                 &fog_volume.view,
+                &entry_view,
             ),
             fog_volume_inputs: passes
                 .fog_volume
@@ -201,6 +222,8 @@ impl SizedResources {
             noise,
             light_volume,
             fog_volume,
+            entry,
+            entry_view,
         }
     }
 }
@@ -652,6 +675,7 @@ impl CloudResources {
         if let Some(map) = &sized.shadow {
             bytes += texture_bytes(&map.texture);
         }
+        bytes += texture_bytes(&sized.entry);
         bytes
     }
 }

@@ -11,7 +11,8 @@
 //!    ([`lod_of`]): level `k` has `2^-k` of the volume's resolution (its coarsest mip the same
 //!    size in the world, the cone trace the same in world units) and of the billboards (the
 //!    largest kept);
-//! 4. **the cap** — the nearest `field.max_visible` are kept ([`CloudscapeStats::capped`]);
+//! 4. **the cap** — the `field.max_visible` covering the most pixels are kept
+//!    ([`CloudscapeStats::capped`]);
 //! 5. **far to near** — the order the renderer draws them in, each with the settings it is
 //!    drawn with ([`cloud_settings`]) and the pixels its box covers.
 //!
@@ -20,8 +21,10 @@
 //! next cloud of its level. Each cloud is re-voxelized from the sun every frame, as the paper's
 //! method does, so the clouds can grow, drift and fade with no precomputation.
 //!
-//! Not here yet: light passing between clouds, cloud shadows from a cloudscape, and clouds
-//! that overlap on screen are ordered by their centres (not per billboard across clouds).
+//! The clouds shade each other and the host's world through the frame's shadows
+//! (`sky_shadow.rs`), for which clouds out of view that cast into it are prepared too
+//! ([`Selection::casters`]). Not here yet: clouds that overlap on screen are ordered by their
+//! centres (not per billboard across clouds).
 
 use glam::{Mat4, Vec3, Vec4};
 
@@ -46,8 +49,11 @@ pub struct CloudscapeStats {
     /// Clouds wholly outside the camera's frustum, or covering no pixel: neither voxelized nor
     /// drawn.
     pub culled: u32,
-    /// Clouds in view beyond `field.max_visible` (the farthest), not drawn.
+    /// Clouds in view beyond `field.max_visible` (those covering the fewest pixels), not
+    /// drawn.
     pub capped: u32,
+    /// Clouds out of view prepared because their shadows reach into it (`Selection::casters`).
+    pub casters: u32,
     /// Clouds drawn.
     pub drawn: u32,
     /// Voxelizations recorded this frame (one per cloud drawn).
@@ -83,6 +89,9 @@ pub struct SelectedCloud {
 pub struct Selection {
     /// The clouds to draw, far to near.
     pub clouds: Vec<SelectedCloud>,
+    /// The clouds out of view that cast shadows into it, the nearest first, at the coarsest
+    /// level: prepared for the frame's shadows (sky_shadow.rs), not drawn; `rect` is empty.
+    pub casters: Vec<SelectedCloud>,
     /// The counts (`drawn` and `per_lod` filled; `voxelized` and `slots` are the renderer's).
     pub stats: CloudscapeStats,
 }
@@ -175,6 +184,7 @@ impl Cloudscape {
         };
         let base_resolution = self.settings.volume.resolution;
         let lod_enabled = self.settings.field.lod;
+        let mut culled = Vec::new();
         let mut visible: Vec<(FieldCloud, f32, Vec3, [u32; 4])> = clouds
             .into_iter()
             .filter_map(|cloud| {
@@ -184,19 +194,22 @@ impl Cloudscape {
                     .flatten();
                 let Some(rect) = rect else {
                     stats.culled += 1;
+                    culled.push(cloud);
                     return None;
                 };
                 Some((cloud, cloud.centre.distance(eye), half_box, rect))
             })
             .collect();
-        // The nearest `max_visible`, then far to near.
-        visible.sort_by(|a, b| a.1.total_cmp(&b.1));
+        // The `max_visible` that cover the most pixels (the nearer first where they tie),
+        // then far to near.
+        let pixels = |rect: &[u32; 4]| u64::from(rect[2]) * u64::from(rect[3]);
+        visible.sort_by(|a, b| pixels(&b.3).cmp(&pixels(&a.3)).then(a.1.total_cmp(&b.1)));
         let max_visible = self.settings.field.max_visible as usize;
         if visible.len() > max_visible {
             stats.capped = (visible.len() - max_visible) as u32;
             visible.truncate(max_visible);
         }
-        visible.reverse();
+        visible.sort_by(|a, b| b.1.total_cmp(&a.1));
         let clouds: Vec<SelectedCloud> = visible
             .into_iter()
             .map(|(cloud, distance, half_box, rect)| {
@@ -226,8 +239,84 @@ impl Cloudscape {
                 }
             })
             .collect();
-        Selection { clouds, stats }
+        let casters = self.casters(camera, &planes, culled, &mut stats);
+        Selection {
+            clouds,
+            casters,
+            stats,
+        }
     }
+
+    /// The clouds out of view whose shadow reaches into it (where the clouds shade each other
+    /// or `shadows.enabled`): those whose bounding sphere, swept along the light down to
+    /// `y = min(eye, 0)` (at most `field.area` far), reaches inside the frustum; the nearest
+    /// `field.max_visible` of them, at the coarsest level.
+    fn casters(
+        &self,
+        camera: &CameraMatrices,
+        planes: &[Vec4],
+        culled: Vec<FieldCloud>,
+        stats: &mut CloudscapeStats,
+    ) -> Vec<SelectedCloud> {
+        let settings = &self.settings;
+        if !(settings.field.shade_each_other || settings.shadows.enabled) {
+            return Vec::new();
+        }
+        let direction = crate::scene::LightCamera::new(&crate::daylight::apply(settings)).direction;
+        let eye = camera.position();
+        let ground = eye.y.min(0.0);
+        let reach = settings.field.area;
+        let mut casters: Vec<(FieldCloud, f32, Vec3)> = culled
+            .into_iter()
+            .filter_map(|cloud| {
+                let half_box = half_box(&cloud);
+                let radius = half_box.length();
+                let down = -direction.y;
+                let length = if down > 1e-3 {
+                    ((cloud.centre.y - ground).max(0.0) / down).min(reach)
+                } else {
+                    reach
+                };
+                sweep_in_frustum(planes, cloud.centre, radius, direction, length)
+                    .then(|| (cloud, cloud.centre.distance(eye), half_box))
+            })
+            .collect();
+        casters.sort_by(|a, b| a.1.total_cmp(&b.1));
+        casters.truncate(settings.field.max_visible as usize);
+        let coarsest = (settings.volume.resolution / MIN_LOD_RESOLUTION)
+            .max(1)
+            .ilog2()
+            .min(if settings.field.lod { MAX_LOD } else { 0 });
+        stats.casters = casters.len() as u32;
+        casters
+            .into_iter()
+            .map(|(cloud, distance, half_box)| SelectedCloud {
+                settings: cloud_settings(settings, &cloud, half_box, coarsest as f32),
+                cloud,
+                distance,
+                level: coarsest as f32,
+                lod: coarsest,
+                half_box,
+                rect: [0; 4],
+            })
+            .collect()
+    }
+}
+
+/// Whether a sphere swept `length` along `direction` reaches inside the frustum of `planes`:
+/// tested at steps of at most its radius (at most 64 steps, each sphere grown to cover its
+/// step).
+pub fn sweep_in_frustum(
+    planes: &[Vec4],
+    centre: Vec3,
+    radius: f32,
+    direction: Vec3,
+    length: f32,
+) -> bool {
+    let steps = ((length / radius.max(1e-3)).ceil() as u32).clamp(1, 64);
+    let step = length / steps as f32;
+    let grown = radius + 0.5 * step;
+    (0..=steps).any(|i| sphere_in_frustum(planes, centre + direction * (i as f32 * step), grown))
 }
 
 /// Half the box a cloud's billboards fit in at maturity: they lie within 0.75 of its half
@@ -322,7 +411,11 @@ pub fn cloud_settings(base: &Settings, cloud: &FieldCloud, half_box: Vec3, level
     s.physical.extinction = base.physical.extinction * cloud.density;
     s.performance.temporal_phases = 1;
     s.performance.render_scale = 1.0;
-    s.shadows.enabled = false;
+    // The shadow columns the frame's shadows lay over other clouds and the sky's map
+    // (sky_shadow.rs): a texel per voxel column, a sample per half voxel at most.
+    s.shadows.enabled = base.field.shade_each_other || base.shadows.enabled;
+    s.shadows.resolution = s.volume.resolution.clamp(16, 256);
+    s.shadows.steps = base.shadows.steps.min(2 * s.volume.resolution).max(4);
     s.terrain.enabled = false;
     s
 }

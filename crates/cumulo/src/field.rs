@@ -113,6 +113,9 @@ pub struct FieldParams {
     /// next coarser level (half the resolution, half the billboards), in [0.1, 8]: at 1, no
     /// level is drawn with voxels wider than 2 pixels.
     pub lod_voxel_pixels: f32,
+    /// The clouds shade each other: the sun's light reaching a cloud passes through every cloud
+    /// between it and the sun (`sky_shadow.rs`), in both lightings.
+    pub shade_each_other: bool,
     /// Hand-placed clouds, drawn with the field's (at most 100000).
     pub placed: Vec<PlacedCloud>,
 }
@@ -133,6 +136,7 @@ impl Default for FieldParams {
             max_visible: 64,
             lod: true,
             lod_voxel_pixels: 1.0,
+            shade_each_other: true,
             placed: Vec::new(),
         }
     }

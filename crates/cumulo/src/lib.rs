@@ -44,6 +44,7 @@ pub mod daylight;
 pub mod error;
 pub mod field;
 mod gpu;
+pub mod grid;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod headless;
 pub mod history;
@@ -58,6 +59,7 @@ pub mod renderer;
 pub mod scene;
 pub mod settings;
 pub mod shadow;
+pub mod sky_shadow;
 pub mod targets;
 pub mod timing;
 pub mod uniforms;

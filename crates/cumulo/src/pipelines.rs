@@ -19,6 +19,7 @@ use crate::passes::physical::Physical;
 use crate::passes::physical_density::PhysicalDensity;
 use crate::passes::physical_light::PhysicalLight;
 use crate::passes::scene_depth::{self, SceneDepthPass};
+use crate::passes::shadow_splat::ShadowSplat;
 use crate::passes::sky::Sky;
 use crate::passes::temporal::Temporal;
 use crate::passes::upsample::Upsample;
@@ -64,6 +65,7 @@ pub struct Pipelines {
     pub(crate) physical_light: PhysicalLight,
     pub(crate) physical: Physical,
     pub(crate) cloud_shadow: CloudShadowPass,
+    pub(crate) shadow_splat: ShadowSplat,
     pub(crate) upsample: Upsample,
     pub(crate) temporal: Temporal,
     /// The view march into the smaller `Rgba16Float` image of `render_scale` (the target's
@@ -150,6 +152,7 @@ impl Pipelines {
             physical_light: PhysicalLight::new(device, frame_layout),
             physical: Physical::new(device, frame_layout, target_format),
             cloud_shadow: CloudShadowPass::new(device, frame_layout),
+            shadow_splat: ShadowSplat::new(device),
             upsample: Upsample::new(device, frame_layout, target_format),
             temporal: Temporal::new(device, frame_layout),
             physical_radiance: (target_format != RADIANCE_FORMAT)

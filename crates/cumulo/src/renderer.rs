@@ -28,6 +28,10 @@ use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::shadow::CloudShadow;
+use crate::sky_shadow::{
+    plan_splats, sky_half_width, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan,
+    SunSquare,
+};
 use crate::targets::ViewTargets;
 use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS};
 use crate::uniforms::FrameUniforms;
@@ -57,6 +61,14 @@ pub struct Renderer {
     pool: CloudPool,
     /// This frame's clouds, far to near.
     drawn_clouds: Vec<DrawnCloud>,
+    /// The slots of this frame's clouds out of view that cast shadows into it: prepared, not
+    /// drawn.
+    casters: Vec<usize>,
+    /// The frame's shadows: the splats onto the clouds' entry images and the sky's map
+    /// (`sky_shadow.rs`), their instances, and the sky's shadow map where `shadows.enabled`.
+    splat_plan: SplatPlan,
+    splats: Option<SplatBuffer>,
+    sky_shadow: Option<SkyShadowMap>,
     /// The view's images and temporal history.
     view: ViewTargets,
     /// This frame's background.
@@ -91,6 +103,22 @@ struct DrawnCloud {
     slot: usize,
     rect: Option<[u32; 4]>,
     centre: Vec3,
+}
+
+/// One cloud the last frame prepared ([`Renderer::prepared_clouds`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PreparedCloud<'a> {
+    /// Its volume (`rgba8unorm`, with its mips; SPEC.md §1) as the last voxelization left it.
+    pub volume: &'a wgpu::Texture,
+    /// Physical lighting's extinction grid (`r16float` σt per world unit, x fastest), or
+    /// `None` in paper lighting.
+    pub density: Option<&'a wgpu::Texture>,
+    /// The cloud's box in world units.
+    pub bounds_min: Vec3,
+    /// The cloud's box in world units.
+    pub bounds_max: Vec3,
+    /// Whether the frame drew it (else it only cast shadows into the view).
+    pub drawn: bool,
 }
 
 /// What the uniforms of one frame's passes are made from.
@@ -291,6 +319,10 @@ impl Renderer {
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
             pool,
             drawn_clouds: Vec::new(),
+            casters: Vec::new(),
+            splat_plan: SplatPlan::default(),
+            splats: None,
+            sky_shadow: None,
             view,
             background: Background::Sky,
             prepared: None,
@@ -509,6 +541,7 @@ impl Renderer {
     ) {
         let Some(sky) = &self.cloudscape else {
             self.drawn_clouds = vec![self.single_cloud()];
+            self.casters.clear();
             return;
         };
         let size = (frame.target.width, frame.target.height);
@@ -519,11 +552,13 @@ impl Renderer {
         let wanted: Vec<_> = selection
             .clouds
             .iter()
+            .chain(&selection.casters)
             .map(|c| (c.cloud.id, c.lod, &c.settings))
             .collect();
-        let slots = self
+        let mut slots = self
             .pool
             .assign(device, queue, &self.pipelines, &wanted, self.frame);
+        self.casters = slots.split_off(selection.clouds.len());
         self.drawn_clouds = selection
             .clouds
             .iter()
@@ -536,6 +571,106 @@ impl Renderer {
             .collect();
         self.drawn = background_settings(&self.effective, &self.requested, frame.camera.position());
         self.sky_stats = Some(selection.stats);
+        self.plan_shadows(device, queue, frame.camera.position());
+    }
+
+    /// A sky's shadows this frame (`sky_shadow.rs`): the splats of every prepared cloud's
+    /// columns onto the drawn clouds' entry images (where `field.shade_each_other`) and onto
+    /// the sky's shadow map around `eye` (where `shadows.enabled`), written for the GPU.
+    fn plan_shadows(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, eye: Vec3) {
+        let settings = &self.effective;
+        let slots = self.pool.slots();
+        let cloud = |slot: usize, drawn: bool| {
+            let settings = &slots[slot].cloud.settings;
+            ShadowCloud {
+                slot,
+                square: SunSquare::of_cloud(settings),
+                centre: Vec3::from(settings.volume.position),
+                drawn,
+            }
+        };
+        let clouds: Vec<ShadowCloud> = self
+            .drawn_clouds
+            .iter()
+            .map(|d| cloud(d.slot, true))
+            .chain(self.casters.iter().map(|&slot| cloud(slot, false)))
+            .filter(|c| slots[c.slot].cloud.sized.shadow.is_some())
+            .collect();
+        let resolution = settings.shadows.resolution;
+        if !settings.shadows.enabled {
+            self.sky_shadow = None;
+        } else if self.sky_shadow.as_ref().map(SkyShadowMap::resolution) != Some(resolution) {
+            self.sky_shadow = Some(SkyShadowMap::new(device, &self.pipelines, resolution));
+        }
+        let direction = self.drawn_clouds.first().map_or_else(
+            || crate::scene::LightCamera::new(settings).direction,
+            |d| SunSquare::of_cloud(&slots[d.slot].cloud.settings).direction,
+        );
+        let half_width = sky_half_width(settings);
+        if let Some(sky) = &mut self.sky_shadow {
+            sky.square = SunSquare::around(eye, direction, half_width, resolution);
+            let scale = crate::sky_shadow::depth_scale(&sky.square);
+            queue.write_buffer(
+                &sky.depth_scale,
+                0,
+                bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]),
+            );
+        }
+        self.splat_plan = plan_splats(
+            &clouds,
+            settings.field.shade_each_other,
+            self.sky_shadow.as_ref().map(|sky| &sky.square),
+        );
+        let instances = &self.splat_plan.instances;
+        self.splats
+            .get_or_insert_with(|| SplatBuffer::new(device, instances.len()))
+            .upload(device, queue, instances);
+    }
+
+    /// The frame's shadows: each receiver's splats added up in its image (cleared first), then
+    /// the sky's sum resolved into its map.
+    fn encode_shadows(&self, encoder: &mut wgpu::CommandEncoder) {
+        let Some(splats) = &self.splats else {
+            return;
+        };
+        let slots = self.pool.slots();
+        for (receiver, runs) in &self.splat_plan.receivers {
+            let view = match receiver {
+                Receiver::Cloud(slot) => &slots[*slot].cloud.sized.entry_view,
+                Receiver::Sky => match &self.sky_shadow {
+                    Some(sky) => &sky.sum,
+                    None => continue,
+                },
+            };
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ShadowSplat::pass"),
+                color_attachments: &[color_attachment(view, Some(wgpu::Color::TRANSPARENT))],
+                ..Default::default()
+            });
+            for &(caster, instance) in runs {
+                if let Some(map) = &slots[caster].cloud.sized.shadow {
+                    self.pipelines.shadow_splat.splat(
+                        &mut pass,
+                        &map.columns,
+                        &splats.buffer,
+                        instance,
+                    );
+                }
+            }
+        }
+        if let Some(sky) = &self.sky_shadow {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ShadowSplat::resolve"),
+                color_attachments: &[color_attachment(
+                    &sky.map_view,
+                    Some(wgpu::Color::TRANSPARENT),
+                )],
+                ..Default::default()
+            });
+            self.pipelines
+                .shadow_splat
+                .resolve(&mut pass, &sky.summed_group, &sky.depth_scale);
+        }
     }
 
     /// The settings' one cloud (without `[field]`), in slot 0 and over the whole target.
@@ -950,13 +1085,14 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
-        let due: Vec<usize> = self
-            .drawn_clouds
+        let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
+        // The drawn clouds, and those that only cast shadows into the view.
+        let prepared: Vec<usize> = drawn.iter().chain(&self.casters).copied().collect();
+        let due: Vec<usize> = prepared
             .iter()
-            .map(|drawn| drawn.slot)
+            .copied()
             .filter(|&slot| self.pool.slots()[slot].cloud.voxelization_due())
             .collect();
-        let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
         let (n, m) = (due.len(), drawn.len());
         let voxelization: [CloudStage; 3] = [
             CloudResources::encode_voxelize,
@@ -972,9 +1108,10 @@ impl Renderer {
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_density(p, e, t, s),
-                &drawn,
+                &prepared,
                 |i| (i == 0).then_some(Span::First),
             );
+            self.encode_shadows(encoder);
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_light(p, e, t, s),
@@ -985,9 +1122,10 @@ impl Renderer {
             self.run_stage(
                 encoder,
                 |c, p, e, _, _| c.encode_shadow(p, e),
-                &drawn,
+                &prepared,
                 |_| None,
             );
+            self.encode_shadows(encoder);
         }
     }
 
@@ -1013,10 +1151,16 @@ impl Renderer {
     }
 
     /// The cloud's shadow map as the last frame made it, and the matrix to read it
-    /// (shadow.rs), or `None` where `shadows.enabled` is off or the settings draw a sky.
+    /// (shadow.rs; for a sky, the sky's map around the eye, sky_shadow.rs), or `None` where
+    /// `shadows.enabled` is off.
     pub fn cloud_shadow(&self) -> Option<CloudShadow<'_>> {
         if self.cloudscape.is_some() {
-            return None;
+            let sky = self.sky_shadow.as_ref()?;
+            return Some(CloudShadow {
+                texture: &sky.map,
+                view: &sky.map_view,
+                map_from_world: sky.square.map_from_world(),
+            });
         }
         self.pool.slots().first()?.cloud.cloud_shadow()
     }
@@ -1298,6 +1442,31 @@ impl Renderer {
             .map(|grids| &grids.density.texture)
     }
 
+    /// Every cloud the last frame prepared, with its box in world units, its volume and its
+    /// extinction grid: the drawn clouds far to near, then those out of view that cast shadows
+    /// into it. Read the grids back and join them with
+    /// [`crate::grid::ExtinctionGrid::union`] to check a whole sky with a path tracer.
+    pub fn prepared_clouds(&self) -> Vec<PreparedCloud<'_>> {
+        let slots = self.pool.slots();
+        self.drawn_clouds
+            .iter()
+            .map(|d| (d.slot, true))
+            .chain(self.casters.iter().map(|&slot| (slot, false)))
+            .filter_map(|(slot, drawn)| {
+                let cloud = &slots.get(slot)?.cloud;
+                let volume = &cloud.settings.volume;
+                let centre = Vec3::from(volume.position);
+                Some(PreparedCloud {
+                    volume: &cloud.sized.volume.texture,
+                    density: cloud.sized.physical.as_ref().map(|g| &g.density.texture),
+                    bounds_min: centre + Vec3::from(volume.bounds_min),
+                    bounds_max: centre + Vec3::from(volume.bounds_max),
+                    drawn,
+                })
+            })
+            .collect()
+    }
+
     /// The noise texture and the CPU bytes it was made from (of the cloud of
     /// [`Renderer::spheres`]).
     pub fn noise(&self) -> Option<&NoiseVolume> {
@@ -1319,6 +1488,9 @@ impl Renderer {
     /// front-to-back, radiance, history and scene distance images); not the shared noise
     /// texture or the pipelines.
     pub fn gpu_bytes(&self) -> u64 {
-        self.pool.gpu_bytes() + self.view.gpu_bytes()
+        self.pool.gpu_bytes()
+            + self.view.gpu_bytes()
+            + self.sky_shadow.as_ref().map_or(0, SkyShadowMap::gpu_bytes)
+            + self.splats.as_ref().map_or(0, SplatBuffer::gpu_bytes)
     }
 }

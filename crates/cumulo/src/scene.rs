@@ -181,7 +181,7 @@ impl Camera {
 }
 
 /// An up vector that is not parallel to `forward`: +Y, or +Z when looking straight up or down.
-fn stable_up(forward: Vec3) -> Vec3 {
+pub(crate) fn stable_up(forward: Vec3) -> Vec3 {
     let forward = forward.normalize_or_zero();
     if forward.cross(Vec3::Y).length_squared() < 1e-6 {
         Vec3::Z

@@ -16,10 +16,10 @@
 //! [`transmittance`] is the same lookup on the CPU, for tests or for gameplay code that asks
 //! whether a point is in a cloud's shadow.
 
-use glam::{Mat4, Vec3, Vec4};
+use glam::{Mat4, Vec3};
 
-use crate::scene::LightCamera;
 use crate::settings::Settings;
+use crate::sky_shadow::SunSquare;
 
 /// The WGSL a host includes: `cumulo_cloud_transmittance(map, map_from_world, world) -> f32`.
 pub const WGSL: &str = include_str!("shadow.wgsl");
@@ -38,19 +38,7 @@ pub struct CloudShadow<'a> {
 /// World to map space for the sun and volume of `settings`: x, y in [0, 1] across the light
 /// camera's square (y down, as texture rows), z the distance from its plane along the light.
 pub fn map_from_world(settings: &Settings) -> Mat4 {
-    let light = LightCamera::new(settings);
-    let world_from_view = light.view_from_world.inverse();
-    let right = world_from_view.x_axis.truncate();
-    let up = world_from_view.y_axis.truncate();
-    let scale = 0.5 / light.half_width;
-    let row = |axis: Vec3, offset: f32| axis.extend(offset - axis.dot(light.eye));
-    Mat4::from_cols(
-        row(right * scale, 0.5),
-        row(-up * scale, 0.5),
-        row(light.direction, 0.0),
-        Vec4::W,
-    )
-    .transpose()
+    SunSquare::of_cloud(settings).map_from_world()
 }
 
 /// `cumulo_column_depth` of shadow.wgsl: a column's optical depth down to light depth `depth`.
@@ -84,6 +72,7 @@ pub fn transmittance(texels: &[[f32; 4]], size: u32, map_from_world: Mat4, world
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::LightCamera;
 
     #[test]
     fn the_map_spans_the_light_square_and_measures_depth_along_the_light() {

@@ -1,13 +1,16 @@
 //! The cloud shadow (shadow.rs, docs/INTEGRATION.md): on a ground plane under the cloud, the
 //! transmittance that a host's shader reads through the shipped WGSL function matches a CPU
 //! march of the medium toward the sun (paper lighting: the volume's soft body; physical: the
-//! extinction grid), and moving the sun moves the shadow as far as the geometry says.
+//! extinction grid), and moving the sun moves the shadow as far as the geometry says; for one
+//! cloud, and for a sky of one cloud in its place (the sky's shadow map, sky_shadow.rs).
 
 mod common;
 
 use common::{assert_no_wgpu_errors, gpu, render, renderer};
+use cumulo::grid::ExtinctionGrid;
 use cumulo::headless::GpuContext;
 use cumulo::reference::{sun_transmittance, trilinear};
+use cumulo::scene::LightCamera;
 use cumulo::uniforms::FrameUniforms;
 use cumulo::{shadow, Camera, Lighting, Renderer, Settings};
 use glam::{Vec2, Vec3};
@@ -226,10 +229,51 @@ fn centroid(points: &[Vec3], transmittance: &[f32]) -> Vec2 {
     sum / weight.max(1e-6)
 }
 
+/// The sun's transmittance at world points through every cloud a sky's last frame prepared,
+/// marched on the CPU through their grids as the GPU holds them (paper lighting: the volume's
+/// soft body at mip level 1 times `shadows.paper_extinction`; physical: the extinction grid).
+fn sky_march(gpu: &GpuContext, renderer: &Renderer) -> Box<dyn Fn(Vec3) -> f32> {
+    let settings = renderer.effective_settings();
+    let grids: Vec<ExtinctionGrid> = renderer
+        .prepared_clouds()
+        .iter()
+        .map(|cloud| match cloud.density {
+            Some(density) => ExtinctionGrid::from_r16_bytes(
+                density.width(),
+                cloud.bounds_min,
+                cloud.bounds_max,
+                &gpu.read_texture(density, 0),
+            ),
+            None => ExtinctionGrid::from_rgba8_channel(
+                cloud.volume.width() >> 1,
+                cloud.bounds_min,
+                cloud.bounds_max,
+                &gpu.read_texture(cloud.volume, 1),
+                1,
+                settings.shadows.paper_extinction,
+            ),
+        })
+        .collect::<Result<_, _>>()
+        .expect("grids");
+    let toward_sun = -LightCamera::new(settings).direction;
+    Box::new(move |p| {
+        let tau: f32 = grids
+            .iter()
+            .map(|g| g.optical_depth_along(p, toward_sun, 0.05))
+            .sum();
+        (-tau).exp()
+    })
+}
+
 /// Tolerance: the map's columns are texels of the light's square and its depth is a linear
-/// ramp through the cloud, the reference a fine march; measured on lavapipe (printed).
-fn check(lighting: Lighting) {
-    let settings = scene(lighting);
+/// ramp through the cloud, the reference a fine march; measured on lavapipe (printed). With
+/// `sky`, a sky of one cloud in the cloud's place, its map 512 texels over the sky's square.
+fn check(lighting: Lighting, sky: bool) {
+    let mut settings = scene(lighting);
+    if sky {
+        settings = common::as_sky(&settings);
+        settings.shadows.resolution = 512;
+    }
     let gpu = gpu();
     let mut renderer = renderer(&gpu, &settings);
     render(&gpu, &mut renderer, &settings, 32, 18, 0.0);
@@ -237,22 +281,39 @@ fn check(lighting: Lighting) {
     let (texels, on_gpu) = gpu_lookup(&gpu, &renderer, &points);
     let map_from_world = renderer.cloud_shadow().expect("shadow").map_from_world;
     let size = settings.shadows.resolution;
-    let sigma = medium(&gpu, &renderer, &settings);
-    let uniforms = FrameUniforms::new(&settings, &Camera::from(&settings.camera), 1.0, 0.0, false);
+    let march: Box<dyn Fn(Vec3) -> f32> = if sky {
+        sky_march(&gpu, &renderer)
+    } else {
+        let sigma = medium(&gpu, &renderer, &settings);
+        let uniforms =
+            FrameUniforms::new(&settings, &Camera::from(&settings.camera), 1.0, 0.0, false);
+        Box::new(move |p| sun_transmittance(&uniforms, p, 0.05, &sigma))
+    };
     let (mut worst_port, mut total, mut worst, mut shadowed) = (0.0f32, 0.0f32, 0.0f32, 0);
+    // The mean over the points in either shadow (transmittance below 0.99).
+    let (mut in_shadow, mut shadow_total) = (0usize, 0.0f32);
     for (p, g) in points.iter().zip(&on_gpu) {
         let cpu = shadow::transmittance(&texels, size, map_from_world, *p);
         worst_port = worst_port.max((cpu - g).abs());
-        let marched = sun_transmittance(&uniforms, *p, 0.05, &sigma);
+        let marched = march(*p);
         let d = (marched - g).abs();
         total += d;
         worst = worst.max(d);
         shadowed += usize::from(marched < 0.9);
+        if marched.min(*g) < 0.99 {
+            in_shadow += 1;
+            shadow_total += d;
+        }
     }
     let mean = total / points.len() as f32;
+    let shadow_mean = shadow_total / in_shadow.max(1) as f32;
+    let marched: Vec<f32> = points.iter().map(|p| march(*p)).collect();
+    let offset = centroid(&points, &on_gpu) - centroid(&points, &marched);
     eprintln!(
-        "{lighting:?}: {shadowed} of {} ground points shadowed; WGSL vs CPU lookup worst \
-         {worst_port:.2e}; vs the march mean {mean:.4}, worst {worst:.3}",
+        "{lighting:?} (sky {sky}): {shadowed} of {} ground points shadowed; WGSL vs CPU lookup \
+         worst {worst_port:.2e}; vs the march mean {mean:.4} ({shadow_mean:.4} over the {in_shadow} \
+         points in either shadow), worst {worst:.3}; the shadow's centre {offset} from the \
+         march's",
         points.len()
     );
     assert!(
@@ -263,10 +324,25 @@ fn check(lighting: Lighting) {
         worst_port < 1e-4,
         "the WGSL and CPU lookups differ by {worst_port}"
     );
-    // At the shadow's edge a ground point falls between columns 0.14 units apart.
+    if sky {
+        // The sky's columns are 0.55 units apart (a square of field.area / √2 half width in
+        // 512 texels): its shadow's edge is that much softer than the march's (measured over
+        // the points in either shadow: 0.042 paper, 0.070 physical; worst 0.35 and 0.70 at
+        // the edge), and its centre where the march's (0.04 units, a fourteenth of a texel).
+        assert!(
+            shadow_mean < 0.09 && worst < 0.8,
+            "{lighting:?}: mean {shadow_mean} in the shadows, worst {worst}"
+        );
+    } else {
+        // At the shadow's edge a ground point falls between columns 0.14 units apart.
+        assert!(
+            mean < 0.02 && worst < 0.3,
+            "{lighting:?}: mean {mean}, worst {worst}"
+        );
+    }
     assert!(
-        mean < 0.02 && worst < 0.3,
-        "{lighting:?}: mean {mean}, worst {worst}"
+        offset.length() < 0.1,
+        "{lighting:?}: the shadow's centre is {offset} from the march's"
     );
 
     // Moving the sun moves the shadow by the cloud's height over the ground times the
@@ -294,10 +370,20 @@ fn check(lighting: Lighting) {
 
 #[test]
 fn paper_cloud_shadow_matches_a_cpu_march_and_follows_the_sun() {
-    check(Lighting::Paper);
+    check(Lighting::Paper, false);
 }
 
 #[test]
 fn physical_cloud_shadow_matches_a_cpu_march_and_follows_the_sun() {
-    check(Lighting::Physical);
+    check(Lighting::Physical, false);
+}
+
+#[test]
+fn paper_sky_shadow_matches_a_cpu_march_and_follows_the_sun() {
+    check(Lighting::Paper, true);
+}
+
+#[test]
+fn physical_sky_shadow_matches_a_cpu_march_and_follows_the_sun() {
+    check(Lighting::Physical, true);
 }

@@ -100,6 +100,7 @@ impl Cloud {
                 sampler_entry(3, fragment),
                 texture_entry(4, fragment, wgpu::TextureViewDimension::D3, float),
                 texture_entry(5, fragment, wgpu::TextureViewDimension::D3, float),
+                texture_entry(6, fragment, wgpu::TextureViewDimension::D2, float),
             ],
         });
         let snapshot_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -171,6 +172,7 @@ impl Cloud {
         noise: &wgpu::TextureView,
         light_volume: &wgpu::TextureView,
         fog_volume: &wgpu::TextureView,
+        entry_light: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Cloud::inputs_bind_group"),
@@ -182,6 +184,7 @@ impl Cloud {
                 sampler_binding(3, &self.noise_sampler),
                 texture_binding(4, light_volume),
                 texture_binding(5, fog_volume),
+                texture_binding(6, entry_light),
             ],
         })
     }

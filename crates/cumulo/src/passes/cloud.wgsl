@@ -9,6 +9,8 @@
 @group(1) @binding(4) var light_volume: texture_3d<f32>;
 // The noise octaves' sums over the volume (`performance.fog_volume`, fog_volume.wgsl).
 @group(1) @binding(5) var fog_volume: texture_3d<f32>;
+// The other clouds' optical depth toward the sun over the light square (sky_shadow.rs).
+@group(1) @binding(6) var entry_light: texture_2d<f32>;
 
 struct VertexOutput {
     @builtin(position) clip: vec4f,
@@ -173,6 +175,14 @@ fn shade(in: VertexOutput) -> vec4f {
     if cone_on {
         let toward_camera = -frame.camera_forward.xyz;
         let surface = in.world + toward_camera * in.radius * s;
+        // The sunlight the clouds between this one and the sun leave. Paper lighting has no
+        // sky light: a cloud wholly in another's shadow keeps `noise.min_color` of its light,
+        // the floor of the paper's noise shading.
+        let between = mix(
+            frame.noise_min_color,
+            1.0,
+            exp(-between_clouds_depth(entry_light, volume_sampler, surface)),
+        );
         if frame.light_volume_enabled != 0u {
             let extent = frame.volume_max.xyz - frame.volume_min.xyz;
             let uvw = (surface - frame.volume_min.xyz) / extent;
@@ -180,6 +190,7 @@ fn shade(in: VertexOutput) -> vec4f {
         } else {
             acc = cone_trace(surface);
         }
+        acc *= between;
     }
     var color: vec4f;
     if frame.noise_enabled != 0u {

@@ -173,6 +173,16 @@ fn voxel_word(world: vec3f) -> i32 {
     return (v.z * dim + v.y) * i32(frame.row_stride) + v.x;
 }
 
+// The optical depth of the other clouds between world point `p` and the sun: their shadow
+// columns laid over this cloud's light square (`entry`, sky_shadow.rs; red), 0 for a cloud
+// alone.
+fn between_clouds_depth(entry: texture_2d<f32>, entry_sampler: sampler, p: vec3f) -> f32 {
+    let d = p - frame.light_eye.xyz;
+    let uv = vec2f(dot(d, frame.light_right.xyz), -dot(d, frame.light_up.xyz))
+        / (2.0 * frame.light_eye.w) + 0.5;
+    return textureSampleLevel(entry, entry_sampler, uv, 0.0).r;
+}
+
 // The paper's colors are written as they are: on an sRGB target, undo the encoding the
 // hardware will apply so the stored bytes equal the paper's values.
 fn to_target(color: vec4f) -> vec4f {

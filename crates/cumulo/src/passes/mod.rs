@@ -36,6 +36,7 @@ pub mod physical;
 pub mod physical_density;
 pub mod physical_light;
 pub mod scene_depth;
+pub mod shadow_splat;
 pub mod sky;
 pub mod temporal;
 pub mod upsample;
@@ -89,6 +90,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical", physical::source()),
         ("scene_depth", scene_depth::source()),
         ("cloud_shadow", cloud_shadow::source()),
+        ("shadow_splat", shadow_splat::source()),
         ("upsample", upsample::source()),
         ("temporal", temporal::source()),
         ("debug", debug::source()),

@@ -3,7 +3,10 @@
 //! grid of step 1. This is the paper's per-voxel light (SPEC.md §2) made physical: optical
 //! depth toward the sun instead of a count of lit voxels.
 
-use super::{compose, dispatch, grid_pipeline, COMMON_WGSL};
+use super::{
+    compose, compute_pipeline, dispatch, sampler_binding, sampler_entry, storage_buffer_entry,
+    texture_binding, texture_entry, COMMON_WGSL, FILTERABLE,
+};
 use crate::volume::GridTexture;
 
 pub(crate) fn source() -> String {
@@ -36,8 +39,15 @@ pub struct PhysicalLight {
 impl PhysicalLight {
     /// Creates the pipeline.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let entries = [
+            texture_entry(0, compute, wgpu::TextureViewDimension::D3, FILTERABLE),
+            sampler_entry(1, compute),
+            storage_buffer_entry(2, compute),
+            texture_entry(3, compute, wgpu::TextureViewDimension::D2, FILTERABLE),
+        ];
         let (pipeline, inputs_layout) =
-            grid_pipeline(device, "PhysicalLight", frame_layout, source());
+            compute_pipeline(device, "PhysicalLight", frame_layout, &entries, source());
         Self {
             pipeline,
             inputs_layout,
@@ -45,20 +55,28 @@ impl PhysicalLight {
         }
     }
 
-    /// Binds the extinction grid's texture and the lighting grid's buffer.
+    /// Binds the extinction grid's texture, the lighting grid's buffer and the cloud's entry
+    /// image (the other clouds' optical depth toward the sun, sky_shadow.rs).
     pub fn bind_inputs(
         &self,
         device: &wgpu::Device,
         density: &GridTexture,
         lighting: &GridTexture,
+        entry_light: &wgpu::TextureView,
     ) -> wgpu::BindGroup {
-        super::bind_grid_inputs(
-            device,
-            &self.inputs_layout,
-            &density.view,
-            &self.grid_sampler,
-            lighting,
-        )
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("PhysicalLight::inputs"),
+            layout: &self.inputs_layout,
+            entries: &[
+                texture_binding(0, &density.view),
+                sampler_binding(1, &self.grid_sampler),
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: lighting.buffer.as_entire_binding(),
+                },
+                texture_binding(3, entry_light),
+            ],
+        })
     }
 
     /// Fills the lighting grid's buffer; the frame copies it after the pass.

@@ -1,7 +1,8 @@
 // Physical lighting, step 2 (docs/PHYSICAL.md): what reaches every grid point, from the
 // extinction grid of step 1.
-// - The sun's optical depth τ: σt marched from the point toward the sun out of the box; the
-//   view march turns it into transmittance exp(-a^n τ) per scattering order n.
+// - The sun's optical depth τ: σt marched from the point toward the sun out of the box, plus
+//   the other clouds' between the box and the sun (sky_shadow.rs); the view march turns it
+//   into transmittance exp(-a^n τ) per scattering order n.
 // - How embedded the point is, e = 1 - mean exp(-τ_k) over the six axis directions (one minus
 //   the mean transmittance to the outside): scattering order n is weighted by e^n, so thin
 //   edges get mostly single scattering and the core all orders.
@@ -14,6 +15,8 @@
 @group(1) @binding(0) var density: texture_3d<f32>;
 @group(1) @binding(1) var density_sampler: sampler;
 @group(1) @binding(2) var<storage, read_write> light_words: array<u32>;
+// The other clouds' optical depth toward the sun over the light square (sky_shadow.rs).
+@group(1) @binding(3) var entry_light: texture_2d<f32>;
 
 // Optical depth from `start` along `direction` out of the box, in `steps` steps across the
 // box's diagonal.
@@ -40,7 +43,9 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     let extent = frame.volume_max.xyz - frame.volume_min.xyz;
     let p = frame.volume_min.xyz + (vec3f(id) + 0.5) / f32(res) * extent;
     let sun_steps = u32(frame.physical_sky_bottom.w);
-    let tau_sun = optical_depth(p, -frame.light_direction.xyz, sun_steps);
+    // Through this cloud out of its box, then through the clouds between it and the sun.
+    let tau_sun = optical_depth(p, -frame.light_direction.xyz, sun_steps)
+        + between_clouds_depth(entry_light, density_sampler, p);
     var directions = array<vec3f, 6>(
         vec3f(1.0, 0.0, 0.0), vec3f(-1.0, 0.0, 0.0), vec3f(0.0, 1.0, 0.0),
         vec3f(0.0, -1.0, 0.0), vec3f(0.0, 0.0, 1.0), vec3f(0.0, 0.0, -1.0),

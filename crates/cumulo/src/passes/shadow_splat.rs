@@ -1,0 +1,186 @@
+//! The light between clouds and the sky's shadow map (`sky_shadow.rs`): splats that lay one
+//! cloud's shadow columns (its `cloud_shadow` map) over another square seen from the sun,
+//! added up in an `rgba16float` image, and the resolve of the sky's sum into the
+//! `rgba32float` columns a host reads (shadow.wgsl).
+
+use super::{
+    cloud_shadow::SHADOW_MAP_FORMAT, compose, pipeline_layout, shader_module, texture_binding,
+    texture_entry,
+};
+
+pub(crate) fn source() -> String {
+    compose(&[crate::shadow::WGSL, include_str!("shadow_splat.wgsl")])
+}
+
+/// The format of the splats' sums: a cloud's entry image, and the sky's map before its
+/// resolve.
+pub const SPLAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// One splat, an instance of six vertices: the receiver's texels it covers (uv x0, y0, x1, y1),
+/// the caster's uv as receiver uv times `map[0]` plus `map[1..3]` and the light depth (in the
+/// caster's square) down to which its columns count, and the depth offset from the caster's
+/// square to the receiver's and the receiver's depth scale.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SplatInstance {
+    /// The receiver's texels covered: uv x0, y0, x1, y1.
+    pub rect: [f32; 4],
+    /// Caster uv = receiver uv times `map[0]` plus `map[1..3]`; `map[3]` the depth limit.
+    pub map: [f32; 4],
+    /// The depth offset from the caster's square to the receiver's, and the depth scale.
+    pub depth: [f32; 4],
+}
+
+const SPLAT_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
+const RESOLVE_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x4];
+
+/// The splat and resolve pipelines and their layouts.
+pub struct ShadowSplat {
+    splat: wgpu::RenderPipeline,
+    resolve: wgpu::RenderPipeline,
+    columns_layout: wgpu::BindGroupLayout,
+    summed_layout: wgpu::BindGroupLayout,
+}
+
+fn unfilterable_2d(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    texture_entry(
+        binding,
+        wgpu::ShaderStages::FRAGMENT,
+        wgpu::TextureViewDimension::D2,
+        wgpu::TextureSampleType::Float { filterable: false },
+    )
+}
+
+impl ShadowSplat {
+    /// Creates the pipelines.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let columns_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ShadowSplat::columns_layout"),
+            entries: &[unfilterable_2d(0)],
+        });
+        let summed_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ShadowSplat::summed_layout"),
+            entries: &[unfilterable_2d(1)],
+        });
+        let module = shader_module(device, "ShadowSplat::shader", source());
+        let build = |label: &str,
+                     layout: &wgpu::BindGroupLayout,
+                     entry: (&str, &str),
+                     buffer: wgpu::VertexBufferLayout<'_>,
+                     format: wgpu::TextureFormat,
+                     blend: Option<wgpu::BlendState>| {
+            let layout = pipeline_layout(device, label, &[layout]);
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(entry.0),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(buffer)],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry.1),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let add = wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        };
+        let splat = build(
+            "ShadowSplat::splat",
+            &columns_layout,
+            ("vs_splat", "fs_splat"),
+            wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<SplatInstance>() as u64,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &SPLAT_ATTRIBUTES,
+            },
+            SPLAT_FORMAT,
+            Some(wgpu::BlendState {
+                color: add,
+                alpha: add,
+            }),
+        );
+        let resolve = build(
+            "ShadowSplat::resolve",
+            &summed_layout,
+            ("vs_resolve", "fs_resolve"),
+            wgpu::VertexBufferLayout {
+                array_stride: 16,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &RESOLVE_ATTRIBUTES,
+            },
+            SHADOW_MAP_FORMAT,
+            None,
+        );
+        Self {
+            splat,
+            resolve,
+            columns_layout,
+            summed_layout,
+        }
+    }
+
+    /// Binds a caster's shadow map.
+    pub fn bind_columns(&self, device: &wgpu::Device, map: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ShadowSplat::columns"),
+            layout: &self.columns_layout,
+            entries: &[texture_binding(0, map)],
+        })
+    }
+
+    /// Binds the sky's sum for its resolve.
+    pub fn bind_summed(&self, device: &wgpu::Device, sum: &wgpu::TextureView) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ShadowSplat::summed"),
+            layout: &self.summed_layout,
+            entries: &[texture_binding(1, sum)],
+        })
+    }
+
+    /// Draws the splat `instance` of `instances` (a buffer of [`SplatInstance`]) from the
+    /// caster bound in `columns`.
+    pub fn splat(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        columns: &wgpu::BindGroup,
+        instances: &wgpu::Buffer,
+        instance: u32,
+    ) {
+        pass.set_pipeline(&self.splat);
+        pass.set_bind_group(0, columns, &[]);
+        pass.set_vertex_buffer(0, instances.slice(..));
+        pass.draw(0..6, instance..instance + 1);
+    }
+
+    /// Resolves the sky's sum (bound in `summed`) into its map; `depth_scale` is a buffer of
+    /// one `vec4f` whose x is the splats' depth scale.
+    pub fn resolve(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        summed: &wgpu::BindGroup,
+        depth_scale: &wgpu::Buffer,
+    ) {
+        pass.set_pipeline(&self.resolve);
+        pass.set_bind_group(0, summed, &[]);
+        pass.set_vertex_buffer(0, depth_scale.slice(..));
+        pass.draw(0..3, 0..1);
+    }
+}

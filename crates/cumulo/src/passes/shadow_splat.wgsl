@@ -1,0 +1,97 @@
+// The light between clouds and the sky's shadow map (sky_shadow.rs). Every square here is seen
+// from the sun along one direction, so going from one square to another is a scale and an
+// offset. A splat lays one cloud's shadow columns (its `cloud_shadow` map) over part of another
+// square, added up in an rgba16float image:
+//   r: the cloud's optical depth down to the receiver's depth limit,
+//   g, b: its whole column's optical depth times the light depths where it starts and ends,
+//         in the receiver's square, times the receiver's depth scale,
+//   a: its whole column's optical depth.
+// A cloud's entry image (the light that the clouds between it and the sun leave) reads r; the
+// sky's map is resolved from all four into the `rgba32float` columns of shadow.wgsl.
+// cumulo_column_depth comes from shadow.wgsl.
+
+@group(0) @binding(0) var columns: texture_2d<f32>;
+
+struct Splat {
+    @builtin(position) clip: vec4f,
+    // Where in the caster's map the receiver's texel lies.
+    @location(0) caster_uv: vec2f,
+    // Light depth limit (caster's square), depth offset to the receiver's square, depth scale.
+    @location(1) @interpolate(flat) depth: vec3f,
+}
+
+// rect: the receiver's texels covered, as uv (x0, y0, x1, y1). map: uv in the caster's map is
+// receiver uv times map.x plus map.yz; map.w the depth limit. depth: offset, scale.
+@vertex
+fn vs_splat(
+    @builtin(vertex_index) vertex_index: u32,
+    @location(0) rect: vec4f,
+    @location(1) map: vec4f,
+    @location(2) depth: vec4f,
+) -> Splat {
+    var corners = array<vec2f, 6>(
+        vec2f(0.0, 0.0), vec2f(1.0, 0.0), vec2f(0.0, 1.0),
+        vec2f(0.0, 1.0), vec2f(1.0, 0.0), vec2f(1.0, 1.0),
+    );
+    let corner = corners[vertex_index];
+    let uv = mix(rect.xy, rect.zw, corner);
+    var out: Splat;
+    out.clip = vec4f(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0);
+    out.caster_uv = uv * map.x + map.yz;
+    out.depth = vec3f(map.w, depth.x, depth.y);
+    return out;
+}
+
+@fragment
+fn fs_splat(in: Splat) -> @location(0) vec4f {
+    let size = vec2i(textureDimensions(columns));
+    let texel = in.caster_uv * vec2f(size) - 0.5;
+    let base = vec2i(floor(texel));
+    let f = texel - floor(texel);
+    var limited = 0.0;
+    var whole = vec4f(0.0);
+    for (var corner = 0; corner < 4; corner++) {
+        let offset = vec2i(corner & 1, corner >> 1u);
+        let c = base + offset;
+        if any(c < vec2i(0)) || any(c >= size) {
+            continue;
+        }
+        let w = select(1.0 - f.x, f.x, offset.x == 1) * select(1.0 - f.y, f.y, offset.y == 1);
+        let column = textureLoad(columns, c, 0);
+        if column.x <= 0.0 {
+            continue;
+        }
+        limited += w * cumulo_column_depth(column, in.depth.x);
+        let start = (column.y + in.depth.y) * in.depth.z;
+        let end = (column.z + in.depth.y) * in.depth.z;
+        whole += w * column.x * vec4f(0.0, start, end, 1.0);
+    }
+    return vec4f(limited, whole.yzw);
+}
+
+// The sky's map: one triangle over it, each texel's sum resolved into a column of shadow.wgsl
+// (optical depth, start and end light depths, 1). `depth_scale` is the splats' depth scale.
+@group(0) @binding(1) var summed: texture_2d<f32>;
+
+@vertex
+fn vs_resolve(
+    @builtin(vertex_index) vertex_index: u32,
+    @location(0) depth_scale: vec4f,
+) -> Splat {
+    let uv = vec2f(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
+    var out: Splat;
+    out.clip = vec4f(uv * 2.0 - 1.0, 0.0, 1.0);
+    out.caster_uv = vec2f(0.0);
+    out.depth = vec3f(depth_scale.x, 0.0, 0.0);
+    return out;
+}
+
+@fragment
+fn fs_resolve(in: Splat) -> @location(0) vec4f {
+    let sum = textureLoad(summed, vec2i(in.clip.xy), 0);
+    if sum.a <= 0.0 || sum.r <= 0.0 {
+        return vec4f(0.0, 0.0, 0.0, 1.0);
+    }
+    let scale = in.depth.x;
+    return vec4f(sum.r, sum.g / sum.a / scale, sum.b / sum.a / scale, 1.0);
+}
