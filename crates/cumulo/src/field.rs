@@ -116,6 +116,11 @@ pub struct FieldParams {
     /// The clouds shade each other: the sun's light reaching a cloud passes through every cloud
     /// between it and the sun (`sky_shadow.rs`), in both lightings.
     pub shade_each_other: bool,
+    /// Texels per side of the sky's shadow map (`shadows.enabled`; sky_shadow.rs), in
+    /// [16, 4096] and the device's 2D texture limit: it spans `area / √2` each way from the eye,
+    /// 0.55 world units a texel at the default area and 512; 4096² of `rgba32float` and its
+    /// `rgba16float` sum are 384 MiB.
+    pub shadow_resolution: u32,
     /// Hand-placed clouds, drawn with the field's (at most 100000).
     pub placed: Vec<PlacedCloud>,
 }
@@ -137,6 +142,7 @@ impl Default for FieldParams {
             lod: true,
             lod_voxel_pixels: 1.0,
             shade_each_other: true,
+            shadow_resolution: 512,
             placed: Vec::new(),
         }
     }
@@ -173,6 +179,7 @@ impl FieldParams {
         range("field.lod_voxel_pixels", self.lod_voxel_pixels, 0.1, 8.0)?;
         count("field.billboards", self.billboards, 4, 4096)?;
         count("field.max_visible", self.max_visible, 1, MAX_VISIBLE_CLOUDS)?;
+        count("field.shadow_resolution", self.shadow_resolution, 16, 4096)?;
         if self.placed.len() > MAX_PLACED_CLOUDS {
             return Err(SettingsError::OutOfRange {
                 key: "field.placed".into(),

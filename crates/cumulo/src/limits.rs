@@ -100,6 +100,14 @@ pub fn check_limits(device: &wgpu::Device, settings: &Settings) -> Result<(), Er
         "max_texture_dimension_2d",
         limits.max_texture_dimension_2d.into(),
     )?;
+    if settings.field.enabled && settings.shadows.enabled {
+        exceeds(
+            "the sky's shadow map resolution (field.shadow_resolution)",
+            settings.field.shadow_resolution.into(),
+            "max_texture_dimension_2d",
+            limits.max_texture_dimension_2d.into(),
+        )?;
+    }
     exceeds(
         "light map resolution",
         settings.volume.light_map_resolution.into(),

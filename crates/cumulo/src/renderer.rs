@@ -596,7 +596,7 @@ impl Renderer {
             .chain(self.casters.iter().map(|&slot| cloud(slot, false)))
             .filter(|c| slots[c.slot].cloud.sized.shadow.is_some())
             .collect();
-        let resolution = settings.shadows.resolution;
+        let resolution = settings.field.shadow_resolution;
         if !settings.shadows.enabled {
             self.sky_shadow = None;
         } else if self.sky_shadow.as_ref().map(SkyShadowMap::resolution) != Some(resolution) {
@@ -726,8 +726,13 @@ impl Renderer {
         };
         let view = context.full(&self.drawn, &view_plan);
         queue.write_buffer(&self.view.uniforms, 0, bytemuck::bytes_of(&view));
-        for drawn in &self.drawn_clouds {
-            let cloud = &self.pool.slots()[drawn.slot].cloud;
+        // The clouds that only cast shadows are prepared with the same uniforms, no grids.
+        for &slot in &self.casters {
+            self.pool.slots_mut()[slot].cloud.plan = FramePlan::default();
+        }
+        let prepared = self.drawn_clouds.iter().map(|d| d.slot).chain(self.casters.iter().copied());
+        for slot in prepared {
+            let cloud = &self.pool.slots()[slot].cloud;
             let full = context.full(&cloud.settings, &cloud.plan);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&full));
             if let Some(layer) = context.layer(&cloud.settings, &cloud.plan, &full) {

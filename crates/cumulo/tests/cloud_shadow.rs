@@ -267,12 +267,12 @@ fn sky_march(gpu: &GpuContext, renderer: &Renderer) -> Box<dyn Fn(Vec3) -> f32> 
 
 /// Tolerance: the map's columns are texels of the light's square and its depth is a linear
 /// ramp through the cloud, the reference a fine march; measured on lavapipe (printed). With
-/// `sky`, a sky of one cloud in the cloud's place, its map 512 texels over the sky's square.
+/// `sky`, a sky of one cloud in the cloud's place, its map `field.shadow_resolution` (512)
+/// texels over the sky's square.
 fn check(lighting: Lighting, sky: bool) {
     let mut settings = scene(lighting);
     if sky {
         settings = common::as_sky(&settings);
-        settings.shadows.resolution = 512;
     }
     let gpu = gpu();
     let mut renderer = renderer(&gpu, &settings);
@@ -280,7 +280,7 @@ fn check(lighting: Lighting, sky: bool) {
     let points = ground(&settings);
     let (texels, on_gpu) = gpu_lookup(&gpu, &renderer, &points);
     let map_from_world = renderer.cloud_shadow().expect("shadow").map_from_world;
-    let size = settings.shadows.resolution;
+    let size = renderer.cloud_shadow().expect("shadow").texture.width();
     let march: Box<dyn Fn(Vec3) -> f32> = if sky {
         sky_march(&gpu, &renderer)
     } else {

@@ -26,6 +26,11 @@ const INSIDE_RELATIVE_ERROR: f64 = 0.15;
 const HELD_OUT_BIAS: f64 = 0.05;
 
 fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
+    compare_over(gpu, name, 1000)
+}
+
+/// [`compare`], the scene's clouds covering at least `pixels` pixels.
+fn compare_over(gpu: &cumulo::headless::GpuContext, name: &str, pixels: usize) -> Comparison {
     let comparison = Comparison::new(gpu, name, &physical_scenes::scene(name));
     let e = comparison.errors();
     eprintln!(
@@ -34,7 +39,7 @@ fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
         e.pixels, e.mean, e.median, e.p90, e.bias
     );
     assert!(
-        e.pixels > 1000,
+        e.pixels > pixels,
         "{name}: the cloud covers only {} pixels",
         e.pixels
     );
@@ -89,6 +94,40 @@ fn held_out_scenes_match_the_path_tracer_without_bias() {
         bias.abs() <= HELD_OUT_BIAS,
         "held-out bias {bias:+.3} (allowed ±{HELD_OUT_BIAS})"
     );
+}
+
+/// A sky of two clouds along a low sun (issue 25): the near cloud between the sun and the far
+/// one. The whole sky within the held-out bound of the path tracer of its exported grid (both
+/// clouds over their union), and the far cloud darker than alone by the path tracer's amount
+/// within ±25% of it (over the far cloud's pixels, the right half of the image).
+#[test]
+fn clouds_shade_each_other_as_in_the_path_tracer() {
+    let gpu = gpu();
+    let both = compare(&gpu, "two-clouds-low-sun");
+    let alone = compare_over(&gpu, "two-clouds-far-alone", 400);
+    let e = both.errors();
+    assert!(
+        e.mean <= HELD_OUT_RELATIVE_ERROR,
+        "two-clouds-low-sun: mean error {:.3} (allowed {HELD_OUT_RELATIVE_ERROR})",
+        e.mean
+    );
+    let right = |i: usize| i as u32 % physical_scenes::WIDTH > physical_scenes::WIDTH / 2;
+    let (ours_both, ref_both) = both.mean_luminance(right);
+    let (ours_alone, ref_alone) = alone.mean_luminance(right);
+    let ours = 1.0 - ours_both / ours_alone;
+    let reference = 1.0 - ref_both / ref_alone;
+    eprintln!(
+        "the far cloud with the near one between it and the sun: {:.1}% darker than alone, \
+         the path tracer {:.1}%",
+        ours * 100.0,
+        reference * 100.0
+    );
+    assert!(reference > 0.02, "the reference scene shows no shading: {reference}");
+    assert!(
+        (ours - reference).abs() <= 0.25 * reference,
+        "darker by {ours:.3}, the path tracer {reference:.3} (allowed ±25% of it)"
+    );
+    assert_no_wgpu_errors(&gpu);
 }
 
 /// The looks people expect: a darker base when lit from above (front- and side-lit), and the
