@@ -56,7 +56,7 @@ pub struct CloudscapeStats {
     pub casters: u32,
     /// Clouds drawn.
     pub drawn: u32,
-    /// Voxelizations recorded this frame (one per cloud drawn).
+    /// Voxelizations recorded this frame (at most one per cloud drawn or casting).
     pub voxelized: u32,
     /// Clouds drawn at each level of detail.
     pub per_lod: [u32; MAX_LOD as usize + 1],
@@ -603,22 +603,25 @@ mod tests {
             );
             assert!(!cloud.settings.field.enabled);
         }
-        // The cap keeps the nearest.
+        // The cap keeps the clouds covering the most pixels, still far to near.
         let mut capped = settings.clone();
         capped.field.max_visible = 3;
         sky.set_settings(&capped).expect("settings");
         let few = sky.select(&camera, size, 100.0);
         assert_eq!(few.stats.drawn, 3);
         assert_eq!(few.stats.capped, stats.drawn + stats.capped - 3);
-        let nearest: Vec<_> = selection
+        let pixels = |c: &SelectedCloud| u64::from(c.rect[2]) * u64::from(c.rect[3]);
+        let smallest_kept = few.clouds.iter().map(pixels).min().expect("three");
+        let dropped = selection
             .clouds
             .iter()
-            .rev()
-            .take(3)
-            .map(|c| c.cloud.id)
-            .collect();
-        let kept: Vec<_> = few.clouds.iter().rev().map(|c| c.cloud.id).collect();
-        assert_eq!(kept, nearest);
+            .filter(|c| few.clouds.iter().all(|k| k.cloud.id != c.cloud.id));
+        for cloud in dropped {
+            assert!(pixels(cloud) <= smallest_kept, "a larger cloud dropped");
+        }
+        for pair in few.clouds.windows(2) {
+            assert!(pair[0].distance >= pair[1].distance, "not far to near");
+        }
     }
 
     #[test]

@@ -86,7 +86,8 @@ impl ExtinctionGrid {
         let b = (self.bounds_max - origin) * inverse;
         let near = a.min(b).max_element().max(0.0);
         let far = a.max(b).min_element();
-        if !(far > near) {
+        // Also a NaN span (a ray along a face): no chord.
+        if far.partial_cmp(&near) != Some(std::cmp::Ordering::Greater) {
             return 0.0;
         }
         let steps = ((far - near) / step).ceil().max(1.0) as u32;

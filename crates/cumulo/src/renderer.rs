@@ -399,6 +399,9 @@ impl Renderer {
                 }
             }
         }
+        // The last frame's clouds and shadows name slots that may be gone.
+        self.casters.clear();
+        self.splat_plan = SplatPlan::default();
         self.prepared = None;
         if *settings != self.requested {
             // The time of day alone relights the same clouds: the history stays, clamped.
@@ -542,6 +545,8 @@ impl Renderer {
         let Some(sky) = &self.cloudscape else {
             self.drawn_clouds = vec![self.single_cloud()];
             self.casters.clear();
+            self.splat_plan = SplatPlan::default();
+            self.sky_shadow = None;
             return;
         };
         let size = (frame.target.width, frame.target.height);
@@ -630,13 +635,16 @@ impl Renderer {
     /// The frame's shadows: each receiver's splats added up in its image (cleared first), then
     /// the sky's sum resolved into its map.
     fn encode_shadows(&self, encoder: &mut wgpu::CommandEncoder) {
-        let Some(splats) = &self.splats else {
+        let (Some(splats), Some(_)) = (&self.splats, &self.cloudscape) else {
             return;
         };
         let slots = self.pool.slots();
         for (receiver, runs) in &self.splat_plan.receivers {
             let view = match receiver {
-                Receiver::Cloud(slot) => &slots[*slot].cloud.sized.entry_view,
+                Receiver::Cloud(slot) => match slots.get(*slot) {
+                    Some(s) => &s.cloud.sized.entry_view,
+                    None => continue,
+                },
                 Receiver::Sky => match &self.sky_shadow {
                     Some(sky) => &sky.sum,
                     None => continue,
@@ -648,7 +656,10 @@ impl Renderer {
                 ..Default::default()
             });
             for &(caster, instance) in runs {
-                if let Some(map) = &slots[caster].cloud.sized.shadow {
+                if let Some(map) = slots
+                    .get(caster)
+                    .and_then(|s| s.cloud.sized.shadow.as_ref())
+                {
                     self.pipelines.shadow_splat.splat(
                         &mut pass,
                         &map.columns,
@@ -730,7 +741,11 @@ impl Renderer {
         for &slot in &self.casters {
             self.pool.slots_mut()[slot].cloud.plan = FramePlan::default();
         }
-        let prepared = self.drawn_clouds.iter().map(|d| d.slot).chain(self.casters.iter().copied());
+        let prepared = self
+            .drawn_clouds
+            .iter()
+            .map(|d| d.slot)
+            .chain(self.casters.iter().copied());
         for slot in prepared {
             let cloud = &self.pool.slots()[slot].cloud;
             let full = context.full(&cloud.settings, &cloud.plan);

@@ -371,7 +371,7 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
 }
 
 #[test]
-fn max_visible_caps_the_clouds_drawn_nearest_first() {
+fn max_visible_caps_the_clouds_drawn_largest_first() {
     let gpu = gpu();
     let mut settings = sky(Lighting::Paper);
     let camera = Camera::from(&settings.camera);
@@ -385,13 +385,13 @@ fn max_visible_caps_the_clouds_drawn_nearest_first() {
         .set_settings(&gpu.device, &gpu.queue, &settings)
         .expect("settings");
     let (capped_image, capped) = frame(&gpu, &mut renderer, &camera, 100.0);
-    // The nearest five are the largest on screen.
+    // The five covering the most pixels are kept.
     let covered = |image: &[u8]| cloud_mask(image, &backdrop).iter().filter(|&&m| m).count();
     let (all_pixels, capped_pixels) = (covered(&all_image), covered(&capped_image));
     eprintln!("{all_pixels} cloud pixels with every cloud, {capped_pixels} with the nearest 5");
     assert!(
         capped_pixels * 3 > all_pixels,
-        "the five drawn cover {capped_pixels} of {all_pixels} pixels: not the nearest"
+        "the five drawn cover {capped_pixels} of {all_pixels} pixels: not the largest"
     );
     assert_eq!(capped.drawn, 5, "{capped:?}");
     assert_eq!(capped.capped, all.drawn - 5, "{all:?} {capped:?}");
@@ -624,7 +624,8 @@ fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
     let camera = Camera::from(&settings.camera);
     let mut renderer = common::renderer(&gpu, &settings);
     let (first, stats) = frame(&gpu, &mut renderer, &camera, 100.0);
-    assert_eq!(stats.voxelized, stats.drawn, "{stats:?}");
+    // The drawn clouds and those out of view that cast shadows into it.
+    assert_eq!(stats.voxelized, stats.drawn + stats.casters, "{stats:?}");
     let (again, still) = frame(&gpu, &mut renderer, &camera, 100.0);
     assert_eq!(still.voxelized, 0, "{still:?}");
     assert!(first == again, "the same time drew another frame");
@@ -634,7 +635,7 @@ fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
         .set_settings(&gpu.device, &gpu.queue, &moved)
         .expect("settings");
     let (_, relit) = frame(&gpu, &mut renderer, &camera, 100.0);
-    assert_eq!(relit.voxelized, relit.drawn, "{relit:?}");
+    assert_eq!(relit.voxelized, relit.drawn + relit.casters, "{relit:?}");
     renderer
         .set_settings(&gpu.device, &gpu.queue, &settings)
         .expect("settings");
@@ -655,24 +656,26 @@ fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
          pixels {worst:.3}/255 from the sky re-voxelized every frame"
     );
     // 20 s later the clouds have drifted 1.7 units (about 4 voxels) with the wind, and grown
-    // little: the voxelizations move with their volumes. Measured: 18 of 49 re-voxelized (the
-    // grown and the ones whose level changed), 0.096/255 off; bounds half, and 0.25/255.
+    // little: the voxelizations move with their volumes. Measured: 27 of 69 re-voxelized (the
+    // grown, the ones whose level changed, the casters new to the frame), 0.103/255 off; bounds
+    // half, and 0.25/255.
     let (later, drifted) = frame(&gpu, &mut renderer, &camera, 121.0);
     let (exact_later, _) = frame(&gpu, &mut reference, &camera, 121.0);
     let drift_error = cloud_difference(&later, &exact_later, &backdrop).0;
+    // The clouds prepared: those drawn and those out of view casting shadows into it.
+    let prepared = drifted.drawn + drifted.casters;
     eprintln!(
-        "20 s later: {} of {} clouds re-voxelized; cloud pixels {drift_error:.3}/255 off",
-        drifted.voxelized, drifted.drawn
+        "20 s later: {} of {prepared} clouds re-voxelized; cloud pixels {drift_error:.3}/255 off",
+        drifted.voxelized
     );
     assert!(
-        drifted.voxelized * 2 < drifted.drawn,
-        "a drift re-voxelized {} of {} clouds",
-        drifted.voxelized,
-        drifted.drawn
+        drifted.voxelized * 2 < prepared,
+        "a drift re-voxelized {} of {prepared} clouds",
+        drifted.voxelized
     );
     assert!(drift_error < 0.25, "after the drift: {drift_error}/255");
-    // Measured on lavapipe: 68 of 1440 voxelizations, the worst frame 0.089/255. The bounds
-    // are a tenth of them, and 0.2/255.
+    // Measured on lavapipe: 86 of 2010 voxelizations (with the casters), the worst frame
+    // 0.091/255. The bounds are a tenth of them, and 0.2/255.
     assert!(
         voxelized * 10 < all,
         "{voxelized} of {all}: little was kept"

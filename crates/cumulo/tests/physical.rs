@@ -122,7 +122,10 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
         ours * 100.0,
         reference * 100.0
     );
-    assert!(reference > 0.02, "the reference scene shows no shading: {reference}");
+    assert!(
+        reference > 0.02,
+        "the reference scene shows no shading: {reference}"
+    );
     assert!(
         (ours - reference).abs() <= 0.25 * reference,
         "darker by {ours:.3}, the path tracer {reference:.3} (allowed ±25% of it)"

@@ -82,8 +82,9 @@ fn right_cloud_brightness(image: &[u8], backdrop: &[u8]) -> (f64, usize) {
 
 /// The far cloud along the light (right, +x) with the near one (left) between it and the sun,
 /// against the same cloud alone: darker in both lightings, by the measured share within a
-/// stated margin (paper 0.48 of alone: its cone trace in shadow keeps `noise.min_color`;
-/// physical 0.925: the sky's light and the scattering orders through the near cloud stay; the
+/// stated margin (paper 0.80 of alone: its cone trace times the near cloud's diffuse
+/// transmittance over the `noise.min_color` floor; physical 0.925: the sky's light and the
+/// scattering orders through the near cloud stay; the
 /// path tracer's amount is checked in tests/physical.rs); and with `field.shade_each_other`
 /// off, as bright as alone.
 #[test]
@@ -106,7 +107,7 @@ fn a_cloud_between_the_sun_and_another_darkens_it() {
         assert!(n > 200 && m > 200, "{n} {m} pixels");
         let ratio = shaded / lit;
         let (low, high) = match lighting {
-            Lighting::Paper => (0.35, 0.6),
+            Lighting::Paper => (0.7, 0.88),
             Lighting::Physical => (0.8, 0.96),
         };
         assert!(
@@ -123,7 +124,9 @@ fn a_cloud_between_the_sun_and_another_darkens_it() {
 
 /// The sky's shadow map read back (its columns, texels per side and matrix).
 fn sky_map(gpu: &GpuContext, renderer: &Renderer) -> (Vec<[f32; 4]>, u32, glam::Mat4) {
-    let shadow = renderer.cloud_shadow().expect("a sky with shadows.enabled has a map");
+    let shadow = renderer
+        .cloud_shadow()
+        .expect("a sky with shadows.enabled has a map");
     let texels = bytemuck::cast_slice::<u8, f32>(&gpu.read_texture(shadow.texture, 0))
         .chunks_exact(4)
         .map(|c| [c[0], c[1], c[2], c[3]])
@@ -137,7 +140,11 @@ fn ground_grid(centre: Vec3, half: f32, n: usize) -> Vec<Vec3> {
         .map(|i| {
             let (ix, iz) = ((i % n) as f32, (i / n) as f32);
             let step = 2.0 * half / (n - 1) as f32;
-            Vec3::new(centre.x - half + ix * step, 0.0, centre.z - half + iz * step)
+            Vec3::new(
+                centre.x - half + ix * step,
+                0.0,
+                centre.z - half + iz * step,
+            )
         })
         .collect()
 }
@@ -189,8 +196,8 @@ fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
     settings.field.lod = false;
     let mut renderer = common::renderer(&gpu, &settings);
-    let target = OffscreenTarget::new(&gpu.device, 64, 36, wgpu::TextureFormat::Rgba8Unorm)
-        .expect("target");
+    let target =
+        OffscreenTarget::new(&gpu.device, 64, 36, wgpu::TextureFormat::Rgba8Unorm).expect("target");
     let base = Camera::from(&settings.camera);
     let points = ground_grid(base.position, 40.0, 48);
     let texel = 2.0 * settings.field.area * std::f32::consts::FRAC_1_SQRT_2
@@ -243,9 +250,15 @@ fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
     );
     assert!(shadowed > 50, "only {shadowed} shadowed ground points");
     // Measured 0.033 with 0.55-unit texels (0.016 over every point).
-    assert!(march_error < 0.05, "the map is {march_error} from the march");
+    assert!(
+        march_error < 0.05,
+        "the map is {march_error} from the march"
+    );
     assert!(worst_change < 0.002, "the shadow swims: {worst_change}");
-    assert!(worst_shift < 0.01, "the shadow's centre moved {worst_shift}");
+    assert!(
+        worst_shift < 0.01,
+        "the shadow's centre moved {worst_shift}"
+    );
     assert_no_wgpu_errors(&gpu);
 }
 
@@ -266,8 +279,8 @@ fn clouds_out_of_view_cast_their_shadows_into_it() {
     settings.camera.position = eye.into();
     settings.camera.target = (eye + away * 10.0 - Vec3::Y * 4.0).into();
     let mut renderer = common::renderer(&gpu, &settings);
-    let target = OffscreenTarget::new(&gpu.device, 96, 54, wgpu::TextureFormat::Rgba8Unorm)
-        .expect("target");
+    let target =
+        OffscreenTarget::new(&gpu.device, 96, 54, wgpu::TextureFormat::Rgba8Unorm).expect("target");
     let camera = Camera::from(&settings.camera);
     render_and_read(&gpu, &mut renderer, &target, &camera, 100.0).expect("render");
     let stats = renderer.cloudscape().expect("a sky").stats();
@@ -325,7 +338,10 @@ fn clouds_out_of_view_cast_their_shadows_into_it() {
         visible.len()
     );
     assert!(stats.casters > 0, "{stats:?}");
-    assert!(by_casters > 20, "{by_casters} points in the casters' shadows");
+    assert!(
+        by_casters > 20,
+        "{by_casters} points in the casters' shadows"
+    );
     assert!(mean < 0.1, "the map misses the casters' shadows: {mean}");
     assert_no_wgpu_errors(&gpu);
 }

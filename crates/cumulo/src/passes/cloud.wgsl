@@ -175,14 +175,14 @@ fn shade(in: VertexOutput) -> vec4f {
     if cone_on {
         let toward_camera = -frame.camera_forward.xyz;
         let surface = in.world + toward_camera * in.radius * s;
-        // The sunlight the clouds between this one and the sun leave. Paper lighting has no
-        // sky light: a cloud wholly in another's shadow keeps `noise.min_color` of its light,
-        // the floor of the paper's noise shading.
-        let between = mix(
-            frame.noise_min_color,
-            1.0,
-            exp(-between_clouds_depth(entry_light, volume_sampler, surface)),
-        );
+        // The sunlight the clouds between this one and the sun let through. Paper lighting
+        // scatters once, so it takes their diffuse transmittance, direct and scattered light
+        // together, of a layer of optical depth τ (two-stream, asymmetry g = 0.85 of cloud
+        // droplets): 1 / (1 + 3/4 (1 - g) τ), not the direct light alone, exp(-τ). It has no
+        // sky light either: `noise.min_color` of the light (the floor of its noise shading)
+        // stands for it, and no cloud takes it away.
+        let tau = between_clouds_depth(entry_light, volume_sampler, surface);
+        let between = mix(frame.noise_min_color, 1.0, 1.0 / (1.0 + 0.1125 * tau));
         if frame.light_volume_enabled != 0u {
             let extent = frame.volume_max.xyz - frame.volume_min.xyz;
             let uvw = (surface - frame.volume_min.xyz) / extent;
