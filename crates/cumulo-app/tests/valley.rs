@@ -1,6 +1,6 @@
-//! The demo world (`--scene valley`, presets `valley` and `valley-physical`) as a user renders
-//! it: the terrain drawn with its own depth, shadowed by the cloud, the cloud hidden and cut by
-//! the hills, cumulo's sky behind. Golden images (bless with `CUMULO_BLESS=1`), and what the
+//! The demo world (`--scene valley`, presets `valley`, `valley-physical` and the sky
+//! `valley-sky`) as a user renders it: the terrain drawn with its own depth, shadowed by the
+//! clouds, the clouds hidden and cut by the hills, cumulo's sky behind. Golden images (bless with `CUMULO_BLESS=1`), and what the
 //! terrain changes in the picture.
 
 use std::path::{Path, PathBuf};
@@ -78,7 +78,7 @@ fn changed_share(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
 #[test]
 fn valley_renders_as_its_golden_images_and_the_terrain_is_in_the_picture() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for preset in ["valley", "valley-physical"] {
+    for preset in ["valley", "valley-physical", "valley-sky"] {
         let world = render(dir.path(), preset, &["--preset", preset]);
         assert_matches(&format!("{preset}-world"), &world);
         // The same clouds without the terrain: the ground rows change, the sky rows with no
@@ -101,10 +101,51 @@ fn valley_renders_as_its_golden_images_and_the_terrain_is_in_the_picture() {
             ground_changed * 100.0,
             sky_changed * 100.0
         );
-        assert!(ground_changed > 0.9, "{preset}: the terrain is missing");
+        // The sky's clouds hang low over the valley's far end, in front of the hills (measured
+        // 89% changed).
+        let bound = if preset == "valley-sky" { 0.85 } else { 0.9 };
+        assert!(ground_changed > bound, "{preset}: the terrain is missing");
         assert!(
             sky_changed < 0.05,
             "{preset}: the sky changed under the terrain's draw"
         );
     }
+}
+
+/// The sky's shadows on the terrain (issue 25): `valley-sky` against the same sky with
+/// `shadows.enabled = false`. Where the map puts a shadow the terrain is darker, nowhere
+/// brighter. Measured at 160x90: 29.6% of the bottom half darker by more than 8/255, none
+/// brighter.
+#[test]
+fn the_skys_clouds_shadow_the_terrain() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(
+        dir.path().join("unshadowed.toml"),
+        "extends = \"valley-sky\"\n[shadows]\nenabled = false\n",
+    )
+    .expect("settings");
+    let shadowed = render(dir.path(), "shadowed", &["--preset", "valley-sky"]);
+    let unshadowed = render(dir.path(), "unshadowed", &["--settings", "unshadowed.toml"]);
+    let (mut darker, mut brighter, mut ground) = (0usize, 0usize, 0usize);
+    for (x, y, a) in shadowed.enumerate_pixels() {
+        if y < HEIGHT / 2 {
+            continue;
+        }
+        ground += 1;
+        let b = unshadowed.get_pixel(x, y);
+        let luma = |p: &image::Rgba<u8>| (0..3).map(|c| i32::from(p.0[c])).sum::<i32>() / 3;
+        let d = luma(a) - luma(b);
+        darker += usize::from(d < -8);
+        brighter += usize::from(d > 8);
+    }
+    let share = darker as f64 / ground as f64;
+    eprintln!(
+        "{:.1}% of the bottom half darker in the clouds' shadows, {brighter} pixels brighter",
+        share * 100.0
+    );
+    assert!(share > 0.15, "the sky casts {:.1}% shadow", share * 100.0);
+    assert!(
+        brighter * 200 < ground,
+        "{brighter} pixels brighter with the shadows"
+    );
 }

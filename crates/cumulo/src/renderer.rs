@@ -29,8 +29,7 @@ use crate::scene::{Camera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::shadow::CloudShadow;
 use crate::sky_shadow::{
-    plan_splats, sky_half_width, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan,
-    SunSquare,
+    plan_splats, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan, SunSquare,
 };
 use crate::targets::ViewTargets;
 use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS};
@@ -73,8 +72,9 @@ pub struct Renderer {
     view: ViewTargets,
     /// This frame's background.
     background: Background,
-    /// The time (its bits) of a frame that [`Renderer::prepare`] recorded and no frame drew yet.
-    prepared: Option<u32>,
+    /// The time (its bits) and the clouds' slots of a frame that [`Renderer::prepare`] or
+    /// [`Renderer::prepare_view`] recorded and no frame drew yet.
+    prepared: Option<(u32, Vec<usize>)>,
     /// Per-pass GPU timestamps, where the device has them.
     timer: Option<GpuTimer>,
     /// Where `field.enabled`: the sky whose clouds the frames draw instead of the one cloud.
@@ -83,6 +83,8 @@ pub struct Renderer {
     sky_stats: Option<CloudscapeStats>,
     /// Frames recorded.
     frame: u64,
+    /// Voxelizations recorded since the last frame ended.
+    voxelized_since_frame: u32,
 }
 
 /// One stage of the clouds' preparation (a pass of each cloud's), recorded for every cloud in
@@ -330,6 +332,7 @@ impl Renderer {
             cloudscape,
             sky_stats: None,
             frame: 0,
+            voxelized_since_frame: 0,
         })
     }
 
@@ -478,8 +481,8 @@ impl Renderer {
         }
         self.frame += 1;
         // 1. The clouds of this view.
-        let voxelized_before = self.voxelizations();
-        self.select_clouds(device, queue, frame);
+        let size = (frame.target.width, frame.target.height);
+        self.select_clouds(device, queue, &frame.camera, size, frame.time);
         // 2. The view's images.
         let mut performance = self.effective.performance;
         // A layer of straight alpha is divided by its coverage after the front-to-back sum.
@@ -509,7 +512,7 @@ impl Renderer {
         // 3. Each cloud's uniforms and billboards.
         self.write_uniforms(device, queue, frame, performance.early_termination);
         // 4. Prepare every cloud.
-        if self.prepared != Some(frame.time.to_bits()) {
+        if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
             self.encode_preparation(encoder);
         }
         self.prepared = None;
@@ -525,7 +528,8 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.end_frame(encoder);
         }
-        let voxelized = (self.voxelizations() - voxelized_before) as u32;
+        // Since the last frame: its own and those of a `prepare_view` before it.
+        let voxelized = std::mem::take(&mut self.voxelized_since_frame);
         if let Some((sky, mut stats)) = self.cloudscape.as_mut().zip(self.sky_stats) {
             stats.voxelized = voxelized;
             stats.slots = self.pool.slots().len() as u32;
@@ -540,7 +544,9 @@ impl Renderer {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        frame: &FrameInputs<'_>,
+        camera: &CameraMatrices,
+        size: (u32, u32),
+        time: f32,
     ) {
         let Some(sky) = &self.cloudscape else {
             self.drawn_clouds = vec![self.single_cloud()];
@@ -549,8 +555,7 @@ impl Renderer {
             self.sky_shadow = None;
             return;
         };
-        let size = (frame.target.width, frame.target.height);
-        let selection = sky.select(&frame.camera, size, frame.time);
+        let selection = sky.select(camera, size, time);
         // A sky frees the slots of clouds long out of view (before this frame's slots are
         // taken, so that they stay valid until the next frame); the one cloud keeps its slot.
         self.pool.free_unused(self.frame);
@@ -574,9 +579,9 @@ impl Renderer {
                 centre: cloud.cloud.centre,
             })
             .collect();
-        self.drawn = background_settings(&self.effective, &self.requested, frame.camera.position());
+        self.drawn = background_settings(&self.effective, &self.requested, camera.position());
         self.sky_stats = Some(selection.stats);
-        self.plan_shadows(device, queue, frame.camera.position());
+        self.plan_shadows(device, queue, camera.position());
     }
 
     /// A sky's shadows this frame (`sky_shadow.rs`): the splats of every prepared cloud's
@@ -607,13 +612,8 @@ impl Renderer {
         } else if self.sky_shadow.as_ref().map(SkyShadowMap::resolution) != Some(resolution) {
             self.sky_shadow = Some(SkyShadowMap::new(device, &self.pipelines, resolution));
         }
-        let direction = self.drawn_clouds.first().map_or_else(
-            || crate::scene::LightCamera::new(settings).direction,
-            |d| SunSquare::of_cloud(&slots[d.slot].cloud.settings).direction,
-        );
-        let half_width = sky_half_width(settings);
         if let Some(sky) = &mut self.sky_shadow {
-            sky.square = SunSquare::around(eye, direction, half_width, resolution);
+            sky.square = SunSquare::sky(settings, eye);
             let scale = crate::sky_shadow::depth_scale(&sky.square);
             queue.write_buffer(
                 &sky.depth_scale,
@@ -1073,8 +1073,8 @@ impl Renderer {
     /// grids of physical lighting and the cloud's shadow map. [`Renderer::render_frame`] does
     /// it itself; a host calls this first when its own scene reads this frame's shadow map
     /// ([`Renderer::cloud_shadow`]), then draws its scene, then calls `render_frame` with the
-    /// same time in the same encoder (docs/INTEGRATION.md). A sky's clouds depend on the view,
-    /// so a sky prepares them in its frame.
+    /// same time in the same encoder (docs/INTEGRATION.md). A sky's clouds depend on the view:
+    /// for a sky this does nothing; use [`Renderer::prepare_view`].
     pub fn prepare(
         &mut self,
         queue: &wgpu::Queue,
@@ -1094,8 +1094,56 @@ impl Renderer {
         queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         self.drawn_clouds = vec![self.single_cloud()];
         self.encode_preparation(encoder);
-        self.prepared = Some(time.to_bits());
+        self.prepared = Some((time.to_bits(), self.prepared_slots()));
         Ok(())
+    }
+
+    /// [`Renderer::prepare`] for the view `camera` sees on a target of `width` x `height`:
+    /// for a sky, its clouds chosen for that view and every one of them prepared (the drawn and
+    /// those out of view casting into it), with the frame's shadows, so that
+    /// [`Renderer::cloud_shadow`] holds this frame's sky shadow map while the host draws its
+    /// scene. Then call `render_frame` with the same camera, target size and time in the same
+    /// encoder: it draws what was prepared (a frame whose view chooses other clouds prepares
+    /// them again).
+    pub fn prepare_view(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        camera: &CameraMatrices,
+        (width, height): (u32, u32),
+        time: f32,
+    ) -> Result<(), Error> {
+        if self.cloudscape.is_none() {
+            return self.prepare(queue, encoder, time);
+        }
+        if !time.is_finite() {
+            return Err(Error::NonFiniteTime { time });
+        }
+        camera.check()?;
+        if width == 0 || height == 0 {
+            return Err(Error::EmptyTarget { width, height });
+        }
+        self.select_clouds(device, queue, camera, (width, height), time);
+        // The preparation reads none of the camera's uniforms; the frame writes them again.
+        for slot in self.prepared_slots() {
+            let cloud = &self.pool.slots()[slot].cloud;
+            let view = Camera::from(&cloud.settings.camera);
+            let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
+            queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
+        }
+        self.encode_preparation(encoder);
+        self.prepared = Some((time.to_bits(), self.prepared_slots()));
+        Ok(())
+    }
+
+    /// The slots this frame prepares: the drawn clouds', then the casters'.
+    fn prepared_slots(&self) -> Vec<usize> {
+        self.drawn_clouds
+            .iter()
+            .map(|d| d.slot)
+            .chain(self.casters.iter().copied())
+            .collect()
     }
 
     /// Every drawn cloud's preparation, stage by stage over all of them: voxelize, highlight,
@@ -1114,6 +1162,7 @@ impl Renderer {
             .filter(|&slot| self.pool.slots()[slot].cloud.voxelization_due())
             .collect();
         let (n, m) = (due.len(), drawn.len());
+        self.voxelized_since_frame += n as u32;
         let voxelization: [CloudStage; 3] = [
             CloudResources::encode_voxelize,
             |c, p, e, t, s| c.encode_highlight(p, e, t, s),
@@ -1491,15 +1540,6 @@ impl Renderer {
     /// [`Renderer::spheres`]).
     pub fn noise(&self) -> Option<&NoiseVolume> {
         self.focus().map(|cloud| &*cloud.sized.noise)
-    }
-
-    /// How many voxelizations this renderer's clouds have recorded.
-    fn voxelizations(&self) -> u64 {
-        self.pool
-            .slots()
-            .iter()
-            .map(|s| s.cloud.voxelizations)
-            .sum()
     }
 
     /// Bytes of GPU memory this renderer holds: every cloud's resources in the pool (the

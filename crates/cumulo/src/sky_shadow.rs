@@ -82,6 +82,17 @@ impl SunSquare {
         }
     }
 
+    /// The sky's square for the drawn settings `effective` (`[daylight]` applied) seen from
+    /// `eye`: `field.area / √2` half wide, `field.shadow_resolution` texels.
+    pub(crate) fn sky(effective: &Settings, eye: Vec3) -> Self {
+        Self::around(
+            eye,
+            LightCamera::new(effective).direction,
+            sky_half_width(effective),
+            effective.field.shadow_resolution,
+        )
+    }
+
     /// Where `p` lies across the square: x, y in [0, 1] over it (y down, as texture rows).
     #[cfg(test)]
     pub(crate) fn uv(&self, p: Vec3) -> Vec2 {
@@ -223,6 +234,13 @@ pub(crate) fn depth_scale(square: &SunSquare) -> f32 {
 /// periodic square around the eye lies in it whatever the sun.
 pub(crate) fn sky_half_width(settings: &Settings) -> f32 {
     settings.field.area * std::f32::consts::FRAC_1_SQRT_2
+}
+
+/// World to map space of the sky's shadow map that a frame of `settings` (a sky with
+/// `shadows.enabled`) seen from `eye` makes ([`crate::Renderer::cloud_shadow`] gives the same
+/// matrix): for a host that binds the map before it knows the frame, as the Bevy plugin does.
+pub fn map_from_world(settings: &Settings, eye: Vec3) -> Mat4 {
+    SunSquare::sky(&crate::daylight::apply(settings), eye).map_from_world()
 }
 
 /// The sky's shadow map: the sum of the splats, the resolved map a host reads, and its square.

@@ -86,7 +86,16 @@ impl World {
         };
         let matrices =
             CameraMatrices::from_camera(camera, target.width as f32 / target.height as f32);
-        renderer.prepare(queue, encoder, time)?;
+        // The clouds this view draws prepared first, so that the terrain reads this frame's
+        // shadow map (a sky's depends on the view).
+        renderer.prepare_view(
+            device,
+            queue,
+            encoder,
+            &matrices,
+            (target.width, target.height),
+            time,
+        )?;
         terrain.draw(
             device,
             queue,
