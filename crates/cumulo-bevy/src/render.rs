@@ -137,7 +137,7 @@ fn forget_cameras(mut renderers: ResMut<CloudRenderers>) {
 /// map copied into [`CloudShadowMap`]'s image.
 #[allow(clippy::type_complexity)]
 fn prepare_clouds(
-    view: ViewQuery<(&ViewTarget, &CloudFrame, &MainEntity)>,
+    view: ViewQuery<(&ViewTarget, &ExtractedView, &CloudFrame, &MainEntity)>,
     queue: Res<RenderQueue>,
     shadow_map: Option<Res<CloudShadowMap>>,
     images: Res<RenderAssets<GpuImage>>,
@@ -145,7 +145,7 @@ fn prepare_clouds(
     mut ctx: RenderContext,
 ) {
     let entity = view.entity();
-    let (target, frame, main_entity) = view.into_inner();
+    let (target, extracted, frame, main_entity) = view.into_inner();
     let device = ctx.render_device().wgpu_device().clone();
     let queue: &wgpu::Queue = &queue;
     let format = target.main_texture_format();
@@ -154,7 +154,17 @@ fn prepare_clouds(
     };
     camera.prepared = true;
     let encoder = ctx.command_encoder();
-    if let Err(error) = camera.renderer.prepare(queue, encoder, frame.time) {
+    // A sky's clouds are chosen by the view: prepared for it, its shadow map this frame's.
+    let size = target.main_texture().size();
+    let prepared = camera.renderer.prepare_view(
+        &device,
+        queue,
+        encoder,
+        &camera_matrices(extracted),
+        (size.width, size.height),
+        frame.time,
+    );
+    if let Err(error) = prepared {
         camera.report("the clouds were not prepared", error.to_string());
         return;
     }

@@ -89,10 +89,10 @@ impl MaterialExtension for CloudShadowExtension {
 pub struct CloudShadowMap {
     /// The map (`texture_2d<f32>`, unfilterable: read it with `textureLoad`).
     pub image: Handle<Image>,
-    /// World to map space (`cumulo::shadow::map_from_world` of the source's settings).
+    /// World to map space (`cumulo::shadow::map_from_world` of the source's settings; for a
+    /// cloudscape `cumulo::sky_shadow::map_from_world` of its settings and eye).
     pub map_from_world: Mat4,
-    /// The camera whose clouds cast it; `None` where no camera has clouds with shadows (a
-    /// cloudscape has no shadow map).
+    /// The camera whose clouds cast it; `None` where no camera has clouds with shadows.
     pub source: Option<Entity>,
     /// The map's size in texels, a side.
     pub resolution: u32,
@@ -152,19 +152,31 @@ pub(crate) fn update_cloud_shadow(
     mut map: ResMut<CloudShadowMap>,
     mut images: ResMut<Assets<Image>>,
     mut materials: ResMut<Assets<CloudShadowMaterial>>,
-    cameras: Query<(Entity, &CloudFrame, Option<&Camera>)>,
+    cameras: Query<(
+        Entity,
+        &CloudFrame,
+        Option<&Camera>,
+        Option<&GlobalTransform>,
+    )>,
 ) {
     let source = cameras
         .iter()
-        .filter(|(_, frame, camera)| {
-            let settings = &frame.settings;
-            settings.shadows.enabled
-                && !settings.field.enabled
-                && camera.is_none_or(|camera| camera.is_active)
+        .filter(|(_, frame, camera, _)| {
+            frame.settings.shadows.enabled && camera.is_none_or(|camera| camera.is_active)
         })
-        .min_by_key(|(entity, _, camera)| (camera.map_or(0, |camera| camera.order), *entity));
+        .min_by_key(|(entity, _, camera, _)| (camera.map_or(0, |camera| camera.order), *entity));
     let (source, map_from_world, resolution) = match source {
-        Some((entity, frame, _)) => (
+        // A sky's map follows the camera's eye (snapped to its texels).
+        Some((entity, frame, _, transform)) if frame.settings.field.enabled => {
+            let eye = transform.map_or(Vec3::ZERO, GlobalTransform::translation);
+            let eye = cumulo::glam::Vec3::from_array(eye.to_array());
+            (
+                Some(entity),
+                bevy_mat4(cumulo::sky_shadow::map_from_world(&frame.settings, eye)),
+                frame.settings.field.shadow_resolution.max(1),
+            )
+        }
+        Some((entity, frame, _, _)) => (
             Some(entity),
             bevy_mat4(cumulo::shadow::map_from_world(&frame.settings)),
             frame.settings.shadows.resolution.max(1),

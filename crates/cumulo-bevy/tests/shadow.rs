@@ -4,7 +4,8 @@
 //! ground's light is the directional light's alone, so the ratio of the two frames (in linear
 //! light) is the clouds' transmittance toward the sun. It must equal cumulo's CPU lookup
 //! (`cumulo::shadow::transmittance`) of the library's own shadow map of the same settings at
-//! each pixel's ground point.
+//! each pixel's ground point: for one cloud, and for a sky of one cloud in its place (the sky's
+//! map around the camera, the cloud behind the camera casting into its view).
 
 use std::sync::{Arc, Mutex};
 
@@ -158,8 +159,25 @@ fn ground_frame(settings: &cumulo::Settings, shadowed: bool) -> (Vec<u8>, bool) 
     (frame, active)
 }
 
+/// `settings` as a sky of one placed cumulus where the one cloud stands (as the library's
+/// tests' `as_sky`).
+fn as_sky(settings: &cumulo::Settings) -> cumulo::Settings {
+    let mut sky = settings.clone();
+    sky.field.enabled = true;
+    sky.field.coverage = 0.0;
+    sky.field.billboards = 48;
+    sky.field.lod = false;
+    sky.field.placed = vec![cumulo::field::PlacedCloud {
+        centre: settings.volume.position,
+        half_extent: [5.0, 4.0, 5.0],
+        kind: cumulo::field::CloudType::Cumulus,
+        seed: 4,
+    }];
+    sky
+}
+
 /// The library's shadow map of `settings` on its own device, looked up on the CPU at each
-/// pixel's ground point.
+/// pixel's ground point (a sky's prepared for the test camera's eye).
 fn library_transmittance(settings: &cumulo::Settings) -> Vec<f32> {
     let gpu = pollster::block_on(GpuContext::new(
         wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN),
@@ -169,8 +187,31 @@ fn library_transmittance(settings: &cumulo::Settings) -> Vec<f32> {
     let mut renderer =
         cumulo::Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    let eye = shadow_centre(settings) + Vec3::Y * 2.0;
+    let camera = cumulo::view::CameraMatrices {
+        view_from_world: cumulo::glam::Mat4::look_to_rh(
+            cumulo::glam::Vec3::from_array(eye.to_array()),
+            cumulo::glam::Vec3::NEG_Y,
+            cumulo::glam::Vec3::NEG_Z,
+        ),
+        clip_from_view: cumulo::glam::Mat4::orthographic_rh(
+            -SPAN / 2.0,
+            SPAN / 2.0,
+            -SPAN / 2.0,
+            SPAN / 2.0,
+            0.1,
+            10.0,
+        ),
+    };
     renderer
-        .prepare(&gpu.queue, &mut encoder, 1.0)
+        .prepare_view(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &camera,
+            (SIZE, SIZE),
+            1.0,
+        )
         .expect("prepare");
     gpu.queue.submit([encoder.finish()]);
     let shadow = renderer.cloud_shadow().expect("shadows are on by default");
@@ -206,8 +247,12 @@ fn linear(srgb: u8) -> f32 {
     }
 }
 
-fn check(lighting: cumulo::Lighting) {
-    let settings = settings(lighting);
+fn check(lighting: cumulo::Lighting, sky: bool) {
+    let settings = if sky {
+        as_sky(&settings(lighting))
+    } else {
+        settings(lighting)
+    };
     let (shadowed, active) = ground_frame(&settings, true);
     let (plain, _) = ground_frame(&settings, false);
     assert!(active, "the materials were given the shadow map");
@@ -230,7 +275,7 @@ fn check(lighting: cumulo::Lighting) {
     }
     let mean = sum / count as f32;
     println!(
-        "{lighting:?}: shadowed/plain against the library's transmittance: mean {mean:.4}, worst {worst:.4}; {dark} of {count} pixels below 0.5"
+        "{lighting:?} (sky {sky}): shadowed/plain against the library's transmittance: mean {mean:.4}, worst {worst:.4}; {dark} of {count} pixels below 0.5"
     );
     assert!(
         dark > 500,
@@ -242,10 +287,20 @@ fn check(lighting: cumulo::Lighting) {
 
 #[test]
 fn paper_cloud_shadow_on_a_bevy_mesh_matches_the_library() {
-    check(cumulo::Lighting::Paper);
+    check(cumulo::Lighting::Paper, false);
 }
 
 #[test]
 fn physical_cloud_shadow_on_a_bevy_mesh_matches_the_library() {
-    check(cumulo::Lighting::Physical);
+    check(cumulo::Lighting::Physical, false);
+}
+
+#[test]
+fn paper_sky_shadow_on_a_bevy_mesh_matches_the_library() {
+    check(cumulo::Lighting::Paper, true);
+}
+
+#[test]
+fn physical_sky_shadow_on_a_bevy_mesh_matches_the_library() {
+    check(cumulo::Lighting::Physical, true);
 }
