@@ -270,6 +270,57 @@ pub(crate) struct CloudResources {
     pub(crate) voxelizations: u64,
     /// What the volume was last voxelized from.
     voxelized_from: Option<VoxelSource>,
+    /// What physical lighting's grids were last made from.
+    grids_from: Option<GridSource>,
+    /// Whether this frame makes the extinction grid (and the shadow columns) and the lighting
+    /// grid ([`CloudResources::grids_due`]; the lighting grid also where a cloud shading this
+    /// one changed).
+    pub(crate) density_now: bool,
+    pub(crate) light_now: bool,
+    /// The slots whose shadows the lighting grid was last made with.
+    pub(crate) lit_by: Vec<usize>,
+    /// Paper lighting: the voxelization and shadow settings its shadow map was last made from,
+    /// what its light volume (the voxelization, the cone trace) and its fog volume were.
+    columns_from: Option<(u64, crate::settings::ShadowSettings)>,
+    light_volume_from: Option<(u64, crate::settings::ConeTraceSettings)>,
+    fog_volume_from: Option<FogSource>,
+}
+
+/// What physical lighting's grids were made from: the voxelization, the time and the volume's
+/// place (the noise is anchored in the world and blown by its wind), the extinction (a cloud's
+/// life fades it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct GridSource {
+    voxelizations: u64,
+    time: f32,
+    position: [f32; 3],
+    extinction: f32,
+}
+
+/// What a fog volume was made from: the time and the volume's place, its points per side, the
+/// noise.
+#[derive(Clone, Debug, PartialEq)]
+struct FogSource {
+    time: f32,
+    position: [f32; 3],
+    points: u32,
+    noise: crate::settings::NoiseSettings,
+}
+
+/// How far, in world units, the noise of `settings` moved relative to its volume between
+/// `time`, the volume at `position`, and `before` with the volume at `position_before`: the
+/// largest over the octaves of each one's wind offset less the volume's move.
+fn noise_moved(settings: &Settings, time: f32, before: f32, position_before: [f32; 3]) -> f32 {
+    let noise = &settings.noise;
+    let drift = Vec3::from(settings.volume.position) - Vec3::from(position_before);
+    let dt = time - before;
+    let mut wind = Vec3::from(noise.wind) * noise.scale;
+    let mut moved = 0.0f32;
+    for _ in 0..noise.octaves.max(1) {
+        moved = moved.max((wind * dt - drift).length());
+        wind *= noise.wind_octave_factor;
+    }
+    moved
 }
 
 /// What a volume is voxelized from: the billboards relative to the volume's centre, the
@@ -369,6 +420,13 @@ impl CloudResources {
             voxelized: false,
             voxelizations: 0,
             voxelized_from: None,
+            grids_from: None,
+            density_now: true,
+            light_now: true,
+            lit_by: Vec::new(),
+            columns_from: None,
+            light_volume_from: None,
+            fog_volume_from: None,
             requested,
             settings,
         };
@@ -391,6 +449,10 @@ impl CloudResources {
         if needs_new_resources(old, &settings) {
             self.sized = SizedResources::new(device, queue, pipelines, &settings);
             self.voxelized = false;
+            self.grids_from = None;
+            self.columns_from = None;
+            self.light_volume_from = None;
+            self.fog_volume_from = None;
         }
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
@@ -465,6 +527,42 @@ impl CloudResources {
         let voxel = (max - min).max_element() / volume.resolution as f32;
         let reach = min.abs().max(max.abs()).length();
         VoxelSource::of(&self.settings, &self.spheres).moved_from(before, reach) > tolerance * voxel
+    }
+
+    /// Whether this frame at `time` makes physical lighting's grids again: always with
+    /// `performance.revoxelize_voxels` at 0; else where the cloud was re-voxelized since, its
+    /// noise moved by more than that many grid cells relative to the volume (each octave's
+    /// wind offset less the volume's drift since, in world units) or its extinction changed by more than 2% (a cloud's life
+    /// fades it). The frame adds the clouds whose shadows on this one changed.
+    pub(crate) fn grids_due(&self, time: f32) -> bool {
+        let tolerance = self.settings.performance.revoxelize_voxels;
+        let Some(before) = self.grids_from.filter(|_| tolerance > 0.0) else {
+            return true;
+        };
+        let extinction = self.settings.physical.extinction;
+        if before.voxelizations != self.voxelizations
+            || (extinction - before.extinction).abs() > 0.02 * before.extinction.max(1e-6)
+        {
+            return true;
+        }
+        let cell = self.extent() / self.settings.physical.density_resolution as f32;
+        noise_moved(&self.settings, time, before.time, before.position) > tolerance * cell
+    }
+
+    /// The largest side of the volume's box, world units.
+    fn extent(&self) -> f32 {
+        let volume = &self.settings.volume;
+        (Vec3::from(volume.bounds_max) - Vec3::from(volume.bounds_min)).max_element()
+    }
+
+    /// Records that this frame at `time` made the grids.
+    pub(crate) fn grids_made(&mut self, time: f32) {
+        self.grids_from = Some(GridSource {
+            voxelizations: self.voxelizations,
+            time,
+            position: self.settings.volume.position,
+            extinction: self.settings.physical.extinction,
+        });
     }
 
     /// The voxelization's first two passes (SPEC.md §1): the volume cleared, pass 1 (the
@@ -549,6 +647,9 @@ impl CloudResources {
         let Some(grids) = &self.sized.physical else {
             return;
         };
+        if !self.density_now {
+            return;
+        }
         {
             let mut pass = begin_grid_pass(encoder, "PhysicalDensity::pass", timer, span);
             pipelines.physical_density.dispatch(
@@ -573,6 +674,9 @@ impl CloudResources {
         let Some(grids) = &self.sized.physical else {
             return;
         };
+        if !self.light_now {
+            return;
+        }
         {
             let mut pass = begin_grid_pass(encoder, "PhysicalLight::pass", timer, span);
             pipelines.physical_light.dispatch(
@@ -583,6 +687,25 @@ impl CloudResources {
             );
         }
         grids.lighting.copy_to_texture(encoder);
+    }
+
+    /// Paper lighting's shadow map, where `shadows.enabled` and `performance.revoxelize_voxels`
+    /// is 0, or where the volume was voxelized or the shadow settings changed since the map
+    /// was made (it moves with the volume).
+    pub(crate) fn encode_paper_shadow(
+        &mut self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+    ) {
+        let from = (self.voxelizations, self.settings.shadows);
+        let kept = self.settings.performance.revoxelize_voxels > 0.0
+            && self.columns_from == Some(from)
+            && self.sized.shadow.is_some();
+        if kept {
+            return;
+        }
+        self.columns_from = Some(from);
+        self.encode_shadow(pipelines, encoder);
     }
 
     /// The shadow map, where `shadows.enabled`: after the voxelization (paper lighting) or the
@@ -611,9 +734,8 @@ impl CloudResources {
         encoder: &mut wgpu::CommandEncoder,
         timer: Option<&mut GpuTimer>,
         span: Option<Span>,
+        (light, fog): (bool, bool),
     ) {
-        let light = self.plan.light_volume;
-        let fog = self.plan.fog_volume.is_some();
         if !light && !fog {
             return;
         }
@@ -643,6 +765,43 @@ impl CloudResources {
         if fog {
             sized.fog_volume.copy_to_texture(encoder);
         }
+    }
+
+    /// Which of paper lighting's grids (light volume, fog volume) this frame at `time` makes:
+    /// those the plan uses, and with `performance.revoxelize_voxels` above 0 only where they
+    /// are not already held: the light volume kept until the next voxelization (or a change of
+    /// the cone trace), the fog volume until the noise moved by more than that many of its
+    /// cells relative to the volume (or its settings change). Recorded as made.
+    pub(crate) fn paper_grids_due(&mut self, time: f32) -> (bool, bool) {
+        let mut light = self.plan.light_volume;
+        let mut fog = self.plan.fog_volume.is_some();
+        if self.settings.performance.revoxelize_voxels > 0.0 {
+            let tolerance = self.settings.performance.revoxelize_voxels;
+            let light_from = (self.voxelizations, self.settings.cone_trace.clone());
+            light &= self.light_volume_from.as_ref() != Some(&light_from);
+            fog &= match (&self.fog_volume_from, self.plan.fog_volume) {
+                (Some(before), Some(points)) => {
+                    let cell = self.extent() / points as f32;
+                    before.noise != self.settings.noise
+                        || before.points != points
+                        || noise_moved(&self.settings, time, before.time, before.position)
+                            > tolerance * cell
+                }
+                _ => true,
+            };
+        }
+        if light {
+            self.light_volume_from = Some((self.voxelizations, self.settings.cone_trace.clone()));
+        }
+        if let (true, Some(points)) = (fog, self.plan.fog_volume) {
+            self.fog_volume_from = Some(FogSource {
+                time,
+                position: self.settings.volume.position,
+                points,
+                noise: self.settings.noise.clone(),
+            });
+        }
+        (light, fog)
     }
 
     /// The cloud's shadow map as the last frame made it and the matrix to read it, where

@@ -58,6 +58,9 @@ pub struct CloudscapeStats {
     pub drawn: u32,
     /// Voxelizations recorded this frame (at most one per cloud drawn or casting).
     pub voxelized: u32,
+    /// Physical lighting's extinction grids made this frame (at most one per cloud drawn or
+    /// casting; fewer where `performance.revoxelize_voxels` keeps them).
+    pub grids: u32,
     /// Clouds drawn at each level of detail.
     pub per_lod: [u32; MAX_LOD as usize + 1],
     /// Slots in the renderer's pool (each one cloud's resources).

@@ -83,8 +83,9 @@ pub struct Renderer {
     sky_stats: Option<CloudscapeStats>,
     /// Frames recorded.
     frame: u64,
-    /// Voxelizations recorded since the last frame ended.
+    /// Voxelizations and physical extinction grids recorded since the last frame ended.
     voxelized_since_frame: u32,
+    grids_since_frame: u32,
 }
 
 /// One stage of the clouds' preparation (a pass of each cloud's), recorded for every cloud in
@@ -333,6 +334,7 @@ impl Renderer {
             sky_stats: None,
             frame: 0,
             voxelized_since_frame: 0,
+            grids_since_frame: 0,
         })
     }
 
@@ -513,7 +515,7 @@ impl Renderer {
         self.write_uniforms(device, queue, frame, performance.early_termination);
         // 4. Prepare every cloud.
         if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
-            self.encode_preparation(encoder);
+            self.encode_preparation(encoder, frame.time);
         }
         self.prepared = None;
         // 5. The scene depth.
@@ -522,7 +524,7 @@ impl Renderer {
         if physical {
             self.encode_physical(device, encoder, target);
         } else {
-            self.encode_paper(device, encoder, target, &performance);
+            self.encode_paper(device, encoder, target, &performance, frame.time);
         }
         self.view.end_frame(&frame.camera, phases, scene_depth);
         if let Some(timer) = &mut self.timer {
@@ -530,8 +532,10 @@ impl Renderer {
         }
         // Since the last frame: its own and those of a `prepare_view` before it.
         let voxelized = std::mem::take(&mut self.voxelized_since_frame);
+        let grids = std::mem::take(&mut self.grids_since_frame);
         if let Some((sky, mut stats)) = self.cloudscape.as_mut().zip(self.sky_stats) {
             stats.voxelized = voxelized;
+            stats.grids = grids;
             stats.slots = self.pool.slots().len() as u32;
             sky.set_stats(stats);
         }
@@ -670,17 +674,13 @@ impl Renderer {
             }
         }
         if let Some(sky) = &self.sky_shadow {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("ShadowSplat::resolve"),
-                color_attachments: &[color_attachment(
-                    &sky.map_view,
-                    Some(wgpu::Color::TRANSPARENT),
-                )],
-                ..Default::default()
+                timestamp_writes: None,
             });
             self.pipelines
                 .shadow_splat
-                .resolve(&mut pass, &sky.summed_group, &sky.depth_scale);
+                .resolve(&mut pass, &sky.summed_group, sky.resolution());
         }
     }
 
@@ -907,19 +907,26 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         target: &Target<'_>,
         performance: &PerformanceSettings,
+        time: f32,
     ) {
-        let gridded: Vec<usize> = self
-            .drawn_clouds
-            .iter()
-            .map(|drawn| drawn.slot)
-            .filter(|&slot| self.pool.slots()[slot].cloud.plan.uses_grids())
+        let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
+        let gridded: Vec<(usize, (bool, bool))> = drawn
+            .into_iter()
+            .map(|slot| {
+                (
+                    slot,
+                    self.pool.slots_mut()[slot].cloud.paper_grids_due(time),
+                )
+            })
+            .filter(|(_, (light, fog))| *light || *fog)
             .collect();
-        for (i, &slot) in gridded.iter().enumerate() {
+        for (i, &(slot, grids)) in gridded.iter().enumerate() {
             self.pool.slots()[slot].cloud.encode_grids(
                 &self.pipelines,
                 encoder,
                 self.timer.as_mut(),
                 span_of(i, gridded.len()),
+                grids,
             );
         }
         if performance.early_termination {
@@ -1093,7 +1100,7 @@ impl Renderer {
         let uniforms = FrameUniforms::new(&cloud.settings, &camera, 1.0, time, self.output_srgb);
         queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         self.drawn_clouds = vec![self.single_cloud()];
-        self.encode_preparation(encoder);
+        self.encode_preparation(encoder, time);
         self.prepared = Some((time.to_bits(), self.prepared_slots()));
         Ok(())
     }
@@ -1132,7 +1139,7 @@ impl Renderer {
             let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
-        self.encode_preparation(encoder);
+        self.encode_preparation(encoder, time);
         self.prepared = Some((time.to_bits(), self.prepared_slots()));
         Ok(())
     }
@@ -1149,7 +1156,7 @@ impl Renderer {
     /// Every drawn cloud's preparation, stage by stage over all of them: voxelize, highlight,
     /// mips (where due), then physical lighting's extinction grids and shadow maps, then its
     /// lighting grids (or paper lighting's shadow maps).
-    fn encode_preparation(&mut self, encoder: &mut wgpu::CommandEncoder) {
+    fn encode_preparation(&mut self, encoder: &mut wgpu::CommandEncoder, time: f32) {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
@@ -1161,7 +1168,7 @@ impl Renderer {
             .copied()
             .filter(|&slot| self.pool.slots()[slot].cloud.voxelization_due())
             .collect();
-        let (n, m) = (due.len(), drawn.len());
+        let n = due.len();
         self.voxelized_since_frame += n as u32;
         let voxelization: [CloudStage; 3] = [
             CloudResources::encode_voxelize,
@@ -1172,30 +1179,77 @@ impl Renderer {
             self.run_stage(encoder, stage, &due, |i| span_of(i, n));
         }
         if self.effective.lighting == Lighting::Physical {
+            let (density, light) = self.grids_due(&prepared, &drawn, time);
             // The grids entry's first timestamp at the first extinction grid, its last at the
             // last lighting grid.
+            let (d, k) = (density.len(), density.len() + light.len());
+            self.grids_since_frame += d as u32;
+
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_density(p, e, t, s),
-                &prepared,
-                |i| (i == 0).then_some(Span::First),
+                &density,
+                |i| span_of(i, k),
             );
             self.encode_shadows(encoder);
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_light(p, e, t, s),
-                &drawn,
-                |i| (i + 1 == m).then_some(Span::Last),
+                &light,
+                |i| span_of(d + i, k),
             );
         } else {
             self.run_stage(
                 encoder,
-                |c, p, e, _, _| c.encode_shadow(p, e),
+                |c, p, e, _, _| c.encode_paper_shadow(p, e),
                 &prepared,
                 |_| None,
             );
             self.encode_shadows(encoder);
         }
+    }
+
+    /// The clouds whose physical grids this frame at `time` makes: the extinction grids (and
+    /// shadow columns) of the prepared clouds that are due ([`CloudResources::grids_due`]), the
+    /// lighting grids of the drawn clouds whose own grids are due or that another set of clouds
+    /// shades (a caster re-voxelized within the tolerance shows in the next lighting grid the
+    /// receiver makes for itself). Marks each cloud.
+    fn grids_due(
+        &mut self,
+        prepared: &[usize],
+        drawn: &[usize],
+        time: f32,
+    ) -> (Vec<usize>, Vec<usize>) {
+        let slots = self.pool.slots_mut();
+        let mut density = Vec::new();
+        for &slot in prepared {
+            let cloud = &mut slots[slot].cloud;
+            cloud.density_now = cloud.grids_due(time);
+            if cloud.density_now {
+                cloud.grids_made(time);
+                density.push(slot);
+            }
+        }
+        let casters = |receiver: usize| -> Vec<usize> {
+            self.splat_plan
+                .receivers
+                .iter()
+                .find(|(r, _)| *r == Receiver::Cloud(receiver))
+                .map(|(_, runs)| runs.iter().map(|&(caster, _)| caster).collect())
+                .unwrap_or_default()
+        };
+        let mut light = Vec::new();
+        for &slot in drawn {
+            let lit_by = casters(slot);
+            let slots = self.pool.slots_mut();
+            let cloud = &mut slots[slot].cloud;
+            cloud.light_now = cloud.density_now || cloud.lit_by != lit_by;
+            cloud.lit_by = lit_by;
+            if cloud.light_now {
+                light.push(slot);
+            }
+        }
+        (density, light)
     }
 
     /// Records `stage` for the clouds of `slots` in turn, the `i`th of them as `span(i)` of its

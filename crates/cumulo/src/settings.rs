@@ -632,7 +632,11 @@ pub struct PerformanceSettings {
     /// (the direction of the sun, at the volume's bounding sphere) moved by more than this many
     /// voxels since it was last voxelized, in [0, 4]. 0 re-voxelizes every cloud every frame,
     /// as the paper does; a cloud that only drifts keeps its voxelization at any value (it
-    /// moves with its volume). The light, fog and physical grids are still made every frame.
+    /// moves with its volume). Above 0, physical lighting's grids are kept the same way: made
+    /// again when the cloud was re-voxelized, its noise moved by more than this many grid
+    /// cells relative to it, its extinction changed by more than 2%, or (the lighting grid)
+    /// another set of clouds shades it; paper lighting's light volume and shadow map until the
+    /// next voxelization, its fog volume until the noise moved by this many of its cells.
     pub revoxelize_voxels: f32,
 }
 

@@ -270,7 +270,7 @@ impl SkyShadowMap {
             "SkyShadow::map",
             (resolution, resolution),
             SHADOW_MAP_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
         );
@@ -278,12 +278,14 @@ impl SkyShadowMap {
         let depth_scale = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("SkyShadow::depth_scale"),
             size: 16,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         Self {
             square: SunSquare::around(Vec3::ZERO, Vec3::NEG_Y, 1.0, resolution),
-            summed_group: pipelines.shadow_splat.bind_summed(device, &sum),
+            summed_group: pipelines
+                .shadow_splat
+                .bind_summed(device, &sum, &map_view, &depth_scale),
             sum,
             sum_texture,
             map,

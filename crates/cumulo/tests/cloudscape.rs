@@ -642,15 +642,13 @@ fn a_sky_re_voxelizes_only_the_clouds_that_moved() {
     let mut reference = common::renderer(&gpu, &every);
     let clear = placed(every.clone(), Vec::new());
     let backdrop = frame(&gpu, &mut common::renderer(&gpu, &clear), &camera, 100.0).0;
-    let (mut worst, mut voxelized, mut all) = (0.0f64, 0, 0);
-    for step in 1..=30 {
-        let time = 100.0 + step as f32 / 30.0;
-        let (image, stats) = frame(&gpu, &mut renderer, &camera, time);
-        let (exact, exact_stats) = frame(&gpu, &mut reference, &camera, time);
-        voxelized += stats.voxelized;
-        all += exact_stats.voxelized;
-        worst = worst.max(cloud_difference(&image, &exact, &backdrop).0);
-    }
+    let kept = KeptAgainstExact {
+        renderer: &mut renderer,
+        reference: &mut reference,
+        camera: &camera,
+        backdrop: &backdrop,
+    };
+    let (worst, voxelized, all) = kept.compare(&gpu, 30, |s| s.voxelized);
     eprintln!(
         "over 30 frames: {voxelized} voxelizations against {all}; the worst frame's cloud \
          pixels {worst:.3}/255 from the sky re-voxelized every frame"
@@ -706,4 +704,80 @@ fn one_cloud_keeps_its_slot_past_the_pools_keep_frames() {
     assert!(!renderer.spheres().is_empty());
     assert!(first == last, "the 131st frame differs from the first");
     assert_no_wgpu_errors(&gpu);
+}
+
+/// Physical lighting's grids with `performance.revoxelize_voxels`: a cloud's extinction and
+/// lighting grids are made again only where it was re-voxelized, its noise moved by more than
+/// that many grid cells relative to it, its extinction changed by 2%, or (the lighting grid)
+/// another set of clouds shades it. The same
+/// time again makes none and draws the same frame; over half a second of wind (15 frames) the
+/// frames stay near those of a sky whose grids are made every frame, with fewer grids.
+#[test]
+fn a_physical_sky_keeps_the_grids_of_clouds_that_did_not_change() {
+    let gpu = gpu();
+    let every = sky(Lighting::Physical);
+    let mut settings = every.clone();
+    settings.performance.revoxelize_voxels = 0.25;
+    let camera = Camera::from(&settings.camera);
+    let mut renderer = common::renderer(&gpu, &settings);
+    let (first, stats) = frame(&gpu, &mut renderer, &camera, 100.0);
+    assert_eq!(stats.grids, stats.drawn + stats.casters, "{stats:?}");
+    let (again, still) = frame(&gpu, &mut renderer, &camera, 100.0);
+    assert_eq!(still.grids, 0, "{still:?}");
+    assert!(first == again, "the same time drew another frame");
+    let mut reference = common::renderer(&gpu, &every);
+    let clear = placed(every.clone(), Vec::new());
+    let backdrop = frame(&gpu, &mut common::renderer(&gpu, &clear), &camera, 100.0).0;
+    let kept = KeptAgainstExact {
+        renderer: &mut renderer,
+        reference: &mut reference,
+        camera: &camera,
+        backdrop: &backdrop,
+    };
+    let (worst, kept_grids, all_grids) = kept.compare(&gpu, 15, |s| s.grids);
+    eprintln!(
+        "over 15 frames: {kept_grids} extinction grids made against {all_grids}; the worst \
+         frame's cloud pixels {worst:.3}/255 from the sky whose grids are made every frame"
+    );
+    // Measured on lavapipe: 43 of 1005 grids, the worst frame 1.237/255 (the noise moves up
+    // to a quarter of a grid cell before a cloud's grids are made again, and a caster
+    // re-voxelized shows in its receivers' next grids). Bounds: a tenth of the grids, and the
+    // measured difference plus half.
+    assert!(
+        kept_grids * 10 < all_grids,
+        "{kept_grids} of {all_grids}: little was kept"
+    );
+    assert!(worst < 1.85, "the kept grids are {worst}/255 off");
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// A renderer that keeps work (`performance.revoxelize_voxels`) and one that makes it every
+/// frame, drawing the same sky.
+struct KeptAgainstExact<'a> {
+    renderer: &'a mut Renderer,
+    reference: &'a mut Renderer,
+    camera: &'a Camera,
+    backdrop: &'a [u8],
+}
+
+impl KeptAgainstExact<'_> {
+    /// Over `frames` frames 1/30 s apart from 100 s on: the worst frame's mean difference over
+    /// the clouds' pixels, and the sums of `count` of each renderer's stats.
+    fn compare(
+        self,
+        gpu: &GpuContext,
+        frames: u32,
+        count: impl Fn(&CloudscapeStats) -> u32,
+    ) -> (f64, u32, u32) {
+        let (mut worst, mut kept, mut all) = (0.0f64, 0, 0);
+        for step in 1..=frames {
+            let time = 100.0 + step as f32 / 30.0;
+            let (image, stats) = frame(gpu, self.renderer, self.camera, time);
+            let (exact, exact_stats) = frame(gpu, self.reference, self.camera, time);
+            kept += count(&stats);
+            all += count(&exact_stats);
+            worst = worst.max(cloud_difference(&image, &exact, self.backdrop).0);
+        }
+        (worst, kept, all)
+    }
 }

@@ -1,11 +1,11 @@
 //! The light between clouds and the sky's shadow map (`sky_shadow.rs`): splats that lay one
 //! cloud's shadow columns (its `cloud_shadow` map) over another square seen from the sun,
 //! added up in an `rgba16float` image, and the resolve of the sky's sum into the
-//! `rgba32float` columns a host reads (shadow.wgsl).
+//! `rgba32float` columns a host reads (shadow.wgsl), a compute pass.
 
 use super::{
     cloud_shadow::SHADOW_MAP_FORMAT, compose, pipeline_layout, shader_module, texture_binding,
-    texture_entry,
+    texture_entry, uniform_entry,
 };
 
 pub(crate) fn source() -> String {
@@ -33,12 +33,11 @@ pub struct SplatInstance {
 
 const SPLAT_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
     wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
-const RESOLVE_ATTRIBUTES: [wgpu::VertexAttribute; 1] = wgpu::vertex_attr_array![0 => Float32x4];
 
 /// The splat and resolve pipelines and their layouts.
 pub struct ShadowSplat {
     splat: wgpu::RenderPipeline,
-    resolve: wgpu::RenderPipeline,
+    resolve: wgpu::ComputePipeline,
     columns_layout: wgpu::BindGroupLayout,
     summed_layout: wgpu::BindGroupLayout,
 }
@@ -59,9 +58,28 @@ impl ShadowSplat {
             label: Some("ShadowSplat::columns_layout"),
             entries: &[unfilterable_2d(0)],
         });
+        let compute = wgpu::ShaderStages::COMPUTE;
         let summed_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("ShadowSplat::summed_layout"),
-            entries: &[unfilterable_2d(1)],
+            entries: &[
+                texture_entry(
+                    1,
+                    compute,
+                    wgpu::TextureViewDimension::D2,
+                    wgpu::TextureSampleType::Float { filterable: false },
+                ),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: compute,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: SHADOW_MAP_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                    count: None,
+                },
+                uniform_entry(3, compute),
+            ],
         });
         let module = shader_module(device, "ShadowSplat::shader", source());
         let build = |label: &str,
@@ -117,18 +135,15 @@ impl ShadowSplat {
                 alpha: add,
             }),
         );
-        let resolve = build(
-            "ShadowSplat::resolve",
-            &summed_layout,
-            ("vs_resolve", "fs_resolve"),
-            wgpu::VertexBufferLayout {
-                array_stride: 16,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &RESOLVE_ATTRIBUTES,
-            },
-            SHADOW_MAP_FORMAT,
-            None,
-        );
+        let resolve_layout = pipeline_layout(device, "ShadowSplat::resolve", &[&summed_layout]);
+        let resolve = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("ShadowSplat::resolve"),
+            layout: Some(&resolve_layout),
+            module: &module,
+            entry_point: Some("resolve"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         Self {
             splat,
             resolve,
@@ -146,12 +161,25 @@ impl ShadowSplat {
         })
     }
 
-    /// Binds the sky's sum for its resolve.
-    pub fn bind_summed(&self, device: &wgpu::Device, sum: &wgpu::TextureView) -> wgpu::BindGroup {
+    /// Binds the sky's sum, its map and the depth scale (a uniform `vec4f`, x) for the resolve.
+    pub fn bind_summed(
+        &self,
+        device: &wgpu::Device,
+        sum: &wgpu::TextureView,
+        map: &wgpu::TextureView,
+        depth_scale: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ShadowSplat::summed"),
             layout: &self.summed_layout,
-            entries: &[texture_binding(1, sum)],
+            entries: &[
+                texture_binding(1, sum),
+                texture_binding(2, map),
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: depth_scale.as_entire_binding(),
+                },
+            ],
         })
     }
 
@@ -170,17 +198,16 @@ impl ShadowSplat {
         pass.draw(0..6, instance..instance + 1);
     }
 
-    /// Resolves the sky's sum (bound in `summed`) into its map; `depth_scale` is a buffer of
-    /// one `vec4f` whose x is the splats' depth scale.
+    /// Resolves the sky's sum into its map of `resolution`² texels (both bound in `summed`).
     pub fn resolve(
         &self,
-        pass: &mut wgpu::RenderPass<'_>,
+        pass: &mut wgpu::ComputePass<'_>,
         summed: &wgpu::BindGroup,
-        depth_scale: &wgpu::Buffer,
+        resolution: u32,
     ) {
+        let groups = resolution.div_ceil(8);
         pass.set_pipeline(&self.resolve);
         pass.set_bind_group(0, summed, &[]);
-        pass.set_vertex_buffer(0, depth_scale.slice(..));
-        pass.draw(0..3, 0..1);
+        pass.dispatch_workgroups(groups, groups, 1);
     }
 }

@@ -69,29 +69,24 @@ fn fs_splat(in: Splat) -> @location(0) vec4f {
     return vec4f(limited, whole.yzw);
 }
 
-// The sky's map: one triangle over it, each texel's sum resolved into a column of shadow.wgsl
-// (optical depth, start and end light depths, 1). `depth_scale` is the splats' depth scale.
+// The sky's map: each texel's sum resolved into a column of shadow.wgsl (optical depth, start
+// and end light depths, 1), in a compute pass (an `rgba32float` storage texture, which every
+// backend writes; not every one renders to it). `resolve_scale.x` is the splats' depth scale.
 @group(0) @binding(1) var summed: texture_2d<f32>;
+@group(0) @binding(2) var sky_map: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(3) var<uniform> resolve_scale: vec4f;
 
-@vertex
-fn vs_resolve(
-    @builtin(vertex_index) vertex_index: u32,
-    @location(0) depth_scale: vec4f,
-) -> Splat {
-    let uv = vec2f(f32((vertex_index << 1u) & 2u), f32(vertex_index & 2u));
-    var out: Splat;
-    out.clip = vec4f(uv * 2.0 - 1.0, 0.0, 1.0);
-    out.caster_uv = vec2f(0.0);
-    out.depth = vec3f(depth_scale.x, 0.0, 0.0);
-    return out;
-}
-
-@fragment
-fn fs_resolve(in: Splat) -> @location(0) vec4f {
-    let sum = textureLoad(summed, vec2i(in.clip.xy), 0);
-    if sum.a <= 0.0 || sum.r <= 0.0 {
-        return vec4f(0.0, 0.0, 0.0, 1.0);
+@compute @workgroup_size(8, 8)
+fn resolve(@builtin(global_invocation_id) id: vec3u) {
+    let size = textureDimensions(sky_map);
+    if any(id.xy >= size) {
+        return;
     }
-    let scale = in.depth.x;
-    return vec4f(sum.r, sum.g / sum.a / scale, sum.b / sum.a / scale, 1.0);
+    let sum = textureLoad(summed, vec2i(id.xy), 0);
+    var column = vec4f(0.0, 0.0, 0.0, 1.0);
+    if sum.a > 0.0 && sum.r > 0.0 {
+        let scale = resolve_scale.x;
+        column = vec4f(sum.r, sum.g / sum.a / scale, sum.b / sum.a / scale, 1.0);
+    }
+    textureStore(sky_map, vec2i(id.xy), column);
 }
