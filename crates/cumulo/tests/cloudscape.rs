@@ -404,7 +404,7 @@ fn max_visible_caps_the_clouds_drawn_largest_first() {
 fn bad_field_values_are_refused_by_name() {
     let gpu = gpu();
     type Edit = fn(&mut Settings);
-    let cases: [(&str, Edit); 7] = [
+    let cases: [(&str, Edit); 9] = [
         ("field.coverage", |s| s.field.coverage = 1.5),
         ("field.coverage", |s| s.field.coverage = -0.1),
         ("field.max_visible", |s| s.field.max_visible = 10_000),
@@ -414,6 +414,11 @@ fn bad_field_values_are_refused_by_name() {
             s.field.cell = 20.0;
         }),
         ("field.wind[0]", |s| s.field.wind[0] = f32::INFINITY),
+        // The sky's shadow map too large, or too small to hold a cloud's shadow.
+        ("field.shadow_resolution", |s| {
+            s.field.shadow_resolution = 8192
+        }),
+        ("field.shadow_resolution", |s| s.field.shadow_resolution = 8),
         ("daylight.latitude_degrees", |s| {
             s.daylight.latitude_degrees = 95.0
         }),
