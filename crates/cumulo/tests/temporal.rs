@@ -46,6 +46,15 @@ impl Frames {
 
 /// Mean absolute difference (1/255 steps, rgb) and share of pixels with a channel more than
 /// 8/255 off.
+/// The scene, or with `sky` a sky (`[field]`) of one cloud in the cloud's place.
+fn scene_or_sky(lighting: Lighting, sky: bool) -> Settings {
+    if sky {
+        common::as_sky(&scene(lighting))
+    } else {
+        scene(lighting)
+    }
+}
+
 fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
     assert_eq!(a.len(), b.len());
     let (mut sum, mut over) = (0u64, 0usize);
@@ -94,8 +103,10 @@ fn front_to_back(settings: &Settings) -> Settings {
 #[test]
 fn still_frames_converge_to_full_resolution() {
     let gpu = gpu();
-    for lighting in [Lighting::Paper, Lighting::Physical] {
-        let settings = scene(lighting);
+    let cases = [Lighting::Paper, Lighting::Physical];
+    // Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
+    for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
+        let settings = scene_or_sky(lighting, sky);
         let camera = Camera::from(&settings.camera);
         let reference = Frames::new(&gpu, &front_to_back(&settings), 1).draw(&gpu, &camera, 0.0);
         for phases in [4, 16] {
@@ -109,8 +120,8 @@ fn still_frames_converge_to_full_resolution() {
             let (first_mean, first_share) = difference(&first, &reference);
             let (mean, share) = difference(&last, &reference);
             eprintln!(
-                "{lighting:?}, {phases} phases: first frame {first_mean:.3}/255, {:.2}% over \
-                 8/255; after 16 frames {mean:.3}/255, {:.3}%",
+                "{lighting:?} (sky {sky}), {phases} phases: first frame {first_mean:.3}/255, \
+                 {:.2}% over 8/255; after 16 frames {mean:.3}/255, {:.3}%",
                 first_share * 100.0,
                 share * 100.0
             );
@@ -136,8 +147,9 @@ fn still_frames_converge_to_full_resolution() {
 #[test]
 fn still_frames_do_not_flicker() {
     let gpu = gpu();
-    for lighting in [Lighting::Paper, Lighting::Physical] {
-        let settings = scene(lighting);
+    let cases = [Lighting::Paper, Lighting::Physical];
+    for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
+        let settings = scene_or_sky(lighting, sky);
         let camera = Camera::from(&settings.camera);
         for phases in [4, 16] {
             let mut reuse = Frames::new(&gpu, &settings, phases);
@@ -160,8 +172,8 @@ fn still_frames_do_not_flicker() {
             }
             let mean_deviation = sum / (values / 4 * 3) as f64;
             eprintln!(
-                "{lighting:?}, {phases} phases: per-pixel standard deviation over 60 still \
-                 frames: mean {mean_deviation:.4}/255, worst {worst:.3}/255"
+                "{lighting:?} (sky {sky}), {phases} phases: per-pixel standard deviation over 60 \
+                 still frames: mean {mean_deviation:.4}/255, worst {worst:.3}/255"
             );
             assert!(
                 mean_deviation < 0.1 && worst < 3.0,
@@ -246,11 +258,7 @@ fn nothing_of_the_old_view_survives_a_cut() {
     let cases = [Lighting::Paper, Lighting::Physical];
     // Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
     for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
-        let settings = if sky {
-            common::as_sky(&scene(lighting))
-        } else {
-            scene(lighting)
-        };
+        let settings = scene_or_sky(lighting, sky);
         let case = if sky { " (sky)" } else { "" };
         let a = Camera::from(&settings.camera);
         let centre = Vec3::from(settings.volume.position);
