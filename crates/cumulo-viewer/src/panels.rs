@@ -402,6 +402,15 @@ pub fn sky(ui: &mut Ui, editor: &mut SettingsEditor) {
                 .logarithmic(true)
                 .text("level change at voxel width (px)"),
         );
+        ui.checkbox(
+            &mut field.shade_each_other,
+            "clouds shade each other (the sun's light through the clouds before it)",
+        );
+        ui.add(
+            Slider::new(&mut field.shadow_resolution, 16..=4096)
+                .logarithmic(true)
+                .text("sky shadow map (texels a side)"),
+        );
         ui.label("Play the clock (top bar) with a high speed to watch clouds form and drift.");
     });
 }
