@@ -1094,14 +1094,8 @@ impl Renderer {
         if self.cloudscape.is_some() {
             return Ok(());
         }
-        // The preparation reads none of the camera's uniforms; the frame writes them again.
-        let cloud = &self.pool.slots()[0].cloud;
-        let camera = Camera::from(&cloud.settings.camera);
-        let uniforms = FrameUniforms::new(&cloud.settings, &camera, 1.0, time, self.output_srgb);
-        queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         self.drawn_clouds = vec![self.single_cloud()];
-        self.encode_preparation(encoder, time);
-        self.prepared = Some((time.to_bits(), self.prepared_slots()));
+        self.record_preparation(queue, encoder, time);
         Ok(())
     }
 
@@ -1132,16 +1126,28 @@ impl Renderer {
             return Err(Error::EmptyTarget { width, height });
         }
         self.select_clouds(device, queue, camera, (width, height), time);
-        // The preparation reads none of the camera's uniforms; the frame writes them again.
-        for slot in self.prepared_slots() {
+        self.record_preparation(queue, encoder, time);
+        Ok(())
+    }
+
+    /// The preparation of this frame's clouds at `time` ahead of its frame: each prepared
+    /// cloud's uniforms (the preparation reads none of the camera's; the frame writes them
+    /// again), its passes, and what was prepared, so that the frame does not prepare again.
+    fn record_preparation(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        time: f32,
+    ) {
+        let slots = self.prepared_slots();
+        for &slot in &slots {
             let cloud = &self.pool.slots()[slot].cloud;
             let view = Camera::from(&cloud.settings.camera);
             let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
         self.encode_preparation(encoder, time);
-        self.prepared = Some((time.to_bits(), self.prepared_slots()));
-        Ok(())
+        self.prepared = Some((time.to_bits(), slots));
     }
 
     /// The slots this frame prepares: the drawn clouds', then the casters'.

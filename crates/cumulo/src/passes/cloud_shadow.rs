@@ -3,8 +3,8 @@
 //! sun, into an `rgba32float` texture that a host reads with the shipped WGSL function.
 
 use super::{
-    compose, compute_pipeline, sampler_binding, sampler_entry, texture_binding, texture_entry,
-    COMMON_WGSL, FILTERABLE, PHYSICAL_COMMON_WGSL,
+    compose, compute_pipeline, sampler_binding, sampler_entry, storage_texture_entry,
+    texture_binding, texture_entry, COMMON_WGSL, FILTERABLE, PHYSICAL_COMMON_WGSL,
 };
 
 pub(crate) fn source() -> String {
@@ -47,16 +47,7 @@ impl CloudShadowPass {
         let entries = [
             texture_entry(0, compute, wgpu::TextureViewDimension::D3, FILTERABLE),
             sampler_entry(1, compute),
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: compute,
-                ty: wgpu::BindingType::StorageTexture {
-                    access: wgpu::StorageTextureAccess::WriteOnly,
-                    format: SHADOW_MAP_FORMAT,
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                },
-                count: None,
-            },
+            storage_texture_entry(2, compute, SHADOW_MAP_FORMAT),
         ];
         let (pipeline, inputs_layout) =
             compute_pipeline(device, "CloudShadow", frame_layout, &entries, source());

@@ -4,8 +4,8 @@
 //! `rgba32float` columns a host reads (shadow.wgsl), a compute pass.
 
 use super::{
-    cloud_shadow::SHADOW_MAP_FORMAT, compose, pipeline_layout, shader_module, texture_binding,
-    texture_entry, uniform_entry,
+    cloud_shadow::SHADOW_MAP_FORMAT, compose, pipeline_layout, shader_module,
+    storage_texture_entry, texture_binding, texture_entry, uniform_entry,
 };
 
 pub(crate) fn source() -> String {
@@ -68,16 +68,7 @@ impl ShadowSplat {
                     wgpu::TextureViewDimension::D2,
                     wgpu::TextureSampleType::Float { filterable: false },
                 ),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: compute,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: SHADOW_MAP_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                    },
-                    count: None,
-                },
+                storage_texture_entry(2, compute, SHADOW_MAP_FORMAT),
                 uniform_entry(3, compute),
             ],
         });
