@@ -254,6 +254,8 @@ pub(crate) struct CloudResources {
     /// The billboards sorted for this frame's camera.
     pub(crate) camera_spheres: SphereBuffer,
     sort_keys: Vec<(f32, u32)>,
+    /// The sort keys of `camera_spheres`' billboards, back to front (`billboard_order.rs`).
+    pub(crate) back_to_front_keys: Vec<f32>,
     sorted: Vec<[f32; 4]>,
     /// The frame's uniforms of this cloud, and of the passes drawing it into the smaller image
     /// (`render_scale`, temporal reuse's layer).
@@ -409,6 +411,7 @@ impl CloudResources {
             camera_spheres: SphereBuffer::new(device, "Cloud::spheres", spheres.len()),
             spheres,
             sort_keys: Vec::new(),
+            back_to_front_keys: Vec::new(),
             sorted: Vec::new(),
             uniforms,
             layer_uniforms: uniform_buffer(device, "Frame::layer_uniforms"),
@@ -495,6 +498,9 @@ impl CloudResources {
         );
         self.sort_keys
             .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        self.back_to_front_keys.clear();
+        self.back_to_front_keys
+            .extend(self.sort_keys.iter().map(|&(key, _)| key));
         self.sorted.clear();
         let spheres = &self.spheres;
         self.sorted.extend(

@@ -32,12 +32,14 @@
 //! Crate layout: [`settings`] (what users edit), [`scene`] (billboards, cameras), [`view`]
 //! (what a host hands a frame), [`shadow`] (the cloud shadow and its WGSL),
 //! [`noise`] (the noise texture), [`volume`] (the 3D texture and its mips), [`passes`] (one
-//! module and WGSL file per GPU pass), [`renderer`] (the frame) and what it draws with, one
+//! module and WGSL file per GPU pass), [`billboard_order`] (paper lighting's billboards in one
+//! order across clouds), [`renderer`] (the frame) and what it draws with, one
 //! owner each: [`pipelines`] (shared, per target format), [`cloud_resources`] (per cloud),
 //! [`targets`] (per view: its images and history); [`limits`] (what the device and the inputs
 //! allow), [`reference`] (CPU ports of the passes, in shader-like Rust, that the tests compare
 //! the GPU against).
 
+pub mod billboard_order;
 pub mod cloud_resources;
 pub mod cloudscape;
 pub mod daylight;

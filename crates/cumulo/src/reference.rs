@@ -623,6 +623,47 @@ impl<'a> ReferenceFrame<'a> {
     /// The shaded RGB bytes of pixel (x, y) blended over `background`, with the host's scene
     /// at distance `scene` along the pixel's view ray (as `scene_depth.wgsl` measures it).
     pub fn pixel_over(&self, x: u32, y: u32, background: [u8; 3], scene: f32) -> [u8; 3] {
+        let spheres = self.sorted_spheres.iter().map(|sphere| (self, sphere));
+        self.blend(spheres.collect(), x, y, background, scene)
+    }
+
+    /// Pixel (x, y) of several clouds' frames of one camera drawn together, over `background`:
+    /// every billboard of every cloud in one order by its distance from the eye (the frames'
+    /// sort key), as one cloud's are, whatever the clouds' centres; ties in the frames' order.
+    /// Blending and early termination follow `frames[0]`.
+    pub fn pixel_of_clouds(
+        frames: &[ReferenceFrame<'_>],
+        x: u32,
+        y: u32,
+        background: [u8; 3],
+    ) -> [u8; 3] {
+        let Some(first) = frames.first() else {
+            return background;
+        };
+        let eye = Vec4::from(first.uniforms.camera_position).truncate();
+        let mut spheres: Vec<(&ReferenceFrame, &Sphere)> = frames
+            .iter()
+            .flat_map(|frame| frame.sorted_spheres.iter().map(move |s| (frame, s)))
+            .collect();
+        spheres.sort_by(|(_, a), (_, b)| {
+            b.center
+                .distance_squared(eye)
+                .total_cmp(&a.center.distance_squared(eye))
+        });
+        first.blend(spheres, x, y, background, NO_SCENE)
+    }
+
+    /// `spheres` (each with the frame it is shaded in), back to front, blended at pixel (x, y)
+    /// over `background` as this frame blends: back to front in 8 bits, or front to back in
+    /// half floats with early termination.
+    fn blend(
+        &self,
+        spheres: Vec<(&ReferenceFrame<'_>, &Sphere)>,
+        x: u32,
+        y: u32,
+        background: [u8; 3],
+        scene: f32,
+    ) -> [u8; 3] {
         let u = &self.uniforms;
         let ndc = Vec2::new(
             (x as f32 + 0.5) / self.width as f32 * 2.0 - 1.0,
@@ -638,11 +679,12 @@ impl<'a> ReferenceFrame<'a> {
         // snapshot of the alpha.
         let mut accumulated = Vec4::ZERO;
         let mut snapshot_alpha = 0.0;
-        let order: Box<dyn Iterator<Item = &Sphere>> = match self.early_termination {
-            Some(_) => Box::new(self.sorted_spheres.iter().rev()),
-            None => Box::new(self.sorted_spheres.iter()),
-        };
-        for (index, sphere) in order.enumerate() {
+        let order: Box<dyn Iterator<Item = &(&ReferenceFrame, &Sphere)>> =
+            match self.early_termination {
+                Some(_) => Box::new(spheres.iter().rev()),
+                None => Box::new(spheres.iter()),
+            };
+        for (index, &(frame, sphere)) in order.enumerate() {
             if let Some((opaque_alpha, batch_size)) = self.early_termination {
                 if index as u32 % batch_size == 0 {
                     snapshot_alpha = accumulated.w;
@@ -666,7 +708,7 @@ impl<'a> ReferenceFrame<'a> {
             if corner.x.abs() > 1.0 || corner.y.abs() > 1.0 {
                 continue;
             }
-            let Some(color) = self.shade(frag_world, sphere, corner * 0.5 + 0.5, scene) else {
+            let Some(color) = frame.shade(frag_world, sphere, corner * 0.5 + 0.5, scene) else {
                 continue;
             };
             let alpha = color.w;

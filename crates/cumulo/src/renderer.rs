@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::billboard_order::{self, CloudKeys, Run};
 use crate::cloud_resources::{span_of, CloudPool, CloudResources, SINGLE_CLOUD};
 use crate::cloudscape::{Cloudscape, CloudscapeStats};
 use crate::daylight;
@@ -60,6 +61,8 @@ pub struct Renderer {
     pool: CloudPool,
     /// This frame's clouds, far to near.
     drawn_clouds: Vec<DrawnCloud>,
+    /// Paper lighting's billboards of every drawn cloud, back to front across clouds.
+    billboard_runs: Vec<Run>,
     /// The slots of this frame's clouds out of view that cast shadows into it: prepared, not
     /// drawn.
     casters: Vec<usize>,
@@ -122,6 +125,9 @@ pub struct PreparedCloud<'a> {
     pub bounds_max: Vec3,
     /// Whether the frame drew it (else it only cast shadows into the view).
     pub drawn: bool,
+    /// The settings it is drawn with: the sky's, moved to the cloud, sized for its level of
+    /// detail, with its billboards (`cloudscape::cloud_settings`).
+    pub settings: &'a Settings,
 }
 
 /// What the uniforms of one frame's passes are made from.
@@ -322,6 +328,7 @@ impl Renderer {
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
             pool,
             drawn_clouds: Vec::new(),
+            billboard_runs: Vec::new(),
             casters: Vec::new(),
             splat_plan: SplatPlan::default(),
             splats: None,
@@ -719,6 +726,16 @@ impl Renderer {
             cloud.plan = plan(&cloud.settings, fragments);
             cloud.upload_sorted_spheres(device, queue, &frame.camera, front_to_back);
         }
+        let slots = self.pool.slots();
+        let keys: Vec<CloudKeys> = self
+            .drawn_clouds
+            .iter()
+            .map(|drawn| CloudKeys {
+                keys: &slots[drawn.slot].cloud.back_to_front_keys,
+                rect: drawn.rect,
+            })
+            .collect();
+        self.billboard_runs = billboard_order::back_to_front(&keys);
         let context = UniformContext {
             frame,
             output_srgb: self.output_srgb,
@@ -935,14 +952,14 @@ impl Renderer {
         }
         let groups = self.cloud_groups(device, false);
         let mut pass = self.begin_sky_pass(encoder, target, true);
-        for (drawn, group) in self.drawn_clouds.iter().zip(&groups) {
-            let cloud = &self.pool.slots()[drawn.slot].cloud;
+        for run in &self.billboard_runs {
+            let cloud = &self.pool.slots()[self.drawn_clouds[run.cloud].slot].cloud;
             self.pipelines.cloud.draw(
                 &mut pass,
-                group,
+                &groups[run.cloud],
                 &cloud.sized.cloud_inputs,
                 &cloud.camera_spheres.buffer,
-                0..cloud.spheres.len() as u32,
+                run.range.clone(),
                 Blending::BackToFront,
             );
         }
@@ -1376,44 +1393,48 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        let mut batches = 0;
-        for (drawn, group) in self.drawn_clouds.iter().zip(&groups).rev() {
-            let cloud = &self.pool.slots()[drawn.slot].cloud;
-            let count = cloud.spheres.len() as u32;
-            let mut first = 0;
-            while first < count {
-                if batches > 0 {
-                    encoder.copy_texture_to_texture(
-                        accumulation.image.as_image_copy(),
-                        accumulation.snapshot.as_image_copy(),
-                        accumulation.image.size(),
-                    );
-                }
-                batches += 1;
-                let last = count.min(first.saturating_add(batch_size));
-                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("Cloud::front_to_back_batch"),
-                    color_attachments: present(&[
-                        color_attachment(&accumulation.image_view, None),
-                        cloud_depth.and_then(|view| color_attachment(view, None)),
-                    ]),
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                });
+        let counts: Vec<u32> = self
+            .drawn_clouds
+            .iter()
+            .map(|drawn| self.pool.slots()[drawn.slot].cloud.spheres.len() as u32)
+            .collect();
+        let front_to_back = billboard_order::reversed(&self.billboard_runs, &counts);
+        let blending = match cloud_depth {
+            Some(_) => Blending::FrontToBackWithDepth(&accumulation.snapshot_inputs),
+            None => Blending::FrontToBack(&accumulation.snapshot_inputs),
+        };
+        for (i, batch) in billboard_order::batches(&front_to_back, batch_size)
+            .iter()
+            .enumerate()
+        {
+            if i > 0 {
+                encoder.copy_texture_to_texture(
+                    accumulation.image.as_image_copy(),
+                    accumulation.snapshot.as_image_copy(),
+                    accumulation.image.size(),
+                );
+            }
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("Cloud::front_to_back_batch"),
+                color_attachments: present(&[
+                    color_attachment(&accumulation.image_view, None),
+                    cloud_depth.and_then(|view| color_attachment(view, None)),
+                ]),
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            for run in batch {
+                let cloud = &self.pool.slots()[self.drawn_clouds[run.cloud].slot].cloud;
                 self.pipelines.cloud.draw(
                     &mut pass,
-                    group,
+                    &groups[run.cloud],
                     &cloud.sized.cloud_inputs,
                     &cloud.camera_spheres.buffer,
-                    first..last,
-                    match cloud_depth {
-                        Some(_) => Blending::FrontToBackWithDepth(&accumulation.snapshot_inputs),
-                        None => Blending::FrontToBack(&accumulation.snapshot_inputs),
-                    },
+                    run.range.clone(),
+                    blending,
                 );
-                first = last;
             }
         }
         let composite_inputs = accumulation.composite_inputs.clone();
@@ -1591,6 +1612,7 @@ impl Renderer {
                     bounds_min: centre + Vec3::from(volume.bounds_min),
                     bounds_max: centre + Vec3::from(volume.bounds_max),
                     drawn,
+                    settings: &cloud.settings,
                 })
             })
             .collect()

@@ -786,3 +786,143 @@ impl KeptAgainstExact<'_> {
         (worst, kept, all)
     }
 }
+
+/// Correct overlap in paper lighting: two clouds that interpenetrate, the nearer one's centre
+/// in front but billboards of the farther one in front of parts of it. Each pixel both cover
+/// is checked against the CPU reference (`reference.rs`, shading each billboard from its cloud's
+/// own volume read back from the GPU) that blends every billboard of both clouds in one order
+/// by distance; the order by cloud centre, the nearer cloud over the farther, is measured too
+/// and must be far from it, so this fails for a sky that orders by cloud. Both of the frame's
+/// blendings: back to front over the sky, and front to back with early termination in batches
+/// counted across the clouds.
+#[test]
+fn interpenetrating_clouds_blend_their_billboards_by_distance() {
+    use cumulo::reference::{ReferenceFrame, VolumeLevel};
+    let gpu = gpu();
+    let (width, height) = (128, 72);
+    let mut base = sky(Lighting::Paper);
+    base.field.lod = false;
+    base.field.shade_each_other = false;
+    base.field.billboards = 48;
+    base.shadows.enabled = false;
+    let camera = Camera::from(&base.camera);
+    let forward = (camera.target - camera.position).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let cloud = |centre: Vec3, seed| PlacedCloud {
+        centre: centre.into(),
+        half_extent: [6.0, 3.5, 6.0],
+        kind: CloudType::Cumulus,
+        seed,
+    };
+    let near = camera.position + forward * 13.0 - right * 1.5;
+    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    for early_termination in [false, true] {
+        let mut settings = placed(base.clone(), vec![cloud(near, 3), cloud(far, 8)]);
+        settings.performance.early_termination = early_termination;
+        settings.performance.batch_size = 8;
+        let mut renderer = common::renderer(&gpu, &settings);
+        let (image, stats) = frame_sized(&gpu, &mut renderer, &camera, 0.0, (width, height));
+        assert_eq!(stats.drawn, 2, "both clouds drawn");
+        let mut empty = common::renderer(&gpu, &placed(settings.clone(), vec![]));
+        let (backdrop, _) = frame_sized(&gpu, &mut empty, &camera, 0.0, (width, height));
+        let prepared = renderer.prepared_clouds();
+        let levels: Vec<Vec<VolumeLevel>> = prepared
+            .iter()
+            .map(|cloud| {
+                (0..cloud.volume.mip_level_count())
+                    .map(|mip| VolumeLevel {
+                        dim: cloud.volume.width() >> mip,
+                        texels: gpu.read_texture(cloud.volume, mip),
+                    })
+                    .collect()
+            })
+            .collect();
+        let noise = renderer.noise().expect("the clouds' noise");
+        let frames: Vec<ReferenceFrame> = prepared
+            .iter()
+            .zip(&levels)
+            .map(|(cloud, levels)| {
+                ReferenceFrame::new(cloud.settings, levels, noise, width, height, 0.0)
+            })
+            .collect();
+        assert_no_wgpu_errors(&gpu);
+        // The frames by centre, far to near.
+        let eye = camera.position;
+        let mut by_centre: Vec<&ReferenceFrame> = frames.iter().collect();
+        by_centre.sort_by(|a, b| {
+            let distance = |f: &ReferenceFrame| {
+                glam::Vec4::from(f.uniforms.volume_center)
+                    .truncate()
+                    .distance(eye)
+            };
+            distance(b).total_cmp(&distance(a))
+        });
+        let difference = |a: [u8; 3], b: [u8; 3]| {
+            (0..3).map(|c| f64::from(a[c].abs_diff(b[c]))).sum::<f64>() / 3.0
+        };
+        // Over every pixel both clouds cover, and over those where the two orders differ by
+        // more than 3 steps: the GPU's difference from each order.
+        let (mut all, mut disputed) = ([0.0; 2], [0.0; 2]);
+        let (mut count, mut disputed_count, mut over) = (0usize, 0usize, 0usize);
+        for y in 0..height {
+            for x in 0..width {
+                let i = ((y * width + x) * 4) as usize;
+                let sky = [backdrop[i], backdrop[i + 1], backdrop[i + 2]];
+                let both = frames
+                    .iter()
+                    .all(|f| f.pixel_over(x, y, sky, 3.0e38) != sky);
+                if !both {
+                    continue;
+                }
+                let reference = ReferenceFrame::pixel_of_clouds(&frames, x, y, sky);
+                let centre_order = by_centre
+                    .iter()
+                    .fold(sky, |under, f| f.pixel_over(x, y, under, 3.0e38));
+                let gpu_rgb = [image[i], image[i + 1], image[i + 2]];
+                let errors = [
+                    difference(gpu_rgb, reference),
+                    difference(gpu_rgb, centre_order),
+                ];
+                let worst = (0..3).map(|c| gpu_rgb[c].abs_diff(reference[c])).max();
+                over += usize::from(worst > Some(3));
+                count += 1;
+                for k in 0..2 {
+                    all[k] += errors[k];
+                }
+                if difference(centre_order, reference) > 3.0 {
+                    disputed_count += 1;
+                    for k in 0..2 {
+                        disputed[k] += errors[k];
+                    }
+                }
+            }
+        }
+        let n = count.max(1) as f64;
+        let d = disputed_count.max(1) as f64;
+        let (all, disputed, over) = (all.map(|e| e / n), disputed.map(|e| e / d), over as f64 / n);
+        println!(
+            "early termination {early_termination}: {count} pixels both clouds cover, GPU from \
+             the order by distance {:.3}/255 ({:.1}% over 3 steps), from the order by centre \
+             {:.3}/255; {disputed_count} where the orders differ by over 3 steps: {:.3} and \
+             {:.3}/255",
+            all[0],
+            over * 100.0,
+            all[1],
+            disputed[0],
+            disputed[1]
+        );
+        // Measured on lavapipe: 985-1008 pixels, 301-302 disputed; 1.135 and 0.560/255 from the
+        // order by distance (9.7% and 0% over 3 steps); 0.13 of the centre order's where
+        // disputed. Bounds: those plus a margin.
+        assert!(count > 600, "the clouds overlap on screen: {count} pixels");
+        assert!(
+            disputed_count > 150,
+            "the orders differ: {disputed_count} pixels"
+        );
+        assert!(all[0] < 1.5 && over < 0.15, "GPU off the order by distance");
+        assert!(
+            disputed[0] < 0.25 * disputed[1],
+            "where the orders differ the GPU follows distance, not centres"
+        );
+    }
+}

@@ -72,6 +72,7 @@ pub struct Cloud {
 }
 
 /// How [`Cloud::draw`] blends its billboards.
+#[derive(Clone, Copy)]
 pub enum Blending<'a> {
     /// Back to front over the target (the first implementation).
     BackToFront,
