@@ -16,8 +16,12 @@ use glam::Vec3;
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 90;
 
+/// `scattered-cumulus` re-voxelizing every cloud every frame (the preset keeps what moved by
+/// less than a quarter of a voxel), so that a frame depends on its settings and time alone;
+/// the tests of the keeping set it themselves.
 fn sky(lighting: Lighting) -> Settings {
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
+    settings.performance.revoxelize_voxels = 0.0;
     if lighting == Lighting::Physical {
         settings.lighting = Lighting::Physical;
         settings.sun.visible = false;

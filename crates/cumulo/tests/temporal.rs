@@ -188,11 +188,14 @@ fn still_frames_do_not_flicker() {
 /// frame after the first 8 is compared with the full-resolution frame of its camera and time,
 /// and with the full-resolution frame of 8 frames before: it must be near the first and
 /// at least 1.2 times farther from the second (the image follows the motion, no trail of the old view).
+/// Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
 #[test]
 fn pans_and_orbits_do_not_ghost() {
     let gpu = gpu();
-    for lighting in [Lighting::Paper, Lighting::Physical] {
-        let settings = scene(lighting);
+    let cases = [Lighting::Paper, Lighting::Physical];
+    for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
+        let settings = scene_or_sky(lighting, sky);
+        let case = if sky { " (sky)" } else { "" };
         let base = Camera::from(&settings.camera);
         let centre = Vec3::from(settings.volume.position);
         let yaw = yaw_for_pixels(&settings, 2.0);
@@ -224,7 +227,7 @@ fn pans_and_orbits_do_not_ghost() {
                 assert_no_wgpu_errors(&gpu);
                 let mean = sum / frames as f64;
                 eprintln!(
-                    "{lighting:?}, {phases} phases, {motion}: against the same camera mean \
+                    "{lighting:?}{case}, {phases} phases, {motion}: against the same camera mean \
                      {mean:.3}/255, worst frame {worst:.3}/255; against 8 frames before at \
                      least {stale:.3}/255"
                 );
@@ -236,12 +239,12 @@ fn pans_and_orbits_do_not_ghost() {
                 };
                 assert!(
                     worst < bound,
-                    "{lighting:?}, {phases} phases, {motion}: worst frame {worst}/255 (bound \
+                    "{lighting:?}{case}, {phases} phases, {motion}: worst frame {worst}/255 (bound \
                      {bound})"
                 );
                 assert!(
                     stale > 1.2 * worst,
-                    "{lighting:?}, {phases} phases, {motion}: as near the old view ({stale}) as \
+                    "{lighting:?}{case}, {phases} phases, {motion}: as near the old view ({stale}) as \
                      the current ({worst})"
                 );
             }
