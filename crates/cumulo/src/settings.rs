@@ -228,7 +228,10 @@ pub struct PhysicalSettings {
     pub detail_scale: f32,
     /// Grid points per axis of the density (and lighting) grid, a power of two in [16, 256].
     pub density_resolution: u32,
-    /// Steps of the view march across the volume's diagonal, in [8, 2048].
+    /// Steps of the view march across the volume's diagonal, in [8, 2048]; the march takes at
+    /// most two per grid cell ([`PhysicalSettings::view_steps_per_diagonal`]), so a coarse
+    /// grid (a distant cloud's level of detail, `density_resolution` 32 or less) is marched in
+    /// fewer steps.
     pub view_steps: u32,
     /// Steps of each grid point's march toward the sun across the volume's diagonal, in
     /// [4, 1024].
@@ -294,6 +297,17 @@ impl Default for PhysicalSettings {
             exposure: 0.6,
             tone_map: ToneMap::Aces,
         }
+    }
+}
+
+impl PhysicalSettings {
+    /// The view march's steps across the volume's diagonal: `view_steps`, at most two per grid
+    /// cell along it (2√3 `density_resolution`). The grids are trilinear between their points,
+    /// and the march's start is jittered frame to frame under temporal reuse, so finer steps
+    /// cost time without adding detail.
+    pub fn view_steps_per_diagonal(&self) -> u32 {
+        let two_per_cell = (2.0 * 3f32.sqrt() * self.density_resolution as f32).ceil() as u32;
+        self.view_steps.min(two_per_cell).max(1)
     }
 }
 
@@ -1048,6 +1062,26 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two steps per grid cell along the diagonal cap the view march: a 64³ grid keeps the
+    /// default 192 (the cap is 222), a 32³ grid is marched in 111, a 16³ in 56; fewer asked
+    /// for stay as asked.
+    #[test]
+    fn the_view_march_takes_at_most_two_steps_per_grid_cell() {
+        let steps = |view_steps, density_resolution| {
+            PhysicalSettings {
+                view_steps,
+                density_resolution,
+                ..PhysicalSettings::default()
+            }
+            .view_steps_per_diagonal()
+        };
+        assert_eq!(steps(192, 64), 192);
+        assert_eq!(steps(2048, 64), 222);
+        assert_eq!(steps(192, 32), 111);
+        assert_eq!(steps(192, 16), 56);
+        assert_eq!(steps(8, 16), 8);
+    }
 
     #[test]
     fn defaults_are_valid_and_round_trip_through_toml() {

@@ -269,7 +269,7 @@ impl FrameUniforms {
                 p.scattering_octaves as f32,
             ],
             physical_sun: with_w(p.sun_irradiance, p.exposure),
-            physical_sky_top: with_w(p.sky_top, p.view_steps as f32),
+            physical_sky_top: with_w(p.sky_top, p.view_steps_per_diagonal() as f32),
             physical_sky_bottom: with_w(p.sky_bottom, p.sun_steps as f32),
             physical_flags: [
                 u32::from(settings.lighting == Lighting::Physical),

@@ -127,10 +127,12 @@ fn march(in: VertexOutput) -> March {
     let ray = view_ray_ndc(in.ndc);
     let direction = ray.direction;
     let eye = ray.origin;
-    // The march ends at the box's far side or at the host's scene, whichever is nearer.
-    var span = box_span(eye, direction);
+    // The march ends at the box's far side or at the host's scene, whichever is nearer. Its
+    // steps are spread over the box's whole span and the one the scene cuts is shortened, so
+    // that a scene behind the cloud leaves every step in front of it where it was.
+    let span = box_span(eye, direction);
     let scene = scene_distance_at(in.clip.xy);
-    span.y = min(span.y, scene);
+    let end = min(span.y, scene);
     let start = max(span.x, 0.0);
     var radiance = vec3f(0.0);
     var transmittance = 1.0;
@@ -142,15 +144,20 @@ fn march(in: VertexOutput) -> March {
         let full = in.clip.xy * frame.camera_near.y + frame.camera_near.zw;
         within = fract(interleaved_gradient_noise(floor(full)) + frame.temporal.y);
     }
-    if span.y > start {
+    if end > start {
         let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
         let steps = max(1u, u32(ceil((span.y - start) / diagonal * frame.physical_sky_top.w)));
-        let ds = (span.y - start) / f32(steps);
+        let whole_step = (span.y - start) / f32(steps);
         // Light travels along light_direction; it reaches the eye scattered by θ.
         let cos_theta = dot(frame.light_direction.xyz, -direction);
         let albedo = frame.physical_medium.y;
         for (var i = 0u; i < steps; i++) {
-            let distance = start + (f32(i) + within) * ds;
+            let step_start = start + f32(i) * whole_step;
+            if step_start >= end {
+                break;
+            }
+            let ds = min(whole_step, end - step_start);
+            let distance = step_start + within * ds;
             let p = eye + direction * distance;
             let uvw = grid_uvw(p);
             let sigma_t = textureSampleLevel(density, grid_sampler, uvw, 0.0).r;
