@@ -278,6 +278,10 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
         Slider::new(&mut p.view_steps, 8..=2048)
             .logarithmic(true)
             .text("view steps"),
+    )
+    .on_hover_text(
+        "Steps of the view march across the volume's diagonal; at most two per grid cell \
+         (a 32³ grid: 111), finer ones add time, not detail.",
     );
     ui.add(
         Slider::new(&mut p.sun_steps, 4..=1024)
