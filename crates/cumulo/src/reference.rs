@@ -624,7 +624,7 @@ impl<'a> ReferenceFrame<'a> {
     /// at distance `scene` along the pixel's view ray (as `scene_depth.wgsl` measures it).
     pub fn pixel_over(&self, x: u32, y: u32, background: [u8; 3], scene: f32) -> [u8; 3] {
         let spheres = self.sorted_spheres.iter().map(|sphere| (self, sphere));
-        self.blend(spheres.collect(), x, y, background, scene)
+        self.blend(spheres, x, y, background, scene)
     }
 
     /// Pixel (x, y) of several clouds' frames of one camera drawn together, over `background`:
@@ -650,15 +650,15 @@ impl<'a> ReferenceFrame<'a> {
                 .distance_squared(eye)
                 .total_cmp(&a.center.distance_squared(eye))
         });
-        first.blend(spheres, x, y, background, NO_SCENE)
+        first.blend(spheres.into_iter(), x, y, background, NO_SCENE)
     }
 
     /// `spheres` (each with the frame it is shaded in), back to front, blended at pixel (x, y)
     /// over `background` as this frame blends: back to front in 8 bits, or front to back in
     /// half floats with early termination.
-    fn blend(
+    fn blend<'s>(
         &self,
-        spheres: Vec<(&ReferenceFrame<'_>, &Sphere)>,
+        spheres: impl DoubleEndedIterator<Item = (&'s ReferenceFrame<'s>, &'s Sphere)>,
         x: u32,
         y: u32,
         background: [u8; 3],
@@ -679,12 +679,12 @@ impl<'a> ReferenceFrame<'a> {
         // snapshot of the alpha.
         let mut accumulated = Vec4::ZERO;
         let mut snapshot_alpha = 0.0;
-        let order: Box<dyn Iterator<Item = &(&ReferenceFrame, &Sphere)>> =
+        let order: Box<dyn Iterator<Item = (&ReferenceFrame, &Sphere)>> =
             match self.early_termination {
-                Some(_) => Box::new(spheres.iter().rev()),
-                None => Box::new(spheres.iter()),
+                Some(_) => Box::new(spheres.rev()),
+                None => Box::new(spheres),
             };
-        for (index, &(frame, sphere)) in order.enumerate() {
+        for (index, (frame, sphere)) in order.enumerate() {
             if let Some((opaque_alpha, batch_size)) = self.early_termination {
                 if index as u32 % batch_size == 0 {
                     snapshot_alpha = accumulated.w;

@@ -726,16 +726,21 @@ impl Renderer {
             cloud.plan = plan(&cloud.settings, fragments);
             cloud.upload_sorted_spheres(device, queue, &frame.camera, front_to_back);
         }
-        let slots = self.pool.slots();
-        let keys: Vec<CloudKeys> = self
-            .drawn_clouds
-            .iter()
-            .map(|drawn| CloudKeys {
-                keys: &slots[drawn.slot].cloud.back_to_front_keys,
-                rect: drawn.rect,
-            })
-            .collect();
-        self.billboard_runs = billboard_order::back_to_front(&keys);
+        // Paper lighting's billboards, in one order across the clouds (physical lighting
+        // marches instead).
+        self.billboard_runs.clear();
+        if self.effective.lighting == Lighting::Paper {
+            let slots = self.pool.slots();
+            let keys: Vec<CloudKeys> = self
+                .drawn_clouds
+                .iter()
+                .map(|drawn| CloudKeys {
+                    keys: &slots[drawn.slot].cloud.back_to_front_keys,
+                    rect: drawn.rect,
+                })
+                .collect();
+            self.billboard_runs = billboard_order::back_to_front(&keys);
+        }
         let context = UniformContext {
             frame,
             output_srgb: self.output_srgb,

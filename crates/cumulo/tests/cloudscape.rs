@@ -464,6 +464,16 @@ fn cloud_difference(a: &[u8], b: &[u8], backdrop: &[u8]) -> (f64, usize) {
     mean_difference(a, b, |i| mask_a[i] || mask_b[i])
 }
 
+/// A hand-placed cumulus of `half_extent` around `centre`.
+fn cumulus(centre: Vec3, half_extent: [f32; 3], seed: u64) -> PlacedCloud {
+    PlacedCloud {
+        centre: centre.into(),
+        half_extent,
+        kind: CloudType::Cumulus,
+        seed,
+    }
+}
+
 /// Two placed clouds side by side ahead of the settings' camera, one nearer than the other,
 /// overlapping on screen.
 fn two_clouds(lighting: Lighting) -> Settings {
@@ -471,12 +481,7 @@ fn two_clouds(lighting: Lighting) -> Settings {
     let camera = Camera::from(&base.camera);
     let forward = (camera.target - camera.position).normalize();
     let right = forward.cross(Vec3::Y).normalize();
-    let cloud = |centre: Vec3, seed| PlacedCloud {
-        centre: centre.into(),
-        half_extent: [8.0, 4.0, 8.0],
-        kind: CloudType::Cumulus,
-        seed,
-    };
+    let cloud = |centre: Vec3, seed| cumulus(centre, [8.0, 4.0, 8.0], seed);
     placed(
         base,
         vec![
@@ -801,7 +806,7 @@ impl KeptAgainstExact<'_> {
 /// counted across the clouds.
 #[test]
 fn interpenetrating_clouds_blend_their_billboards_by_distance() {
-    use cumulo::reference::{ReferenceFrame, VolumeLevel};
+    use cumulo::reference::{ReferenceFrame, VolumeLevel, NO_SCENE};
     let gpu = gpu();
     let (width, height) = (128, 72);
     let mut base = sky(Lighting::Paper);
@@ -812,12 +817,7 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
     let camera = Camera::from(&base.camera);
     let forward = (camera.target - camera.position).normalize();
     let right = forward.cross(Vec3::Y).normalize();
-    let cloud = |centre: Vec3, seed| PlacedCloud {
-        centre: centre.into(),
-        half_extent: [6.0, 3.5, 6.0],
-        kind: CloudType::Cumulus,
-        seed,
-    };
+    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
     let near = camera.position + forward * 13.0 - right * 1.5;
     let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
     for early_termination in [false, true] {
@@ -832,14 +832,7 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
         let prepared = renderer.prepared_clouds();
         let levels: Vec<Vec<VolumeLevel>> = prepared
             .iter()
-            .map(|cloud| {
-                (0..cloud.volume.mip_level_count())
-                    .map(|mip| VolumeLevel {
-                        dim: cloud.volume.width() >> mip,
-                        texels: gpu.read_texture(cloud.volume, mip),
-                    })
-                    .collect()
-            })
+            .map(|cloud| common::read_levels(&gpu, cloud.volume))
             .collect();
         let noise = renderer.noise().expect("the clouds' noise");
         let frames: Vec<ReferenceFrame> = prepared
@@ -874,14 +867,14 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
                 let sky = [backdrop[i], backdrop[i + 1], backdrop[i + 2]];
                 let both = frames
                     .iter()
-                    .all(|f| f.pixel_over(x, y, sky, 3.0e38) != sky);
+                    .all(|f| f.pixel_over(x, y, sky, NO_SCENE) != sky);
                 if !both {
                     continue;
                 }
                 let reference = ReferenceFrame::pixel_of_clouds(&frames, x, y, sky);
                 let centre_order = by_centre
                     .iter()
-                    .fold(sky, |under, f| f.pixel_over(x, y, under, 3.0e38));
+                    .fold(sky, |under, f| f.pixel_over(x, y, under, NO_SCENE));
                 let gpu_rgb = [image[i], image[i + 1], image[i + 2]];
                 let errors = [
                     difference(gpu_rgb, reference),

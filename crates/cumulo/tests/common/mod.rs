@@ -58,7 +58,14 @@ pub fn render(
 
 /// Every mip level of the renderer's volume, read back from the GPU.
 pub fn read_volume_levels(gpu: &GpuContext, renderer: &Renderer) -> Vec<VolumeLevel> {
-    let texture = renderer.volume_texture().expect("one cloud has a volume");
+    read_levels(
+        gpu,
+        renderer.volume_texture().expect("one cloud has a volume"),
+    )
+}
+
+/// Every mip level of a cloud's volume `texture`, read back from the GPU.
+pub fn read_levels(gpu: &GpuContext, texture: &wgpu::Texture) -> Vec<VolumeLevel> {
     (0..texture.mip_level_count())
         .map(|mip| VolumeLevel {
             dim: texture.width() >> mip,
