@@ -128,7 +128,7 @@ fn overlap_groups(clouds: &[CloudKeys<'_>]) -> Vec<Vec<usize>> {
     }
     for a in 0..clouds.len() {
         for b in a + 1..clouds.len() {
-            if overlap(clouds[a].rect, clouds[b].rect) {
+            if rects_overlap(clouds[a].rect, clouds[b].rect) {
                 let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
                 parent[ra.max(rb)] = ra.min(rb);
             }
@@ -148,7 +148,7 @@ fn overlap_groups(clouds: &[CloudKeys<'_>]) -> Vec<Vec<usize>> {
 }
 
 /// Whether two screen rectangles (x, y, width, height; `None`: everything) share a pixel.
-fn overlap(a: Option<[u32; 4]>, b: Option<[u32; 4]>) -> bool {
+pub(crate) fn rects_overlap(a: Option<[u32; 4]>, b: Option<[u32; 4]>) -> bool {
     let (Some([ax, ay, aw, ah]), Some([bx, by, bw, bh])) = (a, b) else {
         return true;
     };
@@ -247,9 +247,9 @@ mod tests {
             .collect();
         assert_eq!(overlap_groups(&clouds), vec![vec![0, 1, 2]]);
         // Edges that only meet do not overlap; an empty rectangle overlaps nothing.
-        assert!(!overlap(Some([0, 0, 10, 10]), Some([10, 0, 10, 10])));
-        assert!(!overlap(Some([0, 0, 0, 10]), Some([0, 0, 10, 10])));
-        assert!(overlap(None, Some([3, 3, 1, 1])));
+        assert!(!rects_overlap(Some([0, 0, 10, 10]), Some([10, 0, 10, 10])));
+        assert!(!rects_overlap(Some([0, 0, 0, 10]), Some([0, 0, 10, 10])));
+        assert!(rects_overlap(None, Some([3, 3, 1, 1])));
     }
 
     #[test]

@@ -51,6 +51,7 @@ pub mod grid;
 pub mod headless;
 pub mod history;
 pub mod limits;
+pub mod march_order;
 pub mod noise;
 pub mod passes;
 pub mod pipelines;

@@ -1,7 +1,8 @@
 //! CPU ports of the GPU passes, written in deliberately shader-like Rust, that the tests
 //! compare the GPU's output against: the voxelization's two passes (SPEC.md §1), the mip
-//! chain, the cone trace (§2), the fog (§3) and their combination and blending (§4). They
-//! follow the WGSL line by line, and are slow; use them on small inputs.
+//! chain, the cone trace (§2), the fog (§3) and their combination and blending (§4), and
+//! physical lighting's view march through any number of clouds at once. They follow the WGSL
+//! line by line, and are slow; use them on small inputs.
 
 use glam::{Mat4, Vec2, Vec3, Vec4};
 
@@ -55,17 +56,24 @@ impl VolumeLevel {
 /// Trilinear filtering of a `dim³` grid at normalized coordinates, clamped to edge, where
 /// `texel` reads one texel.
 pub fn trilinear(dim: u32, uvw: Vec3, texel: impl Fn([u32; 3]) -> f32) -> f32 {
-    let n = dim as i32;
-    let p = uvw * dim as f32 - 0.5;
+    trilinear_in([dim; 3], uvw, texel)
+}
+
+/// [`trilinear`] of a grid of `dims` texels of any value that scales and adds.
+pub fn trilinear_in<T>(dims: [u32; 3], uvw: Vec3, texel: impl Fn([u32; 3]) -> T) -> T
+where
+    T: Copy + Default + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>,
+{
+    let p = uvw * Vec3::from(dims.map(|d| d as f32)) - 0.5;
     let base = p.floor();
     let f = p - base;
-    let mut sum = 0.0;
+    let mut sum = T::default();
     for corner in 0..8 {
         let offset = [corner & 1, (corner >> 1) & 1, (corner >> 2) & 1];
         let mut weight = 1.0;
         let mut coord = [0u32; 3];
         for axis in 0..3 {
-            let c = (base[axis] as i32 + offset[axis]).clamp(0, n - 1);
+            let c = (base[axis] as i32 + offset[axis]).clamp(0, dims[axis] as i32 - 1);
             coord[axis] = c as u32;
             weight *= if offset[axis] == 1 {
                 f[axis]
@@ -73,7 +81,7 @@ pub fn trilinear(dim: u32, uvw: Vec3, texel: impl Fn([u32; 3]) -> f32) -> f32 {
                 1.0 - f[axis]
             };
         }
-        sum += weight * texel(coord);
+        sum = sum + texel(coord) * weight;
     }
     sum
 }
@@ -816,4 +824,208 @@ pub fn sun_transmittance(
         t += step;
     }
     (-tau).exp()
+}
+
+/// One cloud's grids of physical lighting as the GPU holds them (read back, to test the march
+/// alone): its box in world units, the extinction grid (σt per world unit, `resolution³`, x
+/// fastest) and the two stacked lighting grids (`resolution² × 2 resolution` rgba texels:
+/// the sun's, then the sky's; physical_light.wgsl).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicalGrids {
+    /// The box's low corner.
+    pub bounds_min: Vec3,
+    /// The box's high corner.
+    pub bounds_max: Vec3,
+    /// Texels per side.
+    pub resolution: u32,
+    /// σt per world unit.
+    pub density: Vec<f32>,
+    /// The lighting grids' texels.
+    pub lighting: Vec<[f32; 4]>,
+}
+
+impl PhysicalGrids {
+    /// The grids from the bytes of an `r16float` extinction grid and an `rgba16float` lighting
+    /// grid read back.
+    pub fn from_f16_bytes(
+        resolution: u32,
+        (bounds_min, bounds_max): (Vec3, Vec3),
+        density: &[u8],
+        lighting: &[u8],
+    ) -> Result<Self, String> {
+        let n = (resolution as usize).pow(3);
+        if density.len() != 2 * n || lighting.len() != 16 * n {
+            return Err(format!(
+                "a {resolution}³ grid pair is {} and {} bytes, not {} and {}",
+                2 * n,
+                16 * n,
+                density.len(),
+                lighting.len()
+            ));
+        }
+        let f16 = |b: &[u8]| half::f16::from_le_bytes([b[0], b[1]]).to_f32();
+        Ok(Self {
+            bounds_min,
+            bounds_max,
+            resolution,
+            density: density.chunks_exact(2).map(f16).collect(),
+            lighting: lighting
+                .chunks_exact(8)
+                .map(|t| [0, 1, 2, 3].map(|c| f16(&t[2 * c..])))
+                .collect(),
+        })
+    }
+
+    /// σt and J (the radiance scattered toward the eye per unit σs) at `p`, or `None` outside
+    /// the box or where σt is zero: `medium_at` of physical_one.wgsl.
+    fn medium(
+        &self,
+        u: &FrameUniforms,
+        p: Vec3,
+        direction: Vec3,
+        cos_theta: f32,
+    ) -> Option<(f32, Vec3)> {
+        let uvw = (p - self.bounds_min) / (self.bounds_max - self.bounds_min);
+        if uvw.cmplt(Vec3::ZERO).any() || uvw.cmpgt(Vec3::ONE).any() {
+            return None;
+        }
+        let r = self.resolution;
+        let index = |[x, y, z]: [u32; 3]| ((z * r + y) * r + x) as usize;
+        let sigma_t = trilinear(r, uvw, |t| self.density[index(t)]);
+        if sigma_t <= 1e-6 {
+            return None;
+        }
+        let res = r as f32;
+        let texel = |which: f32| {
+            let z = (uvw.z * res).clamp(0.5, res - 0.5);
+            let at = Vec3::new(uvw.x, uvw.y, (z + which * res) / (2.0 * res));
+            trilinear_in([r, r, 2 * r], at, |t| Vec4::from(self.lighting[index(t)]))
+        };
+        let (light, sky_xy) = (texel(0.0), texel(1.0));
+        Some((
+            sigma_t,
+            physical_scattering(u, light, sky_xy, direction, cos_theta),
+        ))
+    }
+
+    /// Where the ray from `eye` along `direction` enters and leaves the box.
+    fn span(&self, eye: Vec3, direction: Vec3) -> Vec2 {
+        let inverse = direction.recip();
+        let (a, b) = (
+            (self.bounds_min - eye) * inverse,
+            (self.bounds_max - eye) * inverse,
+        );
+        Vec2::new(a.min(b).max_element(), a.max(b).min_element())
+    }
+}
+
+fn henyey_greenstein(g: f32, cos_theta: f32) -> f32 {
+    let g2 = g * g;
+    (1.0 - g2) / (4.0 * std::f32::consts::PI * (1.0 + g2 - 2.0 * g * cos_theta).max(1e-6).powf(1.5))
+}
+
+/// `scattering` of physical.wgsl: J from the lighting grids' two texels.
+fn physical_scattering(
+    u: &FrameUniforms,
+    light: Vec4,
+    sky_xy: Vec4,
+    direction: Vec3,
+    cos_theta: f32,
+) -> Vec3 {
+    let [forward_g, back_g, forward_weight, powder_weight] = u.physical_phase;
+    let [extinction_step, contribution_step, eccentricity_step, octaves] = u.physical_octaves;
+    let phase = |cos: f32, e: f32| {
+        let forward = henyey_greenstein(forward_g * e, cos);
+        let back = henyey_greenstein(back_g * e, cos);
+        back + (forward - back) * forward_weight
+    };
+    let (tau, embedded) = (light.x, light.y);
+    // The sun's orders, then the tail beyond them.
+    let (mut sum, mut scale, mut contribution, mut e) = (0.0, 1.0, 1.0, 1.0);
+    // The sky's lobes shrink to their mean over the orders.
+    let (mut orders, mut eccentric) = (0.0, 0.0);
+    for _ in 0..octaves as u32 {
+        sum += contribution * phase(cos_theta, e) * (-scale * tau).exp();
+        orders += contribution;
+        eccentric += contribution * e;
+        scale *= extinction_step;
+        contribution *= contribution_step * embedded;
+        e *= eccentricity_step;
+    }
+    let tail = u.physical_tail * contribution / (1.0 - contribution_step * embedded).max(0.05);
+    let sun = sum + tail / (4.0 * std::f32::consts::PI) * (-scale * tau).exp();
+    let powder = 1.0 + ((1.0 - (-2.0 * tau).exp()) - 1.0) * powder_weight;
+    // The sky: an ambient cube from the six axis transmittances.
+    let top = Vec4::from(u.physical_sky_top).truncate();
+    let bottom = Vec4::from(u.physical_sky_bottom).truncate();
+    let axis = [
+        bottom * sky_xy.x,
+        bottom * sky_xy.y,
+        top * sky_xy.z,
+        bottom * sky_xy.w,
+        bottom * light.z,
+        bottom * light.w,
+    ];
+    let even = axis.iter().copied().sum::<Vec3>() / 6.0;
+    let w2 = direction * direction;
+    let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
+    let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
+    for k in 0..3 {
+        // Light from w = direction arrives along the forward lobe.
+        ahead += pick(k, direction[k] > 0.0) * w2[k];
+        behind += pick(k, direction[k] <= 0.0) * w2[k];
+    }
+    let anisotropy = eccentric / orders;
+    let forward = even + (ahead - even) * forward_g * anisotropy;
+    let back = even + (behind - even) * back_g.abs() * anisotropy;
+    let sky = back + (forward - back) * forward_weight;
+    Vec4::from(u.physical_sun).truncate() * sun * powder + sky
+}
+
+/// Physical lighting's view march along one ray through every cloud of `clouds` at once, from
+/// `eye` along `direction`: `steps` midpoint steps over the span from the first box the ray
+/// enters to the last it leaves, each sampling every cloud's grids, their extinctions added
+/// and their J weighted by σt. The linear radiance toward the eye and the transmittance: the
+/// order of the clouds along the ray is the ray's own, whatever their boxes or centres.
+/// Medium and light come from `u` (any of the clouds' uniforms: the sky's are one medium).
+pub fn physical_march(
+    u: &FrameUniforms,
+    clouds: &[&PhysicalGrids],
+    eye: Vec3,
+    direction: Vec3,
+    steps: u32,
+) -> (Vec3, f32) {
+    let (mut start, mut end) = (f32::INFINITY, f32::NEG_INFINITY);
+    for cloud in clouds {
+        let span = cloud.span(eye, direction);
+        if span.y > span.x.max(0.0) {
+            start = start.min(span.x.max(0.0));
+            end = end.max(span.y);
+        }
+    }
+    let (mut radiance, mut transmittance) = (Vec3::ZERO, 1.0);
+    if end <= start {
+        return (radiance, transmittance);
+    }
+    let cos_theta = Vec4::from(u.light_direction).truncate().dot(-direction);
+    let albedo = u.physical_medium[1];
+    let ds = (end - start) / steps.max(1) as f32;
+    for i in 0..steps.max(1) {
+        let p = eye + direction * (start + (i as f32 + 0.5) * ds);
+        let (mut sigma_t, mut weighted) = (0.0, Vec3::ZERO);
+        for (s, j) in clouds
+            .iter()
+            .filter_map(|c| c.medium(u, p, direction, cos_theta))
+        {
+            sigma_t += s;
+            weighted += s * j;
+        }
+        if sigma_t <= 1e-6 {
+            continue;
+        }
+        let step_transmittance = (-sigma_t * ds).exp();
+        radiance += transmittance * albedo * weighted / sigma_t * (1.0 - step_transmittance);
+        transmittance *= step_transmittance;
+    }
+    (radiance, transmittance)
 }

@@ -18,9 +18,11 @@ use crate::error::Error;
 use crate::gpu::{self, color_attachment, present, srgb_to_linear};
 use crate::history::{self, FrameHistory};
 use crate::limits::{check_frame_inputs, check_target_and_time};
+use crate::march_order::{self, MarchCloud, Viewpoint};
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
+use crate::passes::physical::{JointMember, JointMembers};
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
@@ -63,6 +65,11 @@ pub struct Renderer {
     drawn_clouds: Vec<DrawnCloud>,
     /// Paper lighting's billboards of every drawn cloud, back to front across clouds.
     billboard_runs: Vec<Run>,
+    /// Physical lighting's marches, back to front (`march_order.rs`): each of one drawn cloud
+    /// (indices into `drawn_clouds`) or of clouds whose boxes meet, marched jointly.
+    marches: Vec<Vec<usize>>,
+    /// The uniforms of this frame's joint marches, in the order of `marches` (grown, kept).
+    joint_uniforms: Vec<wgpu::Buffer>,
     /// The slots of this frame's clouds out of view that cast shadows into it: prepared, not
     /// drawn.
     casters: Vec<usize>,
@@ -119,6 +126,9 @@ pub struct PreparedCloud<'a> {
     /// Physical lighting's extinction grid (`r16float` σt per world unit, x fastest), or
     /// `None` in paper lighting.
     pub density: Option<&'a wgpu::Texture>,
+    /// Physical lighting's lighting grids (`rgba16float`, the sun's `resolution³` then the
+    /// sky's, stacked along z; physical_light.wgsl), or `None` in paper lighting.
+    pub lighting: Option<&'a wgpu::Texture>,
     /// The cloud's box in world units.
     pub bounds_min: Vec3,
     /// The cloud's box in world units.
@@ -329,6 +339,8 @@ impl Renderer {
             pool,
             drawn_clouds: Vec::new(),
             billboard_runs: Vec::new(),
+            marches: Vec::new(),
+            joint_uniforms: Vec::new(),
             casters: Vec::new(),
             splat_plan: SplatPlan::default(),
             splats: None,
@@ -740,6 +752,8 @@ impl Renderer {
                 })
                 .collect();
             self.billboard_runs = billboard_order::back_to_front(&keys);
+        } else {
+            self.plan_marches(device, queue, &frame.camera);
         }
         let context = UniformContext {
             frame,
@@ -801,6 +815,69 @@ impl Renderer {
             },
         );
         queue.write_buffer(&self.view.resolve_uniforms, 0, bytemuck::bytes_of(&resolve));
+    }
+
+    /// Physical lighting's marches over the drawn clouds, back to front (`march_order.rs`), and
+    /// the uniforms of the joint ones written for the GPU.
+    fn plan_marches(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        camera: &CameraMatrices,
+    ) {
+        let slots = self.pool.slots();
+        let clouds: Vec<MarchCloud> = self
+            .drawn_clouds
+            .iter()
+            .map(|drawn| {
+                let volume = &slots[drawn.slot].cloud.settings.volume;
+                let centre = Vec3::from(volume.position);
+                MarchCloud {
+                    bounds_min: centre + Vec3::from(volume.bounds_min),
+                    bounds_max: centre + Vec3::from(volume.bounds_max),
+                    rect: drawn.rect,
+                }
+            })
+            .collect();
+        let view = if camera.is_orthographic() {
+            Viewpoint::Along(camera.forward())
+        } else {
+            Viewpoint::Eye(camera.position())
+        };
+        self.marches = march_order::back_to_front(&clouds, view);
+        let joint: Vec<JointMembers> = self
+            .marches
+            .iter()
+            .filter(|march| march.len() > 1)
+            .map(|march| {
+                let mut members = JointMembers {
+                    count: [march.len() as u32, 0, 0, 0],
+                    ..JointMembers::default()
+                };
+                for (member, &i) in members.member.iter_mut().zip(march) {
+                    let physical = &slots[self.drawn_clouds[i].slot].cloud.settings.physical;
+                    let (min, max) = (clouds[i].bounds_min, clouds[i].bounds_max);
+                    let step = min.distance(max) / physical.view_steps_per_diagonal() as f32;
+                    *member = JointMember {
+                        box_min: min.extend(physical.density_resolution as f32).into(),
+                        box_max: max.extend(step).into(),
+                    };
+                }
+                members
+            })
+            .collect();
+        while self.joint_uniforms.len() < joint.len() {
+            self.joint_uniforms
+                .push(device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("Physical::joint_uniforms"),
+                    size: std::mem::size_of::<JointMembers>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }));
+        }
+        for (buffer, members) in self.joint_uniforms.iter().zip(&joint) {
+            queue.write_buffer(buffer, 0, bytemuck::bytes_of(members));
+        }
     }
 
     /// The frame bind group of `uniforms` and this frame's scene distance or the placeholder.
@@ -1035,26 +1112,46 @@ impl Renderer {
             return;
         };
         let cloud_depth = self.view.cloud_depth();
-        let march = self
+        let march_pipeline = self
             .pipelines
             .physical_radiance
             .as_ref()
             .unwrap_or(&self.pipelines.physical);
-        let marched: Vec<_> = self
-            .drawn_clouds
+        // Each march's scissor, frame bind group (its first cloud's), inputs and whether it
+        // is joint.
+        let slots = self.pool.slots();
+        let mut joint_uniforms = self.joint_uniforms.iter();
+        let marches: Vec<_> = self
+            .marches
             .iter()
-            .zip(&groups)
-            .filter_map(|(drawn, group)| {
-                let grids = self.pool.slots()[drawn.slot]
-                    .cloud
-                    .sized
-                    .physical
-                    .as_ref()?;
-                Some((drawn, group, grids))
+            .filter_map(|march| {
+                let members: Vec<_> = march
+                    .iter()
+                    .filter_map(|&i| {
+                        let drawn = self.drawn_clouds.get(i)?;
+                        let grids = slots.get(drawn.slot)?.cloud.sized.physical.as_ref()?;
+                        Some((i, drawn, grids))
+                    })
+                    .collect();
+                let uniforms = (march.len() > 1).then(|| joint_uniforms.next()).flatten();
+                let &(first, _, grids) = members.first()?;
+                let rect = march_order::union_rect(members.iter().map(|(_, d, _)| d.rect));
+                let grids_of: Vec<_> = members
+                    .iter()
+                    .map(|(_, _, g)| (&g.density, &g.lighting))
+                    .collect();
+                let joint = match uniforms {
+                    Some(uniforms) if members.len() == march.len() => {
+                        march_pipeline.bind_joint(device, uniforms, &grids_of)
+                    }
+                    _ => None,
+                };
+                let inputs = joint.clone().unwrap_or_else(|| grids.march_inputs.clone());
+                Some((rect, groups[first].clone(), inputs, joint.is_some()))
             })
             .collect();
-        // The first pass clears the image (and draws the first cloud, if any).
-        for i in 0..marched.len().max(1) {
+        // The first pass clears the image (and draws the first march, if any).
+        for i in 0..marches.len().max(1) {
             let load = |view| color_attachment(view, (i == 0).then_some(wgpu::Color::TRANSPARENT));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Physical::radiance_pass"),
@@ -1068,14 +1165,18 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            let Some(&(drawn, group, grids)) = marched.get(i) else {
+            let Some((rect, group, inputs, joint)) = marches.get(i) else {
                 continue;
             };
-            if let Some(rect) = drawn.rect {
+            if let Some(rect) = *rect {
                 let [x, y, width, height] = scale_rect(rect, (target.width, target.height), size);
                 pass.set_scissor_rect(x, y, width, height);
             }
-            march.draw(&mut pass, group, &grids.march_inputs, cloud_depth.is_some());
+            if *joint {
+                march_pipeline.draw_joint(&mut pass, group, inputs, cloud_depth.is_some());
+            } else {
+                march_pipeline.draw(&mut pass, group, inputs, cloud_depth.is_some());
+            }
         }
         let upsampled = self
             .encode_resolve(device, encoder, &layer.view)
@@ -1614,6 +1715,7 @@ impl Renderer {
                 Some(PreparedCloud {
                     volume: &cloud.sized.volume.texture,
                     density: cloud.sized.physical.as_ref().map(|g| &g.density.texture),
+                    lighting: cloud.sized.physical.as_ref().map(|g| &g.lighting.texture),
                     bounds_min: centre + Vec3::from(volume.bounds_min),
                     bounds_max: centre + Vec3::from(volume.bounds_max),
                     drawn,

@@ -923,3 +923,157 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
         );
     }
 }
+
+/// Physical lighting's overlap, per ray (`march_order.rs`): the two interpenetrating clouds
+/// of the paper test above, lit physically and drawn into a linear layer. Their boxes meet, so
+/// no order of the two marches is right for every ray; the frame marches them jointly. Each
+/// pixel both cover is checked against the CPU march (`reference::physical_march`) that samples
+/// both clouds' grids (read back from the GPU) at every step of the ray, 512 steps over their
+/// span; the old order by centre (each cloud marched alone, the nearer laid over the farther)
+/// is measured too and must be far from it where the two disagree. The reference shares the
+/// shading of a sample with the shader (it is the blend along the ray that is checked).
+#[test]
+fn interpenetrating_physical_clouds_are_marched_per_ray() {
+    use cumulo::reference::{physical_march, view_ray_ndc, PhysicalGrids};
+    use cumulo::uniforms::FrameUniforms;
+    use cumulo::view::{AlphaMode, Background, FrameInputs};
+    let gpu = gpu();
+    let (width, height) = (96, 54);
+    let mut base = sky(Lighting::Physical);
+    base.field.lod = false;
+    base.shadows.enabled = false;
+    base.performance.temporal_phases = 1;
+    base.performance.render_scale = 1.0;
+    let camera = Camera::from(&base.camera);
+    let forward = (camera.target - camera.position).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
+    let near = camera.position + forward * 13.0 - right * 1.5;
+    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    let settings = placed(base, vec![cloud(near, 3), cloud(far, 8)]);
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+    let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
+    let matrices = CameraMatrices::from_camera(&camera, width as f32 / height as f32);
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    renderer
+        .render_frame(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &FrameInputs {
+                target: target.target(),
+                camera: matrices,
+                time: 0.0,
+                scene_depth: None,
+                background: Background::Transparent(AlphaMode::Premultiplied),
+            },
+        )
+        .expect("frame");
+    gpu.queue.submit([encoder.finish()]);
+    let image: Vec<[f32; 4]> = gpu
+        .read_texture(&target.texture, 0)
+        .chunks_exact(8)
+        .map(|p| [0, 1, 2, 3].map(|c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))
+        .collect();
+    let prepared = renderer.prepared_clouds();
+    assert_eq!(prepared.len(), 2, "both clouds drawn");
+    // Far to near by centre, as the frame lists them.
+    let grids: Vec<PhysicalGrids> = prepared
+        .iter()
+        .map(|cloud| {
+            let density = cloud.density.expect("physical grids");
+            let lighting = cloud.lighting.expect("physical grids");
+            PhysicalGrids::from_f16_bytes(
+                cloud.settings.physical.density_resolution,
+                (cloud.bounds_min, cloud.bounds_max),
+                &gpu.read_texture(density, 0),
+                &gpu.read_texture(lighting, 0),
+            )
+            .expect("grids")
+        })
+        .collect();
+    assert_no_wgpu_errors(&gpu);
+    let u = FrameUniforms::with_matrices(prepared[0].settings, &matrices, 0.0, false);
+    let steps = 512;
+    // Linear radiance of a premultiplied pixel under straight luminance weights, and the
+    // relative difference of two, over a floor of a tenth of the clouds' mean.
+    let luminance = |c: glam::Vec3| c.dot(glam::Vec3::new(0.2126, 0.7152, 0.0722));
+    let (mut count, mut disputed_count, mut over) = (0usize, 0usize, 0usize);
+    let (mut all, mut disputed) = ([0.0f64; 2], [0.0f64; 2]);
+    let mut samples = Vec::new();
+    for y in 0..height {
+        for x in 0..width {
+            let ndc = glam::Vec2::new(
+                (x as f32 + 0.5) / width as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / height as f32 * 2.0,
+            );
+            let (eye, direction) = view_ray_ndc(&u, ndc);
+            let alone: Vec<(Vec3, f32)> = grids
+                .iter()
+                .map(|g| physical_march(&u, &[g], eye, direction, steps))
+                .collect();
+            if alone.iter().any(|&(_, t)| t > 0.95) {
+                continue;
+            }
+            let (radiance, transmittance) =
+                physical_march(&u, &grids.iter().collect::<Vec<_>>(), eye, direction, steps);
+            // By centre: the far cloud (first), then the near one over it.
+            let ((far_l, far_t), (near_l, near_t)) = (alone[0], alone[1]);
+            let centre_order = (near_l + near_t * far_l, near_t * far_t);
+            let p = image[(y * width + x) as usize];
+            let gpu_pixel = (Vec3::new(p[0], p[1], p[2]), 1.0 - p[3]);
+            samples.push((gpu_pixel, (radiance, transmittance), centre_order));
+        }
+    }
+    let mean_luminance =
+        samples.iter().map(|(_, r, _)| luminance(r.0)).sum::<f32>() / samples.len().max(1) as f32;
+    let floor = 0.1 * mean_luminance;
+    let relative = |a: (Vec3, f32), b: (Vec3, f32)| {
+        f64::from((luminance(a.0) - luminance(b.0)).abs() / luminance(b.0).max(floor))
+    };
+    for &(gpu_pixel, reference, centre_order) in &samples {
+        let errors = [
+            relative(gpu_pixel, reference),
+            relative(gpu_pixel, centre_order),
+        ];
+        count += 1;
+        over += usize::from(errors[0] > 0.05);
+        for k in 0..2 {
+            all[k] += errors[k];
+        }
+        if relative(centre_order, reference) > 0.05 {
+            disputed_count += 1;
+            for k in 0..2 {
+                disputed[k] += errors[k];
+            }
+        }
+    }
+    let n = count.max(1) as f64;
+    let d = disputed_count.max(1) as f64;
+    let (all, disputed, over) = (all.map(|e| e / n), disputed.map(|e| e / d), over as f64 / n);
+    println!(
+        "{count} pixels both clouds cover: GPU from the per-ray march {:.4} relative ({:.1}% \
+         over 5%), from the order by centre {:.4}; {disputed_count} where the two differ by \
+         over 5%: {:.4} and {:.4}",
+        all[0],
+        over * 100.0,
+        all[1],
+        disputed[0],
+        disputed[1]
+    );
+    // Measured on lavapipe: 937 pixels, 110 disputed; 0.0016 relative from the per-ray march
+    // (0% of pixels over 5%), 0.0202 from the order by centre; where disputed 0.0016 against
+    // 0.1351 (0.012 of it). Marching the two one by one by centre gives 0.0237 (11.6% over
+    // 5%) and 0.164 against 0.0011 where disputed. Bounds: the measured values plus a margin.
+    assert!(count > 600, "the clouds overlap on screen: {count} pixels");
+    assert!(
+        disputed_count > 60,
+        "the orders differ: {disputed_count} pixels"
+    );
+    assert!(all[0] < 0.006 && over < 0.02, "GPU off the per-ray march");
+    assert!(
+        disputed[0] < 0.1 * disputed[1],
+        "where the orders differ the GPU follows the ray, not the centres"
+    );
+}

@@ -88,6 +88,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical_density", physical_density::source()),
         ("physical_light", physical_light::source()),
         ("physical", physical::source()),
+        ("physical_joint", physical::joint_source()),
         ("scene_depth", scene_depth::source()),
         ("cloud_shadow", cloud_shadow::source()),
         ("shadow_splat", shadow_splat::source()),

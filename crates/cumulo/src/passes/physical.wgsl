@@ -1,15 +1,12 @@
 // Physical lighting, step 3 (docs/PHYSICAL.md): one full-screen pass marching every view ray
-// through the extinction grid. Per step of length ds, with σt from the grid, σs = albedo σt and
+// through the extinction grid: of one cloud (physical_one.wgsl), or of up to four
+// interpenetrating clouds jointly (physical_joint.wgsl), each of which defines the medium. Per step of length ds, with σt from the grid, σs = albedo σt and
 // the in-scattered radiance per unit σs
 //   J = E_sun Σ_n b^n P(cos θ, c^n g) exp(-a^n τ_sun) + sky term (from step 2),
 // the step adds T · σs J (1 - exp(-σt ds)) / σt (Hillaire 2016: exact for a constant σt and J
 // over the step) and multiplies T by exp(-σt ds). The background (the sky, and the sun's disc
 // with its irradiance spread over its solid angle) is seen through the final T. HDR targets
 // get the linear radiance (alpha = 1 - T); 8-bit targets the exposed, tone-mapped image.
-
-@group(1) @binding(0) var density: texture_3d<f32>;
-@group(1) @binding(1) var lighting: texture_3d<f32>;
-@group(1) @binding(2) var grid_sampler: sampler;
 
 struct VertexOutput {
     @builtin(position) clip: vec4f,
@@ -54,10 +51,9 @@ fn sun_scattering(cos_theta: f32, tau: f32, embedded: f32) -> f32 {
     return sum + tail_weight(contribution, embedded) / (4.0 * PI) * exp(-extinction_scale * tau);
 }
 
-// Where grid `which` (0 or 1) of the two stacked lighting grids holds `uvw`, clamped half a
-// texel inside it so that filtering never mixes the two.
-fn lighting_uvw(uvw: vec3f, which: f32) -> vec3f {
-    let res = f32(frame.physical_flags.y);
+// Where grid `which` (0 or 1) of the two stacked lighting grids of resolution `res` holds
+// `uvw`, clamped half a texel inside it so that filtering never mixes the two.
+fn lighting_uvw(uvw: vec3f, which: f32, res: f32) -> vec3f {
     let z = clamp(uvw.z * res, 0.5, res - 0.5);
     return vec3f(uvw.xy, (z + which * res) / (2.0 * res));
 }
@@ -106,6 +102,23 @@ fn sky_scattering(direction: vec3f, m_xy: vec4f, m_z: vec2f, embedded: f32) -> v
     return mix(back, forward, frame.physical_phase.z);
 }
 
+// The medium at a point of the march: its extinction σt, and the radiance it scatters toward
+// the eye per unit σs (J).
+struct Medium {
+    sigma_t: f32,
+    scattered: vec3f,
+}
+
+// J at a point from its lighting grids' two texels: the sun's (optical depth toward the sun in
+// red, how embedded in green, the z axis transmittances in blue and alpha) and the sky's
+// (the x and y axis transmittances).
+fn scattering(light: vec4f, sky_xy: vec4f, direction: vec3f, cos_theta: f32) -> vec3f {
+    let tau_sun = light.r;
+    let powder = mix(1.0, 1.0 - exp(-2.0 * tau_sun), frame.physical_phase.w);
+    let sky = sky_scattering(direction, sky_xy, light.ba, light.g);
+    return frame.physical_sun.rgb * sun_scattering(cos_theta, tau_sun, light.g) * powder + sky;
+}
+
 // What a view ray's march gathers: the radiance toward the eye, the transmittance, the
 // distance along the ray weighted by each step's share of the opacity (divided by it: the
 // cloud's transmittance-weighted depth, or 0 where the ray saw no cloud), and the ray.
@@ -130,7 +143,7 @@ fn march(in: VertexOutput) -> March {
     // The march ends at the box's far side or at the host's scene, whichever is nearer. Its
     // steps are spread over the box's whole span and the one the scene cuts is shortened, so
     // that a scene behind the cloud leaves every step in front of it where it was.
-    let span = box_span(eye, direction);
+    let span = ray_span(eye, direction);
     let scene = scene_distance_at(in.clip.xy);
     let end = min(span.y, scene);
     let start = max(span.x, 0.0);
@@ -145,8 +158,7 @@ fn march(in: VertexOutput) -> March {
         within = fract(interleaved_gradient_noise(floor(full)) + frame.temporal.y);
     }
     if end > start {
-        let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
-        let steps = max(1u, u32(ceil((span.y - start) / diagonal * frame.physical_sky_top.w)));
+        let steps = march_steps(eye, direction, start, span.y);
         let whole_step = (span.y - start) / f32(steps);
         // Light travels along light_direction; it reaches the eye scattered by θ.
         let cos_theta = dot(frame.light_direction.xyz, -direction);
@@ -158,22 +170,13 @@ fn march(in: VertexOutput) -> March {
             }
             let ds = min(whole_step, end - step_start);
             let distance = step_start + within * ds;
-            let p = eye + direction * distance;
-            let uvw = grid_uvw(p);
-            let sigma_t = textureSampleLevel(density, grid_sampler, uvw, 0.0).r;
-            if sigma_t <= 1e-6 {
+            let medium = medium_at(eye + direction * distance, direction, cos_theta);
+            if medium.sigma_t <= 1e-6 {
                 continue;
             }
-            let light = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 0.0), 0.0);
-            let sky_xy = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 1.0), 0.0);
-            let tau_sun = light.r;
-            let powder = mix(1.0, 1.0 - exp(-2.0 * tau_sun), frame.physical_phase.w);
-            let sky = sky_scattering(direction, sky_xy, light.ba, light.g);
-            let scattered = frame.physical_sun.rgb * sun_scattering(cos_theta, tau_sun, light.g)
-                * powder + sky;
-            let step_transmittance = exp(-sigma_t * ds);
+            let step_transmittance = exp(-medium.sigma_t * ds);
             // ∫ T σs J over the step, with σs = albedo σt: albedo J (1 - exp(-σt ds)).
-            radiance += transmittance * albedo * scattered * (1.0 - step_transmittance);
+            radiance += transmittance * albedo * medium.scattered * (1.0 - step_transmittance);
             weighted_depth += transmittance * (1.0 - step_transmittance) * distance;
             transmittance *= step_transmittance;
             if transmittance < 1e-4 {
