@@ -9,9 +9,10 @@
 //!   front of a small one whose centre is near. Those clouds are ordered by that rule, ties and
 //!   cycles by the centres' order.
 //! - **Boxes that meet** (clouds that interpenetrate) have no order: a ray can pass through one,
-//!   then both, then the other. They are marched *jointly*, in one march that samples every
-//!   member's grid at each step ([`MAX_JOINT`] at most; a larger cluster is cut into joint
-//!   marches of neighbours in the centres' order, the one approximation left).
+//!   then both, then the other. They are marched *jointly*, in one march that takes every
+//!   member's own steps in the order of their distance along the ray, so that where the boxes
+//!   overlap the members' slabs interleave ([`MAX_JOINT`] at most; a larger cluster is cut into
+//!   joint marches of neighbours in the centres' order, the one approximation left).
 //!
 //! Only clouds whose screen rectangles share pixels constrain each other. A pure CPU value,
 //! tested without a GPU.

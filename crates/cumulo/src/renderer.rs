@@ -18,11 +18,12 @@ use crate::error::Error;
 use crate::gpu::{self, color_attachment, present, srgb_to_linear};
 use crate::history::{self, FrameHistory};
 use crate::limits::{check_frame_inputs, check_target_and_time};
+use crate::march_order::MAX_JOINT;
 use crate::march_order::{self, MarchCloud, Viewpoint};
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
-use crate::passes::physical::{JointMember, JointMembers};
+use crate::passes::physical::{JointAtlas, JointMember, JointMembers, JOINT_ATLAS_RESOLUTION};
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
@@ -70,6 +71,9 @@ pub struct Renderer {
     marches: Vec<Vec<usize>>,
     /// The uniforms of this frame's joint marches, in the order of `marches` (grown, kept).
     joint_uniforms: Vec<wgpu::Buffer>,
+    /// The atlases each joint march copies its members' grids into (made for the largest grid
+    /// a joint march has had, kept).
+    joint_atlas: Option<JointAtlas>,
     /// The slots of this frame's clouds out of view that cast shadows into it: prepared, not
     /// drawn.
     casters: Vec<usize>,
@@ -341,6 +345,7 @@ impl Renderer {
             billboard_runs: Vec::new(),
             marches: Vec::new(),
             joint_uniforms: Vec::new(),
+            joint_atlas: None,
             casters: Vec::new(),
             splat_plan: SplatPlan::default(),
             splats: None,
@@ -832,9 +837,13 @@ impl Renderer {
             .map(|drawn| {
                 let volume = &slots[drawn.slot].cloud.settings.volume;
                 let centre = Vec3::from(volume.position);
+                let (bounds_min, bounds_max) = (
+                    centre + Vec3::from(volume.bounds_min),
+                    centre + Vec3::from(volume.bounds_max),
+                );
                 MarchCloud {
-                    bounds_min: centre + Vec3::from(volume.bounds_min),
-                    bounds_max: centre + Vec3::from(volume.bounds_max),
+                    bounds_min,
+                    bounds_max,
                     rect: drawn.rect,
                 }
             })
@@ -844,19 +853,58 @@ impl Renderer {
         } else {
             Viewpoint::Eye(camera.position())
         };
-        self.marches = march_order::back_to_front(&clouds, view);
+        // Joint marches copy their members' grids into the atlas, whose slots are at most
+        // JOINT_ATLAS_RESOLUTION (and the device's 3D textures) a side: members finer than that
+        // are marched one by one, in the centres' order.
+        let limit = JOINT_ATLAS_RESOLUTION
+            .min(device.limits().max_texture_dimension_3d / (2 * MAX_JOINT as u32));
+        let resolution = |i: usize| {
+            slots[self.drawn_clouds[i].slot]
+                .cloud
+                .settings
+                .physical
+                .density_resolution
+        };
+        self.marches = march_order::back_to_front(&clouds, view)
+            .into_iter()
+            .flat_map(|march| {
+                if march.len() > 1 && march.iter().any(|&i| resolution(i) > limit) {
+                    march.into_iter().map(|i| vec![i]).collect()
+                } else {
+                    vec![march]
+                }
+            })
+            .collect();
+        let joint_resolution = self
+            .marches
+            .iter()
+            .filter(|march| march.len() > 1)
+            .flatten()
+            .map(|&i| resolution(i))
+            .max();
+        let atlas_resolution = match (&self.joint_atlas, joint_resolution) {
+            (_, None) => 0,
+            (Some(atlas), Some(r)) if atlas.resolution >= r => atlas.resolution,
+            (_, Some(r)) => {
+                self.joint_atlas = Some(JointAtlas::new(device, r));
+                r
+            }
+        };
         let joint: Vec<JointMembers> = self
             .marches
             .iter()
             .filter(|march| march.len() > 1)
             .map(|march| {
                 let mut members = JointMembers {
-                    count: [march.len() as u32, 0, 0, 0],
+                    count: [march.len() as u32, atlas_resolution, 0, 0],
                     ..JointMembers::default()
                 };
                 for (member, &i) in members.member.iter_mut().zip(march) {
-                    let physical = &slots[self.drawn_clouds[i].slot].cloud.settings.physical;
-                    let (min, max) = (clouds[i].bounds_min, clouds[i].bounds_max);
+                    let settings = &slots[self.drawn_clouds[i].slot].cloud.settings;
+                    let (physical, volume) = (&settings.physical, &settings.volume);
+                    let centre = Vec3::from(volume.position);
+                    let min = centre + Vec3::from(volume.bounds_min);
+                    let max = centre + Vec3::from(volume.bounds_max);
                     let step = min.distance(max) / physical.view_steps_per_diagonal() as f32;
                     *member = JointMember {
                         box_min: min.extend(physical.density_resolution as f32).into(),
@@ -1136,22 +1184,31 @@ impl Renderer {
                 let uniforms = (march.len() > 1).then(|| joint_uniforms.next()).flatten();
                 let &(first, _, grids) = members.first()?;
                 let rect = march_order::union_rect(members.iter().map(|(_, d, _)| d.rect));
-                let grids_of: Vec<_> = members
-                    .iter()
-                    .map(|(_, _, g)| (&g.density, &g.lighting))
-                    .collect();
-                let joint = match uniforms {
-                    Some(uniforms) if members.len() == march.len() => {
-                        march_pipeline.bind_joint(device, uniforms, &grids_of)
+                let joint = match (uniforms, &self.joint_atlas) {
+                    (Some(uniforms), Some(atlas)) if members.len() == march.len() => {
+                        march_pipeline.bind_joint(device, uniforms, atlas)
                     }
                     _ => None,
                 };
+                // A joint march's members' grids, to copy into the atlas before it draws.
+                let copies: Vec<_> = match joint {
+                    Some(_) => members
+                        .iter()
+                        .map(|(_, _, g)| (&g.density, &g.lighting))
+                        .collect(),
+                    None => Vec::new(),
+                };
                 let inputs = joint.clone().unwrap_or_else(|| grids.march_inputs.clone());
-                Some((rect, groups[first].clone(), inputs, joint.is_some()))
+                Some((rect, groups[first].clone(), inputs, joint.is_some(), copies))
             })
             .collect();
         // The first pass clears the image (and draws the first march, if any).
         for i in 0..marches.len().max(1) {
+            if let (Some((.., copies)), Some(atlas)) = (marches.get(i), &self.joint_atlas) {
+                for (slot, (density, lighting)) in copies.iter().enumerate() {
+                    atlas.copy_in(encoder, slot as u32, density, lighting);
+                }
+            }
             let load = |view| color_attachment(view, (i == 0).then_some(wgpu::Color::TRANSPARENT));
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("Physical::radiance_pass"),
@@ -1165,7 +1222,7 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            let Some((rect, group, inputs, joint)) = marches.get(i) else {
+            let Some((rect, group, inputs, joint, _)) = marches.get(i) else {
                 continue;
             };
             if let Some(rect) = *rect {
@@ -1741,5 +1798,6 @@ impl Renderer {
             + self.view.gpu_bytes()
             + self.sky_shadow.as_ref().map_or(0, SkyShadowMap::gpu_bytes)
             + self.splats.as_ref().map_or(0, SplatBuffer::gpu_bytes)
+            + self.joint_atlas.as_ref().map_or(0, JointAtlas::gpu_bytes)
     }
 }

@@ -926,7 +926,8 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
 
 /// Physical lighting's overlap, per ray (`march_order.rs`): the two interpenetrating clouds
 /// of the paper test above, lit physically and drawn into a linear layer. Their boxes meet, so
-/// no order of the two marches is right for every ray; the frame marches them jointly. Each
+/// no order of the two marches is right for every ray; the frame marches them jointly, their
+/// steps taken in the order of distance along each ray. Each
 /// pixel both cover is checked against the CPU march (`reference::physical_march`) that samples
 /// both clouds' grids (read back from the GPU) at every step of the ray, 512 steps over their
 /// span; the old order by centre (each cloud marched alone, the nearer laid over the farther)
@@ -1062,9 +1063,9 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
         disputed[0],
         disputed[1]
     );
-    // Measured on lavapipe: 937 pixels, 110 disputed; 0.0016 relative from the per-ray march
-    // (0% of pixels over 5%), 0.0202 from the order by centre; where disputed 0.0016 against
-    // 0.1351 (0.012 of it). Marching the two one by one by centre gives 0.0237 (11.6% over
+    // Measured on lavapipe: 937 pixels, 110 disputed; 0.0024 relative from the per-ray march
+    // (0% of pixels over 5%), 0.0201 from the order by centre; where disputed 0.0057 against
+    // 0.1336 (0.043 of it). Marching the two one by one by centre gives 0.0237 (11.6% over
     // 5%) and 0.164 against 0.0011 where disputed. Bounds: the measured values plus a margin.
     assert!(count > 600, "the clouds overlap on screen: {count} pixels");
     assert!(

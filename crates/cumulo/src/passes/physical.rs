@@ -3,7 +3,8 @@
 //! crosses the extinction grid with energy-conserving single-scattering integration
 //! (Hillaire 2016), a two-lobe Henyey-Greenstein phase and Wrenninge's multiple-scattering
 //! octaves, lit by the lighting grid of step 2. The march goes through one cloud, or through
-//! up to [`MAX_JOINT`] clouds whose boxes meet, jointly (`march_order.rs`).
+//! up to [`MAX_JOINT`] clouds whose boxes meet, jointly: each member's own steps, taken in
+//! the order of their distance along the ray (`march_order.rs`, physical_joint.wgsl).
 
 use super::{
     compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, texture_binding,
@@ -118,33 +119,27 @@ impl Physical {
         }
     }
 
-    /// Binds a joint march's members (`uniforms`, a [`JointMembers`]) and their extinction and
-    /// lighting grids, in the members' order; `None` where this format has no joint march or
-    /// no grids are given. Slots past the grids given repeat the first (the shader skips them).
+    /// Binds a joint march's members (`uniforms`, a [`JointMembers`]) and the atlas their
+    /// grids were copied into; `None` where this format has no joint march.
     pub fn bind_joint(
         &self,
         device: &wgpu::Device,
         uniforms: &wgpu::Buffer,
-        grids: &[(&GridTexture, &GridTexture)],
+        atlas: &JointAtlas,
     ) -> Option<wgpu::BindGroup> {
         let joint = self.joint.as_ref()?;
-        let &first = grids.first()?;
-        let grid = |k: usize| grids.get(k).copied().unwrap_or(first);
-        let mut entries = vec![
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            },
-            sampler_binding(1, &self.grid_sampler),
-        ];
-        for k in 0..MAX_JOINT {
-            entries.push(texture_binding(2 + k as u32, &grid(k).0.view));
-            entries.push(texture_binding(2 + (MAX_JOINT + k) as u32, &grid(k).1.view));
-        }
         Some(device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("Physical::joint_inputs_bind_group"),
             layout: &joint.inputs_layout,
-            entries: &entries,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: uniforms.as_entire_binding(),
+                },
+                sampler_binding(1, &self.grid_sampler),
+                texture_binding(2, &atlas.density_view),
+                texture_binding(3, &atlas.lighting_view),
+            ],
         }))
     }
 
@@ -216,13 +211,14 @@ impl JointPipelines {
     ) -> Self {
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let d3 = wgpu::TextureViewDimension::D3;
-        let mut entries = vec![uniform_entry(0, fragment), sampler_entry(1, fragment)];
-        entries.extend(
-            (0..2 * MAX_JOINT as u32).map(|k| texture_entry(2 + k, fragment, d3, FILTERABLE)),
-        );
         let inputs_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Physical::joint_inputs_layout"),
-            entries: &entries,
+            entries: &[
+                uniform_entry(0, fragment),
+                sampler_entry(1, fragment),
+                texture_entry(2, fragment, d3, FILTERABLE),
+                texture_entry(3, fragment, d3, FILTERABLE),
+            ],
         });
         let layout = pipeline_layout(
             device,
@@ -246,5 +242,102 @@ impl JointPipelines {
                 .build_with_cloud_depth(device),
             inputs_layout,
         }
+    }
+}
+
+/// The largest grid a joint march takes (the atlases of 64³ slots hold 18 MiB); clouds finer
+/// than this are marched one by one.
+pub const JOINT_ATLAS_RESOLUTION: u32 = 64;
+
+/// The atlases a joint march samples its members' grids from: the extinction grids of
+/// [`MAX_JOINT`] members (`R x R x 4R`, member k at z = k R) and their stacked lighting grids
+/// (`R x R x 8R`, member k at z = 2k R), each from its slot's corner (one texture per kind,
+/// so the march samples one place whatever the member). Reused by every joint march of a
+/// frame in turn: each copies its members in before it draws.
+pub struct JointAtlas {
+    /// The slots' resolution: the largest member grid's.
+    pub resolution: u32,
+    density: wgpu::Texture,
+    density_view: wgpu::TextureView,
+    lighting: wgpu::Texture,
+    lighting_view: wgpu::TextureView,
+}
+
+impl JointAtlas {
+    /// Atlases of slots of `resolution` texels per side.
+    pub fn new(device: &wgpu::Device, resolution: u32) -> Self {
+        let make = |label, format, stack: u32| {
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: resolution,
+                    height: resolution,
+                    depth_or_array_layers: resolution * stack,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            (texture, view)
+        };
+        let slots = MAX_JOINT as u32;
+        let (density, density_view) = make(
+            "Physical::joint_density_atlas",
+            wgpu::TextureFormat::R16Float,
+            slots,
+        );
+        let (lighting, lighting_view) = make(
+            "Physical::joint_lighting_atlas",
+            wgpu::TextureFormat::Rgba16Float,
+            2 * slots,
+        );
+        Self {
+            resolution,
+            density,
+            density_view,
+            lighting,
+            lighting_view,
+        }
+    }
+
+    /// Copies member `slot`'s grids (at most [`JointAtlas::resolution`] per side) into its
+    /// slots.
+    pub fn copy_in(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        slot: u32,
+        density: &GridTexture,
+        lighting: &GridTexture,
+    ) {
+        let r = self.resolution;
+        for (grid, atlas, z) in [
+            (density, &self.density, slot * r),
+            (lighting, &self.lighting, 2 * slot * r),
+        ] {
+            encoder.copy_texture_to_texture(
+                grid.texture.as_image_copy(),
+                wgpu::TexelCopyTextureInfo {
+                    texture: atlas,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d { x: 0, y: 0, z },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::Extent3d {
+                    width: grid.resolution,
+                    height: grid.resolution,
+                    depth_or_array_layers: grid.depth,
+                },
+            );
+        }
+    }
+
+    /// Bytes of GPU memory the atlases hold.
+    pub fn gpu_bytes(&self) -> u64 {
+        let texels = u64::from(self.resolution).pow(3) * MAX_JOINT as u64;
+        texels * 2 + 2 * texels * 8
     }
 }

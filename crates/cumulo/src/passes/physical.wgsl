@@ -1,6 +1,6 @@
 // Physical lighting, step 3 (docs/PHYSICAL.md): one full-screen pass marching every view ray
 // through the extinction grid: of one cloud (physical_one.wgsl), or of up to four
-// interpenetrating clouds jointly (physical_joint.wgsl), each of which defines the medium. Per step of length ds, with σt from the grid, σs = albedo σt and
+// interpenetrating clouds jointly (physical_joint.wgsl), each of which defines `gather_ray`. Per step of length ds, with σt from the grid, σs = albedo σt and
 // the in-scattered radiance per unit σs
 //   J = E_sun Σ_n b^n P(cos θ, c^n g) exp(-a^n τ_sun) + sky term (from step 2),
 // the step adds T · σs J (1 - exp(-σt ds)) / σt (Hillaire 2016: exact for a constant σt and J
@@ -136,20 +136,31 @@ fn interleaved_gradient_noise(pixel: vec2f) -> f32 {
     return fract(52.9829189 * fract(dot(pixel, vec2f(0.06711056, 0.00583715))));
 }
 
+// What a march has gathered so far: the radiance toward the eye, the transmittance, and the
+// distance weighted by each step's share of the opacity.
+struct Gathered {
+    radiance: vec3f,
+    transmittance: f32,
+    weighted_depth: f32,
+}
+
+// Adds a step of `ds` through `medium`, sampled `distance` along the ray (Hillaire 2016: ∫ T σs
+// J over the step, with σs = albedo σt, is albedo J (1 - exp(-σt ds))); whether the ray is now
+// opaque.
+fn gather(g: ptr<function, Gathered>, medium: Medium, ds: f32, distance: f32) -> bool {
+    let step_transmittance = exp(-medium.sigma_t * ds);
+    let albedo = frame.physical_medium.y;
+    (*g).radiance += (*g).transmittance * albedo * medium.scattered * (1.0 - step_transmittance);
+    (*g).weighted_depth += (*g).transmittance * (1.0 - step_transmittance) * distance;
+    (*g).transmittance *= step_transmittance;
+    return (*g).transmittance < 1e-4;
+}
+
+// The march of a pixel: its ray through the medium (`gather_ray`, of one cloud or of several
+// jointly), up to the host's scene.
 fn march(in: VertexOutput) -> March {
     let ray = view_ray_ndc(in.ndc);
-    let direction = ray.direction;
-    let eye = ray.origin;
-    // The march ends at the box's far side or at the host's scene, whichever is nearer. Its
-    // steps are spread over the box's whole span and the one the scene cuts is shortened, so
-    // that a scene behind the cloud leaves every step in front of it where it was.
-    let span = ray_span(eye, direction);
     let scene = scene_distance_at(in.clip.xy);
-    let end = min(span.y, scene);
-    let start = max(span.x, 0.0);
-    var radiance = vec3f(0.0);
-    var transmittance = 1.0;
-    var weighted_depth = 0.0;
     // Temporal reuse: the samples' place within their steps, per pixel and frame (else the
     // middle of each step).
     var within = 0.5;
@@ -157,35 +168,10 @@ fn march(in: VertexOutput) -> March {
         let full = in.clip.xy * frame.camera_near.y + frame.camera_near.zw;
         within = fract(interleaved_gradient_noise(floor(full)) + frame.temporal.y);
     }
-    if end > start {
-        let steps = march_steps(eye, direction, start, span.y);
-        let whole_step = (span.y - start) / f32(steps);
-        // Light travels along light_direction; it reaches the eye scattered by θ.
-        let cos_theta = dot(frame.light_direction.xyz, -direction);
-        let albedo = frame.physical_medium.y;
-        for (var i = 0u; i < steps; i++) {
-            let step_start = start + f32(i) * whole_step;
-            if step_start >= end {
-                break;
-            }
-            let ds = min(whole_step, end - step_start);
-            let distance = step_start + within * ds;
-            let medium = medium_at(eye + direction * distance, direction, cos_theta);
-            if medium.sigma_t <= 1e-6 {
-                continue;
-            }
-            let step_transmittance = exp(-medium.sigma_t * ds);
-            // ∫ T σs J over the step, with σs = albedo σt: albedo J (1 - exp(-σt ds)).
-            radiance += transmittance * albedo * medium.scattered * (1.0 - step_transmittance);
-            weighted_depth += transmittance * (1.0 - step_transmittance) * distance;
-            transmittance *= step_transmittance;
-            if transmittance < 1e-4 {
-                break;
-            }
-        }
-    }
-    let depth = weighted_depth / max(1.0 - transmittance, 1e-6);
-    return March(radiance, transmittance, depth, direction, scene);
+    var g = Gathered(vec3f(0.0), 1.0, 0.0);
+    gather_ray(&g, ray.origin, ray.direction, scene, within);
+    let depth = g.weighted_depth / max(1.0 - g.transmittance, 1e-6);
+    return March(g.radiance, g.transmittance, depth, ray.direction, scene);
 }
 
 @fragment

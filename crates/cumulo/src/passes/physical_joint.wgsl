@@ -1,8 +1,9 @@
 // Physical lighting's view march through up to four clouds whose boxes meet (physical.wgsl,
-// march_order.rs): one march over the union of the ray's spans through their boxes, sampling
-// every member's grids at each step. Where media overlap, their extinctions add and the light
-// they scatter is their mean weighted by each one's σt. The frame's uniforms are the first
-// member's; the members differ only in box, grids and step.
+// march_order.rs). Each member is stepped along the ray exactly as its own march would step it
+// (physical_one.wgsl), and the members' steps are taken in the order of their distance along
+// the ray, whichever member each belongs to: where the boxes overlap the members' thin slabs
+// interleave, so the ray itself orders the clouds, at the cost of the clouds' own steps. The
+// frame's uniforms are the first member's; the members differ only in box, grids and step.
 
 struct Member {
     // The box's low corner; w: its grids' resolution.
@@ -13,99 +14,100 @@ struct Member {
 }
 
 struct Members {
-    // x: how many members (1 to 4).
+    // x: how many members (1 to 4); y: the atlas's slot resolution.
     count: vec4u,
     member: array<Member, 4>,
 }
 
+// The members' grids copied into two atlases, member k's extinction grid at z = k R of the
+// first (R x R x 4R), its two lighting grids at z = 2k R of the second (R x R x 8R), each from
+// its slot's corner.
 @group(1) @binding(0) var<uniform> members: Members;
 @group(1) @binding(1) var grid_sampler: sampler;
-@group(1) @binding(2) var density_0: texture_3d<f32>;
-@group(1) @binding(3) var density_1: texture_3d<f32>;
-@group(1) @binding(4) var density_2: texture_3d<f32>;
-@group(1) @binding(5) var density_3: texture_3d<f32>;
-@group(1) @binding(6) var lighting_0: texture_3d<f32>;
-@group(1) @binding(7) var lighting_1: texture_3d<f32>;
-@group(1) @binding(8) var lighting_2: texture_3d<f32>;
-@group(1) @binding(9) var lighting_3: texture_3d<f32>;
+@group(1) @binding(2) var density_atlas: texture_3d<f32>;
+@group(1) @binding(3) var lighting_atlas: texture_3d<f32>;
 
-fn member_span(m: Member, eye: vec3f, direction: vec3f) -> vec2f {
-    let inverse = 1.0 / direction;
-    let a = (m.box_min.xyz - eye) * inverse;
-    let b = (m.box_max.xyz - eye) * inverse;
-    let near = min(a, b);
-    let far = max(a, b);
-    return vec2f(max(max(near.x, near.y), near.z), min(min(far.x, far.y), far.z));
+// One member's steps along the ray: from `start`, `steps` of `whole` (the last may be cut at
+// `end`), `next` the next to take.
+struct Track {
+    start: f32,
+    whole: f32,
+    end: f32,
+    steps: u32,
+    next: u32,
 }
 
-fn member_hit(span: vec2f) -> bool {
-    return span.y > max(span.x, 0.0);
-}
-
-// From the first box the ray enters to the last it leaves (empty where it meets none).
-fn ray_span(eye: vec3f, direction: vec3f) -> vec2f {
-    var spans = vec2f(NO_SCENE, -NO_SCENE);
-    for (var k = 0u; k < members.count.x; k++) {
-        let span = member_span(members.member[k], eye, direction);
-        if member_hit(span) {
-            spans = vec2f(min(spans.x, span.x), max(spans.y, span.y));
+fn gather_ray(g: ptr<function, Gathered>, eye: vec3f, direction: vec3f, scene: f32, within: f32) {
+    var tracks: array<Track, 4>;
+    var left = 0u;
+    for (var k = 0u; k < 4u; k++) {
+        tracks[k] = Track(0.0, 0.0, 0.0, 0u, 0u);
+        if k >= members.count.x {
+            continue;
         }
-    }
-    return spans;
-}
-
-// Steps as fine as the finest member the ray meets, at most four members' worth of steps.
-fn march_steps(eye: vec3f, direction: vec3f, start: f32, span_end: f32) -> u32 {
-    var step = NO_SCENE;
-    for (var k = 0u; k < members.count.x; k++) {
         let m = members.member[k];
-        if member_hit(member_span(m, eye, direction)) {
-            step = min(step, m.box_max.w);
+        let inverse = 1.0 / direction;
+        let a = (m.box_min.xyz - eye) * inverse;
+        let b = (m.box_max.xyz - eye) * inverse;
+        let near = min(a, b);
+        let far = max(a, b);
+        let span = vec2f(max(max(near.x, near.y), near.z), min(min(far.x, far.y), far.z));
+        let start = max(span.x, 0.0);
+        let end = min(span.y, scene);
+        if end <= start {
+            continue;
+        }
+        let steps = max(1u, u32(ceil((span.y - start) / m.box_max.w)));
+        tracks[k] = Track(start, (span.y - start) / f32(steps), end, steps, 0u);
+        left += steps;
+    }
+    let cos_theta = dot(frame.light_direction.xyz, -direction);
+    for (var n = 0u; n < left; n++) {
+        // The member whose next step starts nearest.
+        var best = 4u;
+        var best_start = NO_SCENE;
+        for (var k = 0u; k < 4u; k++) {
+            let t = tracks[k];
+            let step_start = t.start + f32(t.next) * t.whole;
+            if t.next < t.steps && step_start < t.end && step_start < best_start {
+                best = k;
+                best_start = step_start;
+            }
+        }
+        if best == 4u {
+            break;
+        }
+        tracks[best].next += 1u;
+        let ds = min(tracks[best].whole, tracks[best].end - best_start);
+        let distance = best_start + within * ds;
+        let medium = member_medium(best, eye + direction * distance, direction, cos_theta);
+        if medium.sigma_t <= 1e-6 {
+            continue;
+        }
+        if gather(g, medium, ds, distance) {
+            break;
         }
     }
-    return clamp(u32(ceil((span_end - start) / step)), 1u, 4096u);
 }
 
-// Adds member `m`'s σt and σt J at `p` into `total`, where `p` is inside its box.
-fn add_member(
-    density: texture_3d<f32>,
-    lighting: texture_3d<f32>,
-    m: Member,
-    p: vec3f,
-    direction: vec3f,
-    cos_theta: f32,
-    total: ptr<function, Medium>,
-) {
-    let uvw = (p - m.box_min.xyz) / (m.box_max.xyz - m.box_min.xyz);
-    if any(uvw < vec3f(0.0)) || any(uvw > vec3f(1.0)) {
-        return;
-    }
-    let sigma_t = textureSampleLevel(density, grid_sampler, uvw, 0.0).r;
-    if sigma_t <= 1e-6 {
-        return;
-    }
+// Member `k`'s medium at `p` inside its box, from its slots of the atlases: its grids' texel
+// coordinates clamped half a texel inside, as the sampler's edge clamp is for one cloud.
+fn member_medium(k: u32, p: vec3f, direction: vec3f, cos_theta: f32) -> Medium {
+    let m = members.member[k];
     let res = m.box_min.w;
-    let light = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 0.0, res), 0.0);
-    let sky_xy = textureSampleLevel(lighting, grid_sampler, lighting_uvw(uvw, 1.0, res), 0.0);
-    (*total).sigma_t += sigma_t;
-    (*total).scattered += sigma_t * scattering(light, sky_xy, direction, cos_theta);
-}
-
-fn medium_at(p: vec3f, direction: vec3f, cos_theta: f32) -> Medium {
-    var total = Medium(0.0, vec3f(0.0));
-    let count = members.count.x;
-    add_member(density_0, lighting_0, members.member[0], p, direction, cos_theta, &total);
-    if count > 1u {
-        add_member(density_1, lighting_1, members.member[1], p, direction, cos_theta, &total);
+    let atlas = f32(members.count.y);
+    let uvw = (p - m.box_min.xyz) / (m.box_max.xyz - m.box_min.xyz);
+    let texel = clamp(uvw * res, vec3f(0.5), vec3f(res - 0.5));
+    let xy = texel.xy / atlas;
+    let slot = f32(k) * atlas;
+    let density_uvw = vec3f(xy, (slot + texel.z) / (4.0 * atlas));
+    let sigma_t = textureSampleLevel(density_atlas, grid_sampler, density_uvw, 0.0).r;
+    if sigma_t <= 1e-6 {
+        return Medium(0.0, vec3f(0.0));
     }
-    if count > 2u {
-        add_member(density_2, lighting_2, members.member[2], p, direction, cos_theta, &total);
-    }
-    if count > 3u {
-        add_member(density_3, lighting_3, members.member[3], p, direction, cos_theta, &total);
-    }
-    if total.sigma_t > 0.0 {
-        total.scattered /= total.sigma_t;
-    }
-    return total;
+    let sun_z = (2.0 * slot + texel.z) / (8.0 * atlas);
+    let sky_z = (2.0 * slot + res + texel.z) / (8.0 * atlas);
+    let light = textureSampleLevel(lighting_atlas, grid_sampler, vec3f(xy, sun_z), 0.0);
+    let sky_xy = textureSampleLevel(lighting_atlas, grid_sampler, vec3f(xy, sky_z), 0.0);
+    return Medium(sigma_t, scattering(light, sky_xy, direction, cos_theta));
 }
