@@ -661,13 +661,21 @@ impl Renderer {
     }
 
     /// The frame's shadows: each receiver's splats added up in its image (cleared first), then
-    /// the sky's sum resolved into its map.
-    fn encode_shadows(&self, encoder: &mut wgpu::CommandEncoder) {
+    /// the sky's sum resolved into its map. With `clouds_read`, only the clouds of those slots
+    /// receive theirs: physical lighting reads a cloud's image only when it makes the cloud's
+    /// lighting grid, so the others keep their last (paper lighting reads every drawn cloud's
+    /// every frame).
+    fn encode_shadows(&self, encoder: &mut wgpu::CommandEncoder, clouds_read: Option<&[usize]>) {
         let (Some(splats), Some(_)) = (&self.splats, &self.cloudscape) else {
             return;
         };
         let slots = self.pool.slots();
         for (receiver, runs) in &self.splat_plan.receivers {
+            if let (Receiver::Cloud(slot), Some(read)) = (receiver, clouds_read) {
+                if !read.contains(slot) {
+                    continue;
+                }
+            }
             let view = match receiver {
                 Receiver::Cloud(slot) => match slots.get(*slot) {
                     Some(s) => &s.cloud.sized.entry_view,
@@ -1377,7 +1385,7 @@ impl Renderer {
                 &density,
                 |i| span_of(i, k),
             );
-            self.encode_shadows(encoder);
+            self.encode_shadows(encoder, Some(&light));
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_light(p, e, t, s),
@@ -1391,7 +1399,7 @@ impl Renderer {
                 &prepared,
                 |_| None,
             );
-            self.encode_shadows(encoder);
+            self.encode_shadows(encoder, None);
         }
     }
 
