@@ -1078,3 +1078,54 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
         "where the orders differ the GPU follows the ray, not the centres"
     );
 }
+
+/// A joint march copies its members' grids into an atlas of slots at most
+/// `JOINT_ATLAS_RESOLUTION` a side: two interpenetrating 32³ clouds are marched jointly (the
+/// frame holds the atlas: its bytes over those of the same clouds apart are the atlas's), two
+/// of 128³ one by one (no atlas: 151 MB it would take), and both draw without an error.
+#[test]
+fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
+    use cumulo::passes::physical::JOINT_ATLAS_RESOLUTION;
+    let gpu = gpu();
+    let (width, height) = (96, 54);
+    let mut base = sky(Lighting::Physical);
+    base.field.lod = false;
+    base.shadows.enabled = false;
+    base.performance.temporal_phases = 1;
+    let camera = Camera::from(&base.camera);
+    let forward = (camera.target - camera.position).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
+    let near = camera.position + forward * 13.0 - right * 1.5;
+    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    // Apart: the far cloud 30 units farther, still overlapping the near one on screen.
+    let apart = far + forward * 30.0;
+    for resolution in [32, 128] {
+        let bytes = |far: Vec3| {
+            let mut settings = placed(base.clone(), vec![cloud(near, 3), cloud(far, 8)]);
+            settings.physical.density_resolution = resolution;
+            let mut renderer = common::renderer(&gpu, &settings);
+            let (image, stats) = frame_sized(&gpu, &mut renderer, &camera, 0.0, (width, height));
+            assert_eq!(stats.drawn, 2, "{resolution}³: both clouds drawn");
+            let mut empty = common::renderer(&gpu, &placed(settings.clone(), vec![]));
+            let (backdrop, _) = frame_sized(&gpu, &mut empty, &camera, 0.0, (width, height));
+            let covered = cloud_mask(&image, &backdrop).iter().filter(|&&c| c).count();
+            assert!(
+                covered > 300,
+                "{resolution}³: the clouds cover {covered} pixels"
+            );
+            assert_no_wgpu_errors(&gpu);
+            renderer.gpu_bytes()
+        };
+        let atlas = bytes(far) as i64 - bytes(apart) as i64;
+        let slots = u64::from(resolution.min(JOINT_ATLAS_RESOLUTION)).pow(3) * 4;
+        let expected = if resolution <= JOINT_ATLAS_RESOLUTION {
+            // An r16float and an rgba16float pair of four slots.
+            (slots * 2 + 2 * slots * 8) as i64
+        } else {
+            0
+        };
+        println!("{resolution}³: the joint frame holds {atlas} bytes more than the apart one");
+        assert_eq!(atlas, expected, "{resolution}³: the atlas's bytes");
+    }
+}
