@@ -118,7 +118,15 @@ fn push(runs: &mut Vec<Run>, cloud: usize, range: Range<u32>) {
 /// The clouds in groups that share no pixels with each other: connected through overlapping
 /// rectangles, each group in the clouds' order, the groups in the order of their first cloud.
 fn overlap_groups(clouds: &[CloudKeys<'_>]) -> Vec<Vec<usize>> {
-    let mut parent: Vec<usize> = (0..clouds.len()).collect();
+    connected(clouds.len(), |a, b| {
+        rects_overlap(clouds[a].rect, clouds[b].rect)
+    })
+}
+
+/// Items `0..n` in groups connected by `linked` (directly or through others), each group in
+/// ascending order, the groups in the order of their first item.
+pub(crate) fn connected(n: usize, linked: impl Fn(usize, usize) -> bool) -> Vec<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..n).collect();
     fn root(parent: &mut [usize], mut i: usize) -> usize {
         while parent[i] != i {
             parent[i] = parent[parent[i]];
@@ -126,23 +134,23 @@ fn overlap_groups(clouds: &[CloudKeys<'_>]) -> Vec<Vec<usize>> {
         }
         i
     }
-    for a in 0..clouds.len() {
-        for b in a + 1..clouds.len() {
-            if rects_overlap(clouds[a].rect, clouds[b].rect) {
+    for a in 0..n {
+        for b in a + 1..n {
+            if linked(a, b) {
                 let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
                 parent[ra.max(rb)] = ra.min(rb);
             }
         }
     }
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut group_of_root = vec![usize::MAX; clouds.len()];
-    for cloud in 0..clouds.len() {
-        let r = root(&mut parent, cloud);
+    let mut group_of_root = vec![usize::MAX; n];
+    for item in 0..n {
+        let r = root(&mut parent, item);
         if group_of_root[r] == usize::MAX {
             group_of_root[r] = groups.len();
             groups.push(Vec::new());
         }
-        groups[group_of_root[r]].push(cloud);
+        groups[group_of_root[r]].push(item);
     }
     groups
 }

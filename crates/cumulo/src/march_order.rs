@@ -19,7 +19,7 @@
 
 use glam::Vec3;
 
-use crate::billboard_order::rects_overlap;
+use crate::billboard_order::{connected, rects_overlap};
 
 /// The most clouds one joint march samples (its pass binds two grids for each).
 pub const MAX_JOINT: usize = 4;
@@ -92,32 +92,9 @@ pub fn back_to_front(clouds: &[MarchCloud], view: Viewpoint) -> Vec<Vec<usize>> 
 /// (directly or through others), each cut into runs of at most [`MAX_JOINT`] in the clouds'
 /// order; the marches in the order of their first cloud.
 fn joint_marches(clouds: &[MarchCloud]) -> Vec<Vec<usize>> {
-    let mut parent: Vec<usize> = (0..clouds.len()).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    for a in 0..clouds.len() {
-        for b in a + 1..clouds.len() {
-            if boxes_meet(&clouds[a], &clouds[b]) && rects_overlap(clouds[a].rect, clouds[b].rect) {
-                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-                parent[ra.max(rb)] = ra.min(rb);
-            }
-        }
-    }
-    let mut clusters: Vec<Vec<usize>> = Vec::new();
-    let mut cluster_of = vec![usize::MAX; clouds.len()];
-    for i in 0..clouds.len() {
-        let r = root(&mut parent, i);
-        if cluster_of[r] == usize::MAX {
-            cluster_of[r] = clusters.len();
-            clusters.push(Vec::new());
-        }
-        clusters[cluster_of[r]].push(i);
-    }
+    let clusters = connected(clouds.len(), |a, b| {
+        boxes_meet(&clouds[a], &clouds[b]) && rects_overlap(clouds[a].rect, clouds[b].rect)
+    });
     let mut marches: Vec<Vec<usize>> = clusters
         .iter()
         .flat_map(|cluster| cluster.chunks(MAX_JOINT).map(<[usize]>::to_vec))

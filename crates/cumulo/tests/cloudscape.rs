@@ -474,6 +474,22 @@ fn cumulus(centre: Vec3, half_extent: [f32; 3], seed: u64) -> PlacedCloud {
     }
 }
 
+/// The centres of two cumulus of [`pair`] that interpenetrate ahead of `camera` (the farther
+/// one's billboards in front of parts of the nearer): the nearer, then the farther.
+fn interpenetrating(camera: &Camera) -> (Vec3, Vec3) {
+    let forward = (camera.target - camera.position).normalize();
+    let right = forward.cross(Vec3::Y).normalize();
+    let near = camera.position + forward * 13.0 - right * 1.5;
+    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    (near, far)
+}
+
+/// `base` with two 12 x 7 x 12 cumulus placed at `near` and `far`.
+fn pair(base: Settings, near: Vec3, far: Vec3) -> Settings {
+    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
+    placed(base, vec![cloud(near, 3), cloud(far, 8)])
+}
+
 /// Two placed clouds side by side ahead of the settings' camera, one nearer than the other,
 /// overlapping on screen.
 fn two_clouds(lighting: Lighting) -> Settings {
@@ -796,6 +812,45 @@ impl KeptAgainstExact<'_> {
     }
 }
 
+/// The GPU's differences from a reference that orders per pixel (`[0]`) and from the order by
+/// cloud centre (`[1]`), summed over the pixels both clouds cover and over those where the two
+/// orders disagree, and the count of pixels off the reference by more than a tolerance.
+#[derive(Default)]
+struct OrderErrors {
+    count: usize,
+    disputed_count: usize,
+    over: usize,
+    all: [f64; 2],
+    disputed: [f64; 2],
+}
+
+impl OrderErrors {
+    /// One pixel: its two differences, whether it is off the reference, whether the orders
+    /// disagree there.
+    fn add(&mut self, errors: [f64; 2], over: bool, disputed: bool) {
+        self.count += 1;
+        self.over += usize::from(over);
+        for (k, error) in errors.into_iter().enumerate() {
+            self.all[k] += error;
+            if disputed {
+                self.disputed[k] += error;
+            }
+        }
+        self.disputed_count += usize::from(disputed);
+    }
+
+    /// The means over all pixels and over the disputed ones, and the share off the reference.
+    fn means(&self) -> ([f64; 2], [f64; 2], f64) {
+        let n = self.count.max(1) as f64;
+        let d = self.disputed_count.max(1) as f64;
+        (
+            self.all.map(|e| e / n),
+            self.disputed.map(|e| e / d),
+            self.over as f64 / n,
+        )
+    }
+}
+
 /// Correct overlap in paper lighting: two clouds that interpenetrate, the nearer one's centre
 /// in front but billboards of the farther one in front of parts of it. Each pixel both cover
 /// is checked against the CPU reference (`reference.rs`, shading each billboard from its cloud's
@@ -815,13 +870,9 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
     base.field.billboards = 48;
     base.shadows.enabled = false;
     let camera = Camera::from(&base.camera);
-    let forward = (camera.target - camera.position).normalize();
-    let right = forward.cross(Vec3::Y).normalize();
-    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
-    let near = camera.position + forward * 13.0 - right * 1.5;
-    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    let (near, far) = interpenetrating(&camera);
     for early_termination in [false, true] {
-        let mut settings = placed(base.clone(), vec![cloud(near, 3), cloud(far, 8)]);
+        let mut settings = pair(base.clone(), near, far);
         settings.performance.early_termination = early_termination;
         settings.performance.batch_size = 8;
         let mut renderer = common::renderer(&gpu, &settings);
@@ -859,8 +910,7 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
         };
         // Over every pixel both clouds cover, and over those where the two orders differ by
         // more than 3 steps: the GPU's difference from each order.
-        let (mut all, mut disputed) = ([0.0; 2], [0.0; 2]);
-        let (mut count, mut disputed_count, mut over) = (0usize, 0usize, 0usize);
+        let mut tally = OrderErrors::default();
         for y in 0..height {
             for x in 0..width {
                 let i = ((y * width + x) * 4) as usize;
@@ -881,22 +931,15 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
                     difference(gpu_rgb, centre_order),
                 ];
                 let worst = (0..3).map(|c| gpu_rgb[c].abs_diff(reference[c])).max();
-                over += usize::from(worst > Some(3));
-                count += 1;
-                for k in 0..2 {
-                    all[k] += errors[k];
-                }
-                if difference(centre_order, reference) > 3.0 {
-                    disputed_count += 1;
-                    for k in 0..2 {
-                        disputed[k] += errors[k];
-                    }
-                }
+                tally.add(
+                    errors,
+                    worst > Some(3),
+                    difference(centre_order, reference) > 3.0,
+                );
             }
         }
-        let n = count.max(1) as f64;
-        let d = disputed_count.max(1) as f64;
-        let (all, disputed, over) = (all.map(|e| e / n), disputed.map(|e| e / d), over as f64 / n);
+        let (count, disputed_count) = (tally.count, tally.disputed_count);
+        let (all, disputed, over) = tally.means();
         println!(
             "early termination {early_termination}: {count} pixels both clouds cover, GPU from \
              the order by distance {:.3}/255 ({:.1}% over 3 steps), from the order by centre \
@@ -946,12 +989,8 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     base.performance.temporal_phases = 1;
     base.performance.render_scale = 1.0;
     let camera = Camera::from(&base.camera);
-    let forward = (camera.target - camera.position).normalize();
-    let right = forward.cross(Vec3::Y).normalize();
-    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
-    let near = camera.position + forward * 13.0 - right * 1.5;
-    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
-    let settings = placed(base, vec![cloud(near, 3), cloud(far, 8)]);
+    let (near, far) = interpenetrating(&camera);
+    let settings = pair(base, near, far);
     let format = wgpu::TextureFormat::Rgba16Float;
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
     let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
@@ -1000,8 +1039,6 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     // Linear radiance of a premultiplied pixel under straight luminance weights, and the
     // relative difference of two, over a floor of a tenth of the clouds' mean.
     let luminance = |c: glam::Vec3| c.dot(glam::Vec3::new(0.2126, 0.7152, 0.0722));
-    let (mut count, mut disputed_count, mut over) = (0usize, 0usize, 0usize);
-    let (mut all, mut disputed) = ([0.0f64; 2], [0.0f64; 2]);
     let mut samples = Vec::new();
     for y in 0..height {
         for x in 0..width {
@@ -1033,26 +1070,17 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     let relative = |a: (Vec3, f32), b: (Vec3, f32)| {
         f64::from((luminance(a.0) - luminance(b.0)).abs() / luminance(b.0).max(floor))
     };
+    let mut tally = OrderErrors::default();
     for &(gpu_pixel, reference, centre_order) in &samples {
         let errors = [
             relative(gpu_pixel, reference),
             relative(gpu_pixel, centre_order),
         ];
-        count += 1;
-        over += usize::from(errors[0] > 0.05);
-        for k in 0..2 {
-            all[k] += errors[k];
-        }
-        if relative(centre_order, reference) > 0.05 {
-            disputed_count += 1;
-            for k in 0..2 {
-                disputed[k] += errors[k];
-            }
-        }
+        let disputed = relative(centre_order, reference) > 0.05;
+        tally.add(errors, errors[0] > 0.05, disputed);
     }
-    let n = count.max(1) as f64;
-    let d = disputed_count.max(1) as f64;
-    let (all, disputed, over) = (all.map(|e| e / n), disputed.map(|e| e / d), over as f64 / n);
+    let (count, disputed_count) = (tally.count, tally.disputed_count);
+    let (all, disputed, over) = tally.means();
     println!(
         "{count} pixels both clouds cover: GPU from the per-ray march {:.4} relative ({:.1}% \
          over 5%), from the order by centre {:.4}; {disputed_count} where the two differ by \
@@ -1093,16 +1121,12 @@ fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
     base.shadows.enabled = false;
     base.performance.temporal_phases = 1;
     let camera = Camera::from(&base.camera);
-    let forward = (camera.target - camera.position).normalize();
-    let right = forward.cross(Vec3::Y).normalize();
-    let cloud = |centre: Vec3, seed| cumulus(centre, [6.0, 3.5, 6.0], seed);
-    let near = camera.position + forward * 13.0 - right * 1.5;
-    let far = camera.position + forward * 15.0 + right * 1.5 + Vec3::Y * 0.5;
+    let (near, far) = interpenetrating(&camera);
     // Apart: the far cloud 30 units farther, still overlapping the near one on screen.
-    let apart = far + forward * 30.0;
+    let apart = far + (camera.target - camera.position).normalize() * 30.0;
     for resolution in [32, 128] {
         let bytes = |far: Vec3| {
-            let mut settings = placed(base.clone(), vec![cloud(near, 3), cloud(far, 8)]);
+            let mut settings = pair(base.clone(), near, far);
             settings.physical.density_resolution = resolution;
             let mut renderer = common::renderer(&gpu, &settings);
             let (image, stats) = frame_sized(&gpu, &mut renderer, &camera, 0.0, (width, height));

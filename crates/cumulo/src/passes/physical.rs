@@ -54,19 +54,78 @@ pub struct JointMembers {
     pub member: [JointMember; MAX_JOINT],
 }
 
-/// The joint march's pipelines: into the target, and into temporal reuse's layer with its
-/// cloud depth.
-struct JointPipelines {
+/// One march shader's pipelines over a full-screen triangle, premultiplied over the target:
+/// into the target, and into temporal reuse's layer with its cloud depth as a second target.
+struct MarchPipelines {
     pipeline: wgpu::RenderPipeline,
     layer_pipeline: wgpu::RenderPipeline,
+}
+
+impl MarchPipelines {
+    /// The pipelines of `source` with bind groups `frame_layout` and `inputs_layout`.
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        [frame_layout, inputs_layout]: [&wgpu::BindGroupLayout; 2],
+        source: String,
+        format: wgpu::TextureFormat,
+    ) -> Self {
+        let layout = pipeline_layout(
+            device,
+            &format!("{label}::pipeline_layout"),
+            &[frame_layout, inputs_layout],
+        );
+        let module = shader_module(device, &format!("{label}::shader"), source);
+        let (main, layer) = (
+            format!("{label}::pipeline"),
+            format!("{label}::layer_pipeline"),
+        );
+        let build = |label, fragment_entry| QuadPipeline {
+            label,
+            layout: &layout,
+            module: &module,
+            fragment_entry,
+            vertex_buffers: &[],
+            format,
+            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+            depth: None,
+        };
+        Self {
+            pipeline: build(&main, "fs_main").build(device),
+            layer_pipeline: build(&layer, "fs_layer_depth").build_with_cloud_depth(device),
+        }
+    }
+
+    /// Draws the pass's scissor: the march over the target; with `cloud_depth`, the clouds'
+    /// depth into the pass's second color attachment as well.
+    fn draw(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        frame: &wgpu::BindGroup,
+        inputs: &wgpu::BindGroup,
+        cloud_depth: bool,
+    ) {
+        pass.set_pipeline(if cloud_depth {
+            &self.layer_pipeline
+        } else {
+            &self.pipeline
+        });
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, inputs, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+/// The joint march's pipelines and the layout of its inputs.
+struct JointPipelines {
+    march: MarchPipelines,
     inputs_layout: wgpu::BindGroupLayout,
 }
 
 /// The pass's pipeline and layout.
 pub struct Physical {
-    pipeline: wgpu::RenderPipeline,
-    /// The march into temporal reuse's layer, with its cloud depth as a second target.
-    layer_pipeline: wgpu::RenderPipeline,
+    /// The march through one cloud.
+    march: MarchPipelines,
     inputs_layout: wgpu::BindGroupLayout,
     grid_sampler: wgpu::Sampler,
     /// Where this format's target takes joint marches (the radiance image's).
@@ -91,28 +150,14 @@ impl Physical {
                 sampler_entry(2, fragment),
             ],
         });
-        let layout = pipeline_layout(
-            device,
-            "Physical::pipeline_layout",
-            &[frame_layout, &inputs_layout],
-        );
-        let module = shader_module(device, "Physical::shader", source());
-        let build = |label, fragment_entry| QuadPipeline {
-            label,
-            layout: &layout,
-            module: &module,
-            fragment_entry,
-            vertex_buffers: &[],
-            format,
-            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-            depth: None,
-        };
-        let pipeline = build("Physical::pipeline", "fs_main").build(device);
-        let layer_pipeline =
-            build("Physical::layer_pipeline", "fs_layer_depth").build_with_cloud_depth(device);
         Self {
-            pipeline,
-            layer_pipeline,
+            march: MarchPipelines::new(
+                device,
+                "Physical",
+                [frame_layout, &inputs_layout],
+                source(),
+                format,
+            ),
             inputs_layout,
             grid_sampler: super::cloud::volume_sampler(device),
             joint: joint.then(|| JointPipelines::new(device, frame_layout, format)),
@@ -152,17 +197,9 @@ impl Physical {
         inputs: &wgpu::BindGroup,
         cloud_depth: bool,
     ) {
-        let Some(joint) = &self.joint else {
-            return;
-        };
-        pass.set_pipeline(if cloud_depth {
-            &joint.layer_pipeline
-        } else {
-            &joint.pipeline
-        });
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
-        pass.draw(0..3, 0..1);
+        if let Some(joint) = &self.joint {
+            joint.march.draw(pass, frame, inputs, cloud_depth);
+        }
     }
 
     /// Binds the extinction and lighting grids.
@@ -192,14 +229,7 @@ impl Physical {
         inputs: &wgpu::BindGroup,
         cloud_depth: bool,
     ) {
-        pass.set_pipeline(if cloud_depth {
-            &self.layer_pipeline
-        } else {
-            &self.pipeline
-        });
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
-        pass.draw(0..3, 0..1);
+        self.march.draw(pass, frame, inputs, cloud_depth);
     }
 }
 
@@ -220,26 +250,14 @@ impl JointPipelines {
                 texture_entry(3, fragment, d3, FILTERABLE),
             ],
         });
-        let layout = pipeline_layout(
-            device,
-            "Physical::joint_pipeline_layout",
-            &[frame_layout, &inputs_layout],
-        );
-        let module = shader_module(device, "Physical::joint_shader", joint_source());
-        let build = |label, fragment_entry| QuadPipeline {
-            label,
-            layout: &layout,
-            module: &module,
-            fragment_entry,
-            vertex_buffers: &[],
-            format,
-            blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
-            depth: None,
-        };
         Self {
-            pipeline: build("Physical::joint_pipeline", "fs_main").build(device),
-            layer_pipeline: build("Physical::joint_layer_pipeline", "fs_layer_depth")
-                .build_with_cloud_depth(device),
+            march: MarchPipelines::new(
+                device,
+                "Physical::joint",
+                [frame_layout, &inputs_layout],
+                joint_source(),
+                format,
+            ),
             inputs_layout,
         }
     }
