@@ -22,7 +22,7 @@ use glam::Vec3;
 use crate::billboard_order::{connected, rects_overlap};
 
 /// The most clouds one joint march samples (its pass binds two grids for each).
-pub const MAX_JOINT: usize = 4;
+pub const MAX_JOINT: usize = 8;
 
 /// One drawn cloud's part in the order: its box in world units and the target pixels it covers
 /// (x, y, width, height; `None`: all of them).
@@ -245,17 +245,19 @@ mod tests {
 
     #[test]
     fn a_cluster_larger_than_a_joint_march_is_cut_in_the_centres_order() {
-        // Six boxes in a row, each meeting the next.
-        let clouds: Vec<MarchCloud> = (0..6)
+        // MAX_JOINT + 2 boxes in a row, each meeting the next.
+        let n = MAX_JOINT + 2;
+        let clouds: Vec<MarchCloud> = (0..n)
             .map(|i| {
-                let x = (5 - i) as f32 * 1.5;
+                let x = (n - 1 - i) as f32 * 1.5;
                 cloud([x, 0.0, 0.0], [x + 2.0, 1.0, 1.0], ALL)
             })
             .collect();
         let order = back_to_front(&clouds, Viewpoint::Eye(Vec3::new(-20.0, 0.5, 0.5)));
-        assert_eq!(order, vec![vec![0, 1, 2, 3], vec![4, 5]]);
+        let first: Vec<usize> = (0..MAX_JOINT).collect();
+        assert_eq!(order, vec![first, vec![MAX_JOINT, MAX_JOINT + 1]]);
         let flat: Vec<usize> = order.concat();
-        assert_eq!(flat, (0..6).collect::<Vec<_>>(), "every cloud marched once");
+        assert_eq!(flat, (0..n).collect::<Vec<_>>(), "every cloud marched once");
     }
 
     #[test]

@@ -1110,7 +1110,7 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
 /// A joint march copies its members' grids into an atlas of slots at most
 /// `JOINT_ATLAS_RESOLUTION` a side: two interpenetrating 32³ clouds are marched jointly (the
 /// frame holds the atlas: its bytes over those of the same clouds apart are the atlas's), two
-/// of 128³ one by one (no atlas: 151 MB it would take), and both draw without an error.
+/// of 128³ one by one (no atlas: 302 MB it would take), and both draw without an error.
 #[test]
 fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
     use cumulo::passes::physical::JOINT_ATLAS_RESOLUTION;
@@ -1142,9 +1142,10 @@ fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
             renderer.gpu_bytes()
         };
         let atlas = bytes(far) as i64 - bytes(apart) as i64;
-        let slots = u64::from(resolution.min(JOINT_ATLAS_RESOLUTION)).pow(3) * 4;
+        let slots = u64::from(resolution.min(JOINT_ATLAS_RESOLUTION)).pow(3)
+            * cumulo::march_order::MAX_JOINT as u64;
         let expected = if resolution <= JOINT_ATLAS_RESOLUTION {
-            // An r16float and an rgba16float pair of four slots.
+            // An r16float and an rgba16float pair of MAX_JOINT slots.
             (slots * 2 + 2 * slots * 8) as i64
         } else {
             0

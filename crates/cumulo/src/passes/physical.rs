@@ -26,6 +26,7 @@ pub(crate) fn source() -> String {
 /// The joint march through up to [`MAX_JOINT`] clouds.
 pub(crate) fn joint_source() -> String {
     compose(&[
+        &format!("const MAX_JOINT: u32 = {MAX_JOINT}u;\n"),
         COMMON_WGSL,
         super::PHYSICAL_COMMON_WGSL,
         include_str!("physical_joint.wgsl"),
@@ -263,13 +264,13 @@ impl JointPipelines {
     }
 }
 
-/// The largest grid a joint march takes (the atlases of 64³ slots hold 18 MiB); clouds finer
-/// than this are marched one by one.
+/// The largest grid a joint march takes (the atlases of eight 64³ slots hold 36 MiB); clouds
+/// finer than this are marched one by one.
 pub const JOINT_ATLAS_RESOLUTION: u32 = 64;
 
 /// The atlases a joint march samples its members' grids from: the extinction grids of
-/// [`MAX_JOINT`] members (`R x R x 4R`, member k at z = k R) and their stacked lighting grids
-/// (`R x R x 8R`, member k at z = 2k R), each from its slot's corner (one texture per kind,
+/// [`MAX_JOINT`] members (`R x R x MAX_JOINT R`, member k at z = k R) and their stacked
+/// lighting grids (`R x R x 2 MAX_JOINT R`, member k at z = 2k R), each from its slot's corner (one texture per kind,
 /// so the march samples one place whatever the member). Reused by every joint march of a
 /// frame in turn: each copies its members in before it draws.
 pub struct JointAtlas {

@@ -1,4 +1,4 @@
-// Physical lighting's view march through up to four clouds whose boxes meet (physical.wgsl,
+// Physical lighting's view march through up to MAX_JOINT clouds whose boxes meet (physical.wgsl,
 // march_order.rs). Each member is stepped along the ray exactly as its own march would step it
 // (physical_one.wgsl), and the members' steps are taken in the order of their distance along
 // the ray, whichever member each belongs to: where the boxes overlap the members' thin slabs
@@ -14,13 +14,14 @@ struct Member {
 }
 
 struct Members {
-    // x: how many members (1 to 4); y: the atlas's slot resolution.
+    // x: how many members (1 to MAX_JOINT); y: the atlas's slot resolution.
     count: vec4u,
-    member: array<Member, 4>,
+    member: array<Member, MAX_JOINT>,
 }
 
 // The members' grids copied into two atlases, member k's extinction grid at z = k R of the
-// first (R x R x 4R), its two lighting grids at z = 2k R of the second (R x R x 8R), each from
+// first (R x R x MAX_JOINT R), its two lighting grids at z = 2k R of the second
+// (R x R x 2 MAX_JOINT R), each from
 // its slot's corner.
 @group(1) @binding(0) var<uniform> members: Members;
 @group(1) @binding(1) var grid_sampler: sampler;
@@ -38,9 +39,9 @@ struct Track {
 }
 
 fn gather_ray(g: ptr<function, Gathered>, eye: vec3f, direction: vec3f, scene: f32, within: f32) {
-    var tracks: array<Track, 4>;
+    var tracks: array<Track, MAX_JOINT>;
     var left = 0u;
-    for (var k = 0u; k < 4u; k++) {
+    for (var k = 0u; k < MAX_JOINT; k++) {
         tracks[k] = Track(0.0, 0.0, 0.0, 0u, 0u);
         if k >= members.count.x {
             continue;
@@ -64,9 +65,9 @@ fn gather_ray(g: ptr<function, Gathered>, eye: vec3f, direction: vec3f, scene: f
     let cos_theta = dot(frame.light_direction.xyz, -direction);
     for (var n = 0u; n < left; n++) {
         // The member whose next step starts nearest.
-        var best = 4u;
+        var best = MAX_JOINT;
         var best_start = NO_SCENE;
-        for (var k = 0u; k < 4u; k++) {
+        for (var k = 0u; k < members.count.x; k++) {
             let t = tracks[k];
             let step_start = t.start + f32(t.next) * t.whole;
             if t.next < t.steps && step_start < t.end && step_start < best_start {
@@ -74,7 +75,7 @@ fn gather_ray(g: ptr<function, Gathered>, eye: vec3f, direction: vec3f, scene: f
                 best_start = step_start;
             }
         }
-        if best == 4u {
+        if best == MAX_JOINT {
             break;
         }
         tracks[best].next += 1u;
@@ -100,13 +101,13 @@ fn member_medium(k: u32, p: vec3f, direction: vec3f, cos_theta: f32) -> Medium {
     let texel = clamp(uvw * res, vec3f(0.5), vec3f(res - 0.5));
     let xy = texel.xy / atlas;
     let slot = f32(k) * atlas;
-    let density_uvw = vec3f(xy, (slot + texel.z) / (4.0 * atlas));
+    let density_uvw = vec3f(xy, (slot + texel.z) / (f32(MAX_JOINT) * atlas));
     let sigma_t = textureSampleLevel(density_atlas, grid_sampler, density_uvw, 0.0).r;
     if sigma_t <= 1e-6 {
         return Medium(0.0, vec3f(0.0));
     }
-    let sun_z = (2.0 * slot + texel.z) / (8.0 * atlas);
-    let sky_z = (2.0 * slot + res + texel.z) / (8.0 * atlas);
+    let sun_z = (2.0 * slot + texel.z) / (2.0 * f32(MAX_JOINT) * atlas);
+    let sky_z = (2.0 * slot + res + texel.z) / (2.0 * f32(MAX_JOINT) * atlas);
     let light = textureSampleLevel(lighting_atlas, grid_sampler, vec3f(xy, sun_z), 0.0);
     let sky_xy = textureSampleLevel(lighting_atlas, grid_sampler, vec3f(xy, sky_z), 0.0);
     return Medium(sigma_t, scattering(light, sky_xy, direction, cos_theta));
