@@ -1,7 +1,8 @@
 // Physical lighting, step 3 (docs/PHYSICAL.md): one full-screen pass marching every view ray
 // through the extinction grid: of one cloud (physical_one.wgsl), or of up to MAX_JOINT
-// interpenetrating clouds jointly (physical_joint.wgsl), each of which defines `gather_ray`. Per step of length ds, with σt from the grid, σs = albedo σt and
-// the in-scattered radiance per unit σs
+// interpenetrating clouds jointly (physical_joint.wgsl), each of which defines `gather_ray`.
+// Per step of length ds, with σt from the grid, σs = albedo σt and the in-scattered radiance
+// per unit σs
 //   J = E_sun Σ_n b^n P(cos θ, c^n g) exp(-a^n τ_sun) + sky term (from step 2),
 // the step adds T · σs J (1 - exp(-σt ds)) / σt (Hillaire 2016: exact for a constant σt and J
 // over the step) and multiplies T by exp(-σt ds). The background (the sky, and the sun's disc
