@@ -1180,7 +1180,7 @@ impl Renderer {
         let marches: Vec<_> = self
             .marches
             .iter()
-            .filter_map(|march| {
+            .flat_map(|march| {
                 let members: Vec<_> = march
                     .iter()
                     .filter_map(|&i| {
@@ -1190,24 +1190,32 @@ impl Renderer {
                     })
                     .collect();
                 let uniforms = (march.len() > 1).then(|| joint_uniforms.next()).flatten();
-                let &(first, _, grids) = members.first()?;
-                let rect = march_order::union_rect(members.iter().map(|(_, d, _)| d.rect));
                 let joint = match (uniforms, &self.joint_atlas) {
                     (Some(uniforms), Some(atlas)) if members.len() == march.len() => {
                         march_pipeline.bind_joint(device, uniforms, atlas)
                     }
                     _ => None,
                 };
-                // A joint march's members' grids, to copy into the atlas before it draws.
-                let copies: Vec<_> = match joint {
-                    Some(_) => members
+                match joint {
+                    // One draw over the members' rectangles; their grids copied into the atlas
+                    // before it.
+                    Some(inputs) => {
+                        let rect = march_order::union_rect(members.iter().map(|(_, d, _)| d.rect));
+                        let copies: Vec<_> = members
+                            .iter()
+                            .map(|(_, _, g)| (&g.density, &g.lighting))
+                            .collect();
+                        vec![(rect, groups[march[0]].clone(), inputs, true, copies)]
+                    }
+                    // A cloud alone, or members that cannot be marched jointly: one by one.
+                    None => members
                         .iter()
-                        .map(|(_, _, g)| (&g.density, &g.lighting))
+                        .map(|&(i, drawn, grids)| {
+                            let inputs = grids.march_inputs.clone();
+                            (drawn.rect, groups[i].clone(), inputs, false, Vec::new())
+                        })
                         .collect(),
-                    None => Vec::new(),
-                };
-                let inputs = joint.clone().unwrap_or_else(|| grids.march_inputs.clone());
-                Some((rect, groups[first].clone(), inputs, joint.is_some(), copies))
+                }
             })
             .collect();
         // The first pass clears the image (and draws the first march, if any).
