@@ -811,11 +811,8 @@ pub fn sun_transmittance(
     let min = Vec4::from(u.volume_min).truncate();
     let max = Vec4::from(u.volume_max).truncate();
     let toward_sun = -Vec4::from(u.light_direction).truncate();
-    // The ray's span through the box.
-    let inverse = toward_sun.recip();
-    let (a, b) = ((min - world) * inverse, (max - world) * inverse);
-    let near = a.min(b).max_element().max(0.0);
-    let far = a.max(b).min_element();
+    let span = ray_box_span(min, max, world, toward_sun);
+    let (near, far) = (span.x.max(0.0), span.y);
     let mut tau = 0.0;
     let mut t = near + 0.5 * step;
     while t < far {
@@ -910,13 +907,17 @@ impl PhysicalGrids {
 
     /// Where the ray from `eye` along `direction` enters and leaves the box.
     fn span(&self, eye: Vec3, direction: Vec3) -> Vec2 {
-        let inverse = direction.recip();
-        let (a, b) = (
-            (self.bounds_min - eye) * inverse,
-            (self.bounds_max - eye) * inverse,
-        );
-        Vec2::new(a.min(b).max_element(), a.max(b).min_element())
+        ray_box_span(self.bounds_min, self.bounds_max, eye, direction)
     }
+}
+
+/// `ray_box_span` of physical_common.wgsl: the distances along the ray from `origin` along
+/// `direction` where it enters and leaves the box from `low` to `high` (entry after exit: a
+/// miss).
+pub fn ray_box_span(low: Vec3, high: Vec3, origin: Vec3, direction: Vec3) -> Vec2 {
+    let inverse = direction.recip();
+    let (a, b) = ((low - origin) * inverse, (high - origin) * inverse);
+    Vec2::new(a.min(b).max_element(), a.max(b).min_element())
 }
 
 fn henyey_greenstein(g: f32, cos_theta: f32) -> f32 {

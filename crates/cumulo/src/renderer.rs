@@ -843,12 +843,7 @@ impl Renderer {
             .drawn_clouds
             .iter()
             .map(|drawn| {
-                let volume = &slots[drawn.slot].cloud.settings.volume;
-                let centre = Vec3::from(volume.position);
-                let (bounds_min, bounds_max) = (
-                    centre + Vec3::from(volume.bounds_min),
-                    centre + Vec3::from(volume.bounds_max),
-                );
+                let (bounds_min, bounds_max) = slots[drawn.slot].cloud.settings.volume.world_box();
                 MarchCloud {
                     bounds_min,
                     bounds_max,
@@ -908,11 +903,8 @@ impl Renderer {
                     ..JointMembers::default()
                 };
                 for (member, &i) in members.member.iter_mut().zip(march) {
-                    let settings = &slots[self.drawn_clouds[i].slot].cloud.settings;
-                    let (physical, volume) = (&settings.physical, &settings.volume);
-                    let centre = Vec3::from(volume.position);
-                    let min = centre + Vec3::from(volume.bounds_min);
-                    let max = centre + Vec3::from(volume.bounds_max);
+                    let physical = &slots[self.drawn_clouds[i].slot].cloud.settings.physical;
+                    let (min, max) = (clouds[i].bounds_min, clouds[i].bounds_max);
                     let step = min.distance(max) / physical.view_steps_per_diagonal() as f32;
                     *member = JointMember {
                         box_min: min.extend(physical.density_resolution as f32).into(),
@@ -1783,14 +1775,13 @@ impl Renderer {
             .chain(self.casters.iter().map(|&slot| (slot, false)))
             .filter_map(|(slot, drawn)| {
                 let cloud = &slots.get(slot)?.cloud;
-                let volume = &cloud.settings.volume;
-                let centre = Vec3::from(volume.position);
+                let (bounds_min, bounds_max) = cloud.settings.volume.world_box();
                 Some(PreparedCloud {
                     volume: &cloud.sized.volume.texture,
                     density: cloud.sized.physical.as_ref().map(|g| &g.density.texture),
                     lighting: cloud.sized.physical.as_ref().map(|g| &g.lighting.texture),
-                    bounds_min: centre + Vec3::from(volume.bounds_min),
-                    bounds_max: centre + Vec3::from(volume.bounds_max),
+                    bounds_min,
+                    bounds_max,
                     drawn,
                     settings: &cloud.settings,
                 })

@@ -391,6 +391,17 @@ pub struct VolumeSettings {
     pub light_map_resolution: u32,
 }
 
+impl VolumeSettings {
+    /// The box in world units: its low and high corners.
+    pub fn world_box(&self) -> (glam::Vec3, glam::Vec3) {
+        let centre = glam::Vec3::from(self.position);
+        (
+            centre + glam::Vec3::from(self.bounds_min),
+            centre + glam::Vec3::from(self.bounds_max),
+        )
+    }
+}
+
 impl Default for VolumeSettings {
     fn default() -> Self {
         Self {

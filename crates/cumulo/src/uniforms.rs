@@ -195,8 +195,7 @@ impl FrameUniforms {
         let clip_from_world = camera.clip_from_world();
         let light_world_from_view = light.view_from_world.inverse();
         let center = Vec3::from(settings.volume.position);
-        let volume_min = center + Vec3::from(settings.volume.bounds_min);
-        let volume_max = center + Vec3::from(settings.volume.bounds_max);
+        let (volume_min, volume_max) = settings.volume.world_box();
         let resolution = settings.volume.resolution;
         let voxel_size = ((volume_max - volume_min) / resolution as f32).min_element();
         let noise = &settings.noise;

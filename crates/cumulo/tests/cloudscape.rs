@@ -1011,11 +1011,7 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
         )
         .expect("frame");
     gpu.queue.submit([encoder.finish()]);
-    let image: Vec<[f32; 4]> = gpu
-        .read_texture(&target.texture, 0)
-        .chunks_exact(8)
-        .map(|p| [0, 1, 2, 3].map(|c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))
-        .collect();
+    let image = common::linear_pixels(&gpu.read_texture(&target.texture, 0));
     let prepared = renderer.prepared_clouds();
     assert_eq!(prepared.len(), 2, "both clouds drawn");
     // Far to near by centre, as the frame lists them.

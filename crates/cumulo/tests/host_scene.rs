@@ -524,21 +524,13 @@ fn linear_view_depth_gives_the_picture_of_the_depth_buffer() {
 /// Reads an `Rgba16Float` image as linear RGBA, an 8-bit one as RGBA in [0, 1].
 fn pixels_of(bytes: &[u8], format: wgpu::TextureFormat) -> Vec<[f32; 4]> {
     if format == wgpu::TextureFormat::Rgba16Float {
-        linear_pixels(bytes)
+        common::linear_pixels(bytes)
     } else {
         bytes
             .chunks_exact(4)
             .map(|p| [0, 1, 2, 3].map(|c| f32::from(p[c]) / 255.0))
             .collect()
     }
-}
-
-/// Reads an `Rgba16Float` image as linear RGBA.
-fn linear_pixels(bytes: &[u8]) -> Vec<[f32; 4]> {
-    bytes
-        .chunks_exact(8)
-        .map(|p| [0, 1, 2, 3].map(|c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))
-        .collect()
 }
 
 /// Physical lighting into an HDR target, each camera: a wall in front is left exactly as the
@@ -565,7 +557,7 @@ fn physical_clouds_are_hidden_and_cut_by_the_scene() {
         let colors = ([0.0; 3], [0.8, 0.15, 0.1]);
         for (camera_name, camera) in cameras(&settings) {
             let host = Host::draw(&gpu, format, &camera, None, colors);
-            let layer = linear_pixels(&render_into(
+            let layer = common::linear_pixels(&render_into(
                 &gpu,
                 &mut renderer,
                 &host,
@@ -580,12 +572,12 @@ fn physical_clouds_are_hidden_and_cut_by_the_scene() {
             );
             for (wall_name, d) in wall_depths(&renderer, &camera) {
                 let host = Host::draw(&gpu, format, &camera, Some(d), colors);
-                let drawn = linear_pixels(&gpu.read_texture(&host.target, 0));
+                let drawn = common::linear_pixels(&gpu.read_texture(&host.target, 0));
                 let depth = SceneDepth {
                     texture: &host.depth,
                     encoding: DepthEncoding::Projected,
                 };
-                let kept = linear_pixels(&render_into(
+                let kept = common::linear_pixels(&render_into(
                     &gpu,
                     &mut renderer,
                     &host,
@@ -594,7 +586,7 @@ fn physical_clouds_are_hidden_and_cut_by_the_scene() {
                     Background::Keep,
                 ));
                 let host = Host::draw(&gpu, format, &camera, Some(d), colors);
-                let cut = linear_pixels(&render_into(
+                let cut = common::linear_pixels(&render_into(
                     &gpu,
                     &mut renderer,
                     &host,

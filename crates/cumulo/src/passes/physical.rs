@@ -270,9 +270,9 @@ pub const JOINT_ATLAS_RESOLUTION: u32 = 64;
 
 /// The atlases a joint march samples its members' grids from: the extinction grids of
 /// [`MAX_JOINT`] members (`R x R x MAX_JOINT R`, member k at z = k R) and their stacked
-/// lighting grids (`R x R x 2 MAX_JOINT R`, member k at z = 2k R), each from its slot's corner (one texture per kind,
-/// so the march samples one place whatever the member). Reused by every joint march of a
-/// frame in turn: each copies its members in before it draws.
+/// lighting grids (`R x R x 2 MAX_JOINT R`, member k at z = 2k R), each from its slot's corner
+/// (one texture per kind, so the march samples one place whatever the member). Reused by every
+/// joint march of a frame in turn: each copies its members in before it draws.
 pub struct JointAtlas {
     /// The slots' resolution: the largest member grid's.
     pub resolution: u32,

@@ -10,9 +10,15 @@ fn sky_radiance(d: vec3f) -> vec3f {
 
 // Where a ray enters and leaves the volume's box, as distances along it (entry > exit: a miss).
 fn box_span(origin: vec3f, direction: vec3f) -> vec2f {
+    return ray_box_span(frame.volume_min.xyz, frame.volume_max.xyz, origin, direction);
+}
+
+// The distances along the ray from `origin` along `direction` where it enters and leaves the
+// box from `low` to `high` (entry after exit where it misses).
+fn ray_box_span(low: vec3f, high: vec3f, origin: vec3f, direction: vec3f) -> vec2f {
     let inverse = 1.0 / direction;
-    let a = (frame.volume_min.xyz - origin) * inverse;
-    let b = (frame.volume_max.xyz - origin) * inverse;
+    let a = (low - origin) * inverse;
+    let b = (high - origin) * inverse;
     let near = min(a, b);
     let far = max(a, b);
     return vec2f(max(max(near.x, near.y), near.z), min(min(far.x, far.y), far.z));

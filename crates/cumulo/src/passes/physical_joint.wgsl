@@ -21,8 +21,7 @@ struct Members {
 
 // The members' grids copied into two atlases, member k's extinction grid at z = k R of the
 // first (R x R x MAX_JOINT R), its two lighting grids at z = 2k R of the second
-// (R x R x 2 MAX_JOINT R), each from
-// its slot's corner.
+// (R x R x 2 MAX_JOINT R), each from its slot's corner.
 @group(1) @binding(0) var<uniform> members: Members;
 @group(1) @binding(1) var grid_sampler: sampler;
 @group(1) @binding(2) var density_atlas: texture_3d<f32>;
@@ -47,12 +46,7 @@ fn gather_ray(g: ptr<function, Gathered>, eye: vec3f, direction: vec3f, scene: f
             continue;
         }
         let m = members.member[k];
-        let inverse = 1.0 / direction;
-        let a = (m.box_min.xyz - eye) * inverse;
-        let b = (m.box_max.xyz - eye) * inverse;
-        let near = min(a, b);
-        let far = max(a, b);
-        let span = vec2f(max(max(near.x, near.y), near.z), min(min(far.x, far.y), far.z));
+        let span = ray_box_span(m.box_min.xyz, m.box_max.xyz, eye, direction);
         let start = max(span.x, 0.0);
         let end = min(span.y, scene);
         if end <= start {

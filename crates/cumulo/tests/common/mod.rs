@@ -101,3 +101,11 @@ pub fn as_sky(settings: &Settings) -> Settings {
     }];
     sky
 }
+
+/// Reads an `Rgba16Float` image as linear RGBA.
+pub fn linear_pixels(bytes: &[u8]) -> Vec<[f32; 4]> {
+    bytes
+        .chunks_exact(8)
+        .map(|p| [0, 1, 2, 3].map(|c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))
+        .collect()
+}
