@@ -34,6 +34,35 @@ fn optical_depth(start: vec3f, direction: vec3f, steps: u32) -> f32 {
     return tau;
 }
 
+// `optical_depth` from grid point `id` along an axis (`sign` 1 toward its far side, -1 toward
+// its near side): the same steps and samples, for less. The ray runs along the point's row of
+// grid points, so each trilinear sample is the linear mix of two of the row's points, read
+// directly (clamped to the row as the sampler clamps to the edge).
+fn axis_optical_depth(id: vec3u, axis: u32, sign: f32, steps: u32) -> f32 {
+    let res = frame.physical_flags.y;
+    let extent = frame.volume_max.xyz - frame.volume_min.xyz;
+    let cell = extent[axis] / f32(res);
+    // In grid points along the axis, from the point to the box's side.
+    let start = f32(id[axis]) + 0.5;
+    let to_side = select(start, f32(res) - start, sign > 0.0);
+    let diagonal = distance(frame.volume_min.xyz, frame.volume_max.xyz);
+    let n = max(1u, u32(ceil(to_side * cell / diagonal * f32(steps))));
+    let ds = to_side / f32(n);
+    let last = i32(res) - 1;
+    var q = vec3i(id);
+    var sum = 0.0;
+    for (var i = 0u; i < n; i++) {
+        let texel = start + sign * (f32(i) + 0.5) * ds - 0.5;
+        let below = floor(texel);
+        q[axis] = clamp(i32(below), 0, last);
+        let a = textureLoad(density, q, 0).r;
+        q[axis] = clamp(i32(below) + 1, 0, last);
+        let b = textureLoad(density, q, 0).r;
+        sum += mix(a, b, texel - below);
+    }
+    return sum * ds * cell;
+}
+
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3u) {
     let res = frame.physical_flags.y;
@@ -46,14 +75,11 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     // Through this cloud out of its box, then through the clouds between it and the sun.
     let tau_sun = optical_depth(p, -frame.light_direction.xyz, sun_steps)
         + between_clouds_depth(entry_light, density_sampler, p);
-    var directions = array<vec3f, 6>(
-        vec3f(1.0, 0.0, 0.0), vec3f(-1.0, 0.0, 0.0), vec3f(0.0, 1.0, 0.0),
-        vec3f(0.0, -1.0, 0.0), vec3f(0.0, 0.0, 1.0), vec3f(0.0, 0.0, -1.0),
-    );
+    // Toward +x, -x, +y, -y, +z and -z.
     var tau_sky: array<f32, 6>;
     let sky_steps = max(4u, sun_steps / 4u);
     for (var k = 0u; k < 6u; k++) {
-        tau_sky[k] = optical_depth(p, directions[k], sky_steps);
+        tau_sky[k] = axis_optical_depth(id, k / 2u, select(1.0, -1.0, k % 2u == 1u), sky_steps);
     }
     // How embedded the point is: the chance that light reaching it has scattered before, one
     // minus its mean transmittance to the outside. Scattering order n is weighted by its n-th
