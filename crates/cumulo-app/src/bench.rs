@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 11] = [
+pub const SWEEP_NAMES: [&str; 12] = [
     "billboards",
     "size",
     "volume",
@@ -291,6 +291,7 @@ pub const SWEEP_NAMES: [&str; 11] = [
     "render-scale",
     "temporal",
     "revoxelize",
+    "grids-per-frame",
     "clouds",
 ];
 
@@ -406,6 +407,7 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 .parse()
                 .with_context(|| format!("sweep revoxelize: `{value}` is not a number"))?;
         }
+        "grids-per-frame" => plan.settings.performance.grids_per_frame = number()?,
         "clouds" => {
             let count = number()?;
             plan.settings.field = cloud_sweep(&plan.settings, count, false);

@@ -611,6 +611,17 @@ impl ViewerApp {
             "Re-voxelize a cloud only when its billboards or its lit side moved by more than \
              this many voxels since; 0: every cloud every frame, as the paper does.",
         );
+        ui.add(
+            egui::Slider::new(
+                &mut performance.grids_per_frame,
+                0..=cumulo::settings::MAX_GRIDS_PER_FRAME.min(64),
+            )
+            .text("physical grids a frame"),
+        )
+        .on_hover_text(
+            "Physical lighting in a sky, when re-voxelizing past a distance: at most this many \
+             clouds make their grids a frame, in turn (0: no limit).",
+        );
         if ui.button("first implementation").clicked() {
             *performance = cumulo::PerformanceSettings::first_implementation();
         }

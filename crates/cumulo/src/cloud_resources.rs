@@ -281,6 +281,9 @@ pub(crate) struct CloudResources {
     pub(crate) light_now: bool,
     /// The slots whose shadows the lighting grid was last made with.
     pub(crate) lit_by: Vec<usize>,
+    /// The renderer's frame (`Renderer::grids_due`) that last made the lighting grid, if any
+    /// did since the grids were last made anew.
+    pub(crate) lighting_made: Option<u64>,
     /// Paper lighting: the voxelization and shadow settings its shadow map was last made from,
     /// what its light volume (the voxelization, the cone trace) and its fog volume were.
     columns_from: Option<(u64, crate::settings::ShadowSettings)>,
@@ -374,6 +377,28 @@ pub(crate) fn uniform_buffer(device: &wgpu::Device, label: &str) -> wgpu::Buffer
     })
 }
 
+/// The clouds of `due` (each with the frame that last made its lighting grid, if any) that make
+/// their grids this frame, in the order they do: those without grids first, then those that
+/// waited longest (ties in the given order). Past `budget` of them (0: no limit), only those
+/// without grids (`performance.grids_per_frame`).
+pub(crate) fn in_turn<T>(mut due: Vec<(T, Option<u64>)>, budget: u32) -> Vec<T> {
+    due.sort_by_key(|&(_, made)| made.map_or(0, |frame| frame.saturating_add(1)));
+    let budget = if budget == 0 {
+        usize::MAX
+    } else {
+        budget as usize
+    };
+    let mut taken = 0;
+    due.into_iter()
+        .filter(|&(_, made)| {
+            let take = made.is_none() || taken < budget;
+            taken += usize::from(take);
+            take
+        })
+        .map(|(cloud, _)| cloud)
+        .collect()
+}
+
 /// Whether going from `old` to `new` (both drawn settings) changes a size or seed of the
 /// cloud's resources, so that they are made anew.
 pub(crate) fn needs_new_resources(old: &Settings, new: &Settings) -> bool {
@@ -427,6 +452,7 @@ impl CloudResources {
             density_now: true,
             light_now: true,
             lit_by: Vec::new(),
+            lighting_made: None,
             columns_from: None,
             light_volume_from: None,
             fog_volume_from: None,
@@ -453,6 +479,7 @@ impl CloudResources {
             self.sized = SizedResources::new(device, queue, pipelines, &settings);
             self.voxelized = false;
             self.grids_from = None;
+            self.lighting_made = None;
             self.columns_from = None;
             self.light_volume_from = None;
             self.fog_volume_from = None;
@@ -985,5 +1012,54 @@ impl CloudPool {
     /// Bytes of GPU memory of every slot.
     pub(crate) fn gpu_bytes(&self) -> u64 {
         self.slots.iter().map(|s| s.cloud.gpu_bytes()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::in_turn;
+
+    #[test]
+    fn grids_are_made_in_turn_within_the_budget() {
+        // Clouds 0 to 4: 1 and 3 never made, the others last made in frames 7, 2 and 5.
+        let due = || {
+            vec![
+                (0, Some(7)),
+                (1, None),
+                (2, Some(2)),
+                (3, None),
+                (4, Some(5)),
+            ]
+        };
+        assert_eq!(
+            in_turn(due(), 0),
+            vec![1, 3, 2, 4, 0],
+            "no limit: all, oldest first"
+        );
+        assert_eq!(in_turn(due(), 3), vec![1, 3, 2]);
+        assert_eq!(in_turn(due(), 5), vec![1, 3, 2, 4, 0]);
+        // Clouds without grids are made past the budget; no other cloud is then.
+        assert_eq!(in_turn(due(), 1), vec![1, 3]);
+        assert_eq!(
+            in_turn(vec![(0, Some(0)), (1, Some(0))], 1),
+            vec![0],
+            "ties keep their order"
+        );
+        assert!(in_turn(Vec::<(u8, Option<u64>)>::new(), 2).is_empty());
+    }
+
+    #[test]
+    fn a_cloud_left_out_is_made_before_those_made_since() {
+        // Three clouds always due, a budget of one: each is made every third frame.
+        let mut made = [Some(0); 3];
+        let mut order = Vec::new();
+        for frame in 1..=6 {
+            let due = (0..3).map(|c| (c, made[c])).collect();
+            for cloud in in_turn(due, 1) {
+                made[cloud] = Some(frame);
+                order.push(cloud);
+            }
+        }
+        assert_eq!(order, vec![0, 1, 2, 0, 1, 2]);
     }
 }

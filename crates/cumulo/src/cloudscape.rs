@@ -61,6 +61,9 @@ pub struct CloudscapeStats {
     /// Physical lighting's extinction grids made this frame (at most one per cloud drawn or
     /// casting; fewer where `performance.revoxelize_voxels` keeps them).
     pub grids: u32,
+    /// Physical lighting's lighting grids made this frame (at most one per cloud drawn, and
+    /// `performance.grids_per_frame` where it is not 0, but for clouds without grids yet).
+    pub lighting_grids: u32,
     /// Clouds drawn at each level of detail.
     pub per_lod: [u32; MAX_LOD as usize + 1],
     /// Slots in the renderer's pool (each one cloud's resources).

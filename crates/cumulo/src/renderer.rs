@@ -11,7 +11,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::billboard_order::{self, CloudKeys, Run};
-use crate::cloud_resources::{span_of, CloudPool, CloudResources, SINGLE_CLOUD};
+use crate::cloud_resources::{in_turn, span_of, CloudPool, CloudResources, SINGLE_CLOUD};
 use crate::cloudscape::{Cloudscape, CloudscapeStats};
 use crate::daylight;
 use crate::error::Error;
@@ -100,6 +100,9 @@ pub struct Renderer {
     /// Voxelizations and physical extinction grids recorded since the last frame ended.
     voxelized_since_frame: u32,
     grids_since_frame: u32,
+    lighting_since_frame: u32,
+    /// Frames whose physical grids were planned ([`Renderer::grids_due`]).
+    grid_frames: u64,
 }
 
 /// One stage of the clouds' preparation (a pass of each cloud's), recorded for every cloud in
@@ -359,6 +362,8 @@ impl Renderer {
             frame: 0,
             voxelized_since_frame: 0,
             grids_since_frame: 0,
+            lighting_since_frame: 0,
+            grid_frames: 0,
         })
     }
 
@@ -557,9 +562,11 @@ impl Renderer {
         // Since the last frame: its own and those of a `prepare_view` before it.
         let voxelized = std::mem::take(&mut self.voxelized_since_frame);
         let grids = std::mem::take(&mut self.grids_since_frame);
+        let lighting_grids = std::mem::take(&mut self.lighting_since_frame);
         if let Some((sky, mut stats)) = self.cloudscape.as_mut().zip(self.sky_stats) {
             stats.voxelized = voxelized;
             stats.grids = grids;
+            stats.lighting_grids = lighting_grids;
             stats.slots = self.pool.slots().len() as u32;
             sky.set_stats(stats);
         }
@@ -1378,6 +1385,7 @@ impl Renderer {
             // last lighting grid.
             let (d, k) = (density.len(), density.len() + light.len());
             self.grids_since_frame += d as u32;
+            self.lighting_since_frame += light.len() as u32;
 
             self.run_stage(
                 encoder,
@@ -1407,23 +1415,15 @@ impl Renderer {
     /// shadow columns) of the prepared clouds that are due ([`CloudResources::grids_due`]), the
     /// lighting grids of the drawn clouds whose own grids are due or that another set of clouds
     /// shades (a caster re-voxelized within the tolerance shows in the next lighting grid the
-    /// receiver makes for itself). Marks each cloud.
+    /// receiver makes for itself). With `performance.grids_per_frame`, at most that many drawn
+    /// clouds make theirs, those without grids first, then those that waited longest; the
+    /// others keep theirs and stay due. Marks each cloud.
     fn grids_due(
         &mut self,
         prepared: &[usize],
         drawn: &[usize],
         time: f32,
     ) -> (Vec<usize>, Vec<usize>) {
-        let slots = self.pool.slots_mut();
-        let mut density = Vec::new();
-        for &slot in prepared {
-            let cloud = &mut slots[slot].cloud;
-            cloud.density_now = cloud.grids_due(time);
-            if cloud.density_now {
-                cloud.grids_made(time);
-                density.push(slot);
-            }
-        }
         let casters = |receiver: usize| -> Vec<usize> {
             self.splat_plan
                 .receivers
@@ -1432,15 +1432,48 @@ impl Renderer {
                 .map(|(_, runs)| runs.iter().map(|&(caster, _)| caster).collect())
                 .unwrap_or_default()
         };
-        let mut light = Vec::new();
+        self.grid_frames += 1;
+        let frame = self.grid_frames;
+        let slots = self.pool.slots_mut();
+        // The drawn clouds due, with their casters now.
+        let mut due = Vec::new();
         for &slot in drawn {
             let lit_by = casters(slot);
-            let slots = self.pool.slots_mut();
             let cloud = &mut slots[slot].cloud;
-            cloud.light_now = cloud.density_now || cloud.lit_by != lit_by;
+            cloud.density_now = false;
+            cloud.light_now = false;
+            if cloud.grids_due(time) || cloud.lit_by != lit_by {
+                due.push(((slot, lit_by), cloud.lighting_made));
+            }
+        }
+        // Without kept work every frame makes every grid (`revoxelize_voxels` at 0).
+        let performance = &self.effective.performance;
+        let budget = if performance.revoxelize_voxels > 0.0 {
+            performance.grids_per_frame
+        } else {
+            0
+        };
+        let mut density = Vec::new();
+        let mut light = Vec::new();
+        for (slot, lit_by) in in_turn(due, budget) {
+            let cloud = &mut slots[slot].cloud;
+            cloud.density_now = cloud.grids_due(time);
+            if cloud.density_now {
+                cloud.grids_made(time);
+                density.push(slot);
+            }
+            cloud.light_now = true;
             cloud.lit_by = lit_by;
-            if cloud.light_now {
-                light.push(slot);
+            cloud.lighting_made = Some(frame);
+            light.push(slot);
+        }
+        // The clouds that only cast shadows into the view: their extinction grids as due.
+        for &slot in prepared.iter().filter(|slot| !drawn.contains(slot)) {
+            let cloud = &mut slots[slot].cloud;
+            cloud.density_now = cloud.grids_due(time);
+            if cloud.density_now {
+                cloud.grids_made(time);
+                density.push(slot);
             }
         }
         (density, light)

@@ -663,7 +663,16 @@ pub struct PerformanceSettings {
     /// another set of clouds shades it; paper lighting's light volume and shadow map until the
     /// next voxelization, its fog volume until the noise moved by this many of its cells.
     pub revoxelize_voxels: f32,
+    /// Physical lighting in a sky, with `revoxelize_voxels` above 0: at most this many drawn
+    /// clouds make their grids in a frame (0: no limit). Those without grids yet always do,
+    /// then those that waited longest; the others draw with the grids they have and stay due.
+    /// Bounds the frame's grid work however many clouds `revoxelize_voxels` finds due, at the
+    /// cost of grids a few frames late (docs/PERFORMANCE.md).
+    pub grids_per_frame: u32,
 }
+
+/// The largest `performance.grids_per_frame`.
+pub const MAX_GRIDS_PER_FRAME: u32 = 4096;
 
 /// The allowed values of `performance.temporal_phases`.
 pub const TEMPORAL_PHASES: [u32; 3] = [1, 4, 16];
@@ -681,6 +690,7 @@ impl Default for PerformanceSettings {
             temporal_phases: 1,
             march_jitter: true,
             revoxelize_voxels: 0.0,
+            grids_per_frame: 0,
         }
     }
 }
@@ -937,6 +947,12 @@ impl Settings {
             performance.revoxelize_voxels,
             0.0,
             4.0,
+        )?;
+        count_in(
+            "performance.grids_per_frame",
+            performance.grids_per_frame,
+            0,
+            MAX_GRIDS_PER_FRAME,
         )?;
         if !TEMPORAL_PHASES.contains(&performance.temporal_phases) {
             return Err(SettingsError::OutOfRange {

@@ -22,6 +22,7 @@ const HEIGHT: u32 = 90;
 fn sky(lighting: Lighting) -> Settings {
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
     settings.performance.revoxelize_voxels = 0.0;
+    settings.performance.grids_per_frame = 0;
     if lighting == Lighting::Physical {
         settings.lighting = Lighting::Physical;
         settings.sun.visible = false;
@@ -778,6 +779,54 @@ fn a_physical_sky_keeps_the_grids_of_clouds_that_did_not_change() {
         "{kept_grids} of {all_grids}: little was kept"
     );
     assert!(worst < 1.85, "the kept grids are {worst}/255 off");
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// `performance.grids_per_frame`: a physical sky whose clouds fall due faster than its budget
+/// (about four a frame here, against two) makes at most that many drawn clouds' lighting grids
+/// a frame after the first, makes that many every frame, and over a second of wind (30 frames)
+/// its frames stay near those of a sky whose grids are made every frame.
+#[test]
+fn a_physical_sky_makes_its_grids_in_turn_within_the_budget() {
+    let gpu = gpu();
+    let every = sky(Lighting::Physical);
+    let mut settings = every.clone();
+    settings.performance.revoxelize_voxels = 0.25;
+    settings.performance.grids_per_frame = 2;
+    let camera = Camera::from(&settings.camera);
+    let mut renderer = common::renderer(&gpu, &settings);
+    let (_, first) = frame(&gpu, &mut renderer, &camera, 100.0);
+    // The first frame makes every drawn cloud's: none had grids.
+    assert_eq!(first.lighting_grids, first.drawn, "{first:?}");
+    let mut reference = common::renderer(&gpu, &every);
+    let clear = placed(every.clone(), Vec::new());
+    let backdrop = frame(&gpu, &mut common::renderer(&gpu, &clear), &camera, 100.0).0;
+    let (mut worst, mut made, mut most) = (0.0f64, 0, 0);
+    for step in 1..=30 {
+        let time = 100.0 + step as f32 / 30.0;
+        let (image, stats) = frame(&gpu, &mut renderer, &camera, time);
+        let (exact, _) = frame(&gpu, &mut reference, &camera, time);
+        made += stats.lighting_grids;
+        most = most.max(stats.lighting_grids);
+        worst = worst.max(cloud_difference(&image, &exact, &backdrop).0);
+    }
+    eprintln!(
+        "over 30 frames: {made} lighting grids, at most {most} a frame; the worst frame's cloud \
+         pixels {worst:.3}/255 from the sky whose grids are made every frame"
+    );
+    // Measured on lavapipe: 57 lighting grids (a frame or two had fewer than two due), the
+    // worst frame 1.424/255 (grids alone by the tolerance, 60 frames: 1.215). Bounds: the
+    // budget; nine tenths of it used; the measured difference plus 0.43 (the bound of the
+    // tolerance alone).
+    assert!(
+        most <= 2,
+        "a frame made {most} lighting grids, with a budget of 2"
+    );
+    assert!(
+        made >= 54,
+        "{made} lighting grids in 30 frames: the budget of 2 went unused"
+    );
+    assert!(worst < 1.85, "the grids made in turn are {worst}/255 off");
     assert_no_wgpu_errors(&gpu);
 }
 
