@@ -237,3 +237,95 @@ pub fn cumulo_mat4(m: Mat4) -> cumulo::glam::Mat4 {
 pub fn bevy_mat4(m: cumulo::glam::Mat4) -> Mat4 {
     Mat4::from_cols_array(&m.to_cols_array())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An app with the system that lights each camera's clouds, a directional light shining
+    /// from `toward_sun` at `illuminance` lux, and `clouds`, after one update.
+    fn lit_app(clouds: CumuloClouds, toward_sun: Vec3, illuminance: f32) -> App {
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, bevy::transform::TransformPlugin));
+        app.add_systems(PostUpdate, frame_clouds.after(TransformSystems::Propagate));
+        app.world_mut().spawn((
+            DirectionalLight {
+                illuminance,
+                ..default()
+            },
+            Transform::default().looking_to(-toward_sun, Vec3::Y),
+        ));
+        app.world_mut().spawn(clouds);
+        app.update();
+        app
+    }
+
+    /// The frame's settings: its sun's direction from the volume, and its irradiance.
+    fn frame_sun(app: &mut App) -> (cumulo::Settings, Vec3) {
+        let world = app.world_mut();
+        let frame = world
+            .query::<&CloudFrame>()
+            .single(world)
+            .expect("one camera's frame")
+            .clone();
+        let settings = frame.settings;
+        let sun = Vec3::from(settings.sun.position) - Vec3::from(settings.volume.position);
+        (settings, sun.normalize())
+    }
+
+    /// The default (`CumuloClouds::new`): cumulo's sun follows the scene's directional light,
+    /// where it points, when it turns and how bright it is; with `follow_light` off the
+    /// settings are drawn as they are.
+    #[test]
+    fn the_sun_follows_the_directional_light_by_default() {
+        let settings = cumulo::presets::preset("cumulus-physical").expect("preset");
+        let own_sun =
+            (Vec3::from(settings.sun.position) - Vec3::from(settings.volume.position)).normalize();
+        let toward_sun = Vec3::new(-0.6, 0.3, 0.2).normalize();
+        assert!(
+            own_sun.dot(toward_sun) < 0.9,
+            "the test's light must differ from the preset's sun"
+        );
+        let clouds = CumuloClouds::new(settings.clone());
+        assert!(clouds.follow_light, "following the light is the default");
+        let mut app = lit_app(clouds.clone(), toward_sun, 50_000.0);
+        let (lit, sun) = frame_sun(&mut app);
+        assert!(
+            sun.distance(toward_sun) < 1e-4,
+            "the sun at {sun}, the light from {toward_sun}"
+        );
+        assert!(
+            !lit.daylight.enabled,
+            "the light, not the calendar, places the sun"
+        );
+        let default = cumulo::settings::PhysicalSettings::default().sun_irradiance;
+        for (got, full) in lit.physical.sun_irradiance.iter().zip(default) {
+            assert!(
+                (got - 0.5 * full).abs() < 1e-3 * full,
+                "50000 lux is half the default: {got}"
+            );
+        }
+        // The light turns; the sun follows.
+        let turned = Vec3::new(0.5, 0.6, -0.4).normalize();
+        let world = app.world_mut();
+        let mut light = world.query_filtered::<&mut Transform, With<DirectionalLight>>();
+        *light.single_mut(world).expect("the light") =
+            Transform::default().looking_to(-turned, Vec3::Y);
+        app.update();
+        let (_, sun) = frame_sun(&mut app);
+        assert!(
+            sun.distance(turned) < 1e-4,
+            "after the turn the sun at {sun}, the light from {turned}"
+        );
+        // Off: the settings' own sun.
+        let mut fixed = clouds;
+        fixed.follow_light = false;
+        let mut app = lit_app(fixed, toward_sun, 50_000.0);
+        let (drawn, sun) = frame_sun(&mut app);
+        assert!(
+            drawn == settings,
+            "with follow_light off the settings are drawn unchanged"
+        );
+        assert!(sun.distance(own_sun) < 1e-6);
+    }
+}
