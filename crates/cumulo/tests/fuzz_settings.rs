@@ -79,6 +79,65 @@ proptest! {
     }
 }
 
+/// The fields `any_numbers_validate_or_name_the_field` sets, each by the key a range error
+/// names it with and the value it would show: a vector's components with their axis, and the
+/// whole vector where a check relates it to another point.
+fn fuzzed_fields(s: &Settings) -> Vec<(String, String)> {
+    let mut fields: Vec<(String, String)> = Vec::new();
+    let mut vector = |key: &str, v: [f32; 3]| {
+        for (axis, component) in ["x", "y", "z"].iter().zip(v) {
+            fields.push((format!("{key}.{axis}"), component.to_string()));
+        }
+        fields.push((key.to_string(), format!("{v:?}")));
+    };
+    vector("sun.position", s.sun.position);
+    vector("volume.bounds_min", s.volume.bounds_min);
+    vector("volume.bounds_max", s.volume.bounds_max);
+    vector("billboards.offset_min", s.billboards.offset_min);
+    vector("noise.wind", s.noise.wind);
+    for (axis, component) in ["x", "z"].iter().zip(s.field.wind) {
+        fields.push((format!("field.wind.{axis}"), component.to_string()));
+    }
+    fields.push(("field.wind".into(), format!("{:?}", s.field.wind)));
+    let scalars: [(&str, f32); 20] = [
+        ("sun.inner_radius", s.sun.inner_radius),
+        ("sun.outer_radius", s.sun.outer_radius),
+        ("volume.fluffiness", s.volume.fluffiness),
+        ("billboards.radius_min", s.billboards.radius_min),
+        ("billboards.radius_max", s.billboards.radius_max),
+        ("cone_trace.angle", s.cone_trace.angle),
+        ("cone_trace.initial_height", s.cone_trace.initial_height),
+        ("cone_trace.down_scaling", s.cone_trace.down_scaling),
+        ("noise.step_size", s.noise.step_size),
+        ("noise.opacity", s.noise.opacity),
+        ("noise.frequency", s.noise.frequency),
+        ("noise.persistence", s.noise.persistence),
+        ("noise.scale", s.noise.scale),
+        ("camera.fov_y_degrees", s.camera.fov_y_degrees),
+        ("camera.near", s.camera.near),
+        ("camera.far", s.camera.far),
+        ("field.coverage", s.field.coverage),
+        ("field.area", s.field.area),
+        ("field.cell", s.field.cell),
+        ("field.lod_voxel_pixels", s.field.lod_voxel_pixels),
+    ];
+    let counts: [(&str, u32); 10] = [
+        ("volume.resolution", s.volume.resolution),
+        ("volume.light_map_resolution", s.volume.light_map_resolution),
+        ("billboards.count", s.billboards.count),
+        ("cone_trace.steps", s.cone_trace.steps),
+        ("noise.octaves", s.noise.octaves),
+        ("noise.min_steps", s.noise.min_steps),
+        ("noise.max_steps", s.noise.max_steps),
+        ("noise.resolution", s.noise.resolution),
+        ("field.max_visible", s.field.max_visible),
+        ("field.billboards", s.field.billboards),
+    ];
+    fields.extend(scalars.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    fields.extend(counts.iter().map(|(k, v)| (k.to_string(), v.to_string())));
+    fields
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 5000, failure_persistence: None, .. ProptestConfig::default() })]
 
@@ -129,6 +188,15 @@ proptest! {
             Err(e) => {
                 let message = e.to_string();
                 prop_assert!(message.contains(" = ") && message.contains("allowed"), "{}", message);
+                // The error names a field this case set, with the value it holds.
+                let cumulo::SettingsError::OutOfRange { key, value, .. } = &e else {
+                    return Err(TestCaseError::fail(format!("not a range error: {message}")));
+                };
+                let fields = fuzzed_fields(&s);
+                prop_assert!(
+                    fields.iter().any(|(k, v)| k == key && v == value),
+                    "{message}: names no field the case set to that value ({fields:?})"
+                );
             }
             Ok(()) => {
                 // Whatever passes is finite and in range.
@@ -240,4 +308,102 @@ fn random_small_frames_render_or_are_refused() {
         "{rendered} rendered, {refused} refused"
     );
     assert_no_wgpu_errors(&gpu);
+}
+
+/// The fields `one_bad_field_is_named` sets one at a time: the key a range error names it by,
+/// the field a check relates it to (the error may name either), and how to set it.
+type FloatField = (&'static str, &'static str, fn(&mut Settings, f32));
+const FLOAT_FIELDS: [FloatField; 16] = [
+    ("sun.inner_radius", "sun.outer_radius", |s, v| {
+        s.sun.inner_radius = v
+    }),
+    ("sun.outer_radius", "sun.inner_radius", |s, v| {
+        s.sun.outer_radius = v
+    }),
+    ("volume.fluffiness", "", |s, v| s.volume.fluffiness = v),
+    ("billboards.radius_min", "billboards.radius_max", |s, v| {
+        s.billboards.radius_min = v
+    }),
+    ("billboards.radius_max", "billboards.radius_min", |s, v| {
+        s.billboards.radius_max = v
+    }),
+    ("cone_trace.angle", "", |s, v| s.cone_trace.angle = v),
+    ("cone_trace.initial_height", "", |s, v| {
+        s.cone_trace.initial_height = v
+    }),
+    ("noise.step_size", "", |s, v| s.noise.step_size = v),
+    ("noise.opacity", "", |s, v| s.noise.opacity = v),
+    ("noise.frequency", "", |s, v| s.noise.frequency = v),
+    ("noise.persistence", "", |s, v| s.noise.persistence = v),
+    ("noise.scale", "", |s, v| s.noise.scale = v),
+    ("camera.fov_y_degrees", "", |s, v| {
+        s.camera.fov_y_degrees = v
+    }),
+    ("camera.near", "camera.far", |s, v| s.camera.near = v),
+    ("camera.far", "camera.near", |s, v| s.camera.far = v),
+    ("field.coverage", "", |s, v| s.field.coverage = v),
+];
+
+type CountField = (&'static str, &'static str, fn(&mut Settings, u32));
+const COUNT_FIELDS: [CountField; 8] = [
+    ("volume.resolution", "", |s, v| s.volume.resolution = v),
+    ("volume.light_map_resolution", "", |s, v| {
+        s.volume.light_map_resolution = v
+    }),
+    ("billboards.count", "", |s, v| s.billboards.count = v),
+    ("cone_trace.steps", "", |s, v| s.cone_trace.steps = v),
+    ("noise.octaves", "", |s, v| s.noise.octaves = v),
+    ("noise.min_steps", "noise.max_steps", |s, v| {
+        s.noise.min_steps = v
+    }),
+    ("noise.max_steps", "noise.min_steps", |s, v| {
+        s.noise.max_steps = v
+    }),
+    ("performance.grids_per_frame", "", |s, v| {
+        s.performance.grids_per_frame = v
+    }),
+];
+
+/// `settings` with one field set: valid, or refused naming that field (or the one its check
+/// relates it to).
+fn assert_names(settings: &Settings, key: &str, partner: &str) -> Result<(), TestCaseError> {
+    if let Err(e) = settings.validate() {
+        let cumulo::SettingsError::OutOfRange { key: named, .. } = &e else {
+            return Err(TestCaseError::fail(format!("not a range error: {e}")));
+        };
+        prop_assert!(
+            named == key || (!partner.is_empty() && named == partner),
+            "{} set, and the error names `{}`: {}",
+            key,
+            named,
+            e
+        );
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, failure_persistence: None, .. ProptestConfig::default() })]
+
+    /// One field set to any number, the others valid: accepted (then finite), or refused by
+    /// that field's name.
+    #[test]
+    fn one_bad_field_is_named(
+        float in 0..FLOAT_FIELDS.len(),
+        count in 0..COUNT_FIELDS.len(),
+        x in nasty_f32(),
+        n in nasty_u32(),
+    ) {
+        let (key, partner, set) = FLOAT_FIELDS[float];
+        let mut s = Settings::default();
+        set(&mut s, x);
+        assert_names(&s, key, partner)?;
+        if s.validate().is_ok() {
+            prop_assert!(x.is_finite(), "{} = {} passed", key, x);
+        }
+        let (key, partner, set) = COUNT_FIELDS[count];
+        let mut s = Settings::default();
+        set(&mut s, n);
+        assert_names(&s, key, partner)?;
+    }
 }
