@@ -502,30 +502,57 @@ mod tests {
                 ..params()
             };
             let field = Field::new(&p).expect("valid");
-            let density_by_id = |clouds: &[FieldCloud]| {
+            // Each cloud's density and size (its half extent times its growth) by id.
+            let by_id = |clouds: &[FieldCloud]| {
                 clouds
                     .iter()
-                    .map(|c| (c.id, c.density))
+                    .map(|c| (c.id, (c.density, c.half_extent * c.growth)))
                     .collect::<std::collections::HashMap<_, _>>()
             };
-            let mut previous = density_by_id(&field.clouds_at(0.0, Vec3::ZERO));
+            let mut previous = by_id(&field.clouds_at(0.0, Vec3::ZERO));
             let mut shares = Vec::new();
+            let (mut born, mut gone) = (0, 0);
             for second in 1..=3600 {
-                let now = field.clouds_at(second as f32, Vec3::ZERO);
-                for cloud in &now {
-                    // A cloud born this second starts from nothing.
-                    let before = previous.get(&cloud.id).copied().unwrap_or(0.0);
-                    let change = (cloud.density - before).abs();
-                    assert!(change < 0.02, "cloud {:?} changed by {change}", cloud.id);
+                let now = by_id(&field.clouds_at(second as f32, Vec3::ZERO));
+                // Across the step both ways: a cloud born this second starts from nothing, one
+                // gone since the last had faded to nothing.
+                for id in now.keys().chain(previous.keys()) {
+                    let nothing = (0.0, Vec3::ZERO);
+                    let (before, before_size) = previous.get(id).copied().unwrap_or(nothing);
+                    let (after, after_size) = now.get(id).copied().unwrap_or(nothing);
+                    born += usize::from(!previous.contains_key(id));
+                    gone += usize::from(!now.contains_key(id));
+                    let change = (after - before).abs();
+                    assert!(
+                        change < 0.02,
+                        "cloud {id:?} changed by {change} ({before} to {after})"
+                    );
+                    if before > 0.0 && after > 0.0 {
+                        let grown = (after_size - before_size).abs().max_element();
+                        let size = before_size.max_element().max(1e-6);
+                        assert!(
+                            grown < 0.02 * size,
+                            "cloud {id:?} changed size by {grown} of {size}"
+                        );
+                    }
                 }
                 if second % 600 == 0 {
-                    shares.push(covered_share(&p, &now));
+                    shares.push(covered_share(
+                        &p,
+                        &field.clouds_at(second as f32, Vec3::ZERO),
+                    ));
                 }
-                previous = density_by_id(&now);
+                previous = now;
             }
-            let mean = shares.iter().sum::<f32>() / shares.len() as f32;
             assert!(
-                (mean - coverage).abs() < 0.1,
+                born > 0 && gone > 0,
+                "coverage {coverage}: {born} born, {gone} gone in an hour"
+            );
+            let mean = shares.iter().sum::<f32>() / shares.len() as f32;
+            // Measured: 0.104, 0.308, 0.610 and 0.905 for 0.1, 0.3, 0.6 and 0.9 (at most 4% off);
+            // the bound 10% of the coverage.
+            assert!(
+                (mean - coverage).abs() < 0.1 * coverage,
                 "coverage {coverage}: the sky was {mean:.3} under cloud ({shares:.3?})"
             );
         }
