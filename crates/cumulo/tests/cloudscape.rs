@@ -263,8 +263,8 @@ fn switch_depth(camera: &Camera, half: f32, settings: &Settings, level: u32) -> 
 const LOD_SIZE: (u32, u32) = (WIDTH, HEIGHT);
 
 /// One cloud seen from just before and just after the distance where it changes level: the
-/// change over the cloud's pixels stays within a bound, and is compared with the change the
-/// same camera move makes without levels.
+/// change over the cloud's pixels is at most a bound more than the change the same camera move
+/// makes without levels.
 #[test]
 fn an_lod_switch_changes_the_image_by_little() {
     let gpu = gpu();
@@ -329,9 +329,14 @@ fn an_lod_switch_changes_the_image_by_little() {
                 level + 1
             );
             assert!(pixels > 40, "{pixels}");
+            // Measured on lavapipe: the switch changes the cloud by 4.64, 3.56, 5.38 and
+            // 4.01/255 where the same camera move without levels changes it by 1.38, 1.28, 1.26
+            // and 0.56: the switch's own part is at most 4.12/255. Bound: the move's change
+            // plus 5 (that part and a fifth).
             assert!(
-                switch <= 6.0,
-                "{lighting:?}: the switch to level {} changed the cloud by {switch:.2}/255",
+                switch <= moved + 5.0,
+                "{lighting:?}: the switch to level {} changed the cloud by {switch:.2}/255, the \
+                 camera move alone by {moved:.2}",
                 level + 1
             );
         }
