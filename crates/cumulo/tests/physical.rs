@@ -133,8 +133,8 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
 }
 
-/// The looks people expect: a darker base when lit from above (front- and side-lit), and the
-/// silver lining of a back-lit cloud (its thin edge, coverage under 0.9, brighter than the
+/// The looks people expect: a darker base when lit from above (front- and side-lit), by about
+/// the path tracer's ratio of base to top, and the silver lining of a back-lit cloud (its thin edge, coverage under 0.9, brighter than the
 /// thick core, over 0.99, by about the reference's factor).
 #[test]
 fn darker_base_and_silver_lining_as_in_the_path_tracer() {
@@ -145,6 +145,12 @@ fn darker_base_and_silver_lining_as_in_the_path_tracer() {
         assert!(
             reference < 0.9 && ours < 0.9,
             "{name}: no darker base: {ours:.3}, reference {reference:.3}"
+        );
+        // As dark as the path tracer's: measured 0.760 against 0.733 (front-lit, +3.7%) and
+        // 0.693 against 0.740 (side-lit, -6.4%); bound 10% of the reference's.
+        assert!(
+            (ours / reference - 1.0).abs() < 0.10,
+            "{name}: base / top {ours:.3}, the path tracer {reference:.3} (allowed ±10%)"
         );
     }
     let comparison = compare(&gpu, "back-lit");
