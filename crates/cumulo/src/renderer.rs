@@ -1435,15 +1435,16 @@ impl Renderer {
         self.grid_frames += 1;
         let frame = self.grid_frames;
         let slots = self.pool.slots_mut();
-        // The drawn clouds due, with their casters now.
+        // The drawn clouds due: whether their extinction grids are, and their casters now.
         let mut due = Vec::new();
         for &slot in drawn {
             let lit_by = casters(slot);
             let cloud = &mut slots[slot].cloud;
             cloud.density_now = false;
             cloud.light_now = false;
-            if cloud.grids_due(time) || cloud.lit_by != lit_by {
-                due.push(((slot, lit_by), cloud.lighting_made));
+            let density_due = cloud.grids_due(time);
+            if density_due || cloud.lit_by != lit_by {
+                due.push(((slot, density_due, lit_by), cloud.lighting_made));
             }
         }
         // Without kept work every frame makes every grid (`revoxelize_voxels` at 0).
@@ -1454,14 +1455,17 @@ impl Renderer {
             0
         };
         let mut density = Vec::new();
-        let mut light = Vec::new();
-        for (slot, lit_by) in in_turn(due, budget) {
-            let cloud = &mut slots[slot].cloud;
-            cloud.density_now = cloud.grids_due(time);
-            if cloud.density_now {
+        let mut make_density = |cloud: &mut CloudResources, slot: usize, due: bool| {
+            cloud.density_now = due;
+            if due {
                 cloud.grids_made(time);
                 density.push(slot);
             }
+        };
+        let mut light = Vec::new();
+        for (slot, density_due, lit_by) in in_turn(due, budget) {
+            let cloud = &mut slots[slot].cloud;
+            make_density(cloud, slot, density_due);
             cloud.light_now = true;
             cloud.lit_by = lit_by;
             cloud.lighting_made = Some(frame);
@@ -1470,11 +1474,8 @@ impl Renderer {
         // The clouds that only cast shadows into the view: their extinction grids as due.
         for &slot in prepared.iter().filter(|slot| !drawn.contains(slot)) {
             let cloud = &mut slots[slot].cloud;
-            cloud.density_now = cloud.grids_due(time);
-            if cloud.density_now {
-                cloud.grids_made(time);
-                density.push(slot);
-            }
+            let due = cloud.grids_due(time);
+            make_density(cloud, slot, due);
         }
         (density, light)
     }

@@ -364,22 +364,23 @@ const COUNT_FIELDS: [CountField; 8] = [
     }),
 ];
 
-/// `settings` with one field set: valid, or refused naming that field (or the one its check
-/// relates it to).
-fn assert_names(settings: &Settings, key: &str, partner: &str) -> Result<(), TestCaseError> {
-    if let Err(e) = settings.validate() {
-        let cumulo::SettingsError::OutOfRange { key: named, .. } = &e else {
-            return Err(TestCaseError::fail(format!("not a range error: {e}")));
-        };
-        prop_assert!(
-            named == key || (!partner.is_empty() && named == partner),
-            "{} set, and the error names `{}`: {}",
-            key,
-            named,
-            e
-        );
-    }
-    Ok(())
+/// `settings` with one field set: valid (true), or refused naming that field (or the one its
+/// check relates it to).
+fn assert_names(settings: &Settings, key: &str, partner: &str) -> Result<bool, TestCaseError> {
+    let Err(e) = settings.validate() else {
+        return Ok(true);
+    };
+    let cumulo::SettingsError::OutOfRange { key: named, .. } = &e else {
+        return Err(TestCaseError::fail(format!("not a range error: {e}")));
+    };
+    prop_assert!(
+        named == key || (!partner.is_empty() && named == partner),
+        "{} set, and the error names `{}`: {}",
+        key,
+        named,
+        e
+    );
+    Ok(false)
 }
 
 proptest! {
@@ -397,8 +398,7 @@ proptest! {
         let (key, partner, set) = FLOAT_FIELDS[float];
         let mut s = Settings::default();
         set(&mut s, x);
-        assert_names(&s, key, partner)?;
-        if s.validate().is_ok() {
+        if assert_names(&s, key, partner)? {
             prop_assert!(x.is_finite(), "{} = {} passed", key, x);
         }
         let (key, partner, set) = COUNT_FIELDS[count];
