@@ -1,6 +1,8 @@
 // SPEC.md §1, pass 2: highlight the voxels nearest the light. Every valid texel of the
-// position map marks its voxel "lit", and the 8 diagonal neighbours one voxel away (the
-// reference implementation's dilation, which closes holes).
+// position map marks its voxel "lit", and the voxels of the 8 points one voxel away along the
+// diagonals (the reference implementation's dilation, which closes holes; each point is
+// voxel/√3 off along every axis, so it lands in a diagonal neighbour only when p lies near that
+// corner, and otherwise in p's own voxel or a face or edge neighbour).
 
 @group(1) @binding(1) var position_map: texture_2d<f32>;
 
