@@ -8,10 +8,16 @@ directional sun with the sidecar's irradiance, and a constant sky of the sidecar
 (`sky.top` must equal `sky.bottom`: the reference scenes use a constant sky). Multiple
 scattering is simulated to `--max-depth` bounces. The output is a linear RGB EXR.
 
+With `--coverage`, the output is the grid's coverage instead (1 - transmittance along each
+pixel's ray, the same value in R, G and B): the medium made purely absorbing, no sun, a sky of
+radiance 1, so a pixel reads its ray's transmittance. The physical tests compare cumulo's
+silhouette (its alpha) with it.
+
     pip install mitsuba numpy   # plus `apt-get install libllvm19` for the fast llvm_ad_rgb variant;
                                 # without it, pass --variant scalar_rgb (llvm_ad_rgb aborts on LLVM 15)
     cumulo export-density --settings scene.toml -o scene.f32
     python3 tools/mitsuba_reference.py scene.f32 -o scene-reference.exr --size 128x72 --spp 1024
+    python3 tools/mitsuba_reference.py scene.f32 -o scene-coverage.exr --coverage --spp 1024
 """
 
 import argparse
@@ -29,6 +35,8 @@ def parse_args():
     parser.add_argument("--size", default="128x72", help="WIDTHxHEIGHT")
     parser.add_argument("--spp", type=int, default=1024, help="samples per pixel")
     parser.add_argument("--max-depth", type=int, default=512, help="longest path")
+    parser.add_argument("--coverage", action="store_true",
+                        help="write 1 - transmittance instead of the lit image")
     parser.add_argument("--variant", default=None, help="Mitsuba variant (default: llvm_ad_rgb, else scalar_rgb)")
     return parser.parse_args()
 
@@ -74,7 +82,8 @@ def main():
     cloud_medium = {
         "type": "heterogeneous",
         "id": "cloud_medium",
-        "albedo": medium["albedo"],
+        # Coverage: nothing scatters, so a path reaches the sky only unscattered.
+        "albedo": 0.0 if args.coverage else medium["albedo"],
         "sigma_t": {
             "type": "gridvolume",
             "grid": mi.VolumeGrid(grid.astype(np.float32)),
@@ -95,6 +104,14 @@ def main():
     # A camera inside the box starts its rays in the medium.
     inside = bool(np.all(eye > lo) and np.all(eye < hi))
     sensor_medium = {"medium": {"type": "ref", "id": "cloud_medium"}} if inside else {}
+    if args.coverage:
+        sun = {"type": "directional", "direction": (-to_sun).tolist(),
+               "irradiance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
+        sky = {"type": "constant", "radiance": {"type": "rgb", "value": [1.0, 1.0, 1.0]}}
+    else:
+        sun = {"type": "directional", "direction": (-to_sun).tolist(),
+               "irradiance": {"type": "rgb", "value": sidecar["sun"]["irradiance"]}}
+        sky = {"type": "constant", "radiance": {"type": "rgb", "value": sky_top}}
     scene = mi.load_dict({
         "cloud_medium": cloud_medium,
         "type": "scene",
@@ -109,12 +126,8 @@ def main():
             "sampler": {"type": "independent", "sample_count": args.spp},
             **sensor_medium,
         },
-        "sun": {
-            "type": "directional",
-            "direction": (-to_sun).tolist(),
-            "irradiance": {"type": "rgb", "value": sidecar["sun"]["irradiance"]},
-        },
-        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": sky_top}},
+        "sun": sun,
+        "sky": sky,
         "cloud": {
             "type": "cube",
             "to_world": T().translate(center.tolist()).scale(half.tolist()),
@@ -123,6 +136,9 @@ def main():
         },
     })
     image = mi.render(scene)
+    if args.coverage:
+        transmittance = np.array(image)[:, :, :3]
+        image = mi.TensorXf(np.clip(1.0 - transmittance, 0.0, 1.0).astype(np.float32))
     mi.Bitmap(image).write(args.output)
     print(f"wrote {args.output} ({width}x{height}, {args.spp} spp, {variant})")
 
