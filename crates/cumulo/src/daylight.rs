@@ -392,4 +392,207 @@ mod tests {
                 < illuminance(&noon) * exposure_factor(&noon)
         );
     }
+
+    /// Preetham's sky has the shape measured skies have (Perez et al. 1993): brightest around
+    /// the sun, darkest about 90° from it, brighter toward the horizon than at the zenith under
+    /// a high sun in clear air, and its zenith brighter the higher the sun; hazier air is
+    /// whiter (its blue over red falls).
+    #[test]
+    fn the_sky_is_brightest_by_the_sun_and_darkest_away_from_it() {
+        for turbidity in [2.0f32, 3.0, 6.0] {
+            let sun = direction(180.0, 40.0);
+            let at = |azimuth: f32, elevation: f32| {
+                luminance(preetham(direction(azimuth, elevation), sun, turbidity))
+            };
+            let near_sun = at(180.0, 45.0);
+            let away = at(0.0, 50.0);
+            let opposite_low = at(0.0, 20.0);
+            assert!(
+                near_sun > 2.0 * away && near_sun > 2.0 * opposite_low,
+                "T {turbidity}: by the sun {near_sun}, 90° away {away}, opposite {opposite_low}"
+            );
+            let (horizon, zenith) = (at(90.0, 3.0), at(0.0, 90.0));
+            if turbidity <= 3.0 {
+                assert!(
+                    horizon > zenith,
+                    "T {turbidity}: horizon {horizon}, zenith {zenith}"
+                );
+            }
+        }
+        let mut last = 0.0;
+        for elevation in [5.0f32, 15.0, 30.0, 50.0, 70.0] {
+            let zenith = luminance(preetham(Vec3::Y, direction(180.0, elevation), 3.0));
+            assert!(
+                zenith > last,
+                "the zenith darkened as the sun rose to {elevation}°"
+            );
+            last = zenith;
+        }
+        let blueness = |t: f32| {
+            let c = preetham(direction(0.0, 60.0), direction(180.0, 40.0), t);
+            c.z / c.x
+        };
+        assert!(blueness(2.0) > blueness(4.0) && blueness(4.0) > blueness(8.0));
+    }
+
+    /// `apply` puts the sun `sun_distance` from the volume's centre toward the sun, gives
+    /// physical lighting the sun's colour at `NOON_SUN` and the sky's two radiances, scales the
+    /// exposure by the adaptation only with `auto_exposure`, and leaves everything alone off.
+    #[test]
+    fn apply_places_the_sun_and_hands_on_the_light() {
+        let mut settings = Settings::default();
+        settings.volume.position = [10.0, -5.0, 3.0];
+        settings.physical.exposure = 1.5;
+        assert_eq!(apply(&settings), settings, "off: unchanged");
+        settings.daylight = DaylightSettings {
+            enabled: true,
+            azimuth_degrees: 120.0,
+            elevation_degrees: 25.0,
+            sun_distance: 400.0,
+            auto_exposure: false,
+            ..DaylightSettings::default()
+        };
+        let light = daylight(&settings.daylight);
+        let out = apply(&settings);
+        let offset = Vec3::from(out.sun.position) - Vec3::from(settings.volume.position);
+        assert!((offset.length() - 400.0).abs() < 1e-2, "{offset}");
+        assert!(offset.normalize().abs_diff_eq(light.sun_direction, 1e-5));
+        let irradiance = Vec3::from(out.physical.sun_irradiance);
+        assert!(irradiance.abs_diff_eq(light.sun_color * NOON_SUN, 1e-5));
+        assert_eq!(Vec3::from(out.physical.sky_top), light.sky_zenith);
+        assert_eq!(Vec3::from(out.physical.sky_bottom), light.sky_horizon);
+        assert_eq!(
+            out.physical.exposure, 1.5,
+            "no adaptation without auto_exposure"
+        );
+        assert_eq!(Vec3::from(out.sun.inner_color).max_element(), 1.0);
+        settings.daylight.auto_exposure = true;
+        let adapted = apply(&settings);
+        let factor = exposure_factor(&light);
+        assert!((adapted.physical.exposure - 1.5 * factor).abs() < 1e-4 * factor);
+        // The paper's clear colour: the zenith, exposed and tone-mapped, in (0, 1).
+        let color = Vec3::from(adapted.sky.color);
+        assert!(
+            color.min_element() > 0.0 && color.max_element() < 1.0,
+            "{color}"
+        );
+        assert!(color.z > color.x, "a blue clear colour by day: {color}");
+        // The sun below the horizon hides its disc.
+        settings.daylight.elevation_degrees = -5.0;
+        settings.sun.visible = true;
+        assert!(!apply(&settings).sun.visible);
+    }
+
+    /// Paper lighting's tint: white without `[daylight]`; the sun's hue by day (largest channel
+    /// 1); the night's grey by night; in between during the twilight.
+    #[test]
+    fn the_paper_tint_follows_the_sun_into_the_night() {
+        let mut settings = Settings::default();
+        assert_eq!(paper_tint(&settings), [1.0; 3]);
+        settings.daylight.enabled = true;
+        let tint_at = |settings: &mut Settings, elevation: f32| {
+            settings.daylight.elevation_degrees = elevation;
+            Vec3::from(paper_tint(settings))
+        };
+        let day = tint_at(&mut settings, 40.0);
+        let sun = daylight(&settings.daylight).sun_color;
+        assert!(
+            day.abs_diff_eq(sun / sun.max_element(), 1e-5),
+            "{day} {sun}"
+        );
+        let night = tint_at(&mut settings, -10.0);
+        let sky = daylight(&settings.daylight).sky_zenith;
+        let expected = (sky / sky.max_element() + Vec3::ONE) / 6.0;
+        assert!(night.abs_diff_eq(expected, 1e-5), "{night} {expected}");
+        let dusk = tint_at(&mut settings, 1.0);
+        assert!(
+            dusk.max_element() < day.max_element() && dusk.max_element() > night.max_element(),
+            "{dusk}"
+        );
+    }
+
+    /// The light at a few moments, pinned as computed on 2026-12-20 (to 1e-4 relative). These
+    /// values come from the code itself: they prove nothing about the model (the tests above
+    /// and the renders' checks do), they catch any change to its numbers.
+    #[test]
+    fn the_light_of_a_few_moments_is_as_pinned() {
+        for (elevation, turbidity, pinned) in PINNED {
+            let light = daylight(&DaylightSettings {
+                enabled: true,
+                elevation_degrees: elevation,
+                azimuth_degrees: 150.0,
+                turbidity,
+                ..DaylightSettings::default()
+            });
+            let got = [light.sun_color, light.sky_zenith, light.sky_horizon];
+            for (what, (g, p)) in ["sun", "zenith", "horizon"]
+                .iter()
+                .zip(got.iter().zip(pinned))
+            {
+                let p = Vec3::from(p);
+                assert!(
+                    (*g - p).abs().max_element() <= 1e-4 * p.max_element().max(1e-3),
+                    "{elevation}°, T {turbidity}: {what} {g:?}, pinned {p:?}"
+                );
+            }
+        }
+    }
+
+    /// (elevation, turbidity, [sun colour, zenith, horizon]).
+    const PINNED: [(f32, f32, [[f32; 3]; 3]); 6] = [
+        (
+            60.0,
+            2.5,
+            [
+                [0.976_127_4, 0.962_019_9, 0.932_860_8],
+                [0.285_743_6, 0.418_151_7, 0.773_696_7],
+                [0.506_179_7, 0.527_130_2, 0.632_917_4],
+            ],
+        ),
+        (
+            60.0,
+            6.0,
+            [
+                [0.936_840_7, 0.911_332_1, 0.867_757_2],
+                [0.798_145_1, 1.132_887_7, 1.793_079_3],
+                [0.621_702_7, 0.561_812_4, 0.538_880_4],
+            ],
+        ),
+        (
+            20.0,
+            3.0,
+            [
+                [0.690_386_9, 0.563_769, 0.373_456_2],
+                [0.130_023_6, 0.207_297, 0.370_604_8],
+                [0.554_986_6, 0.462_668_8, 0.391_282_7],
+            ],
+        ),
+        (
+            5.0,
+            3.0,
+            [
+                [0.163_421_1, 0.060_689_01, 0.008_102_867],
+                [0.090_268_76, 0.124_333, 0.177_374_6],
+                [0.432_458_6, 0.330_953_3, 0.166_881_8],
+            ],
+        ),
+        (
+            0.5,
+            4.0,
+            [
+                [0.000_270_2, 5.131_243e-6, 2.592_515e-9],
+                [0.070_114_19, 0.090_409_91, 0.115_315_97],
+                [0.238_694, 0.165_394_5, 0.068_532_005],
+            ],
+        ),
+        (
+            -3.0,
+            3.0,
+            [
+                [0.0, 0.0, 0.0],
+                [0.026_456_557, 0.034_830_58, 0.047_521_025],
+                [0.113_507_47, 0.086_842_33, 0.040_058_434],
+            ],
+        ),
+    ];
 }

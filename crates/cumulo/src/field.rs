@@ -436,6 +436,35 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
 mod tests {
     use super::*;
 
+    /// The hash behind every random choice of the field is uniform on [0, 1): over 40000
+    /// values of consecutive slots, each tenth holds 10% within 0.6 points (five standard
+    /// deviations of a uniform count) and the mean is 0.5 within 0.01; another seed or another
+    /// number gives other values.
+    #[test]
+    fn the_field_s_hash_is_uniform() {
+        let n = 40_000u64;
+        let mut tenths = [0u32; 10];
+        let mut sum = 0.0f64;
+        for slot in 0..n {
+            let u = unit(7, slot, 0, 1);
+            assert!((0.0..1.0).contains(&u), "{u}");
+            tenths[(u * 10.0) as usize] += 1;
+            sum += f64::from(u);
+        }
+        for (i, &count) in tenths.iter().enumerate() {
+            let share = f64::from(count) / n as f64;
+            assert!((share - 0.1).abs() < 0.006, "tenth {i}: {share}");
+        }
+        assert!(
+            (sum / n as f64 - 0.5).abs() < 0.01,
+            "mean {}",
+            sum / n as f64
+        );
+        assert_ne!(unit(7, 3, 0, 1), unit(8, 3, 0, 1));
+        assert_ne!(unit(7, 3, 0, 1), unit(7, 3, 1, 1));
+        assert_ne!(unit(7, 3, 0, 1), unit(7, 3, 0, 2));
+    }
+
     fn params() -> FieldParams {
         FieldParams {
             area: 100.0,

@@ -1090,6 +1090,20 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// The volume's box is its position plus its bounds, corner by corner.
+    #[test]
+    fn the_world_box_is_the_bounds_about_the_position() {
+        let volume = VolumeSettings {
+            position: [10.0, -5.0, 3.0],
+            bounds_min: [-2.0, -3.0, -4.0],
+            bounds_max: [6.0, 7.0, 8.0],
+            ..VolumeSettings::default()
+        };
+        let (low, high) = volume.world_box();
+        assert_eq!(low, glam::Vec3::new(8.0, -8.0, -1.0));
+        assert_eq!(high, glam::Vec3::new(16.0, 2.0, 11.0));
+    }
+
     /// Two steps per grid cell along the diagonal cap the view march: a 64³ grid keeps the
     /// default 192 (the cap is 222), a 32³ grid is marched in 111, a 16³ in 56; fewer asked
     /// for stay as asked.
