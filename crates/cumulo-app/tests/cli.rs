@@ -294,31 +294,81 @@ fn gl_backend_renders_what_vulkan_renders() {
             .expect("png")
             .to_rgba8()
     };
-    let mean_difference = |a: &image::RgbaImage, b: &image::RgbaImage| {
-        let total: u64 = a
-            .as_raw()
-            .iter()
-            .zip(b.as_raw())
-            .map(|(x, y)| u64::from(x.abs_diff(*y)))
-            .sum();
-        total as f64 / a.as_raw().len() as f64
+    // Over the cloud's pixels (in either image, those more than 4/255 from the constant sky
+    // of the corner), the mean and the worst 16x16 window: the cloud is 8% of the frame, so a
+    // whole-frame mean would hide a difference twelve times its size.
+    let over_the_cloud = |a: &image::RgbaImage, b: &image::RgbaImage| -> (f64, f64, usize) {
+        let sky = a.get_pixel(0, 0).0;
+        let cloud = |p: &image::Rgba<u8>| (0..3).any(|c| p.0[c].abs_diff(sky[c]) > 4);
+        let (width, height) = a.dimensions();
+        let at = |x: u32, y: u32| {
+            let (p, q) = (a.get_pixel(x, y), b.get_pixel(x, y));
+            let difference = (0..3)
+                .map(|c| f64::from(p.0[c].abs_diff(q.0[c])))
+                .sum::<f64>();
+            (cloud(p) || cloud(q)).then_some(difference / 3.0)
+        };
+        let mean_over = |xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+            let values: Vec<f64> = ys
+                .flat_map(|y| xs.clone().filter_map(move |x| at(x, y)))
+                .collect();
+            (
+                values.iter().sum::<f64>() / values.len().max(1) as f64,
+                values.len(),
+            )
+        };
+        let (mean, pixels) = mean_over(0..width, 0..height);
+        let mut worst_window: f64 = 0.0;
+        for y in (0..=height - 16).step_by(8) {
+            for x in (0..=width - 16).step_by(8) {
+                let (window, count) = mean_over(x..x + 16, y..y + 16);
+                if count >= 64 {
+                    worst_window = worst_window.max(window);
+                }
+            }
+        }
+        (mean, worst_window, pixels)
+    };
+    let check = |what: &str, a: &image::RgbaImage, b: &image::RgbaImage, bounds: (f64, f64)| {
+        let (mean, window, pixels) = over_the_cloud(a, b);
+        eprintln!(
+            "{what}: over {pixels} cloud pixels, mean {mean:.3}/255, worst window {window:.3}/255"
+        );
+        assert!(pixels > 200, "{what}: {pixels} cloud pixels");
+        assert!(
+            mean < bounds.0 && window < bounds.1,
+            "{what}: {mean:.3}/255 over the cloud (allowed {}), worst window {window:.3}/255 \
+             (allowed {})",
+            bounds.0,
+            bounds.1
+        );
     };
     let vulkan = render("vulkan", "1", "vk.png");
-    for (phases, output) in [("1", "gl.png"), ("16", "gl-temporal.png")] {
-        let gl = render("gl", phases, output);
-        let mean = mean_difference(&vulkan, &gl);
-        assert!(
-            mean < 0.5,
-            "GL with {phases} phases differs from Vulkan by {mean}/255 on average"
-        );
-    }
     let temporal = render("vulkan", "16", "vk-temporal.png");
-    let mean = mean_difference(&vulkan, &temporal);
-    assert!(
-        mean < 0.5,
-        "16 phases differ from the full-resolution frame by {mean}/255 on average"
+    for (phases, output, on_vulkan) in [
+        ("1", "gl.png", &vulkan),
+        ("16", "gl-temporal.png", &temporal),
+    ] {
+        let gl = render("gl", phases, output);
+        let what = format!("GL against Vulkan, {phases} phases");
+        check(&what, on_vulkan, &gl, BACKENDS);
+    }
+    check(
+        "16 phases against the full-resolution frame (Vulkan)",
+        &vulkan,
+        &temporal,
+        CONVERGED,
     );
 }
+
+/// GL against Vulkan over the cloud's pixels, (mean, worst window) in 1/255 steps: measured
+/// at most 0.011 and 0.017 (either reuse), the bound six times that and more: another driver's
+/// rounding stays under a tenth of a step, a real difference in a pass does not.
+const BACKENDS: (f64, f64) = (0.1, 0.25);
+/// The converged 16-phase frame against the full-resolution one (the layer's front-to-back
+/// blending against the back-to-front default, docs/PERFORMANCE.md): measured 1.171 and 1.325;
+/// the margin (+0.3, +0.7) covers a GL or Vulkan driver's rounding of the same blend.
+const CONVERGED: (f64, f64) = (1.5, 2.0);
 
 /// The benchmark runs, prints its table and writes JSON that parses, with a timing for every
 /// pass on an adapter with timestamp queries (lavapipe has them), the side-by-side comparison

@@ -1,5 +1,6 @@
 //! Physical lighting against the path-traced reference set (docs/PHYSICAL.md): prints each
-//! scene's relative luminance error, fit scenes and held-out scenes apart, and can search the
+//! scene's relative luminance error and silhouette IoU, fit scenes, held-out scenes and the
+//! fresh held-out scenes (never used to choose anything) apart, and can search the
 //! multiple-scattering weights on the fit scenes alone.
 //!
 //! ```sh
@@ -15,7 +16,7 @@ mod physical_scenes;
 
 use cumulo::headless::GpuContext;
 use cumulo::Settings;
-use physical_scenes::{Comparison, Errors, FIT, HELD_OUT};
+use physical_scenes::{Comparison, Errors, FIT, FRESH, HELD_OUT};
 
 /// `[physical]` keys the search varies, with their ranges.
 const SEARCHED: [(&str, f64, f64); 5] = [
@@ -69,20 +70,21 @@ fn cost(errors: &[Errors]) -> f64 {
 
 fn report(title: &str, names: &[&str], errors: &[Errors]) {
     println!("{title}");
-    println!("  scene           mean  median   p90    bias  pixels");
+    println!("  scene               mean  median   p90    bias  pixels  IoU");
     for (name, e) in names.iter().zip(errors) {
         println!(
-            "  {name:<14} {:5.1}%  {:5.1}%  {:5.1}%  {:+5.1}%  {}",
+            "  {name:<18} {:5.1}%  {:5.1}%  {:5.1}%  {:+5.1}%  {:6}  {:.3}",
             e.mean * 100.0,
             e.median * 100.0,
             e.p90 * 100.0,
             e.bias * 100.0,
-            e.pixels
+            e.pixels,
+            e.iou
         );
     }
     let (mean, bias) = physical_scenes::mean_and_bias(errors);
     println!(
-        "  all            {:5.1}%                  {:+5.1}%",
+        "  all                {:5.1}%                  {:+5.1}%",
         mean * 100.0,
         bias * 100.0
     );
@@ -116,13 +118,13 @@ fn main() {
             .filter(|n| only.as_ref().is_none_or(|o| o.iter().any(|x| x == n)))
             .collect()
     };
-    let (fit, held_out) = (pick(&FIT), pick(&HELD_OUT));
+    let (fit, held_out, fresh) = (pick(&FIT), pick(&HELD_OUT), pick(&FRESH));
     // Scene files of tests/physical that are in neither set (diagnostic variants, say).
     let others: Vec<&str> = only
         .iter()
         .flatten()
         .map(String::as_str)
-        .filter(|n| !FIT.contains(n) && !HELD_OUT.contains(n))
+        .filter(|n| !FIT.contains(n) && !HELD_OUT.contains(n) && !FRESH.contains(n))
         .collect();
     let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::VULKAN);
     let gpu = pollster::block_on(GpuContext::new(backends)).unwrap_or_else(|e| panic!("{e}"));
@@ -167,6 +169,11 @@ fn main() {
         "held-out scenes",
         &held_out,
         &evaluate(&gpu, &held_out, &best.1),
+    );
+    report(
+        "fresh held-out scenes (frozen 2026-12-20: report them, never choose by them)",
+        &fresh,
+        &evaluate(&gpu, &fresh, &best.1),
     );
     if !others.is_empty() {
         report("other scenes", &others, &evaluate(&gpu, &others, &best.1));

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_no_wgpu_errors, gpu};
+use common::{assert_no_wgpu_errors, cloud_pixels, gpu, masked_difference};
 use cumulo::cloudscape::{frustum_planes, half_box, lod_of};
 use cumulo::field::{CloudType, FieldCloud, PlacedCloud};
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
@@ -15,6 +15,12 @@ use glam::Vec3;
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 90;
+/// The hour's consecutive frames over the clouds' pixels: the largest mean change (measured
+/// 0.888/255 on lavapipe) and the largest in a 16x16 window (1.208/255). The margins, +0.3 and
+/// +0.8, are a third and two thirds of the measured values: an 8-bit frame's rounding on another
+/// driver, not a cloud that jumps (a billboard reseeded: over 3/255 over the whole frame).
+const HOUR_CHANGE: f64 = 1.2;
+const HOUR_WINDOW: f64 = 2.0;
 
 /// `scattered-cumulus` re-voxelizing every cloud every frame (the preset keeps what moved by
 /// less than a quarter of a voxel), so that a frame depends on its settings and time alone;
@@ -69,16 +75,6 @@ fn mean_difference(a: &[u8], b: &[u8], mask: impl Fn(usize) -> bool) -> (f64, us
         }
     }
     (sum / count.max(1) as f64, count)
-}
-
-/// The pixels of `image` that differ from `backdrop` (the same frame without clouds) by more
-/// than 4/255 in a channel.
-fn cloud_mask(image: &[u8], backdrop: &[u8]) -> Vec<bool> {
-    image
-        .chunks_exact(4)
-        .zip(backdrop.chunks_exact(4))
-        .map(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 4))
-        .collect()
 }
 
 /// The settings with no field clouds and these hand-placed ones.
@@ -201,7 +197,7 @@ fn clouds_outside_the_frustum_are_culled_and_ones_across_its_edge_drawn() {
             .expect("settings");
         let (backdrop, none) = frame(&gpu, &mut renderer, &camera, 10.0);
         assert_eq!(none.drawn, 0);
-        let mask = cloud_mask(&image, &backdrop);
+        let mask = cloud_pixels(&image, &backdrop);
         let right_columns = mask
             .iter()
             .enumerate()
@@ -219,7 +215,10 @@ fn clouds_outside_the_frustum_are_culled_and_ones_across_its_edge_drawn() {
             .expect("settings");
         let (edge, edge_stats) = frame(&gpu, &mut renderer, &camera, 10.0);
         assert_eq!(edge_stats.drawn, 1);
-        let edge_pixels = cloud_mask(&edge, &backdrop).iter().filter(|&&m| m).count();
+        let edge_pixels = cloud_pixels(&edge, &backdrop)
+            .iter()
+            .filter(|&&m| m)
+            .count();
         assert!(
             edge_pixels > 8 && edge_pixels < total,
             "{edge_pixels} of {total}"
@@ -317,7 +316,7 @@ fn an_lod_switch_changes_the_image_by_little() {
             let (fa, _) = frame_sized(&gpu, &mut full, &before, 10.0, LOD_SIZE);
             let (fb, _) = frame_sized(&gpu, &mut full, &after, 10.0, LOD_SIZE);
             let (backdrop, _) = frame_sized(&gpu, &mut backdrop_renderer, &before, 10.0, LOD_SIZE);
-            let mask = cloud_mask(&a, &backdrop);
+            let mask = cloud_pixels(&a, &backdrop);
             let (switch, pixels) = mean_difference(&a, &b, |i| mask[i]);
             let (moved, _) = mean_difference(&fa, &fb, |i| mask[i]);
             let (from_full, _) = mean_difference(&b, &fb, |i| mask[i]);
@@ -345,8 +344,9 @@ fn an_lod_switch_changes_the_image_by_little() {
 }
 
 /// Twelve moments of an hour, each drawn with the frame 1/30 s later: consecutive frames
-/// differ by little (the clouds grow, drift and fade smoothly), and the share of the frame
-/// under cloud stays near the hour's mean (the field keeps its coverage).
+/// differ by little over the clouds' pixels (the clouds grow, drift and fade smoothly), in the
+/// mean and in the worst 16x16 window, and the share of the frame under cloud stays near the
+/// hour's mean (the field keeps its coverage).
 #[test]
 fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
     let gpu = gpu();
@@ -356,20 +356,31 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
     let clear = placed(settings.clone(), Vec::new());
     let mut backdrop_renderer = common::renderer(&gpu, &clear);
     let (backdrop, _) = frame(&gpu, &mut backdrop_renderer, &camera, 0.0);
-    let mut worst: f64 = 0.0;
+    let (mut worst, mut worst_window) = (0.0f64, 0.0f64);
     let mut shares = Vec::new();
     for step in 0..12 {
         let t = step as f32 * 300.0;
         let (a, _) = frame(&gpu, &mut renderer, &camera, t);
         let (b, _) = frame(&gpu, &mut renderer, &camera, t + 1.0 / 30.0);
-        let (change, _) = mean_difference(&a, &b, |_| true);
-        worst = worst.max(change);
-        let mask = cloud_mask(&a, &backdrop);
+        let mask = cloud_pixels(&a, &backdrop);
+        let either: Vec<bool> = (mask.iter().zip(cloud_pixels(&b, &backdrop)))
+            .map(|(a, b)| *a || b)
+            .collect();
+        let change = masked_difference(&a, &b, WIDTH, &either);
+        worst = worst.max(change.mean);
+        worst_window = worst_window.max(change.worst_window);
         shares.push(mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64);
     }
     let mean = shares.iter().sum::<f64>() / shares.len() as f64;
-    eprintln!("worst consecutive change {worst:.3}/255; cloud share {mean:.3} ({shares:.3?})");
-    assert!(worst < 1.0, "consecutive frames changed by {worst:.3}/255");
+    eprintln!(
+        "over the clouds' pixels: worst consecutive change {worst:.3}/255, worst window \
+         {worst_window:.3}/255; cloud share {mean:.3} ({shares:.3?})"
+    );
+    assert!(
+        worst < HOUR_CHANGE && worst_window < HOUR_WINDOW,
+        "consecutive frames changed by {worst:.3}/255 over the clouds (allowed {HOUR_CHANGE}), \
+         {worst_window:.3}/255 in a window (allowed {HOUR_WINDOW})"
+    );
     assert!(mean > 0.02, "no clouds in view ({mean})");
     for share in &shares {
         assert!(
@@ -396,7 +407,12 @@ fn max_visible_caps_the_clouds_drawn_largest_first() {
         .expect("settings");
     let (capped_image, capped) = frame(&gpu, &mut renderer, &camera, 100.0);
     // The five covering the most pixels are kept.
-    let covered = |image: &[u8]| cloud_mask(image, &backdrop).iter().filter(|&&m| m).count();
+    let covered = |image: &[u8]| {
+        cloud_pixels(image, &backdrop)
+            .iter()
+            .filter(|&&m| m)
+            .count()
+    };
     let (all_pixels, capped_pixels) = (covered(&all_image), covered(&capped_image));
     eprintln!("{all_pixels} cloud pixels with every cloud, {capped_pixels} with the nearest 5");
     assert!(
@@ -466,7 +482,7 @@ fn bad_field_values_are_refused_by_name() {
 /// Mean absolute difference (0-255, colour channels) over the pixels where either image differs
 /// from `backdrop` (the same view without clouds): the clouds' pixels, not the sky's.
 fn cloud_difference(a: &[u8], b: &[u8], backdrop: &[u8]) -> (f64, usize) {
-    let (mask_a, mask_b) = (cloud_mask(a, backdrop), cloud_mask(b, backdrop));
+    let (mask_a, mask_b) = (cloud_pixels(a, backdrop), cloud_pixels(b, backdrop));
     mean_difference(a, b, |i| mask_a[i] || mask_b[i])
 }
 
@@ -1183,7 +1199,10 @@ fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
             assert_eq!(stats.drawn, 2, "{resolution}³: both clouds drawn");
             let mut empty = common::renderer(&gpu, &placed(settings.clone(), vec![]));
             let (backdrop, _) = frame_sized(&gpu, &mut empty, &camera, 0.0, (width, height));
-            let covered = cloud_mask(&image, &backdrop).iter().filter(|&&c| c).count();
+            let covered = cloud_pixels(&image, &backdrop)
+                .iter()
+                .filter(|&&c| c)
+                .count();
             assert!(
                 covered > 300,
                 "{resolution}³: the clouds cover {covered} pixels"

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{assert_no_wgpu_errors, gpu, read_volume_levels};
+use common::{assert_no_wgpu_errors, gpu, masked_mean, read_volume_levels};
 use cumulo::headless::GpuContext;
 use cumulo::reference::{view_ray_ndc, ReferenceFrame, NO_SCENE};
 use cumulo::uniforms::FrameUniforms;
@@ -730,7 +730,9 @@ fn bad_scene_inputs_are_refused_by_name() {
 /// The transparent layers hold the clouds alone: the premultiplied layer laid over the host's
 /// color is the clouds drawn over it (`Background::Keep`), and the straight layer times its
 /// coverage is the premultiplied one. Paper lighting into 8 bits, physical lighting into 8 bits
-/// and into `Rgba16Float`: mean relative difference under 2% (8-bit rounding), 1% (float).
+/// and into `Rgba16Float`, over the pixels the cloud touches (not the whole frame, mostly
+/// empty) and in the worst 16x16 window: mean relative difference under 3% (8-bit rounding),
+/// 0.2% (float).
 #[test]
 fn transparent_layers_composite_to_the_kept_frame() {
     let host_color = [0.3f64, 0.5, 0.2];
@@ -771,31 +773,58 @@ fn transparent_layers_composite_to_the_kept_frame() {
         let premultiplied = frame(Background::Transparent(AlphaMode::Premultiplied));
         let straight = frame(Background::Transparent(AlphaMode::Straight));
         assert_no_wgpu_errors(&gpu);
-        let (mut composite_error, mut straight_error, mut covered) = (0.0f64, 0.0f64, 0usize);
-        for ((k, p), s) in kept.iter().zip(&premultiplied).zip(&straight) {
-            covered += usize::from(p[3] > 0.2);
-            for c in 0..3 {
-                let over = p[c] + (1.0 - p[3]) * host_color[c] as f32;
-                composite_error += f64::from((over - k[c]).abs() / k[c].max(0.05));
-                straight_error += f64::from((s[c] * s[3] - p[c]).abs() / p[c].max(0.05));
-            }
-        }
-        let n = (kept.len() * 3) as f64;
-        let (composite_error, straight_error) = (composite_error / n, straight_error / n);
+        // Per pixel, the mean relative difference over its three channels; compared over the
+        // pixels the cloud covers at all (alpha above 1/255), where the layers hold something.
+        let relative = |a: f32, b: f32| f64::from((a - b).abs() / b.max(0.05));
+        let per_pixel = |f: &dyn Fn(usize, usize) -> f64| -> Vec<f64> {
+            (0..kept.len())
+                .map(|i| (0..3).map(|c| f(i, c)).sum::<f64>() / 3.0)
+                .collect()
+        };
+        let composite = per_pixel(&|i, c| {
+            let p = premultiplied[i];
+            relative(p[c] + (1.0 - p[3]) * host_color[c] as f32, kept[i][c])
+        });
+        let unpremultiplied =
+            per_pixel(&|i, c| relative(straight[i][c] * straight[i][3], premultiplied[i][c]));
+        let touched: Vec<bool> = premultiplied.iter().map(|p| p[3] > 1.0 / 255.0).collect();
+        let covered = premultiplied.iter().filter(|p| p[3] > 0.2).count();
+        let composite = masked_mean(&composite, WIDTH, &touched);
+        let unpremultiplied = masked_mean(&unpremultiplied, WIDTH, &touched);
+        let (composite_error, straight_error) = (composite.mean, unpremultiplied.mean);
         eprintln!(
-            "{lighting:?}{} into {format:?}: {covered} covered pixels; layer over the host vs \
-             kept: mean relative difference {composite_error:.4}; straight x alpha vs \
-             premultiplied: {straight_error:.4}",
-            if sky { " (sky)" } else { "" }
+            "{lighting:?}{} into {format:?}: {covered} covered pixels, {} touched; layer over \
+             the host vs kept: mean relative difference {composite_error:.4} (worst window \
+             {:.4}); straight x alpha vs premultiplied: {straight_error:.4} (worst window {:.4})",
+            if sky { " (sky)" } else { "" },
+            composite.pixels,
+            composite.worst_window,
+            unpremultiplied.worst_window,
         );
         assert!(
             covered > 300,
             "{lighting:?} (sky {sky}): the cloud covers {covered} pixels"
         );
-        let bound = if format == float { 0.01 } else { 0.02 };
+        // Over the touched pixels, measured (lavapipe): 8-bit at most 0.0083 laid over and
+        // 0.0218 straight x alpha (paper, sky), windows 0.0105 and 0.0433; float 0.0003 and
+        // 0.0004, windows 0.0004 and 0.0005. The bounds add about a third for 8 bits (a
+        // step's rounding at the low coverages of the edge, where a straight colour carries
+        // 1/alpha of a step) and four times for `Rgba16Float` (its rounding, 1/2048).
+        let (bound, window_bound) = if format == float {
+            (0.002, 0.003)
+        } else {
+            (0.03, 0.06)
+        };
         assert!(
             composite_error < bound && straight_error < bound,
-            "{lighting:?} (sky {sky}): {composite_error}, {straight_error}"
+            "{lighting:?} (sky {sky}): mean over the cloud {composite_error}, {straight_error} \
+             (allowed {bound})"
+        );
+        assert!(
+            composite.worst_window < window_bound && unpremultiplied.worst_window < window_bound,
+            "{lighting:?} (sky {sky}): worst window {}, {} (allowed {window_bound})",
+            composite.worst_window,
+            unpremultiplied.worst_window
         );
     }
 }

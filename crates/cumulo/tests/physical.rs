@@ -9,7 +9,7 @@ mod common;
 mod physical_scenes;
 
 use common::{assert_no_wgpu_errors, gpu};
-use physical_scenes::{Comparison, Errors, FIT, HELD_OUT};
+use physical_scenes::{Comparison, Errors, FIT, FRESH, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a fit scene's cloud pixels: measured
 /// on lavapipe, the worst is dense-low-sun at 19.5% (docs/PHYSICAL.md).
@@ -20,10 +20,74 @@ const HELD_OUT_RELATIVE_ERROR: f64 = 0.15;
 /// The largest mean relative luminance error allowed over the held-out scenes together
 /// (measured 10.6%).
 const HELD_OUT_MEAN_ERROR: f64 = 0.12;
+/// The smallest silhouette IoU with the path tracer's on any scene: measured at least 0.974
+/// (cluster-of-three; 0.978 the two-cloud sky, the others 0.990 to 1.000). The margin, 0.024,
+/// is for the reference's own noise: at 1024 samples a pixel of coverage near the 0.2 threshold
+/// reads within ±0.013 of it (one standard deviation), enough to move a ring of boundary pixels.
+const SILHOUETTE_IOU: f64 = 0.95;
 /// The bound for a camera inside the cloud (issue 10: 15%; measured 7.3% and 9.2%).
 const INSIDE_RELATIVE_ERROR: f64 = 0.15;
 /// The largest mean signed error (bias) allowed over the held-out scenes together.
 const HELD_OUT_BIAS: f64 = 0.05;
+
+/// How much a scene's mean error may rise over its recorded value: 2 points, so a real
+/// regression of a few per cent fails even where the issue's bound has room. The spread of
+/// the recorded values between runs and drivers is far under it (docs/PHYSICAL.md: lavapipe
+/// run again, the same to 0.01 points; GL's llvmpipe within SPREAD points).
+const REGRESSION: f64 = 0.02;
+/// How much a scene's silhouette IoU with the path tracer's may fall below its recorded value.
+const IOU_DROP: f64 = 0.02;
+
+/// Each scene's mean relative luminance error and silhouette IoU (cloud pixels of coverage
+/// over 0.2 in cumulo's image and in the path tracer's coverage) as recorded on lavapipe on
+/// 2026-12-20 (docs/PHYSICAL.md): the fit scenes, the held-out, the fresh held-out, the sky.
+/// A change that moves a scene's error on purpose records its new value here, in the same
+/// commit, with the reason.
+const RECORDED: [(&str, f64, f64); 23] = [
+    ("front-lit", 0.093, 0.997),
+    ("side-lit", 0.136, 0.997),
+    ("back-lit", 0.096, 0.996),
+    ("wide-cloud", 0.149, 0.991),
+    ("dense-low-sun", 0.195, 0.993),
+    ("inside-cumulus", 0.092, 1.000),
+    ("thin-front", 0.100, 0.996),
+    ("thin-overhead", 0.143, 0.995),
+    ("small-cloud", 0.095, 0.994),
+    ("below", 0.069, 0.999),
+    ("inside", 0.073, 1.000),
+    ("one-lobe", 0.135, 0.996),
+    ("back-low-thin", 0.100, 0.996),
+    ("thin-high-side", 0.117, 0.997),
+    ("mid-overhead", 0.113, 0.992),
+    ("sheet-from-below", 0.123, 0.996),
+    ("towering", 0.135, 0.993),
+    ("cluster-of-three", 0.146, 0.974),
+    ("thin-wisp", 0.075, 0.990),
+    ("from-above", 0.178, 0.992),
+    ("strong-forward", 0.191, 0.995),
+    ("two-clouds-low-sun", 0.103, 0.978),
+    ("two-clouds-far-alone", 0.117, 0.985),
+];
+
+/// `name`'s errors against its recorded values: what is wrong, if anything.
+fn against_the_record(name: &str, e: &Errors) -> Option<String> {
+    let Some(&(_, mean, iou)) = RECORDED.iter().find(|(n, ..)| *n == name) else {
+        return Some(format!("{name}: no recorded value"));
+    };
+    if e.mean > mean + REGRESSION {
+        return Some(format!(
+            "{name}: mean error {:.3}, recorded {mean:.3} (allowed +{REGRESSION})",
+            e.mean
+        ));
+    }
+    (e.iou < iou - IOU_DROP).then(|| {
+        format!(
+            "{name}: silhouette IoU {:.3} with the path tracer's, recorded {iou:.3} (allowed \
+             -{IOU_DROP})",
+            e.iou
+        )
+    })
+}
 
 fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
     compare_over(gpu, name, 1000)
@@ -35,8 +99,8 @@ fn compare_over(gpu: &cumulo::headless::GpuContext, name: &str, pixels: usize) -
     let e = comparison.errors();
     eprintln!(
         "{name}: {} cloud pixels, relative luminance error mean {:.3}, median {:.3}, 90th \
-         percentile {:.3}, bias {:+.3}",
-        e.pixels, e.mean, e.median, e.p90, e.bias
+         percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
+        e.pixels, e.mean, e.median, e.p90, e.bias, e.iou
     );
     assert!(
         e.pixels > pixels,
@@ -65,6 +129,7 @@ fn assert_scenes_close(names: &[&str], bound: f64) -> Vec<Errors> {
                 e.mean
             ));
         }
+        failures.extend(against_the_record(name, &e));
         errors.push(e);
     }
     assert_no_wgpu_errors(&gpu);
@@ -96,6 +161,56 @@ fn held_out_scenes_match_the_path_tracer_without_bias() {
     );
 }
 
+/// The fresh held-out scenes (issue 26: a stratocumulus sheet from below, a towering cumulus, a
+/// cluster of three, a thin wisp, a cloud seen from above, another medium), frozen before any
+/// further change to the physical model and never used to choose anything: each as it came
+/// out, no worse than recorded, and with its silhouette where the path tracer's is. Issue 27's
+/// target (10% on every scene) is not asserted yet; docs/PHYSICAL.md reports them apart.
+#[test]
+fn fresh_held_out_scenes_hold_their_recorded_errors() {
+    let gpu = gpu();
+    let mut failures = Vec::new();
+    let mut errors = Vec::new();
+    for name in FRESH {
+        let e = compare_over(&gpu, name, 500).errors();
+        failures.extend(against_the_record(name, &e));
+        errors.push(e);
+    }
+    let (mean, bias) = physical_scenes::mean_and_bias(&errors);
+    eprintln!("fresh held-out scenes: mean error {mean:.3}, mean bias {bias:+.3}");
+    assert_no_wgpu_errors(&gpu);
+    assert!(failures.is_empty(), "against the record: {failures:?}");
+}
+
+/// Every silhouette where the path tracer's is (the pixels were picked by cumulo's own coverage
+/// until issue 26): over the twenty-three scenes, the IoU of the cloud masks (coverage over
+/// 0.2 in cumulo's alpha and in the path tracer's `--coverage` image) at least
+/// [`SILHOUETTE_IOU`]; each scene also within [`IOU_DROP`] of its recorded IoU, in the tests
+/// above.
+#[test]
+fn silhouettes_match_the_path_tracer() {
+    for name in FIT.iter().chain(&HELD_OUT).chain(&FRESH) {
+        assert!(
+            RECORDED.iter().any(|(n, ..)| n == name),
+            "{name} has no recorded values"
+        );
+    }
+    let gpu = gpu();
+    let mut failures = Vec::new();
+    for (name, ..) in RECORDED {
+        let e = Comparison::new(&gpu, name, &physical_scenes::scene(name)).errors();
+        eprintln!("{name}: silhouette IoU {:.3}", e.iou);
+        if e.iou < SILHOUETTE_IOU {
+            failures.push(format!("{name}: IoU {:.3}", e.iou));
+        }
+    }
+    assert_no_wgpu_errors(&gpu);
+    assert!(
+        failures.is_empty(),
+        "silhouettes unlike the path tracer's (allowed at least {SILHOUETTE_IOU}): {failures:?}"
+    );
+}
+
 /// A sky of two clouds along a low sun (issue 25): the near cloud between the sun and the far
 /// one. The whole sky within the held-out bound of the path tracer of its exported grid (both
 /// clouds over their union), and the far cloud darker than alone by the path tracer's amount
@@ -106,6 +221,13 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
     let both = compare(&gpu, "two-clouds-low-sun");
     let alone = compare_over(&gpu, "two-clouds-far-alone", 400);
     let e = both.errors();
+    for (name, errors) in [
+        ("two-clouds-low-sun", &e),
+        ("two-clouds-far-alone", &alone.errors()),
+    ] {
+        let failure = against_the_record(name, errors);
+        assert!(failure.is_none(), "{failure:?}");
+    }
     assert!(
         e.mean <= HELD_OUT_RELATIVE_ERROR,
         "two-clouds-low-sun: mean error {:.3} (allowed {HELD_OUT_RELATIVE_ERROR})",

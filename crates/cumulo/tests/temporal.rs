@@ -2,17 +2,46 @@
 //! every 2x2 or 4x4 block and fills the rest from the reprojected history. Every frame here
 //! is compared with the full-resolution frame of the same camera and time, drawn by a second
 //! renderer with the reuse off. The scenes are the figure presets at a small size, the sun in
-//! view, both lighting modes.
+//! view, both lighting modes. Differences are measured over the clouds' pixels (those that
+//! differ from the same view without clouds), with the worst 16x16 window beside the mean, so
+//! the sky around the cloud neither dilutes a change nor hides a local trail.
 
 mod common;
 
-use common::{assert_no_wgpu_errors, gpu};
+use common::{assert_no_wgpu_errors, cloud_pixels, gpu, masked_difference, MaskedDifference};
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::{Camera, Lighting, Renderer, Settings};
 use glam::{Quat, Vec3};
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 90;
+
+// Bounds over the clouds' pixels (1/255 steps): the largest value measured on lavapipe over
+// the one cloud and the sky of one cloud, plus a stated margin. The frames are deterministic
+// (the same bytes run to run), so the margin is for another driver's rounding and harmless
+// changes of summation order: a quarter of the measured value, more where it is near 0.
+
+/// Physical lighting's converged still against the full-resolution frame: measured 0.066
+/// (mean) and 0.139 (worst 16x16 window); the jittered march averages its samples, which differ
+/// from the unjittered steps.
+const PHYSICAL_CONVERGED_MEAN: f64 = 0.1;
+const PHYSICAL_CONVERGED_WINDOW: f64 = 0.2;
+/// Still frames' per-pixel standard deviation over the cloud: measured mean 0.032 and worst
+/// 0.98 (physical; paper lighting 0).
+const FLICKER_MEAN: f64 = 0.04;
+const FLICKER_WORST: f64 = 1.25;
+
+/// The worst frame's mean over the cloud and the worst window's, during a pan or an orbit:
+/// measured (paper 4 / 16 phases) 1.009 / 2.962 and windows 2.335 / 6.701; (physical) 0.603 /
+/// 1.483, windows 1.545 / 4.305. Each bound is about a quarter above.
+fn ghosting_bounds(lighting: Lighting, phases: u32) -> (f64, f64) {
+    match (lighting, phases) {
+        (Lighting::Paper, 4) => (1.3, 2.9),
+        (Lighting::Paper, _) => (3.7, 8.4),
+        (Lighting::Physical, 4) => (0.75, 1.95),
+        (Lighting::Physical, _) => (1.85, 5.4),
+    }
+}
 
 fn scene(lighting: Lighting) -> Settings {
     let name = match lighting {
@@ -44,8 +73,6 @@ impl Frames {
     }
 }
 
-/// Mean absolute difference (1/255 steps, rgb) and share of pixels with a channel more than
-/// 8/255 off.
 /// The scene, or with `sky` a sky (`[field]`) of one cloud in the cloud's place.
 fn scene_or_sky(lighting: Lighting, sky: bool) -> Settings {
     if sky {
@@ -55,6 +82,8 @@ fn scene_or_sky(lighting: Lighting, sky: bool) -> Settings {
     }
 }
 
+/// Mean absolute difference (1/255 steps, rgb) over the whole frame and share of pixels with a
+/// channel more than 8/255 off.
 fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
     assert_eq!(a.len(), b.len());
     let (mut sum, mut over) = (0u64, 0usize);
@@ -65,6 +94,17 @@ fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
     }
     let pixels = (a.len() / 4) as f64;
     (sum as f64 / (3.0 * pixels), over as f64 / pixels)
+}
+
+/// `image` against `reference` over the clouds' pixels in either (against `backdrop`, the
+/// same view without clouds).
+fn over_the_clouds(image: &[u8], reference: &[u8], backdrop: &[u8]) -> MaskedDifference {
+    let mask: Vec<bool> = cloud_pixels(image, backdrop)
+        .into_iter()
+        .zip(cloud_pixels(reference, backdrop))
+        .map(|(a, b)| a || b)
+        .collect();
+    masked_difference(image, reference, WIDTH, &mask)
 }
 
 /// The camera turned about the vertical axis through its eye by `radians`.
@@ -109,6 +149,8 @@ fn still_frames_converge_to_full_resolution() {
         let settings = scene_or_sky(lighting, sky);
         let camera = Camera::from(&settings.camera);
         let reference = Frames::new(&gpu, &front_to_back(&settings), 1).draw(&gpu, &camera, 0.0);
+        let backdrop =
+            Frames::new(&gpu, &common::without_clouds(&settings), 1).draw(&gpu, &camera, 0.0);
         for phases in [4, 16] {
             let mut reuse = Frames::new(&gpu, &settings, phases);
             let first = reuse.draw(&gpu, &camera, 0.0);
@@ -117,28 +159,47 @@ fn still_frames_converge_to_full_resolution() {
                 last = reuse.draw(&gpu, &camera, 0.0);
             }
             assert_no_wgpu_errors(&gpu);
-            let (first_mean, first_share) = difference(&first, &reference);
-            let (mean, share) = difference(&last, &reference);
+            let (_, first_share) = difference(&first, &reference);
+            let (_, share) = difference(&last, &reference);
+            let first = over_the_clouds(&first, &reference, &backdrop);
+            let last = over_the_clouds(&last, &reference, &backdrop);
             eprintln!(
-                "{lighting:?} (sky {sky}), {phases} phases: first frame {first_mean:.3}/255, \
-                 {:.2}% over 8/255; after 16 frames {mean:.3}/255, {:.3}%",
+                "{lighting:?} (sky {sky}), {phases} phases, over {} cloud pixels: first frame \
+                 {:.3}/255 (worst window {:.3}), {:.2}% of the frame over 8/255; after 16 \
+                 frames {:.3}/255 (worst window {:.3}), {:.3}%",
+                last.pixels,
+                first.mean,
+                first.worst_window,
                 first_share * 100.0,
+                last.mean,
+                last.worst_window,
                 share * 100.0
             );
             // Paper lighting draws each pixel exactly once in 16 frames; physical lighting's
             // jittered march averages its samples, which differ from the unjittered steps.
-            let bound = match lighting {
-                Lighting::Paper => 0.02,
-                Lighting::Physical => 0.1,
+            // Paper lighting measured at most 0.004 (window 0.026): the bounds allow a few
+            // pixels of a driver's rounding and nothing more.
+            let (bound, window_bound) = match lighting {
+                Lighting::Paper => (0.02, 0.05),
+                Lighting::Physical => (PHYSICAL_CONVERGED_MEAN, PHYSICAL_CONVERGED_WINDOW),
             };
             assert!(
-                mean < bound && share < 0.001,
-                "{lighting:?}, {phases} phases: after 16 frames {mean}/255, {share} of pixels off"
+                last.pixels > 300,
+                "{lighting:?}: {} cloud pixels",
+                last.pixels
             );
             assert!(
-                first_mean > 4.0 * mean,
-                "{lighting:?}, {phases} phases: the history added nothing ({first_mean} then \
-                 {mean})"
+                last.mean < bound && last.worst_window < window_bound && share < 0.001,
+                "{lighting:?}, {phases} phases: after 16 frames {:.3}/255 over the cloud (allowed \
+                 {bound}), worst window {:.3} (allowed {window_bound}), {share} of pixels off",
+                last.mean,
+                last.worst_window
+            );
+            assert!(
+                first.mean > 4.0 * last.mean,
+                "{lighting:?}, {phases} phases: the history added nothing ({} then {})",
+                first.mean,
+                last.mean
             );
         }
     }
@@ -151,6 +212,8 @@ fn still_frames_do_not_flicker() {
     for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
         let settings = scene_or_sky(lighting, sky);
         let camera = Camera::from(&settings.camera);
+        let backdrop =
+            Frames::new(&gpu, &common::without_clouds(&settings), 1).draw(&gpu, &camera, 0.0);
         for phases in [4, 16] {
             let mut reuse = Frames::new(&gpu, &settings, phases);
             for _ in 0..16 {
@@ -158,9 +221,9 @@ fn still_frames_do_not_flicker() {
             }
             let frames: Vec<Vec<u8>> = (0..60).map(|_| reuse.draw(&gpu, &camera, 0.0)).collect();
             assert_no_wgpu_errors(&gpu);
-            let (mut sum, mut worst) = (0.0f64, 0.0f64);
-            let values = (WIDTH * HEIGHT * 4) as usize;
-            for i in (0..values).filter(|i| i % 4 != 3) {
+            let cloud = cloud_pixels(&frames[0], &backdrop);
+            let (mut sum, mut worst, mut values) = (0.0f64, 0.0f64, 0usize);
+            for i in (0..frames[0].len()).filter(|i| i % 4 != 3 && cloud[i / 4]) {
                 let mean = frames.iter().map(|f| f64::from(f[i])).sum::<f64>() / 60.0;
                 let variance = frames
                     .iter()
@@ -169,15 +232,20 @@ fn still_frames_do_not_flicker() {
                     / 60.0;
                 sum += variance.sqrt();
                 worst = worst.max(variance.sqrt());
+                values += 1;
             }
-            let mean_deviation = sum / (values / 4 * 3) as f64;
+            let mean_deviation = sum / values.max(1) as f64;
             eprintln!(
                 "{lighting:?} (sky {sky}), {phases} phases: per-pixel standard deviation over 60 \
-                 still frames: mean {mean_deviation:.4}/255, worst {worst:.3}/255"
+                 still frames, over {} cloud pixels: mean {mean_deviation:.4}/255, worst \
+                 {worst:.3}/255",
+                values / 3
             );
+            assert!(values > 900, "{lighting:?}: {} cloud pixels", values / 3);
             assert!(
-                mean_deviation < 0.1 && worst < 3.0,
-                "{lighting:?}, {phases} phases flickers: mean {mean_deviation}, worst {worst}"
+                mean_deviation < FLICKER_MEAN && worst < FLICKER_WORST,
+                "{lighting:?}, {phases} phases flickers: mean {mean_deviation} over the cloud \
+                 (allowed {FLICKER_MEAN}), worst {worst} (allowed {FLICKER_WORST})"
             );
         }
     }
@@ -202,9 +270,11 @@ fn pans_and_orbits_do_not_ghost() {
         for phases in [4, 16] {
             for motion in ["pan", "orbit"] {
                 let mut full = Frames::new(&gpu, &front_to_back(&settings), 1);
+                let mut clear = Frames::new(&gpu, &common::without_clouds(&settings), 1);
                 let mut reuse = Frames::new(&gpu, &settings, phases);
-                let mut references = Vec::new();
+                let (mut references, mut backdrops) = (Vec::new(), Vec::new());
                 let (mut worst, mut sum, mut frames, mut stale) = (0.0f64, 0.0, 0, f64::MAX);
+                let (mut worst_window, mut worst_whole) = (0.0f64, 0.0f64);
                 for frame in 0..24 {
                     let t = frame as f32;
                     let camera = match motion {
@@ -214,33 +284,36 @@ fn pans_and_orbits_do_not_ghost() {
                     let time = t / 30.0;
                     let image = reuse.draw(&gpu, &camera, time);
                     references.push(full.draw(&gpu, &camera, time));
+                    backdrops.push(clear.draw(&gpu, &camera, time));
                     if frame < 8 {
                         continue;
                     }
-                    let (mean, _) = difference(&image, &references[frame]);
-                    let (old, _) = difference(&image, &references[frame - 8]);
-                    worst = worst.max(mean);
-                    stale = stale.min(old);
-                    sum += mean;
+                    let now = over_the_clouds(&image, &references[frame], &backdrops[frame]);
+                    // The old view's cloud, where it stood in the old frame, against this one.
+                    let old =
+                        over_the_clouds(&image, &references[frame - 8], &backdrops[frame - 8]);
+                    worst = worst.max(now.mean);
+                    // The whole frame's mean, as this test measured before issue 26 (the sky
+                    // around the cloud dilutes it): printed to compare.
+                    worst_whole = worst_whole.max(difference(&image, &references[frame]).0);
+                    worst_window = worst_window.max(now.worst_window);
+                    stale = stale.min(old.mean);
+                    sum += now.mean;
                     frames += 1;
                 }
                 assert_no_wgpu_errors(&gpu);
                 let mean = sum / frames as f64;
                 eprintln!(
-                    "{lighting:?}{case}, {phases} phases, {motion}: against the same camera mean \
-                     {mean:.3}/255, worst frame {worst:.3}/255; against 8 frames before at \
-                     least {stale:.3}/255"
+                    "{lighting:?}{case}, {phases} phases, {motion}: over the cloud, against the \
+                     same camera mean {mean:.3}/255, worst frame {worst:.3}/255, worst window \
+                     {worst_window:.3}/255 (the whole frame's worst {worst_whole:.3}); against 8 \
+                     frames before at least {stale:.3}/255"
                 );
-                let bound = match (lighting, phases) {
-                    (Lighting::Paper, 4) => 0.6,
-                    (Lighting::Paper, _) => 1.5,
-                    (Lighting::Physical, 4) => 0.5,
-                    (Lighting::Physical, _) => 1.1,
-                };
+                let (bound, window_bound) = ghosting_bounds(lighting, phases);
                 assert!(
-                    worst < bound,
+                    worst < bound && worst_window < window_bound,
                     "{lighting:?}{case}, {phases} phases, {motion}: worst frame {worst}/255 (bound \
-                     {bound})"
+                     {bound}), worst window {worst_window}/255 (bound {window_bound})"
                 );
                 assert!(
                     stale > 1.2 * worst,

@@ -109,3 +109,84 @@ pub fn linear_pixels(bytes: &[u8]) -> Vec<[f32; 4]> {
         .map(|p| [0, 1, 2, 3].map(|c| half::f16::from_le_bytes([p[2 * c], p[2 * c + 1]]).to_f32()))
         .collect()
 }
+
+/// The side of the local window [`masked_difference`] reports the worst of.
+pub const WINDOW: u32 = 16;
+
+/// Two images compared over the pixels that matter.
+#[derive(Clone, Copy, Debug)]
+pub struct MaskedDifference {
+    /// Mean absolute RGB difference (1/255 steps) over the selected pixels.
+    pub mean: f64,
+    /// The largest such mean over one [`WINDOW`]x[`WINDOW`] window (windows half overlapping,
+    /// each with at least a quarter of its pixels selected): a local trail or smear shows here
+    /// even when the mean over the cloud hides it.
+    pub worst_window: f64,
+    /// Pixels selected.
+    pub pixels: usize,
+}
+
+/// The mean absolute RGB difference of two RGBA8 images `width` pixels wide over the pixels
+/// `mask` selects, and the worst local window of it.
+pub fn masked_difference(a: &[u8], b: &[u8], width: u32, mask: &[bool]) -> MaskedDifference {
+    assert_eq!(a.len(), b.len(), "images of different sizes");
+    let difference: Vec<f64> = a
+        .chunks_exact(4)
+        .zip(b.chunks_exact(4))
+        .map(|(p, q)| (0..3).map(|c| f64::from(p[c].abs_diff(q[c]))).sum::<f64>() / 3.0)
+        .collect();
+    masked_mean(&difference, width, mask)
+}
+
+/// The mean of per-pixel `values` (an image `width` pixels wide) over the pixels `mask`
+/// selects, and the worst [`WINDOW`]x[`WINDOW`] window's mean of them.
+pub fn masked_mean(values: &[f64], width: u32, mask: &[bool]) -> MaskedDifference {
+    assert_eq!(values.len(), mask.len(), "a mask of another size");
+    let (width, height) = (width as usize, mask.len() / width as usize);
+    let selected = |i: &usize| mask[*i];
+    let pixels = (0..mask.len()).filter(selected).count();
+    let mean = (0..mask.len())
+        .filter(selected)
+        .map(|i| values[i])
+        .sum::<f64>()
+        / pixels.max(1) as f64;
+    let (side, stride) = (WINDOW as usize, WINDOW as usize / 2);
+    let mut worst_window: f64 = 0.0;
+    for y0 in (0..height.saturating_sub(side - 1)).step_by(stride) {
+        for x0 in (0..width.saturating_sub(side - 1)).step_by(stride) {
+            let inside = (y0..y0 + side).flat_map(|y| (x0..x0 + side).map(move |x| y * width + x));
+            let (sum, count) = inside
+                .filter(selected)
+                .fold((0.0, 0usize), |(s, n), i| (s + values[i], n + 1));
+            if count >= side * side / 4 {
+                worst_window = worst_window.max(sum / count as f64);
+            }
+        }
+    }
+    MaskedDifference {
+        mean,
+        worst_window,
+        pixels,
+    }
+}
+
+/// The pixels of an RGBA8 `image` that differ from `backdrop` (the same view without the
+/// clouds) by more than 4/255 in a channel: the clouds' pixels.
+pub fn cloud_pixels(image: &[u8], backdrop: &[u8]) -> Vec<bool> {
+    image
+        .chunks_exact(4)
+        .zip(backdrop.chunks_exact(4))
+        .map(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 4))
+        .collect()
+}
+
+/// `settings` without their clouds, everything else the same: a sky's placed and field
+/// clouds removed, a single cloud's billboards.
+pub fn without_clouds(settings: &Settings) -> Settings {
+    let mut clear = settings.clone();
+    clear.field.coverage = 0.0;
+    clear.field.placed.clear();
+    clear.billboards.count = 0;
+    clear.billboards.extra.clear();
+    clear
+}

@@ -41,6 +41,18 @@ pub const HELD_OUT: [&str; 8] = [
     "mid-overhead",
 ];
 
+/// The fresh held-out scenes (issue 26): clouds of other shapes, generated and committed on
+/// 2026-12-20 before any further change to the physical model and never used to choose
+/// anything; reported apart from the held-out set above, which the fit's choices saw.
+pub const FRESH: [&str; 6] = [
+    "sheet-from-below",
+    "towering",
+    "cluster-of-three",
+    "thin-wisp",
+    "from-above",
+    "strong-forward",
+];
+
 pub fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/physical")
@@ -100,6 +112,16 @@ pub fn reference(name: &str) -> Vec<[f32; 3]> {
     image.pixels().map(|p| p.0).collect()
 }
 
+/// The path tracer's coverage, 1 - transmittance along each pixel's ray
+/// (`tools/mitsuba_reference.py --coverage`).
+pub fn reference_coverage(name: &str) -> Vec<f32> {
+    let image = image::open(scene_path(&format!("{name}-coverage.exr")))
+        .unwrap_or_else(|e| panic!("{name}: the committed coverage EXR: {e}"))
+        .to_rgb32f();
+    assert_eq!(image.dimensions(), (WIDTH, HEIGHT), "{name}: coverage size");
+    image.pixels().map(|p| p.0[0]).collect()
+}
+
 pub fn luminance(c: &[f32]) -> f64 {
     f64::from(0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2])
 }
@@ -108,6 +130,8 @@ pub fn luminance(c: &[f32]) -> f64 {
 pub struct Comparison {
     pub ours: Vec<[f32; 4]>,
     pub reference: Vec<[f32; 3]>,
+    /// The path tracer's coverage of each pixel.
+    pub reference_coverage: Vec<f32>,
 }
 
 /// The relative luminance error `(L_ours - L_ref) / L_ref` over a scene's cloud pixels.
@@ -123,6 +147,8 @@ pub struct Errors {
     pub bias: f64,
     /// Pixels compared.
     pub pixels: usize,
+    /// The silhouettes' intersection over union ([`Comparison::silhouette_iou`]).
+    pub iou: f64,
 }
 
 /// Over several scenes, the mean of their mean errors and the mean of their biases.
@@ -138,7 +164,20 @@ impl Comparison {
         Self {
             ours: render_linear(gpu, settings),
             reference: reference(name),
+            reference_coverage: reference_coverage(name),
         }
+    }
+
+    /// The silhouettes' intersection over union: the pixels whose coverage is above
+    /// [`CLOUD_COVERAGE`] in cumulo's image and in the path tracer's.
+    pub fn silhouette_iou(&self) -> f64 {
+        let (mut both, mut either) = (0usize, 0usize);
+        for (ours, theirs) in self.ours.iter().zip(&self.reference_coverage) {
+            let (a, b) = (ours[3] > CLOUD_COVERAGE, *theirs > CLOUD_COVERAGE);
+            both += usize::from(a && b);
+            either += usize::from(a || b);
+        }
+        both as f64 / either.max(1) as f64
     }
 
     pub fn cloud(&self) -> impl Iterator<Item = usize> + '_ {
@@ -171,6 +210,7 @@ impl Comparison {
             p90: at(0.9),
             bias,
             pixels: signed.len(),
+            iou: self.silhouette_iou(),
         }
     }
 
