@@ -470,8 +470,15 @@ mod tests {
         let adapted = apply(&settings);
         let factor = exposure_factor(&light);
         assert!((adapted.physical.exposure - 1.5 * factor).abs() < 1e-4 * factor);
-        // The paper's clear colour: the zenith, exposed and tone-mapped, in (0, 1).
+        // The paper's clear colour: the zenith, exposed and tone-mapped (x / (1 + x), then
+        // display gamma 2.2), in (0, 1).
         let color = Vec3::from(adapted.sky.color);
+        let exposed = light.sky_zenith * adapted.physical.exposure * 2.0;
+        let tone_mapped = (exposed / (Vec3::ONE + exposed)).powf(1.0 / 2.2);
+        assert!(
+            color.abs_diff_eq(tone_mapped, 1e-5),
+            "{color} vs {tone_mapped}"
+        );
         assert!(
             color.min_element() > 0.0 && color.max_element() < 1.0,
             "{color}"

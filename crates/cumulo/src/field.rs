@@ -436,6 +436,60 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
 mod tests {
     use super::*;
 
+    /// A field cloud's billboards are sized by its smallest half extent: each radius between
+    /// 0.45 and 0.8 of it times the growth, the larger toward the middle; the count follows the
+    /// shape's fill (volume over the smallest extent cubed), not its size: a cumulus scaled up
+    /// keeps its count, one stretched to twice the width doubles it, within [1/2, 4] times.
+    #[test]
+    fn billboards_are_sized_by_the_smallest_extent_and_counted_by_the_fill() {
+        let field = Field::new(&params()).expect("valid");
+        let cloud = FieldCloud {
+            growth: 0.8,
+            ..field.clouds_at(500.0, Vec3::ZERO)[0]
+        };
+        let smallest = cloud.half_extent.min_element();
+        let spheres = billboards(&cloud, 200);
+        for s in &spheres {
+            let (low, high) = (0.45 * smallest * 0.8, 0.8 * smallest * 0.8);
+            assert!(
+                (low - 1e-4..=high + 1e-4).contains(&s.radius),
+                "radius {} outside [{low}, {high}]",
+                s.radius
+            );
+        }
+        let (inner, outer): (Vec<&Sphere>, Vec<&Sphere>) = spheres
+            .iter()
+            .partition(|s| ((s.center - cloud.centre) / cloud.half_extent).length() < 0.3);
+        let mean = |v: &[&Sphere]| v.iter().map(|s| s.radius).sum::<f32>() / v.len() as f32;
+        assert!(mean(&inner) > mean(&outer), "not larger toward the middle");
+        let shaped = |half_extent: Vec3| FieldCloud {
+            half_extent,
+            ..cloud
+        };
+        let cumulus = CloudType::Cumulus.half_extent();
+        assert_eq!(billboard_count(&shaped(cumulus * 7.0), 40), 40);
+        let wide = cumulus * Vec3::new(2.0, 1.0, 1.0);
+        assert_eq!(billboard_count(&shaped(wide), 40), 80);
+        let sheet = cumulus * Vec3::new(9.0, 1.0, 9.0);
+        assert_eq!(billboard_count(&shaped(sheet), 40), 160, "at most 4 times");
+        assert_eq!(billboard_count(&shaped(cumulus), 1), 4, "at least 4");
+    }
+
+    /// The field's clouds stand on the field's altitude: each one's base (centre minus its
+    /// vertical half extent) at `altitude`.
+    #[test]
+    fn field_clouds_stand_on_the_altitude() {
+        let mut p = params();
+        p.altitude = 37.0;
+        let field = Field::new(&p).expect("valid");
+        let clouds = field.clouds_at(900.0, Vec3::ZERO);
+        assert!(!clouds.is_empty());
+        for c in clouds {
+            let base = c.centre.y - c.half_extent.y;
+            assert!((base - 37.0).abs() < 1e-3, "a base at {base}");
+        }
+    }
+
     /// The hash behind every random choice of the field is uniform on [0, 1): over 40000
     /// values of consecutive slots, each tenth holds 10% within 0.6 points (five standard
     /// deviations of a uniform count) and the mean is 0.5 within 0.01; another seed or another

@@ -1090,6 +1090,26 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// Billboards in all (count plus extra) are limited to `MAX_BILLBOARDS`: at the limit
+    /// valid, one more refused naming `billboards.extra`.
+    #[test]
+    fn billboards_in_all_are_limited() {
+        let mut settings = Settings::default();
+        settings.billboards.count = MAX_BILLBOARDS - 1;
+        let board = Billboard {
+            offset: [0.0; 3],
+            radius: 1.0,
+        };
+        settings.billboards.extra = vec![board];
+        assert!(settings.validate().is_ok(), "at the limit");
+        settings.billboards.extra.push(board);
+        let error = settings
+            .validate()
+            .expect_err("one past the limit")
+            .to_string();
+        assert!(error.contains("billboards.extra"), "{error}");
+    }
+
     /// The volume's box is its position plus its bounds, corner by corner.
     #[test]
     fn the_world_box_is_the_bounds_about_the_position() {

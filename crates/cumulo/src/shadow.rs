@@ -73,6 +73,36 @@ pub fn transmittance(texels: &[[f32; 4]], size: u32, map_from_world: Mat4, world
 mod tests {
     use super::*;
     use crate::scene::LightCamera;
+    use glam::Vec2;
+
+    /// The lookup filters the map bilinearly: over a map whose optical depth rises along x by
+    /// 0.1 a texel and along y by 0.01, a point between texel centres reads the depth linearly
+    /// between them (exactly, as a bilinear filter of a linear function is), clamped at the
+    /// edges.
+    #[test]
+    fn the_lookup_is_bilinear_between_texel_centres() {
+        let size = 8u32;
+        let texels: Vec<[f32; 4]> = (0..size * size)
+            .map(|i| {
+                let (x, y) = ((i % size) as f32, (i / size) as f32);
+                // Optical depth, its column from light depth 0 to 1: wholly above depth 2.
+                [0.1 * x + 0.01 * y + 0.05, 0.0, 1.0, 0.0]
+            })
+            .collect();
+        // Map space is world space here: x, y across the map, z the light depth.
+        let map = Mat4::IDENTITY;
+        for (x, y) in [(0.3f32, 0.6f32), (0.5, 0.5), (0.77, 0.21), (0.9, 0.1)] {
+            let texel = Vec2::new(x, y) * size as f32 - 0.5;
+            let clamped = texel.clamp(Vec2::ZERO, Vec2::splat(size as f32 - 1.0));
+            let tau = 0.1 * clamped.x + 0.01 * clamped.y + 0.05;
+            let t = transmittance(&texels, size, map, Vec3::new(x, y, 2.0));
+            assert!(
+                (t - (-tau).exp()).abs() < 1e-5,
+                "at ({x}, {y}): {t} vs {}",
+                (-tau).exp()
+            );
+        }
+    }
 
     #[test]
     fn the_map_spans_the_light_square_and_measures_depth_along_the_light() {
