@@ -475,6 +475,21 @@ mod tests {
         assert_eq!(billboard_count(&shaped(cumulus), 1), 4, "at least 4");
     }
 
+    /// The field's slots: its cells (area over cell, per side, squared) times the slots a cell
+    /// needs; twice the area per side, four times the slots.
+    #[test]
+    fn the_slots_are_the_cells_times_the_slots_a_cell_needs() {
+        let p = params();
+        let per_cell = u64::from(slots_per_cell(&p).0);
+        assert!(per_cell >= 1);
+        assert_eq!(p.slot_count(), 20 * 20 * per_cell);
+        let wider = FieldParams {
+            area: 200.0,
+            ..p.clone()
+        };
+        assert_eq!(wider.slot_count(), 4 * p.slot_count());
+    }
+
     /// The field's clouds stand on the field's altitude: each one's base (centre minus its
     /// vertical half extent) at `altitude`.
     #[test]

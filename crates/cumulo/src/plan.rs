@@ -115,6 +115,26 @@ mod tests {
         assert!(!none.light_volume && none.fog_volume.is_none());
     }
 
+    /// Each grid turns on where it costs fewer lookups than it saves: the light volume where
+    /// `voxels * steps < fragments * (steps - 1)`, the fog volume where `points³ * octaves <
+    /// fragments * max_steps * (octaves - 1)`; off at 0.9 times the break-even fragments, on at
+    /// 1.1 times.
+    #[test]
+    fn each_grid_turns_on_where_it_pays() {
+        let settings = crate::presets::preset("paper-fig9").expect("fig9");
+        let voxels = f64::from(settings.volume.resolution).powi(3);
+        let steps = f64::from(settings.cone_trace.steps);
+        let light_even = voxels * steps / (steps - 1.0);
+        assert!(!plan(&settings, 0.9 * light_even).light_volume);
+        assert!(plan(&settings, 1.1 * light_even).light_volume);
+        let points = f64::from(fog_volume::resolution(&settings).expect("a fog volume"));
+        let octaves = f64::from(settings.noise.octaves);
+        let max_steps = f64::from(settings.noise.max_steps);
+        let fog_even = points.powi(3) * octaves / (max_steps * (octaves - 1.0));
+        assert!(plan(&settings, 0.9 * fog_even).fog_volume.is_none());
+        assert!(plan(&settings, 1.1 * fog_even).fog_volume.is_some());
+    }
+
     #[test]
     fn fragments_grow_with_the_image_and_the_billboards() {
         let camera = Camera {

@@ -1090,6 +1090,18 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// The edit distance behind "did you mean" is Levenshtein's: insertions, deletions and
+    /// substitutions, one each.
+    #[test]
+    fn the_edit_distance_is_levenshtein_s() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("flaw", "lawn"), 2);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("abc", ""), 3);
+        assert_eq!(edit_distance("opacity", "opacity"), 0);
+        assert_eq!(edit_distance("octaves", "octave"), 1);
+    }
+
     /// Billboards in all (count plus extra) are limited to `MAX_BILLBOARDS`: at the limit
     /// valid, one more refused naming `billboards.extra`.
     #[test]
