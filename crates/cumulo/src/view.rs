@@ -318,6 +318,44 @@ mod tests {
         assert!(reverse_ortho.check().is_ok() && reverse_ortho.is_reverse_z());
     }
 
+    /// The near plane comes back out of each projection as it went in: 0.1 for a standard and a
+    /// reverse-Z perspective, 2.5 for an orthographic one, whichever end of depth is near; the
+    /// eye looks toward the target.
+    #[test]
+    fn the_near_plane_and_the_forward_axis_come_out_as_they_went_in() {
+        let m = CameraMatrices::from_camera(&camera(), 1.5);
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-4 * b.abs().max(1.0);
+        assert!(close(m.near_distance(), 0.1), "{}", m.near_distance());
+        let toward_target = (Vec3::ZERO - Vec3::new(0.0, 1.0, 10.0)).normalize();
+        assert!(
+            m.forward().abs_diff_eq(toward_target, 1e-5),
+            "{}",
+            m.forward()
+        );
+        for clip_from_view in [
+            Mat4::perspective_infinite_reverse_rh(1.0, 1.5, 0.1),
+            Mat4::perspective_rh(1.0, 1.5, 0.1, 100.0),
+        ] {
+            let p = CameraMatrices {
+                clip_from_view,
+                ..m
+            };
+            assert!(close(p.near_distance(), 0.1), "{}", p.near_distance());
+        }
+        for (near, far) in [(2.5, 50.0), (50.0, 2.5)] {
+            let ortho = CameraMatrices {
+                clip_from_view: Mat4::orthographic_rh(-5.0, 5.0, -3.0, 3.0, near, far),
+                ..m
+            };
+            let expected = if near < far { near } else { far };
+            assert!(
+                close(ortho.near_distance(), expected),
+                "{} for {near} to {far}",
+                ortho.near_distance()
+            );
+        }
+    }
+
     #[test]
     fn singular_non_finite_and_skewed_matrices_are_refused() {
         let m = CameraMatrices::from_camera(&camera(), 1.5);
