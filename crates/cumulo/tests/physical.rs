@@ -33,7 +33,8 @@ const HELD_OUT_BIAS: f64 = 0.05;
 /// How much a scene's mean error may rise over its recorded value: 2 points, so a real
 /// regression of a few per cent fails even where the bound has room. The spread of
 /// the recorded values between runs and drivers is far under it (docs/PHYSICAL.md: lavapipe
-/// run again, the same to 0.01 points; GL's llvmpipe within SPREAD points).
+/// run again, the same to 0.1 points; GL's llvmpipe within 0.1 points, but for the joint
+/// march, which GL draws empty).
 const REGRESSION: f64 = 0.02;
 /// How much a scene's silhouette IoU with the path tracer's may fall below its recorded value.
 const IOU_DROP: f64 = 0.02;
