@@ -248,7 +248,70 @@ mod tests {
     fn pitch_never_flips_over() {
         let mut controller = start();
         controller.drag(0.0, -100000.0);
-        assert!(controller.pitch <= MAX_PITCH);
+        // At most 89° up (the constant's own value would pass a wrong constant).
+        assert!(
+            controller.pitch <= 89f32.to_radians() + 1e-6,
+            "{}",
+            controller.pitch
+        );
+        assert!(
+            controller.pitch >= 88.9f32.to_radians(),
+            "{}",
+            controller.pitch
+        );
         assert!(controller.camera().target.is_finite());
+        controller.drag(0.0, 100000.0);
+        assert!(
+            controller.pitch >= -89f32.to_radians() - 1e-6,
+            "{}",
+            controller.pitch
+        );
+    }
+
+    /// Flying moves the eye and the orbit's target together, along the view, to the right
+    /// (the view crossed with up) and up; the wheel moves a fly camera forward by its steps.
+    #[test]
+    fn flying_carries_the_target_along_each_axis() {
+        let mut controller = start();
+        controller.set_mode(CameraMode::Fly);
+        controller.drag(300.0, -100.0);
+        let (eye, target) = (controller.position, controller.target);
+        let forward = controller.forward();
+        let right = forward.cross(Vec3::Y).normalize();
+        let input = FlyInput {
+            forward: 1.0,
+            right: 1.0,
+            up: 1.0,
+            ..Default::default()
+        };
+        controller.fly(input, 0.25);
+        let step = (forward + right + Vec3::Y) * FLY_SPEED * 0.25;
+        assert!(controller.position.abs_diff_eq(eye + step, 1e-4));
+        assert!(controller.target.abs_diff_eq(target + step, 1e-4));
+        let before = controller.position;
+        controller.zoom(2.0);
+        assert!(controller
+            .position
+            .abs_diff_eq(before + forward * 2.0, 1e-4));
+    }
+
+    /// A fly camera switched to orbit turns around the point it looks at, at the old target's
+    /// distance; an orbit switched to orbit again keeps its target.
+    #[test]
+    fn switching_to_orbit_turns_around_the_point_looked_at() {
+        let mut controller = start();
+        let distance = controller.position.distance(controller.target);
+        controller.set_mode(CameraMode::Fly);
+        controller.drag(200.0, 50.0);
+        controller.set_mode(CameraMode::Orbit);
+        let ahead = controller.position + controller.forward() * distance;
+        assert!(
+            controller.target.abs_diff_eq(ahead, 1e-3),
+            "{}",
+            controller.target
+        );
+        let target = controller.target;
+        controller.set_mode(CameraMode::Orbit);
+        assert_eq!(controller.target, target);
     }
 }

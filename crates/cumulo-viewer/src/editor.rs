@@ -188,6 +188,31 @@ mod tests {
         assert!(!editor.apply(), "an unchanged draft applies nothing");
     }
 
+    /// Revert throws the draft away for the settings the renderer draws.
+    #[test]
+    fn revert_goes_back_to_the_applied_settings() {
+        let mut editor = SettingsEditor::new(Settings::default());
+        editor.draft.noise.opacity = 7.5;
+        editor.revert();
+        assert_eq!(editor.draft, editor.applied);
+    }
+
+    /// The sun is placed by azimuth and elevation around the volume's centre (not the
+    /// origin), at its distance from that centre, and reads back the same angles.
+    #[test]
+    fn the_sun_turns_around_the_volume_centre() {
+        let mut settings = Settings::default();
+        settings.volume.position = [30.0, -4.0, 12.0];
+        settings.sun.position = [30.0, 46.0, 12.0];
+        let mut editor = SettingsEditor::new(settings);
+        editor.set_sun_azimuth_elevation(120.0, 25.0);
+        let centre = glam::Vec3::new(30.0, -4.0, 12.0);
+        let sun = glam::Vec3::from(editor.draft.sun.position);
+        assert!((sun.distance(centre) - 50.0).abs() < 1e-3, "{sun}");
+        let (azimuth, elevation) = editor.sun_azimuth_elevation();
+        assert!((azimuth - 120.0).abs() < 1e-3 && (elevation - 25.0).abs() < 1e-3);
+    }
+
     #[test]
     fn baking_keeps_the_cloud_and_makes_every_billboard_editable() {
         let mut editor = SettingsEditor::new(Settings::default());
