@@ -135,6 +135,28 @@ mod tests {
         assert!(plan(&settings, 1.1 * fog_even).fog_volume.is_some());
     }
 
+    /// Through an orthographic camera a sphere covers its disc at the camera's scale, wherever
+    /// it stands: half-height 6 over 100 pixels is 100/12 pixels a unit, so radius 1.2 covers
+    /// π 10² pixels; the whole image at most.
+    #[test]
+    fn an_orthographic_camera_sees_each_disc_at_its_scale() {
+        let camera = CameraMatrices {
+            view_from_world: glam::Mat4::IDENTITY,
+            clip_from_view: glam::Mat4::orthographic_rh(-9.0, 9.0, -6.0, 6.0, 0.1, 100.0),
+        };
+        let at = |z: f32, radius: f32| Sphere {
+            center: Vec3::new(0.0, 0.0, z),
+            radius,
+        };
+        let disc = std::f64::consts::PI * 100.0;
+        for z in [-5.0, -50.0] {
+            let got = estimated_fragments_for(&[at(z, 1.2)], &camera, 150, 100);
+            assert!((got / disc - 1.0).abs() < 1e-4, "at {z}: {got} for {disc}");
+        }
+        let huge = estimated_fragments_for(&[at(-5.0, 500.0)], &camera, 150, 100);
+        assert_eq!(huge, 15000.0);
+    }
+
     #[test]
     fn fragments_grow_with_the_image_and_the_billboards() {
         let camera = Camera {

@@ -1090,6 +1090,31 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// A volume has at most its full mip chain (log2 of its resolution plus one levels): six
+    /// for 32³, seven refused by name; and the camera's far plane must be finite, beyond the
+    /// near one and at most 1e6.
+    #[test]
+    fn the_mip_chain_and_the_far_plane_are_bounded() {
+        let mut settings = Settings::default();
+        settings.volume.resolution = 32;
+        settings.volume.mip_levels = 6;
+        assert!(settings.validate().is_ok(), "the full chain");
+        settings.volume.mip_levels = 7;
+        let error = settings.validate().expect_err("past the chain").to_string();
+        assert!(error.contains("volume.mip_levels"), "{error}");
+        let mut settings = Settings::default();
+        for far in [f32::INFINITY, f32::NAN, 2.0e6, settings.camera.near / 2.0] {
+            settings.camera.far = far;
+            let error = settings
+                .validate()
+                .expect_err("a bad far plane")
+                .to_string();
+            assert!(error.contains("camera.far"), "far {far}: {error}");
+        }
+        settings.camera.far = 1.0e6;
+        assert!(settings.validate().is_ok(), "1e6 is allowed");
+    }
+
     /// The edit distance behind "did you mean" is Levenshtein's: insertions, deletions and
     /// substitutions, one each.
     #[test]
