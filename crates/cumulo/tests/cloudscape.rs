@@ -356,7 +356,7 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
     let clear = placed(settings.clone(), Vec::new());
     let mut backdrop_renderer = common::renderer(&gpu, &clear);
     let (backdrop, _) = frame(&gpu, &mut backdrop_renderer, &camera, 0.0);
-    let (mut worst, mut worst_window) = (0.0f64, 0.0f64);
+    let (mut worst, mut worst_window, mut worst_whole) = (0.0f64, 0.0f64, 0.0f64);
     let mut shares = Vec::new();
     for step in 0..12 {
         let t = step as f32 * 300.0;
@@ -367,6 +367,8 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
             .map(|(a, b)| *a || b)
             .collect();
         let change = masked_difference(&a, &b, WIDTH, &either);
+        // The whole frame's mean, as this test measured before issue 26: printed to compare.
+        worst_whole = worst_whole.max(mean_difference(&a, &b, |_| true).0);
         worst = worst.max(change.mean);
         worst_window = worst_window.max(change.worst_window);
         shares.push(mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64);
@@ -374,7 +376,8 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
     let mean = shares.iter().sum::<f64>() / shares.len() as f64;
     eprintln!(
         "over the clouds' pixels: worst consecutive change {worst:.3}/255, worst window \
-         {worst_window:.3}/255; cloud share {mean:.3} ({shares:.3?})"
+         {worst_window:.3}/255 (the whole frame's worst {worst_whole:.3}); cloud share {mean:.3} \
+         ({shares:.3?})"
     );
     assert!(
         worst < HOUR_CHANGE && worst_window < HOUR_WINDOW,

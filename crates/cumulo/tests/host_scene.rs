@@ -789,6 +789,9 @@ fn transparent_layers_composite_to_the_kept_frame() {
             per_pixel(&|i, c| relative(straight[i][c] * straight[i][3], premultiplied[i][c]));
         let touched: Vec<bool> = premultiplied.iter().map(|p| p[3] > 1.0 / 255.0).collect();
         let covered = premultiplied.iter().filter(|p| p[3] > 0.2).count();
+        // The whole frame's mean, as this test measured before issue 26: printed to compare.
+        let whole = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let whole_frame = (whole(&composite), whole(&unpremultiplied));
         let composite = masked_mean(&composite, WIDTH, &touched);
         let unpremultiplied = masked_mean(&unpremultiplied, WIDTH, &touched);
         let (composite_error, straight_error) = (composite.mean, unpremultiplied.mean);
@@ -800,6 +803,10 @@ fn transparent_layers_composite_to_the_kept_frame() {
             composite.pixels,
             composite.worst_window,
             unpremultiplied.worst_window,
+        );
+        eprintln!(
+            "  the whole frame: {:.4} and {:.4}",
+            whole_frame.0, whole_frame.1
         );
         assert!(
             covered > 300,
