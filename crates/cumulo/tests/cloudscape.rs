@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{assert_no_wgpu_errors, cloud_pixels, gpu, masked_difference};
+use common::{assert_no_wgpu_errors, cloud_pixels, cloud_pixels_of_either, gpu, masked_difference};
 use cumulo::cloudscape::{frustum_planes, half_box, lod_of};
 use cumulo::field::{CloudType, FieldCloud, PlacedCloud};
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
@@ -363,9 +363,7 @@ fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
         let (a, _) = frame(&gpu, &mut renderer, &camera, t);
         let (b, _) = frame(&gpu, &mut renderer, &camera, t + 1.0 / 30.0);
         let mask = cloud_pixels(&a, &backdrop);
-        let either: Vec<bool> = (mask.iter().zip(cloud_pixels(&b, &backdrop)))
-            .map(|(a, b)| *a || b)
-            .collect();
+        let either = cloud_pixels_of_either(&a, &b, &backdrop);
         let change = masked_difference(&a, &b, WIDTH, &either);
         // The whole frame's mean, as this test measured before issue 26: printed to compare.
         worst_whole = worst_whole.max(mean_difference(&a, &b, |_| true).0);
@@ -485,8 +483,8 @@ fn bad_field_values_are_refused_by_name() {
 /// Mean absolute difference (0-255, colour channels) over the pixels where either image differs
 /// from `backdrop` (the same view without clouds): the clouds' pixels, not the sky's.
 fn cloud_difference(a: &[u8], b: &[u8], backdrop: &[u8]) -> (f64, usize) {
-    let (mask_a, mask_b) = (cloud_pixels(a, backdrop), cloud_pixels(b, backdrop));
-    mean_difference(a, b, |i| mask_a[i] || mask_b[i])
+    let either = cloud_pixels_of_either(a, b, backdrop);
+    mean_difference(a, b, |i| either[i])
 }
 
 /// A hand-placed cumulus of `half_extent` around `centre`.

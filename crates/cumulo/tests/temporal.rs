@@ -8,7 +8,10 @@
 
 mod common;
 
-use common::{assert_no_wgpu_errors, cloud_pixels, gpu, masked_difference, MaskedDifference};
+use common::{
+    assert_no_wgpu_errors, cloud_pixels, cloud_pixels_of_either, gpu, masked_difference,
+    MaskedDifference,
+};
 use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
 use cumulo::{Camera, Lighting, Renderer, Settings};
 use glam::{Quat, Vec3};
@@ -99,11 +102,7 @@ fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
 /// `image` against `reference` over the clouds' pixels in either (against `backdrop`, the
 /// same view without clouds).
 fn over_the_clouds(image: &[u8], reference: &[u8], backdrop: &[u8]) -> MaskedDifference {
-    let mask: Vec<bool> = cloud_pixels(image, backdrop)
-        .into_iter()
-        .zip(cloud_pixels(reference, backdrop))
-        .map(|(a, b)| a || b)
-        .collect();
+    let mask = cloud_pixels_of_either(image, reference, backdrop);
     masked_difference(image, reference, WIDTH, &mask)
 }
 

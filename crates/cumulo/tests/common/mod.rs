@@ -180,6 +180,16 @@ pub fn cloud_pixels(image: &[u8], backdrop: &[u8]) -> Vec<bool> {
         .collect()
 }
 
+/// The clouds' pixels of either of two RGBA8 images of one view (against `backdrop`, that view
+/// without clouds): where a cloud is, was, or should be.
+pub fn cloud_pixels_of_either(a: &[u8], b: &[u8], backdrop: &[u8]) -> Vec<bool> {
+    cloud_pixels(a, backdrop)
+        .into_iter()
+        .zip(cloud_pixels(b, backdrop))
+        .map(|(a, b)| a || b)
+        .collect()
+}
+
 /// `settings` without their clouds, everything else the same: a sky's placed and field
 /// clouds removed, a single cloud's billboards.
 pub fn without_clouds(settings: &Settings) -> Settings {
