@@ -85,6 +85,13 @@ pub enum Error {
         /// What is wrong with it.
         what: String,
     },
+    /// A noise volume handed to [`crate::Pipelines::register_noise`] cannot be a noise
+    /// texture; `what` names the problem and what is allowed.
+    #[error("invalid noise volume: {what}")]
+    InvalidNoise {
+        /// What is wrong with it.
+        what: String,
+    },
     /// The target texture format is not one the renderer draws into.
     #[error("target format {0:?} is not supported: use Rgba8Unorm, Bgra8Unorm, their sRGB forms, or Rgba16Float")]
     UnsupportedTargetFormat(wgpu::TextureFormat),

@@ -6,7 +6,12 @@
 //! edges (the reference's `a - b/0.5` precedence bug is not copied). The bytes are made on the
 //! CPU, where a seeded generator is exact and portable, and uploaded as `rgba8snorm` with linear
 //! filtering and repeat addressing, which the fog samples every frame.
+//!
+//! A host may bring its own volume instead (a tileable noise made in another tool, or a
+//! constant one for a test): [`crate::Pipelines::register_noise`] puts it in the place of a
+//! seed's.
 
+use crate::error::Error;
 use crate::scene::SeededRng;
 
 /// The noise texture's texels, as `rgba8snorm` bytes, x fastest, then y, then z.
@@ -58,6 +63,40 @@ impl NoiseVolume {
             }
         }
         Self { resolution, texels }
+    }
+
+    /// A volume whose every texel holds `texel` (gradient x, y, z and density, each in
+    /// [-1, 1]): a constant field, whose fog has a closed form (tests/analytic.rs).
+    pub fn uniform(resolution: u32, texel: [f32; 4]) -> Self {
+        let bytes = texel.map(encode_snorm8);
+        let count = (resolution as usize).pow(3);
+        Self {
+            resolution,
+            texels: bytes.iter().copied().cycle().take(count * 4).collect(),
+        }
+    }
+
+    /// Whether the volume can be a noise texture: a resolution that is a power of two in
+    /// [4, 128], as `noise.resolution` allows, and `resolution³ * 4` texels.
+    pub fn check(&self) -> Result<(), Error> {
+        let n = self.resolution;
+        if !(4..=128).contains(&n) || !n.is_power_of_two() {
+            return Err(Error::InvalidNoise {
+                what: format!(
+                    "resolution {n}: allowed is a power of two in [4, 128], as noise.resolution"
+                ),
+            });
+        }
+        let expected = (n as usize).pow(3) * 4;
+        if self.texels.len() != expected {
+            return Err(Error::InvalidNoise {
+                what: format!(
+                    "{} texel bytes for resolution {n}: allowed is exactly {n}³ * 4 = {expected}",
+                    self.texels.len()
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// The texel at integer coordinates, wrapped, decoded to [-1, 1].
@@ -128,6 +167,30 @@ mod tests {
         assert!((texel[1] - expected.y).abs() < 0.01);
         assert!((texel[2] - expected.z).abs() < 0.01);
         assert!((texel[3] - density[0]).abs() < 0.01);
+    }
+
+    #[test]
+    fn a_uniform_volume_holds_its_texel_everywhere_and_bad_volumes_are_refused() {
+        let noise = NoiseVolume::uniform(4, [0.0, 0.5, -1.0, 0.25]);
+        assert!(noise.check().is_ok());
+        assert_eq!(noise.texels.len(), 4 * 4 * 4 * 4);
+        for (x, y, z) in [(0, 0, 0), (3, 1, 2), (-1, 7, 4)] {
+            let texel = noise.texel(x, y, z);
+            let expected = [0.0, 64.0 / 127.0, -1.0, 32.0 / 127.0];
+            assert_eq!(texel, expected, "texel ({x}, {y}, {z})");
+        }
+        let message = |volume: &NoiseVolume| volume.check().expect_err("refused").to_string();
+        assert!(message(&NoiseVolume::uniform(6, [0.0; 4])).contains("resolution 6"));
+        assert!(message(&NoiseVolume::uniform(2, [0.0; 4])).contains("[4, 128]"));
+        assert!(message(&NoiseVolume::uniform(256, [0.0; 4])).contains("[4, 128]"));
+        assert!(NoiseVolume::uniform(128, [0.0; 4]).check().is_ok());
+        let mut short = NoiseVolume::uniform(8, [0.0; 4]);
+        short.texels.pop();
+        assert!(
+            message(&short).contains("2047 texel bytes"),
+            "{}",
+            message(&short)
+        );
     }
 
     #[test]

@@ -49,7 +49,8 @@ pub const SUPPORTED_TARGET_FORMATS: [wgpu::TextureFormat; 5] = [
 /// format ([`crate::Renderer::with_pipelines`]): a host with several views, such as a Bevy app
 /// with two cameras, compiles them once.
 pub struct Pipelines {
-    /// The noise volumes made so far, by seed and resolution, shared by the renderers.
+    /// The noise volumes made so far, by seed and resolution, shared by the renderers, and
+    /// those a host registered in a seed's place.
     noise: Mutex<Vec<SharedNoise>>,
     pub(crate) target_format: wgpu::TextureFormat,
     pub(crate) frame_layout: wgpu::BindGroupLayout,
@@ -109,7 +110,7 @@ impl Pipelines {
         seed: u64,
         resolution: u32,
     ) -> (Arc<NoiseVolume>, wgpu::TextureView) {
-        let mut cache = self.noise.lock().unwrap_or_else(|p| p.into_inner());
+        let mut cache = self.noise_cache();
         if let Some(entry) = cache
             .iter()
             .find(|e| (e.seed, e.resolution) == (seed, resolution))
@@ -120,16 +121,54 @@ impl Pipelines {
         let view = volume
             .create_texture(device, queue)
             .create_view(&Default::default());
-        if cache.len() >= 4 {
-            cache.remove(0);
+        if let Some(oldest) = cache.iter().position(|e| !e.registered) {
+            if cache.len() >= 4 {
+                cache.remove(oldest);
+            }
         }
         cache.push(SharedNoise {
             seed,
             resolution,
             volume: Arc::clone(&volume),
             view: view.clone(),
+            registered: false,
         });
         (volume, view)
+    }
+
+    /// Puts `volume` in the place of the seeded noise of `seed` at its resolution: renderers
+    /// of these pipelines whose `noise.seed` is `seed` and `noise.resolution` is the volume's
+    /// sample it from then on, both the fog and the fog volume, and [`crate::Renderer::noise`]
+    /// returns it. A renderer already drawing that seed keeps the texture it has until its
+    /// resources are made anew (a changed seed or size, or a new renderer). Refused, naming
+    /// what is wrong, unless the volume is a power of two in [4, 128] per side with
+    /// `resolution³ * 4` texels.
+    pub fn register_noise(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        seed: u64,
+        volume: NoiseVolume,
+    ) -> Result<(), Error> {
+        volume.check()?;
+        let resolution = volume.resolution;
+        let view = volume
+            .create_texture(device, queue)
+            .create_view(&Default::default());
+        let mut cache = self.noise_cache();
+        cache.retain(|e| (e.seed, e.resolution) != (seed, resolution));
+        cache.push(SharedNoise {
+            seed,
+            resolution,
+            volume: Arc::new(volume),
+            view,
+            registered: true,
+        });
+        Ok(())
+    }
+
+    fn noise_cache(&self) -> std::sync::MutexGuard<'_, Vec<SharedNoise>> {
+        self.noise.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     fn build(
@@ -178,4 +217,6 @@ struct SharedNoise {
     resolution: u32,
     volume: Arc<NoiseVolume>,
     view: wgpu::TextureView,
+    /// Handed in by [`Pipelines::register_noise`]: never evicted.
+    registered: bool,
 }

@@ -299,3 +299,172 @@ fn a_uniform_box_covers_as_beer_lambert_says() {
         );
     }
 }
+
+/// One fog case: the texel every point of the noise holds (gradient x, y, z, density), the
+/// octaves and their persistence, the opacity, and whether the fog volume sums the octaves.
+struct FogCase {
+    texel: [f32; 4],
+    octaves: u32,
+    persistence: f32,
+    opacity: f32,
+    fog_volume: bool,
+}
+
+/// Pass 4's soft-particle fog through a constant noise field against its closed form (SPEC.md
+/// §3: per sample, opacity += |density| (1 - |u|²) with u the sample's place in the unit
+/// sphere; light from the up component of normalize(gradient + û); alpha = opacity * opacity
+/// setting / (n - 1), times the billboard's edge 1 - 2|uv - 1/2|). With the noise's repeat
+/// equal to the sphere's radius, u walks the chord; every octave reads the same texel, so the
+/// summed density is D = d (1 - p^K) / (1 - p). Over m samples evenly spaced from entry to exit
+/// of a chord of half length L (unit sphere), Σ (L² - x²) / (m - 1) = (2/3) L² m (m - 2) /
+/// (m - 1)², so alpha = D O (2/3) L² m (m-2)/(m-1)² (1 - |corner|), the corner being where the
+/// pixel's ray meets the camera-facing billboard (in radii). Along the middle row every ray is
+/// level with the centre, so û has no up component and the grey is min_color + color_scale *
+/// (½ + ½ up(G)) m / (m - 1), up(G) = G_y / |G + û| with û ⟂ y: G_y / √(1 + G_y²) for G = (0,
+/// G_y, 0). Cone trace off (the light is 1), no wind, no daylight. Measured (lavapipe and GL
+/// alike): alpha mean 0.0000 and 0.0001, worst 0.0001 and 0.0005 (the float target's rounding);
+/// grey worst 0.0004 and 0.0007. The bounds (0.002 mean, 0.005 worst, 0.003 grey) are four
+/// times the worst and more, while dividing by m instead of m - 1 is off by 0.005 on average
+/// (0.02 at worst, grey 0.03), the opacity weighted by 1 - h² alone (the chord left out) by
+/// 0.03, the octaves summed without the persistence by 0.11, and the light without the
+/// gradient by 0.22 in grey.
+#[test]
+fn the_fog_of_a_constant_noise_is_its_closed_form() {
+    let (width, height) = (160u32, 91u32);
+    let (radius, steps) = (6.0f32, 8u32);
+    let cases = [
+        FogCase {
+            texel: [0.0, 0.0, 0.0, 0.25],
+            octaves: 1,
+            persistence: 0.5,
+            opacity: 1.0,
+            fog_volume: false,
+        },
+        FogCase {
+            texel: [0.0, 1.0, 0.0, -0.3],
+            octaves: 3,
+            persistence: 0.5,
+            opacity: 2.0,
+            fog_volume: true,
+        },
+    ];
+    for case in cases {
+        let mut settings = one_sphere(radius);
+        settings.cone_trace.enabled = false;
+        settings.noise.resolution = 4;
+        settings.noise.seed = 4242;
+        settings.noise.scale = radius;
+        settings.noise.min_steps = steps;
+        settings.noise.max_steps = steps;
+        settings.noise.wind = [0.0; 3];
+        settings.noise.octaves = case.octaves;
+        settings.noise.persistence = case.persistence;
+        settings.noise.opacity = case.opacity;
+        settings.performance.fog_volume = case.fog_volume;
+        settings.camera.position = [0.0, 0.0, 18.0];
+        let gpu = gpu();
+        let format = wgpu::TextureFormat::Rgba16Float;
+        let pipelines = cumulo::Pipelines::new(&gpu.device, format).expect("pipelines");
+        let noise = cumulo::noise::NoiseVolume::uniform(4, case.texel);
+        let stored = noise.texel(0, 0, 0);
+        pipelines
+            .register_noise(&gpu.device, &gpu.queue, settings.noise.seed, noise)
+            .expect("a 4³ noise volume");
+        let mut renderer = Renderer::with_pipelines(&gpu.device, &gpu.queue, &pipelines, &settings)
+            .expect("renderer");
+        let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
+        let camera = Camera::from(&settings.camera);
+        let matrices = cumulo::CameraMatrices::from_camera(&camera, width as f32 / height as f32);
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer
+            .render_frame(
+                &gpu.device,
+                &gpu.queue,
+                &mut encoder,
+                &cumulo::FrameInputs {
+                    target: target.target(),
+                    camera: matrices,
+                    time: 0.0,
+                    scene_depth: None,
+                    background: cumulo::Background::Transparent(cumulo::AlphaMode::Straight),
+                },
+            )
+            .expect("frame");
+        gpu.queue.submit([encoder.finish()]);
+        let pixels = common::linear_pixels(&gpu.read_texture(&target.texture, 0));
+        assert_no_wgpu_errors(&gpu);
+        assert!(
+            renderer.noise().is_some_and(|n| n.texel(1, 2, 3) == stored),
+            "the renderer samples the registered volume"
+        );
+
+        let sum = |x: f32| {
+            (0..case.octaves)
+                .map(|k| x * case.persistence.powi(k as i32))
+                .sum::<f32>()
+        };
+        let density = sum(stored[3]).abs();
+        let gradient_up = sum(stored[1]);
+        let m = steps as f32;
+        let per_chord =
+            case.opacity * density * (2.0 / 3.0) * m * (m - 2.0) / ((m - 1.0) * (m - 1.0));
+        let up = gradient_up / (1.0 + gradient_up * gradient_up).sqrt();
+        let grey = settings.noise.min_color
+            + settings.noise.color_scale * (0.5 + 0.5 * up).clamp(0.0, 1.0) * m / (m - 1.0);
+        let forward = (camera.target - camera.position).normalize();
+        let right = forward.cross(Vec3::Y).normalize();
+        let billboard_up = right.cross(forward);
+        let (mut alpha_sum, mut alpha_worst, mut compared) = (0.0f64, 0.0f64, 0usize);
+        let (mut grey_worst, mut grey_compared) = (0.0f64, 0usize);
+        let mut outside = 0.0f32;
+        for y in 0..height {
+            for x in 0..width {
+                let ray = pixel_rays(&camera, width, height, x, y, 1)[0];
+                let eye = camera.position;
+                let t = (-eye).dot(forward) / ray.dot(forward);
+                let on_plane = eye + ray * t;
+                let corner = Vec3::new(on_plane.dot(right), on_plane.dot(billboard_up), 0.0)
+                    .length()
+                    / radius;
+                let b = eye.dot(ray);
+                let half_chord_squared =
+                    (b * b - (eye.dot(eye) - radius * radius)) / (radius * radius);
+                let ours = pixels[(y * width + x) as usize];
+                if corner >= 1.0 || half_chord_squared <= 0.0 {
+                    outside = outside.max(ours[3]);
+                    continue;
+                }
+                if corner > 0.97 || half_chord_squared < 0.01 {
+                    continue;
+                }
+                let alpha = (per_chord * half_chord_squared).clamp(0.0, 1.0) * (1.0 - corner);
+                let error = f64::from((ours[3] - alpha).abs());
+                alpha_sum += error;
+                alpha_worst = alpha_worst.max(error);
+                compared += 1;
+                if y == height / 2 && ours[3] > 0.05 {
+                    grey_worst = grey_worst.max(f64::from((ours[0] - grey).abs()));
+                    grey_compared += 1;
+                }
+            }
+        }
+        let alpha_mean = alpha_sum / compared.max(1) as f64;
+        eprintln!(
+            "texel {:?}, {} octaves, fog volume {}: alpha against the closed form over \
+             {compared} pixels mean |error| {alpha_mean:.4}, worst {alpha_worst:.4}; grey \
+             {grey:.4} on the middle row ({grey_compared} pixels) worst {grey_worst:.4}; \
+             outside the billboard at most {outside:.4}",
+            case.texel, case.octaves, case.fog_volume
+        );
+        assert!(
+            compared > 2000 && grey_compared > 30,
+            "{compared} / {grey_compared} pixels"
+        );
+        assert!(
+            alpha_mean < 0.002 && alpha_worst < 0.005,
+            "alpha off the closed form by {alpha_mean:.4} on average, {alpha_worst:.4} at worst"
+        );
+        assert!(grey_worst < 0.003, "grey off {grey:.4} by {grey_worst:.4}");
+        assert!(outside == 0.0, "alpha {outside} outside the billboard");
+    }
+}
