@@ -533,11 +533,23 @@ fn pixels_of(bytes: &[u8], format: wgpu::TextureFormat) -> Vec<[f32; 4]> {
     }
 }
 
+/// The share of the wall's side's coverage that the wall through the cloud hides, as
+/// measured (lavapipe, 2026-12-20): the one cloud and the sky, perspective (standard and
+/// reverse-Z alike) and orthographic.
+const CUT_RECORDED: [[f64; 2]; 2] = [[0.135, 0.324], [0.106, 0.304]];
+
+/// How far the hidden share may move from its record, both ways: 2 points. A camera moved by
+/// a thousandth of a unit moved it by 0.01 points, while the scene's distance read 2% long (a
+/// cut in the wrong place) hides 10.1% instead of 13.5%, which the old one-sided bound (at
+/// least 10%) passed.
+const CUT_MARGIN: f64 = 0.02;
+
 /// Physical lighting into an HDR target, each camera: a wall in front is left exactly as the
 /// host drew it; a wall behind the cloud shows through it as the transparent layer of the
 /// same frame composited over it (`L + (1 - a) wall`, within f16 rounding); a wall through
-/// the middle leaves less cloud, never more, and only where it is. For the one cloud and for a
-/// sky of one cloud in its place.
+/// the middle leaves less cloud, never more, only where it is, and hides the share of the
+/// coverage it hid when recorded ([`CUT_RECORDED`], within [`CUT_MARGIN`]). For the one cloud
+/// and for a sky of one cloud in its place.
 #[test]
 fn physical_clouds_are_hidden_and_cut_by_the_scene() {
     let mut single = small_cloud();
@@ -639,10 +651,16 @@ fn physical_clouds_are_hidden_and_cut_by_the_scene() {
                 );
                 if wall_name == "inside" {
                     assert_eq!(more_cloud, 0, "{case}, {camera_name}: the wall added cloud");
+                    let share = lost / there;
+                    let recorded = CUT_RECORDED[usize::from(settings.field.enabled)]
+                        [usize::from(camera.is_orthographic())];
                     assert!(
-                        lost > 0.1 * there,
-                        "{case}, {camera_name}: a wall through the cloud hid only {lost} of its \
-                     coverage {there}"
+                        (share - recorded).abs() <= CUT_MARGIN,
+                        "{case}, {camera_name}: a wall through the cloud hid {:.1}% of its \
+                         coverage, recorded {:.1}% (± {:.0} points)",
+                        100.0 * share,
+                        100.0 * recorded,
+                        100.0 * CUT_MARGIN
                     );
                 }
             }
@@ -836,10 +854,39 @@ fn transparent_layers_composite_to_the_kept_frame() {
     }
 }
 
+/// The cases of [`render_scale_keeps_the_scene_edges`]: render scale, temporal phases, frames.
+const SCALE_CASES: [(f32, u32, usize); 8] = [
+    (1.0, 1, 1),
+    (0.5, 1, 1),
+    (0.25, 1, 1),
+    (1.0, 4, 1),
+    (1.0, 4, 8),
+    (1.0, 16, 1),
+    (1.0, 16, 8),
+    (0.5, 4, 8),
+];
+
+/// The mean difference from full resolution off the wall that each case of [`SCALE_CASES`]
+/// measured (lavapipe, 2026-12-20): paper, paper's sky, physical, physical's sky.
+const SCALE_RECORDED: [[f64; 8]; 4] = [
+    [0.0, 0.0164, 0.0265, 0.0123, 0.0025, 0.0220, 0.0130, 0.0164],
+    [0.0, 0.0206, 0.0369, 0.0151, 0.0035, 0.0312, 0.0179, 0.0206],
+    [0.0, 0.0183, 0.0423, 0.0126, 0.0020, 0.0386, 0.0209, 0.0184],
+    [0.0, 0.0377, 0.0770, 0.0292, 0.0016, 0.0632, 0.0335, 0.0377],
+];
+
+/// How far a case may rise over its record: one 8-bit step (1/255). Moving the camera by a
+/// thousandth of a unit (a harmless change of every rounding) moved the cases by 0.0001 at most,
+/// so this is forty times that spread, and 5% to 25% of the lower-resolution cases' own error:
+/// a rise of that size is the upsample or the history getting worse, not noise.
+const SCALE_MARGIN: f64 = 0.004;
+
 /// Render scale (`performance.render_scale` 1/2 and 1/4): with the wall in front of the left
 /// half of the cloud, no cloud color reaches a wall pixel (the upsample keeps the depth edge),
-/// and off the wall the picture stays near the full-resolution one. Paper lighting into 8 bits,
-/// physical into `Rgba16Float`; the one cloud, and a sky of one cloud in its place.
+/// and off the wall the picture stays near the full-resolution one: each case within
+/// [`SCALE_MARGIN`] of its recorded difference, and under 0.04 (8-bit units of 1) / 0.08
+/// (linear) whatever the record. Paper lighting into 8 bits, physical into `Rgba16Float`; the
+/// one cloud, and a sky of one cloud in its place.
 #[test]
 fn render_scale_keeps_the_scene_edges() {
     let (unorm, float) = (
@@ -847,7 +894,8 @@ fn render_scale_keeps_the_scene_edges() {
         wgpu::TextureFormat::Rgba16Float,
     );
     let cases = [(Lighting::Paper, unorm), (Lighting::Physical, float)];
-    for ((lighting, format), sky) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
+    let runs = cases.into_iter().flat_map(|c| [(c, false), (c, true)]);
+    for (((lighting, format), sky), recorded) in runs.zip(SCALE_RECORDED) {
         let mut settings = small_cloud();
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
@@ -864,16 +912,7 @@ fn render_scale_keeps_the_scene_edges() {
         let mut full_resolution = Vec::new();
         // Render scale, then temporal reuse (its frames 1 and 8: the layer alone, then the
         // history), and both at once.
-        for (scale, phases, frames) in [
-            (1.0, 1, 1),
-            (0.5, 1, 1),
-            (0.25, 1, 1),
-            (1.0, 4, 1),
-            (1.0, 4, 8),
-            (1.0, 16, 1),
-            (1.0, 16, 8),
-            (0.5, 4, 8),
-        ] {
+        for ((scale, phases, frames), recorded) in SCALE_CASES.into_iter().zip(recorded) {
             settings.performance.render_scale = scale;
             settings.performance.temporal_phases = phases;
             let mut renderer =
@@ -932,6 +971,12 @@ fn render_scale_keeps_the_scene_edges() {
             assert!(
                 mean < bound,
                 "{lighting:?} at {scale}: mean difference {mean}"
+            );
+            assert!(
+                mean <= recorded + SCALE_MARGIN,
+                "{lighting:?} (sky {sky}) at {scale}, {phases} phases, frame {frames}: mean \
+                 difference {mean:.4} rose over its record {recorded:.4} by more than \
+                 {SCALE_MARGIN}"
             );
         }
     }
