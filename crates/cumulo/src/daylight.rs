@@ -316,6 +316,56 @@ pub fn paper_tint(settings: &Settings) -> [f32; 3] {
 mod tests {
     use super::*;
 
+    /// A horizontal surface under a uniform sky of radiance L receives π L (the cosine-weighted
+    /// hemisphere), and under the sun E sin(elevation) more: the sun below the horizon leaves
+    /// the sky's part alone.
+    #[test]
+    fn illuminance_is_pi_times_a_uniform_sky_plus_the_sun_on_the_ground() {
+        let sky = Vec3::new(0.3, 0.4, 0.6);
+        let night = Daylight {
+            sun_direction: Vec3::new(0.0, -0.5, 0.866),
+            elevation_degrees: -30.0,
+            sun_color: Vec3::ZERO,
+            sky_zenith: sky,
+            sky_horizon: sky,
+        };
+        let expected = luminance(sky) * std::f32::consts::PI;
+        assert!(
+            (illuminance(&night) - expected).abs() < 1e-5,
+            "{}",
+            illuminance(&night)
+        );
+        let day = Daylight {
+            sun_direction: Vec3::new(0.0, 0.5, 0.866),
+            elevation_degrees: 30.0,
+            sun_color: Vec3::ONE,
+            ..night
+        };
+        let with_sun = expected + NOON_SUN * 0.5;
+        assert!(
+            (illuminance(&day) - with_sun).abs() < 1e-4,
+            "{}",
+            illuminance(&day)
+        );
+    }
+
+    /// The sun's disc under `apply`: its inner colour the sun's chroma, its outer rim the same
+    /// dimmed toward orange (red kept, green 0.85, blue 0.5 of it).
+    #[test]
+    fn the_sun_s_disc_rim_is_its_colour_toward_orange() {
+        let mut settings = Settings::default();
+        settings.daylight.enabled = true;
+        settings.daylight.elevation_degrees = 20.0;
+        let out = apply(&settings);
+        let (inner, outer) = (out.sun.inner_color, out.sun.outer_color);
+        for (channel, factor) in [1.0f32, 0.85, 0.5].into_iter().enumerate() {
+            assert!(
+                (outer[channel] - inner[channel] * factor).abs() < 1e-5,
+                "channel {channel}: rim {outer:?} against the disc {inner:?}"
+            );
+        }
+    }
+
     #[test]
     fn the_sun_stands_south_at_noon_and_rises_in_the_east() {
         // Latitude 45° north at the equinox (day 80, declination about 0).

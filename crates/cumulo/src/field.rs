@@ -436,6 +436,44 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
 mod tests {
     use super::*;
 
+    /// Each cloud is drawn at its periodic image nearest the viewer: wherever the viewer
+    /// stands, however many periods from the origin, every cloud lies within half the area of
+    /// it on x and on z, and the viewer one period over sees the same clouds moved by a period.
+    #[test]
+    fn clouds_are_at_their_image_nearest_the_viewer() {
+        let field = Field::new(&params()).expect("valid");
+        let area = field.params.area;
+        let here = field.clouds_at(300.0, Vec3::ZERO);
+        for viewer in [
+            Vec3::new(3.7 * area, 40.0, -2.2 * area),
+            Vec3::new(-0.45 * area, 0.0, 0.3 * area),
+        ] {
+            let clouds = field.clouds_at(300.0, viewer);
+            assert_eq!(clouds.len(), here.len(), "the same clouds alive");
+            for c in &clouds {
+                for (axis, (at, seen)) in [(c.centre.x, viewer.x), (c.centre.z, viewer.z)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    assert!(
+                        (at - seen).abs() <= 0.5 * area + 1e-2,
+                        "cloud {:?} at {at} on axis {axis}, the viewer at {seen}: more than half \
+                         the area {area} away",
+                        c.id
+                    );
+                }
+                let home = here.iter().find(|h| h.id == c.id).expect("the same cloud");
+                let moved = (c.centre - home.centre) / area;
+                for step in [moved.x, moved.z] {
+                    assert!(
+                        (step - step.round()).abs() < 1e-3,
+                        "moved by {moved}, not whole periods"
+                    );
+                }
+            }
+        }
+    }
+
     /// A field cloud's billboards are sized by its smallest half extent: each radius between
     /// 0.45 and 0.8 of it times the growth, the larger toward the middle; the count follows the
     /// shape's fill (volume over the smallest extent cubed), not its size: a cumulus scaled up

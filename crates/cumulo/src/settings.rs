@@ -1090,6 +1090,23 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// The sun must stand away from the volume's centre wherever the volume is: a sun at the
+    /// centre of a volume moved to (5, -3, 7) is refused by name; a sun at the origin, away
+    /// from that centre, is not.
+    #[test]
+    fn a_sun_at_the_volume_s_centre_is_refused_wherever_the_volume_is() {
+        let mut settings = Settings::default();
+        settings.volume.position = [5.0, -3.0, 7.0];
+        settings.sun.position = [5.0, -3.0, 7.0];
+        let error = settings
+            .validate()
+            .expect_err("the sun at the centre")
+            .to_string();
+        assert!(error.contains("sun.position"), "{error}");
+        settings.sun.position = [0.0, 0.0, 0.0];
+        assert!(settings.validate().is_ok(), "a sun away from the centre");
+    }
+
     /// A volume has at most its full mip chain (log2 of its resolution plus one levels): six
     /// for 32³, seven refused by name; and the camera's far plane must be finite, beyond the
     /// near one and at most 1e6.
