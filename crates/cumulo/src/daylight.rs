@@ -316,6 +316,22 @@ pub fn paper_tint(settings: &Settings) -> [f32; 3] {
 mod tests {
     use super::*;
 
+    /// At 45°N on the June solstice the morning sun stands north of east (it rises in the
+    /// north-east and crosses due east at about half past seven, solar time): azimuth 75° to
+    /// 90° at 7:00, and the afternoon mirrors the morning about the meridian.
+    #[test]
+    fn the_summer_morning_sun_stands_north_of_east() {
+        let (morning, high) = sun_angles(45.0, 172, 7.0);
+        assert!((75.0..90.0).contains(&morning), "azimuth {morning} at 7:00");
+        assert!((20.0..35.0).contains(&high), "elevation {high} at 7:00");
+        let (evening, low) = sun_angles(45.0, 172, 17.0);
+        assert!(
+            (morning + evening - 360.0).abs() < 0.1,
+            "{morning} and {evening}"
+        );
+        assert!((high - low).abs() < 0.1);
+    }
+
     /// A horizontal surface under a uniform sky of radiance L receives π L (the cosine-weighted
     /// hemisphere), and under the sun E sin(elevation) more: the sun below the horizon leaves
     /// the sky's part alone.

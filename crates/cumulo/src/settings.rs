@@ -1090,6 +1090,28 @@ fn power_of_two_in(key: &str, value: u32, min: u32, max: u32) -> Result<(), Sett
 mod tests {
     use super::*;
 
+    /// A three-component value is checked component by component, and the error names the
+    /// component: `sky.color.y` = 1.5 is refused, as are `noise.wind.z` = 2 and
+    /// `camera.position.x` = NaN.
+    #[test]
+    fn a_vector_out_of_range_is_refused_by_its_component() {
+        let mut settings = Settings::default();
+        settings.sky.color = [0.5, 1.5, 0.2];
+        let error = settings.validate().expect_err("sky.color.y").to_string();
+        assert!(error.contains("sky.color.y"), "{error}");
+        let mut settings = Settings::default();
+        settings.noise.wind = [0.0, 0.0, 2.0];
+        let error = settings.validate().expect_err("noise.wind.z").to_string();
+        assert!(error.contains("noise.wind.z"), "{error}");
+        let mut settings = Settings::default();
+        settings.camera.position = [f32::NAN, 0.0, 0.0];
+        let error = settings
+            .validate()
+            .expect_err("camera.position.x")
+            .to_string();
+        assert!(error.contains("camera.position.x"), "{error}");
+    }
+
     /// The sun must stand away from the volume's centre wherever the volume is: a sun at the
     /// centre of a volume moved to (5, -3, 7) is refused by name; a sun at the origin, away
     /// from that centre, is not.
