@@ -566,6 +566,42 @@ fn srgb_targets_store_the_paper_values() {
     assert_no_wgpu_errors(&gpu);
 }
 
+/// A noise volume handed to `Pipelines::register_noise` that cannot be a noise texture is
+/// refused by name (a side that is not a power of two in [4, 128], too few texel bytes), with
+/// no wgpu error, and the seed keeps its own noise: a renderer of that seed samples the seeded
+/// bytes.
+#[test]
+fn a_bad_noise_volume_is_refused_by_name() {
+    let settings = small_cloud();
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let pipelines = cumulo::Pipelines::new(&gpu.device, format).expect("pipelines");
+    let seed = settings.noise.seed;
+    let refused = |volume: NoiseVolume| {
+        pipelines
+            .register_noise(&gpu.device, &gpu.queue, seed, volume)
+            .expect_err("a bad volume")
+            .to_string()
+    };
+    let error = refused(NoiseVolume::uniform(6, [0.0; 4]));
+    assert!(
+        error.contains("resolution 6") && error.contains("[4, 128]"),
+        "{error}"
+    );
+    let mut short = NoiseVolume::uniform(32, [0.0; 4]);
+    short.texels.truncate(100);
+    let error = refused(short);
+    assert!(error.contains("100 texel bytes"), "{error}");
+    let renderer =
+        Renderer::with_pipelines(&gpu.device, &gpu.queue, &pipelines, &settings).expect("renderer");
+    assert_eq!(
+        renderer.noise(),
+        Some(&NoiseVolume::generate(seed, settings.noise.resolution)),
+        "the seed kept its own noise"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
 /// A zero-sized target and an unsupported format are refused with errors, not panics.
 #[test]
 fn bad_targets_are_refused() {
