@@ -436,6 +436,26 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
 mod tests {
     use super::*;
 
+    /// A field keeps the parameters it was made from, and its clouds' billboards are flat at
+    /// the base: none lies more than 0.3 × 0.75 of the half height below the centre (the lower
+    /// half of the ball squashed), while the upper half reaches past half the half height.
+    #[test]
+    fn a_field_keeps_its_parameters_and_its_clouds_are_flat_at_the_base() {
+        let field = Field::new(&params()).expect("valid");
+        assert_eq!(field.params(), &params());
+        for cloud in field.clouds_at(500.0, Vec3::ZERO).into_iter().take(5) {
+            let spheres = billboards(&cloud, 200);
+            let rise = |s: &Sphere| (s.center.y - cloud.centre.y) / cloud.half_extent.y;
+            let lowest = spheres.iter().map(rise).fold(f32::INFINITY, f32::min);
+            let highest = spheres.iter().map(rise).fold(f32::NEG_INFINITY, f32::max);
+            assert!(
+                lowest >= -0.225 - 1e-4,
+                "a billboard {lowest} half heights below"
+            );
+            assert!(highest > 0.5, "the top reaches only {highest} half heights");
+        }
+    }
+
     /// Each cloud is drawn at its periodic image nearest the viewer: wherever the viewer
     /// stands, however many periods from the origin, every cloud lies within half the area of
     /// it on x and on z, and the viewer one period over sees the same clouds moved by a period.
