@@ -468,3 +468,53 @@ fn the_fog_of_a_constant_noise_is_its_closed_form() {
         assert!(outside == 0.0, "alpha {outside} outside the billboard");
     }
 }
+
+/// Pass 3's cone trace (SPEC.md §2) through a body that fills the volume: a sphere of radius
+/// 30 around the ±10 box makes every voxel "inside" and none lit (its light-facing surface lies
+/// outside the box), so every mip level is 1 in blue and 0 in red everywhere, and the volume's
+/// clamp-to-edge sampler carries that past the box. Each of the N samples then reads
+/// `cone.body`, weighted i / (N down_scaling), so every voxel's trace is exactly
+/// body (N + 1) / (2 down_scaling), whatever the cone's angle or its heights. Read back from
+/// the light volume (the trace at every voxel centre, `r16float`). The paper's trace counts lit
+/// voxels rather than attenuating, so this closed form stands where Beer–Lambert would for an
+/// attenuating march (that one is checked on physical lighting's march above). Measured
+/// (lavapipe): every voxel exactly on it (4.25 and 0.75 are exact in f16); bound 0.004, two f16
+/// steps at 4, while the trace one sample short is 0.5 off and the body counted as lit 4.25.
+#[test]
+fn the_cone_trace_through_a_uniform_body_is_its_closed_form() {
+    for (steps, body, down) in [(16u32, 0.5f32, 1.0f32), (11, 0.25, 2.0)] {
+        let mut settings = one_sphere(30.0);
+        settings.cone_trace.steps = steps;
+        settings.cone_trace.body = body;
+        settings.cone_trace.down_scaling = down;
+        settings.performance.light_volume = true;
+        let gpu = gpu();
+        let mut renderer = common::renderer(&gpu, &settings);
+        render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+        let levels = read_volume_levels(&gpu, &renderer);
+        let lit = levels[0]
+            .texels
+            .chunks_exact(4)
+            .filter(|t| t[0] > 0)
+            .count();
+        let inside = levels[0]
+            .texels
+            .chunks_exact(4)
+            .filter(|t| t[1] > 0)
+            .count();
+        assert_eq!(lit, 0, "no voxel lit");
+        assert_eq!(inside, (DIM * DIM * DIM) as usize, "every voxel inside");
+        let bytes = gpu.read_texture(renderer.light_volume_texture().expect("one cloud"), 0);
+        assert_no_wgpu_errors(&gpu);
+        let expected = body * (steps as f32 + 1.0) / (2.0 * down);
+        let worst = bytes
+            .chunks_exact(2)
+            .map(|b| (half::f16::from_le_bytes([b[0], b[1]]).to_f32() - expected).abs())
+            .fold(0.0f32, f32::max);
+        eprintln!(
+            "{steps} steps, body {body}, down scaling {down}: every trace within {worst:.5} of \
+             {expected:.4}"
+        );
+        assert!(worst < 0.004, "a trace {worst} off {expected}");
+    }
+}
