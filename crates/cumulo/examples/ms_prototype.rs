@@ -10,7 +10,14 @@
 //! #           doubled per coarser level; limiter=0|1, similarity=0|1, p1=0|1)
 //! #   mode=2: Monte Carlo random walks from every point of an iterations³ grid
 //! #           (MS_PATHS paths a point; p1=0|1)
+//! #   mode=3: the same walks from the camera (a path tracer on the grids), every 4th pixel
 //! # MS_VACUUM=σ: cells of σt' below σ are vacuum (mode 1); MS_DEBUG=1 prints ∫φ per level
+//! # the walks' sky at each collision: the six interpolated transmittances evenly (default),
+//! #   MS_LOBE_SKY=1 (through the GPU's lobes; MS_LOG_SKY=1: from interpolated optical
+//! #   depths), MS_EXACT_SKY=1 (one phase-drawn direction, marched)
+//! # MS_SKY_IN_GRID=1: the sky's own light at each grid point in the grid's J (mode 2), and
+//! #   MS_ALL_POINTS=1 walks from empty points too; MS_MAX_BOUNCES=n; MS_EXACT_SUN=1
+//! # the best so far: MS_EXACT_SKY=1 MS_SKY_IN_GRID=1 MS_ALL_POINTS=1 mode=2 iterations=32 p1=1
 //! ```
 //!
 //! Findings of 2026-12-20 are in docs/PHYSICAL.md, "Computed multiple scattering: first
@@ -287,7 +294,8 @@ fn solve_mc(
     res: usize,
     paths: u32,
     u: &FrameUniforms,
-) -> Solved {
+    camera: &[(usize, Vec3, Vec3)],
+) -> (Solved, Vec<(usize, Vec3)>) {
     let p = &settings.physical;
     let r = grids.resolution as usize;
     let n = r * r * r;
@@ -302,6 +310,7 @@ fn solve_mc(
         let uvw = (x - lo) / extent;
         trilinear(r, uvw, |a, b, c| grids.density[idx(r, a, b, c)])
     };
+    let exact_sun = std::env::var("MS_EXACT_SUN").is_ok();
     let single_at = |x: Vec3, toward: Vec3| -> Vec3 {
         let uvw = (x - lo) / extent;
         let lit = trilinear(r, uvw, |a, b, c| {
@@ -316,7 +325,80 @@ fn solve_mc(
         let cos = light.dot(toward);
         let phase =
             p.forward_weight * hg(p.forward_g, cos) + (1.0 - p.forward_weight) * hg(p.back_g, cos);
-        sun * phase * (-lit.x).exp() + sky
+        let tau_sun = if exact_sun {
+            // Marched toward the sun through the trilinear grid, out of the box.
+            let step = h * 0.25;
+            let (mut tau, mut t) = (0.0, 0.5 * step);
+            loop {
+                let q = x - light * t;
+                let uvw = (q - lo) / extent;
+                if uvw.cmplt(Vec3::ZERO).any() || uvw.cmpgt(Vec3::ONE).any() {
+                    break tau;
+                }
+                tau += trilinear(r, uvw, |a, b, c| grids.density[idx(r, a, b, c)]) * step;
+                t += step;
+            }
+        } else {
+            lit.x
+        };
+        sun * phase * (-tau_sun).exp() + sky
+    };
+    let exact_sky = std::env::var("MS_EXACT_SKY").is_ok();
+    let lobe_sky = std::env::var("MS_LOBE_SKY").is_ok();
+    // The GPU's `sky_scattering` (one order) at x for a path going along `dir`.
+    let log_sky = std::env::var("MS_LOG_SKY").is_ok();
+    let depth = |t: f32| -(t.max(1e-7)).ln();
+    let sky_lobes = |x: Vec3, dir: Vec3| -> Vec3 {
+        let uvw = (x - lo) / extent;
+        let (lit, sky4) = if log_sky {
+            // Interpolate the optical depths, then take the transmittance.
+            let lit = trilinear(r, uvw, |a, b, c| {
+                let t = grids.lighting[idx(r, a, b, c)];
+                Vec4::new(t[0], t[1], depth(t[2]), depth(t[3]))
+            });
+            let sky = trilinear(r, uvw, |a, b, c| {
+                let t = grids.lighting[idx(r, a, b, c) + n];
+                Vec4::new(depth(t[0]), depth(t[1]), depth(t[2]), depth(t[3]))
+            });
+            let e = |v: f32| (-v).exp();
+            (
+                Vec4::new(lit.x, lit.y, e(lit.z), e(lit.w)),
+                Vec4::new(e(sky.x), e(sky.y), e(sky.z), e(sky.w)),
+            )
+        } else {
+            (
+                trilinear(r, uvw, |a, b, c| {
+                    Vec4::from(grids.lighting[idx(r, a, b, c)])
+                }),
+                trilinear(r, uvw, |a, b, c| {
+                    Vec4::from(grids.lighting[idx(r, a, b, c) + n])
+                }),
+            )
+        };
+        let m = [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w];
+        let colours = [bottom, bottom, top, bottom, bottom, bottom];
+        let axis: Vec<Vec3> = m.iter().zip(colours).map(|(&tk, col)| col * tk).collect();
+        let even = axis.iter().copied().sum::<Vec3>() / 6.0;
+        let w2 = dir * dir;
+        let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
+        let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
+        for k in 0..3 {
+            ahead += pick(k, dir[k] > 0.0) * w2[k];
+            behind += pick(k, dir[k] <= 0.0) * w2[k];
+        }
+        let forward = even + (ahead - even) * p.forward_g;
+        let back = even + (behind - even) * p.back_g.abs();
+        back + (forward - back) * p.forward_weight
+    };
+    let sun_only = |x: Vec3, toward: Vec3| -> Vec3 {
+        let uvw = (x - lo) / extent;
+        let lit = trilinear(r, uvw, |a, b, c| {
+            Vec4::from(grids.lighting[idx(r, a, b, c)])
+        });
+        let cos = light.dot(toward);
+        let phase =
+            p.forward_weight * hg(p.forward_g, cos) + (1.0 - p.forward_weight) * hg(p.back_g, cos);
+        sun * phase * (-lit.x).exp()
     };
     let inside = |x: Vec3| {
         let uvw = (x - lo) / extent;
@@ -372,6 +454,82 @@ fn solve_mc(
         let t2 = d.cross(t1);
         (d * cos + t1 * (sin * a.cos()) + t2 * (sin * a.sin())).normalize()
     };
+    // Mode 3: the same walks from the camera (a path tracer on the grids, with the grids'
+    // sun and sky for next-event estimation), for the pixels asked.
+    let walk = |start: Vec3, first: Vec3, rng: &mut cumulo::scene::SeededRng| -> Option<Vec3> {
+        let mut d = first;
+        let mut at = start;
+        let mut weight = 1.0f32;
+        let mut contribution = Vec3::ZERO;
+        let most: u32 = std::env::var("MS_MAX_BOUNCES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(256);
+        for bounce in 0..most {
+            let Some(y) = flight(at, d, rng) else {
+                if bounce == 0 {
+                    return None;
+                }
+                break;
+            };
+            weight *= albedo;
+            if lobe_sky {
+                contribution += weight * (sun_only(y, -d) + sky_lobes(y, d));
+            } else if exact_sky {
+                // The sun as before, the sky by one phase sample: light travelling along w
+                // toward -d, w drawn from the phase about -d, its transmittance marched.
+                let w = scatter(-d, rng);
+                let (mut tau, mut t) = (0.0f32, 0.5 * h * 0.5);
+                let transmittance = loop {
+                    let q = y - w * t;
+                    if !inside(q) {
+                        break (-tau).exp();
+                    }
+                    tau += sigma_at(q) * h * 0.5;
+                    t += h * 0.5;
+                };
+                contribution += weight * (sun_only(y, -d) + top * transmittance);
+            } else {
+                contribution += weight * single_at(y, -d);
+            }
+            if bounce > 4 {
+                if rng.next_unit() > 0.9 {
+                    break;
+                }
+                weight /= 0.9;
+            }
+            d = scatter(d, rng);
+            at = y;
+        }
+        Some(contribution)
+    };
+    let mut traced = Vec::new();
+    let mut rng = cumulo::scene::SeededRng::new(99);
+    for &(pixel, eye, dir) in camera {
+        let span = cumulo::reference::ray_box_span(lo, grids.bounds_max, eye, dir);
+        let mut sum = Vec3::ZERO;
+        if span.y > span.x.max(0.0) {
+            let start = eye + dir * (span.x.max(0.0) + 1e-4);
+            for _ in 0..paths {
+                sum += walk(start, dir, &mut rng).unwrap_or(top);
+            }
+            sum /= paths as f32;
+        } else {
+            sum = top;
+        }
+        traced.push((pixel, sum));
+    }
+    if !camera.is_empty() {
+        return (
+            Solved {
+                grids,
+                phi: Vec::new(),
+                flux: Vec::new(),
+            },
+            traced,
+        );
+    }
+    let sky_in_grid = std::env::var("MS_SKY_IN_GRID").is_ok();
     let m = res * res * res;
     let mut phi = vec![Vec3::ZERO; m];
     let mut flux = vec![Vec3::ZERO; m];
@@ -381,10 +539,9 @@ fn solve_mc(
         let threads = 2;
         for tid in 0..threads {
             let out = &out;
-            let flight = &flight;
-            let single_at = &single_at;
-            let scatter = &scatter;
+            let walk = &walk;
             let uniform_dir = &uniform_dir;
+            let inside = &inside;
             let sigma_at = &sigma_at;
             scope.spawn(move || {
                 let mut rng = cumulo::scene::SeededRng::new(1234 + tid as u64);
@@ -393,32 +550,26 @@ fn solve_mc(
                     let (x, y, z) = (i % res, (i / res) % res, i / (res * res));
                     let centre =
                         lo + (Vec3::new(x as f32, y as f32, z as f32) + 0.5) / res as f32 * extent;
-                    if sigma_at(centre) <= 1e-4 {
+                    if sigma_at(centre) <= 1e-4 && std::env::var("MS_ALL_POINTS").is_err() {
                         local.push((i, Vec3::ZERO, Vec3::ZERO));
                         continue;
                     }
                     let (mut sum, mut fsum) = (Vec3::ZERO, Vec3::ZERO);
                     for _ in 0..paths {
                         let first = uniform_dir(&mut rng);
-                        let mut d = first;
-                        let mut at = centre;
-                        let mut weight = 1.0f32;
-                        let mut contribution = Vec3::ZERO;
-                        for bounce in 0..256 {
-                            let Some(y) = flight(at, d, &mut rng) else {
-                                break;
-                            };
-                            weight *= albedo;
-                            contribution += weight * single_at(y, -d);
-                            // Russian roulette after a few bounces.
-                            if bounce > 4 {
-                                if rng.next_unit() > 0.9 {
-                                    break;
+                        let mut contribution = walk(centre, first, &mut rng).unwrap_or(Vec3::ZERO);
+                        if sky_in_grid {
+                            // The sky's own light at the point, arriving from `first`.
+                            let (mut tau, mut t) = (0.0f32, 0.5 * h * 0.5);
+                            let transmittance = loop {
+                                let q = centre + first * t;
+                                if !inside(q) || tau > 12.0 {
+                                    break (-tau).exp();
                                 }
-                                weight /= 0.9;
-                            }
-                            d = scatter(d, &mut rng);
-                            at = y;
+                                tau += sigma_at(q) * h * 0.5;
+                                t += h * 0.5;
+                            };
+                            contribution += top * transmittance;
                         }
                         sum += contribution;
                         // Light from `first` travels along -first.
@@ -440,7 +591,7 @@ fn solve_mc(
         *f = (*f / lum(*j).max(1e-9)).clamp_length_max(1.0 / 3.0_f32.max(1e-6) * 3.0);
         *j *= 4.0 * PI;
     }
-    Solved { grids, phi, flux }
+    (Solved { grids, phi, flux }, Vec::new())
 }
 
 fn trilinear<T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>>(
@@ -524,19 +675,31 @@ fn march(
             });
             let m = [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w];
             let colours = [bottom, bottom, top, bottom, bottom, bottom];
-            // Sky single scattering: isotropic approximation (the references' sky is constant).
-            let sky: Vec3 = m
-                .iter()
-                .zip(colours)
-                .map(|(&tk, col)| col * tk)
-                .sum::<Vec3>()
-                / 6.0;
+            // Sky single scattering as the GPU's `sky_scattering` (one order): each lobe takes
+            // the share |g| of its light from its mean direction, the rest evenly.
+            let axis: Vec<Vec3> = m.iter().zip(colours).map(|(&tk, col)| col * tk).collect();
+            let even = axis.iter().copied().sum::<Vec3>() / 6.0;
+            let w2 = dir * dir;
+            let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
+            let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
+            for k in 0..3 {
+                ahead += pick(k, dir[k] > 0.0) * w2[k];
+                behind += pick(k, dir[k] <= 0.0) * w2[k];
+            }
+            let forward = even + (ahead - even) * p.forward_g;
+            let back = even + (behind - even) * p.back_g.abs();
+            let sky = back + (forward - back) * p.forward_weight;
             let mr = (c.phi.len() as f64).cbrt().round() as usize;
             let phi = trilinear(mr, uvw, |a, b, cc| c.phi[idx(mr, a, b, cc)]);
             let flux = trilinear(mr, uvw, |a, b, cc| c.flux[idx(mr, a, b, cc)]);
             let multiple = phi / (4.0 * PI)
                 * (1.0 - knobs.p1 * 3.0 * g * flux.dot(dir)).max(0.0)
                 * knobs.scale;
+            let sky = if std::env::var("MS_SKY_IN_GRID").is_ok() {
+                Vec3::ZERO
+            } else {
+                sky
+            };
             let j = sun * phase * (-lit.x).exp() + sky + multiple;
             sigma += st;
             weighted += st * j;
@@ -644,7 +807,7 @@ fn main() {
         let solved: Vec<Solved> = if knobs.mode == 2 {
             grids
                 .into_iter()
-                .map(|g| solve_mc(&settings, g, knobs.iterations as usize, paths(), &u))
+                .map(|g| solve_mc(&settings, g, knobs.iterations as usize, paths(), &u, &[]).0)
                 .collect()
         } else if knobs.mode == 1 {
             grids
@@ -661,6 +824,44 @@ fn main() {
                 })
                 .collect()
         };
+        if knobs.mode == 3 {
+            // Every 4th pixel each way, path traced on the grids (one cloud's).
+            let mut pixels = Vec::new();
+            for y in (2..HEIGHT).step_by(4) {
+                for x in (2..WIDTH).step_by(4) {
+                    let ndc = Vec2::new(
+                        (x as f32 + 0.5) / WIDTH as f32 * 2.0 - 1.0,
+                        1.0 - (y as f32 + 0.5) / HEIGHT as f32 * 2.0,
+                    );
+                    let (eye, dir) = view_ray_ndc(&u, ndc);
+                    pixels.push(((y * WIDTH + x) as usize, eye, dir));
+                }
+            }
+            let coverage = physical_scenes::reference_coverage(name);
+            let reference = reference(name);
+            let grid = solved.into_iter().next().expect("a cloud").grids;
+            let (_, traced) = solve_mc(&settings, grid, 1, paths(), &u, &pixels);
+            let mut signed = Vec::new();
+            for (pixel, radiance) in traced {
+                if coverage[pixel] <= physical_scenes::CLOUD_COVERAGE {
+                    continue;
+                }
+                let r = luminance(&reference[pixel]);
+                signed.push((luminance(&radiance.to_array()) - r) / r.max(1e-6));
+            }
+            let n = signed.len().max(1) as f64;
+            let bias = signed.iter().sum::<f64>() / n;
+            let mean = signed.iter().map(|e| e.abs()).sum::<f64>() / n;
+            sum_mean += mean;
+            sum_bias += bias;
+            println!(
+                "  {name:<18} {:5.1}%  {:+5.1}%  {:6} px  (path traced on the grids)",
+                mean * 100.0,
+                bias * 100.0,
+                signed.len()
+            );
+            continue;
+        }
         let solve_time = started.elapsed().as_secs_f32();
         let reference = reference(name);
         let mut signed = Vec::new();
