@@ -17,6 +17,7 @@
 //! #   depths), MS_EXACT_SKY=1 (one phase-drawn direction, marched)
 //! # MS_SKY_IN_GRID=1: the sky's own light at each grid point in the grid's J (mode 2), and
 //! #   MS_ALL_POINTS=1 walks from empty points too; MS_MAX_BOUNCES=n; MS_EXACT_SUN=1
+//! # MS_BLUR=1: a 3³ box filter of the walks' grid
 //! # the best so far: MS_EXACT_SKY=1 MS_SKY_IN_GRID=1 MS_ALL_POINTS=1 mode=2 iterations=32 p1=1
 //! ```
 //!
@@ -585,6 +586,38 @@ fn solve_mc(
             });
         }
     });
+    // MS_BLUR=1: a 3³ box filter over the grid (the walks' noise against its detail).
+    if std::env::var("MS_BLUR").is_ok() {
+        let blur = |v: &[Vec3]| -> Vec<Vec3> {
+            let mut out = vec![Vec3::ZERO; m];
+            for z in 0..res {
+                for y in 0..res {
+                    for x in 0..res {
+                        let (mut sum, mut count) = (Vec3::ZERO, 0.0f32);
+                        for dz in -1i32..=1 {
+                            for dy in -1i32..=1 {
+                                for dx in -1i32..=1 {
+                                    let (a, b, c) = (x as i32 + dx, y as i32 + dy, z as i32 + dz);
+                                    let range = 0..res as i32;
+                                    if range.contains(&a)
+                                        && range.contains(&b)
+                                        && range.contains(&c)
+                                    {
+                                        sum += v[idx(res, a as usize, b as usize, c as usize)];
+                                        count += 1.0;
+                                    }
+                                }
+                            }
+                        }
+                        out[idx(res, x, y, z)] = sum / count;
+                    }
+                }
+            }
+            out
+        };
+        phi = blur(&phi);
+        flux = blur(&flux);
+    }
     // As the diffusion stores them: φ = 4π J_iso, the flux direction F / φ.
     let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
     for (f, j) in flux.iter_mut().zip(&mut phi) {
