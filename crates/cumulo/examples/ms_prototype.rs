@@ -627,6 +627,158 @@ fn solve_mc(
     (Solved { grids, phi, flux }, Vec::new())
 }
 
+/// Mode 4: photons traced from the sun and the sky through the extinction grid, their track
+/// lengths deposited into a `res`³ grid (a track-length estimator of the fluence): the sun's
+/// after their first scattering (its unscattered light is the view march's exact single
+/// scattering), the sky's from the start (so the grid holds the sky's single scattering too).
+/// J = φ / 4π, with the net flux for the P1 term.
+fn solve_photons(
+    settings: &Settings,
+    grids: PhysicalGrids,
+    res: usize,
+    photons: u32,
+    u: &FrameUniforms,
+) -> Solved {
+    let p = &settings.physical;
+    let r = grids.resolution as usize;
+    let albedo = p.albedo;
+    let sun = Vec3::from(p.sun_irradiance);
+    let sky = Vec3::from(p.sky_top);
+    let light = Vec4::from(u.light_direction).truncate();
+    let lo = grids.bounds_min;
+    let hi = grids.bounds_max;
+    let extent = hi - lo;
+    let h = extent.x / r as f32;
+    let centre = (lo + hi) * 0.5;
+    let radius = extent.length() * 0.5;
+    let sigma_at = |x: Vec3| -> f32 {
+        let uvw = (x - lo) / extent;
+        trilinear(r, uvw, |a, b, c| grids.density[idx(r, a, b, c)])
+    };
+    let inside = |x: Vec3| {
+        let uvw = (x - lo) / extent;
+        uvw.cmpge(Vec3::ZERO).all() && uvw.cmple(Vec3::ONE).all()
+    };
+    let m = res * res * res;
+    let cell = extent / res as f32;
+    let volume = cell.x * cell.y * cell.z;
+    let mut phi = vec![Vec3::ZERO; m];
+    let mut flux = vec![Vec3::ZERO; m];
+    let mut rng = cumulo::scene::SeededRng::new(777);
+    let step = h * 0.5;
+    let basis = |d: Vec3| {
+        let helper = if d.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+        let t1 = d.cross(helper).normalize();
+        (t1, d.cross(t1))
+    };
+    let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| {
+        let g = if rng.next_unit() < p.forward_weight {
+            p.forward_g
+        } else {
+            p.back_g
+        };
+        let xi = rng.next_unit();
+        let cos = if g.abs() < 1e-3 {
+            2.0 * xi - 1.0
+        } else {
+            let sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * xi);
+            (1.0 + g * g - sq * sq) / (2.0 * g)
+        };
+        let sin = (1.0 - cos * cos).max(0.0).sqrt();
+        let a = 2.0 * PI * rng.next_unit();
+        let (t1, t2) = basis(d);
+        (d * cos + t1 * (sin * a.cos()) + t2 * (sin * a.sin())).normalize()
+    };
+    let launch_area = PI * radius * radius;
+    for k in 0..photons {
+        let from_sun = k % 2 == 0;
+        let (direction, power) = if from_sun {
+            (light, sun * launch_area / (photons / 2) as f32)
+        } else {
+            let z = 2.0 * rng.next_unit() - 1.0;
+            let a = 2.0 * PI * rng.next_unit();
+            let s = (1.0 - z * z).max(0.0).sqrt();
+            let d = Vec3::new(s * a.cos(), s * a.sin(), z);
+            (d, sky * 4.0 * PI * launch_area / (photons / 2) as f32)
+        };
+        // A point on the disc across the bounding sphere, behind it.
+        let (t1, t2) = basis(direction);
+        let (ra, rb) = (rng.next_unit().sqrt() * radius, 2.0 * PI * rng.next_unit());
+        let start =
+            centre - direction * radius * 1.01 + t1 * (ra * rb.cos()) + t2 * (ra * rb.sin());
+        let span = cumulo::reference::ray_box_span(lo, hi, start, direction);
+        if span.y <= span.x.max(0.0) {
+            continue;
+        }
+        let mut at = start + direction * (span.x.max(0.0) + 1e-4);
+        let mut d = direction;
+        let mut weight = power;
+        let mut scattered = false;
+        let mut survived = 1.0f32;
+        for bounce in 0..4096 {
+            // Free flight, depositing the track into the cells it crosses.
+            let target = -(1.0 - rng.next_unit().min(0.999_999)).ln();
+            let (mut tau, mut t) = (0.0f32, 0.0f32);
+            let mut prev = sigma_at(at);
+            let mut collided = None;
+            loop {
+                let q = at + d * (t + step);
+                let out = !inside(q);
+                let now = if out { 0.0 } else { sigma_at(q) };
+                let add = 0.5 * (prev + now) * step;
+                let (length, hit) = if !out && tau + add >= target {
+                    let f = (target - tau) / add.max(1e-9);
+                    (f * step, true)
+                } else {
+                    (step, false)
+                };
+                if scattered || !from_sun {
+                    let mid = at + d * (t + 0.5 * length);
+                    let uvw = ((mid - lo) / extent * res as f32).floor();
+                    if uvw.cmpge(Vec3::ZERO).all() && uvw.cmplt(Vec3::splat(res as f32)).all() {
+                        let i = idx(res, uvw.x as usize, uvw.y as usize, uvw.z as usize);
+                        phi[i] += weight * length;
+                        let lum = weight.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+                        flux[i] += d * lum * length;
+                    }
+                }
+                if hit {
+                    collided = Some(at + d * (t + length));
+                    break;
+                }
+                if out {
+                    break;
+                }
+                tau += add;
+                t += step;
+                prev = now;
+            }
+            let Some(y) = collided else { break };
+            weight *= albedo;
+            scattered = true;
+            // Russian roulette on the throughput (albedo^k): a photon keeps going while it
+            // still carries much of its power, as deep in a dense cloud it must.
+            let throughput = albedo.powi(bounce + 1) * survived;
+            if throughput < 0.5 {
+                let q = throughput / 0.5;
+                if rng.next_unit() > q {
+                    break;
+                }
+                weight /= q;
+                survived /= q;
+            }
+            d = scatter(d, &mut rng);
+            at = y;
+        }
+    }
+    let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    for (f, j) in flux.iter_mut().zip(&mut phi) {
+        *j /= volume;
+        *f = (*f / volume / lum(*j).max(1e-9)).clamp_length_max(1.0);
+    }
+    Solved { grids, phi, flux }
+}
+
 fn trilinear<T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>>(
     r: usize,
     uvw: Vec3,
@@ -728,7 +880,7 @@ fn march(
             let multiple = phi / (4.0 * PI)
                 * (1.0 - knobs.p1 * 3.0 * g * flux.dot(dir)).max(0.0)
                 * knobs.scale;
-            let sky = if std::env::var("MS_SKY_IN_GRID").is_ok() {
+            let sky = if std::env::var("MS_SKY_IN_GRID").is_ok() || knobs.mode == 4 {
                 Vec3::ZERO
             } else {
                 sky
@@ -837,7 +989,16 @@ fn main() {
             })
             .collect();
         let u = FrameUniforms::with_matrices(prepared[0].settings, &matrices, 0.0, false);
-        let solved: Vec<Solved> = if knobs.mode == 2 {
+        let solved: Vec<Solved> = if knobs.mode == 4 {
+            let photons: u32 = std::env::var("MS_PHOTONS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(1_000_000);
+            grids
+                .into_iter()
+                .map(|g| solve_photons(&settings, g, knobs.iterations as usize, photons, &u))
+                .collect()
+        } else if knobs.mode == 2 {
             grids
                 .into_iter()
                 .map(|g| solve_mc(&settings, g, knobs.iterations as usize, paths(), &u, &[]).0)
