@@ -627,43 +627,55 @@ fn solve_mc(
     (Solved { grids, phi, flux }, Vec::new())
 }
 
-/// Mode 4: photons traced from the sun and the sky through the extinction grid, their track
-/// lengths deposited into a `res`³ grid (a track-length estimator of the fluence): the sun's
-/// after their first scattering (its unscattered light is the view march's exact single
-/// scattering), the sky's from the start (so the grid holds the sky's single scattering too).
-/// J = φ / 4π, with the net flux for the P1 term.
+/// Mode 4: photons traced from the sun and the sky through the extinction grids of every
+/// cloud at once (their σt added where boxes meet), their track lengths deposited into a
+/// `res`³ grid over each cloud's box (a track-length estimator of the fluence): the sun's after
+/// their first scattering (its unscattered light is the view march's exact single scattering),
+/// the sky's from the start (so the grids hold the sky's single scattering too). Light passes
+/// between clouds: a photon scattered by one cloud may light another. J = φ / 4π, with the net
+/// flux for the P1 term.
 fn solve_photons(
     settings: &Settings,
-    grids: PhysicalGrids,
+    clouds: Vec<PhysicalGrids>,
     res: usize,
     photons: u32,
     u: &FrameUniforms,
-) -> Solved {
+) -> Vec<Solved> {
     let p = &settings.physical;
-    let r = grids.resolution as usize;
     let albedo = p.albedo;
     let sun = Vec3::from(p.sun_irradiance);
     let sky = Vec3::from(p.sky_top);
     let light = Vec4::from(u.light_direction).truncate();
-    let lo = grids.bounds_min;
-    let hi = grids.bounds_max;
-    let extent = hi - lo;
-    let h = extent.x / r as f32;
+    let lo = clouds
+        .iter()
+        .fold(Vec3::splat(f32::INFINITY), |a, c| a.min(c.bounds_min));
+    let hi = clouds
+        .iter()
+        .fold(Vec3::splat(f32::NEG_INFINITY), |a, c| a.max(c.bounds_max));
     let centre = (lo + hi) * 0.5;
-    let radius = extent.length() * 0.5;
+    let radius = (hi - lo).length() * 0.5;
+    let h = clouds
+        .iter()
+        .map(|c| (c.bounds_max - c.bounds_min).x / c.resolution as f32)
+        .fold(f32::INFINITY, f32::min);
+    let uvw_in = |c: &PhysicalGrids, x: Vec3| {
+        let uvw = (x - c.bounds_min) / (c.bounds_max - c.bounds_min);
+        (uvw.cmpge(Vec3::ZERO).all() && uvw.cmple(Vec3::ONE).all()).then_some(uvw)
+    };
     let sigma_at = |x: Vec3| -> f32 {
-        let uvw = (x - lo) / extent;
-        trilinear(r, uvw, |a, b, c| grids.density[idx(r, a, b, c)])
+        clouds
+            .iter()
+            .filter_map(|c| {
+                let uvw = uvw_in(c, x)?;
+                let r = c.resolution as usize;
+                Some(trilinear(r, uvw, |a, b, cc| c.density[idx(r, a, b, cc)]))
+            })
+            .sum()
     };
-    let inside = |x: Vec3| {
-        let uvw = (x - lo) / extent;
-        uvw.cmpge(Vec3::ZERO).all() && uvw.cmple(Vec3::ONE).all()
-    };
+    let inside = |x: Vec3| x.cmpge(lo).all() && x.cmple(hi).all();
     let m = res * res * res;
-    let cell = extent / res as f32;
-    let volume = cell.x * cell.y * cell.z;
-    let mut phi = vec![Vec3::ZERO; m];
-    let mut flux = vec![Vec3::ZERO; m];
+    let mut phi = vec![vec![Vec3::ZERO; m]; clouds.len()];
+    let mut flux = vec![vec![Vec3::ZERO; m]; clouds.len()];
     let mut rng = cumulo::scene::SeededRng::new(777);
     let step = h * 0.5;
     let basis = |d: Vec3| {
@@ -734,12 +746,17 @@ fn solve_photons(
                 };
                 if scattered || !from_sun {
                     let mid = at + d * (t + 0.5 * length);
-                    let uvw = ((mid - lo) / extent * res as f32).floor();
-                    if uvw.cmpge(Vec3::ZERO).all() && uvw.cmplt(Vec3::splat(res as f32)).all() {
-                        let i = idx(res, uvw.x as usize, uvw.y as usize, uvw.z as usize);
-                        phi[i] += weight * length;
+                    for (c, cloud) in clouds.iter().enumerate() {
+                        let Some(uvw) = uvw_in(cloud, mid) else {
+                            continue;
+                        };
+                        let cell = (uvw * res as f32)
+                            .floor()
+                            .min(Vec3::splat(res as f32 - 1.0));
+                        let i = idx(res, cell.x as usize, cell.y as usize, cell.z as usize);
+                        phi[c][i] += weight * length;
                         let lum = weight.dot(Vec3::new(0.2126, 0.7152, 0.0722));
-                        flux[i] += d * lum * length;
+                        flux[c][i] += d * lum * length;
                     }
                 }
                 if hit {
@@ -772,11 +789,20 @@ fn solve_photons(
         }
     }
     let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
-    for (f, j) in flux.iter_mut().zip(&mut phi) {
-        *j /= volume;
-        *f = (*f / volume / lum(*j).max(1e-9)).clamp_length_max(1.0);
-    }
-    Solved { grids, phi, flux }
+    clouds
+        .into_iter()
+        .zip(phi.into_iter().zip(flux))
+        .map(|(grids, (mut phi, mut flux))| {
+            let cell = (grids.bounds_max - grids.bounds_min) / res as f32;
+            let volume = cell.x * cell.y * cell.z;
+            for (f, j) in flux.iter_mut().zip(&mut phi) {
+                *j /= volume;
+                // |F| ≤ φ / 3 keeps the P1 radiance (φ + 3 F·ω) / 4π from going negative.
+                *f = (*f / volume / lum(*j).max(1e-9)).clamp_length_max(1.0 / 3.0);
+            }
+            Solved { grids, phi, flux }
+        })
+        .collect()
 }
 
 fn trilinear<T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>>(
@@ -936,13 +962,16 @@ fn main() {
         }
     }
     let gpu = pollster::block_on(GpuContext::new(wgpu::Backends::VULKAN)).expect("gpu");
-    let names: Vec<&str> = FIT
-        .iter()
-        .chain(&HELD_OUT)
-        .chain(&FRESH)
-        .copied()
-        .filter(|n| only.as_ref().is_none_or(|o| o.iter().any(|x| x == n)))
-        .collect();
+    // The reference set, or the scenes asked for (the sky scenes two-clouds-* too).
+    let names: Vec<String> = match &only {
+        Some(asked) => asked.clone(),
+        None => FIT
+            .iter()
+            .chain(&HELD_OUT)
+            .chain(&FRESH)
+            .map(|n| n.to_string())
+            .collect(),
+    };
     let (mut sum_mean, mut sum_bias) = (0.0, 0.0);
     println!("knobs {knobs:?}");
     for name in &names {
@@ -994,10 +1023,7 @@ fn main() {
                 .ok()
                 .and_then(|v| v.parse().ok())
                 .unwrap_or(1_000_000);
-            grids
-                .into_iter()
-                .map(|g| solve_photons(&settings, g, knobs.iterations as usize, photons, &u))
-                .collect()
+            solve_photons(&settings, grids, knobs.iterations as usize, photons, &u)
         } else if knobs.mode == 2 {
             grids
                 .into_iter()
