@@ -243,7 +243,7 @@ pub fn noise(ui: &mut Ui, editor: &mut SettingsEditor) {
 /// Lighting: the paper's shading or the physical one, and every knob of the physical one
 /// (docs/PHYSICAL.md). Radiances are linear and may exceed 1, so they are numbers, not colors.
 pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
-    use cumulo::{Lighting, ToneMap};
+    use cumulo::{Lighting, MultipleScattering, ToneMap};
     let draft = &mut editor.draft;
     ui.horizontal(|ui| {
         ui.selectable_value(&mut draft.lighting, Lighting::Paper, "paper");
@@ -291,6 +291,31 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
     ui.add(Slider::new(&mut p.forward_g, 0.0..=0.99).text("forward g"));
     ui.add(Slider::new(&mut p.back_g, -0.99..=0.0).text("backward g"));
     ui.add(Slider::new(&mut p.forward_weight, 0.0..=1.0).text("forward weight"));
+    ui.horizontal(|ui| {
+        ui.label("multiple scattering");
+        ui.selectable_value(
+            &mut p.multiple,
+            MultipleScattering::Octaves,
+            "octaves (fitted)",
+        )
+        .on_hover_text("Wrenninge's octaves, their weights fitted on path-traced scenes.");
+        ui.selectable_value(
+            &mut p.multiple,
+            MultipleScattering::Photons,
+            "photons (computed)",
+        )
+        .on_hover_text(
+            "Photons from the sun and the sky traced through the cloud each time its \
+                 lighting is made: docs/PHYSICAL.md.",
+        );
+    });
+    if p.multiple == MultipleScattering::Photons {
+        ui.add(
+            Slider::new(&mut p.photons, 10_000..=1 << 24)
+                .logarithmic(true)
+                .text("photons"),
+        );
+    }
     ui.add(Slider::new(&mut p.scattering_octaves, 1..=8).text("scattering orders"));
     ui.add(Slider::new(&mut p.octave_extinction, 0.0..=1.0).text("order extinction a"));
     ui.add(Slider::new(&mut p.octave_contribution, 0.0..=1.0).text("order contribution b"));

@@ -8,6 +8,7 @@
 //! cargo run --release -p cumulo --example physical_fit -- octave_extinction=0.5 powder=0.2
 //! cargo run --release -p cumulo --example physical_fit -- --search 60      # random search
 //! cargo run --release -p cumulo --example physical_fit -- --scenes inside,below
+//! cargo run --release -p cumulo --example physical_fit -- --photons   # multiple = "photons"
 //! # any other scene file of tests/physical (a diagnostic variant) is reported apart
 //! ```
 
@@ -53,7 +54,10 @@ fn evaluate(gpu: &GpuContext, names: &[&str], changes: &[(String, f64)]) -> Vec<
     names
         .iter()
         .map(|name| {
-            let settings = with_physical(&physical_scenes::scene(name), changes);
+            let mut settings = with_physical(&physical_scenes::scene(name), changes);
+            if std::env::args().any(|a| a == "--photons") {
+                settings.physical.multiple = cumulo::MultipleScattering::Photons;
+            }
             Comparison::new(gpu, name, &settings).errors()
         })
         .collect()
@@ -96,7 +100,9 @@ fn main() {
     let mut only: Option<Vec<String>> = None;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
-        if arg == "--search" {
+        if arg == "--photons" {
+            continue;
+        } else if arg == "--search" {
             search = args.next().and_then(|n| n.parse().ok()).unwrap_or(40);
         } else if arg == "--scenes" {
             only = args

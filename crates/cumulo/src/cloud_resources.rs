@@ -18,12 +18,14 @@ use crate::passes::light_volume;
 use crate::passes::mips::MipChain;
 use crate::passes::physical_density;
 use crate::passes::physical_light;
+use crate::passes::physical_photons::{self, PhotonInputs};
 use crate::passes::scene_depth;
 use crate::passes::shadow_splat::SPLAT_FORMAT;
 use crate::passes::voxelize::LightTargets;
 use crate::pipelines::Pipelines;
 use crate::plan::FramePlan;
 use crate::scene::{cloud_spheres, LightCamera, Sphere};
+use crate::settings::MultipleScattering;
 use crate::settings::{Lighting, Settings};
 use crate::shadow::{self, CloudShadow};
 use crate::timing::{GpuTimer, Span, LIGHT_VOLUME};
@@ -102,6 +104,9 @@ pub(crate) struct PhysicalGrids {
     pub(crate) density_inputs: wgpu::BindGroup,
     pub(crate) light_inputs: wgpu::BindGroup,
     pub(crate) march_inputs: wgpu::BindGroup,
+    /// With `physical.multiple = "photons"`: the photons' fluence sums and the bind groups of
+    /// their passes.
+    pub(crate) photons: Option<(wgpu::Buffer, PhotonInputs)>,
 }
 
 /// The shadow map, the bind group of its pass, and of the splats that lay it over other
@@ -169,6 +174,13 @@ impl SizedResources {
                     &entry_view,
                 ),
                 march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
+                photons: (settings.physical.multiple == MultipleScattering::Photons).then(|| {
+                    let fluence = physical_photons::fluence_buffer(device, resolution);
+                    let inputs = passes
+                        .physical_photons
+                        .bind_inputs(device, &density, &fluence, &lighting);
+                    (fluence, inputs)
+                }),
                 density,
                 lighting,
             }
@@ -409,6 +421,7 @@ pub(crate) fn needs_new_resources(old: &Settings, new: &Settings) -> bool {
         || old.noise.resolution != new.noise.resolution
         || fog_volume::resolution(old) != fog_volume::resolution(new)
         || physical_grid_size(old) != physical_grid_size(new)
+        || old.physical.multiple != new.physical.multiple
         || shadow_size(old) != shadow_size(new)
 }
 
@@ -710,6 +723,9 @@ impl CloudResources {
         if !self.light_now {
             return;
         }
+        if let Some((fluence, _)) = &grids.photons {
+            encoder.clear_buffer(fluence, 0, None);
+        }
         {
             let mut pass = begin_grid_pass(encoder, "PhysicalLight::pass", timer, span);
             pipelines.physical_light.dispatch(
@@ -718,6 +734,15 @@ impl CloudResources {
                 &grids.light_inputs,
                 &grids.lighting,
             );
+            if let Some((_, inputs)) = &grids.photons {
+                pipelines.physical_photons.dispatch(
+                    &mut pass,
+                    &self.frame_group,
+                    inputs,
+                    self.settings.physical.photons,
+                    &grids.lighting,
+                );
+            }
         }
         grids.lighting.copy_to_texture(encoder);
     }

@@ -81,8 +81,8 @@ pub use pipelines::Pipelines;
 pub use renderer::Renderer;
 pub use scene::Camera;
 pub use settings::{
-    DaylightSettings, Lighting, PerformanceSettings, PhysicalSettings, Settings, ShadowSettings,
-    TerrainSettings, ToneMap,
+    DaylightSettings, Lighting, MultipleScattering, PerformanceSettings, PhysicalSettings,
+    Settings, ShadowSettings, TerrainSettings, ToneMap,
 };
 pub use view::{
     AlphaMode, Background, CameraMatrices, DepthEncoding, FrameInputs, SceneDepth, Target,

@@ -18,6 +18,7 @@ use crate::passes::mips::Mips;
 use crate::passes::physical::Physical;
 use crate::passes::physical_density::PhysicalDensity;
 use crate::passes::physical_light::PhysicalLight;
+use crate::passes::physical_photons::PhysicalPhotons;
 use crate::passes::scene_depth::{self, SceneDepthPass};
 use crate::passes::shadow_splat::ShadowSplat;
 use crate::passes::sky::Sky;
@@ -64,6 +65,7 @@ pub struct Pipelines {
     pub(crate) composite: Composite,
     pub(crate) physical_density: PhysicalDensity,
     pub(crate) physical_light: PhysicalLight,
+    pub(crate) physical_photons: PhysicalPhotons,
     pub(crate) physical: Physical,
     pub(crate) cloud_shadow: CloudShadowPass,
     pub(crate) shadow_splat: ShadowSplat,
@@ -189,6 +191,7 @@ impl Pipelines {
             fog_volume: FogVolume::new(device, frame_layout),
             physical_density: PhysicalDensity::new(device, frame_layout),
             physical_light: PhysicalLight::new(device, frame_layout),
+            physical_photons: PhysicalPhotons::new(device, frame_layout),
             physical: Physical::new(
                 device,
                 frame_layout,

@@ -940,6 +940,15 @@ fn physical_scattering(
         let back = henyey_greenstein(back_g * e, cos);
         back + (forward - back) * forward_weight
     };
+    if u.physical_photons[0] != 0 {
+        // `photon_scattering`: the sun's single scattering, then the photons' J with its P1
+        // term.
+        let single =
+            Vec4::from(u.physical_sun).truncate() * phase(cos_theta, 1.0) * (-light.x).exp();
+        let g = back_g + (forward_g - back_g) * forward_weight;
+        let p1 = (1.0 - 3.0 * g * sky_xy.truncate().dot(direction)).max(0.0);
+        return single + Vec3::new(light.y, light.z, light.w) * p1;
+    }
     let (tau, embedded) = (light.x, light.y);
     // The sun's orders, then the tail beyond them.
     let (mut sum, mut scale, mut contribution, mut e) = (0.0, 1.0, 1.0, 1.0);

@@ -202,6 +202,19 @@ pub enum ToneMap {
     None,
 }
 
+/// How `lighting = "physical"` lights the orders of scattering above the first.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MultipleScattering {
+    /// Wrenninge et al.'s octaves, with weights fitted on path-traced scenes
+    /// (`scattering_octaves`, `octave_*`, `multiple_tail`).
+    #[default]
+    Octaves,
+    /// Computed: photons from the sun and the sky traced through the extinction grid, their
+    /// track lengths gathered into a grid of the fluence (`photons` of them; docs/PHYSICAL.md).
+    Photons,
+}
+
 /// The physically based lighting (`lighting = "physical"`). Radiances and irradiances are
 /// linear RGB in arbitrary consistent units; lengths are world units.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -258,6 +271,12 @@ pub struct PhysicalSettings {
     pub multiple_tail: f32,
     /// Strength of the "powder" darkening of edges facing the sun, in [0, 1]; 0 is off.
     pub powder: f32,
+    /// How the orders above the first are lit: `"octaves"` (fitted) or `"photons"`
+    /// (computed).
+    pub multiple: MultipleScattering,
+    /// Photons traced when `multiple = "photons"`, in [10000, 16777216], each time the
+    /// lighting grid is made.
+    pub photons: u32,
     /// Sun irradiance (color times intensity), each channel in [0, 1000].
     pub sun_irradiance: [f32; 3],
     /// Sky radiance straight up, each channel in [0, 1000].
@@ -291,6 +310,8 @@ impl Default for PhysicalSettings {
             octave_eccentricity: 0.541,
             multiple_tail: 0.085,
             powder: 0.0,
+            multiple: MultipleScattering::Octaves,
+            photons: 2_000_000,
             sun_irradiance: [6.0, 5.8, 5.4],
             sky_top: [0.2, 0.4, 0.9],
             sky_bottom: [0.6, 0.7, 0.85],
@@ -874,6 +895,7 @@ impl Settings {
         )?;
         in_range("physical.multiple_tail", physical.multiple_tail, 0.0, 4.0)?;
         in_range("physical.powder", physical.powder, 0.0, 1.0)?;
+        count_in("physical.photons", physical.photons, 10_000, 1 << 24)?;
         vec3_in(
             "physical.sun_irradiance",
             physical.sun_irradiance,

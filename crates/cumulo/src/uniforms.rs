@@ -154,9 +154,12 @@ pub struct FrameUniforms {
     /// Paper lighting's clouds are multiplied by this colour (rgb; white without
     /// `[daylight]`); unused.
     pub paper_tint: [f32; 4],
+    /// Physical lighting's computed multiple scattering (`physical.multiple = "photons"`): 1
+    /// when on; photons traced; cells per axis of their fluence grid; unused.
+    pub physical_photons: [u32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 928);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 944);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -291,6 +294,12 @@ impl FrameUniforms {
             camera_near: [camera.near_distance(), 1.0, 0.0, 0.0],
             temporal: [0.0; 4],
             paper_tint: with_w(crate::daylight::paper_tint(settings), 0.0),
+            physical_photons: [
+                u32::from(p.multiple == crate::settings::MultipleScattering::Photons),
+                p.photons,
+                crate::passes::physical_photons::resolution(p.density_resolution),
+                0,
+            ],
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

@@ -87,6 +87,9 @@ struct Frame {
     temporal: vec4f,
     // Paper lighting's clouds are multiplied by this colour (rgb; white without daylight).
     paper_tint: vec4f,
+    // Physical lighting's photons: 1 when on; photons traced; fluence grid cells per axis;
+    // unused.
+    physical_photons: vec4u,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

@@ -35,6 +35,7 @@ pub mod mips;
 pub mod physical;
 pub mod physical_density;
 pub mod physical_light;
+pub mod physical_photons;
 pub mod scene_depth;
 pub mod shadow_splat;
 pub mod sky;
@@ -87,6 +88,11 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("fog_volume", fog_volume::source()),
         ("physical_density", physical_density::source()),
         ("physical_light", physical_light::source()),
+        ("physical_photons", physical_photons::trace_source()),
+        (
+            "physical_photons_resolve",
+            physical_photons::resolve_source(),
+        ),
         ("physical", physical::source()),
         ("physical_joint", physical::joint_source()),
         ("scene_depth", scene_depth::source()),

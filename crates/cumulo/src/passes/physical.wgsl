@@ -114,10 +114,24 @@ struct Medium {
 // red, how embedded in green, the z axis transmittances in blue and alpha) and the sky's
 // (the x and y axis transmittances).
 fn scattering(light: vec4f, sky_xy: vec4f, direction: vec3f, cos_theta: f32) -> vec3f {
+    if frame.physical_photons.x != 0u {
+        return photon_scattering(light, sky_xy, direction, cos_theta);
+    }
     let tau_sun = light.r;
     let powder = mix(1.0, 1.0 - exp(-2.0 * tau_sun), frame.physical_phase.w);
     let sky = sky_scattering(direction, sky_xy, light.ba, light.g);
     return frame.physical_sun.rgb * sun_scattering(cos_theta, tau_sun, light.g) * powder + sky;
+}
+
+// J with `physical.multiple = "photons"` (physical_photons.wgsl): the sun's single scattering
+// exactly, then the photons' in-scattered radiance (the orders above the first and the sky's
+// light) with its P1 term, 1 + 3 g F·ω (ω toward the eye, g the lobes' mean cosine), from the
+// lighting grid's texels (τ_sun, J rgb) and (F/φ xyz, 0).
+fn photon_scattering(light: vec4f, flux: vec4f, direction: vec3f, cos_theta: f32) -> vec3f {
+    let single = frame.physical_sun.rgb * phase(cos_theta, 1.0) * exp(-light.r);
+    let g = mix(frame.physical_phase.y, frame.physical_phase.x, frame.physical_phase.z);
+    let p1 = max(0.0, 1.0 - 3.0 * g * dot(flux.xyz, direction));
+    return single + light.gba * p1;
 }
 
 // What a view ray's march gathers: the radiance toward the eye, the transmittance, the
