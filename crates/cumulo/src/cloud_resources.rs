@@ -411,6 +411,18 @@ pub(crate) fn in_turn<T>(mut due: Vec<(T, Option<u64>)>, budget: u32) -> Vec<T> 
         .collect()
 }
 
+/// Whether physical lighting's grids made with `old` still light `new`: the same settings but
+/// for the extinction, whose small changes (a cloud's life fading it) the kept grids' own
+/// tolerance handles ([`CloudResources::grids_due`]).
+fn lit_alike(
+    old: &crate::settings::PhysicalSettings,
+    new: &crate::settings::PhysicalSettings,
+) -> bool {
+    let mut same = old.clone();
+    same.extinction = new.extinction;
+    same == *new
+}
+
 /// Whether going from `old` to `new` (both drawn settings) changes a size or seed of the
 /// cloud's resources, so that they are made anew.
 pub(crate) fn needs_new_resources(old: &Settings, new: &Settings) -> bool {
@@ -496,6 +508,11 @@ impl CloudResources {
             self.columns_from = None;
             self.light_volume_from = None;
             self.fog_volume_from = None;
+        }
+        if !lit_alike(&old.physical, &settings.physical) {
+            // The lighting grid holds the sky's transmittances summed over the octaves (or the
+            // photons' light): made anew, whatever the kept grids' tolerance.
+            self.grids_from = None;
         }
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position

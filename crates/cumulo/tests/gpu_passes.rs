@@ -566,6 +566,43 @@ fn srgb_targets_store_the_paper_values() {
     assert_no_wgpu_errors(&gpu);
 }
 
+/// Physical lighting with its grids kept between frames (`performance.revoxelize_voxels` 1):
+/// a changed lighting setting (an octave weight, then the photons) relights the kept grids,
+/// so the frame is a fresh renderer's of the new settings, not the old lighting.
+#[test]
+fn kept_physical_grids_follow_a_changed_lighting_setting() {
+    let mut first = small_cloud();
+    first.lighting = cumulo::Lighting::Physical;
+    first.physical.density_resolution = 32;
+    first.performance.revoxelize_voxels = 1.0;
+    first.noise.wind = [0.0; 3];
+    let mut weights = first.clone();
+    weights.physical.octave_contribution = 0.5;
+    let mut photons = weights.clone();
+    photons.physical.multiple = cumulo::MultipleScattering::Photons;
+    photons.physical.photons = 100_000;
+    let mut fewer = photons.clone();
+    fewer.physical.photons = 20_000;
+    let gpu = gpu();
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let mut live = Renderer::new(&gpu.device, &gpu.queue, format, &first).expect("renderer");
+    let mut frame = render(&gpu, &mut live, &first, 64, 36, 0.0);
+    for changed in [&weights, &photons, &fewer] {
+        live.set_settings(&gpu.device, &gpu.queue, changed)
+            .expect("valid settings");
+        let after = render(&gpu, &mut live, changed, 64, 36, 0.0);
+        let mut fresh = Renderer::new(&gpu.device, &gpu.queue, format, changed).expect("renderer");
+        let fresh_frame = render(&gpu, &mut fresh, changed, 64, 36, 0.0);
+        assert!(after != frame, "the change changed nothing");
+        assert!(
+            after == fresh_frame,
+            "the kept grids drew the old lighting, not a fresh renderer's frame"
+        );
+        frame = after;
+    }
+    assert_no_wgpu_errors(&gpu);
+}
+
 /// A noise volume handed to `Pipelines::register_noise` that cannot be a noise texture is
 /// refused by name (a side that is not a power of two in [4, 128], too few texel bytes), with
 /// no wgpu error, and the seed keeps its own noise: a renderer of that seed samples the seeded
