@@ -16,6 +16,7 @@
 const FLUENCE_SCALE: f32 = 4096.0;
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 const PHOTONS_PER_GROUP: u32 = 64u;
+const MAX_COLLISIONS: u32 = 512u;
 
 // A PCG hash step (O'Neill 2014, as in Jarzynski and Olano 2020).
 fn pcg(state: ptr<function, u32>) -> f32 {
@@ -107,7 +108,9 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
     var weight = 1.0;
     var survived = 1.0;
     var scattered = false;
-    for (var bounce = 0u; bounce < 4096u; bounce++) {
+    // At most as many collisions as the path-traced references follow (512), which bounds a
+    // photon's work where the albedo is 1 and nothing roulettes it.
+    for (var bounce = 0u; bounce < MAX_COLLISIONS; bounce++) {
         // A free flight, its track added to the cells it crosses.
         let target_depth = -log(max(1.0 - pcg(&rng), 1e-7));
         var tau = 0.0;
