@@ -27,10 +27,10 @@
 #[path = "../tests/physical_scenes/mod.rs"]
 mod physical_scenes;
 
-use cumulo::headless::{GpuContext, OffscreenTarget};
+use cumulo::headless::{render_frame_and_read, GpuContext, OffscreenTarget};
 use cumulo::reference::{physical_march, view_ray_ndc, PhysicalGrids};
 use cumulo::uniforms::FrameUniforms;
-use cumulo::{AlphaMode, Background, Camera, CameraMatrices, FrameInputs, Renderer, Settings};
+use cumulo::{AlphaMode, Background, Camera, CameraMatrices, Renderer, Settings};
 use glam::{Vec2, Vec3, Vec4};
 use physical_scenes::{luminance, reference, FIT, FRESH, HEIGHT, HELD_OUT, WIDTH};
 use std::f32::consts::PI;
@@ -376,20 +376,7 @@ fn solve_mc(
                 }),
             )
         };
-        let m = [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w];
-        let colours = [bottom, bottom, top, bottom, bottom, bottom];
-        let axis: Vec<Vec3> = m.iter().zip(colours).map(|(&tk, col)| col * tk).collect();
-        let even = axis.iter().copied().sum::<Vec3>() / 6.0;
-        let w2 = dir * dir;
-        let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
-        let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
-        for k in 0..3 {
-            ahead += pick(k, dir[k] > 0.0) * w2[k];
-            behind += pick(k, dir[k] <= 0.0) * w2[k];
-        }
-        let forward = even + (ahead - even) * p.forward_g;
-        let back = even + (behind - even) * p.back_g.abs();
-        back + (forward - back) * p.forward_weight
+        sky_through_lobes(p, [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w], dir)
     };
     let sun_only = |x: Vec3, toward: Vec3| -> Vec3 {
         let uvw = (x - lo) / extent;
@@ -434,27 +421,7 @@ fn solve_mc(
         let s = (1.0 - z * z).max(0.0).sqrt();
         Vec3::new(s * a.cos(), s * a.sin(), z)
     };
-    // A direction scattered from `d` by the two-lobe phase.
-    let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| {
-        let g = if rng.next_unit() < p.forward_weight {
-            p.forward_g
-        } else {
-            p.back_g
-        };
-        let xi = rng.next_unit();
-        let cos = if g.abs() < 1e-3 {
-            2.0 * xi - 1.0
-        } else {
-            let sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * xi);
-            (1.0 + g * g - sq * sq) / (2.0 * g)
-        };
-        let sin = (1.0 - cos * cos).max(0.0).sqrt();
-        let a = 2.0 * PI * rng.next_unit();
-        let helper = if d.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
-        let t1 = d.cross(helper).normalize();
-        let t2 = d.cross(t1);
-        (d * cos + t1 * (sin * a.cos()) + t2 * (sin * a.sin())).normalize()
-    };
+    let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| scatter_two_lobes(p, d, rng);
     // Mode 3: the same walks from the camera (a path tracer on the grids, with the grids'
     // sun and sky for next-event estimation), for the pixels asked.
     let walk = |start: Vec3, first: Vec3, rng: &mut cumulo::scene::SeededRng| -> Option<Vec3> {
@@ -678,29 +645,7 @@ fn solve_photons(
     let mut flux = vec![vec![Vec3::ZERO; m]; clouds.len()];
     let mut rng = cumulo::scene::SeededRng::new(777);
     let step = h * 0.5;
-    let basis = |d: Vec3| {
-        let helper = if d.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
-        let t1 = d.cross(helper).normalize();
-        (t1, d.cross(t1))
-    };
-    let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| {
-        let g = if rng.next_unit() < p.forward_weight {
-            p.forward_g
-        } else {
-            p.back_g
-        };
-        let xi = rng.next_unit();
-        let cos = if g.abs() < 1e-3 {
-            2.0 * xi - 1.0
-        } else {
-            let sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * xi);
-            (1.0 + g * g - sq * sq) / (2.0 * g)
-        };
-        let sin = (1.0 - cos * cos).max(0.0).sqrt();
-        let a = 2.0 * PI * rng.next_unit();
-        let (t1, t2) = basis(d);
-        (d * cos + t1 * (sin * a.cos()) + t2 * (sin * a.sin())).normalize()
-    };
+    let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| scatter_two_lobes(p, d, rng);
     let launch_area = PI * radius * radius;
     for k in 0..photons {
         let from_sun = k % 2 == 0;
@@ -827,6 +772,57 @@ fn trilinear<T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T
     lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
 }
 
+/// Two unit vectors completing `d` to an orthonormal basis.
+fn basis(d: Vec3) -> (Vec3, Vec3) {
+    let helper = if d.x.abs() < 0.9 { Vec3::X } else { Vec3::Y };
+    let t1 = d.cross(helper).normalize();
+    (t1, d.cross(t1))
+}
+
+/// A direction scattered from `d` by the settings' two Henyey–Greenstein lobes.
+fn scatter_two_lobes(
+    p: &cumulo::PhysicalSettings,
+    d: Vec3,
+    rng: &mut cumulo::scene::SeededRng,
+) -> Vec3 {
+    let g = if rng.next_unit() < p.forward_weight {
+        p.forward_g
+    } else {
+        p.back_g
+    };
+    let xi = rng.next_unit();
+    let cos = if g.abs() < 1e-3 {
+        2.0 * xi - 1.0
+    } else {
+        let sq = (1.0 - g * g) / (1.0 - g + 2.0 * g * xi);
+        (1.0 + g * g - sq * sq) / (2.0 * g)
+    };
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let a = 2.0 * PI * rng.next_unit();
+    let (t1, t2) = basis(d);
+    (d * cos + t1 * (sin * a.cos()) + t2 * (sin * a.sin())).normalize()
+}
+
+/// The sky's single scattering toward the eye along `dir` from the six axis transmittances
+/// (+x, -x, +y, -y, +z, -z), as the GPU's `sky_scattering` with one order: each lobe takes the
+/// share |g| of its light from its mean direction, the rest evenly.
+fn sky_through_lobes(p: &cumulo::PhysicalSettings, m: [f32; 6], dir: Vec3) -> Vec3 {
+    let (top, bottom) = (Vec3::from(p.sky_top), Vec3::from(p.sky_bottom));
+    let colours = [bottom, bottom, top, bottom, bottom, bottom];
+    let axis: Vec<Vec3> = m.iter().zip(colours).map(|(&t, c)| c * t).collect();
+    let even = axis.iter().copied().sum::<Vec3>() / 6.0;
+    let w2 = dir * dir;
+    let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
+    let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
+    for k in 0..3 {
+        ahead += pick(k, dir[k] > 0.0) * w2[k];
+        behind += pick(k, dir[k] <= 0.0) * w2[k];
+    }
+    let forward = even + (ahead - even) * p.forward_g;
+    let back = even + (behind - even) * p.back_g.abs();
+    back + (forward - back) * p.forward_weight
+}
+
 fn hg(g: f32, c: f32) -> f32 {
     let g2 = g * g;
     (1.0 - g2) / (4.0 * PI * (1.0 + g2 - 2.0 * g * c).max(1e-6).powf(1.5))
@@ -861,7 +857,6 @@ fn march(
         + (1.0 - p.forward_weight) * hg(p.back_g, cos_theta);
     let g = p.forward_weight * p.forward_g + (1.0 - p.forward_weight) * p.back_g;
     let sun = Vec3::from(p.sun_irradiance);
-    let (top, bottom) = (Vec3::from(p.sky_top), Vec3::from(p.sky_bottom));
     let steps = 384;
     let ds = (end - start) / steps as f32;
     for i in 0..steps {
@@ -884,22 +879,7 @@ fn march(
             let sky4 = trilinear(r, uvw, |a, b, cc| {
                 Vec4::from(c.grids.lighting[idx(r, a, b, cc) + n])
             });
-            let m = [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w];
-            let colours = [bottom, bottom, top, bottom, bottom, bottom];
-            // Sky single scattering as the GPU's `sky_scattering` (one order): each lobe takes
-            // the share |g| of its light from its mean direction, the rest evenly.
-            let axis: Vec<Vec3> = m.iter().zip(colours).map(|(&tk, col)| col * tk).collect();
-            let even = axis.iter().copied().sum::<Vec3>() / 6.0;
-            let w2 = dir * dir;
-            let pick = |k: usize, positive: bool| axis[2 * k + usize::from(!positive)];
-            let (mut ahead, mut behind) = (Vec3::ZERO, Vec3::ZERO);
-            for k in 0..3 {
-                ahead += pick(k, dir[k] > 0.0) * w2[k];
-                behind += pick(k, dir[k] <= 0.0) * w2[k];
-            }
-            let forward = even + (ahead - even) * p.forward_g;
-            let back = even + (behind - even) * p.back_g.abs();
-            let sky = back + (forward - back) * p.forward_weight;
+            let sky = sky_through_lobes(p, [sky4.x, sky4.y, sky4.z, sky4.w, lit.z, lit.w], dir);
             let mr = (c.phi.len() as f64).cbrt().round() as usize;
             let phi = trilinear(mr, uvw, |a, b, cc| c.phi[idx(mr, a, b, cc)]);
             let flux = trilinear(mr, uvw, |a, b, cc| c.flux[idx(mr, a, b, cc)]);
@@ -987,22 +967,9 @@ fn main() {
             Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
         let camera = Camera::from(&settings.camera);
         let matrices = CameraMatrices::from_camera(&camera, WIDTH as f32 / HEIGHT as f32);
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer
-            .render_frame(
-                &gpu.device,
-                &gpu.queue,
-                &mut encoder,
-                &FrameInputs {
-                    target: target.target(),
-                    camera: matrices,
-                    time: 0.0,
-                    scene_depth: None,
-                    background: Background::Transparent(AlphaMode::Premultiplied),
-                },
-            )
+        let premultiplied = Background::Transparent(AlphaMode::Premultiplied);
+        render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, premultiplied)
             .expect("frame");
-        gpu.queue.submit([encoder.finish()]);
         let started = std::time::Instant::now();
         let prepared = renderer.prepared_clouds();
         let grids: Vec<PhysicalGrids> = prepared

@@ -50,12 +50,18 @@ fn with_physical(settings: &Settings, changes: &[(String, f64)]) -> Settings {
     Settings::from_toml_str(&toml::to_string(&table).expect("TOML")).expect("valid settings")
 }
 
+/// `--photons`: every scene with `physical.multiple = "photons"`.
+fn photons_asked() -> bool {
+    std::env::args().any(|a| a == "--photons")
+}
+
 fn evaluate(gpu: &GpuContext, names: &[&str], changes: &[(String, f64)]) -> Vec<Errors> {
+    let photons = photons_asked();
     names
         .iter()
         .map(|name| {
             let mut settings = with_physical(&physical_scenes::scene(name), changes);
-            if std::env::args().any(|a| a == "--photons") {
+            if photons {
                 settings.physical.multiple = cumulo::MultipleScattering::Photons;
             }
             Comparison::new(gpu, name, &settings).errors()

@@ -305,13 +305,15 @@ pub(crate) struct CloudResources {
 
 /// What physical lighting's grids were made from: the voxelization, the time and the volume's
 /// place (the noise is anchored in the world and blown by its wind), the extinction (a cloud's
-/// life fades it).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// life fades it), and the rest of the physical settings (the lighting grid holds the sky's
+/// transmittances summed over the octaves, or the photons' light).
+#[derive(Clone, Debug, PartialEq)]
 struct GridSource {
     voxelizations: u64,
     time: f32,
     position: [f32; 3],
     extinction: f32,
+    physical: crate::settings::PhysicalSettings,
 }
 
 /// What a fog volume was made from: the time and the volume's place, its points per side, the
@@ -412,8 +414,8 @@ pub(crate) fn in_turn<T>(mut due: Vec<(T, Option<u64>)>, budget: u32) -> Vec<T> 
 }
 
 /// Whether physical lighting's grids made with `old` still light `new`: the same settings but
-/// for the extinction, whose small changes (a cloud's life fading it) the kept grids' own
-/// tolerance handles ([`CloudResources::grids_due`]).
+/// for the extinction, whose small changes (a cloud's life fading it) [`CloudResources::grids_due`]
+/// tolerates on its own.
 fn lit_alike(
     old: &crate::settings::PhysicalSettings,
     new: &crate::settings::PhysicalSettings,
@@ -509,11 +511,6 @@ impl CloudResources {
             self.light_volume_from = None;
             self.fog_volume_from = None;
         }
-        if !lit_alike(&old.physical, &settings.physical) {
-            // The lighting grid holds the sky's transmittances summed over the octaves (or the
-            // photons' light): made anew, whatever the kept grids' tolerance.
-            self.grids_from = None;
-        }
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
             || old.volume.fluffiness != settings.volume.fluffiness;
@@ -595,16 +592,19 @@ impl CloudResources {
     /// Whether this frame at `time` makes physical lighting's grids again: always with
     /// `performance.revoxelize_voxels` at 0; else where the cloud was re-voxelized since, its
     /// noise moved by more than that many grid cells relative to the volume (each octave's
-    /// wind offset less the volume's drift since, in world units) or its extinction changed by more than 2% (a cloud's life
-    /// fades it). The frame adds the clouds whose shadows on this one changed.
+    /// wind offset less the volume's drift since, in world units), its extinction changed by
+    /// more than 2% (a cloud's life fades it) or another physical setting changed (an octave
+    /// weight, the albedo, the phase, the sun, the photons). The frame adds the clouds whose
+    /// shadows on this one changed.
     pub(crate) fn grids_due(&self, time: f32) -> bool {
         let tolerance = self.settings.performance.revoxelize_voxels;
-        let Some(before) = self.grids_from.filter(|_| tolerance > 0.0) else {
+        let Some(before) = self.grids_from.as_ref().filter(|_| tolerance > 0.0) else {
             return true;
         };
         let extinction = self.settings.physical.extinction;
         if before.voxelizations != self.voxelizations
             || (extinction - before.extinction).abs() > 0.02 * before.extinction.max(1e-6)
+            || !lit_alike(&before.physical, &self.settings.physical)
         {
             return true;
         }
@@ -625,6 +625,7 @@ impl CloudResources {
             time,
             position: self.settings.volume.position,
             extinction: self.settings.physical.extinction,
+            physical: self.settings.physical.clone(),
         });
     }
 

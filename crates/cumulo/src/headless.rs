@@ -8,7 +8,7 @@ use crate::error::Error;
 use crate::limits::check_target_size;
 use crate::renderer::Renderer;
 use crate::scene::Camera;
-use crate::view::Target;
+use crate::view::{Background, CameraMatrices, FrameInputs, Target};
 
 /// A device, its queue and a record of every uncaptured wgpu error.
 pub struct GpuContext {
@@ -156,6 +156,35 @@ pub fn render_and_read(
         &target.target(),
         camera,
         time,
+    )?;
+    context.queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    Ok(context.read_texture(&target.texture, 0))
+}
+
+/// Records and submits one frame of `camera`'s matrices at `time` into `target` over
+/// `background`, without a scene depth ([`Renderer::render_frame`]), and reads its pixels back
+/// (in the target's format, rows top to bottom).
+pub fn render_frame_and_read(
+    context: &GpuContext,
+    renderer: &mut Renderer,
+    target: &OffscreenTarget,
+    camera: CameraMatrices,
+    time: f32,
+    background: Background,
+) -> Result<Vec<u8>, Error> {
+    let mut encoder = context.device.create_command_encoder(&Default::default());
+    renderer.render_frame(
+        &context.device,
+        &context.queue,
+        &mut encoder,
+        &FrameInputs {
+            target: target.target(),
+            camera,
+            time,
+            scene_depth: None,
+            background,
+        },
     )?;
     context.queue.submit([encoder.finish()]);
     renderer.after_submit();

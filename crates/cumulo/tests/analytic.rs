@@ -7,7 +7,7 @@
 mod common;
 
 use common::{assert_no_wgpu_errors, gpu, read_volume_levels, render};
-use cumulo::headless::{render_and_read, OffscreenTarget};
+use cumulo::headless::{render_and_read, render_frame_and_read, OffscreenTarget};
 use cumulo::reference::VolumeLevel;
 use cumulo::{Camera, Lighting, Renderer, Settings};
 use glam::Vec3;
@@ -375,23 +375,10 @@ fn the_fog_of_a_constant_noise_is_its_closed_form() {
         let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
         let camera = Camera::from(&settings.camera);
         let matrices = cumulo::CameraMatrices::from_camera(&camera, width as f32 / height as f32);
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        renderer
-            .render_frame(
-                &gpu.device,
-                &gpu.queue,
-                &mut encoder,
-                &cumulo::FrameInputs {
-                    target: target.target(),
-                    camera: matrices,
-                    time: 0.0,
-                    scene_depth: None,
-                    background: cumulo::Background::Transparent(cumulo::AlphaMode::Straight),
-                },
-            )
+        let straight = cumulo::Background::Transparent(cumulo::AlphaMode::Straight);
+        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, straight)
             .expect("frame");
-        gpu.queue.submit([encoder.finish()]);
-        let pixels = common::linear_pixels(&gpu.read_texture(&target.texture, 0));
+        let pixels = common::linear_pixels(&bytes);
         assert_no_wgpu_errors(&gpu);
         assert!(
             renderer.noise().is_some_and(|n| n.texel(1, 2, 3) == stored),

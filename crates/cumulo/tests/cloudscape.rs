@@ -8,7 +8,7 @@ mod common;
 use common::{assert_no_wgpu_errors, cloud_pixels, cloud_pixels_of_either, gpu, masked_difference};
 use cumulo::cloudscape::{frustum_planes, half_box, lod_of};
 use cumulo::field::{CloudType, FieldCloud, PlacedCloud};
-use cumulo::headless::{render_and_read, GpuContext, OffscreenTarget};
+use cumulo::headless::{render_and_read, render_frame_and_read, GpuContext, OffscreenTarget};
 use cumulo::view::CameraMatrices;
 use cumulo::{Camera, CloudscapeStats, Lighting, Renderer, Settings};
 use glam::Vec3;
@@ -1051,7 +1051,7 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
 fn interpenetrating_physical_clouds_are_marched_per_ray() {
     use cumulo::reference::{physical_march, view_ray_ndc, PhysicalGrids};
     use cumulo::uniforms::FrameUniforms;
-    use cumulo::view::{AlphaMode, Background, FrameInputs};
+    use cumulo::view::{AlphaMode, Background};
     let gpu = gpu();
     let (width, height) = (96, 54);
     let mut base = sky(Lighting::Physical);
@@ -1066,23 +1066,10 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
     let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
     let matrices = CameraMatrices::from_camera(&camera, width as f32 / height as f32);
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    renderer
-        .render_frame(
-            &gpu.device,
-            &gpu.queue,
-            &mut encoder,
-            &FrameInputs {
-                target: target.target(),
-                camera: matrices,
-                time: 0.0,
-                scene_depth: None,
-                background: Background::Transparent(AlphaMode::Premultiplied),
-            },
-        )
+    let premultiplied = Background::Transparent(AlphaMode::Premultiplied);
+    let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, premultiplied)
         .expect("frame");
-    gpu.queue.submit([encoder.finish()]);
-    let image = common::linear_pixels(&gpu.read_texture(&target.texture, 0));
+    let image = common::linear_pixels(&bytes);
     let prepared = renderer.prepared_clouds();
     assert_eq!(prepared.len(), 2, "both clouds drawn");
     // Far to near by centre, as the frame lists them.
