@@ -364,7 +364,8 @@ const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
 /// error within issue 27's 10% and no more than 2 points over its record, its bias within ±5%
 /// (or, for the one scene recorded over it, no further out than its record + 1 point). The
 /// photons' seed is fixed and their sums are integers, so a run repeats its numbers exactly on
-/// one driver; the margins are for another driver's rounding.
+/// one driver, and GL's llvmpipe read the same to 0.1 points (below, thin-wisp,
+/// strong-forward); the 2 points are twenty times that, for other drivers' rounding.
 #[test]
 fn computed_multiple_scattering_holds_every_scene() {
     let gpu = gpu();
