@@ -280,13 +280,14 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 12] = [
+pub const SWEEP_NAMES: [&str; 13] = [
     "billboards",
     "size",
     "volume",
     "light-map",
     "steps",
     "lighting",
+    "multiple",
     "scene",
     "render-scale",
     "temporal",
@@ -394,6 +395,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 "paper" => cumulo::Lighting::Paper,
                 "physical" => cumulo::Lighting::Physical,
                 other => bail!("sweep lighting: `{other}` is not `paper` or `physical`"),
+            }
+        }
+        "multiple" => {
+            plan.settings.physical.multiple = match value {
+                "octaves" => cumulo::MultipleScattering::Octaves,
+                "photons" => cumulo::MultipleScattering::Photons,
+                other => bail!("sweep multiple: `{other}` is not `octaves` or `photons`"),
             }
         }
         "render-scale" => {
@@ -671,6 +679,12 @@ mod tests {
         let physical = apply_sweep(&plan, "lighting", "physical").expect("valid");
         assert_eq!(physical.settings.lighting, cumulo::Lighting::Physical);
         assert!(apply_sweep(&plan, "lighting", "pbr").is_err());
+        let photons = apply_sweep(&plan, "multiple", "photons").expect("valid");
+        assert_eq!(
+            photons.settings.physical.multiple,
+            cumulo::MultipleScattering::Photons
+        );
+        assert!(apply_sweep(&plan, "multiple", "diffusion").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),

@@ -230,7 +230,8 @@ struct BenchArgs {
     #[arg(long)]
     orbit: bool,
     /// Also measure with one variable changed, e.g. billboards=10,50,200 or size=640x360,1280x720
-    /// (volume=…, light-map=…, steps=…, lighting=paper,physical too); repeatable.
+    /// (volume=…, light-map=…, steps=…, lighting=paper,physical, multiple=octaves,photons
+    /// too); repeatable.
     #[arg(long)]
     sweep: Vec<bench::Sweep>,
     /// Write the measurements as JSON to this file as well.

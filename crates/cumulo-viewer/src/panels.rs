@@ -315,6 +315,11 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
                 .logarithmic(true)
                 .text("photons"),
         );
+        ui.add(Slider::new(&mut p.photon_frames, 1..=64).text("frames per estimate"))
+            .on_hover_text(
+                "A moving cloud traces photons / frames each frame and blends them into \
+                 the estimate it keeps.",
+            );
     }
     ui.add(Slider::new(&mut p.scattering_octaves, 1..=8).text("scattering orders"));
     ui.add(Slider::new(&mut p.octave_extinction, 0.0..=1.0).text("order extinction a"));

@@ -18,7 +18,7 @@ use crate::passes::light_volume;
 use crate::passes::mips::MipChain;
 use crate::passes::physical_density;
 use crate::passes::physical_light;
-use crate::passes::physical_photons::{self, PhotonInputs};
+use crate::passes::physical_photons::PhotonGrids;
 use crate::passes::scene_depth;
 use crate::passes::shadow_splat::SPLAT_FORMAT;
 use crate::passes::voxelize::LightTargets;
@@ -104,9 +104,9 @@ pub(crate) struct PhysicalGrids {
     pub(crate) density_inputs: wgpu::BindGroup,
     pub(crate) light_inputs: wgpu::BindGroup,
     pub(crate) march_inputs: wgpu::BindGroup,
-    /// With `physical.multiple = "photons"`: the photons' fluence sums and the bind groups of
-    /// their passes.
-    pub(crate) photons: Option<(wgpu::Buffer, PhotonInputs)>,
+    /// With `physical.multiple = "photons"`: the photons' sums, their estimate and the bind
+    /// groups of their passes.
+    pub(crate) photons: Option<PhotonGrids>,
 }
 
 /// The shadow map, the bind group of its pass, and of the splats that lay it over other
@@ -175,11 +175,13 @@ impl SizedResources {
                 ),
                 march_inputs: passes.physical.bind_inputs(device, &density, &lighting),
                 photons: (settings.physical.multiple == MultipleScattering::Photons).then(|| {
-                    let fluence = physical_photons::fluence_buffer(device, resolution);
-                    let inputs = passes
-                        .physical_photons
-                        .bind_inputs(device, &density, &fluence, &lighting);
-                    (fluence, inputs)
+                    passes.physical_photons.grids(
+                        device,
+                        resolution,
+                        &density,
+                        &lighting,
+                        &entry_view,
+                    )
                 }),
                 density,
                 lighting,
@@ -727,6 +729,38 @@ impl CloudResources {
         self.encode_shadow(pipelines, encoder);
     }
 
+    /// Drops the photons' estimate, if any: the next lighting grid starts a new one.
+    pub(crate) fn forget_photons(&mut self) {
+        if let Some(photons) = self
+            .sized
+            .physical
+            .as_mut()
+            .and_then(|grids| grids.photons.as_mut())
+        {
+            photons.forget();
+        }
+    }
+
+    /// With `physical.multiple = "photons"`, sets the batch of photons this frame traces
+    /// into its lighting grid: before the grid is made.
+    pub(crate) fn prepare_photons(&mut self, queue: &wgpu::Queue) {
+        let settings = &self.settings;
+        let Some(photons) = self
+            .sized
+            .physical
+            .as_mut()
+            .and_then(|grids| grids.photons.as_mut())
+        else {
+            return;
+        };
+        // The box the grids span, relative to the volume's place: a drifting cloud keeps
+        // its estimate.
+        let (min, max) = (settings.volume.bounds_min, settings.volume.bounds_max);
+        let bounds = [min[0], min[1], min[2], max[0], max[1], max[2]];
+        let light = LightCamera::new(settings).direction;
+        photons.prepare(queue, &settings.physical, bounds, light);
+    }
+
     /// Physical lighting's lighting grid (after the extinction grid), copied into its texture.
     pub(crate) fn encode_physical_light(
         &self,
@@ -741,9 +775,6 @@ impl CloudResources {
         if !self.light_now {
             return;
         }
-        if let Some((fluence, _)) = &grids.photons {
-            encoder.clear_buffer(fluence, 0, None);
-        }
         {
             let mut pass = begin_grid_pass(encoder, "PhysicalLight::pass", timer, span);
             pipelines.physical_light.dispatch(
@@ -752,12 +783,11 @@ impl CloudResources {
                 &grids.light_inputs,
                 &grids.lighting,
             );
-            if let Some((_, inputs)) = &grids.photons {
+            if let Some(photons) = &grids.photons {
                 pipelines.physical_photons.dispatch(
                     &mut pass,
                     &self.frame_group,
-                    inputs,
-                    self.settings.physical.photons,
+                    photons,
                     &grids.lighting,
                 );
             }
@@ -1035,6 +1065,10 @@ impl CloudPool {
             .filter_map(|(&(id, _, settings), index)| {
                 let index = index?;
                 let slot = &mut self.slots[index];
+                if slot.id != Some(id) {
+                    // Another cloud's light is no start for this one's.
+                    slot.cloud.forget_photons();
+                }
                 if slot.id != Some(id) || slot.cloud.requested != *settings {
                     slot.cloud.apply(device, queue, pipelines, settings);
                 }

@@ -544,7 +544,7 @@ impl Renderer {
         self.write_uniforms(device, queue, frame, performance.early_termination);
         // 4. Prepare every cloud.
         if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
-            self.encode_preparation(encoder, frame.time);
+            self.encode_preparation(queue, encoder, frame.time);
         }
         self.prepared = None;
         // 5. The scene depth.
@@ -1341,7 +1341,7 @@ impl Renderer {
             let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
-        self.encode_preparation(encoder, time);
+        self.encode_preparation(queue, encoder, time);
         self.prepared = Some((time.to_bits(), slots));
     }
 
@@ -1357,7 +1357,12 @@ impl Renderer {
     /// Every drawn cloud's preparation, stage by stage over all of them: voxelize, highlight,
     /// mips (where due), then physical lighting's extinction grids and shadow maps, then its
     /// lighting grids (or paper lighting's shadow maps).
-    fn encode_preparation(&mut self, encoder: &mut wgpu::CommandEncoder, time: f32) {
+    fn encode_preparation(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        time: f32,
+    ) {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
@@ -1381,6 +1386,9 @@ impl Renderer {
         }
         if self.effective.lighting == Lighting::Physical {
             let (density, light) = self.grids_due(&prepared, &drawn, time);
+            for &slot in &light {
+                self.pool.slots_mut()[slot].cloud.prepare_photons(queue);
+            }
             // The grids entry's first timestamp at the first extinction grid, its last at the
             // last lighting grid.
             let (d, k) = (density.len(), density.len() + light.len());

@@ -274,9 +274,15 @@ pub struct PhysicalSettings {
     /// How the orders above the first are lit: `"octaves"` (fitted) or `"photons"`
     /// (computed).
     pub multiple: MultipleScattering,
-    /// Photons traced when `multiple = "photons"`, in [10000, 16777216], each time the
-    /// lighting grid is made.
+    /// Photons of one estimate when `multiple = "photons"`, in [10000, 16777216]: traced at
+    /// once the first time the lighting grid is made and after a lighting setting changed,
+    /// else spread over `photon_frames` frames.
     pub photons: u32,
+    /// Frames an estimate of the photons is spread over, in [1, 64]: each time the lighting
+    /// grid is made again it traces `photons / photon_frames` photons and blends them into the
+    /// estimate kept from before (weight 1 / (photon_frames + 1)), so a moving cloud's light
+    /// follows it over about that many frames; 1 traces every photon every time.
+    pub photon_frames: u32,
     /// Sun irradiance (color times intensity), each channel in [0, 1000].
     pub sun_irradiance: [f32; 3],
     /// Sky radiance straight up, each channel in [0, 1000].
@@ -312,6 +318,7 @@ impl Default for PhysicalSettings {
             powder: 0.0,
             multiple: MultipleScattering::Octaves,
             photons: 2_000_000,
+            photon_frames: 16,
             sun_irradiance: [6.0, 5.8, 5.4],
             sky_top: [0.2, 0.4, 0.9],
             sky_bottom: [0.6, 0.7, 0.85],
@@ -896,6 +903,7 @@ impl Settings {
         in_range("physical.multiple_tail", physical.multiple_tail, 0.0, 4.0)?;
         in_range("physical.powder", physical.powder, 0.0, 1.0)?;
         count_in("physical.photons", physical.photons, 10_000, 1 << 24)?;
+        count_in("physical.photon_frames", physical.photon_frames, 1, 64)?;
         vec3_in(
             "physical.sun_irradiance",
             physical.sun_irradiance,

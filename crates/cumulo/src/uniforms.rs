@@ -155,7 +155,8 @@ pub struct FrameUniforms {
     /// `[daylight]`); unused.
     pub paper_tint: [f32; 4],
     /// Physical lighting's computed multiple scattering (`physical.multiple = "photons"`): 1
-    /// when on; photons traced; cells per axis of their fluence grid; unused.
+    /// when on; unused; cells per axis of their fluence grid; unused (a batch's photons are in
+    /// its own buffer, `physical_photons.rs`).
     pub physical_photons: [u32; 4],
 }
 
@@ -296,7 +297,7 @@ impl FrameUniforms {
             paper_tint: with_w(crate::daylight::paper_tint(settings), 0.0),
             physical_photons: [
                 u32::from(p.multiple == crate::settings::MultipleScattering::Photons),
-                p.photons,
+                0,
                 crate::passes::physical_photons::resolution(p.density_resolution),
                 0,
             ],

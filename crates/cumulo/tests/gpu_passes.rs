@@ -13,6 +13,12 @@ use cumulo::{Camera, PerformanceSettings, Renderer, Settings};
 
 /// A small cloud: 24 billboards of radius 2 to 4 within ±3 in a ±10, 32³ volume of 4 mip levels,
 /// a 128² light map, a side-lit sun.
+/// How near the reference the blended estimate of `photon_estimates_converge_over_frames_and_
+/// restart_on_a_change` must be, as a share of the first frame's error: measured on lavapipe
+/// 0.80 (0.908/255 against 1.131/255), plus 0.1. Not blending (each frame its own batch of a
+/// quarter of the photons) would read about 2.4: 25 000 photons at once measure 2.84/255.
+const BLENDED_NOISE: f64 = 0.9;
+
 fn small_cloud() -> Settings {
     let mut settings = Settings::default();
     settings.volume.bounds_min = [-10.0; 3];
@@ -600,6 +606,88 @@ fn kept_physical_grids_follow_a_changed_lighting_setting() {
         );
         frame = after;
     }
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// Physical lighting with photons on a still cloud remade every frame: the first frame traces
+/// the whole estimate, each later one a share (`photons / photon_frames`) blended in, so that
+/// after a dozen frames the image is nearer a 16-times-more-photons reference than the first
+/// frame's (the blend averages the batches' noise, and does not drift), and each frame
+/// differs from the one before (a new batch went in); a changed albedo starts anew: that frame
+/// is a fresh renderer's, byte for byte.
+#[test]
+fn photon_estimates_converge_over_frames_and_restart_on_a_change() {
+    let mut settings = small_cloud();
+    settings.lighting = cumulo::Lighting::Physical;
+    settings.physical.density_resolution = 32;
+    settings.physical.multiple = cumulo::MultipleScattering::Photons;
+    settings.physical.photons = 100_000;
+    settings.physical.photon_frames = 4;
+    settings.noise.wind = [0.0; 3];
+    // The frames differ by their photons alone.
+    settings.performance.march_jitter = false;
+    let mut reference = settings.clone();
+    reference.physical.photons = 1_600_000;
+    let gpu = gpu();
+    let (width, height) = (96, 54);
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let first_frame = |settings: &Settings| {
+        let mut renderer =
+            Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+        render(&gpu, &mut renderer, settings, width, height, 0.0)
+    };
+    let truth = first_frame(&reference);
+    let mut live = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
+    let burst = render(&gpu, &mut live, &settings, width, height, 0.0);
+    let mut frame = burst.clone();
+    let mut frames = Vec::new();
+    for i in 1..=24 {
+        let next = render(&gpu, &mut live, &settings, width, height, i as f32 * 0.1);
+        assert!(next != frame, "frame {i} added no photons");
+        frame = next;
+        frames.push(frame.clone());
+    }
+    // Over the pixels the photons light (where the images are not all alike).
+    let lit: Vec<usize> = (0..truth.len() / 4)
+        .filter(|&p| {
+            let pixel = 4 * p..4 * p + 3;
+            truth[pixel.clone()] != burst[pixel.clone()]
+                || frames
+                    .iter()
+                    .any(|f| truth[pixel.clone()] != f[pixel.clone()])
+        })
+        .collect();
+    let error = |image: &[u8]| {
+        let sum: u32 = lit
+            .iter()
+            .flat_map(|&p| (0..3).map(move |c| 4 * p + c))
+            .map(|i| u32::from(image[i].abs_diff(truth[i])))
+            .sum();
+        f64::from(sum) / (3 * lit.len().max(1)) as f64
+    };
+    // One image's error swings with a few photons' long walks: the blend's is the mean over
+    // frames 13 to 24, when the first frame's batch weighs under 7%.
+    let first = error(&burst);
+    let blended = frames[12..].iter().map(|f| error(f)).sum::<f64>() / 12.0;
+    eprintln!(
+        "{} lit pixels: first frame {first:.3}/255 from the reference, frames 13 to 24 \
+         {blended:.3}/255 on average",
+        lit.len()
+    );
+    assert!(lit.len() > 500, "the photons lit {} pixels", lit.len());
+    assert!(
+        blended <= BLENDED_NOISE * first,
+        "the blend did not average the noise: {blended:.3} against {first:.3}"
+    );
+    let mut darker = settings.clone();
+    darker.physical.albedo = 0.9;
+    live.set_settings(&gpu.device, &gpu.queue, &darker)
+        .expect("valid settings");
+    let after = render(&gpu, &mut live, &darker, width, height, 1.3);
+    assert!(
+        after == first_frame(&darker),
+        "a changed albedo blended into the old estimate"
+    );
     assert_no_wgpu_errors(&gpu);
 }
 

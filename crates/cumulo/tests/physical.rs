@@ -332,31 +332,32 @@ const COMPUTED_RELATIVE_ERROR: f64 = 0.10;
 const COMPUTED_BIAS: f64 = 0.05;
 
 /// Each scene's mean error and bias with `multiple = "photons"` (2 million photons, the
-/// default), as measured on lavapipe on 2026-12-20 (docs/PHYSICAL.md). Nothing is fitted: the
-/// photons follow the settings' own medium and phase. thin-overhead's bias, +5.5%, is over
-/// issue 27's ±5% (recorded as it came out, not hidden).
+/// default, traced at once in a renderer's first frame), as measured on lavapipe on
+/// 2026-12-23 (docs/PHYSICAL.md). Nothing is fitted: the photons follow the settings' own
+/// medium and phase. thin-overhead's bias, +5.7%, is over issue 27's ±5% (recorded as it came
+/// out, not hidden).
 const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
-    ("front-lit", 0.063, -0.037),
-    ("side-lit", 0.058, 0.031),
-    ("back-lit", 0.047, -0.019),
-    ("wide-cloud", 0.053, 0.018),
-    ("dense-low-sun", 0.066, -0.034),
-    ("inside-cumulus", 0.094, 0.020),
-    ("thin-front", 0.058, -0.028),
-    ("thin-overhead", 0.075, 0.055),
-    ("small-cloud", 0.052, -0.016),
-    ("below", 0.034, -0.018),
-    ("inside", 0.072, -0.011),
-    ("one-lobe", 0.047, -0.004),
-    ("back-low-thin", 0.062, -0.027),
-    ("thin-high-side", 0.066, 0.037),
-    ("mid-overhead", 0.067, 0.045),
-    ("sheet-from-below", 0.059, -0.017),
-    ("towering", 0.062, 0.015),
-    ("cluster-of-three", 0.072, -0.009),
-    ("thin-wisp", 0.078, -0.019),
-    ("from-above", 0.062, -0.024),
-    ("strong-forward", 0.097, -0.046),
+    ("front-lit", 0.062, -0.034),
+    ("side-lit", 0.056, 0.030),
+    ("back-lit", 0.044, -0.025),
+    ("wide-cloud", 0.052, 0.019),
+    ("dense-low-sun", 0.064, -0.034),
+    ("inside-cumulus", 0.092, -0.017),
+    ("thin-front", 0.057, -0.027),
+    ("thin-overhead", 0.076, 0.057),
+    ("small-cloud", 0.052, -0.017),
+    ("below", 0.029, -0.011),
+    ("inside", 0.072, -0.002),
+    ("one-lobe", 0.046, -0.004),
+    ("back-low-thin", 0.058, -0.034),
+    ("thin-high-side", 0.066, 0.042),
+    ("mid-overhead", 0.063, 0.040),
+    ("sheet-from-below", 0.061, -0.019),
+    ("towering", 0.060, 0.017),
+    ("cluster-of-three", 0.067, -0.023),
+    ("thin-wisp", 0.080, -0.023),
+    ("from-above", 0.061, -0.027),
+    ("strong-forward", 0.092, -0.044),
 ];
 
 /// Multiple scattering computed by photons from the sun and the sky, on every fit, held-out
@@ -365,7 +366,9 @@ const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
 /// (or, for the one scene recorded over it, no further out than its record + 1 point). The
 /// photons' seed is fixed and their sums are integers, so a run repeats its numbers exactly on
 /// one driver, and GL's llvmpipe read the same to 0.1 points (below, thin-wisp,
-/// strong-forward); the 2 points are twenty times that, for other drivers' rounding.
+/// strong-forward; measured 2026-12-20 with the tracer of then); the 2 points are twenty times
+/// that, for other drivers' rounding. Another seed moves the views from inside the most
+/// (inside-cumulus 9.2% to 9.9%, bias −1.7% to +3.7%): they see a few cells up close.
 #[test]
 fn computed_multiple_scattering_holds_every_scene() {
     let gpu = gpu();

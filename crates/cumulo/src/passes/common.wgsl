@@ -87,8 +87,7 @@ struct Frame {
     temporal: vec4f,
     // Paper lighting's clouds are multiplied by this colour (rgb; white without daylight).
     paper_tint: vec4f,
-    // Physical lighting's photons: 1 when on; photons traced; fluence grid cells per axis;
-    // unused.
+    // Physical lighting's photons: 1 when on; unused; fluence grid cells per axis; unused.
     physical_photons: vec4u,
 }
 

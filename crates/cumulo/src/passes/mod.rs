@@ -89,6 +89,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("physical_density", physical_density::source()),
         ("physical_light", physical_light::source()),
         ("physical_photons", physical_photons::trace_source()),
+        ("physical_photons_blend", physical_photons::blend_source()),
         (
             "physical_photons_resolve",
             physical_photons::resolve_source(),

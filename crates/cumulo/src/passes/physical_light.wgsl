@@ -75,6 +75,13 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     // Through this cloud out of its box, then through the clouds between it and the sun.
     let tau_sun = optical_depth(p, -frame.light_direction.xyz, sun_steps)
         + between_clouds_depth(entry_light, density_sampler, p);
+    let row_words = (res * 8u + 255u) / 256u * 64u;
+    let word = (id.z * res + id.y) * row_words + id.x * 2u;
+    // With photons (physical_photons.wgsl) the rest of the point's words are theirs.
+    if frame.physical_photons.x != 0u {
+        light_words[word] = pack2x16float(vec2f(tau_sun, 0.0));
+        return;
+    }
     // Toward +x, -x, +y, -y, +z and -z.
     var tau_sky: array<f32, 6>;
     let sky_steps = max(4u, sun_steps / 4u);
@@ -102,8 +109,6 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
         }
         sky[k] = sum + tail_weight(contribution, embedded) * exp(-extinction_scale * tau_sky[k]);
     }
-    let row_words = (res * 8u + 255u) / 256u * 64u;
-    let word = (id.z * res + id.y) * row_words + id.x * 2u;
     light_words[word] = pack2x16float(vec2f(tau_sun, embedded));
     light_words[word + 1u] = pack2x16float(vec2f(sky[4], sky[5]));
     let second = word + res * res * row_words;

@@ -1,28 +1,50 @@
 //! Physical lighting, step 2b (docs/PHYSICAL.md): with `physical.multiple = "photons"`, the
-//! orders of scattering above the first computed rather than fitted. A compute pass traces
-//! `physical.photons` photons from the sun and the sky through the extinction grid of step 1
-//! and sums their track lengths into a fluence grid (fixed-point atomics); a second pass turns
-//! the sums into the in-scattered radiance and the net flux at every lighting-grid point, in
-//! place of the octaves' terms (the optical depth toward the sun is kept).
+//! orders of scattering above the first computed rather than fitted. Three compute passes:
+//! the trace sends a batch of photons from the sun and the sky through the extinction grid of
+//! step 1 and sums their track lengths into a fluence grid (fixed-point atomics); the blend
+//! turns the sums into the fluence and the net flux per cell and blends them into the estimate
+//! the cloud keeps (clearing the sums); the resolve writes, at every lighting-grid point, the
+//! in-scattered radiance and the flux from that estimate in place of the octaves' terms (the
+//! optical depth toward the sun is kept).
+//!
+//! A batch is the whole estimate (`physical.photons`) the first time and after a lighting
+//! setting changed ([`PhotonHistory`]), else `photons / photon_frames` blended in with weight
+//! 1 / (photon_frames + 1): the estimate of a still cloud converges, a moving one's follows it.
 
 use super::{
     compose, compute_pipeline, dispatch, sampler_binding, sampler_entry, storage_buffer_entry,
-    texture_binding, texture_entry, COMMON_WGSL, FILTERABLE,
+    texture_binding, texture_entry, uniform_entry, COMMON_WGSL, FILTERABLE,
 };
+use crate::settings::PhysicalSettings;
 use crate::volume::GridTexture;
+use glam::Vec3;
 
 /// Photons a workgroup traces (physical_photons.wgsl).
 const PHOTONS_PER_GROUP: u32 = 64;
 /// Workgroups along x of a dispatch; the rest along y.
 const GROUPS_PER_ROW: u32 = 4096;
-/// The sums each fluence cell keeps (i32).
+/// The sums each fluence cell keeps (i32), and the estimate's values (f32).
 const SUMS_PER_CELL: u64 = 8;
+/// Fluence cells a workgroup of the blend covers (physical_photons_blend.wgsl).
+const CELLS_PER_GROUP: u32 = 64;
+/// The light's turn, in radians, past which a frame starts a new estimate (a sun dragged
+/// across the sky), rather than blending into one lit from elsewhere. Daylight's sun moves by
+/// far less a frame.
+const SUN_TURN_RESTART: f32 = 0.035;
 
 pub(crate) fn trace_source() -> String {
     compose(&[
         COMMON_WGSL,
         super::PHYSICAL_COMMON_WGSL,
         include_str!("physical_photons.wgsl"),
+    ])
+}
+
+pub(crate) fn blend_source() -> String {
+    compose(&[
+        COMMON_WGSL,
+        super::PHYSICAL_COMMON_WGSL,
+        include_str!("physical_photons_blend.wgsl"),
     ])
 }
 
@@ -40,30 +62,162 @@ pub fn resolution(density_resolution: u32) -> u32 {
     (density_resolution / 2).max(8)
 }
 
-/// The fluence grid's sums for a density grid of `density_resolution` points.
-pub fn fluence_buffer(device: &wgpu::Device, density_resolution: u32) -> wgpu::Buffer {
-    let cells = u64::from(resolution(density_resolution)).pow(3);
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("PhysicalPhotons::fluence"),
-        size: cells * SUMS_PER_CELL * 4,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    })
+/// The settings an estimate depends on: all but the extinction (a cloud's life fades it),
+/// the exposure, the tone map and the view march's steps.
+fn estimate_key(physical: &PhysicalSettings) -> PhysicalSettings {
+    PhysicalSettings {
+        extinction: 0.0,
+        exposure: 1.0,
+        tone_map: Default::default(),
+        view_steps: 0,
+        ..physical.clone()
+    }
 }
 
-/// The two passes' pipelines and layouts.
+/// Whether two estimates' settings (`estimate_key`) light alike: equal but for the sun's and
+/// the sky's colours, which may differ by 2% of their brightest channel (time of day moves
+/// them a little each frame).
+fn same_shape(a: &PhysicalSettings, b: &PhysicalSettings) -> bool {
+    let close = |x: [f32; 3], y: [f32; 3]| {
+        let scale = x.into_iter().chain(y).fold(1e-6, f32::max);
+        x.iter().zip(&y).all(|(u, v)| (u - v).abs() <= 0.02 * scale)
+    };
+    let colourless = |p: &PhysicalSettings| PhysicalSettings {
+        sun_irradiance: [0.0; 3],
+        sky_top: [0.0; 3],
+        sky_bottom: [0.0; 3],
+        ..p.clone()
+    };
+    colourless(a) == colourless(b)
+        && close(a.sun_irradiance, b.sun_irradiance)
+        && close(a.sky_top, b.sky_top)
+        && close(a.sky_bottom, b.sky_bottom)
+}
+
+/// One batch of photons, as the three passes read it (a uniform buffer).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PhotonBatch {
+    /// Photons traced.
+    pub photons: u32,
+    /// The batch's number since the estimate started (the photons' random seed).
+    pub seed: u32,
+    /// The batch's weight in the estimate: 1 starts it anew.
+    pub weight: f32,
+    /// Padding to 16 bytes.
+    pub unused: u32,
+}
+
+/// What a cloud's estimate was made from, and how many photons it holds: the CPU's side of
+/// the blend.
+#[derive(Clone, Debug, Default)]
+pub struct PhotonHistory {
+    /// The physical settings (the extinction aside: a cloud's life fades it), the volume's box
+    /// and the light's direction of the last batch.
+    from: Option<(PhysicalSettings, [f32; 6], Vec3)>,
+    /// Photons the estimate holds, at most `physical.photons`.
+    held: u64,
+    /// Batches since the estimate started.
+    batches: u32,
+}
+
+impl PhotonHistory {
+    /// The next batch for a cloud drawn with `physical` in the box `bounds` (min, max) lit
+    /// from `light`: the whole estimate where there is none yet, a setting that shapes the
+    /// light changed or the light turned (more than 2°) since the last batch; else a share of
+    /// it, blended in.
+    pub fn next(
+        &mut self,
+        physical: &PhysicalSettings,
+        bounds: [f32; 6],
+        light: Vec3,
+    ) -> PhotonBatch {
+        let key = estimate_key(physical);
+        let restart = match &self.from {
+            None => true,
+            Some((settings, box_was, light_was)) => {
+                !same_shape(settings, &key)
+                    || *box_was != bounds
+                    || light.angle_between(*light_was) > SUN_TURN_RESTART
+            }
+        };
+        let whole = u64::from(physical.photons);
+        if restart {
+            self.held = 0;
+            self.batches = 0;
+        }
+        let photons = if self.held == 0 {
+            physical.photons
+        } else {
+            (physical.photons / physical.photon_frames.max(1)).max(1)
+        };
+        let weight = photons as f64 / (self.held + u64::from(photons)) as f64;
+        self.held = (self.held + u64::from(photons)).min(whole);
+        let batch = PhotonBatch {
+            photons,
+            seed: self.batches,
+            weight: weight as f32,
+            unused: 0,
+        };
+        self.batches = self.batches.wrapping_add(1);
+        self.from = Some((key, bounds, light));
+        batch
+    }
+}
+
+/// A cloud's photon buffers and the bind groups of the three passes.
+pub struct PhotonGrids {
+    /// The fixed-point sums of the batch being traced (8 per cell).
+    fluence: wgpu::Buffer,
+    /// The estimate: per cell the sun's fluence per unit irradiance, the sky's (rgb) and the
+    /// net flux (xyz), f32.
+    _estimate: wgpu::Buffer,
+    batch_buffer: wgpu::Buffer,
+    trace: wgpu::BindGroup,
+    blend: wgpu::BindGroup,
+    resolve: wgpu::BindGroup,
+    /// The batch this frame traces.
+    batch: PhotonBatch,
+    /// What the estimate was made from.
+    history: PhotonHistory,
+}
+
+impl PhotonGrids {
+    /// Drops the estimate: the next batch starts a new one.
+    pub fn forget(&mut self) {
+        self.history = PhotonHistory::default();
+    }
+
+    /// Sets this frame's batch for a cloud drawn with `physical` in the box `bounds` lit from
+    /// `light` and writes it for the passes.
+    pub fn prepare(
+        &mut self,
+        queue: &wgpu::Queue,
+        physical: &PhysicalSettings,
+        bounds: [f32; 6],
+        light: Vec3,
+    ) {
+        self.batch = self.history.next(physical, bounds, light);
+        queue.write_buffer(&self.batch_buffer, 0, bytemuck::bytes_of(&self.batch));
+    }
+}
+
+/// The three passes' pipelines and layouts.
 pub struct PhysicalPhotons {
     trace: wgpu::ComputePipeline,
     trace_layout: wgpu::BindGroupLayout,
+    blend: wgpu::ComputePipeline,
+    blend_layout: wgpu::BindGroupLayout,
     resolve: wgpu::ComputePipeline,
     resolve_layout: wgpu::BindGroupLayout,
     grid_sampler: wgpu::Sampler,
 }
 
-/// One cloud's bind groups of the two passes.
-pub struct PhotonInputs {
-    trace: wgpu::BindGroup,
-    resolve: wgpu::BindGroup,
+fn buffer_binding(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
 }
 
 impl PhysicalPhotons {
@@ -78,8 +232,21 @@ impl PhysicalPhotons {
                 texture_entry(0, compute, wgpu::TextureViewDimension::D3, FILTERABLE),
                 sampler_entry(1, compute),
                 storage_buffer_entry(2, compute),
+                texture_entry(3, compute, wgpu::TextureViewDimension::D2, FILTERABLE),
+                uniform_entry(4, compute),
             ],
             trace_source(),
+        );
+        let (blend, blend_layout) = compute_pipeline(
+            device,
+            "PhysicalPhotons::blend",
+            frame_layout,
+            &[
+                storage_buffer_entry(0, compute),
+                storage_buffer_entry(1, compute),
+                uniform_entry(2, compute),
+            ],
+            blend_source(),
         );
         let (resolve, resolve_layout) = compute_pipeline(
             device,
@@ -94,69 +261,176 @@ impl PhysicalPhotons {
         Self {
             trace,
             trace_layout,
+            blend,
+            blend_layout,
             resolve,
             resolve_layout,
             grid_sampler: super::cloud::volume_sampler(device),
         }
     }
 
-    /// Binds the extinction grid, the fluence sums and the lighting grid's buffer.
-    pub fn bind_inputs(
+    /// A cloud's photon buffers, bound to its extinction grid, the lighting grid's buffer and
+    /// its entry image (the other clouds' optical depth toward the sun, sky_shadow.rs), for a
+    /// density grid of `density_resolution` points.
+    pub fn grids(
         &self,
         device: &wgpu::Device,
+        density_resolution: u32,
         density: &GridTexture,
-        fluence: &wgpu::Buffer,
         lighting: &GridTexture,
-    ) -> PhotonInputs {
+        entry_light: &wgpu::TextureView,
+    ) -> PhotonGrids {
+        let cells = u64::from(resolution(density_resolution)).pow(3);
+        let storage = |label| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: cells * SUMS_PER_CELL * 4,
+                usage: wgpu::BufferUsages::STORAGE,
+                mapped_at_creation: false,
+            })
+        };
+        let fluence = storage("PhysicalPhotons::fluence");
+        let estimate = storage("PhysicalPhotons::estimate");
+        let batch_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("PhysicalPhotons::batch"),
+            size: std::mem::size_of::<PhotonBatch>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let trace = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("PhysicalPhotons::trace_inputs"),
             layout: &self.trace_layout,
             entries: &[
                 texture_binding(0, &density.view),
                 sampler_binding(1, &self.grid_sampler),
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: fluence.as_entire_binding(),
-                },
+                buffer_binding(2, &fluence),
+                texture_binding(3, entry_light),
+                buffer_binding(4, &batch_buffer),
+            ],
+        });
+        let blend = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("PhysicalPhotons::blend_inputs"),
+            layout: &self.blend_layout,
+            entries: &[
+                buffer_binding(0, &fluence),
+                buffer_binding(1, &estimate),
+                buffer_binding(2, &batch_buffer),
             ],
         });
         let resolve = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("PhysicalPhotons::resolve_inputs"),
             layout: &self.resolve_layout,
             entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: fluence.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: lighting.buffer.as_entire_binding(),
-                },
+                buffer_binding(0, &estimate),
+                buffer_binding(1, &lighting.buffer),
             ],
         });
-        PhotonInputs { trace, resolve }
+        PhotonGrids {
+            fluence,
+            _estimate: estimate,
+            batch_buffer,
+            trace,
+            blend,
+            resolve,
+            batch: PhotonBatch {
+                photons: 0,
+                seed: 0,
+                weight: 1.0,
+                unused: 0,
+            },
+            history: PhotonHistory::default(),
+        }
     }
 
-    /// Traces `photons` photons into the (cleared) fluence sums, then writes the lighting
-    /// grid's buffer from them (after step 2 has written it).
+    /// Traces this frame's batch into the fluence sums (zero: the blend clears them), blends
+    /// it into the estimate, then writes the lighting grid's buffer from the estimate (after
+    /// step 2 has written it).
     pub fn dispatch(
         &self,
         pass: &mut wgpu::ComputePass<'_>,
         frame: &wgpu::BindGroup,
-        inputs: &PhotonInputs,
-        photons: u32,
+        grids: &PhotonGrids,
         lighting: &GridTexture,
     ) {
-        let groups = photons.div_ceil(PHOTONS_PER_GROUP);
+        let groups = grids.batch.photons.div_ceil(PHOTONS_PER_GROUP);
         let rows = groups.div_ceil(GROUPS_PER_ROW);
         dispatch(
             pass,
             &self.trace,
             frame,
-            &inputs.trace,
+            &grids.trace,
             [groups.min(GROUPS_PER_ROW), rows, 1],
         );
-        let cells = lighting.resolution.div_ceil(4);
-        dispatch(pass, &self.resolve, frame, &inputs.resolve, [cells; 3]);
+        let cells = (grids.fluence.size() / (SUMS_PER_CELL * 4)) as u32;
+        dispatch(
+            pass,
+            &self.blend,
+            frame,
+            &grids.blend,
+            [cells.div_ceil(CELLS_PER_GROUP), 1, 1],
+        );
+        let points = lighting.resolution.div_ceil(4);
+        dispatch(pass, &self.resolve, frame, &grids.resolve, [points; 3]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BOX: [f32; 6] = [-1.0, -1.0, -1.0, 1.0, 1.0, 1.0];
+
+    #[test]
+    fn an_estimate_starts_whole_then_blends_shares() {
+        let physical = PhysicalSettings {
+            photons: 1_600_000,
+            photon_frames: 16,
+            ..Default::default()
+        };
+        let mut history = PhotonHistory::default();
+        let first = history.next(&physical, BOX, Vec3::NEG_Y);
+        assert_eq!(
+            (first.photons, first.seed, first.weight),
+            (1_600_000, 0, 1.0)
+        );
+        let second = history.next(&physical, BOX, Vec3::NEG_Y);
+        assert_eq!((second.photons, second.seed), (100_000, 1));
+        assert!(
+            (second.weight - 1.0 / 17.0).abs() < 1e-6,
+            "{}",
+            second.weight
+        );
+        // The estimate holds the whole count from then on: the weight stays 1 / 17.
+        let third = history.next(&physical, BOX, Vec3::NEG_Y);
+        assert!((third.weight - 1.0 / 17.0).abs() < 1e-6, "{}", third.weight);
+    }
+
+    #[test]
+    fn a_changed_lighting_setting_box_or_sun_starts_anew_and_fading_does_not() {
+        let physical = PhysicalSettings::default();
+        let light = Vec3::new(0.0, -1.0, 0.0);
+        let restarts = |change: &dyn Fn(&mut PhysicalSettings, &mut [f32; 6], &mut Vec3)| {
+            let mut history = PhotonHistory::default();
+            history.next(&physical, BOX, light);
+            let (mut p, mut b, mut l) = (physical.clone(), BOX, light);
+            change(&mut p, &mut b, &mut l);
+            history.next(&p, b, l).weight == 1.0
+        };
+        assert!(!restarts(&|_, _, _| {}));
+        assert!(!restarts(&|p, _, _| p.extinction *= 0.5));
+        assert!(!restarts(&|p, _, _| p.exposure = 2.0));
+        // A turn of 1° blends in; 3° starts anew.
+        let turn = |degrees: f32| {
+            let a = degrees.to_radians();
+            Vec3::new(a.sin(), -a.cos(), 0.0)
+        };
+        assert!(!restarts(&|_, _, l| *l = turn(1.0)));
+        assert!(restarts(&|_, _, l| *l = turn(3.0)));
+        assert!(restarts(&|p, _, _| p.albedo = 0.9));
+        assert!(restarts(&|p, _, _| p.photons = 1_000_000));
+        assert!(restarts(&|p, _, _| p.sky_top = [1.0; 3]));
+        assert!(!restarts(&|p, _, _| p.sun_irradiance[0] *= 1.01));
+        assert!(restarts(&|p, _, _| p.sun_irradiance[0] *= 1.1));
+        assert!(restarts(&|_, b, _| b[4] = 2.0));
     }
 }

@@ -1,28 +1,27 @@
-// Physical lighting, step 2b's second half (physical_photons.wgsl): the photons' sums turned
-// into what the view march reads, in place of the octaves' terms of the lighting grid. At every
-// lighting-grid point, from the fluence grid's cells (trilinear between their centres):
-//   φ = A / (N / 2) (E_sun S_sun + S_sky) / V, J = φ / 4π (the in-scattered radiance of the
-//   light scattered at least once, and of the sky's unscattered light, per unit σs, taken as
-//   isotropic), and the net flux over φ (for the P1 term, at most 1/3 so that the radiance
-//   (φ + 3 F·ω) / 4π stays positive),
-// with A the area of the photons' launch disc and V a cell's volume. The point's optical depth
-// toward the sun (from step 2) is kept: its words become (τ_sun, J red), (J green, J blue), then
-// (F/φ x, y), (F/φ z, 0).
+// Physical lighting, step 2b's third pass (physical_photons.wgsl): the photons' estimate
+// (physical_photons_blend.wgsl) turned into what the view march reads, in place of the
+// octaves' terms of the lighting grid. At every lighting-grid point, from the fluence grid's
+// cells (trilinear between their centres):
+//   φ = E_sun φ_sun + φ_sky, J = φ / 4π (the in-scattered radiance of the light scattered at
+//   least once, and of the sky's unscattered light, per unit σs, taken as isotropic), and the
+//   net flux over φ (for the P1 term, at most 1/3 so that the radiance (φ + 3 F·ω) / 4π stays
+//   positive).
+// The point's optical depth toward the sun (from step 2) is kept: its words become (τ_sun,
+// J red), (J green, J blue), then (F/φ x, y), (F/φ z, 0).
 
-@group(1) @binding(0) var<storage, read_write> fluence: array<i32>;
+@group(1) @binding(0) var<storage, read_write> estimate: array<f32>;
 @group(1) @binding(1) var<storage, read_write> light_words: array<u32>;
 
-const FLUENCE_SCALE: f32 = 4096.0;
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 
-// The 8 sums of a cell, clamped to the grid.
+// The estimate's values of a cell, clamped to the grid.
 fn sums(c: vec3i) -> array<f32, 7> {
     let n = i32(frame.physical_photons.z);
     let k = clamp(c, vec3i(0), vec3i(n - 1));
     let base = u32((k.z * n + k.y) * n + k.x) * 8u;
     var out: array<f32, 7>;
     for (var i = 0u; i < 7u; i++) {
-        out[i] = f32(fluence[base + i]) / FLUENCE_SCALE;
+        out[i] = estimate[base + i];
     }
     return out;
 }
@@ -48,15 +47,8 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
             total[i] += w * s[i];
         }
     }
-    let low = frame.volume_min.xyz;
-    let high = frame.volume_max.xyz;
-    let radius = 0.5 * length(high - low);
-    let per_photon = PI * radius * radius / (0.5 * f32(frame.physical_photons.y));
-    let cell = (high - low) / cells;
-    let volume = cell.x * cell.y * cell.z;
-    let scale = per_photon / volume;
-    let phi = scale * (frame.physical_sun.rgb * total[0] + vec3f(total[1], total[2], total[3]));
-    let flux = scale * vec3f(total[4], total[5], total[6]);
+    let phi = frame.physical_sun.rgb * total[0] + vec3f(total[1], total[2], total[3]);
+    let flux = vec3f(total[4], total[5], total[6]);
     let j = phi / (4.0 * PI);
     var direction = flux / max(dot(phi, LUMINANCE), 1e-9);
     let reach = length(direction);

@@ -1,0 +1,48 @@
+// Physical lighting, step 2b's second pass (physical_photons.wgsl): a batch's fixed-point sums
+// turned into the fluence and the net flux per fluence cell, blended into the estimate the
+// cloud keeps (the batch's weight: 1 starts it anew), and the sums cleared for the next batch.
+// Per cell, from the sums S of a batch of N photons:
+//   φ = S A / (N / 2) / V in the sums' units (`photon_units`), A the launch area's unit and V
+// the cell's volume (half the photons are the sun's, half the sky's); the sun's part is per
+// unit of its irradiance.
+// The estimate's 8 values: the sun's φ, the sky's φ (rgb), the net flux (xyz), one unused.
+
+@group(1) @binding(0) var<storage, read_write> fluence: array<i32>;
+@group(1) @binding(1) var<storage, read_write> estimate: array<f32>;
+@group(1) @binding(2) var<uniform> batch: PhotonBatch;
+
+struct PhotonBatch {
+    photons: u32,
+    seed: u32,
+    weight: f32,
+    unused: u32,
+}
+
+const FLUENCE_SCALE: f32 = 4096.0;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3u) {
+    let cells = frame.physical_photons.z;
+    if id.x >= cells * cells * cells {
+        return;
+    }
+    let units = photon_units();
+    let cell = (frame.volume_max.xyz - frame.volume_min.xyz) / f32(cells);
+    let volume = cell.x * cell.y * cell.z;
+    let per_sum = units.length * units.area / (0.5 * f32(batch.photons) * volume * FLUENCE_SCALE);
+    let scales = array<f32, 7>(
+        per_sum,
+        per_sum * units.sky,
+        per_sum * units.sky,
+        per_sum * units.sky,
+        per_sum * units.flux,
+        per_sum * units.flux,
+        per_sum * units.flux,
+    );
+    let base = id.x * 8u;
+    for (var k = 0u; k < 7u; k++) {
+        let fresh = f32(fluence[base + k]) * scales[k];
+        estimate[base + k] = mix(estimate[base + k], fresh, batch.weight);
+        fluence[base + k] = 0;
+    }
+}
