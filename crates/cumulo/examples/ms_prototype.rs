@@ -11,6 +11,8 @@
 //! #   mode=2: Monte Carlo random walks from every point of an iterations³ grid
 //! #           (MS_PATHS paths a point; p1=0|1)
 //! #   mode=3: the same walks from the camera (a path tracer on the grids), every 4th pixel
+//! #   mode=4: photons through every cloud, their tracks in an iterations³ grid (MS_PHOTONS;
+//! #           p1=0|1, p2=0|1: the radiance's second moment, its band of the phase too)
 //! # MS_VACUUM=σ: cells of σt' below σ are vacuum (mode 1); MS_DEBUG=1 prints ∫φ per level
 //! # the walks' sky at each collision: the six interpolated transmittances evenly (default),
 //! #   MS_LOBE_SKY=1 (through the GPU's lobes; MS_LOG_SKY=1: from interpolated optical
@@ -43,6 +45,8 @@ struct Knobs {
     limiter: bool,
     /// Weight of the P1 (flux) term in the view's in-scattering.
     p1: f32,
+    /// Weight of the P2 (second moment) term, mode 4.
+    p2: f32,
     /// Use the similarity relation (σt' = σt (1 - g albedo)) for the diffusion.
     similarity: bool,
     /// Scale on the computed multiple scattering (1: none).
@@ -56,6 +60,8 @@ struct Solved {
     grids: PhysicalGrids,
     phi: Vec<Vec3>,
     flux: Vec<Vec3>,
+    /// The radiance's second moment over φ (xx, yy, zz, xy, xz, yz; trace 1), mode 4 only.
+    second: Vec<[f32; 6]>,
 }
 
 /// Cells of less optical depth (σt' h) than this are vacuum: φ = 0, light leaving into them
@@ -281,7 +287,12 @@ fn solve(settings: &Settings, grids: PhysicalGrids, knobs: &Knobs) -> Solved {
             }
         }
     }
-    Solved { grids, phi, flux }
+    Solved {
+        grids,
+        phi,
+        flux,
+        second: Vec::new(),
+    }
 }
 
 /// Monte Carlo (mode 2): at every point of a `res`³ grid over the box, `paths` random walks
@@ -493,6 +504,7 @@ fn solve_mc(
                 grids,
                 phi: Vec::new(),
                 flux: Vec::new(),
+                second: Vec::new(),
             },
             traced,
         );
@@ -591,7 +603,15 @@ fn solve_mc(
         *f = (*f / lum(*j).max(1e-9)).clamp_length_max(1.0 / 3.0_f32.max(1e-6) * 3.0);
         *j *= 4.0 * PI;
     }
-    (Solved { grids, phi, flux }, Vec::new())
+    (
+        Solved {
+            grids,
+            phi,
+            flux,
+            second: Vec::new(),
+        },
+        Vec::new(),
+    )
 }
 
 /// Mode 4: photons traced from the sun and the sky through the extinction grids of every
@@ -643,6 +663,7 @@ fn solve_photons(
     let m = res * res * res;
     let mut phi = vec![vec![Vec3::ZERO; m]; clouds.len()];
     let mut flux = vec![vec![Vec3::ZERO; m]; clouds.len()];
+    let mut second = vec![vec![[0.0f32; 6]; m]; clouds.len()];
     let mut rng = cumulo::scene::SeededRng::new(777);
     let step = h * 0.5;
     let scatter = |d: Vec3, rng: &mut cumulo::scene::SeededRng| scatter_two_lobes(p, d, rng);
@@ -702,6 +723,14 @@ fn solve_photons(
                         phi[c][i] += weight * length;
                         let lum = weight.dot(Vec3::new(0.2126, 0.7152, 0.0722));
                         flux[c][i] += d * lum * length;
+                        let w = lum * length;
+                        let q = &mut second[c][i];
+                        q[0] += d.x * d.x * w;
+                        q[1] += d.y * d.y * w;
+                        q[2] += d.z * d.z * w;
+                        q[3] += d.x * d.y * w;
+                        q[4] += d.x * d.z * w;
+                        q[5] += d.y * d.z * w;
                     }
                 }
                 if hit {
@@ -736,16 +765,25 @@ fn solve_photons(
     let lum = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
     clouds
         .into_iter()
-        .zip(phi.into_iter().zip(flux))
-        .map(|(grids, (mut phi, mut flux))| {
+        .zip(phi.into_iter().zip(flux).zip(second))
+        .map(|(grids, ((mut phi, mut flux), mut second))| {
             let cell = (grids.bounds_max - grids.bounds_min) / res as f32;
             let volume = cell.x * cell.y * cell.z;
-            for (f, j) in flux.iter_mut().zip(&mut phi) {
+            for ((f, j), q) in flux.iter_mut().zip(&mut phi).zip(&mut second) {
                 *j /= volume;
+                let l = lum(*j).max(1e-9);
+                for v in q.iter_mut() {
+                    *v /= volume * l;
+                }
                 // |F| ≤ φ / 3 keeps the P1 radiance (φ + 3 F·ω) / 4π from going negative.
-                *f = (*f / volume / lum(*j).max(1e-9)).clamp_length_max(1.0 / 3.0);
+                *f = (*f / volume / l).clamp_length_max(1.0 / 3.0);
             }
-            Solved { grids, phi, flux }
+            Solved {
+                grids,
+                phi,
+                flux,
+                second,
+            }
         })
         .collect()
 }
@@ -883,8 +921,39 @@ fn march(
             let mr = (c.phi.len() as f64).cbrt().round() as usize;
             let phi = trilinear(mr, uvw, |a, b, cc| c.phi[idx(mr, a, b, cc)]);
             let flux = trilinear(mr, uvw, |a, b, cc| c.flux[idx(mr, a, b, cc)]);
+            let mut band2 = 0.0;
+            if knobs.p2 > 0.0 && !c.second.is_empty() {
+                let q = trilinear(mr, uvw, |a, b, cc| {
+                    let v = c.second[idx(mr, a, b, cc)];
+                    Vec3::new(v[0], v[1], v[2])
+                });
+                let o = trilinear(mr, uvw, |a, b, cc| {
+                    let v = c.second[idx(mr, a, b, cc)];
+                    Vec3::new(v[3], v[4], v[5])
+                });
+                let quadratic = |v: Vec3| {
+                    v.x * v.x * q.x
+                        + v.y * v.y * q.y
+                        + v.z * v.z * q.z
+                        + 2.0 * (v.x * v.y * o.x + v.x * v.z * o.y + v.y * v.z * o.z)
+                };
+                let mut quad = quadratic(dir);
+                if std::env::var("MS_AXIAL").is_ok() {
+                    // Q about the flux's axis alone: (1 - a)/3 I + a n n^T.
+                    let n = flux.normalize_or_zero();
+                    let a = if n == Vec3::ZERO {
+                        0.0
+                    } else {
+                        (3.0 * quadratic(n) - 1.0) / 2.0
+                    };
+                    quad = (1.0 - a) / 3.0 + a * n.dot(dir).powi(2);
+                }
+                let g2 = p.forward_weight * p.forward_g * p.forward_g
+                    + (1.0 - p.forward_weight) * p.back_g * p.back_g;
+                band2 = knobs.p2 * 2.5 * g2 * (3.0 * quad - 1.0);
+            }
             let multiple = phi / (4.0 * PI)
-                * (1.0 - knobs.p1 * 3.0 * g * flux.dot(dir)).max(0.0)
+                * (1.0 - knobs.p1 * 3.0 * g * flux.dot(dir) + band2).max(0.0)
                 * knobs.scale;
             let sky = if std::env::var("MS_SKY_IN_GRID").is_ok() || knobs.mode == 4 {
                 Vec3::ZERO
@@ -917,6 +986,7 @@ fn main() {
         iterations: 24,
         limiter: true,
         p1: 0.0,
+        p2: 0.0,
         similarity: true,
         scale: 1.0,
         mode: 1,
@@ -934,6 +1004,7 @@ fn main() {
                 "iterations" => knobs.iterations = f as u32,
                 "limiter" => knobs.limiter = f != 0.0,
                 "p1" => knobs.p1 = f,
+                "p2" => knobs.p2 = f,
                 "similarity" => knobs.similarity = f != 0.0,
                 "scale" => knobs.scale = f,
                 "mode" => knobs.mode = f as u32,
@@ -1008,6 +1079,7 @@ fn main() {
                     grids: g,
                     phi: Vec::new(),
                     flux: Vec::new(),
+                    second: Vec::new(),
                 })
                 .collect()
         };

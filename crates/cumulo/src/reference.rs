@@ -941,13 +941,22 @@ fn physical_scattering(
         back + (forward - back) * forward_weight
     };
     if u.physical_photons[0] != 0 {
-        // `photon_scattering`: the sun's single scattering, then the photons' J with its P1
-        // term.
+        // `photon_scattering`: the sun's single scattering, then the photons' J through the
+        // phase's first two bands.
         let single =
             Vec4::from(u.physical_sun).truncate() * phase(cos_theta, 1.0) * (-light.x).exp();
-        let g = back_g + (forward_g - back_g) * forward_weight;
-        let p1 = (1.0 - 3.0 * g * sky_xy.truncate().dot(direction)).max(0.0);
-        return single + Vec3::new(light.y, light.z, light.w) * p1;
+        let g1 = back_g + (forward_g - back_g) * forward_weight;
+        let g2 = back_g * back_g + (forward_g * forward_g - back_g * back_g) * forward_weight;
+        let flux = sky_xy.truncate();
+        let reach = flux.length();
+        let band2 = if reach > 1e-3 {
+            let along = (flux / reach).dot(direction);
+            2.5 * g2 * sky_xy.w * (3.0 * along * along - 1.0)
+        } else {
+            0.0
+        };
+        let bands = (1.0 - 3.0 * g1 * flux.dot(direction) + band2).max(0.0);
+        return single + Vec3::new(light.y, light.z, light.w) * bands;
     }
     let (tau, embedded) = (light.x, light.y);
     // The sun's orders, then the tail beyond them.

@@ -15,9 +15,8 @@ use cumulo::{Camera, PerformanceSettings, Renderer, Settings};
 /// a 128² light map, a side-lit sun.
 /// How near the reference the blended estimate of `photon_estimates_converge_over_frames_and_
 /// restart_on_a_change` must be, as a share of the first frame's error: measured on lavapipe
-/// 0.80 (0.908/255 against 1.131/255), plus 0.1. Not blending (each frame its own batch of a
-/// quarter of the photons) would read about 2.4: 25 000 photons at once measure 2.84/255.
-const BLENDED_NOISE: f64 = 0.9;
+/// 0.55 (0.841/255 against 1.525/255), plus 0.15.
+const BLENDED_NOISE: f64 = 0.7;
 
 fn small_cloud() -> Settings {
     let mut settings = Settings::default();

@@ -256,6 +256,56 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
 }
 
+/// The same sky of two clouds with `physical.multiple = "photons"`: each cloud's photons fly
+/// through its own grid, the sun's dimmed by the other cloud between (as single scattering is).
+/// The sky within issue 27's 10% of the path tracer, and the far cloud darker than alone by the
+/// path tracer's amount within ±25% of it.
+#[test]
+fn photons_see_the_clouds_between_them_and_the_sun() {
+    let gpu = gpu();
+    let with_photons = |name: &str| {
+        let mut settings = physical_scenes::scene(name);
+        settings.physical.multiple = cumulo::MultipleScattering::Photons;
+        let comparison = Comparison::new(&gpu, name, &settings);
+        let e = comparison.errors();
+        eprintln!(
+            "{name} (photons): mean {:.3}, bias {:+.3}, {} cloud pixels",
+            e.mean, e.bias, e.pixels
+        );
+        comparison
+    };
+    let both = with_photons("two-clouds-low-sun");
+    let alone = with_photons("two-clouds-far-alone");
+    for (name, comparison) in [
+        ("two-clouds-low-sun", &both),
+        ("two-clouds-far-alone", &alone),
+    ] {
+        let e = comparison.errors();
+        assert!(
+            e.mean <= COMPUTED_RELATIVE_ERROR && e.bias.abs() <= COMPUTED_BIAS,
+            "{name} (photons): mean {:.3}, bias {:+.3} (allowed {COMPUTED_RELATIVE_ERROR}, \
+             ±{COMPUTED_BIAS})",
+            e.mean,
+            e.bias
+        );
+    }
+    let right = |i: usize| i as u32 % physical_scenes::WIDTH > physical_scenes::WIDTH / 2;
+    let (ours_both, ref_both) = both.mean_luminance(right);
+    let (ours_alone, ref_alone) = alone.mean_luminance(right);
+    let ours = 1.0 - ours_both / ours_alone;
+    let reference = 1.0 - ref_both / ref_alone;
+    eprintln!(
+        "photons: the far cloud {:.1}% darker than alone, the path tracer {:.1}%",
+        ours * 100.0,
+        reference * 100.0
+    );
+    assert!(
+        (ours - reference).abs() <= 0.25 * reference,
+        "darker by {ours:.3}, the path tracer {reference:.3} (allowed ±25% of it)"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
 /// The looks people expect: a darker base when lit from above (front- and side-lit), by about
 /// the path tracer's ratio of base to top, and the silver lining of a back-lit cloud (its thin edge, coverage under 0.9, brighter than the
 /// thick core, over 0.99, by about the reference's factor).
@@ -332,43 +382,43 @@ const COMPUTED_RELATIVE_ERROR: f64 = 0.10;
 const COMPUTED_BIAS: f64 = 0.05;
 
 /// Each scene's mean error and bias with `multiple = "photons"` (2 million photons, the
-/// default, traced at once in a renderer's first frame), as measured on lavapipe on
-/// 2026-12-23 (docs/PHYSICAL.md). Nothing is fitted: the photons follow the settings' own
-/// medium and phase. thin-overhead's bias, +5.7%, is over issue 27's ±5% (recorded as it came
-/// out, not hidden).
+/// default, traced at once in a renderer's first frame; the view march through the phase's
+/// first two bands), as measured on lavapipe on 2026-12-23 (docs/PHYSICAL.md). Nothing is
+/// fitted: the photons follow the settings' own medium and phase.
 const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
-    ("front-lit", 0.062, -0.034),
-    ("side-lit", 0.056, 0.030),
-    ("back-lit", 0.044, -0.025),
-    ("wide-cloud", 0.052, 0.019),
-    ("dense-low-sun", 0.064, -0.034),
-    ("inside-cumulus", 0.092, -0.017),
-    ("thin-front", 0.057, -0.027),
-    ("thin-overhead", 0.076, 0.057),
-    ("small-cloud", 0.052, -0.017),
-    ("below", 0.029, -0.011),
-    ("inside", 0.072, -0.002),
-    ("one-lobe", 0.046, -0.004),
-    ("back-low-thin", 0.058, -0.034),
-    ("thin-high-side", 0.066, 0.042),
-    ("mid-overhead", 0.063, 0.040),
-    ("sheet-from-below", 0.061, -0.019),
-    ("towering", 0.060, 0.017),
-    ("cluster-of-three", 0.067, -0.023),
-    ("thin-wisp", 0.080, -0.023),
-    ("from-above", 0.061, -0.027),
-    ("strong-forward", 0.092, -0.044),
+    ("front-lit", 0.059, -0.029),
+    ("side-lit", 0.058, 0.030),
+    ("back-lit", 0.040, -0.015),
+    ("wide-cloud", 0.052, 0.003),
+    ("dense-low-sun", 0.068, -0.046),
+    ("inside-cumulus", 0.096, 0.028),
+    ("thin-front", 0.060, -0.035),
+    ("thin-overhead", 0.069, 0.038),
+    ("small-cloud", 0.050, -0.001),
+    ("below", 0.029, -0.013),
+    ("inside", 0.072, -0.019),
+    ("one-lobe", 0.044, 0.003),
+    ("back-low-thin", 0.052, -0.021),
+    ("thin-high-side", 0.067, 0.034),
+    ("mid-overhead", 0.058, 0.023),
+    ("sheet-from-below", 0.056, -0.008),
+    ("towering", 0.058, -0.001),
+    ("cluster-of-three", 0.070, -0.037),
+    ("thin-wisp", 0.065, 0.017),
+    ("from-above", 0.063, -0.037),
+    ("strong-forward", 0.086, -0.033),
 ];
 
 /// Multiple scattering computed by photons from the sun and the sky, on every fit, held-out
 /// and fresh held-out scene with the same settings as the octave model's: each scene's mean
-/// error within issue 27's 10% and no more than 2 points over its record, its bias within ±5%
-/// (or, for the one scene recorded over it, no further out than its record + 1 point). The
+/// error within issue 27's 10% and no more than 2 points over its record, its bias within
+/// issue 27's ±5%. The
 /// photons' seed is fixed and their sums are integers, so a run repeats its numbers exactly on
 /// one driver, and GL's llvmpipe read the same to 0.1 points (below, thin-wisp,
 /// strong-forward; measured 2026-12-20 with the tracer of then); the 2 points are twenty times
 /// that, for other drivers' rounding. Another seed moves the views from inside the most
-/// (inside-cumulus 9.2% to 9.9%, bias −1.7% to +3.7%): they see a few cells up close.
+/// (inside-cumulus 9.2% to 9.9%, bias −1.7% to +3.7%, before the second band): they see a few
+/// cells up close.
 #[test]
 fn computed_multiple_scattering_holds_every_scene() {
     let gpu = gpu();
@@ -388,14 +438,9 @@ fn computed_multiple_scattering_holds_every_scene() {
                 e.mean
             ));
         }
-        let bias_bound = if recorded_bias.abs() > COMPUTED_BIAS {
-            recorded_bias.abs() + 0.01
-        } else {
-            COMPUTED_BIAS
-        };
-        if e.bias.abs() > bias_bound {
+        if e.bias.abs() > COMPUTED_BIAS {
             failures.push(format!(
-                "{name}: bias {:+.3} (allowed ±{bias_bound:.3})",
+                "{name}: bias {:+.3} (recorded {recorded_bias:+.3}, allowed ±{COMPUTED_BIAS:.3})",
                 e.bias
             ));
         }

@@ -125,13 +125,24 @@ fn scattering(light: vec4f, sky_xy: vec4f, direction: vec3f, cos_theta: f32) -> 
 
 // J with `physical.multiple = "photons"` (physical_photons.wgsl): the sun's single scattering
 // exactly, then the photons' in-scattered radiance (the orders above the first and the sky's
-// light) with its P1 term, 1 + 3 g F·ω (ω toward the eye, g the lobes' mean cosine), from the
-// lighting grid's texels (τ_sun, J rgb) and (F/φ xyz, 0).
+// light) through the phase's first two Legendre bands (Funk–Hecke: band l of the radiance
+// times the lobes' mean g^l): 1 + 3 g₁ F/φ·ω + (5/2) g₂ a (3 (n·ω)² − 1), ω toward the eye,
+// n the flux's axis and a the radiance's spread along it, from the lighting grid's texels
+// (τ_sun, J rgb) and (F/φ xyz, a). At most 0 where the truncated series dips below it.
 fn photon_scattering(light: vec4f, flux: vec4f, direction: vec3f, cos_theta: f32) -> vec3f {
     let single = frame.physical_sun.rgb * phase(cos_theta, 1.0) * exp(-light.r);
-    let g = mix(frame.physical_phase.y, frame.physical_phase.x, frame.physical_phase.z);
-    let p1 = max(0.0, 1.0 - 3.0 * g * dot(flux.xyz, direction));
-    return single + light.gba * p1;
+    let w = frame.physical_phase.z;
+    let g1 = mix(frame.physical_phase.y, frame.physical_phase.x, w);
+    let g2 = mix(frame.physical_phase.y * frame.physical_phase.y,
+        frame.physical_phase.x * frame.physical_phase.x, w);
+    let reach = length(flux.xyz);
+    var band2 = 0.0;
+    if reach > 1e-3 {
+        let along = dot(flux.xyz / reach, direction);
+        band2 = 2.5 * g2 * flux.w * (3.0 * along * along - 1.0);
+    }
+    let bands = max(0.0, 1.0 - 3.0 * g1 * dot(flux.xyz, direction) + band2);
+    return single + light.gba * bands;
 }
 
 // What a view ray's march gathers: the radiance toward the eye, the transmittance, the

@@ -6,10 +6,11 @@
 // view march's exact single scattering), and enter dimmed by the other clouds between the box
 // and the sun (sky_shadow.rs); the sky's add from the start, so the grid holds the sky's
 // single scattering too. Photons enter where the box's outline, seen along their direction,
-// is: none is wasted on a miss. Each cell keeps 8 fixed-point sums (atomics, in the units of
+// is: none is wasted on a miss. Each cell keeps 16 fixed-point sums (atomics, in the units of
 // `photon_units`): the sun's track length (times the power left), the sky's in red, green,
-// blue (times its radiance and 4π), the net flux's luminance along x, y, z, and one unused.
-// A photon gathers its track while it stays in a cell and adds it once on leaving.
+// blue (times its radiance and 4π), the net flux's luminance along x, y, z (the radiance's
+// first moment), its second moment's xx, yy, zz, xy, xz, yz, and three unused. A photon
+// gathers its track while it stays in a cell and adds it once on leaving.
 
 @group(1) @binding(0) var density: texture_3d<f32>;
 @group(1) @binding(1) var density_sampler: sampler;
@@ -31,6 +32,7 @@ const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 const PHOTONS_PER_GROUP: u32 = 64u;
 const MAX_COLLISIONS: u32 = 512u;
 const NO_CELL: u32 = 0xffffffffu;
+const SUMS_PER_CELL: u32 = 16u;
 
 // A PCG hash step (O'Neill 2014, as in Jarzynski and Olano 2020).
 fn pcg(state: ptr<function, u32>) -> f32 {
@@ -103,16 +105,19 @@ fn deposit(cell: u32, k: u32, value: f32, rng: ptr<function, u32>) {
     let whole = floor(scaled);
     let rounded = i32(whole) + i32(pcg(rng) < scaled - whole);
     if rounded != 0 {
-        atomicAdd(&fluence[cell * 8u + k], rounded);
+        atomicAdd(&fluence[cell * SUMS_PER_CELL + k], rounded);
     }
 }
 
 // The track gathered in one cell: its length times the power carried (`track`, in the sums'
-// units) and the same along the direction (`flux`).
+// units), the same along the direction (`flux`), and along its products (`square`: xx, yy,
+// zz; `cross_terms`: xy, xz, yz).
 struct Gathered {
     cell: u32,
     track: f32,
     flux: vec3f,
+    square: vec3f,
+    cross_terms: vec3f,
 }
 
 // Adds a cell's gathered track to its sums: the sun's or the sky's (times `colour`), and the
@@ -132,6 +137,14 @@ fn flush(g: Gathered, from_sun: bool, colour: vec3f, luminance: f32, rng: ptr<fu
     deposit(g.cell, 4u, flux.x, rng);
     deposit(g.cell, 5u, flux.y, rng);
     deposit(g.cell, 6u, flux.z, rng);
+    let square = g.square * luminance;
+    let cross_terms = g.cross_terms * luminance;
+    deposit(g.cell, 7u, square.x, rng);
+    deposit(g.cell, 8u, square.y, rng);
+    deposit(g.cell, 9u, square.z, rng);
+    deposit(g.cell, 10u, cross_terms.x, rng);
+    deposit(g.cell, 11u, cross_terms.y, rng);
+    deposit(g.cell, 12u, cross_terms.z, rng);
 }
 
 @compute @workgroup_size(64)
@@ -173,7 +186,7 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
     var d = direction;
     var survived = 1.0;
     var scattered = false;
-    var gathered = Gathered(NO_CELL, 0.0, vec3f(0.0));
+    var gathered = Gathered(NO_CELL, 0.0, vec3f(0.0), vec3f(0.0), vec3f(0.0));
     var sigma = sigma_at(at);
     // At most as many collisions as the path-traced references follow (512), which bounds a
     // photon's work where the albedo is 1 and nothing roulettes it.
@@ -204,11 +217,13 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
                     let cell = (c.z * cells + c.y) * cells + c.x;
                     if cell != gathered.cell {
                         flush(gathered, from_sun, colour, luminance, &rng);
-                        gathered = Gathered(cell, 0.0, vec3f(0.0));
+                        gathered = Gathered(cell, 0.0, vec3f(0.0), vec3f(0.0), vec3f(0.0));
                     }
                     let track = weight * length / units.length;
                     gathered.track += track;
                     gathered.flux += d * track;
+                    gathered.square += d * d * track;
+                    gathered.cross_terms += vec3f(d.x * d.y, d.x * d.z, d.y * d.z) * track;
                 }
             }
             if hit {

@@ -5,7 +5,8 @@
 //   φ = S A / (N / 2) / V in the sums' units (`photon_units`), A the launch area's unit and V
 // the cell's volume (half the photons are the sun's, half the sky's); the sun's part is per
 // unit of its irradiance.
-// The estimate's 8 values: the sun's φ, the sky's φ (rgb), the net flux (xyz), one unused.
+// The estimate's 16 values: the sun's φ, the sky's φ (rgb), the net flux (xyz), the
+// radiance's second moment (xx, yy, zz, xy, xz, yz), three unused.
 
 @group(1) @binding(0) var<storage, read_write> fluence: array<i32>;
 @group(1) @binding(1) var<storage, read_write> estimate: array<f32>;
@@ -19,6 +20,8 @@ struct PhotonBatch {
 }
 
 const FLUENCE_SCALE: f32 = 4096.0;
+const SUMS_PER_CELL: u32 = 16u;
+const USED_SUMS: u32 = 13u;
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) id: vec3u) {
@@ -30,18 +33,16 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     let cell = (frame.volume_max.xyz - frame.volume_min.xyz) / f32(cells);
     let volume = cell.x * cell.y * cell.z;
     let per_sum = units.length * units.area / (0.5 * f32(batch.photons) * volume * FLUENCE_SCALE);
-    let scales = array<f32, 7>(
-        per_sum,
-        per_sum * units.sky,
-        per_sum * units.sky,
-        per_sum * units.sky,
-        per_sum * units.flux,
-        per_sum * units.flux,
-        per_sum * units.flux,
-    );
-    let base = id.x * 8u;
-    for (var k = 0u; k < 7u; k++) {
-        let fresh = f32(fluence[base + k]) * scales[k];
+    let base = id.x * SUMS_PER_CELL;
+    for (var k = 0u; k < USED_SUMS; k++) {
+        // The sun's per unit irradiance, the sky's in its unit, the moments in the flux's.
+        var unit = units.flux;
+        if k == 0u {
+            unit = 1.0;
+        } else if k < 4u {
+            unit = units.sky;
+        }
+        let fresh = f32(fluence[base + k]) * per_sum * unit;
         estimate[base + k] = mix(estimate[base + k], fresh, batch.weight);
         fluence[base + k] = 0;
     }

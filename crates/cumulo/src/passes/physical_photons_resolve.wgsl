@@ -5,22 +5,27 @@
 //   φ = E_sun φ_sun + φ_sky, J = φ / 4π (the in-scattered radiance of the light scattered at
 //   least once, and of the sky's unscattered light, per unit σs, taken as isotropic), and the
 //   net flux over φ (for the P1 term, at most 1/3 so that the radiance (φ + 3 F·ω) / 4π stays
-//   positive).
+//   positive), and the radiance's spread along the flux's axis n, a = (3 n·Q n / φ − 1) / 2
+//   in [−1/2, 1] (Q the second moment): the second moment taken as (1 − a) / 3 I + a n nᵀ
+//   times φ, for the view march's P2 term (0 where the flux has no direction).
 // The point's optical depth toward the sun (from step 2) is kept: its words become (τ_sun,
-// J red), (J green, J blue), then (F/φ x, y), (F/φ z, 0).
+// J red), (J green, J blue), then (F/φ x, y), (F/φ z, a).
 
 @group(1) @binding(0) var<storage, read_write> estimate: array<f32>;
 @group(1) @binding(1) var<storage, read_write> light_words: array<u32>;
 
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 
+const VALUES_PER_CELL: u32 = 16u;
+const USED_VALUES: u32 = 13u;
+
 // The estimate's values of a cell, clamped to the grid.
-fn sums(c: vec3i) -> array<f32, 7> {
+fn sums(c: vec3i) -> array<f32, 13> {
     let n = i32(frame.physical_photons.z);
     let k = clamp(c, vec3i(0), vec3i(n - 1));
-    let base = u32((k.z * n + k.y) * n + k.x) * 8u;
-    var out: array<f32, 7>;
-    for (var i = 0u; i < 7u; i++) {
+    let base = u32((k.z * n + k.y) * n + k.x) * VALUES_PER_CELL;
+    var out: array<f32, 13>;
+    for (var i = 0u; i < USED_VALUES; i++) {
         out[i] = estimate[base + i];
     }
     return out;
@@ -37,21 +42,30 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     let q = (vec3f(id) + 0.5) / f32(res) * cells - 0.5;
     let base = vec3i(floor(q));
     let f = q - floor(q);
-    var total: array<f32, 7>;
+    var total: array<f32, 13>;
     for (var corner = 0; corner < 8; corner++) {
         let offset = vec3i(corner & 1, (corner >> 1u) & 1, corner >> 2u);
         let w = select(1.0 - f.x, f.x, offset.x == 1) * select(1.0 - f.y, f.y, offset.y == 1)
             * select(1.0 - f.z, f.z, offset.z == 1);
         let s = sums(base + offset);
-        for (var i = 0u; i < 7u; i++) {
+        for (var i = 0u; i < USED_VALUES; i++) {
             total[i] += w * s[i];
         }
     }
     let phi = frame.physical_sun.rgb * total[0] + vec3f(total[1], total[2], total[3]);
     let flux = vec3f(total[4], total[5], total[6]);
     let j = phi / (4.0 * PI);
-    var direction = flux / max(dot(phi, LUMINANCE), 1e-9);
+    let phi_luminance = max(dot(phi, LUMINANCE), 1e-9);
+    var direction = flux / phi_luminance;
     let reach = length(direction);
+    // The spread along the flux's axis.
+    var spread = 0.0;
+    if reach > 1e-3 {
+        let n = direction / reach;
+        let along = n * n * vec3f(total[7], total[8], total[9])
+            + 2.0 * vec3f(n.x * n.y, n.x * n.z, n.y * n.z) * vec3f(total[10], total[11], total[12]);
+        spread = clamp((3.0 * (along.x + along.y + along.z) / phi_luminance - 1.0) / 2.0, -0.5, 1.0);
+    }
     if reach > 1.0 / 3.0 {
         direction *= (1.0 / 3.0) / reach;
     }
@@ -62,5 +76,5 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     light_words[word + 1u] = pack2x16float(vec2f(j.g, j.b));
     let second = word + res * res * row_words;
     light_words[second] = pack2x16float(vec2f(direction.x, direction.y));
-    light_words[second + 1u] = pack2x16float(vec2f(direction.z, 0.0));
+    light_words[second + 1u] = pack2x16float(vec2f(direction.z, spread));
 }
