@@ -318,7 +318,7 @@ impl Default for PhysicalSettings {
             powder: 0.0,
             multiple: MultipleScattering::Octaves,
             photons: 2_000_000,
-            photon_frames: 16,
+            photon_frames: 32,
             sun_irradiance: [6.0, 5.8, 5.4],
             sky_top: [0.2, 0.4, 0.9],
             sky_bottom: [0.6, 0.7, 0.85],

@@ -111,13 +111,11 @@ fn physical_output(radiance: vec3f, transmittance: f32, direction: vec3f, scene:
 // The units of the photons' fixed-point sums (physical_photons.wgsl, physical_photons_blend
 // .wgsl), chosen so that a cloud of any size under a sky of any brightness fits them: track
 // lengths in fluence cells (`length`, world units), launch areas in `area` (the box's three
-// faces, at least its outline from any side), the sky's power in its brightest channel's
-// radiance times 4π (`sky`), the flux in the larger of the sun's and the sky's luminance
-// (`flux`).
+// faces, at least its outline from any side), the moments' luminance in the larger of the
+// sun's and the sky's brightest channel's radiance times 4π (`flux`).
 struct PhotonUnits {
     length: f32,
     area: f32,
-    sky: f32,
     flux: f32,
 }
 
@@ -126,12 +124,10 @@ fn photon_units() -> PhotonUnits {
     let top = frame.physical_sky_top.rgb;
     let bottom = frame.physical_sky_bottom.rgb;
     let brightest = max(max(max(top.r, top.g), top.b), max(max(bottom.r, bottom.g), bottom.b));
-    let sky = max(brightest * 4.0 * PI, 1e-6);
     let sun = dot(frame.physical_sun.rgb, vec3f(0.2126, 0.7152, 0.0722));
     return PhotonUnits(
         (e.x + e.y + e.z) / (3.0 * f32(frame.physical_photons.z)),
         e.y * e.z + e.x * e.z + e.x * e.y,
-        sky,
-        max(max(sun, sky), 1e-6),
+        max(max(sun, brightest * 4.0 * PI), 1e-6),
     );
 }

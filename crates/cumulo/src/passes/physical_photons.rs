@@ -23,7 +23,7 @@ use glam::Vec3;
 const PHOTONS_PER_GROUP: u32 = 64;
 /// Workgroups along x of a dispatch; the rest along y.
 const GROUPS_PER_ROW: u32 = 4096;
-/// The sums each fluence cell keeps (i32), and the estimate's values (f32): 13 used.
+/// The sums each fluence cell keeps (i32), and the estimate's values (f32): 11 used.
 const SUMS_PER_CELL: u64 = 16;
 /// Fluence cells a workgroup of the blend covers (physical_photons_blend.wgsl).
 const CELLS_PER_GROUP: u32 = 64;
@@ -169,8 +169,9 @@ impl PhotonHistory {
 pub struct PhotonGrids {
     /// The fixed-point sums of the batch being traced (8 per cell).
     fluence: wgpu::Buffer,
-    /// The estimate: per cell the sun's fluence per unit irradiance, the sky's (rgb), the net
-    /// flux (xyz) and the radiance's second moment (6), f32.
+    /// The estimate: per cell the sun's fluence per unit irradiance, the sky's per unit
+    /// radiance of its two colours, the net flux (xyz) and the radiance's second moment (5),
+    /// f32.
     _estimate: wgpu::Buffer,
     batch_buffer: wgpu::Buffer,
     trace: wgpu::BindGroup,

@@ -7,10 +7,12 @@
 // and the sun (sky_shadow.rs); the sky's add from the start, so the grid holds the sky's
 // single scattering too. Photons enter where the box's outline, seen along their direction,
 // is: none is wasted on a miss. Each cell keeps 16 fixed-point sums (atomics, in the units of
-// `photon_units`): the sun's track length (times the power left), the sky's in red, green,
-// blue (times its radiance and 4π), the net flux's luminance along x, y, z (the radiance's
-// first moment), its second moment's xx, yy, zz, xy, xz, yz, and three unused. A photon
-// gathers its track while it stays in a cell and adds it once on leaving.
+// `photon_units`): the sun's track length (times the power left); the sky's, split between
+// its colour toward the horizon and its colour straight up (the sky's radiance mixes the two
+// by the height of where a photon comes from; times 4π); the net flux's luminance along x, y,
+// z (the radiance's first moment); its second moment's xx, yy, xy, xz, yz (zz is the
+// luminance's fluence less xx and yy); five unused. A photon gathers its track while it stays
+// in a cell and adds it once on leaving.
 
 @group(1) @binding(0) var density: texture_3d<f32>;
 @group(1) @binding(1) var density_sampler: sampler;
@@ -111,7 +113,7 @@ fn deposit(cell: u32, k: u32, value: f32, rng: ptr<function, u32>) {
 
 // The track gathered in one cell: its length times the power carried (`track`, in the sums'
 // units), the same along the direction (`flux`), and along its products (`square`: xx, yy,
-// zz; `cross_terms`: xy, xz, yz).
+// zz, of which zz is not kept; `cross_terms`: xy, xz, yz).
 struct Gathered {
     cell: u32,
     track: f32,
@@ -120,31 +122,29 @@ struct Gathered {
     cross_terms: vec3f,
 }
 
-// Adds a cell's gathered track to its sums: the sun's or the sky's (times `colour`), and the
-// flux times `luminance`.
-fn flush(g: Gathered, from_sun: bool, colour: vec3f, luminance: f32, rng: ptr<function, u32>) {
+// Adds a cell's gathered track to its sums: the sun's, or the sky's split by `up` (the share
+// of the sky's colour straight up in the photon's), and the moments times `luminance`.
+fn flush(g: Gathered, from_sun: bool, up: f32, luminance: f32, rng: ptr<function, u32>) {
     if g.cell == NO_CELL {
         return;
     }
     if from_sun {
         deposit(g.cell, 0u, g.track, rng);
     } else {
-        deposit(g.cell, 1u, g.track * colour.r, rng);
-        deposit(g.cell, 2u, g.track * colour.g, rng);
-        deposit(g.cell, 3u, g.track * colour.b, rng);
+        deposit(g.cell, 1u, g.track * (1.0 - up), rng);
+        deposit(g.cell, 2u, g.track * up, rng);
     }
     let flux = g.flux * luminance;
-    deposit(g.cell, 4u, flux.x, rng);
-    deposit(g.cell, 5u, flux.y, rng);
-    deposit(g.cell, 6u, flux.z, rng);
+    deposit(g.cell, 3u, flux.x, rng);
+    deposit(g.cell, 4u, flux.y, rng);
+    deposit(g.cell, 5u, flux.z, rng);
     let square = g.square * luminance;
     let cross_terms = g.cross_terms * luminance;
-    deposit(g.cell, 7u, square.x, rng);
-    deposit(g.cell, 8u, square.y, rng);
-    deposit(g.cell, 9u, square.z, rng);
-    deposit(g.cell, 10u, cross_terms.x, rng);
-    deposit(g.cell, 11u, cross_terms.y, rng);
-    deposit(g.cell, 12u, cross_terms.z, rng);
+    deposit(g.cell, 6u, square.x, rng);
+    deposit(g.cell, 7u, square.y, rng);
+    deposit(g.cell, 8u, cross_terms.x, rng);
+    deposit(g.cell, 9u, cross_terms.y, rng);
+    deposit(g.cell, 10u, cross_terms.z, rng);
 }
 
 @compute @workgroup_size(64)
@@ -160,16 +160,17 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
     let units = photon_units();
     var direction = frame.light_direction.xyz;
     // The sky's photons carry its radiance toward where they come from, times 4π (their
-    // directions are drawn evenly over the sphere), in the sky's unit.
-    var colour = vec3f(1.0);
+    // directions are drawn evenly over the sphere): `up` of its colour straight up, the rest
+    // of its colour toward the horizon.
+    var up = 0.0;
     var luminance = dot(frame.physical_sun.rgb, LUMINANCE) / units.flux;
     if !from_sun {
         let z = 2.0 * pcg(&rng) - 1.0;
         let a = 2.0 * PI * pcg(&rng);
         let s = sqrt(max(0.0, 1.0 - z * z));
         direction = vec3f(s * cos(a), s * sin(a), z);
-        colour = sky_radiance(-direction) * 4.0 * PI / units.sky;
-        luminance = dot(colour, LUMINANCE) * units.sky / units.flux;
+        up = saturate(-direction.y);
+        luminance = dot(sky_radiance(-direction), LUMINANCE) * 4.0 * PI / units.flux;
     }
     let entry = entry_point(direction, &rng);
     // Each photon stands for its share of the light through the outline, in the area's unit;
@@ -216,7 +217,7 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
                     let c = min(vec3u(uvw * res), vec3u(cells - 1u));
                     let cell = (c.z * cells + c.y) * cells + c.x;
                     if cell != gathered.cell {
-                        flush(gathered, from_sun, colour, luminance, &rng);
+                        flush(gathered, from_sun, up, luminance, &rng);
                         gathered = Gathered(cell, 0.0, vec3f(0.0), vec3f(0.0), vec3f(0.0));
                     }
                     let track = weight * length / units.length;
@@ -258,5 +259,5 @@ fn main(@builtin(global_invocation_id) id: vec3u, @builtin(num_workgroups) group
         }
         d = scatter(d, &rng);
     }
-    flush(gathered, from_sun, colour, luminance, &rng);
+    flush(gathered, from_sun, up, luminance, &rng);
 }

@@ -2,7 +2,7 @@
 // (physical_photons_blend.wgsl) turned into what the view march reads, in place of the
 // octaves' terms of the lighting grid. At every lighting-grid point, from the fluence grid's
 // cells (trilinear between their centres):
-//   φ = E_sun φ_sun + φ_sky, J = φ / 4π (the in-scattered radiance of the light scattered at
+//   φ = E_sun φ_sun + L_horizon φ_horizon + L_up φ_up, J = φ / 4π (the in-scattered radiance of the light scattered at
 //   least once, and of the sky's unscattered light, per unit σs, taken as isotropic), and the
 //   net flux over φ (for the P1 term, at most 1/3 so that the radiance (φ + 3 F·ω) / 4π stays
 //   positive), and the radiance's spread along the flux's axis n, a = (3 n·Q n / φ − 1) / 2
@@ -17,14 +17,14 @@
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 
 const VALUES_PER_CELL: u32 = 16u;
-const USED_VALUES: u32 = 13u;
+const USED_VALUES: u32 = 11u;
 
 // The estimate's values of a cell, clamped to the grid.
-fn sums(c: vec3i) -> array<f32, 13> {
+fn sums(c: vec3i) -> array<f32, 11> {
     let n = i32(frame.physical_photons.z);
     let k = clamp(c, vec3i(0), vec3i(n - 1));
     let base = u32((k.z * n + k.y) * n + k.x) * VALUES_PER_CELL;
-    var out: array<f32, 13>;
+    var out: array<f32, 11>;
     for (var i = 0u; i < USED_VALUES; i++) {
         out[i] = estimate[base + i];
     }
@@ -42,7 +42,7 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     let q = (vec3f(id) + 0.5) / f32(res) * cells - 0.5;
     let base = vec3i(floor(q));
     let f = q - floor(q);
-    var total: array<f32, 13>;
+    var total: array<f32, 11>;
     for (var corner = 0; corner < 8; corner++) {
         let offset = vec3i(corner & 1, (corner >> 1u) & 1, corner >> 2u);
         let w = select(1.0 - f.x, f.x, offset.x == 1) * select(1.0 - f.y, f.y, offset.y == 1)
@@ -52,8 +52,9 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
             total[i] += w * s[i];
         }
     }
-    let phi = frame.physical_sun.rgb * total[0] + vec3f(total[1], total[2], total[3]);
-    let flux = vec3f(total[4], total[5], total[6]);
+    let phi = frame.physical_sun.rgb * total[0] + frame.physical_sky_bottom.rgb * total[1]
+        + frame.physical_sky_top.rgb * total[2];
+    let flux = vec3f(total[3], total[4], total[5]);
     let j = phi / (4.0 * PI);
     let phi_luminance = max(dot(phi, LUMINANCE), 1e-9);
     var direction = flux / phi_luminance;
@@ -62,8 +63,10 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     var spread = 0.0;
     if reach > 1e-3 {
         let n = direction / reach;
-        let along = n * n * vec3f(total[7], total[8], total[9])
-            + 2.0 * vec3f(n.x * n.y, n.x * n.z, n.y * n.z) * vec3f(total[10], total[11], total[12]);
+        // zz is the luminance's fluence less xx and yy.
+        let square = vec3f(total[6], total[7], phi_luminance - total[6] - total[7]);
+        let along = n * n * square
+            + 2.0 * vec3f(n.x * n.y, n.x * n.z, n.y * n.z) * vec3f(total[8], total[9], total[10]);
         spread = clamp((3.0 * (along.x + along.y + along.z) / phi_luminance - 1.0) / 2.0, -0.5, 1.0);
     }
     if reach > 1.0 / 3.0 {
