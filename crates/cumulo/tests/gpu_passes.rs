@@ -15,8 +15,10 @@ use cumulo::{Camera, PerformanceSettings, Renderer, Settings};
 /// a 128² light map, a side-lit sun.
 /// How near the reference the blended estimate of `photon_estimates_converge_over_frames_and_
 /// restart_on_a_change` must be, as a share of the first frame's error: measured on lavapipe
-/// 0.55 (0.841/255 against 1.525/255), plus 0.15.
-const BLENDED_NOISE: f64 = 0.7;
+/// 0.71 (0.781/255 against 1.106/255; 0.55 with the sums of the day before, the first frame's
+/// error being one draw of its noise), plus 0.14. A batch replacing the estimate reads 1.66;
+/// the blend's steady state in theory, about 0.67.
+const BLENDED_NOISE: f64 = 0.85;
 
 fn small_cloud() -> Settings {
     let mut settings = Settings::default();

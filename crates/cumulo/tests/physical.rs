@@ -212,6 +212,15 @@ fn silhouettes_match_the_path_tracer() {
     );
 }
 
+/// How much darker the far cloud of the two-cloud sky is than alone, over its pixels (the
+/// right half of the image): cumulo's and the path tracer's.
+fn far_cloud_darkening(both: &Comparison, alone: &Comparison) -> (f64, f64) {
+    let right = |i: usize| i as u32 % physical_scenes::WIDTH > physical_scenes::WIDTH / 2;
+    let (ours_both, ref_both) = both.mean_luminance(right);
+    let (ours_alone, ref_alone) = alone.mean_luminance(right);
+    (1.0 - ours_both / ours_alone, 1.0 - ref_both / ref_alone)
+}
+
 /// A sky of two clouds along a low sun (issue 25): the near cloud between the sun and the far
 /// one. The whole sky within the held-out bound of the path tracer of its exported grid (both
 /// clouds over their union), and the far cloud darker than alone by the path tracer's amount
@@ -234,11 +243,7 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
         "two-clouds-low-sun: mean error {:.3} (allowed {HELD_OUT_RELATIVE_ERROR})",
         e.mean
     );
-    let right = |i: usize| i as u32 % physical_scenes::WIDTH > physical_scenes::WIDTH / 2;
-    let (ours_both, ref_both) = both.mean_luminance(right);
-    let (ours_alone, ref_alone) = alone.mean_luminance(right);
-    let ours = 1.0 - ours_both / ours_alone;
-    let reference = 1.0 - ref_both / ref_alone;
+    let (ours, reference) = far_cloud_darkening(&both, &alone);
     eprintln!(
         "the far cloud with the near one between it and the sun: {:.1}% darker than alone, \
          the path tracer {:.1}%",
@@ -289,11 +294,7 @@ fn photons_see_the_clouds_between_them_and_the_sun() {
             e.bias
         );
     }
-    let right = |i: usize| i as u32 % physical_scenes::WIDTH > physical_scenes::WIDTH / 2;
-    let (ours_both, ref_both) = both.mean_luminance(right);
-    let (ours_alone, ref_alone) = alone.mean_luminance(right);
-    let ours = 1.0 - ours_both / ours_alone;
-    let reference = 1.0 - ref_both / ref_alone;
+    let (ours, reference) = far_cloud_darkening(&both, &alone);
     eprintln!(
         "photons: the far cloud {:.1}% darker than alone, the path tracer {:.1}%",
         ours * 100.0,

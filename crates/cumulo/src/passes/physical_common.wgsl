@@ -131,3 +131,13 @@ fn photon_units() -> PhotonUnits {
         max(max(sun, brightest * 4.0 * PI), 1e-6),
     );
 }
+
+// One batch of photons (physical_photons.rs, `PhotonBatch`): photons traced, the batch's
+// number since its estimate started (their seed), its weight in the estimate (1 starts it
+// anew), unused.
+struct PhotonBatch {
+    photons: u32,
+    seed: u32,
+    weight: f32,
+    unused: u32,
+}

@@ -21,13 +21,6 @@
 @group(1) @binding(3) var entry_light: texture_2d<f32>;
 @group(1) @binding(4) var<uniform> batch: PhotonBatch;
 
-struct PhotonBatch {
-    photons: u32,
-    seed: u32,
-    weight: f32,
-    unused: u32,
-}
-
 // Fixed-point units per unit of the sums.
 const FLUENCE_SCALE: f32 = 4096.0;
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);

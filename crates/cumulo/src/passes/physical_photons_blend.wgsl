@@ -13,13 +13,6 @@
 @group(1) @binding(1) var<storage, read_write> estimate: array<f32>;
 @group(1) @binding(2) var<uniform> batch: PhotonBatch;
 
-struct PhotonBatch {
-    photons: u32,
-    seed: u32,
-    weight: f32,
-    unused: u32,
-}
-
 const FLUENCE_SCALE: f32 = 4096.0;
 const SUMS_PER_CELL: u32 = 16u;
 const USED_SUMS: u32 = 11u;
