@@ -242,6 +242,13 @@ impl SizedResources {
     }
 }
 
+impl SizedResources {
+    /// The photons' buffers, with `physical.multiple = "photons"`.
+    fn photons_mut(&mut self) -> Option<&mut PhotonGrids> {
+        self.physical.as_mut()?.photons.as_mut()
+    }
+}
+
 /// Texels per side of the shadow map, where the settings make one.
 pub(crate) fn shadow_size(settings: &Settings) -> Option<u32> {
     settings
@@ -731,12 +738,7 @@ impl CloudResources {
 
     /// Drops the photons' estimate, if any: the next lighting grid starts a new one.
     pub(crate) fn forget_photons(&mut self) {
-        if let Some(photons) = self
-            .sized
-            .physical
-            .as_mut()
-            .and_then(|grids| grids.photons.as_mut())
-        {
+        if let Some(photons) = self.sized.photons_mut() {
             photons.forget();
         }
     }
@@ -745,12 +747,7 @@ impl CloudResources {
     /// into its lighting grid: before the grid is made.
     pub(crate) fn prepare_photons(&mut self, queue: &wgpu::Queue) {
         let settings = &self.settings;
-        let Some(photons) = self
-            .sized
-            .physical
-            .as_mut()
-            .and_then(|grids| grids.photons.as_mut())
-        else {
+        let Some(photons) = self.sized.photons_mut() else {
             return;
         };
         // The box the grids span, relative to the volume's place: a drifting cloud keeps

@@ -41,9 +41,6 @@ pub const MAX_LOD: u32 = 3;
 /// shell no longer draws the cloud's lit side.
 pub const MIN_LOD_RESOLUTION: u32 = 16;
 
-/// The fewest photons a level of detail traces (`physical.photons`' least).
-const MIN_PHOTONS: u32 = 10_000;
-
 /// What the last frame of a [`Cloudscape`] did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CloudscapeStats {
@@ -415,7 +412,7 @@ pub fn cloud_settings(base: &Settings, cloud: &FieldCloud, half_box: Vec3, level
     s.physical.density_resolution = (base.physical.density_resolution / coarser).max(16);
     // As many photons per fluence cell as the base cloud's.
     let cells = (base.physical.density_resolution / s.physical.density_resolution).pow(3);
-    s.physical.photons = (base.physical.photons / cells.max(1)).max(MIN_PHOTONS);
+    s.physical.photons = (base.physical.photons / cells.max(1)).max(crate::settings::MIN_PHOTONS);
     let boards = &mut s.billboards;
     boards.count = 0;
     boards.extra = cloud_billboards(cloud, base.field.billboards, level);

@@ -295,6 +295,9 @@ pub struct PhysicalSettings {
     pub tone_map: ToneMap,
 }
 
+/// The fewest photons `physical.photons` allows.
+pub const MIN_PHOTONS: u32 = 10_000;
+
 impl Default for PhysicalSettings {
     fn default() -> Self {
         Self {
@@ -902,7 +905,7 @@ impl Settings {
         )?;
         in_range("physical.multiple_tail", physical.multiple_tail, 0.0, 4.0)?;
         in_range("physical.powder", physical.powder, 0.0, 1.0)?;
-        count_in("physical.photons", physical.photons, 10_000, 1 << 24)?;
+        count_in("physical.photons", physical.photons, MIN_PHOTONS, 1 << 24)?;
         count_in("physical.photon_frames", physical.photon_frames, 1, 64)?;
         vec3_in(
             "physical.sun_irradiance",

@@ -132,6 +132,11 @@ fn photon_units() -> PhotonUnits {
     );
 }
 
+// The photons' fixed-point units per unit of their sums, and the sums (and the estimate's
+// values) each fluence cell keeps (11 used; physical_photons.wgsl lists them).
+const FLUENCE_SCALE: f32 = 4096.0;
+const PHOTON_SUMS_PER_CELL: u32 = 16u;
+
 // One batch of photons (physical_photons.rs, `PhotonBatch`): photons traced, the batch's
 // number since its estimate started (their seed), its weight in the estimate (1 starts it
 // anew), unused.

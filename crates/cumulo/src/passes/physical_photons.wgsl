@@ -21,13 +21,10 @@
 @group(1) @binding(3) var entry_light: texture_2d<f32>;
 @group(1) @binding(4) var<uniform> batch: PhotonBatch;
 
-// Fixed-point units per unit of the sums.
-const FLUENCE_SCALE: f32 = 4096.0;
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 const PHOTONS_PER_GROUP: u32 = 64u;
 const MAX_COLLISIONS: u32 = 512u;
 const NO_CELL: u32 = 0xffffffffu;
-const SUMS_PER_CELL: u32 = 16u;
 
 // A PCG hash step (O'Neill 2014, as in Jarzynski and Olano 2020).
 fn pcg(state: ptr<function, u32>) -> f32 {
@@ -100,7 +97,7 @@ fn deposit(cell: u32, k: u32, value: f32, rng: ptr<function, u32>) {
     let whole = floor(scaled);
     let rounded = i32(whole) + i32(pcg(rng) < scaled - whole);
     if rounded != 0 {
-        atomicAdd(&fluence[cell * SUMS_PER_CELL + k], rounded);
+        atomicAdd(&fluence[cell * PHOTON_SUMS_PER_CELL + k], rounded);
     }
 }
 

@@ -13,8 +13,6 @@
 @group(1) @binding(1) var<storage, read_write> estimate: array<f32>;
 @group(1) @binding(2) var<uniform> batch: PhotonBatch;
 
-const FLUENCE_SCALE: f32 = 4096.0;
-const SUMS_PER_CELL: u32 = 16u;
 const USED_SUMS: u32 = 11u;
 
 @compute @workgroup_size(64)
@@ -27,7 +25,7 @@ fn main(@builtin(global_invocation_id) id: vec3u) {
     let cell = (frame.volume_max.xyz - frame.volume_min.xyz) / f32(cells);
     let volume = cell.x * cell.y * cell.z;
     let per_sum = units.length * units.area / (0.5 * f32(batch.photons) * volume * FLUENCE_SCALE);
-    let base = id.x * SUMS_PER_CELL;
+    let base = id.x * PHOTON_SUMS_PER_CELL;
     for (var k = 0u; k < USED_SUMS; k++) {
         // The sun's per unit irradiance, the sky's per unit radiance (its photons carry 4π),
         // the moments in the flux's unit.

@@ -16,14 +16,13 @@
 
 const LUMINANCE: vec3f = vec3f(0.2126, 0.7152, 0.0722);
 
-const VALUES_PER_CELL: u32 = 16u;
 const USED_VALUES: u32 = 11u;
 
 // The estimate's values of a cell, clamped to the grid.
 fn sums(c: vec3i) -> array<f32, 11> {
     let n = i32(frame.physical_photons.z);
     let k = clamp(c, vec3i(0), vec3i(n - 1));
-    let base = u32((k.z * n + k.y) * n + k.x) * VALUES_PER_CELL;
+    let base = u32((k.z * n + k.y) * n + k.x) * PHOTON_SUMS_PER_CELL;
     var out: array<f32, 11>;
     for (var i = 0u; i < USED_VALUES; i++) {
         out[i] = estimate[base + i];
