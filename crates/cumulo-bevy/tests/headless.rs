@@ -257,7 +257,12 @@ fn difference(a: &[u8], b: &[u8]) -> (f64, f64) {
 /// system are drawn in a later frame, as the library draws them.
 #[test]
 fn physical_clouds_and_settings_edited_at_run_time_match_the_library() {
-    let physical = preset("paper-fig9-physical");
+    let mut physical = preset("paper-fig9-physical");
+    // The default photons blend a batch into their estimate each frame, and Bevy draws a few
+    // frames before the one read back while the library's is its first: the octaves keep the
+    // two comparable pixel for pixel. The photons' passes are the library's own, checked in its
+    // tests (tests/physical.rs, tests/gpu_passes.rs).
+    physical.physical.multiple = cumulo::MultipleScattering::Octaves;
     let mut edited = physical.clone();
     edited.physical.extinction *= 0.4;
     edited.sun.position = [-20.0, 30.0, 10.0];

@@ -30,6 +30,10 @@ fn settings(lighting: cumulo::Lighting) -> cumulo::Settings {
         ..cumulo::Settings::default()
     };
     settings.physical.density_resolution = 32;
+    // Bevy draws a few frames before the one read back, the library one: the default photons
+    // would differ between them by the batches blended in since (the shadows do not depend on
+    // them, the cloud's light does).
+    settings.physical.multiple = cumulo::MultipleScattering::Octaves;
     let centre = Vec3::from(settings.volume.position);
     settings.sun.position = (centre + Vec3::new(0.35, 1.0, 0.2).normalize() * 30.0).to_array();
     settings

@@ -1,14 +1,14 @@
 //! Physical lighting against the path-traced reference set (docs/PHYSICAL.md): prints each
 //! scene's relative luminance error and silhouette IoU, fit scenes, held-out scenes and the
-//! fresh held-out scenes (never used to choose anything) apart, and can search the
-//! multiple-scattering weights on the fit scenes alone.
+//! fresh held-out scenes (never used to choose anything) apart, and can search the octave
+//! model's weights on the fit scenes alone.
 //!
 //! ```sh
 //! cargo run --release -p cumulo --example physical_fit                     # the defaults
-//! cargo run --release -p cumulo --example physical_fit -- octave_extinction=0.5 powder=0.2
-//! cargo run --release -p cumulo --example physical_fit -- --search 60      # random search
 //! cargo run --release -p cumulo --example physical_fit -- --scenes inside,below
-//! cargo run --release -p cumulo --example physical_fit -- --photons   # multiple = "photons"
+//! cargo run --release -p cumulo --example physical_fit -- --octaves   # multiple = "octaves"
+//! cargo run --release -p cumulo --example physical_fit -- --octaves octave_extinction=0.5
+//! cargo run --release -p cumulo --example physical_fit -- --search 60  # the octaves' weights
 //! # any other scene file of tests/physical (a diagnostic variant) is reported apart
 //! ```
 
@@ -50,19 +50,20 @@ fn with_physical(settings: &Settings, changes: &[(String, f64)]) -> Settings {
     Settings::from_toml_str(&toml::to_string(&table).expect("TOML")).expect("valid settings")
 }
 
-/// `--photons`: every scene with `physical.multiple = "photons"`.
-fn photons_asked() -> bool {
-    std::env::args().any(|a| a == "--photons")
+/// `--octaves` (or `--search`, which varies their weights): every scene with
+/// `physical.multiple = "octaves"`; else the scenes' own (the default, photons).
+fn octaves_asked() -> bool {
+    std::env::args().any(|a| a == "--octaves" || a == "--search")
 }
 
 fn evaluate(gpu: &GpuContext, names: &[&str], changes: &[(String, f64)]) -> Vec<Errors> {
-    let photons = photons_asked();
+    let octaves = octaves_asked();
     names
         .iter()
         .map(|name| {
             let mut settings = with_physical(&physical_scenes::scene(name), changes);
-            if photons {
-                settings.physical.multiple = cumulo::MultipleScattering::Photons;
+            if octaves {
+                settings.physical.multiple = cumulo::MultipleScattering::Octaves;
             }
             Comparison::new(gpu, name, &settings).errors()
         })
@@ -106,7 +107,7 @@ fn main() {
     let mut only: Option<Vec<String>> = None;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
-        if arg == "--photons" {
+        if arg == "--octaves" {
             continue;
         } else if arg == "--search" {
             search = args.next().and_then(|n| n.parse().ok()).unwrap_or(40);
@@ -120,7 +121,9 @@ fn main() {
                 .unwrap_or_else(|_| panic!("{arg}: not a number"));
             changes.push((key.to_string(), value));
         } else {
-            panic!("unknown argument {arg}: write key=value or --search N");
+            panic!(
+                "unknown argument {arg}: write key=value, --octaves, --scenes A,B or --search N"
+            );
         }
     }
     let pick = |names: &[&'static str]| -> Vec<&'static str> {

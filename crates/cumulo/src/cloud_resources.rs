@@ -1008,6 +1008,13 @@ impl CloudPool {
         &mut self.slots
     }
 
+    /// Drops every slot's photon estimate: the next lighting grids start new ones.
+    pub(crate) fn forget_photons(&mut self) {
+        for slot in &mut self.slots {
+            slot.cloud.forget_photons();
+        }
+    }
+
     /// Forgets every slot.
     pub(crate) fn clear(&mut self) {
         self.slots.clear();

@@ -24,6 +24,7 @@ use crate::noise::NoiseVolume;
 use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
 use crate::passes::physical::{JointAtlas, JointMember, JointMembers, JOINT_ATLAS_RESOLUTION};
+use crate::passes::physical_photons;
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
@@ -437,6 +438,9 @@ impl Renderer {
         self.casters.clear();
         self.splat_plan = SplatPlan::default();
         self.prepared = None;
+        if !physical_photons::lights_alike(settings, &self.requested) {
+            self.pool.forget_photons();
+        }
         if *settings != self.requested {
             // The time of day alone relights the same clouds: the history stays, clamped.
             let mut same_clouds = settings.clone();

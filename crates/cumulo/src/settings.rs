@@ -207,11 +207,12 @@ pub enum ToneMap {
 #[serde(rename_all = "lowercase")]
 pub enum MultipleScattering {
     /// Wrenninge et al.'s octaves, with weights fitted on path-traced scenes
-    /// (`scattering_octaves`, `octave_*`, `multiple_tail`).
-    #[default]
+    /// (`scattering_octaves`, `octave_*`, `multiple_tail`): cheaper, for comparison and weak
+    /// hardware.
     Octaves,
     /// Computed: photons from the sun and the sky traced through the extinction grid, their
     /// track lengths gathered into a grid of the fluence (`photons` of them; docs/PHYSICAL.md).
+    #[default]
     Photons,
 }
 
@@ -319,7 +320,7 @@ impl Default for PhysicalSettings {
             octave_eccentricity: 0.541,
             multiple_tail: 0.085,
             powder: 0.0,
-            multiple: MultipleScattering::Octaves,
+            multiple: MultipleScattering::Photons,
             photons: 2_000_000,
             photon_frames: 32,
             sun_irradiance: [6.0, 5.8, 5.4],

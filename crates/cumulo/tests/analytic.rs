@@ -251,7 +251,8 @@ fn a_uniform_box_covers_as_beer_lambert_says() {
     let (width, height) = (96u32, 54u32);
     let gpu = gpu();
     for (eye, sigma) in [([5.0f32, 8.0, 28.0], 0.08f32), ([-30.0, -6.0, 12.0], 0.2)] {
-        let mut settings = one_sphere(30.0);
+        // The coverage alone: the scattering does not change it.
+        let mut settings = common::octaves(one_sphere(30.0));
         settings.lighting = Lighting::Physical;
         settings.physical.extinction = sigma;
         settings.physical.erosion = 0.0;

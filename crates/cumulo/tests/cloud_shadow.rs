@@ -25,7 +25,7 @@ fn scene(lighting: Lighting) -> Settings {
         ..Settings::default()
     };
     settings.physical.density_resolution = 32;
-    settings
+    common::octaves(settings)
 }
 
 /// Points of the ground plane around the cloud (64 units square: the shadow of a low sun is long), `GROUND`² of them.

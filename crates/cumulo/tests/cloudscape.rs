@@ -34,7 +34,7 @@ fn sky(lighting: Lighting) -> Settings {
         settings.sun.visible = false;
         settings.physical.density_resolution = 32;
     }
-    settings
+    common::octaves(settings)
 }
 
 /// Renders `camera` at `time` into a new RGBA8 target; the pixels and the cloudscape's stats.

@@ -16,7 +16,7 @@ fn at(lighting: Lighting, elevation: f32) -> Settings {
         Lighting::Paper => "paper-fig9",
         Lighting::Physical => "paper-fig9-physical",
     };
-    let mut settings = cumulo::presets::preset(name).expect("preset");
+    let mut settings = common::octaves(cumulo::presets::preset(name).expect("preset"));
     settings.daylight.enabled = true;
     settings.daylight.azimuth_degrees = 200.0;
     settings.daylight.elevation_degrees = elevation;

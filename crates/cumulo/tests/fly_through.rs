@@ -32,7 +32,7 @@ fn camera(center: Vec3, i: usize, frames: usize, base: &Camera) -> Camera {
 /// The frames' luminance in the target's own units, per pixel.
 fn fly(preset: &str, format: wgpu::TextureFormat, count: usize) -> Vec<Vec<f32>> {
     let gpu = gpu();
-    let settings = presets::preset(preset).expect("preset");
+    let settings = common::octaves(presets::preset(preset).expect("preset"));
     let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &settings).expect("renderer");
     let target = OffscreenTarget::new(&gpu.device, WIDTH, HEIGHT, format).expect("target");
     let base = Camera::from(&settings.camera);

@@ -261,6 +261,12 @@ fn small_settings() -> impl Strategy<Value = Settings> {
             // (no clouds drawn, a coverage outside [0, 1]).
             s.field.max_visible = count % 8;
             s.field.coverage = 0.5 + fluff.2 * 2.75;
+            // Physical presets: either model of the orders above the first, the photons (the
+            // default) at their fewest, so that each case's new estimate costs little.
+            if count % 3 == 0 {
+                s.physical.multiple = cumulo::MultipleScattering::Octaves;
+            }
+            s.physical.photons = cumulo::settings::MIN_PHOTONS;
             s
         })
 }

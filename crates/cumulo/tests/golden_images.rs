@@ -68,18 +68,22 @@ fn every_preset_matches_its_golden_image() {
     for name in presets::NAMES {
         let settings = presets::preset(name).expect("preset");
         // The light and fog volumes do not pay at this size: the frame as shipped leaves them
-        // out, so render with them forced too. Both must match the golden image.
-        let mut forced = settings.clone();
-        forced.performance.automatic = false;
-        let mut forced_renderer = renderer(&gpu, &forced);
-        let with_grids = render(&gpu, &mut forced_renderer, &forced, WIDTH, HEIGHT, 1.0);
+        // out, so render with them forced too. Both must match the golden image. They are paper
+        // lighting's: physical lighting's passes read neither, so its presets are drawn as
+        // shipped alone (each first frame of photons costs seconds on lavapipe).
+        let mut images = Vec::new();
+        if settings.lighting == cumulo::Lighting::Paper {
+            let mut forced = settings.clone();
+            forced.performance.automatic = false;
+            let mut forced_renderer = renderer(&gpu, &forced);
+            let with_grids = render(&gpu, &mut forced_renderer, &forced, WIDTH, HEIGHT, 1.0);
+            images.push(("with the grids forced", with_grids));
+        }
         let mut renderer = renderer(&gpu, &settings);
         let actual = render(&gpu, &mut renderer, &settings, WIDTH, HEIGHT, 1.0);
+        images.push(("as shipped", actual));
         assert_no_wgpu_errors(&gpu);
-        for (what, image) in [
-            ("with the grids forced", &with_grids),
-            ("as shipped", &actual),
-        ] {
+        for (what, image) in &images {
             if bless {
                 break;
             }
@@ -106,7 +110,8 @@ fn every_preset_matches_its_golden_image() {
         }
         if bless {
             let path = golden_dir().join(format!("{name}.png"));
-            image::save_buffer(&path, &actual, WIDTH, HEIGHT, image::ColorType::Rgba8)
+            let (_, shipped) = images.last().expect("the frame as shipped");
+            image::save_buffer(&path, shipped, WIDTH, HEIGHT, image::ColorType::Rgba8)
                 .expect("write golden image");
         }
     }

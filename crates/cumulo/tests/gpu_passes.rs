@@ -583,6 +583,7 @@ fn kept_physical_grids_follow_a_changed_lighting_setting() {
     first.physical.density_resolution = 32;
     first.performance.revoxelize_voxels = 1.0;
     first.noise.wind = [0.0; 3];
+    first.physical.multiple = cumulo::MultipleScattering::Octaves;
     let mut weights = first.clone();
     weights.physical.octave_contribution = 0.5;
     let mut photons = weights.clone();
@@ -614,14 +615,13 @@ fn kept_physical_grids_follow_a_changed_lighting_setting() {
 /// the whole estimate, each later one a share (`photons / photon_frames`) blended in, so that
 /// after a dozen frames the image is nearer a 16-times-more-photons reference than the first
 /// frame's (the blend averages the batches' noise, and does not drift), and each frame
-/// differs from the one before (a new batch went in); a changed albedo starts anew: that frame
-/// is a fresh renderer's, byte for byte.
+/// differs from the one before (a new batch went in); a changed albedo, then a changed
+/// extinction, starts anew: that frame is a fresh renderer's, byte for byte.
 #[test]
 fn photon_estimates_converge_over_frames_and_restart_on_a_change() {
     let mut settings = small_cloud();
     settings.lighting = cumulo::Lighting::Physical;
     settings.physical.density_resolution = 32;
-    settings.physical.multiple = cumulo::MultipleScattering::Photons;
     settings.physical.photons = 100_000;
     settings.physical.photon_frames = 4;
     settings.noise.wind = [0.0; 3];
@@ -688,6 +688,17 @@ fn photon_estimates_converge_over_frames_and_restart_on_a_change() {
     assert!(
         after == first_frame(&darker),
         "a changed albedo blended into the old estimate"
+    );
+    // The extinction is not in the estimate's key (a sky's cloud fades by it, and blends in):
+    // a user's change of it starts anew all the same.
+    let mut thinner = darker.clone();
+    thinner.physical.extinction *= 0.5;
+    live.set_settings(&gpu.device, &gpu.queue, &thinner)
+        .expect("valid settings");
+    let after = render(&gpu, &mut live, &thinner, width, height, 1.4);
+    assert!(
+        after == first_frame(&thinner),
+        "a changed extinction blended into the old estimate"
     );
     assert_no_wgpu_errors(&gpu);
 }

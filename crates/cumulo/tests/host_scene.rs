@@ -552,7 +552,7 @@ const CUT_MARGIN: f64 = 0.02;
 /// and for a sky of one cloud in its place.
 #[test]
 fn physical_clouds_are_hidden_and_cut_by_the_scene() {
-    let mut single = small_cloud();
+    let mut single = common::octaves(small_cloud());
     single.lighting = Lighting::Physical;
     single.physical.density_resolution = 32;
     let gpu = gpu();
@@ -765,7 +765,7 @@ fn transparent_layers_composite_to_the_kept_frame() {
     ];
     // Each with the one cloud, and with a sky of one cloud in its place.
     for ((lighting, format), sky) in cases.into_iter().flat_map(|c| [(c, false), (c, true)]) {
-        let mut settings = small_cloud();
+        let mut settings = common::octaves(small_cloud());
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
         if sky {
@@ -896,7 +896,7 @@ fn render_scale_keeps_the_scene_edges() {
     let cases = [(Lighting::Paper, unorm), (Lighting::Physical, float)];
     let runs = cases.into_iter().flat_map(|c| [(c, false), (c, true)]);
     for (((lighting, format), sky), recorded) in runs.zip(SCALE_RECORDED) {
-        let mut settings = small_cloud();
+        let mut settings = common::octaves(small_cloud());
         settings.lighting = lighting;
         settings.physical.density_resolution = 32;
         let gpu = gpu();

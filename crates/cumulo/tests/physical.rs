@@ -1,14 +1,17 @@
 //! Physical lighting against a path tracer: each scene of `tests/physical/` rendered here in
 //! linear HDR and compared over the cloud's pixels with the committed Mitsuba 3 reference of
 //! the same extinction grid (made by `tools/physical_references.sh`; this test needs no
-//! Mitsuba). The multiple-scattering weights were fitted on the fit scenes only; the held-out
-//! scenes (other clouds, suns, a camera below and one inside the cloud, one phase lobe) check
-//! that the model holds beyond them. The numbers are in docs/PHYSICAL.md.
+//! Mitsuba). Both models of the orders above the first are checked: the default, computed by
+//! photons (nothing fitted; issue 27's bounds on every scene), and the octaves kept as an option
+//! (`physical.multiple = "octaves"`), whose weights were fitted on the fit scenes only; the
+//! held-out scenes (other clouds, suns, a camera below and one inside the cloud, one phase lobe)
+//! check that each model holds beyond them. The numbers are in docs/PHYSICAL.md.
 
 mod common;
 mod physical_scenes;
 
 use common::{assert_no_wgpu_errors, gpu};
+use cumulo::MultipleScattering;
 use physical_scenes::{Comparison, Errors, FIT, FRESH, HELD_OUT};
 
 /// The largest mean relative luminance error allowed over a fit scene's cloud pixels: measured
@@ -39,9 +42,10 @@ const REGRESSION: f64 = 0.02;
 /// How much a scene's silhouette IoU with the path tracer's may fall below its recorded value.
 const IOU_DROP: f64 = 0.02;
 
-/// Each scene's mean relative luminance error and silhouette IoU (cloud pixels of coverage
-/// over 0.2 in cumulo's image and in the path tracer's coverage) as recorded on lavapipe on
-/// 2026-12-20 (docs/PHYSICAL.md): the fit scenes, the held-out, the fresh held-out, the sky.
+/// Each scene's mean relative luminance error with `multiple = "octaves"` and its silhouette
+/// IoU (cloud pixels of coverage over 0.2 in cumulo's image and in the path tracer's coverage)
+/// as recorded on lavapipe on 2026-12-20 (docs/PHYSICAL.md): the fit scenes, the held-out, the
+/// fresh held-out, the sky.
 /// A change that moves a scene's error on purpose records its new value here, in the same
 /// commit, with the reason.
 const RECORDED: [(&str, f64, f64); 23] = [
@@ -90,17 +94,31 @@ fn against_the_record(name: &str, e: &Errors) -> Option<String> {
     })
 }
 
-fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
-    compare_over(gpu, name, 1000)
+/// Scene `name` with the orders above the first lit by `model`.
+fn scene_with(name: &str, model: MultipleScattering) -> cumulo::Settings {
+    let mut settings = physical_scenes::scene(name);
+    settings.physical.multiple = model;
+    settings
 }
 
-/// [`compare`], the scene's clouds covering at least `pixels` pixels.
-fn compare_over(gpu: &cumulo::headless::GpuContext, name: &str, pixels: usize) -> Comparison {
-    let comparison = Comparison::new(gpu, name, &physical_scenes::scene(name));
+/// Scene `name` with the octave model against its path-traced reference.
+fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
+    compare_over(gpu, name, MultipleScattering::Octaves, 1000)
+}
+
+/// Scene `name` lit by `model` against its path-traced reference, its clouds covering at least
+/// `pixels` pixels.
+fn compare_over(
+    gpu: &cumulo::headless::GpuContext,
+    name: &str,
+    model: MultipleScattering,
+    pixels: usize,
+) -> Comparison {
+    let comparison = Comparison::new(gpu, name, &scene_with(name, model));
     let e = comparison.errors();
     eprintln!(
-        "{name}: {} cloud pixels, relative luminance error mean {:.3}, median {:.3}, 90th \
-         percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
+        "{name} ({model:?}): {} cloud pixels, relative luminance error mean {:.3}, median \
+         {:.3}, 90th percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
         e.pixels, e.mean, e.median, e.p90, e.bias, e.iou
     );
     assert!(
@@ -138,15 +156,15 @@ fn assert_scenes_close(names: &[&str], bound: f64) -> Vec<Errors> {
     errors
 }
 
-/// The scenes the weights were fitted on.
+/// The scenes the octaves' weights were fitted on, with the octaves.
 #[test]
 fn fit_scenes_match_the_path_tracer() {
     assert_scenes_close(&FIT, FIT_RELATIVE_ERROR);
 }
 
-/// The scenes held out of the fit, the camera inside the cloud among them: each within the
-/// issue's 15%, closer together, and no overall bias (cumulo neither darker nor brighter on
-/// average).
+/// The scenes held out of the octaves' fit, the camera inside the cloud among them, with the
+/// octaves: each within issue 10's 15%, closer together, and no overall bias (cumulo neither
+/// darker nor brighter on average).
 #[test]
 fn held_out_scenes_match_the_path_tracer_without_bias() {
     let errors = assert_scenes_close(&HELD_OUT, HELD_OUT_RELATIVE_ERROR);
@@ -164,16 +182,17 @@ fn held_out_scenes_match_the_path_tracer_without_bias() {
 
 /// The fresh held-out scenes (issue 26: a stratocumulus sheet from below, a towering cumulus, a
 /// cluster of three, a thin wisp, a cloud seen from above, another medium), frozen before any
-/// further change to the physical model and never used to choose anything: each as it came
-/// out, no worse than recorded, and with its silhouette where the path tracer's is. Issue 27's
-/// target (10% on every scene) is not asserted yet; docs/PHYSICAL.md reports them apart.
+/// further change to the physical model and never used to choose anything, with the octaves:
+/// each as it came out, no worse than recorded, and with its silhouette where the path tracer's
+/// is. Issue 27's 10% on every scene holds for the default model, the photons
+/// ([`computed_multiple_scattering_holds_every_scene`]), not for the octaves.
 #[test]
 fn fresh_held_out_scenes_hold_their_recorded_errors() {
     let gpu = gpu();
     let mut failures = Vec::new();
     let mut errors = Vec::new();
     for name in FRESH {
-        let e = compare_over(&gpu, name, 500).errors();
+        let e = compare_over(&gpu, name, MultipleScattering::Octaves, 500).errors();
         failures.extend(against_the_record(name, &e));
         errors.push(e);
     }
@@ -187,7 +206,8 @@ fn fresh_held_out_scenes_hold_their_recorded_errors() {
 /// until issue 26): over the twenty-three scenes, the IoU of the cloud masks (coverage over
 /// 0.2 in cumulo's alpha and in the path tracer's `--coverage` image) at least
 /// [`SILHOUETTE_IOU`]; each scene also within [`IOU_DROP`] of its recorded IoU, in the tests
-/// above.
+/// above. The coverage does not depend on how the light is scattered: the scenes are rendered
+/// with the octaves, which cost less.
 #[test]
 fn silhouettes_match_the_path_tracer() {
     for name in FIT.iter().chain(&HELD_OUT).chain(&FRESH) {
@@ -199,7 +219,8 @@ fn silhouettes_match_the_path_tracer() {
     let gpu = gpu();
     let mut failures = Vec::new();
     for (name, ..) in RECORDED {
-        let e = Comparison::new(&gpu, name, &physical_scenes::scene(name)).errors();
+        let settings = scene_with(name, MultipleScattering::Octaves);
+        let e = Comparison::new(&gpu, name, &settings).errors();
         eprintln!("{name}: silhouette IoU {:.3}", e.iou);
         if e.iou < SILHOUETTE_IOU {
             failures.push(format!("{name}: IoU {:.3}", e.iou));
@@ -221,15 +242,21 @@ fn far_cloud_darkening(both: &Comparison, alone: &Comparison) -> (f64, f64) {
     (1.0 - ours_both / ours_alone, 1.0 - ref_both / ref_alone)
 }
 
-/// A sky of two clouds along a low sun (issue 25): the near cloud between the sun and the far
-/// one. The whole sky within the held-out bound of the path tracer of its exported grid (both
+/// A sky of two clouds along a low sun (issue 25), with the octaves: the near cloud between the
+/// sun and the far one. The whole sky within the held-out bound of the path tracer of its
+/// exported grid (both
 /// clouds over their union), and the far cloud darker than alone by the path tracer's amount
 /// within ±25% of it (over the far cloud's pixels, the right half of the image).
 #[test]
 fn clouds_shade_each_other_as_in_the_path_tracer() {
     let gpu = gpu();
     let both = compare(&gpu, "two-clouds-low-sun");
-    let alone = compare_over(&gpu, "two-clouds-far-alone", 400);
+    let alone = compare_over(
+        &gpu,
+        "two-clouds-far-alone",
+        MultipleScattering::Octaves,
+        400,
+    );
     let e = both.errors();
     for (name, errors) in [
         ("two-clouds-low-sun", &e),
@@ -261,7 +288,7 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
 }
 
-/// The same sky of two clouds with `physical.multiple = "photons"`: each cloud's photons fly
+/// The same sky of two clouds with the default photons: each cloud's photons fly
 /// through its own grid, the sun's dimmed by the other cloud between (as single scattering is).
 /// The sky within issue 27's 10% of the path tracer, and the far cloud darker than alone by the
 /// path tracer's amount within ±25% of it.
@@ -269,9 +296,7 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
 fn photons_see_the_clouds_between_them_and_the_sun() {
     let gpu = gpu();
     let with_photons = |name: &str| {
-        let mut settings = physical_scenes::scene(name);
-        settings.physical.multiple = cumulo::MultipleScattering::Photons;
-        let comparison = Comparison::new(&gpu, name, &settings);
+        let comparison = Comparison::new(&gpu, name, &physical_scenes::scene(name));
         let e = comparison.errors();
         eprintln!(
             "{name} (photons): mean {:.3}, bias {:+.3}, {} cloud pixels",
@@ -307,40 +332,45 @@ fn photons_see_the_clouds_between_them_and_the_sun() {
     assert_no_wgpu_errors(&gpu);
 }
 
-/// The looks people expect: a darker base when lit from above (front- and side-lit), by about
-/// the path tracer's ratio of base to top, and the silver lining of a back-lit cloud (its thin edge, coverage under 0.9, brighter than the
-/// thick core, over 0.99, by about the reference's factor).
+/// The looks people expect, with either model: a darker base when lit from above (front- and
+/// side-lit), by about the path tracer's ratio of base to top, and the silver lining of a
+/// back-lit cloud (its thin edge, coverage under 0.9, brighter than the thick core, over 0.99,
+/// by about the reference's factor).
 #[test]
 fn darker_base_and_silver_lining_as_in_the_path_tracer() {
     let gpu = gpu();
-    for name in ["front-lit", "side-lit"] {
-        let (ours, reference) = compare(&gpu, name).base_over_top();
-        eprintln!("{name}: base / top luminance {ours:.3} (reference {reference:.3})");
-        assert!(
-            reference < 0.9 && ours < 0.9,
-            "{name}: no darker base: {ours:.3}, reference {reference:.3}"
+    let mut failures = Vec::new();
+    for model in [MultipleScattering::Photons, MultipleScattering::Octaves] {
+        for name in ["front-lit", "side-lit"] {
+            let (ours, reference) = compare_over(&gpu, name, model, 1000).base_over_top();
+            eprintln!(
+                "{name} ({model:?}): base / top luminance {ours:.3} (reference {reference:.3})"
+            );
+            // As dark as the path tracer's: measured (octaves) 0.760 against 0.733 (front-lit,
+            // +3.7%) and 0.693 against 0.740 (side-lit, -6.4%); bound 10% of the reference's.
+            if reference >= 0.9 || ours >= 0.9 || (ours / reference - 1.0).abs() >= 0.10 {
+                failures.push(format!(
+                    "{name} ({model:?}): base / top {ours:.3}, the path tracer {reference:.3} \
+                     (allowed under 0.9 and ±10% of it)"
+                ));
+            }
+        }
+        let comparison = compare_over(&gpu, "back-lit", model, 1000);
+        let thin = comparison.mean_luminance(|i| comparison.ours[i][3] < 0.9);
+        let core = comparison.mean_luminance(|i| comparison.ours[i][3] > 0.99);
+        let (ours, reference) = (thin.0 / core.0, thin.1 / core.1);
+        eprintln!(
+            "back-lit ({model:?}): edge / core luminance {ours:.3} (reference {reference:.3})"
         );
-        // As dark as the path tracer's: measured 0.760 against 0.733 (front-lit, +3.7%) and
-        // 0.693 against 0.740 (side-lit, -6.4%); bound 10% of the reference's.
-        assert!(
-            (ours / reference - 1.0).abs() < 0.10,
-            "{name}: base / top {ours:.3}, the path tracer {reference:.3} (allowed ±10%)"
-        );
+        if reference <= 1.3 || ours <= 1.3 || (ours / reference - 1.0).abs() >= 0.15 {
+            failures.push(format!(
+                "back-lit ({model:?}): silver lining {ours:.3}, the path tracer {reference:.3} \
+                 (allowed over 1.3 and ±15% of it)"
+            ));
+        }
     }
-    let comparison = compare(&gpu, "back-lit");
-    let thin = comparison.mean_luminance(|i| comparison.ours[i][3] < 0.9);
-    let core = comparison.mean_luminance(|i| comparison.ours[i][3] > 0.99);
-    let (ours, reference) = (thin.0 / core.0, thin.1 / core.1);
-    eprintln!("back-lit: edge / core luminance {ours:.3} (reference {reference:.3})");
-    assert!(
-        reference > 1.3 && ours > 1.3,
-        "no silver lining: {ours:.3}, reference {reference:.3}"
-    );
-    assert!(
-        (ours / reference - 1.0).abs() < 0.15,
-        "silver lining {ours:.3} vs {reference:.3}"
-    );
     assert_no_wgpu_errors(&gpu);
+    assert!(failures.is_empty(), "{failures:?}");
 }
 
 /// The cloud's soft edge: pixels of coverage between 0.05 and 0.95, where the cloud is neither
@@ -358,7 +388,8 @@ fn soft_edge(coverage: &[f32]) -> usize {
 #[test]
 fn detail_erosion_makes_the_edges_billowy() {
     let gpu = gpu();
-    let mut settings = physical_scenes::scene("front-lit");
+    // The coverage does not depend on how the light is scattered: the octaves cost less.
+    let mut settings = scene_with("front-lit", MultipleScattering::Octaves);
     let coverage = |settings: &cumulo::Settings| -> Vec<f32> {
         physical_scenes::render_linear(&gpu, settings)
             .iter()
@@ -377,7 +408,7 @@ fn detail_erosion_makes_the_edges_billowy() {
 }
 
 /// Issue 27's bound on every scene: the mean relative luminance error of multiple scattering
-/// computed (`physical.multiple = "photons"`) at most 10%.
+/// computed (`physical.multiple = "photons"`, the default) at most 10%.
 const COMPUTED_RELATIVE_ERROR: f64 = 0.10;
 /// Issue 27's bound on each scene's bias: within ±5%.
 const COMPUTED_BIAS: f64 = 0.05;
@@ -424,10 +455,13 @@ const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
 fn computed_multiple_scattering_holds_every_scene() {
     let gpu = gpu();
     let mut failures = Vec::new();
+    assert_eq!(
+        cumulo::Settings::default().physical.multiple,
+        MultipleScattering::Photons,
+        "the photons are the default"
+    );
     for (name, recorded_mean, recorded_bias) in COMPUTED_RECORDED {
-        let mut settings = physical_scenes::scene(name);
-        settings.physical.multiple = cumulo::MultipleScattering::Photons;
-        let e = Comparison::new(&gpu, name, &settings).errors();
+        let e = Comparison::new(&gpu, name, &physical_scenes::scene(name)).errors();
         eprintln!(
             "{name} (photons): mean {:.3} (recorded {recorded_mean:.3}), bias {:+.3}",
             e.mean, e.bias

@@ -41,7 +41,7 @@ fn row_of_clouds(lighting: Lighting, centres: &[[f32; 3]]) -> Settings {
         s.sun.visible = false;
         s.physical.density_resolution = 32;
     }
-    s
+    common::octaves(s)
 }
 
 fn frame(gpu: &GpuContext, settings: &Settings) -> Vec<u8> {
@@ -272,6 +272,7 @@ fn clouds_out_of_view_cast_their_shadows_into_it() {
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
     settings.lighting = Lighting::Physical;
     settings.physical.density_resolution = 32;
+    let mut settings = common::octaves(settings);
     let effective = cumulo::daylight::apply(&settings);
     let toward_sun = -cumulo::scene::LightCamera::new(&effective).direction;
     let away = glam::Vec3::new(-toward_sun.x, 0.0, -toward_sun.z).normalize();

@@ -51,7 +51,7 @@ fn scene(lighting: Lighting) -> Settings {
         Lighting::Paper => "paper-fig9",
         Lighting::Physical => "paper-fig9-physical",
     };
-    cumulo::presets::preset(name).expect("preset")
+    common::octaves(cumulo::presets::preset(name).expect("preset"))
 }
 
 /// A renderer and its target: the reuse at `phases`, or off.

@@ -15,7 +15,7 @@ use super::{
     compose, compute_pipeline, dispatch, sampler_binding, sampler_entry, storage_buffer_entry,
     texture_binding, texture_entry, uniform_entry, COMMON_WGSL, FILTERABLE,
 };
-use crate::settings::PhysicalSettings;
+use crate::settings::{PhysicalSettings, Settings};
 use crate::volume::GridTexture;
 use glam::Vec3;
 
@@ -92,6 +92,29 @@ fn same_shape(a: &PhysicalSettings, b: &PhysicalSettings) -> bool {
         && close(a.sun_irradiance, b.sun_irradiance)
         && close(a.sky_top, b.sky_top)
         && close(a.sky_bottom, b.sky_bottom)
+}
+
+/// Whether settings `a` light the clouds as `b` do, so that an estimate made under `b` may go
+/// on under `a`: equal but for the camera, the time of day (its sun and sky move a little each
+/// frame: [`PhotonHistory`] follows them), the debug, performance, terrain and shadow settings,
+/// and the physical settings an estimate does not depend on (`estimate_key`). A user's change
+/// of anything else (the extinction, the noise, the cloud's shape) starts every estimate anew,
+/// where a cloud's own fading in a sky blends in.
+pub fn lights_alike(a: &Settings, b: &Settings) -> bool {
+    let mut a = a.clone();
+    a.camera = b.camera.clone();
+    a.daylight = b.daylight.clone();
+    a.debug = b.debug.clone();
+    a.performance = b.performance;
+    a.terrain = b.terrain.clone();
+    a.shadows = b.shadows;
+    a.physical = PhysicalSettings {
+        exposure: b.physical.exposure,
+        tone_map: b.physical.tone_map,
+        view_steps: b.physical.view_steps,
+        ..a.physical
+    };
+    a == *b
 }
 
 /// One batch of photons, as the three passes read it (a uniform buffer).
@@ -433,5 +456,24 @@ mod tests {
         assert!(!restarts(&|p, _, _| p.sun_irradiance[0] *= 1.01));
         assert!(restarts(&|p, _, _| p.sun_irradiance[0] *= 1.1));
         assert!(restarts(&|_, b, _| b[4] = 2.0));
+    }
+
+    #[test]
+    fn a_changed_medium_lights_otherwise_and_a_moved_camera_does_not() {
+        let base = Settings::default();
+        let alike = |change: &dyn Fn(&mut Settings)| {
+            let mut changed = base.clone();
+            change(&mut changed);
+            lights_alike(&changed, &base)
+        };
+        assert!(alike(&|_| {}));
+        assert!(alike(&|s| s.camera.position[0] += 2.0));
+        assert!(alike(&|s| s.daylight.hour += 1.0));
+        assert!(alike(&|s| s.physical.exposure = 2.0));
+        assert!(alike(&|s| s.performance.render_scale = 0.5));
+        assert!(!alike(&|s| s.physical.extinction *= 0.4));
+        assert!(!alike(&|s| s.physical.albedo = 0.9));
+        assert!(!alike(&|s| s.noise.seed += 1));
+        assert!(!alike(&|s| s.billboards.count += 1));
     }
 }

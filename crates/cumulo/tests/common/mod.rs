@@ -24,6 +24,17 @@ pub fn assert_no_wgpu_errors(gpu: &GpuContext) {
     );
 }
 
+/// `settings` with physical lighting's orders above the first lit by the octaves
+/// (`multiple = "octaves"`), for the tests of other features: they compare frames across
+/// renderers, scales, cameras or frame histories, and the default photons' estimate depends on
+/// its history (a batch blended in a frame); and a sky's first frame of photons costs seconds
+/// a cloud on lavapipe. The photons are checked in tests/physical.rs, tests/gpu_passes.rs and
+/// the golden images.
+pub fn octaves(mut settings: Settings) -> Settings {
+    settings.physical.multiple = cumulo::MultipleScattering::Octaves;
+    settings
+}
+
 /// A renderer for RGBA8 targets on the test device.
 pub fn renderer(gpu: &GpuContext, settings: &Settings) -> Renderer {
     Renderer::new(
