@@ -346,8 +346,9 @@ fn darker_base_and_silver_lining_as_in_the_path_tracer() {
             eprintln!(
                 "{name} ({model:?}): base / top luminance {ours:.3} (reference {reference:.3})"
             );
-            // As dark as the path tracer's: measured (octaves) 0.760 against 0.733 (front-lit,
-            // +3.7%) and 0.693 against 0.740 (side-lit, -6.4%); bound 10% of the reference's.
+            // As dark as the path tracer's: measured with the octaves 0.760 against 0.733
+            // (front-lit, +3.7%) and 0.693 against 0.740 (side-lit, -6.4%), with the photons
+            // 0.714 (-2.6%) and 0.730 (-1.4%); bound 10% of the reference's.
             if reference >= 0.9 || ours >= 0.9 || (ours / reference - 1.0).abs() >= 0.10 {
                 failures.push(format!(
                     "{name} ({model:?}): base / top {ours:.3}, the path tracer {reference:.3} \
