@@ -240,9 +240,7 @@ impl SizedResources {
             entry_view,
         }
     }
-}
 
-impl SizedResources {
     /// The photons' buffers, with `physical.multiple = "photons"`.
     fn photons_mut(&mut self) -> Option<&mut PhotonGrids> {
         self.physical.as_mut()?.photons.as_mut()

@@ -438,10 +438,10 @@ impl Renderer {
         self.casters.clear();
         self.splat_plan = SplatPlan::default();
         self.prepared = None;
-        if !physical_photons::lights_alike(settings, &self.requested) {
-            self.pool.forget_photons();
-        }
         if *settings != self.requested {
+            if !physical_photons::lights_alike(settings, &self.requested) {
+                self.pool.forget_photons();
+            }
             // The time of day alone relights the same clouds: the history stays, clamped.
             let mut same_clouds = settings.clone();
             same_clouds.daylight = self.requested.daylight.clone();
