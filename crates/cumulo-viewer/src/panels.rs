@@ -1,7 +1,7 @@
 //! One control per field of `Settings`, grouped like the paper's UI (Sun, Volume, Billboards,
 //! Cone trace, Noise, Debug), and the World (terrain, shadow map). Each writes the editor's draft; the app applies it every frame.
 
-use cumulo::settings::Billboard;
+use cumulo::settings::{Billboard, MAX_PHOTONS, MIN_PHOTONS};
 use eframe::egui::{self, DragValue, Slider, Ui};
 
 use crate::editor::SettingsEditor;
@@ -311,7 +311,7 @@ pub fn lighting(ui: &mut Ui, editor: &mut SettingsEditor) {
     });
     if p.multiple == MultipleScattering::Photons {
         ui.add(
-            Slider::new(&mut p.photons, 10_000..=1 << 24)
+            Slider::new(&mut p.photons, MIN_PHOTONS..=MAX_PHOTONS)
                 .logarithmic(true)
                 .text("photons"),
         );

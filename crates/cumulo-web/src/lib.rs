@@ -49,6 +49,9 @@ pub struct PageOptions {
     pub settings_file: Option<String>,
     /// Fault injection for the test: destroy the WebGPU device at this frame.
     pub lose_device_after: Option<u32>,
+    /// The photons of one estimate (`physical.photons`) in place of the preset's: fewer give
+    /// a physical preset's first frame sooner on a slow device, at a noisier light.
+    pub photons: Option<u32>,
 }
 
 impl Default for PageOptions {
@@ -62,12 +65,15 @@ impl Default for PageOptions {
             timing_frames: 0,
             settings_file: None,
             lose_device_after: None,
+            photons: None,
         }
     }
 }
 
 /// The largest canvas side the page accepts.
 pub const MAX_SIDE: u32 = 4096;
+
+use cumulo::settings::{MAX_PHOTONS, MIN_PHOTONS};
 
 impl PageOptions {
     /// Options from a URL query (`?a=b&c=d`, the `?` optional). Unknown keys and bad values are
@@ -139,9 +145,19 @@ impl PageOptions {
                     Ok(frames) if (2..=10_000).contains(&frames) => options.timing_frames = frames,
                     _ => return Err(format!("frames `{value}`: give a count, 2 to 10000")),
                 },
+                "photons" => match value.parse::<u32>() {
+                    Ok(photons) if (MIN_PHOTONS..=MAX_PHOTONS).contains(&photons) => {
+                        options.photons = Some(photons)
+                    }
+                    _ => {
+                        return Err(format!(
+                            "photons `{value}`: give a count, {MIN_PHOTONS} to {MAX_PHOTONS}"
+                        ))
+                    }
+                },
                 other => {
                     return Err(format!(
-                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot, lose"
+                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot, lose, photons"
                 ))
                 }
             }
@@ -149,9 +165,13 @@ impl PageOptions {
         Ok(options)
     }
 
-    /// The preset's settings.
+    /// The preset's settings, with the photons of `photons=N` where given.
     pub fn settings(&self) -> Result<cumulo::Settings, String> {
-        cumulo::presets::preset(&self.preset).map_err(|e| e.to_string())
+        let mut settings = cumulo::presets::preset(&self.preset).map_err(|e| e.to_string())?;
+        if let Some(photons) = self.photons {
+            settings.physical.photons = photons;
+        }
+        Ok(settings)
     }
 
     /// How the page's viewer starts.
@@ -191,6 +211,7 @@ mod tests {
                 timing_frames: 30,
                 settings_file: None,
                 lose_device_after: None,
+                photons: None,
             }
         );
         assert_eq!(
@@ -214,6 +235,11 @@ mod tests {
         assert_eq!(viewer.exit_after_frames, Some(4));
         assert_eq!(viewer.screenshot.as_deref(), Some("cumulo-screenshot.png"));
         assert_eq!(viewer.lose_device_after, Some(7));
+        let fewer = PageOptions::from_query("?preset=sunset&photons=10000").expect("valid");
+        let mut sunset = cumulo::presets::preset("sunset").expect("preset");
+        assert_ne!(sunset.physical.photons, 10_000);
+        sunset.physical.photons = 10_000;
+        assert_eq!(fewer.viewer_options().expect("a preset").settings, sunset);
         let plain = PageOptions::default().viewer_options().expect("default");
         assert_eq!(
             (plain.cloud_size, plain.time, plain.screenshot),
@@ -245,6 +271,9 @@ mod tests {
             ("settings=../x.toml", "settings"),
             ("screenshot=0", "screenshot"),
             ("lose=x", "lose"),
+            ("photons=9999", "photons"),
+            ("photons=16777217", "photons"),
+            ("photons=many", "photons"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

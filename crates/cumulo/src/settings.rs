@@ -298,6 +298,8 @@ pub struct PhysicalSettings {
 
 /// The fewest photons `physical.photons` allows.
 pub const MIN_PHOTONS: u32 = 10_000;
+/// The most photons `physical.photons` allows.
+pub const MAX_PHOTONS: u32 = 1 << 24;
 
 impl Default for PhysicalSettings {
     fn default() -> Self {
@@ -906,7 +908,12 @@ impl Settings {
         )?;
         in_range("physical.multiple_tail", physical.multiple_tail, 0.0, 4.0)?;
         in_range("physical.powder", physical.powder, 0.0, 1.0)?;
-        count_in("physical.photons", physical.photons, MIN_PHOTONS, 1 << 24)?;
+        count_in(
+            "physical.photons",
+            physical.photons,
+            MIN_PHOTONS,
+            MAX_PHOTONS,
+        )?;
         count_in("physical.photon_frames", physical.photon_frames, 1, 64)?;
         vec3_in(
             "physical.sun_irradiance",

@@ -14,6 +14,8 @@ use xtask::{Report, Server};
 const WIDTH: u32 = 320;
 const HEIGHT: u32 = 180;
 const TIME: f32 = 1.0;
+/// The photons the every-preset check traces in a physical preset (`photons=N`).
+const PHOTONS: u32 = 100_000;
 
 /// The page, built once for the tests of this run.
 fn site() -> &'static std::path::Path {
@@ -339,16 +341,24 @@ fn web_page_says_so_when_the_device_is_lost() {
 fn web_page_draws_every_preset_as_the_native_renderer_does() {
     // Every preset of the viewer's menu, small (the skies take seconds a frame on the CPU):
     // the first cloud image in the page, without a WebGPU error, against the native frame.
+    // The physical presets trace PHOTONS photons (`photons=N`) instead of their 2 million: the
+    // first frame traces a whole estimate, a minute or more a preset in SwiftShader; the
+    // photons' passes are the same whatever their count.
     let size = (96, 54);
     let mut failures = Vec::new();
     for name in cumulo::presets::NAMES {
-        let query = format!(
+        let mut settings = preset(name);
+        let mut query = format!(
             "?preset={name}&size={}x{}&time={TIME}&report=1",
             size.0, size.1
         );
+        if settings.lighting == cumulo::settings::Lighting::Physical {
+            settings.physical.photons = PHOTONS;
+            query.push_str(&format!("&photons={PHOTONS}"));
+        }
         match page_report(&query) {
             Report::Frame(pixels) => {
-                let d = compare(pixels, &preset(name), size, name);
+                let d = compare(pixels, &settings, size, name);
                 // Looser than the 320x180 checks above: at 96x54 a pixel is a larger share of
                 // an edge, and the skies' far clouds are a few pixels each.
                 if d.mean >= 2.0 || d.share_over >= 0.03 {
