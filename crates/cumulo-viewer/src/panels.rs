@@ -60,7 +60,7 @@ fn sun_controls(ui: &mut Ui, editor: &mut SettingsEditor) {
     color(ui, "sky color", &mut editor.draft.sky.color);
 }
 
-/// Volume: position, bounds, scale, fluffiness, resolutions.
+/// Volume: position, bounds, scale, fluffiness, resolutions, and the cloud's shape (`[shape]`).
 pub fn volume(ui: &mut Ui, editor: &mut SettingsEditor) {
     let volume = &mut editor.draft.volume;
     vec3(ui, "position", &mut volume.position, 0.1, (-1000.0, 1000.0));
@@ -92,6 +92,13 @@ pub fn volume(ui: &mut Ui, editor: &mut SettingsEditor) {
             .logarithmic(true)
             .text("light map"),
     );
+    let shape = &mut editor.draft.shape;
+    ui.add(Slider::new(&mut shape.base, 0.0..=0.9).text("flat base (share of the box)"))
+        .on_hover_text("Nothing of the cloud below this height: a flat base (0: none).");
+    ui.add(Slider::new(&mut shape.base_erosion, 0.0..=1.0).text("erosion at the base"))
+        .on_hover_text(
+            "Physical lighting: the erosion at the base as a share of the top's (1: even).",
+        );
 }
 
 fn power_of_two(ui: &mut Ui, label: &str, value: &mut u32, choices: &[u32]) {

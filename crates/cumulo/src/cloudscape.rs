@@ -325,8 +325,9 @@ pub fn sweep_in_frustum(
     (0..=steps).any(|i| sphere_in_frustum(planes, centre + direction * (i as f32 * step), grown))
 }
 
-/// Half the box a cloud's billboards fit in at maturity: they lie within 0.75 of its half
-/// extents with radii up to 0.8 of its smallest one (`field::billboards`).
+/// Half the box a cloud's billboards fit in at maturity, down to its base: they lie within 0.75
+/// of its half extents (above its centre; below it, down to the base, where everything lower is
+/// cut) with radii up to 0.8 of its smallest one (`field::billboards`).
 pub fn half_box(cloud: &FieldCloud) -> Vec3 {
     cloud.half_extent * 0.75 + Vec3::splat(0.8 * cloud.half_extent.min_element())
 }
@@ -426,6 +427,13 @@ pub fn cloud_settings(base: &Settings, cloud: &FieldCloud, half_box: Vec3, level
     s.shadows.resolution = s.volume.resolution.clamp(16, 256);
     s.shadows.steps = base.shadows.steps.min(2 * s.volume.resolution).max(4);
     s.terrain.enabled = false;
+    // The kind's shape: cut flat at the layer's base (the cloud's centre lies a half height
+    // above it, `Field::clouds_at`), eroded more toward the top; the outline's roughness is
+    // the sky's (`[shape]`).
+    let base = cloud.centre.y - cloud.half_extent.y;
+    let floor = centre.y - half_box.y;
+    s.shape.base = ((base - floor) / (2.0 * half_box.y)).clamp(1e-3, 0.9);
+    s.shape.base_erosion = cloud.kind.shape().base_erosion;
     s
 }
 

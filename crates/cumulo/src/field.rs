@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SettingsError;
 use crate::scene::Sphere;
 use crate::settings::{count_in, in_range};
+use crate::shape::KindShape;
 
 /// The types of cloud in a field.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -33,6 +34,39 @@ pub enum CloudType {
 }
 
 impl CloudType {
+    /// How the kind is built from billboards, and how its erosion grows with height
+    /// (docs/SKY.md, "Shapes by kind"): a cumulus is a full body over its flat base with a
+    /// rounded, turreted top; a towering cumulus a column with a dome; a stratocumulus a
+    /// sheet of clumps with gaps between.
+    pub fn shape(self) -> KindShape {
+        match self {
+            Self::Cumulus => KindShape {
+                shoulder: 0.25,
+                base_width: 0.85,
+                core_radius: 0.55,
+                rim_radius: 0.3,
+                clumps: 1,
+                base_erosion: 0.3,
+            },
+            Self::Stratocumulus => KindShape {
+                shoulder: 0.55,
+                base_width: 0.9,
+                core_radius: 0.7,
+                rim_radius: 0.45,
+                clumps: 5,
+                base_erosion: 0.6,
+            },
+            Self::Towering => KindShape {
+                shoulder: 0.7,
+                base_width: 0.8,
+                core_radius: 0.6,
+                rim_radius: 0.35,
+                clumps: 1,
+                base_erosion: 0.3,
+            },
+        }
+    }
+
     /// Half extents (x, y, z) at maturity, in units of the field's cell.
     pub fn half_extent(self) -> Vec3 {
         match self {
@@ -406,27 +440,67 @@ pub fn billboard_count(cloud: &FieldCloud, count: u32) -> u32 {
     ((count as f32 * ratio.clamp(0.5, 4.0)).round() as u32).max(4)
 }
 
-/// The billboards of a field cloud: `count` spheres inside its ellipsoid, denser and larger
-/// toward its centre and flat at its base, sized by its growth.
+/// The billboards of a field cloud: `count` spheres inside its kind's outline
+/// ([`CloudType::shape`]), sized by its growth. Their centres lie within 0.75 of its half
+/// extents across and above its centre, down to its base below (the box,
+/// [`crate::cloudscape::half_box`], reaches below the base), and their radii are at most 0.8 of
+/// its smallest one. Heights are spread as the outline's area is, from the base (where the
+/// lowest spheres are cut in half by `[shape]`, so the base is flat and full) to seven eighths
+/// of the height; the billboards at the outline are smaller than those of the core, as the
+/// turrets of a cumulus top are; a kind with clumps gathers them around that many points of its
+/// footprint, leaving gaps between.
 pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
     let e = cloud.half_extent;
     let smallest = e.min_element();
+    let shape = cloud.kind.shape();
+    let u = |i: u64, k: u64| unit(cloud.seed, i, k, 7);
+    // The clumps' centres over the footprint (a disc of radius 1), away from its rim.
+    let clumps: Vec<Vec2> = (0..u64::from(shape.clumps.max(1)))
+        .map(|k| {
+            if shape.clumps <= 1 {
+                return Vec2::ZERO;
+            }
+            let (r, a) = (
+                u(1_000 + k, 0).sqrt() * 0.7,
+                u(1_000 + k, 1) * std::f32::consts::TAU,
+            );
+            Vec2::new(r * a.cos(), r * a.sin())
+        })
+        .collect();
     (0..u64::from(count))
         .map(|i| {
-            let u = |k| unit(cloud.seed, i, k, 7) * 2.0 - 1.0;
-            // A point in the unit ball, pulled toward the centre, the lower half flattened.
-            let mut p = Vec3::new(u(0), u(1), u(2));
-            if p.length() > 1.0 {
-                p /= p.length();
+            // The height, spread as the outline's area (of eight tries, the first kept).
+            let mut height = 0.5;
+            for attempt in 0..8 {
+                height = 0.875 * u(i, 10 + attempt);
+                let width = shape.width_at(height);
+                if u(i, 20 + attempt) <= width * width {
+                    break;
+                }
             }
-            p *= 0.75;
-            if p.y < 0.0 {
-                p.y *= 0.3;
+            let width = shape.width_at(height).max(0.15);
+            // A point of the footprint at this height: in a disc around its clump.
+            let (r, a) = (u(i, 2).sqrt(), u(i, 3) * std::f32::consts::TAU);
+            let mut flat = Vec2::new(r * a.cos(), r * a.sin());
+            if shape.clumps > 1 {
+                flat = clumps[(i % clumps.len() as u64) as usize] + flat * 0.4;
             }
-            let radius = smallest * (0.45 + 0.35 * (1.0 - p.length())) * cloud.growth;
+            if flat.length() > 1.0 {
+                flat /= flat.length();
+            }
+            flat *= width;
+            // How far out toward the outline, 0 at the core's axis to 1 at the outline.
+            let dome = ((height - shape.shoulder) / (1.0 - shape.shoulder)).max(0.0);
+            let outer = flat.length().max(dome).min(1.0);
+            let share = shape.core_radius + (shape.rim_radius - shape.core_radius) * outer * outer;
+            let offset = Vec3::new(
+                flat.x * 0.75 * e.x,
+                (2.0 * height - 1.0) * e.y,
+                flat.y * 0.75 * e.z,
+            );
             Sphere {
-                center: cloud.centre + p * e,
-                radius,
+                center: cloud.centre + offset,
+                radius: smallest * share.min(0.8) * cloud.growth,
             }
         })
         .collect()
@@ -436,23 +510,70 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
 mod tests {
     use super::*;
 
-    /// A field keeps the parameters it was made from, and its clouds' billboards are flat at
-    /// the base: none lies more than 0.3 × 0.75 of the half height below the centre (the lower
-    /// half of the ball squashed), while the upper half reaches past half the half height.
+    /// A field keeps the parameters it was made from, and its clouds' billboards follow their
+    /// kind's outline: every centre inside the outline's width at its height, within 0.75 of
+    /// the half extents across and above the centre and down to the base below, the lowest
+    /// reaching below the base (which `[shape]` cuts
+    /// flat there), the highest centres past half the half height, and the top narrower than
+    /// the body.
     #[test]
-    fn a_field_keeps_its_parameters_and_its_clouds_are_flat_at_the_base() {
+    fn a_field_keeps_its_parameters_and_its_clouds_follow_their_kinds_outline() {
         let field = Field::new(&params()).expect("valid");
         assert_eq!(field.params(), &params());
-        for cloud in field.clouds_at(500.0, Vec3::ZERO).into_iter().take(5) {
-            let spheres = billboards(&cloud, 200);
-            let rise = |s: &Sphere| (s.center.y - cloud.centre.y) / cloud.half_extent.y;
-            let lowest = spheres.iter().map(rise).fold(f32::INFINITY, f32::min);
+        let cloud = field.clouds_at(500.0, Vec3::ZERO)[0];
+        for kind in [
+            CloudType::Cumulus,
+            CloudType::Stratocumulus,
+            CloudType::Towering,
+        ] {
+            let cloud = FieldCloud {
+                kind,
+                half_extent: kind.half_extent() * 15.0,
+                growth: 1.0,
+                ..cloud
+            };
+            let shape = kind.shape();
+            let e = cloud.half_extent;
+            let spheres = billboards(&cloud, 400);
+            let base = cloud.centre.y - e.y;
+            for s in &spheres {
+                let d = (s.center - cloud.centre) / e;
+                let h = (d.y + 1.0) / 2.0;
+                let across = Vec2::new(d.x, d.z).length() / 0.75;
+                assert!((-1.0 - 1e-4..=0.75 + 1e-4).contains(&d.y), "{kind:?}: {d}");
+                assert!(
+                    across <= shape.width_at(h).max(0.15) + 1e-4,
+                    "{kind:?}: {across} out at height {h}"
+                );
+            }
+            let lowest = spheres
+                .iter()
+                .map(|s| s.center.y - s.radius)
+                .fold(f32::INFINITY, f32::min);
+            assert!(
+                lowest < base,
+                "{kind:?}: nothing reaches the base ({lowest} over {base})"
+            );
+            let rise = |s: &Sphere| (s.center.y - cloud.centre.y) / e.y;
             let highest = spheres.iter().map(rise).fold(f32::NEG_INFINITY, f32::max);
             assert!(
-                lowest >= -0.225 - 1e-4,
-                "a billboard {lowest} half heights below"
+                highest > 0.5,
+                "{kind:?}: the top reaches only {highest} half heights"
             );
-            assert!(highest > 0.5, "the top reaches only {highest} half heights");
+            let spread = |low: f32, high: f32| {
+                let layer: Vec<f32> = spheres
+                    .iter()
+                    .filter(|s| (low..high).contains(&((rise(s) + 1.0) / 2.0)))
+                    .map(|s| {
+                        Vec2::new(s.center.x - cloud.centre.x, s.center.z - cloud.centre.z).length()
+                    })
+                    .collect();
+                layer.iter().copied().fold(0.0, f32::max)
+            };
+            assert!(
+                spread(0.8, 0.875) < spread(0.15, shape.shoulder),
+                "{kind:?}: the top is as wide as the body"
+            );
         }
     }
 
@@ -495,7 +616,7 @@ mod tests {
     }
 
     /// A field cloud's billboards are sized by its smallest half extent: each radius between
-    /// 0.45 and 0.8 of it times the growth, the larger toward the middle; the count follows the
+    /// its kind's rim and core shares of it times the growth, the larger toward the middle; the count follows the
     /// shape's fill (volume over the smallest extent cubed), not its size: a cumulus scaled up
     /// keeps its count, one stretched to twice the width doubles it, within [1/2, 4] times.
     #[test]
@@ -503,12 +624,17 @@ mod tests {
         let field = Field::new(&params()).expect("valid");
         let cloud = FieldCloud {
             growth: 0.8,
+            kind: CloudType::Cumulus,
             ..field.clouds_at(500.0, Vec3::ZERO)[0]
         };
         let smallest = cloud.half_extent.min_element();
+        let shape = cloud.kind.shape();
         let spheres = billboards(&cloud, 200);
         for s in &spheres {
-            let (low, high) = (0.45 * smallest * 0.8, 0.8 * smallest * 0.8);
+            let (low, high) = (
+                shape.rim_radius * smallest * 0.8,
+                shape.core_radius * smallest * 0.8,
+            );
             assert!(
                 (low - 1e-4..=high + 1e-4).contains(&s.radius),
                 "radius {} outside [{low}, {high}]",
@@ -804,7 +930,8 @@ mod tests {
         assert_eq!(spheres.len(), 64);
         for s in &spheres {
             let d = (s.center - cloud.centre) / cloud.half_extent;
-            assert!(d.length() <= 1.0 + 1e-4, "{d}");
+            assert!(d.x.abs().max(d.z.abs()) <= 0.75 + 1e-4, "{d}");
+            assert!((-1.0 - 1e-4..=0.75 + 1e-4).contains(&d.y), "{d}");
             assert!(s.radius > 0.0);
         }
         let young = FieldCloud {

@@ -62,6 +62,7 @@ pub mod renderer;
 pub mod scene;
 pub mod settings;
 pub mod shadow;
+pub mod shape;
 pub mod sky_shadow;
 pub mod targets;
 pub mod timing;

@@ -486,7 +486,8 @@ pub fn soft_particle_fog(
     let (mut taken, mut visible) = (0.0f32, 0.0f32);
     let mut i = 0u32;
     while (i as f32) < n {
-        if (i as f32) < visible_steps {
+        // Samples below the cloud's flat base (`[shape]`) add nothing.
+        if (i as f32) < visible_steps && t.y * u.noise_scale >= u.shape[0] {
             let c = FogVolumeLevel::fog_octaves(fog_volume, u, noise, t);
             opacity += c.w.abs() * (1.0 - unit.dot(unit));
             light += (fog_normal_up(c.truncate(), unit) * 0.5 + 0.5).clamp(0.0, 1.0);

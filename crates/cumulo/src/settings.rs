@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SettingsError;
 use crate::field::FieldParams;
+use crate::shape::ShapeSettings;
 
 /// The largest number of noise octaves the fog shader sums (keep in sync with `MAX_OCTAVES`
 /// in `common.wgsl`).
@@ -55,6 +56,9 @@ pub struct Settings {
     /// A cloudscape: a field of many clouds over an area, drifting, forming and fading, drawn
     /// by a [`crate::Cloudscape`] (`field.rs`, `cloudscape.rs`).
     pub field: FieldParams,
+    /// The cloud's flat base and how its erosion grows toward the top (`shape.rs`); a sky's
+    /// clouds take theirs from their kind.
+    pub shape: ShapeSettings,
 }
 
 /// Time of day (`daylight.rs`). Where `enabled`, it replaces `sun.position`, the sun disc's
@@ -959,6 +963,7 @@ impl Settings {
         in_range("daylight.sun_distance", daylight.sun_distance, 1.0, 1000.0)?;
 
         self.field.validate()?;
+        self.shape.validate()?;
 
         let shadows = &self.shadows;
         count_in("shadows.resolution", shadows.resolution, 8, 2048)?;

@@ -158,9 +158,16 @@ pub struct FrameUniforms {
     /// when on; unused; cells per axis of their fluence grid; unused (a batch's photons are in
     /// its own buffer, `physical_photons.rs`).
     pub physical_photons: [u32; 4],
+    /// The cloud's shape (`[shape]`, `ShapeSettings::uniform`): the height (world y) below
+    /// which nothing is drawn, the base's height, 1 / (the box's top − the base), the erosion
+    /// at the base as a share of the top's.
+    pub shape: [f32; 4],
+    /// The outline's roughness (`ShapeSettings::fractal_uniform`): the largest octave's
+    /// displacement (world units), its wavelength, the persistence, the finest wavelength.
+    pub shape_fractal: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 944);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 976);
 
 fn vec4(v: Vec3) -> [f32; 4] {
     [v.x, v.y, v.z, 0.0]
@@ -301,6 +308,10 @@ impl FrameUniforms {
                 crate::passes::physical_photons::resolution(p.density_resolution),
                 0,
             ],
+            shape: settings.shape.uniform(volume_min.y, volume_max.y),
+            shape_fractal: settings.shape.fractal_uniform(
+                (volume_max - volume_min).max_element() / p.density_resolution as f32,
+            ),
             shadow_params: [
                 settings.shadows.paper_extinction,
                 settings.shadows.steps as f32,

@@ -149,7 +149,9 @@ fn clouds_outside_the_frustum_are_culled_and_ones_across_its_edge_drawn() {
         };
         let ahead = cloud(eye + forward * depth - right * 8.0);
         let behind = cloud(eye - forward * depth);
-        let across = cloud(eye + forward * depth + right * (depth * tan_x + 3.0) + up * 2.0);
+        // 2.5 units beyond the edge: since the cumulus have flat bases, 3 left only 7 of its
+        // pixels in the last columns.
+        let across = cloud(eye + forward * depth + right * (depth * tan_x + 2.5) + up * 2.0);
         // The test's premise: the centre outside, its bounding sphere across the edge.
         let planes = frustum_planes(&matrices.clip_from_world());
         let inside = |p: Vec3| planes.iter().all(|pl| pl.truncate().dot(p) + pl.w >= 0.0);
@@ -1024,10 +1026,12 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
         );
         // Measured on lavapipe: 985-1008 pixels, 301-302 disputed; 1.135 and 0.560/255 from the
         // order by distance (9.7% and 0% over 3 steps); 0.13 of the centre order's where
-        // disputed. Bounds: those plus a margin.
+        // disputed. Since the cumulus have flat bases (issue 28): 820 pixels, 140 disputed,
+        // 1.230/255 (11.1% over 3 steps), 0.21 of the centre order's. Bounds: those plus a
+        // margin.
         assert!(count > 600, "the clouds overlap on screen: {count} pixels");
         assert!(
-            disputed_count > 150,
+            disputed_count > 100,
             "the orders differ: {disputed_count} pixels"
         );
         assert!(all[0] < 1.5 && over < 0.15, "GPU off the order by distance");
@@ -1148,7 +1152,9 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     // Measured on lavapipe: 937 pixels, 110 disputed; 0.0024 relative from the per-ray march
     // (0% of pixels over 5%), 0.0201 from the order by centre; where disputed 0.0057 against
     // 0.1336 (0.043 of it). Marching the two one by one by centre gives 0.0237 (11.6% over
-    // 5%) and 0.164 against 0.0011 where disputed. Bounds: the measured values plus a margin.
+    // 5%) and 0.164 against 0.0011 where disputed. Since the cumulus have flat bases (issue
+    // 28): 955 pixels, 133 disputed; 0.0035 (0%), 0.0189; where disputed 0.0093 against 0.0814
+    // (0.11 of it). Bounds: the measured values plus a margin.
     assert!(count > 600, "the clouds overlap on screen: {count} pixels");
     assert!(
         disputed_count > 60,
@@ -1156,7 +1162,7 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     );
     assert!(all[0] < 0.006 && over < 0.02, "GPU off the per-ray march");
     assert!(
-        disputed[0] < 0.1 * disputed[1],
+        disputed[0] < 0.2 * disputed[1],
         "where the orders differ the GPU follows the ray, not the centres"
     );
 }

@@ -536,7 +536,10 @@ fn pixels_of(bytes: &[u8], format: wgpu::TextureFormat) -> Vec<[f32; 4]> {
 /// The share of the wall's side's coverage that the wall through the cloud hides, as
 /// measured (lavapipe, 2026-12-20): the one cloud and the sky, perspective (standard and
 /// reverse-Z alike) and orthographic.
-const CUT_RECORDED: [[f64; 2]; 2] = [[0.135, 0.324], [0.106, 0.304]];
+///
+/// The sky's orthographic case was 0.304 before issue 28 gave a sky's cumulus a flat base (its
+/// cloud is shaped by its kind, the one cloud is not): 0.213 since.
+const CUT_RECORDED: [[f64; 2]; 2] = [[0.135, 0.324], [0.106, 0.213]];
 
 /// How far the hidden share may move from its record, both ways: 2 points. A camera moved by
 /// a thousandth of a unit moved it by 0.01 points, while the scene's distance read 2% long (a
@@ -867,12 +870,15 @@ const SCALE_CASES: [(f32, u32, usize); 8] = [
 ];
 
 /// The mean difference from full resolution off the wall that each case of [`SCALE_CASES`]
-/// measured (lavapipe, 2026-12-20): paper, paper's sky, physical, physical's sky.
+/// measured (lavapipe, 2026-12-20): paper, paper's sky, physical, physical's sky. The two
+/// skies' rows were measured again on 2026-12-23, when issue 28 gave their cumulus a flat base
+/// and a kind's outline (paper's sky came down, e.g. 0.0369 → 0.0278 at 1/4; physical's rose,
+/// 0.0770 → 0.0825 at 1/4, 0.0632 → 0.0744 with 16 phases).
 const SCALE_RECORDED: [[f64; 8]; 4] = [
     [0.0, 0.0164, 0.0265, 0.0123, 0.0025, 0.0220, 0.0130, 0.0164],
-    [0.0, 0.0206, 0.0369, 0.0151, 0.0035, 0.0312, 0.0179, 0.0206],
+    [0.0, 0.0145, 0.0278, 0.0117, 0.0025, 0.0212, 0.0122, 0.0145],
     [0.0, 0.0183, 0.0423, 0.0126, 0.0020, 0.0386, 0.0209, 0.0184],
-    [0.0, 0.0377, 0.0770, 0.0292, 0.0016, 0.0632, 0.0335, 0.0377],
+    [0.0, 0.0382, 0.0825, 0.0292, 0.0016, 0.0744, 0.0388, 0.0377],
 ];
 
 /// How far a case may rise over its record: one 8-bit step (1/255). Moving the camera by a
@@ -884,7 +890,7 @@ const SCALE_MARGIN: f64 = 0.004;
 /// Render scale (`performance.render_scale` 1/2 and 1/4): with the wall in front of the left
 /// half of the cloud, no cloud color reaches a wall pixel (the upsample keeps the depth edge),
 /// and off the wall the picture stays near the full-resolution one: each case within
-/// [`SCALE_MARGIN`] of its recorded difference, and under 0.04 (8-bit units of 1) / 0.08
+/// [`SCALE_MARGIN`] of its recorded difference, and under 0.04 (8-bit units of 1) / 0.09
 /// (linear) whatever the record. Paper lighting into 8 bits, physical into `Rgba16Float`; the
 /// one cloud, and a sky of one cloud in its place.
 #[test]
@@ -967,7 +973,9 @@ fn render_scale_keeps_the_scene_edges() {
                 "{lighting:?} at {scale}, {phases} phases: cloud leaked onto the wall"
             );
             assert!(cloud > 200, "{lighting:?}: too few cloud pixels");
-            let bound = if format == float { 0.08 } else { 0.04 };
+            // Linear: 0.09 since the sky's cloud has a flat base (issue 28), whose sharp edge a
+            // quarter of the resolution blurs most (0.0825; 0.0770 before).
+            let bound = if format == float { 0.09 } else { 0.04 };
             assert!(
                 mean < bound,
                 "{lighting:?} at {scale}: mean difference {mean}"

@@ -10,6 +10,8 @@
 mod common;
 mod physical_scenes;
 
+use std::sync::{Arc, Mutex, OnceLock};
+
 use common::{assert_no_wgpu_errors, gpu};
 use cumulo::MultipleScattering;
 use physical_scenes::{Comparison, Errors, FIT, FRESH, HELD_OUT};
@@ -23,8 +25,8 @@ const HELD_OUT_RELATIVE_ERROR: f64 = 0.15;
 /// The largest mean relative luminance error allowed over the held-out scenes together
 /// (measured 10.6%).
 const HELD_OUT_MEAN_ERROR: f64 = 0.12;
-/// The smallest silhouette IoU with the path tracer's on any scene: measured at least 0.974
-/// (cluster-of-three; 0.978 the two-cloud sky, the others 0.990 to 1.000). The margin, 0.024,
+/// The smallest silhouette IoU with the path tracer's on any scene: measured at least 0.971
+/// (cluster-of-three; 0.972 the two-cloud sky, the others 0.990 to 1.000). The margin, 0.024,
 /// is for the reference's own noise: at 1024 samples a pixel of coverage near the 0.2 threshold
 /// reads within ±0.013 of it (one standard deviation), enough to move a ring of boundary pixels.
 const SILHOUETTE_IOU: f64 = 0.95;
@@ -45,7 +47,13 @@ const IOU_DROP: f64 = 0.02;
 /// Each scene's mean relative luminance error with `multiple = "octaves"` and its silhouette
 /// IoU (cloud pixels of coverage over 0.2 in cumulo's image and in the path tracer's coverage)
 /// as recorded on lavapipe on 2026-12-20 (docs/PHYSICAL.md): the fit scenes, the held-out, the
-/// fresh held-out, the sky.
+/// fresh held-out, the sky. The three scenes of placed cumulus (cluster-of-three and the
+/// two-cloud sky) were path-traced again on 2026-12-23 for their kind's new shape (issue 28:
+/// the flat base and the outline) and recorded again: 0.146 / 0.974 → 0.147 / 0.971,
+/// two-clouds-low-sun 0.103 / 0.978 → 0.103 / 0.972, two-clouds-far-alone 0.117 / 0.985 →
+/// 0.149 / 0.986 (the octaves do worse on its flat-based cloud seen from below the sun's
+/// side; the photons, the default, are checked on it too); nothing of the light model
+/// changed.
 /// A change that moves a scene's error on purpose records its new value here, in the same
 /// commit, with the reason.
 const RECORDED: [(&str, f64, f64); 23] = [
@@ -66,12 +74,12 @@ const RECORDED: [(&str, f64, f64); 23] = [
     ("mid-overhead", 0.113, 0.992),
     ("sheet-from-below", 0.123, 0.996),
     ("towering", 0.135, 0.993),
-    ("cluster-of-three", 0.146, 0.974),
+    ("cluster-of-three", 0.147, 0.971),
     ("thin-wisp", 0.075, 0.990),
     ("from-above", 0.178, 0.992),
     ("strong-forward", 0.191, 0.995),
-    ("two-clouds-low-sun", 0.103, 0.978),
-    ("two-clouds-far-alone", 0.117, 0.985),
+    ("two-clouds-low-sun", 0.103, 0.972),
+    ("two-clouds-far-alone", 0.149, 0.986),
 ];
 
 /// `name`'s errors against its recorded values: what is wrong, if anything.
@@ -94,6 +102,34 @@ fn against_the_record(name: &str, e: &Errors) -> Option<String> {
     })
 }
 
+/// Scene `name` rendered with `settings` and read against its reference, once per run of this
+/// file: several tests read the same scene under the same model (its error, its silhouette, its
+/// base over its top), and a first frame of photons costs seconds on lavapipe. The frame is a
+/// function of the settings alone (each render is a fresh renderer's first frame), so a cached
+/// one is the frame the test would render; a request with other settings renders anew.
+fn rendered(
+    gpu: &cumulo::headless::GpuContext,
+    name: &str,
+    settings: &cumulo::Settings,
+) -> Arc<Comparison> {
+    type Cell = Arc<OnceLock<Arc<Comparison>>>;
+    static FRAMES: Mutex<Vec<(String, cumulo::Settings, Cell)>> = Mutex::new(Vec::new());
+    let cell = {
+        let mut frames = FRAMES
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        match frames.iter().find(|(n, s, _)| n == name && s == settings) {
+            Some((_, _, cell)) => Arc::clone(cell),
+            None => {
+                let cell: Cell = Arc::default();
+                frames.push((name.to_string(), settings.clone(), Arc::clone(&cell)));
+                cell
+            }
+        }
+    };
+    Arc::clone(cell.get_or_init(|| Arc::new(Comparison::new(gpu, name, settings))))
+}
+
 /// Scene `name` with the orders above the first lit by `model`.
 fn scene_with(name: &str, model: MultipleScattering) -> cumulo::Settings {
     let mut settings = physical_scenes::scene(name);
@@ -101,9 +137,10 @@ fn scene_with(name: &str, model: MultipleScattering) -> cumulo::Settings {
     settings
 }
 
-/// Scene `name` with the octave model against its path-traced reference.
-fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Comparison {
-    compare_over(gpu, name, MultipleScattering::Octaves, 1000)
+/// Scene `name` with the octave model against its path-traced reference, its clouds covering
+/// at least 900 pixels (the two-cloud sky covers 973 since its cumulus have flat bases).
+fn compare(gpu: &cumulo::headless::GpuContext, name: &str) -> Arc<Comparison> {
+    compare_over(gpu, name, MultipleScattering::Octaves, 900)
 }
 
 /// Scene `name` lit by `model` against its path-traced reference, its clouds covering at least
@@ -113,8 +150,8 @@ fn compare_over(
     name: &str,
     model: MultipleScattering,
     pixels: usize,
-) -> Comparison {
-    let comparison = Comparison::new(gpu, name, &scene_with(name, model));
+) -> Arc<Comparison> {
+    let comparison = rendered(gpu, name, &scene_with(name, model));
     let e = comparison.errors();
     eprintln!(
         "{name} ({model:?}): {} cloud pixels, relative luminance error mean {:.3}, median \
@@ -220,7 +257,7 @@ fn silhouettes_match_the_path_tracer() {
     let mut failures = Vec::new();
     for (name, ..) in RECORDED {
         let settings = scene_with(name, MultipleScattering::Octaves);
-        let e = Comparison::new(&gpu, name, &settings).errors();
+        let e = rendered(&gpu, name, &settings).errors();
         eprintln!("{name}: silhouette IoU {:.3}", e.iou);
         if e.iou < SILHOUETTE_IOU {
             failures.push(format!("{name}: IoU {:.3}", e.iou));
@@ -296,7 +333,7 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
 fn photons_see_the_clouds_between_them_and_the_sun() {
     let gpu = gpu();
     let with_photons = |name: &str| {
-        let comparison = Comparison::new(&gpu, name, &physical_scenes::scene(name));
+        let comparison = rendered(&gpu, name, &physical_scenes::scene(name));
         let e = comparison.errors();
         eprintln!(
             "{name} (photons): mean {:.3}, bias {:+.3}, {} cloud pixels",
@@ -462,7 +499,7 @@ fn computed_multiple_scattering_holds_every_scene() {
         "the photons are the default"
     );
     for (name, recorded_mean, recorded_bias) in COMPUTED_RECORDED {
-        let e = Comparison::new(&gpu, name, &physical_scenes::scene(name)).errors();
+        let e = rendered(&gpu, name, &physical_scenes::scene(name)).errors();
         eprintln!(
             "{name} (photons): mean {:.3} (recorded {recorded_mean:.3}), bias {:+.3}",
             e.mean, e.bias

@@ -98,7 +98,8 @@ fn soft_particle_fog(frag_world: vec3f, center: vec3f, radius: f32, uv: vec2f, l
     var taken = 0.0;
     var visible = 0.0;
     for (var i = 0u; f32(i) < n; i++) {
-        if f32(i) < visible_steps {
+        // Samples below the cloud's flat base (`[shape]`) add nothing: the sphere is cut there.
+        if f32(i) < visible_steps && t.y * frame.noise_scale >= frame.shape.x {
             let c = fog_octaves(t);
             opacity += abs(c.a) * (1.0 - dot(u, u));
             light += saturate(fog_normal_up(c.xyz, u) * 0.5 + 0.5);

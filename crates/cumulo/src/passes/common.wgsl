@@ -89,6 +89,12 @@ struct Frame {
     paper_tint: vec4f,
     // Physical lighting's photons: 1 when on; unused; fluence grid cells per axis; unused.
     physical_photons: vec4u,
+    // The cloud's shape (`ShapeSettings::uniform`): the world y below which nothing is drawn;
+    // the base's y; 1 / (box top - base); the erosion at the base as a share of the top's.
+    shape: vec4f,
+    // The outline's roughness: the largest octave's displacement (world units), its
+    // wavelength, the persistence, the finest wavelength.
+    shape_fractal: vec4f,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

@@ -3,7 +3,8 @@
 // is eroded by the noise octaves' density, Nubis-style: the lower the noise, the more of the
 // body's soft edge is cut away. Then a finer, billowy noise (`physical.detail`) pushes the
 // body's surface in and out and cuts into what is still thin, leaving the dense core alone. Times the extinction coefficient, this is the σt(x) that the
-// view march and the sun march integrate, and what `cumulo export-density` writes. Two grid
+// view march and the sun march integrate, and what `cumulo export-density` writes. Below the
+// cloud's flat base (`[shape]`) it is 0, and the erosion grows from the base to the top. Two grid
 // points per invocation, packed as f16 into the grid's padded rows.
 
 @group(1) @binding(0) var volume: texture_3d<f32>;
@@ -18,13 +19,21 @@ fn grid_point_world(point: vec3u, res: u32) -> vec3f {
 }
 
 fn extinction_at(world: vec3f) -> f32 {
+    // The flat base (`[shape]`): nothing below it, cut rather than faded.
+    if world.y < frame.shape.x {
+        return 0.0;
+    }
+    let height = (world.y - frame.shape.y) * frame.shape.z;
+    // The erosion grows from `shape.base_erosion` of its strength at the base to all of it
+    // at the top, so the base stays full and smooth while the top and sides are torn.
+    let erosion_share = mix(frame.shape.w, 1.0, saturate(height));
     let extent = frame.volume_max.xyz - frame.volume_min.xyz;
     // The detail also pushes the body's surface in and out: the body is read a little away
     // from the point, along a smooth field of directions (the noise's gradients at the detail
     // scale), by up to an eighth of the detail scale.
     let warp = textureSampleLevel(noise, noise_sampler, world / frame.physical_detail_scale + 0.5, 0.0).xyz
         * (frame.physical_detail * frame.physical_detail_scale * 0.125);
-    let uvw = (world + warp - frame.volume_min.xyz) / extent;
+    let uvw = (world + warp + fractal_warp(world) - frame.volume_min.xyz) / extent;
     let body = textureSampleLevel(volume, volume_sampler, uvw, frame.physical_medium.w).g;
     var shaped = body;
     if frame.noise_enabled != 0u {
@@ -37,16 +46,37 @@ fn extinction_at(world: vec3f) -> f32 {
         }
         let density = noise_octaves(noise, noise_sampler, world / frame.noise_scale).a;
         let high = saturate(0.5 + density / amplitudes);
-        let cut = frame.physical_medium.z * (1.0 - high);
+        let cut = frame.physical_medium.z * erosion_share * (1.0 - high);
         shaped = saturate((body - cut) / max(1.0 - cut, 1e-3));
         if frame.physical_detail > 0.0 {
             // Deep into the edge band (sqrt), so the billows shape the silhouette.
             let creases = 1.0 - smoothstep(0.35, 0.85, billows(world));
-            let detail_cut = frame.physical_detail * creases * sqrt(1.0 - shaped);
+            let detail_cut = frame.physical_detail * erosion_share * creases * sqrt(1.0 - shaped);
             shaped = saturate((shaped - detail_cut) / max(1.0 - detail_cut, 1e-3));
         }
     }
     return frame.physical_medium.x * shaped;
+}
+
+// The outline's roughness (`shape.fractal`): octaves of the noise's gradients (unit vectors,
+// one texel of the 32³ noise per feature) from `fractal_scale` down to the grid's spacing, each
+// half the wavelength of the one before and `fractal_persistence` of its displacement. Read
+// the body there, and its outline wanders by about that much at every scale.
+fn fractal_warp(world: vec3f) -> vec3f {
+    var warp = vec3f(0.0);
+    var amplitude = frame.shape_fractal.x;
+    var wavelength = frame.shape_fractal.y;
+    for (var k = 0u; k < 10u; k++) {
+        if amplitude <= 0.0 || wavelength < frame.shape_fractal.w {
+            break;
+        }
+        let offset = vec3f(0.37, 0.71, 0.13) * f32(k);
+        warp += amplitude
+            * textureSampleLevel(noise, noise_sampler, world / (32.0 * wavelength) + offset, 0.0).xyz;
+        amplitude *= frame.shape_fractal.z;
+        wavelength *= 0.5;
+    }
+    return warp;
 }
 
 // Billowy detail in [0, 1], high inside a puff: three octaves of the noise's density at the

@@ -1,0 +1,259 @@
+//! Shapes by kind (issue 28, docs/SKY.md): a sky's clouds are built as their kind is, with a
+//! flat base at the layer's condensation height. Measured on rendered frames, in both
+//! lightings: the outline of a cumulus seen level from the side.
+
+mod common;
+
+use common::{assert_no_wgpu_errors, gpu};
+use cumulo::field::{CloudType, PlacedCloud};
+use cumulo::{Lighting, Settings};
+
+const WIDTH: u32 = 640;
+const HEIGHT: u32 = 360;
+
+/// A sky of one mature cloud of `kind`, placed as `scattered-cumulus`'s cumulus are (its base
+/// on the layer at 12 units, its half extents a cumulus's in a 15-unit cell), seen level from
+/// 60 units away with the eye at the base's height: the base is seen edge-on.
+fn one_cloud(kind: CloudType, lighting: Lighting, seed: u64) -> Settings {
+    let mut settings =
+        common::octaves(cumulo::presets::preset("scattered-cumulus").expect("preset"));
+    settings.lighting = lighting;
+    let half_extent = kind.half_extent() * 15.0;
+    settings.field.coverage = 0.0;
+    settings.field.placed = vec![PlacedCloud {
+        centre: [0.0, 12.0 + half_extent.y, 0.0],
+        half_extent: half_extent.into(),
+        kind,
+        seed,
+    }];
+    settings.camera.position = [0.0, 12.0, 60.0];
+    settings.camera.target = [0.0, 12.0, 0.0];
+    settings.camera.fov_y_degrees = 24.0;
+    settings
+}
+
+/// The cloud's pixels in a frame of `settings`: those differing from the same view without it.
+fn cloud_mask(gpu: &cumulo::headless::GpuContext, settings: &Settings) -> Vec<bool> {
+    let draw = |s: &Settings| {
+        let mut renderer = common::renderer(gpu, s);
+        common::render(gpu, &mut renderer, s, WIDTH, HEIGHT, 0.0)
+    };
+    let image = draw(settings);
+    if let Ok(path) = std::env::var("CUMULO_SHAPE_DUMP") {
+        let _ = image::RgbaImage::from_raw(WIDTH, HEIGHT, image.clone())
+            .expect("an image")
+            .save(format!(
+                "{path}-{:?}-{}.png",
+                settings.lighting, settings.field.placed[0].seed
+            ));
+    }
+    let clear = draw(&common::without_clouds(settings));
+    assert_no_wgpu_errors(gpu);
+    common::cloud_pixels(&image, &clear)
+}
+
+/// The spread (10th to 90th percentile, pixels) of a mask's bottom and top outlines over the
+/// middle 80% of its width: for each column there, the lowest and the highest cloud pixel.
+fn outline_spreads(mask: &[bool]) -> (f64, f64) {
+    let column = |x: u32| (0..HEIGHT).filter(move |&y| mask[(y * WIDTH + x) as usize]);
+    let covered: Vec<u32> = (0..WIDTH).filter(|&x| column(x).next().is_some()).collect();
+    let (left, right) = (covered[0], covered[covered.len() - 1]);
+    let margin = (right - left) / 10;
+    let (mut bottoms, mut tops) = (Vec::new(), Vec::new());
+    for x in left + margin..=right - margin {
+        if let (Some(top), Some(bottom)) = (column(x).next(), column(x).next_back()) {
+            tops.push(f64::from(top));
+            bottoms.push(f64::from(bottom));
+        }
+    }
+    let spread = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        at(0.9) - at(0.1)
+    };
+    (spread(bottoms), spread(tops))
+}
+
+/// A cumulus seen level from the side has a flat base under a rounded top: over the middle 80%
+/// of its width the spread of its bottom outline is at most a third of its top outline's (the
+/// issue's bound; round puffs come near 1), for three clouds in each lighting, 640x360.
+/// Measured (lavapipe): bottom / top 0.03 to 0.12 (physical), 0 (paper); `CUMULO_SHAPE_DUMP=
+/// PREFIX` saves the frames.
+#[test]
+fn a_cumulus_has_a_flat_base_under_a_rounded_top() {
+    let gpu = gpu();
+    let mut failures = Vec::new();
+    for lighting in [Lighting::Physical, Lighting::Paper] {
+        for seed in [3, 8, 21] {
+            let mask = cloud_mask(&gpu, &one_cloud(CloudType::Cumulus, lighting, seed));
+            let (bottom, top) = outline_spreads(&mask);
+            let ratio = bottom / top.max(1.0);
+            eprintln!(
+                "{lighting:?}, seed {seed}: bottom outline spread {bottom} px, top {top} px: \
+                 {ratio:.3}"
+            );
+            if top < 10.0 || ratio > 1.0 / 3.0 {
+                failures.push(format!("{lighting:?} seed {seed}: {bottom} / {top} px"));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "not flat-based under a rounded top: {failures:?}"
+    );
+}
+
+/// Each pixel's cloud coverage (1 − transmittance) in a top-down orthographic frame of
+/// `settings`' sky, `side` world units square around the origin at `pixels` per side, the
+/// clouds alone over a transparent background.
+fn top_down_coverage(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &Settings,
+    side: f32,
+    pixels: u32,
+) -> Vec<f32> {
+    use cumulo::headless::OffscreenTarget;
+    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
+    use glam::{Mat4, Vec3};
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+    let target = OffscreenTarget::new(&gpu.device, pixels, pixels, format).expect("target");
+    let half = side / 2.0;
+    let camera = CameraMatrices {
+        view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+        clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
+    };
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    renderer
+        .render_frame(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &FrameInputs {
+                target: target.target(),
+                camera,
+                time: 0.0,
+                scene_depth: None,
+                background: Background::Transparent(AlphaMode::Premultiplied),
+            },
+        )
+        .expect("frame");
+    gpu.queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    let bytes = gpu.read_texture(&target.texture, 0);
+    assert_no_wgpu_errors(gpu);
+    common::linear_pixels(&bytes).iter().map(|p| p[3]).collect()
+}
+
+/// The connected components (4-neighbours) of `mask` (`side` pixels square) that do not touch
+/// its border: each one's area and perimeter in pixels (its pixels' edges that face a pixel
+/// outside the mask).
+fn components(mask: &[bool], side: usize) -> Vec<(f64, f64)> {
+    let mut label = vec![usize::MAX; mask.len()];
+    let mut found = Vec::new();
+    for start in 0..mask.len() {
+        if !mask[start] || label[start] != usize::MAX {
+            continue;
+        }
+        let id = found.len();
+        let (mut area, mut perimeter, mut touches) = (0usize, 0usize, false);
+        let mut stack = vec![start];
+        label[start] = id;
+        while let Some(i) = stack.pop() {
+            area += 1;
+            let (x, y) = (i % side, i / side);
+            touches |= x == 0 || y == 0 || x == side - 1 || y == side - 1;
+            let neighbours = [
+                (x > 0).then(|| i - 1),
+                (x + 1 < side).then(|| i + 1),
+                (y > 0).then(|| i - side),
+                (y + 1 < side).then(|| i + side),
+            ];
+            for n in neighbours {
+                match n {
+                    Some(n) if mask[n] => {
+                        if label[n] == usize::MAX {
+                            label[n] = id;
+                            stack.push(n);
+                        }
+                    }
+                    _ => perimeter += 1,
+                }
+            }
+        }
+        found.push((area as f64, perimeter as f64, touches));
+    }
+    found
+        .into_iter()
+        .filter(|&(_, _, touches)| !touches)
+        .map(|(a, p, _)| (a, p))
+        .collect()
+}
+
+/// The area–perimeter dimension D of clouds (Lovejoy 1982): perimeter ∝ area^(D/2), the slope
+/// of a least-squares line through (ln area, ln perimeter), times 2. Also the decades of area
+/// the clouds span.
+fn area_perimeter_dimension(clouds: &[(f64, f64)]) -> (f64, f64) {
+    let n = clouds.len() as f64;
+    let (xs, ys): (Vec<f64>, Vec<f64>) = clouds.iter().map(|&(a, p)| (a.ln(), p.ln())).unzip();
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    let (low, high) = clouds
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(l, h), &(a, _)| (l.min(a), h.max(a)));
+    (2.0 * sxy / sxx, (high / low).log10())
+}
+
+/// Seen from straight above, a sky's cloud outlines are fractal as real ones are: their
+/// perimeters grow with their areas as area^(D/2), D within 1.35 ± 0.10 (Lovejoy, Science 216,
+/// 1982: 1.35 ± 0.05 from 1 to 10⁶ km²), over at least a decade of area, for the sky presets
+/// of cumulus. The clouds are those of coverage over a half, of at least 12 pixels, not cut by
+/// the frame's edge, 800 pixels over the field's area. `CUMULO_SHAPE_DUMP=PREFIX` saves the
+/// coverage seen from above.
+///
+/// Not met yet (issue 28 is open): measured D 1.27 (`scattered-cumulus`), 1.06 (`fair-weather`)
+/// with the outline's roughness (`[shape] fractal`; 1.12 and 1.00 without). A field's clouds of
+/// one kind are scaled copies of each other, so perimeter grows as √area whatever the roughness
+/// of each; a larger cloud must be more complex (more thermals, not larger ones) for D to rise.
+/// Run with `--ignored`; docs/SKY.md.
+#[test]
+#[ignore = "issue 28: D is 1.06 to 1.27, not yet 1.35 ± 0.10 (docs/SKY.md)"]
+fn cloud_outlines_from_above_are_fractal() {
+    let gpu = gpu();
+    let mut failures = Vec::new();
+    let names = std::env::var("CUMULO_SHAPE_PRESETS")
+        .unwrap_or_else(|_| "scattered-cumulus,fair-weather,sunset".into());
+    for name in names.split(',') {
+        let mut settings = common::octaves(cumulo::presets::preset(name).expect("preset"));
+        settings.lighting = Lighting::Physical;
+        settings.field.max_visible = 256;
+        let side = 800;
+        let coverage = top_down_coverage(&gpu, &settings, settings.field.area, side);
+        let mask: Vec<bool> = coverage.iter().map(|&c| c > 0.5).collect();
+        if let Ok(path) = std::env::var("CUMULO_SHAPE_DUMP") {
+            let grey: Vec<u8> = coverage
+                .iter()
+                .map(|&c| (c.clamp(0.0, 1.0) * 255.0) as u8)
+                .collect();
+            let _ = image::GrayImage::from_raw(side, side, grey)
+                .expect("an image")
+                .save(format!("{path}-above-{name}.png"));
+        }
+        let clouds: Vec<(f64, f64)> = components(&mask, side as usize)
+            .into_iter()
+            .filter(|&(area, _)| area >= 12.0)
+            .collect();
+        let (d, decades) = area_perimeter_dimension(&clouds);
+        let covered = mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64;
+        eprintln!(
+            "{name}: {} clouds over {decades:.2} decades of area, D = {d:.3} ({:.1}% covered)",
+            clouds.len(),
+            covered * 100.0
+        );
+        if decades < 1.0 || !(1.25..=1.45).contains(&d) {
+            failures.push(format!("{name}: D {d:.3} over {decades:.2} decades"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:?}");
+}
