@@ -13,6 +13,8 @@
 //! The parsing and checks are plain Rust and tested natively; the page itself is built for
 //! `wasm32-unknown-unknown` only (`cargo run -p xtask -- web`).
 
+use cumulo::settings::{MAX_PHOTONS, MIN_PHOTONS};
+
 #[cfg(target_arch = "wasm32")]
 mod page;
 
@@ -72,8 +74,6 @@ impl Default for PageOptions {
 
 /// The largest canvas side the page accepts.
 pub const MAX_SIDE: u32 = 4096;
-
-use cumulo::settings::{MAX_PHOTONS, MIN_PHOTONS};
 
 impl PageOptions {
     /// Options from a URL query (`?a=b&c=d`, the `?` optional). Unknown keys and bad values are

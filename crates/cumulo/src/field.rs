@@ -454,12 +454,11 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
     let smallest = e.min_element();
     let shape = cloud.kind.shape();
     let u = |i: u64, k: u64| unit(cloud.seed, i, k, 7);
-    // The clumps' centres over the footprint (a disc of radius 1), away from its rim.
-    let clumps: Vec<Vec2> = (0..u64::from(shape.clumps.max(1)))
+    // The clumps' centres over the footprint (a disc of radius 1), away from its rim; none for
+    // a kind of one body.
+    let clump_count = if shape.clumps > 1 { shape.clumps } else { 0 };
+    let clumps: Vec<Vec2> = (0..u64::from(clump_count))
         .map(|k| {
-            if shape.clumps <= 1 {
-                return Vec2::ZERO;
-            }
             let (r, a) = (
                 u(1_000 + k, 0).sqrt() * 0.7,
                 u(1_000 + k, 1) * std::f32::consts::TAU,
@@ -482,14 +481,15 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
             // A point of the footprint at this height: in a disc around its clump.
             let (r, a) = (u(i, 2).sqrt(), u(i, 3) * std::f32::consts::TAU);
             let mut flat = Vec2::new(r * a.cos(), r * a.sin());
-            if shape.clumps > 1 {
+            if !clumps.is_empty() {
                 flat = clumps[(i % clumps.len() as u64) as usize] + flat * 0.4;
             }
             if flat.length() > 1.0 {
                 flat /= flat.length();
             }
             flat *= width;
-            // How far out toward the outline, 0 at the core's axis to 1 at the outline.
+            // How far out, 0 at the core: the distance from the axis (in shares of the full
+            // width) or, above the shoulder, the height into the dome, whichever is more.
             let dome = ((height - shape.shoulder) / (1.0 - shape.shoulder)).max(0.0);
             let outer = flat.length().max(dome).min(1.0);
             let share = shape.core_radius + (shape.rim_radius - shape.core_radius) * outer * outer;
@@ -513,9 +513,8 @@ mod tests {
     /// A field keeps the parameters it was made from, and its clouds' billboards follow their
     /// kind's outline: every centre inside the outline's width at its height, within 0.75 of
     /// the half extents across and above the centre and down to the base below, the lowest
-    /// reaching below the base (which `[shape]` cuts
-    /// flat there), the highest centres past half the half height, and the top narrower than
-    /// the body.
+    /// reaching below the base (which `[shape]` cuts flat there), the highest centres past half
+    /// the half height, and the top narrower than the body.
     #[test]
     fn a_field_keeps_its_parameters_and_its_clouds_follow_their_kinds_outline() {
         let field = Field::new(&params()).expect("valid");
@@ -616,8 +615,8 @@ mod tests {
     }
 
     /// A field cloud's billboards are sized by its smallest half extent: each radius between
-    /// its kind's rim and core shares of it times the growth, the larger toward the middle; the count follows the
-    /// shape's fill (volume over the smallest extent cubed), not its size: a cumulus scaled up
+    /// its kind's rim and core shares of it times the growth, the larger toward the middle;
+    /// the count follows the shape's fill (volume over the smallest extent cubed), not its size: a cumulus scaled up
     /// keeps its count, one stretched to twice the width doubles it, within [1/2, 4] times.
     #[test]
     fn billboards_are_sized_by_the_smallest_extent_and_counted_by_the_fill() {

@@ -82,9 +82,7 @@ impl ShapeSettings {
             self.base_erosion,
         ]
     }
-}
 
-impl ShapeSettings {
     /// The outline's roughness as the density pass reads it (`Frame::shape_fractal`): the
     /// largest octave's displacement in world units, its wavelength, the persistence, and the
     /// finest wavelength drawn (`spacing`, the extinction grid's).
