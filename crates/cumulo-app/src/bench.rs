@@ -416,6 +416,11 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 .with_context(|| format!("sweep revoxelize: `{value}` is not a number"))?;
         }
         "grids-per-frame" => plan.settings.performance.grids_per_frame = number()?,
+        "gathering" => {
+            plan.settings.field.weather.gathering = value
+                .parse()
+                .with_context(|| format!("sweep gathering: `{value}` is not a number"))?;
+        }
         "clouds" => {
             let count = number()?;
             plan.settings.field = cloud_sweep(&plan.settings, count, false);

@@ -49,6 +49,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 scene: args.scene,
                 render_scale: args.render_scale,
                 temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
+                weather_map: args.weather_map.clone(),
                 ..SceneArgs::default()
             })?;
             viewer::run(
@@ -94,6 +95,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     scene: None,
                     render_scale: None,
                     temporal_phases: None,
+                    weather_map: None,
                 },
                 time: 0.0,
                 output: "clouds.png".into(),
@@ -150,6 +152,9 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
     };
     WorldScene::apply(scene.scene, &mut settings);
+    if let Some(path) = &scene.weather_map {
+        crate::settings_file::load_weather_map(&mut settings, path)?;
+    }
     if let Some(scale) = scene.render_scale {
         settings.performance.render_scale = scale;
         settings
@@ -307,6 +312,10 @@ fn export_density(backend: Option<Backend>, args: &ExportDensityArgs) -> Result<
         ..SceneArgs::default()
     })?;
     settings.lighting = cumulo::Lighting::Physical;
+    // The frame is drawn only to choose and prepare the clouds: their extinction grids do not
+    // depend on how multiple scattering is lit, and the photons of every cloud of a sky (2
+    // million each by default) took minutes on a software rasterizer for light nobody reads.
+    settings.physical.multiple = cumulo::MultipleScattering::Octaves;
     let context = open_context(backend)?;
     let format = wgpu::TextureFormat::Rgba16Float;
     // A sky's clouds are the view's: chosen and levelled at the references' size.

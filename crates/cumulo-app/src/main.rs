@@ -136,6 +136,10 @@ struct SceneArgs {
     /// `render` draws as many frames as phases, so its image is the converged one.
     #[arg(long)]
     temporal_phases: Option<u32>,
+    /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md): where a sky's clouds
+    /// are, of which kind and how tall.
+    #[arg(long)]
+    weather_map: Option<PathBuf>,
 }
 
 /// The demo worlds of `--scene`.
@@ -193,6 +197,9 @@ struct ViewArgs {
     /// uses 16 unless told otherwise (the Performance panel changes it live).
     #[arg(long)]
     temporal_phases: Option<u32>,
+    /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md).
+    #[arg(long)]
+    weather_map: Option<PathBuf>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,
@@ -230,8 +237,8 @@ struct BenchArgs {
     #[arg(long)]
     orbit: bool,
     /// Also measure with one variable changed, e.g. billboards=10,50,200 or size=640x360,1280x720
-    /// (volume=…, light-map=…, steps=…, lighting=paper,physical, multiple=octaves,photons
-    /// too); repeatable.
+    /// (volume=…, light-map=…, steps=…, lighting=paper,physical, multiple=octaves,photons,
+    /// gathering=0,1 too); repeatable.
     #[arg(long)]
     sweep: Vec<bench::Sweep>,
     /// Write the measurements as JSON to this file as well.

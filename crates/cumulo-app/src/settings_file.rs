@@ -31,8 +31,24 @@ pub fn load(path: &Path) -> Result<Settings> {
             }
         }))
     };
-    presets::settings_from_toml(&text, &id.display().to_string(), &mut find)
-        .with_context(|| format!("in settings file {}", path.display()))
+    let mut settings = presets::settings_from_toml(&text, &id.display().to_string(), &mut find)
+        .with_context(|| format!("in settings file {}", path.display()))?;
+    if let Some(file) = settings.field.weather.file.clone() {
+        load_weather_map(&mut settings, &folder_of(path).join(file))
+            .with_context(|| format!("in settings file {}", path.display()))?;
+    }
+    Ok(settings)
+}
+
+/// Reads the weather map at `path` (PNG or EXR, docs/SKY.md) into `settings`' field: its path
+/// becomes `field.weather.file`, its texels `field.weather.map`.
+pub fn load_weather_map(settings: &mut Settings, path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("cannot read weather map {}", path.display()))?;
+    let map = cumulo::weather::WeatherMap::from_image(&path.display().to_string(), &bytes)?;
+    settings.field.weather.file = Some(path.display().to_string());
+    settings.field.weather.map = Some(std::sync::Arc::new(map));
+    Ok(())
 }
 
 fn folder_of(path: &Path) -> PathBuf {

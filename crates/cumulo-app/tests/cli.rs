@@ -601,6 +601,78 @@ fn export_density_writes_the_grid_and_its_sidecar() {
     assert!(!dir.path().join("clear.json").exists());
 }
 
+/// A weather map is read from the file a settings file names (relative to it) and from
+/// `--weather-map`: a map of no coverage draws the sky of `field.coverage = 0` exactly, one of
+/// full coverage clouds; a file that is not an image and a missing one are refused naming the
+/// file, nothing written.
+#[test]
+fn a_weather_map_file_is_read_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(dir.path().join("maps")).expect("mkdir");
+    for (name, value) in [("none.png", 0u8), ("full.png", 255)] {
+        image::GrayImage::from_pixel(16, 16, image::Luma([value]))
+            .save(dir.path().join("maps").join(name))
+            .expect("a map");
+    }
+    std::fs::write(dir.path().join("maps/notes.png"), "not an image").expect("write");
+    let sky = "extends = \"scattered-cumulus\"\nlighting = \"paper\"\n";
+    let write = |file: &str, extra: &str| {
+        std::fs::write(dir.path().join(file), format!("{sky}{extra}")).expect("settings");
+    };
+    write("clear.toml", "[field]\ncoverage = 0.0\n");
+    write("none.toml", "[field.weather]\nfile = \"maps/none.png\"\n");
+    write("plain.toml", "");
+    let render = |settings: &str, extra: &[&str], out: &str| {
+        let mut args = vec![
+            "render",
+            "--settings",
+            settings,
+            "--size",
+            "96x54",
+            "-o",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        cumulo(dir.path(), &args)
+    };
+    let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
+    for (settings, extra, out) in [
+        ("clear.toml", &[][..], "clear.png"),
+        ("none.toml", &[][..], "none.png"),
+        (
+            "plain.toml",
+            &["--weather-map", "maps/full.png"][..],
+            "full.png",
+        ),
+    ] {
+        let done = render(settings, extra, out);
+        assert!(done.status.success(), "{settings}: {}", stderr(&done));
+    }
+    assert_eq!(
+        read("none.png"),
+        read("clear.png"),
+        "a map of no coverage draws no cloud"
+    );
+    assert_ne!(
+        read("full.png"),
+        read("clear.png"),
+        "a map of full coverage draws clouds"
+    );
+    let bad = render(
+        "plain.toml",
+        &["--weather-map", "maps/notes.png"],
+        "bad.png",
+    );
+    assert_fails_with(&bad, &["maps/notes.png", "PNG or EXR"]);
+    let missing = render(
+        "plain.toml",
+        &["--weather-map", "maps/gone.png"],
+        "gone.png",
+    );
+    assert_fails_with(&missing, &["cannot read weather map", "maps/gone.png"]);
+    assert!(!dir.path().join("bad.png").exists() && !dir.path().join("gone.png").exists());
+}
+
 #[test]
 fn non_finite_times_are_refused() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -20,6 +20,7 @@ use crate::error::SettingsError;
 use crate::scene::Sphere;
 use crate::settings::{count_in, in_range};
 use crate::shape::KindShape;
+use crate::weather::{WeatherMap, WeatherParams};
 
 /// The types of cloud in a field.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -157,6 +158,9 @@ pub struct FieldParams {
     pub shadow_resolution: u32,
     /// Hand-placed clouds, drawn with the field's (at most 100000).
     pub placed: Vec<PlacedCloud>,
+    /// Where over the area the clouds are, of which kind and how tall (`weather.rs`,
+    /// docs/SKY.md): even by default, gathered into groups by a procedural map, or painted.
+    pub weather: WeatherParams,
 }
 
 impl Default for FieldParams {
@@ -178,6 +182,7 @@ impl Default for FieldParams {
             shade_each_other: true,
             shadow_resolution: 512,
             placed: Vec::new(),
+            weather: WeatherParams::default(),
         }
     }
 }
@@ -237,6 +242,7 @@ impl FieldParams {
                 )?;
             }
         }
+        self.weather.validate()?;
         let slots = self.slot_count();
         if slots > u64::from(MAX_FIELD_SLOTS) {
             return Err(SettingsError::OutOfRange {
@@ -291,6 +297,12 @@ pub struct Field {
     slots_per_cell: u32,
     /// The share of each slot's time that holds a cloud (life over life plus gap).
     active_share: f32,
+    /// The weather map (the host's, or the procedural one where clouds gather); `None`: the
+    /// area is alike, every slot's cloud is kept.
+    weather: Option<std::sync::Arc<WeatherMap>>,
+    /// Clouds per cell's area at the map's most, which `slots_per_cell` and `active_share`
+    /// provide: a cloud is kept where the map needs that share of it.
+    most_density: f32,
 }
 
 /// A hash of the seed and a few numbers into [0, 1) (SplitMix64).
@@ -317,13 +329,11 @@ fn envelope(phase: f32) -> f32 {
 /// The mean of [`envelope`] over a life.
 const ENVELOPE_MEAN: f32 = 0.75;
 
-/// Slots per cell, as many as the coverage needs with each busy at most all the time, and the
-/// share of each slot's time that holds a cloud.
-fn slots_per_cell(params: &FieldParams) -> (u32, f32) {
-    // The mean footprint of a cloud (its ellipse at maturity), as a share of a cell.
-    let weights = params.mix;
+/// The mean footprint of a cloud (its ellipse at maturity) as a share of a cell, for kinds of
+/// `weights` (cumulus, stratocumulus, towering).
+fn footprint(weights: [f32; 3]) -> f32 {
     let total: f32 = weights.iter().sum::<f32>().max(1e-6);
-    let footprint: f32 = [
+    [
         CloudType::Cumulus,
         CloudType::Stratocumulus,
         CloudType::Towering,
@@ -334,11 +344,63 @@ fn slots_per_cell(params: &FieldParams) -> (u32, f32) {
         let e = kind.half_extent();
         w / total * std::f32::consts::PI * e.x * e.z
     })
-    .sum();
+    .sum()
+}
+
+/// Clouds a cell's area needs for a share `coverage` of it under cloud, of kinds of mean
+/// `footprint`.
+fn density(coverage: f32, footprint: f32) -> f32 {
     // Clouds placed at random overlap: a share c of the sky under cloud needs footprints
     // summing to -ln(1 - c) of it (as for discs placed independently).
-    let summed = -(1.0 - params.coverage.clamp(0.0, 0.98)).ln();
-    let needed = summed / (footprint.max(1e-6) * ENVELOPE_MEAN);
+    let summed = -(1.0 - coverage.clamp(0.0, 0.98)).ln();
+    summed / (footprint.max(1e-6) * ENVELOPE_MEAN)
+}
+
+/// The weights of the kinds (cumulus, stratocumulus, towering) at a weather map's kind `k`:
+/// 0 stratocumulus, 0.5 cumulus, 1 towering, in proportion between.
+fn kind_weights(k: f32) -> [f32; 3] {
+    if k < 0.5 {
+        [2.0 * k, 1.0 - 2.0 * k, 0.0]
+    } else {
+        [2.0 - 2.0 * k, 0.0, 2.0 * k - 1.0]
+    }
+}
+
+/// The most clouds per cell's area the field needs anywhere: at its mean coverage over an
+/// even area, or at the weather map's most.
+fn most_density(params: &FieldParams) -> f32 {
+    let weather = &params.weather;
+    let mix = footprint(params.mix);
+    match &weather.map {
+        Some(map) => {
+            let kinds: Vec<f32> = if map.has_kind() {
+                map.channel(1).collect()
+            } else {
+                Vec::new()
+            };
+            map.channel(0)
+                .enumerate()
+                .map(|(i, c)| {
+                    let f = kinds.get(i).map_or(mix, |&k| footprint(kind_weights(k)));
+                    density(c, f)
+                })
+                .fold(0.0, f32::max)
+        }
+        None => {
+            let g = weather.gathering;
+            let c = params.coverage;
+            density(
+                (1.0 - g) * c + g * crate::weather::gathered_coverage(c),
+                mix,
+            )
+        }
+    }
+}
+
+/// Slots per cell, as many as the most density needs with each busy at most all the time, and
+/// the share of each slot's time that holds a cloud.
+fn slots_per_cell(params: &FieldParams) -> (u32, f32) {
+    let needed = most_density(params);
     let slots = needed.ceil().clamp(1.0, 1e6) as u32;
     (slots, (needed / slots as f32).clamp(0.0, 1.0))
 }
@@ -347,11 +409,25 @@ impl Field {
     /// A field of `params`, refused where they are out of range.
     pub fn new(params: &FieldParams) -> Result<Self, SettingsError> {
         params.validate()?;
+        params.weather.check_loaded()?;
         let (slots_per_cell, active_share) = slots_per_cell(params);
+        let weather = &params.weather;
+        let weather = weather.map.clone().or_else(|| {
+            (weather.gathering > 0.0).then(|| {
+                std::sync::Arc::new(WeatherMap::procedural(
+                    weather,
+                    params.coverage,
+                    params.area,
+                    params.seed,
+                ))
+            })
+        });
         Ok(Self {
             params: params.clone(),
             slots_per_cell,
             active_share,
+            weather,
+            most_density: most_density(params),
         })
     }
 
@@ -397,13 +473,37 @@ impl Field {
                 (cx as f32 + unit(p.seed, s, n, 3)) * cell - 0.5 * p.area,
                 (cz as f32 + unit(p.seed, s, n, 4)) * cell - 0.5 * p.area,
             );
+            let mut kind = None;
+            let mut height = 1.0;
+            if let Some(map) = &self.weather {
+                // The map moves with the wind: read where the cloud was born, in the wind's
+                // frame (its place less the wind times its birth's time), the same all its life.
+                let birth = time - into;
+                let at = |b: f32, w: f32| {
+                    ((f64::from(b) - f64::from(w) * birth) / f64::from(p.area) + 0.5)
+                        .rem_euclid(1.0) as f32
+                };
+                let here = map.sample(at(born.x, wind.x), at(born.y, wind.y));
+                let weights = here.kind.map_or(p.mix, kind_weights);
+                let needed = density(here.coverage, footprint(weights));
+                if unit(p.seed, s, n, 8) * self.most_density >= needed {
+                    continue;
+                }
+                kind = here
+                    .kind
+                    .map(|k| pick(kind_weights(k), unit(p.seed, s, n, 5)));
+                height = here.height.map_or(1.0, |h| (2.0 * h - 1.0).exp2());
+            }
             let drifted = born + wind * into as f32;
             // The periodic image nearest the viewer.
             let relative = drifted - Vec2::new(viewer.x, viewer.z);
             let wrapped = relative - (relative / p.area).round() * p.area;
             let position = Vec2::new(viewer.x, viewer.z) + wrapped;
-            let kind = self.kind_of(unit(p.seed, s, n, 5));
-            let half_extent = kind.half_extent() * cell * (0.8 + 0.4 * unit(p.seed, s, n, 6));
+            let kind = kind.unwrap_or_else(|| pick(p.mix, unit(p.seed, s, n, 5)));
+            let half_extent = kind.half_extent()
+                * cell
+                * (0.8 + 0.4 * unit(p.seed, s, n, 6))
+                * Vec3::new(1.0, height, 1.0);
             clouds.push(FieldCloud {
                 id: (slot, n),
                 kind,
@@ -416,18 +516,18 @@ impl Field {
         }
         clouds
     }
+}
 
-    fn kind_of(&self, u: f32) -> CloudType {
-        let w = self.params.mix;
-        let total: f32 = w.iter().sum();
-        let x = u * total;
-        if x < w[0] {
-            CloudType::Cumulus
-        } else if x < w[0] + w[1] {
-            CloudType::Stratocumulus
-        } else {
-            CloudType::Towering
-        }
+/// The kind of weights `w` (cumulus, stratocumulus, towering) at `u` in [0, 1).
+fn pick(w: [f32; 3], u: f32) -> CloudType {
+    let total: f32 = w.iter().sum();
+    let x = u * total;
+    if x < w[0] {
+        CloudType::Cumulus
+    } else if x < w[0] + w[1] {
+        CloudType::Stratocumulus
+    } else {
+        CloudType::Towering
     }
 }
 
@@ -842,12 +942,26 @@ mod tests {
     /// The share of the field's ground under at least one cloud's footprint (its ellipse
     /// scaled by its density), on a 100x100 grid.
     fn covered_share(p: &FieldParams, clouds: &[FieldCloud]) -> f32 {
+        covered_share_within(p, clouds, |_, _| true)
+    }
+
+    /// The share of the ground at (x, z) where `within` holds under at least one cloud's
+    /// footprint, on a 100x100 grid over the field.
+    fn covered_share_within(
+        p: &FieldParams,
+        clouds: &[FieldCloud],
+        within: impl Fn(f32, f32) -> bool,
+    ) -> f32 {
         let n = 100;
-        let mut covered = 0;
+        let (mut covered, mut counted) = (0, 0);
         for i in 0..n {
             for j in 0..n {
                 let x = (i as f32 + 0.5) / n as f32 * p.area - 0.5 * p.area;
                 let z = (j as f32 + 0.5) / n as f32 * p.area - 0.5 * p.area;
+                if !within(x, z) {
+                    continue;
+                }
+                counted += 1;
                 let under = clouds.iter().any(|c| {
                     let mut d = Vec2::new(x - c.centre.x, z - c.centre.z);
                     d -= (d / p.area).round() * p.area;
@@ -857,7 +971,87 @@ mod tests {
                 covered += usize::from(under);
             }
         }
-        covered as f32 / (n * n) as f32
+        covered as f32 / counted.max(1) as f32
+    }
+
+    /// A painted weather map (a front): the west half's coverage 0.1 and its clouds
+    /// stratocumulus, the east half's 0.8 and towering cumulus; the south half's clouds twice
+    /// as tall as their kind. Over an hour with no wind each half's share under cloud is its
+    /// map's, and every cloud away from the halves' borders is of its half's kind and height;
+    /// with a wind, the same holds of the map moved by the wind.
+    #[test]
+    fn a_weather_map_sets_the_coverage_kind_and_height_where_it_says() {
+        let side = 64;
+        let values: Vec<f32> = (0..side * side)
+            .flat_map(|i| {
+                let (x, y) = (i % side, i / side);
+                let east = x >= side / 2;
+                let south = y >= side / 2;
+                [
+                    if east { 0.8 } else { 0.1 },
+                    if east { 1.0 } else { 0.0 },
+                    if south { 1.0 } else { 0.5 },
+                ]
+            })
+            .collect();
+        let map = WeatherMap::new("the front", (side, side), 3, &values).expect("allowed");
+        for wind in [[0.0, 0.0], [0.5, 0.2]] {
+            let p = FieldParams {
+                wind,
+                weather: WeatherParams {
+                    map: Some(std::sync::Arc::new(map.clone())),
+                    ..WeatherParams::default()
+                },
+                ..params()
+            };
+            let field = Field::new(&p).expect("valid");
+            let half = 0.5 * p.area;
+            let (mut west, mut east) = (Vec::new(), Vec::new());
+            let mut checked = 0;
+            for minute in (10..=60).step_by(10) {
+                let time = minute as f32 * 60.0;
+                let clouds = field.clouds_at(time, Vec3::ZERO);
+                // Where the map that placed a cloud now at x lies: x less the wind's travel.
+                let placed = |x: f32, z: f32| {
+                    let wrap = |v: f32| (v + half).rem_euclid(p.area) - half;
+                    (wrap(x - wind[0] * time), wrap(z - wind[1] * time))
+                };
+                // Away from the borders of the map's halves (at 0 and ±half on each axis).
+                let inside = |v: f32| (0.1 * half..0.9 * half).contains(&v.abs());
+                for c in &clouds {
+                    let (x, z) = placed(c.centre.x, c.centre.z);
+                    if !(inside(x) && inside(z)) {
+                        continue;
+                    }
+                    let want = if x > 0.0 {
+                        CloudType::Towering
+                    } else {
+                        CloudType::Stratocumulus
+                    };
+                    assert_eq!(c.kind, want, "a cloud placed at ({x}, {z})");
+                    let tall = c.half_extent.y
+                        / c.half_extent.x
+                        / (want.half_extent().y / want.half_extent().x);
+                    let height = if z > 0.0 { 2.0 } else { 1.0 };
+                    assert!((tall - height).abs() < 1e-3, "placed at ({x}, {z}): {tall}");
+                    checked += 1;
+                }
+                west.push(covered_share_within(&p, &clouds, |x, z| {
+                    let (x, _) = placed(x, z);
+                    x < 0.0 && inside(x)
+                }));
+                east.push(covered_share_within(&p, &clouds, |x, z| {
+                    let (x, _) = placed(x, z);
+                    x > 0.0 && inside(x)
+                }));
+            }
+            assert!(checked > 100, "only {checked} clouds checked");
+            let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+            let (west, east) = (mean(&west), mean(&east));
+            eprintln!("wind {wind:?}: west {west:.3}, east {east:.3}");
+            assert!((west - 0.1).abs() < 0.03, "wind {wind:?}: the west {west}");
+            assert!((east - 0.8).abs() < 0.08, "wind {wind:?}: the east {east}");
+        }
     }
 
     #[test]

@@ -69,6 +69,7 @@ pub mod timing;
 pub mod uniforms;
 pub mod view;
 pub mod volume;
+pub mod weather;
 
 pub use cloudscape::{Cloudscape, CloudscapeStats};
 pub use error::{Error, SettingsError};

@@ -205,51 +205,87 @@ fn area_perimeter_dimension(clouds: &[(f64, f64)]) -> (f64, f64) {
     (2.0 * sxy / sxx, (high / low).log10())
 }
 
+/// Fields pooled per preset.
+const SEEDS: u64 = 3;
+
+/// The least area of a cloud counted, pixels: about 7x7, an outline of at least 28 pixel
+/// edges. Below it an outline is a few pixel steps, and the wisps of dissolving clouds (a few
+/// pixels over coverage 0.5) read as ragged as the largest groups.
+const SMALLEST: f64 = 50.0;
+
 /// Seen from straight above, a sky's cloud outlines are fractal as real ones are: their
 /// perimeters grow with their areas as area^(D/2), D within 1.35 ± 0.10 (Lovejoy, Science 216,
 /// 1982: 1.35 ± 0.05 from 1 to 10⁶ km²), over at least a decade of area, for the sky presets
-/// of cumulus. The clouds are those of coverage over a half, of at least 12 pixels, not cut by
-/// the frame's edge, 800 pixels over the field's area. `CUMULO_SHAPE_DUMP=PREFIX` saves the
-/// coverage seen from above.
+/// of cumulus. The clouds are those of coverage over a half, of at least `SMALLEST` pixels, not
+/// cut by the frame's edge, 800 pixels over the field's area, pooled over three fields of each
+/// preset (its seed and the next two). `CUMULO_SHAPE_DUMP=PREFIX` saves the coverage seen from
+/// above.
 ///
-/// Not met yet (issue 28 is open): measured D 1.27 (`scattered-cumulus`), 1.06 (`fair-weather`)
-/// with the outline's roughness (`[shape] fractal`; 1.12 and 1.00 without). A field's clouds of
-/// one kind are scaled copies of each other, so perimeter grows as √area whatever the roughness
-/// of each; a larger cloud must be more complex (more thermals, not larger ones) for D to rise.
-/// Run with `--ignored`; docs/SKY.md.
+/// Not met by the presets yet (issue 28 is open): their clouds are spread evenly, and D is
+/// 1.06 to 1.27. With the clouds gathered by the weather map (`CUMULO_SHAPE_GATHERING=1`:
+/// `field.weather.gathering = 1`, not yet the presets' value) it measured 1.379
+/// (`scattered-cumulus`, 92 clouds over 2.25 decades), 1.324 (`fair-weather`, 85 over 2.04)
+/// and 1.303 (`sunset`, 70 over 2.64). Slow (nine 800² frames, about 18 minutes here): run
+/// with `--ignored`; docs/SKY.md.
 #[test]
-#[ignore = "issue 28: D is 1.06 to 1.27, not yet 1.35 ± 0.10 (docs/SKY.md)"]
+#[ignore = "slow; issue 28: the presets' D is 1.06 to 1.27 until they gather their clouds (docs/SKY.md)"]
 fn cloud_outlines_from_above_are_fractal() {
     let gpu = gpu();
     let mut failures = Vec::new();
+    // `CUMULO_SHAPE_GATHERING=G` measures the presets with `field.weather.gathering = G`.
+    let gathering: Option<f32> = std::env::var("CUMULO_SHAPE_GATHERING").ok().map(|g| {
+        g.parse()
+            .expect("CUMULO_SHAPE_GATHERING: a number in [0, 1]")
+    });
     let names = std::env::var("CUMULO_SHAPE_PRESETS")
         .unwrap_or_else(|_| "scattered-cumulus,fair-weather,sunset".into());
     for name in names.split(',') {
-        let mut settings = common::octaves(cumulo::presets::preset(name).expect("preset"));
-        settings.lighting = Lighting::Physical;
-        settings.field.max_visible = 256;
-        let side = 800;
-        let coverage = top_down_coverage(&gpu, &settings, settings.field.area, side);
-        let mask: Vec<bool> = coverage.iter().map(|&c| c > 0.5).collect();
-        if let Ok(path) = std::env::var("CUMULO_SHAPE_DUMP") {
-            let grey: Vec<u8> = coverage
-                .iter()
-                .map(|&c| (c.clamp(0.0, 1.0) * 255.0) as u8)
-                .collect();
-            let _ = image::GrayImage::from_raw(side, side, grey)
-                .expect("an image")
-                .save(format!("{path}-above-{name}.png"));
+        let preset = common::octaves(cumulo::presets::preset(name).expect("preset"));
+        // Three fields of the preset (its seed and the next two), their clouds pooled.
+        let mut everything: Vec<(f64, f64)> = Vec::new();
+        let mut covered = 0.0;
+        for seed in 0..SEEDS {
+            let mut settings = preset.clone();
+            settings.lighting = Lighting::Physical;
+            settings.field.max_visible = 256;
+            settings.field.seed += seed;
+            if let Some(gathering) = gathering {
+                settings.field.weather.gathering = gathering;
+            }
+            let side = 800;
+            let coverage = top_down_coverage(&gpu, &settings, settings.field.area, side);
+            let mask: Vec<bool> = coverage.iter().map(|&c| c > 0.5).collect();
+            if let Ok(path) = std::env::var("CUMULO_SHAPE_DUMP") {
+                let grey: Vec<u8> = coverage
+                    .iter()
+                    .map(|&c| (c.clamp(0.0, 1.0) * 255.0) as u8)
+                    .collect();
+                let _ = image::GrayImage::from_raw(side, side, grey)
+                    .expect("an image")
+                    .save(format!("{path}-above-{name}-{}.png", settings.field.seed));
+            }
+            everything.extend(components(&mask, side as usize));
+            covered += mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64;
         }
-        let clouds: Vec<(f64, f64)> = components(&mask, side as usize)
-            .into_iter()
-            .filter(|&(area, _)| area >= 12.0)
+        let clouds: Vec<(f64, f64)> = everything
+            .iter()
+            .copied()
+            .filter(|&(area, _)| area >= SMALLEST)
             .collect();
         let (d, decades) = area_perimeter_dimension(&clouds);
-        let covered = mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64;
         eprintln!(
             "{name}: {} clouds over {decades:.2} decades of area, D = {d:.3} ({:.1}% covered)",
             clouds.len(),
-            covered * 100.0
+            covered * 100.0 / f64::from(SEEDS as u32)
+        );
+        let all: Vec<_> = everything
+            .iter()
+            .copied()
+            .filter(|&(a, _)| a >= 12.0)
+            .collect();
+        eprintln!(
+            "  (with the clouds of 12 to {SMALLEST} pixels too: D = {:.3})",
+            area_perimeter_dimension(&all).0
         );
         if decades < 1.0 || !(1.25..=1.45).contains(&d) {
             failures.push(format!("{name}: D {d:.3} over {decades:.2} decades"));

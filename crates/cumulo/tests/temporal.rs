@@ -266,24 +266,34 @@ fn pans_and_orbits_do_not_ghost() {
         let base = Camera::from(&settings.camera);
         let centre = Vec3::from(settings.volume.position);
         let yaw = yaw_for_pixels(&settings, 2.0);
-        for phases in [4, 16] {
-            for motion in ["pan", "orbit"] {
-                let mut full = Frames::new(&gpu, &front_to_back(&settings), 1);
-                let mut clear = Frames::new(&gpu, &common::without_clouds(&settings), 1);
+        for motion in ["pan", "orbit"] {
+            // The full-resolution frames of each camera and time, and the clouds' backdrops:
+            // the same for every number of phases.
+            let camera_at = |frame: usize| {
+                let t = frame as f32;
+                match motion {
+                    "pan" => panned(&base, yaw * t),
+                    _ => orbited(&base, centre, 1f32.to_radians() * t),
+                }
+            };
+            let time_at = |frame: usize| frame as f32 / 30.0;
+            let mut full = Frames::new(&gpu, &front_to_back(&settings), 1);
+            let mut clear = Frames::new(&gpu, &common::without_clouds(&settings), 1);
+            let (references, backdrops): (Vec<_>, Vec<_>) = (0..24)
+                .map(|frame| {
+                    let (camera, time) = (camera_at(frame), time_at(frame));
+                    (
+                        full.draw(&gpu, &camera, time),
+                        clear.draw(&gpu, &camera, time),
+                    )
+                })
+                .unzip();
+            for phases in [4, 16] {
                 let mut reuse = Frames::new(&gpu, &settings, phases);
-                let (mut references, mut backdrops) = (Vec::new(), Vec::new());
                 let (mut worst, mut sum, mut frames, mut stale) = (0.0f64, 0.0, 0, f64::MAX);
                 let (mut worst_window, mut worst_whole) = (0.0f64, 0.0f64);
                 for frame in 0..24 {
-                    let t = frame as f32;
-                    let camera = match motion {
-                        "pan" => panned(&base, yaw * t),
-                        _ => orbited(&base, centre, 1f32.to_radians() * t),
-                    };
-                    let time = t / 30.0;
-                    let image = reuse.draw(&gpu, &camera, time);
-                    references.push(full.draw(&gpu, &camera, time));
-                    backdrops.push(clear.draw(&gpu, &camera, time));
+                    let image = reuse.draw(&gpu, &camera_at(frame), time_at(frame));
                     if frame < 8 {
                         continue;
                     }
