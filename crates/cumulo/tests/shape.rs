@@ -222,13 +222,14 @@ const SMALLEST: f64 = 50.0;
 /// above.
 ///
 /// Not met by the presets yet (issue 28 is open): their clouds are spread evenly, and D is
-/// 1.06 to 1.27. With the clouds gathered by the weather map (`CUMULO_SHAPE_GATHERING=1`:
+/// 1.301 (`scattered-cumulus`) but 1.024 (`fair-weather`: its tenth of the sky seldom merges).
+/// With the clouds gathered by the weather map (`CUMULO_SHAPE_GATHERING=1`:
 /// `field.weather.gathering = 1`, not yet the presets' value) it measured 1.379
 /// (`scattered-cumulus`, 92 clouds over 2.25 decades), 1.324 (`fair-weather`, 85 over 2.04)
 /// and 1.303 (`sunset`, 70 over 2.64). Slow (nine 800² frames, about 18 minutes here): run
 /// with `--ignored`; docs/SKY.md.
 #[test]
-#[ignore = "slow; issue 28: the presets' D is 1.06 to 1.27 until they gather their clouds (docs/SKY.md)"]
+#[ignore = "slow; issue 28: fair-weather's D is 1.02 until the presets gather (docs/SKY.md)"]
 fn cloud_outlines_from_above_are_fractal() {
     let gpu = gpu();
     let mut failures = Vec::new();
