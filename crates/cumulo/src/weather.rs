@@ -479,24 +479,13 @@ mod tests {
         assert!(m.contains("5 channels") && m.contains("1 to 4"), "{m}");
         let m = refused((2, 2), 1, &[0.0; 3]);
         assert!(m.contains("3 values"), "{m}");
-        let m = refused(
-            (2, 2),
-            3,
-            &[
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                f32::NAN,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ],
-        );
+        // Three channels of 2x2 texels, all 0 but one value.
+        let one = |at: usize, value: f32| {
+            let mut values = [0.0; 12];
+            values[at] = value;
+            values
+        };
+        let m = refused((2, 2), 3, &one(4, f32::NAN));
         assert!(
             m.contains("texel (1, 0)") && m.contains("kind = NaN"),
             "{m}"
@@ -506,25 +495,16 @@ mod tests {
             m.contains("texel (1, 1)") && m.contains("coverage = 1.5"),
             "{m}"
         );
-        let m = refused(
-            (2, 2),
-            3,
-            &[
-                0.0,
-                0.0,
-                -0.1,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                f32::INFINITY,
-            ],
+        let m = refused((2, 2), 3, &one(2, -0.1));
+        assert!(
+            m.contains("texel (0, 0)") && m.contains("height = -0.1"),
+            "{m}"
         );
-        assert!(m.contains("height = -0.1"), "{m}");
+        let m = refused((2, 2), 3, &one(11, f32::INFINITY));
+        assert!(
+            m.contains("texel (1, 1)") && m.contains("height = inf"),
+            "{m}"
+        );
         // A fourth channel is not read, whatever it holds.
         let map = WeatherMap::new("the array", (2, 2), 4, &[0.5, 0.5, 0.5, 7.0].repeat(4))
             .expect("a fourth channel is not read");
