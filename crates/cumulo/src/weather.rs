@@ -51,7 +51,7 @@ pub(crate) fn gathered_coverage(coverage: f32) -> f32 {
 }
 
 /// `[field.weather]`: where the field's weather map comes from.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WeatherParams {
     /// A painted map, PNG or EXR (its channels in the module's docs, docs/SKY.md): the path
@@ -84,6 +84,22 @@ impl Default for WeatherParams {
             roughness: 0.64,
             map: None,
         }
+    }
+}
+
+impl PartialEq for WeatherParams {
+    /// The same values and the same map: one shared map is equal at once, without comparing
+    /// its texels (the viewer compares its settings every frame).
+    fn eq(&self, other: &Self) -> bool {
+        let maps = match (&self.map, &other.map) {
+            (Some(a), Some(b)) => Arc::ptr_eq(a, b) || a == b,
+            (None, None) => true,
+            _ => false,
+        };
+        maps && self.file == other.file
+            && self.gathering == other.gathering
+            && self.scale == other.scale
+            && self.roughness == other.roughness
     }
 }
 
@@ -614,6 +630,29 @@ mod tests {
         assert_ne!(
             WeatherMap::procedural(&params, 0.3, 200.0, 7),
             WeatherMap::procedural(&params, 0.3, 200.0, 8)
+        );
+    }
+
+    /// Weather settings are equal where their values and maps are: the same shared map, or two
+    /// maps of the same texels; not where one map differs or only one has a map.
+    #[test]
+    fn weather_settings_compare_their_maps() {
+        let map = |v: f32| Arc::new(WeatherMap::new("the array", (2, 2), 1, &[v; 4]).expect("ok"));
+        let with = |m: Option<Arc<WeatherMap>>| WeatherParams {
+            map: m,
+            ..WeatherParams::default()
+        };
+        let shared = map(0.5);
+        assert_eq!(with(Some(shared.clone())), with(Some(shared)));
+        assert_eq!(with(Some(map(0.5))), with(Some(map(0.5))));
+        assert_ne!(with(Some(map(0.5))), with(Some(map(0.25))));
+        assert_ne!(with(Some(map(0.5))), with(None));
+        assert_ne!(
+            with(None),
+            WeatherParams {
+                gathering: 0.5,
+                ..with(None)
+            }
         );
     }
 
