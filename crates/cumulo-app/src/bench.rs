@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 13] = [
+pub const SWEEP_NAMES: [&str; 14] = [
     "billboards",
     "size",
     "volume",
@@ -294,6 +294,7 @@ pub const SWEEP_NAMES: [&str; 13] = [
     "revoxelize",
     "grids-per-frame",
     "clouds",
+    "gathering",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -690,6 +691,11 @@ mod tests {
             cumulo::MultipleScattering::Photons
         );
         assert!(apply_sweep(&plan, "multiple", "diffusion").is_err());
+        let sweep: Sweep = "gathering=0,1".parse().expect("a known sweep");
+        assert_eq!(sweep.values, ["0", "1"]);
+        let gathered = apply_sweep(&plan, "gathering", "0.5").expect("valid");
+        assert_eq!(gathered.settings.field.weather.gathering, 0.5);
+        assert!(apply_sweep(&plan, "gathering", "lots").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),
