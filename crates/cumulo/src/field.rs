@@ -20,7 +20,7 @@ use crate::error::SettingsError;
 use crate::scene::Sphere;
 use crate::settings::{count_in, in_range};
 use crate::shape::KindShape;
-use crate::weather::{WeatherMap, WeatherParams};
+use crate::weather::{WeatherMap, WeatherParams, WeatherSample};
 
 /// The types of cloud in a field.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -262,7 +262,7 @@ impl FieldParams {
     /// Cloud slots of the field: cells times the slots each needs for the coverage.
     pub fn slot_count(&self) -> u64 {
         let side = u64::from(self.cells_per_side());
-        side * side * u64::from(slots_per_cell(self).0)
+        side * side * u64::from(slots_per_cell(most_density(self)).0)
     }
 
     fn cells_per_side(&self) -> u32 {
@@ -306,7 +306,7 @@ pub struct Field {
 }
 
 /// A hash of the seed and a few numbers into [0, 1) (SplitMix64).
-fn unit(seed: u64, a: u64, b: u64, c: u64) -> f32 {
+pub(crate) fn unit(seed: u64, a: u64, b: u64, c: u64) -> f32 {
     let mut z = seed
         ^ a.wrapping_mul(0x9E37_79B9_7F4A_7C15)
         ^ b.wrapping_mul(0xBF58_476D_1CE4_E5B9)
@@ -366,41 +366,38 @@ fn kind_weights(k: f32) -> [f32; 3] {
     }
 }
 
+/// Clouds a cell's area needs where the weather map reads `here`: for its coverage, of the
+/// kinds it gives there (or the field's `mix`).
+fn density_at(here: &WeatherSample, mix: [f32; 3]) -> f32 {
+    density(
+        here.coverage,
+        footprint(here.kind.map_or(mix, kind_weights)),
+    )
+}
+
 /// The most clouds per cell's area the field needs anywhere: at its mean coverage over an
 /// even area, or at the weather map's most.
 fn most_density(params: &FieldParams) -> f32 {
     let weather = &params.weather;
-    let mix = footprint(params.mix);
     match &weather.map {
-        Some(map) => {
-            let kinds: Vec<f32> = if map.has_kind() {
-                map.channel(1).collect()
-            } else {
-                Vec::new()
-            };
-            map.channel(0)
-                .enumerate()
-                .map(|(i, c)| {
-                    let f = kinds.get(i).map_or(mix, |&k| footprint(kind_weights(k)));
-                    density(c, f)
-                })
-                .fold(0.0, f32::max)
-        }
+        Some(map) => map
+            .texels()
+            .map(|here| density_at(&here, params.mix))
+            .fold(0.0, f32::max),
         None => {
             let g = weather.gathering;
             let c = params.coverage;
             density(
                 (1.0 - g) * c + g * crate::weather::gathered_coverage(c),
-                mix,
+                footprint(params.mix),
             )
         }
     }
 }
 
-/// Slots per cell, as many as the most density needs with each busy at most all the time, and
-/// the share of each slot's time that holds a cloud.
-fn slots_per_cell(params: &FieldParams) -> (u32, f32) {
-    let needed = most_density(params);
+/// Slots per cell for a most density of `needed` clouds per cell's area, each slot busy at
+/// most all the time, and the share of each slot's time that holds a cloud.
+fn slots_per_cell(needed: f32) -> (u32, f32) {
     let slots = needed.ceil().clamp(1.0, 1e6) as u32;
     (slots, (needed / slots as f32).clamp(0.0, 1.0))
 }
@@ -410,7 +407,8 @@ impl Field {
     pub fn new(params: &FieldParams) -> Result<Self, SettingsError> {
         params.validate()?;
         params.weather.check_loaded()?;
-        let (slots_per_cell, active_share) = slots_per_cell(params);
+        let most_density = most_density(params);
+        let (slots_per_cell, active_share) = slots_per_cell(most_density);
         let weather = &params.weather;
         let weather = weather.map.clone().or_else(|| {
             (weather.gathering > 0.0).then(|| {
@@ -427,7 +425,7 @@ impl Field {
             slots_per_cell,
             active_share,
             weather,
-            most_density: most_density(params),
+            most_density,
         })
     }
 
@@ -484,9 +482,7 @@ impl Field {
                         .rem_euclid(1.0) as f32
                 };
                 let here = map.sample(at(born.x, wind.x), at(born.y, wind.y));
-                let weights = here.kind.map_or(p.mix, kind_weights);
-                let needed = density(here.coverage, footprint(weights));
-                if unit(p.seed, s, n, 8) * self.most_density >= needed {
+                if unit(p.seed, s, n, 8) * self.most_density >= density_at(&here, p.mix) {
                     continue;
                 }
                 kind = here
@@ -763,7 +759,7 @@ mod tests {
     #[test]
     fn the_slots_are_the_cells_times_the_slots_a_cell_needs() {
         let p = params();
-        let per_cell = u64::from(slots_per_cell(&p).0);
+        let per_cell = u64::from(slots_per_cell(most_density(&p)).0);
         assert!(per_cell >= 1);
         assert_eq!(p.slot_count(), 20 * 20 * per_cell);
         let wider = FieldParams {

@@ -228,13 +228,7 @@ impl WeatherMap {
         channels: usize,
         values: &[f32],
     ) -> Result<Self, WeatherMapError> {
-        if width != height || !(MIN_WEATHER_MAP_SIDE..=MAX_WEATHER_MAP_SIDE).contains(&width) {
-            return Err(WeatherMapError::Size {
-                name: name.into(),
-                width,
-                height,
-            });
-        }
+        check_size(name, (width, height))?;
         let texels = width as usize * height as usize;
         if !(1..=4).contains(&channels) || values.len() != texels * channels {
             return Err(WeatherMapError::Channels {
@@ -280,13 +274,8 @@ impl WeatherMap {
         })?;
         let size = (image.width(), image.height());
         let channels = usize::from(image.color().channel_count());
-        if size.0 != size.1 || !(MIN_WEATHER_MAP_SIDE..=MAX_WEATHER_MAP_SIDE).contains(&size.0) {
-            return Err(WeatherMapError::Size {
-                name: name.into(),
-                width: size.0,
-                height: size.1,
-            });
-        }
+        // Refused before its texels are made floats.
+        check_size(name, size)?;
         let values: Vec<f32> = match channels {
             1 => image.to_luma32f().into_raw(),
             2 => image.to_luma_alpha32f().into_raw(),
@@ -347,16 +336,20 @@ impl WeatherMap {
         self.side
     }
 
-    /// Whether the map gives the kind.
-    pub fn has_kind(&self) -> bool {
-        self.channels >= 2
+    /// Each texel's coverage, row by row.
+    pub fn coverage(&self) -> impl Iterator<Item = f32> + '_ {
+        self.values.iter().step_by(self.channels).copied()
     }
 
-    /// Each texel's value of channel `c` (0 coverage, 1 kind, 2 height), row by row.
-    pub fn channel(&self, c: usize) -> impl Iterator<Item = f32> + '_ {
+    /// What the map says at each texel, row by row.
+    pub fn texels(&self) -> impl Iterator<Item = WeatherSample> + '_ {
         self.values
             .chunks_exact(self.channels)
-            .map(move |texel| texel[c.min(self.channels - 1)])
+            .map(|t| WeatherSample {
+                coverage: t[0],
+                kind: t.get(1).copied(),
+                height: t.get(2).copied(),
+            })
     }
 
     /// The map at `(u, v)`, shares of the square from its north-west corner (repeating beyond
@@ -383,6 +376,18 @@ impl WeatherMap {
     }
 }
 
+/// Refuses a map that is not square or has under 2 or over 4096 texels a side.
+fn check_size(name: &str, (width, height): (u32, u32)) -> Result<(), WeatherMapError> {
+    if width != height || !(MIN_WEATHER_MAP_SIDE..=MAX_WEATHER_MAP_SIDE).contains(&width) {
+        return Err(WeatherMapError::Size {
+            name: name.into(),
+            width,
+            height,
+        });
+    }
+    Ok(())
+}
+
 fn mean_and_deviation(values: &[f32]) -> (f32, f32) {
     let n = values.len() as f64;
     let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
@@ -394,19 +399,6 @@ fn mean_and_deviation(values: &[f32]) -> (f32, f32) {
     (mean as f32, (variance.sqrt() as f32).max(1e-6))
 }
 
-/// A hash of the seed and a lattice point into [0, 1) (SplitMix64).
-fn hash(seed: u64, octave: u32, x: u32, y: u32) -> f32 {
-    let mut z = seed
-        ^ u64::from(octave).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ u64::from(x).wrapping_mul(0xBF58_476D_1CE4_E5B9)
-        ^ u64::from(y).wrapping_mul(0x94D0_49BB_1331_11EB)
-        ^ 0xC10D_5EED;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 40) as f32 / (1u64 << 24) as f32
-}
-
 /// `side`² samples of periodic fractal gradient noise over one period: the first octave's
 /// lattice `cells` to a side, each next one twice as fine and `roughness` as strong, down to
 /// two texels a cell.
@@ -416,7 +408,13 @@ fn fractal_noise(side: u32, cells: u32, roughness: f32, seed: u64) -> Vec<f32> {
     while cells <= side / 2 {
         let gradients: Vec<(f32, f32)> = (0..cells * cells)
             .map(|i| {
-                let a = hash(seed, octave, i % cells, i / cells) * std::f32::consts::TAU;
+                // The field's hash, salted for the map's lattice.
+                let a = crate::field::unit(
+                    seed ^ 0xC10D_5EED,
+                    u64::from(octave),
+                    u64::from(i % cells),
+                    u64::from(i / cells),
+                ) * std::f32::consts::TAU;
                 (a.cos(), a.sin())
             })
             .collect();
@@ -541,8 +539,8 @@ mod tests {
         let grey8 = image::GrayImage::from_fn(4, 4, |x, _| image::Luma([(x * 85) as u8]));
         let map = WeatherMap::from_image("grey.png", &encode(grey8.into(), ImageFormat::Png))
             .expect("8-bit grey");
-        assert!(!map.has_kind());
-        let covers: Vec<f32> = map.channel(0).take(4).collect();
+        assert!(map.texels().all(|t| t.kind.is_none()));
+        let covers: Vec<f32> = map.coverage().take(4).collect();
         assert_eq!(covers, vec![0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]);
 
         let rgb16 = image::ImageBuffer::<image::Rgb<u16>, _>::from_fn(8, 8, |x, y| {
@@ -599,7 +597,7 @@ mod tests {
                     ..WeatherParams::default()
                 };
                 let map = WeatherMap::procedural(&params, coverage, 200.0, 7);
-                let values: Vec<f32> = map.channel(0).collect();
+                let values: Vec<f32> = map.coverage().collect();
                 let mean = values.iter().sum::<f32>() / values.len() as f32;
                 assert!(
                     (mean - coverage).abs() < 0.005,
