@@ -4,8 +4,9 @@
 Renders a grid written by `cumulo export-density` with Mitsuba 3's volumetric path tracer:
 a heterogeneous medium whose extinction is the exported grid (trilinear, as cumulo samples
 it), the sidecar's single-scattering albedo and two-lobe Henyey-Greenstein phase, a
-directional sun with the sidecar's irradiance, and a constant sky of the sidecar's radiance
-(`sky.top` must equal `sky.bottom`: the reference scenes use a constant sky). Multiple
+directional sun with the sidecar's irradiance, and the sidecar's sky: `sky.top` straight up,
+`sky.bottom` at and below the horizon, linear in the direction's height between (cumulo's
+`sky_radiance`; an environment map of 512 rows where the two differ). Multiple
 scattering is simulated to `--max-depth` bounces. The output is a linear RGB EXR.
 
 With `--coverage`, the output is the grid's coverage instead (1 - transmittance along each
@@ -53,6 +54,18 @@ def choose_variant(mi, wanted):
     sys.exit("no usable Mitsuba variant")
 
 
+def sky_emitter(mi, top, bottom, rows=512):
+    """cumulo's sky, mix(bottom, top, saturate(d.y)): constant where top = bottom, else an
+    environment map whose rows run from straight up (row 0, Mitsuba's +y) to straight down."""
+    if np.allclose(top, bottom):
+        return {"type": "constant", "radiance": {"type": "rgb", "value": list(top)}}
+    theta = (np.arange(rows) + 0.5) / rows * np.pi
+    height = np.clip(np.cos(theta), 0.0, 1.0)[:, None]
+    row = np.array(bottom)[None, :] * (1.0 - height) + np.array(top)[None, :] * height
+    image = np.repeat(row[:, None, :], 4, axis=1).astype(np.float32)
+    return {"type": "envmap", "bitmap": mi.Bitmap(image)}
+
+
 def main():
     args = parse_args()
     import mitsuba as mi
@@ -69,8 +82,6 @@ def main():
     lo = np.array(sidecar["bounds_min"], dtype=float)
     hi = np.array(sidecar["bounds_max"], dtype=float)
     sky_top, sky_bottom = sidecar["sky"]["top"], sidecar["sky"]["bottom"]
-    if not np.allclose(sky_top, sky_bottom):
-        sys.exit("the reference needs a constant sky: set physical.sky_top = physical.sky_bottom")
     medium = sidecar["medium"]
     width, height = (int(v) for v in args.size.split("x"))
     camera = sidecar["camera"]
@@ -111,7 +122,7 @@ def main():
     else:
         sun = {"type": "directional", "direction": (-to_sun).tolist(),
                "irradiance": {"type": "rgb", "value": sidecar["sun"]["irradiance"]}}
-        sky = {"type": "constant", "radiance": {"type": "rgb", "value": sky_top}}
+        sky = sky_emitter(mi, sky_top, sky_bottom)
     scene = mi.load_dict({
         "cloud_medium": cloud_medium,
         "type": "scene",

@@ -96,6 +96,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     render_scale: None,
                     temporal_phases: None,
                     weather_map: None,
+                    lighting: None,
                 },
                 time: 0.0,
                 output: "clouds.png".into(),
@@ -152,6 +153,9 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
     };
     WorldScene::apply(scene.scene, &mut settings);
+    if let Some(lighting) = scene.lighting {
+        settings.lighting = lighting.into();
+    }
     if let Some(path) = &scene.weather_map {
         crate::settings_file::load_weather_map(&mut settings, path)?;
     }

@@ -140,6 +140,28 @@ struct SceneArgs {
     /// are, of which kind and how tall.
     #[arg(long)]
     weather_map: Option<PathBuf>,
+    /// The lighting model in place of the settings' (`lighting`): `paper` (the paper's cone
+    /// tracing) or `physical` (docs/PHYSICAL.md; the sky presets' own).
+    #[arg(long, value_enum)]
+    lighting: Option<LightingChoice>,
+}
+
+/// The lighting models of `--lighting`.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LightingChoice {
+    /// The paper's: cone tracing toward the sun through the mipmapped volume.
+    Paper,
+    /// Single scattering marched and multiple scattering by photons (docs/PHYSICAL.md).
+    Physical,
+}
+
+impl From<LightingChoice> for cumulo::Lighting {
+    fn from(choice: LightingChoice) -> Self {
+        match choice {
+            LightingChoice::Paper => cumulo::Lighting::Paper,
+            LightingChoice::Physical => cumulo::Lighting::Physical,
+        }
+    }
 }
 
 /// The demo worlds of `--scene`.

@@ -7,7 +7,9 @@
 use glam::{UVec3, Vec3};
 
 /// The most cells along one axis of a sky's union grid.
-pub const MAX_UNION_CELLS: u32 = 512;
+pub const MAX_UNION_CELLS: u32 = 2048;
+/// The most cells of a sky's union grid: 2²⁸, a GiB of `f32` (a path tracer holds it whole).
+pub const MAX_UNION_TOTAL: u64 = 1 << 28;
 
 /// A box of `dims` cells of σt (per world unit), x fastest, then y, then z.
 #[derive(Clone, Debug, PartialEq)]
@@ -139,7 +141,9 @@ impl ExtinctionGrid {
     }
 
     /// The sum of `grids` over the union of their boxes, its cells as small as the finest
-    /// grid's along each axis (at most [`MAX_UNION_CELLS`] per axis); `None` for no grids.
+    /// grid's along each axis; where that would make more than [`MAX_UNION_TOTAL`] cells (or
+    /// more than [`MAX_UNION_CELLS`] along an axis), every axis's cells grow by one factor, so
+    /// the cells keep their shape. `None` for no grids.
     pub fn union(grids: &[ExtinctionGrid]) -> Option<Self> {
         let first = grids.first()?;
         let (mut low, mut high) = (first.bounds_min, first.bounds_max);
@@ -150,17 +154,43 @@ impl ExtinctionGrid {
             cell = cell.min((grid.bounds_max - grid.bounds_min) / UVec3::from(grid.dims).as_vec3());
         }
         let extent = high - low;
-        let dims = (extent / cell)
-            .ceil()
-            .as_uvec3()
-            .clamp(UVec3::ONE, UVec3::splat(MAX_UNION_CELLS));
+        let wanted = (extent / cell).max(Vec3::ONE);
+        let total = f64::from(wanted.x) * f64::from(wanted.y) * f64::from(wanted.z);
+        let by_total = (total / MAX_UNION_TOTAL as f64).cbrt().max(1.0) as f32;
+        let by_axis = (wanted.max_element() / MAX_UNION_CELLS as f32).max(1.0);
+        let by = by_total.max(by_axis);
+        // Rounded up to keep the finest cells; down where they grew, to keep to the limits.
+        let scaled = wanted / by;
+        let dims = if by > 1.0 {
+            scaled.floor()
+        } else {
+            scaled.ceil()
+        }
+        .as_uvec3()
+        .clamp(UVec3::ONE, UVec3::splat(MAX_UNION_CELLS));
         let size = dims.as_vec3();
-        let mut values = Vec::with_capacity((dims.x * dims.y * dims.z) as usize);
-        for z in 0..dims.z {
-            for y in 0..dims.y {
-                for x in 0..dims.x {
-                    let p = low + (UVec3::new(x, y, z).as_vec3() + 0.5) / size * extent;
-                    values.push(grids.iter().map(|g| g.sample(p)).sum());
+        let cells = extent / size;
+        let mut values = vec![0.0f32; (dims.x * dims.y * dims.z) as usize];
+        // Each grid adds itself over the union's cells whose centres its box holds: the work
+        // is the grids' footprints, not the union's cells times the grids.
+        for grid in grids {
+            let from = ((grid.bounds_min - low) / cells - 0.5)
+                .ceil()
+                .max(Vec3::ZERO);
+            let to = ((grid.bounds_max - low) / cells - 0.5)
+                .floor()
+                .min(size - 1.0);
+            if to.cmplt(from).any() {
+                continue;
+            }
+            let (from, to) = (from.as_uvec3(), to.as_uvec3());
+            for z in from.z..=to.z {
+                for y in from.y..=to.y {
+                    let row = ((z * dims.y + y) * dims.x) as usize;
+                    for x in from.x..=to.x {
+                        let p = low + (UVec3::new(x, y, z).as_vec3() + 0.5) * cells;
+                        values[row + x as usize] += grid.sample(p);
+                    }
                 }
             }
         }
@@ -223,6 +253,27 @@ mod tests {
             assert!((union.sample(p) - expected).abs() < 1e-4, "{p}");
         }
         assert!(ExtinctionGrid::union(&[]).is_none());
+    }
+
+    #[test]
+    fn a_wide_union_keeps_its_cells_shape_within_the_limits() {
+        // Two clouds 900 units apart, each 4 units across in 32 cells: the finest cells would
+        // make 7264 x 8 x 8 along the line between them, over the axis limit.
+        let a = ramp(32, Vec3::ZERO, Vec3::splat(4.0));
+        let b = ramp(32, Vec3::new(904.0, 0.0, 0.0), Vec3::new(908.0, 4.0, 4.0));
+        let union = ExtinctionGrid::union(&[a, b]).expect("two grids");
+        let [x, y, z] = union.dims;
+        assert_eq!(x, MAX_UNION_CELLS);
+        let cell = (union.bounds_max - union.bounds_min) / UVec3::from(union.dims).as_vec3();
+        assert!((cell.x / cell.y - 1.0).abs() < 0.3, "{cell}");
+        assert!(u64::from(x) * u64::from(y) * u64::from(z) <= MAX_UNION_TOTAL);
+        // A union too large in all three axes is held to the total.
+        let c = ramp(64, Vec3::splat(900.0), Vec3::splat(904.0));
+        let d = ramp(4, Vec3::ZERO, Vec3::splat(4.0));
+        let union = ExtinctionGrid::union(&[c, d]).expect("two grids");
+        let [x, y, z] = union.dims;
+        assert!(u64::from(x) * u64::from(y) * u64::from(z) <= MAX_UNION_TOTAL);
+        assert!(x > 512 && x == y && y == z, "{:?}", union.dims);
     }
 
     #[test]

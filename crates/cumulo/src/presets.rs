@@ -12,7 +12,7 @@ use crate::error::SettingsError;
 use crate::settings::Settings;
 
 /// Every preset, by name, with its TOML text.
-pub const PRESETS: [(&str, &str); 23] = [
+pub const PRESETS: [(&str, &str); 25] = [
     ("default", include_str!("../presets/default.toml")),
     (
         "cumulus-physical",
@@ -62,12 +62,20 @@ pub const PRESETS: [(&str, &str); 23] = [
     ("fair-weather", include_str!("../presets/fair-weather.toml")),
     ("sunset", include_str!("../presets/sunset.toml")),
     ("overcast", include_str!("../presets/overcast.toml")),
+    (
+        "stratocumulus-deck",
+        include_str!("../presets/stratocumulus-deck.toml"),
+    ),
+    (
+        "towering-cumulus",
+        include_str!("../presets/towering-cumulus.toml"),
+    ),
     ("valley-sky", include_str!("../presets/valley-sky.toml")),
 ];
 
 /// The preset names, in the order [`PRESETS`] lists them.
-pub const NAMES: [&str; 23] = {
-    let mut names = [""; 23];
+pub const NAMES: [&str; 25] = {
+    let mut names = [""; 25];
     let mut i = 0;
     while i < PRESETS.len() {
         names[i] = PRESETS[i].0;

@@ -5,11 +5,15 @@
 //! (its light camera's), so a point of one square lies in another at a scale and an offset.
 //! A **splat** lays one cloud's columns over part of another square, added up in an image
 //! (`passes/shadow_splat.rs`):
-//! - **a cloud's entry image**, over its own square: the optical depth of every other cloud
-//!   between it and the sun, each column counted down to the receiving cloud's centre (so a
-//!   cloud behind it adds nothing, one beside it in depth half its column). Paper lighting's
-//!   cone trace is multiplied by its transmittance, physical lighting's optical depth toward
-//!   the sun adds it, so a cloud in another's shadow is darker in both; a cloud alone reads 0.
+//! - **a cloud's entry image**, over its own square: the other clouds' columns between it and
+//!   the sun, summed as the sky's map sums them (optical depth; the light depths where they
+//!   start and end, weighted by it), so that each point of the cloud reads the optical depth
+//!   down to its own light depth: a cloud behind it adds nothing, one beside it in depth shades
+//!   its far side and not its near one (until 2026-12-24 every point read the columns counted
+//!   down to the cloud's centre, which darkened the near sides of a sky's clouds: a whole sky
+//!   read 12% darker than the path tracer). Paper lighting's cone trace is multiplied by its
+//!   transmittance, physical lighting's optical depth toward the sun adds it, so a cloud in
+//!   another's shadow is darker in both; a cloud alone reads 0.
 //! - **the sky's shadow map**, a square that follows the eye (`field.area / √2` half wide, the
 //!   periodic square's every turn around the eye), its centre snapped to whole texels so the
 //!   shadows do not swim as the eye moves: every cloud's whole column, resolved into the
@@ -178,8 +182,10 @@ pub(crate) struct SplatPlan {
 const WHOLE_COLUMN: f32 = 1e30;
 
 /// The splats of a frame: onto every drawn cloud's entry image (cleared; where `between`, from
-/// every other cloud that reaches in front of its centre toward the sun); onto the sky's map
-/// (where `sky` is its square), from every cloud, whole, with depths times [`depth_scale`].
+/// every other cloud that reaches in front of its far side toward the sun) and onto the sky's
+/// map (where `sky` is its square), each from every cloud, whole, with depths times
+/// [`depth_scale`] of the receiver's square: a point reads the columns' optical depth down to
+/// its own light depth (`between_clouds_depth`, common.wgsl).
 pub(crate) fn plan_splats(
     clouds: &[ShadowCloud],
     between: bool,
@@ -197,15 +203,16 @@ pub(crate) fn plan_splats(
         plan.receivers.push((receiver, runs));
     };
     for receiver in clouds.iter().filter(|c| c.drawn) {
+        let scale = depth_scale(&receiver.square);
         let runs = clouds
             .iter()
             .filter(|c| between && c.slot != receiver.slot)
             .filter_map(|caster| {
-                let limit = caster.square.depth(receiver.centre);
-                // A caster wholly behind the receiver's centre adds nothing.
+                // A caster wholly behind the receiver's far side adds nothing.
+                let farthest = caster.square.depth(receiver.centre) + receiver.square.half_width;
                 let nearest = caster.square.depth(caster.centre) - caster.square.half_width;
-                (nearest < limit)
-                    .then(|| splat(&receiver.square, &caster.square, limit, 0.0))
+                (nearest < farthest)
+                    .then(|| splat(&receiver.square, &caster.square, WHOLE_COLUMN, scale))
                     .flatten()
                     .map(|instance| (caster.slot, instance))
             })

@@ -29,10 +29,9 @@ fn sky(lighting: Lighting) -> Settings {
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
     settings.performance.revoxelize_voxels = 0.0;
     settings.performance.grids_per_frame = 0;
+    settings.lighting = lighting;
     if lighting == Lighting::Physical {
-        settings.lighting = Lighting::Physical;
         settings.sun.visible = false;
-        settings.physical.density_resolution = 32;
     }
     common::octaves(settings)
 }

@@ -66,7 +66,14 @@ fn every_preset_matches_its_golden_image() {
     let bless = std::env::var_os("CUMULO_BLESS").is_some();
     let mut failures = Vec::new();
     for name in presets::NAMES {
-        let settings = presets::preset(name).expect("preset");
+        let mut settings = presets::preset(name).expect("preset");
+        // A physical sky's first frame traces every cloud's photons (250000 each; overcast's
+        // 260 clouds took minutes on lavapipe): its golden image is drawn with the fewest
+        // photons, through the same passes; the photons' light is checked against the path
+        // tracer in tests/physical.rs.
+        if settings.field.enabled && settings.lighting == cumulo::Lighting::Physical {
+            settings.physical.photons = cumulo::settings::MIN_PHOTONS;
+        }
         // The light and fog volumes do not pay at this size: the frame as shipped leaves them
         // out, so render with them forced too. Both must match the golden image. They are paper
         // lighting's: physical lighting's passes read neither, so its presets are drawn as

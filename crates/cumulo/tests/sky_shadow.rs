@@ -36,10 +36,9 @@ fn row_of_clouds(lighting: Lighting, centres: &[[f32; 3]]) -> Settings {
     s.camera.position = [0.0, 13.0, 40.0];
     s.camera.target = [0.0, 13.0, 0.0];
     s.camera.fov_y_degrees = 50.0;
+    s.lighting = lighting;
     if lighting == Lighting::Physical {
-        s.lighting = Lighting::Physical;
         s.sun.visible = false;
-        s.physical.density_resolution = 32;
     }
     common::octaves(s)
 }
@@ -194,6 +193,7 @@ fn paper_march(gpu: &GpuContext, renderer: &Renderer) -> impl Fn(Vec3) -> f32 {
 fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
     let gpu = gpu();
     let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
+    settings.lighting = Lighting::Paper;
     settings.field.lod = false;
     let mut renderer = common::renderer(&gpu, &settings);
     let target =
@@ -269,10 +269,8 @@ fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
 #[test]
 fn clouds_out_of_view_cast_their_shadows_into_it() {
     let gpu = gpu();
-    let mut settings = cumulo::presets::preset("scattered-cumulus").expect("preset");
-    settings.lighting = Lighting::Physical;
-    settings.physical.density_resolution = 32;
-    let mut settings = common::octaves(settings);
+    let mut settings =
+        common::octaves(cumulo::presets::preset("scattered-cumulus").expect("preset"));
     let effective = cumulo::daylight::apply(&settings);
     let toward_sun = -cumulo::scene::LightCamera::new(&effective).direction;
     let away = glam::Vec3::new(-toward_sun.x, 0.0, -toward_sun.z).normalize();

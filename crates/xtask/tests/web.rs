@@ -353,8 +353,14 @@ fn web_page_draws_every_preset_as_the_native_renderer_does() {
             size.0, size.1
         );
         if settings.lighting == cumulo::settings::Lighting::Physical {
-            settings.physical.photons = PHOTONS;
-            query.push_str(&format!("&photons={PHOTONS}"));
+            // A sky's photons are traced for each of its clouds (overcast's 260).
+            let photons = if settings.field.enabled {
+                cumulo::settings::MIN_PHOTONS
+            } else {
+                PHOTONS
+            };
+            settings.physical.photons = photons;
+            query.push_str(&format!("&photons={photons}"));
         }
         match page_report(&query) {
             Report::Frame(pixels) => {

@@ -6,7 +6,8 @@
 //   g, b: its whole column's optical depth times the light depths where it starts and ends,
 //         in the receiver's square, times the receiver's depth scale,
 //   a: its whole column's optical depth.
-// A cloud's entry image (the light that the clouds between it and the sun leave) reads r; the
+// A cloud's entry image (the light that the clouds between it and the sun leave) reads g, b
+// and a, each point down to its own light depth (common.wgsl's between_clouds_depth); the
 // sky's map is resolved from all four into the `rgba32float` columns of shadow.wgsl.
 // cumulo_column_depth comes from shadow.wgsl.
 
