@@ -534,10 +534,11 @@ const SKY_BIAS: f64 = 0.05;
 
 /// Each sky scene's mean error, bias and silhouette IoU in physical lighting as the sky presets
 /// draw it, measured on lavapipe on 2026-12-24 (docs/PHYSICAL.md, "Whole skies").
-const SKY_RECORDED: [(&str, f64, f64, f64); 3] = [
+const SKY_RECORDED: [(&str, f64, f64, f64); 4] = [
     ("sky-high-sun", 0.099, -0.061, 0.975),
     ("sky-low-sun-behind", 0.061, -0.034, 0.962),
     ("sky-low-sun-ahead", 0.065, -0.041, 0.957),
+    ("sky-deck-below", 0.113, -0.028, 0.985),
 ];
 
 /// Whole skies against the path tracer: each of the four sky scenes (a few cumulus under a high

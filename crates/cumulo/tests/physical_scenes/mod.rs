@@ -57,7 +57,12 @@ pub const FRESH: [&str; 6] = [
 /// the daylight sky (its gradient path-traced as an environment map), in physical lighting as
 /// the sky presets draw it (32³ grids, 250000 photons a cloud). Made on 2026-12-24; each
 /// reference is of the sum of every prepared cloud's grid (`cumulo export-density`).
-pub const SKY: [&str; 3] = ["sky-high-sun", "sky-low-sun-behind", "sky-low-sun-ahead"];
+pub const SKY: [&str; 4] = [
+    "sky-high-sun",
+    "sky-low-sun-behind",
+    "sky-low-sun-ahead",
+    "sky-deck-below",
+];
 
 pub fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
