@@ -818,3 +818,55 @@ fn a_closed_standard_output_is_not_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(output.status.success(), "{:?}: {stderr}", output.status);
 }
+
+/// `--lighting paper` draws a physical sky preset as a settings file that says
+/// `lighting = "paper"` does; a model that does not exist is refused naming the ones that do.
+#[test]
+fn the_lighting_flag_replaces_the_settings_lighting() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::write(
+        dir.path().join("paper.toml"),
+        "extends = \"scattered-cumulus\"\nlighting = \"paper\"\n",
+    )
+    .expect("settings");
+    let size = ["--size", "64x36"];
+    let flag = cumulo(
+        dir.path(),
+        &[
+            &[
+                "render",
+                "--preset",
+                "scattered-cumulus",
+                "--lighting",
+                "paper",
+                "-o",
+                "flag.png",
+            ][..],
+            &size[..],
+        ]
+        .concat(),
+    );
+    assert!(flag.status.success(), "{}", stderr(&flag));
+    let file = cumulo(
+        dir.path(),
+        &[
+            &["render", "--settings", "paper.toml", "-o", "file.png"][..],
+            &size[..],
+        ]
+        .concat(),
+    );
+    assert!(file.status.success(), "{}", stderr(&file));
+    let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
+    assert_eq!(read("flag.png"), read("file.png"));
+    let bad = cumulo(
+        dir.path(),
+        &["render", "--lighting", "sunny", "-o", "bad.png"],
+    );
+    assert!(!bad.status.success());
+    let text = stderr(&bad);
+    assert!(
+        text.contains("paper") && text.contains("physical"),
+        "{text}"
+    );
+    assert!(!dir.path().join("bad.png").exists());
+}
