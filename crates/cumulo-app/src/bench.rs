@@ -392,11 +392,12 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
         "light-map" => plan.settings.volume.light_map_resolution = number()?,
         "steps" => plan.settings.cone_trace.steps = number()?,
         "lighting" => {
-            plan.settings.lighting = match value {
-                "paper" => cumulo::Lighting::Paper,
-                "physical" => cumulo::Lighting::Physical,
-                other => bail!("sweep lighting: `{other}` is not `paper` or `physical`"),
-            }
+            // `--lighting`'s names.
+            let choice = <crate::LightingChoice as clap::ValueEnum>::from_str(value, false)
+                .map_err(|_| {
+                    anyhow::anyhow!("sweep lighting: `{value}` is not `paper` or `physical`")
+                })?;
+            plan.settings.lighting = choice.into();
         }
         "multiple" => {
             plan.settings.physical.multiple = match value {
