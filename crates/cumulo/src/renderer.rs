@@ -653,11 +653,10 @@ impl Renderer {
         }
         if let Some(sky) = &mut self.sky_shadow {
             sky.square = SunSquare::sky(settings, eye);
-            let scale = crate::sky_shadow::depth_scale(&sky.square);
             queue.write_buffer(
-                &sky.depth_scale,
+                &sky.half_width,
                 0,
-                bytemuck::cast_slice(&[scale, 0.0, 0.0, 0.0]),
+                bytemuck::cast_slice(&[sky.square.half_width, 0.0, 0.0, 0.0]),
             );
         }
         self.splat_plan = plan_splats(

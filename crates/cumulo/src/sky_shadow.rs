@@ -123,15 +123,9 @@ impl SunSquare {
     }
 }
 
-/// The splat of `caster`'s columns over `receiver`'s square: its columns counted down to light
-/// depth `depth_limit` (in the caster's square), their light depths moved into the receiver's
-/// square and times `depth_scale`; `None` where the two squares do not overlap.
-pub(crate) fn splat(
-    receiver: &SunSquare,
-    caster: &SunSquare,
-    depth_limit: f32,
-    depth_scale: f32,
-) -> Option<SplatInstance> {
+/// The splat of `caster`'s whole columns over `receiver`'s square, their light depths moved
+/// into the receiver's square; `None` where the two squares do not overlap.
+pub(crate) fn splat(receiver: &SunSquare, caster: &SunSquare) -> Option<SplatInstance> {
     let scale = receiver.half_width / caster.half_width;
     let between = receiver.eye - caster.eye;
     let offset = Vec2::new(
@@ -146,8 +140,13 @@ pub(crate) fn splat(
     }
     Some(SplatInstance {
         rect: [low.x, low.y, high.x, high.y],
-        map: [scale, offset.x, offset.y, depth_limit],
-        depth: [-between.dot(caster.direction), depth_scale, 0.0, 0.0],
+        map: [scale, offset.x, offset.y, 0.0],
+        depth: [
+            -between.dot(caster.direction),
+            receiver.half_width,
+            0.0,
+            0.0,
+        ],
     })
 }
 
@@ -178,14 +177,10 @@ pub(crate) struct SplatPlan {
     pub(crate) receivers: Vec<(Receiver, Vec<(usize, u32)>)>,
 }
 
-/// The depth limit that counts a whole column.
-const WHOLE_COLUMN: f32 = 1e30;
-
 /// The splats of a frame: onto every drawn cloud's entry image (cleared; where `between`, from
 /// every other cloud that reaches in front of its far side toward the sun) and onto the sky's
-/// map (where `sky` is its square), each from every cloud, whole, with depths times
-/// [`depth_scale`] of the receiver's square: a point reads the columns' optical depth down to
-/// its own light depth (`between_clouds_depth`, common.wgsl).
+/// map (where `sky` is its square), each from every cloud, whole: a point reads the columns'
+/// optical depth down to its own light depth (`between_clouds.wgsl`).
 pub(crate) fn plan_splats(
     clouds: &[ShadowCloud],
     between: bool,
@@ -203,7 +198,6 @@ pub(crate) fn plan_splats(
         plan.receivers.push((receiver, runs));
     };
     for receiver in clouds.iter().filter(|c| c.drawn) {
-        let scale = depth_scale(&receiver.square);
         let runs = clouds
             .iter()
             .filter(|c| between && c.slot != receiver.slot)
@@ -212,7 +206,7 @@ pub(crate) fn plan_splats(
                 let farthest = caster.square.depth(receiver.centre) + receiver.square.half_width;
                 let nearest = caster.square.depth(caster.centre) - caster.square.half_width;
                 (nearest < farthest)
-                    .then(|| splat(&receiver.square, &caster.square, WHOLE_COLUMN, scale))
+                    .then(|| splat(&receiver.square, &caster.square))
                     .flatten()
                     .map(|instance| (caster.slot, instance))
             })
@@ -220,21 +214,13 @@ pub(crate) fn plan_splats(
         push(&mut plan, Receiver::Cloud(receiver.slot), runs);
     }
     if let Some(square) = sky {
-        let scale = depth_scale(square);
         let runs = clouds
             .iter()
-            .filter_map(|caster| {
-                splat(square, &caster.square, WHOLE_COLUMN, scale).map(|i| (caster.slot, i))
-            })
+            .filter_map(|caster| splat(square, &caster.square).map(|i| (caster.slot, i)))
             .collect();
         push(&mut plan, Receiver::Sky, runs);
     }
     plan
-}
-
-/// The scale of the sky's summed light depths, so that they stay near [0, 1] in 16 bits.
-pub(crate) fn depth_scale(square: &SunSquare) -> f32 {
-    0.25 / square.half_width
 }
 
 /// Half the width of the sky's shadow map for `settings`: `field.area / √2`, so that the
@@ -258,7 +244,8 @@ pub(crate) struct SkyShadowMap {
     pub(crate) map: wgpu::Texture,
     pub(crate) map_view: wgpu::TextureView,
     pub(crate) summed_group: wgpu::BindGroup,
-    pub(crate) depth_scale: wgpu::Buffer,
+    /// The resolve's uniform: the square's half width.
+    pub(crate) half_width: wgpu::Buffer,
 }
 
 impl SkyShadowMap {
@@ -282,8 +269,8 @@ impl SkyShadowMap {
                 | wgpu::TextureUsages::COPY_SRC,
         );
         let map_view = map.create_view(&Default::default());
-        let depth_scale = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("SkyShadow::depth_scale"),
+        let half_width = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("SkyShadow::half_width"),
             size: 16,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
@@ -292,12 +279,12 @@ impl SkyShadowMap {
             square: SunSquare::around(Vec3::ZERO, Vec3::NEG_Y, 1.0, resolution),
             summed_group: pipelines
                 .shadow_splat
-                .bind_summed(device, &sum, &map_view, &depth_scale),
+                .bind_summed(device, &sum, &map_view, &half_width),
             sum,
             sum_texture,
             map,
             map_view,
-            depth_scale,
+            half_width,
         }
     }
 
@@ -308,7 +295,7 @@ impl SkyShadowMap {
 
     /// Bytes of GPU memory.
     pub(crate) fn gpu_bytes(&self) -> u64 {
-        texture_bytes(&self.sum_texture) + texture_bytes(&self.map) + self.depth_scale.size()
+        texture_bytes(&self.sum_texture) + texture_bytes(&self.map) + self.half_width.size()
     }
 }
 
@@ -373,7 +360,7 @@ mod tests {
         let direction = Vec3::new(0.3, -0.5, 0.2).normalize();
         let receiver = cloud_square(Vec3::new(10.0, 5.0, -3.0), 8.0, direction);
         let caster = cloud_square(Vec3::new(12.0, 9.0, -1.0), 5.0, direction);
-        let s = splat(&receiver, &caster, 3.0, 0.5).expect("they overlap");
+        let s = splat(&receiver, &caster).expect("they overlap");
         for p in [Vec3::new(11.0, 6.0, -2.0), Vec3::new(12.5, 8.0, -0.5)] {
             let r = receiver.uv(p);
             let through = r * s.map[0] + Vec2::new(s.map[1], s.map[2]);

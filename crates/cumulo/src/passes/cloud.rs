@@ -18,6 +18,9 @@ use super::{
 pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
+        crate::shadow::WGSL,
+        super::SHADOW_SUM_WGSL,
+        super::BETWEEN_CLOUDS_WGSL,
         CONE_TRACE_WGSL,
         NOISE_OCTAVES_WGSL,
         include_str!("cloud.wgsl"),

@@ -181,27 +181,6 @@ fn voxel_word(world: vec3f) -> i32 {
     return (v.z * dim + v.y) * i32(frame.row_stride) + v.x;
 }
 
-// The optical depth of the other clouds between world point `p` and the sun: their shadow
-// columns laid over this cloud's light square (`entry`, sky_shadow.rs: the optical depth in
-// alpha, the light depths where they start and end times it and the square's depth scale in
-// green and blue), counted down to `p`'s light depth as shadow.wgsl counts a column, growing
-// linearly from where the columns start to where they end; 0 for a cloud alone.
-fn between_clouds_depth(entry: texture_2d<f32>, entry_sampler: sampler, p: vec3f) -> f32 {
-    let d = p - frame.light_eye.xyz;
-    let uv = vec2f(dot(d, frame.light_right.xyz), -dot(d, frame.light_up.xyz))
-        / (2.0 * frame.light_eye.w) + 0.5;
-    let sum = textureSampleLevel(entry, entry_sampler, uv, 0.0);
-    if sum.a <= 0.0 {
-        return 0.0;
-    }
-    // sky_shadow::depth_scale of this cloud's square.
-    let scale = 0.25 / frame.light_eye.w;
-    let start = sum.g / sum.a / scale;
-    let end = sum.b / sum.a / scale;
-    let depth = dot(d, frame.light_direction.xyz);
-    return sum.a * clamp((depth - start) / max(end - start, 1e-4), 0.0, 1.0);
-}
-
 // The paper's colors are written as they are: on an sRGB target, undo the encoding the
 // hardware will apply so the stored bytes equal the paper's values.
 fn to_target(color: vec4f) -> vec4f {

@@ -53,6 +53,12 @@ pub(crate) const NOISE_OCTAVES_WGSL: &str = include_str!("noise_octaves.wgsl");
 /// Physical lighting's shared helpers (the box, the grid's coordinates), also used by the
 /// cloud shadow.
 pub(crate) const PHYSICAL_COMMON_WGSL: &str = include_str!("physical_common.wgsl");
+/// A sum of splatted shadow columns (the splats, their resolve, the light between clouds).
+pub(crate) const SHADOW_SUM_WGSL: &str = include_str!("shadow_sum.wgsl");
+/// The optical depth of the other clouds toward the sun, read from a cloud's entry image (the
+/// passes that light a cloud); after [`COMMON_WGSL`], the host's shadow.wgsl and
+/// [`SHADOW_SUM_WGSL`].
+pub(crate) const BETWEEN_CLOUDS_WGSL: &str = include_str!("between_clouds.wgsl");
 /// The atomic view of the volume's level 0, for the passes that mark voxels.
 pub(crate) const VOXEL_STORE_WGSL: &str = include_str!("voxel_store.wgsl");
 

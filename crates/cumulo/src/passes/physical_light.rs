@@ -12,6 +12,9 @@ use crate::volume::GridTexture;
 pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
+        crate::shadow::WGSL,
+        super::SHADOW_SUM_WGSL,
+        super::BETWEEN_CLOUDS_WGSL,
         super::PHYSICAL_COMMON_WGSL,
         include_str!("physical_light.wgsl"),
     ])

@@ -35,6 +35,9 @@ const SUN_TURN_RESTART: f32 = 0.035;
 pub(crate) fn trace_source() -> String {
     compose(&[
         COMMON_WGSL,
+        crate::shadow::WGSL,
+        super::SHADOW_SUM_WGSL,
+        super::BETWEEN_CLOUDS_WGSL,
         super::PHYSICAL_COMMON_WGSL,
         include_str!("physical_photons.wgsl"),
     ])

@@ -9,7 +9,7 @@ use super::{
 };
 
 pub(crate) fn source() -> String {
-    compose(&[crate::shadow::WGSL, include_str!("shadow_splat.wgsl")])
+    compose(&[super::SHADOW_SUM_WGSL, include_str!("shadow_splat.wgsl")])
 }
 
 /// The format of the splats' sums: a cloud's entry image, and the sky's map before its
@@ -17,17 +17,18 @@ pub(crate) fn source() -> String {
 pub const SPLAT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// One splat, an instance of six vertices: the receiver's texels it covers (uv x0, y0, x1, y1),
-/// the caster's uv as receiver uv times `map[0]` plus `map[1..3]` and the light depth (in the
-/// caster's square) down to which its columns count, and the depth offset from the caster's
-/// square to the receiver's and the receiver's depth scale.
+/// the caster's uv as receiver uv times `map[0]` plus `map[1..3]`, and the depth offset from
+/// the caster's square to the receiver's and the receiver's half width (shadow_sum.wgsl scales
+/// the depths by it).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SplatInstance {
     /// The receiver's texels covered: uv x0, y0, x1, y1.
     pub rect: [f32; 4],
-    /// Caster uv = receiver uv times `map[0]` plus `map[1..3]`; `map[3]` the depth limit.
+    /// Caster uv = receiver uv times `map[0]` plus `map[1..3]`; `map[3]` unused.
     pub map: [f32; 4],
-    /// The depth offset from the caster's square to the receiver's, and the depth scale.
+    /// The depth offset from the caster's square to the receiver's, and the receiver's half
+    /// width.
     pub depth: [f32; 4],
 }
 
@@ -152,13 +153,13 @@ impl ShadowSplat {
         })
     }
 
-    /// Binds the sky's sum, its map and the depth scale (a uniform `vec4f`, x) for the resolve.
+    /// Binds the sky's sum, its map and its half width (a uniform `vec4f`, x) for the resolve.
     pub fn bind_summed(
         &self,
         device: &wgpu::Device,
         sum: &wgpu::TextureView,
         map: &wgpu::TextureView,
-        depth_scale: &wgpu::Buffer,
+        half_width: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ShadowSplat::summed"),
@@ -168,7 +169,7 @@ impl ShadowSplat {
                 texture_binding(2, map),
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: depth_scale.as_entire_binding(),
+                    resource: half_width.as_entire_binding(),
                 },
             ],
         })
