@@ -13,6 +13,7 @@
 //! The parsing and checks are plain Rust and tested natively; the page itself is built for
 //! `wasm32-unknown-unknown` only (`cargo run -p xtask -- web`).
 
+use cumulo::field::MAX_VISIBLE_CLOUDS;
 use cumulo::settings::{MAX_PHOTONS, MIN_PHOTONS};
 
 #[cfg(target_arch = "wasm32")]
@@ -54,6 +55,9 @@ pub struct PageOptions {
     /// The photons of one estimate (`physical.photons`) in place of the preset's: fewer give
     /// a physical preset's first frame sooner on a slow device, at a noisier light.
     pub photons: Option<u32>,
+    /// The most clouds a sky draws (`field.max_visible`) in place of the preset's: fewer give
+    /// a sky's frames sooner on a slow device, the farthest and smallest clouds left out.
+    pub clouds: Option<u32>,
 }
 
 impl Default for PageOptions {
@@ -68,6 +72,7 @@ impl Default for PageOptions {
             settings_file: None,
             lose_device_after: None,
             photons: None,
+            clouds: None,
         }
     }
 }
@@ -155,9 +160,19 @@ impl PageOptions {
                         ))
                     }
                 },
+                "clouds" => match value.parse::<u32>() {
+                    Ok(clouds) if (1..=MAX_VISIBLE_CLOUDS).contains(&clouds) => {
+                        options.clouds = Some(clouds)
+                    }
+                    _ => {
+                        return Err(format!(
+                            "clouds `{value}`: give the most clouds a sky draws, 1 to {MAX_VISIBLE_CLOUDS}"
+                        ))
+                    }
+                },
                 other => {
                     return Err(format!(
-                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot, lose, photons"
+                    "unknown option `{other}`: the options are preset, size, time, report, frames, settings, screenshot, lose, photons, clouds"
                 ))
                 }
             }
@@ -165,11 +180,15 @@ impl PageOptions {
         Ok(options)
     }
 
-    /// The preset's settings, with the photons of `photons=N` where given.
+    /// The preset's settings, with the photons of `photons=N` and the clouds of `clouds=N`
+    /// where given.
     pub fn settings(&self) -> Result<cumulo::Settings, String> {
         let mut settings = cumulo::presets::preset(&self.preset).map_err(|e| e.to_string())?;
         if let Some(photons) = self.photons {
             settings.physical.photons = photons;
+        }
+        if let Some(clouds) = self.clouds {
+            settings.field.max_visible = clouds;
         }
         Ok(settings)
     }
@@ -212,6 +231,7 @@ mod tests {
                 settings_file: None,
                 lose_device_after: None,
                 photons: None,
+                clouds: None,
             }
         );
         assert_eq!(
@@ -240,6 +260,14 @@ mod tests {
         assert_ne!(sunset.physical.photons, 10_000);
         sunset.physical.photons = 10_000;
         assert_eq!(fewer.viewer_options().expect("a preset").settings, sunset);
+        let capped = PageOptions::from_query("?preset=overcast&clouds=24").expect("valid");
+        let mut overcast = cumulo::presets::preset("overcast").expect("preset");
+        assert_ne!(overcast.field.max_visible, 24);
+        overcast.field.max_visible = 24;
+        assert_eq!(
+            capped.viewer_options().expect("a preset").settings,
+            overcast
+        );
         let plain = PageOptions::default().viewer_options().expect("default");
         assert_eq!(
             (plain.cloud_size, plain.time, plain.screenshot),
@@ -274,6 +302,9 @@ mod tests {
             ("photons=9999", "photons"),
             ("photons=16777217", "photons"),
             ("photons=many", "photons"),
+            ("clouds=0", "clouds"),
+            ("clouds=257", "clouds"),
+            ("clouds=few", "clouds"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
             assert!(error.contains(names), "{query}: {error}");

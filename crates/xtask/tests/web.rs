@@ -16,6 +16,10 @@ const HEIGHT: u32 = 180;
 const TIME: f32 = 1.0;
 /// The photons the every-preset check traces in a physical preset (`photons=N`).
 const PHOTONS: u32 = 100_000;
+/// The most clouds the every-preset check draws of a sky (`clouds=N`): each cloud costs its
+/// own passes, and at 96x54 `overcast`'s 200 took 106 s (two pages at once) in SwiftShader and
+/// natively; the passes are the same for 32 of them.
+const SKY_CLOUDS: u32 = 32;
 
 /// The page, built once for the tests of this run.
 fn site() -> &'static std::path::Path {
@@ -337,47 +341,90 @@ fn web_page_says_so_when_the_device_is_lost() {
     }
 }
 
+/// Pages the every-preset check keeps open at once: a page waits on the browser more than it
+/// draws (measured: the check's process and its browsers used 40% of this 2-core machine's
+/// CPU, one page at a time), so two at a time take about half as long.
+const PAGES_AT_ONCE: usize = 2;
+
+/// Preset `name`'s first frame in the page (`size`) against the native one: `None` where they
+/// match as the every-preset check requires, else what is wrong.
+fn check_preset(name: &str, size: (u32, u32)) -> Option<String> {
+    let started = std::time::Instant::now();
+    let mut settings = preset(name);
+    let mut query = format!(
+        "?preset={name}&size={}x{}&time={TIME}&report=1",
+        size.0, size.1
+    );
+    if settings.lighting == cumulo::settings::Lighting::Physical {
+        // A sky's photons are traced for each of its clouds (overcast's 260).
+        let photons = if settings.field.enabled {
+            cumulo::settings::MIN_PHOTONS
+        } else {
+            PHOTONS
+        };
+        settings.physical.photons = photons;
+        query.push_str(&format!("&photons={photons}"));
+    }
+    if settings.field.enabled && settings.field.max_visible > SKY_CLOUDS {
+        settings.field.max_visible = SKY_CLOUDS;
+        query.push_str(&format!("&clouds={SKY_CLOUDS}"));
+    }
+    let failure = match page_report(&query) {
+        Report::Frame(pixels) => {
+            let d = compare(pixels, &settings, size, name);
+            // Looser than the 320x180 checks above: at 96x54 a pixel is a larger share of an
+            // edge, and the skies' far clouds are a few pixels each.
+            (d.mean >= 2.0 || d.share_over >= 0.03).then(|| {
+                format!(
+                    "{name}: mean {:.3}/255, {:.2}% over 8/255",
+                    d.mean,
+                    d.share_over * 100.0
+                )
+            })
+        }
+        other => Some(format!("{name}: {other:?}")),
+    };
+    println!(
+        "{name}: checked in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    failure
+}
+
 #[test]
 fn web_page_draws_every_preset_as_the_native_renderer_does() {
     // Every preset of the viewer's menu, small (the skies take seconds a frame on the CPU):
-    // the first cloud image in the page, without a WebGPU error, against the native frame.
+    // the first cloud image in the page, without a WebGPU error, against the native frame,
+    // `PAGES_AT_ONCE` presets at a time (each its own browser, server and native device).
     // The physical presets trace PHOTONS photons (`photons=N`) instead of their 2 million: the
     // first frame traces a whole estimate, a minute or more a preset in SwiftShader; the
-    // photons' passes are the same whatever their count.
+    // photons' passes are the same whatever their count. The skies draw at most SKY_CLOUDS
+    // clouds (`clouds=N`).
     let size = (96, 54);
-    let mut failures = Vec::new();
-    for name in cumulo::presets::NAMES {
-        let mut settings = preset(name);
-        let mut query = format!(
-            "?preset={name}&size={}x{}&time={TIME}&report=1",
-            size.0, size.1
-        );
-        if settings.lighting == cumulo::settings::Lighting::Physical {
-            // A sky's photons are traced for each of its clouds (overcast's 260).
-            let photons = if settings.field.enabled {
-                cumulo::settings::MIN_PHOTONS
-            } else {
-                PHOTONS
-            };
-            settings.physical.photons = photons;
-            query.push_str(&format!("&photons={photons}"));
-        }
-        match page_report(&query) {
-            Report::Frame(pixels) => {
-                let d = compare(pixels, &settings, size, name);
-                // Looser than the 320x180 checks above: at 96x54 a pixel is a larger share of
-                // an edge, and the skies' far clouds are a few pixels each.
-                if d.mean >= 2.0 || d.share_over >= 0.03 {
-                    failures.push(format!(
-                        "{name}: mean {:.3}/255, {:.2}% over 8/255",
-                        d.mean,
-                        d.share_over * 100.0
-                    ));
-                }
-            }
-            other => failures.push(format!("{name}: {other:?}")),
-        }
-    }
+    let names = cumulo::presets::NAMES;
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut failures: Vec<(usize, String)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..PAGES_AT_ONCE)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut failures = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(name) = names.get(i) else {
+                            return failures;
+                        };
+                        failures.extend(check_preset(name, size).map(|f| (i, f)));
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a preset's check panicked"))
+            .collect()
+    });
+    failures.sort();
+    let failures: Vec<String> = failures.into_iter().map(|(_, f)| f).collect();
     assert!(
         failures.is_empty(),
         "presets that differ in the page: {failures:#?}"
