@@ -21,6 +21,8 @@ const HEIGHT: u32 = 90;
 const MEAN_TOLERANCE: f64 = 1.0;
 const OUTLIER_LEVEL: u8 = 16;
 const OUTLIER_FRACTION: f64 = 0.005;
+/// The photons of a physical preset of one cloud here (its own are 2 million).
+const SINGLE_CLOUD_PHOTONS: u32 = 500_000;
 
 fn golden_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
@@ -66,6 +68,7 @@ fn every_preset_matches_its_golden_image() {
     let bless = std::env::var_os("CUMULO_BLESS").is_some();
     let mut failures = Vec::new();
     for name in presets::NAMES {
+        let started = std::time::Instant::now();
         let mut settings = presets::preset(name).expect("preset");
         // A physical sky's first frame traces every cloud's photons (250000 each; overcast's
         // 260 clouds took minutes on lavapipe): its golden image is drawn with the fewest
@@ -73,6 +76,14 @@ fn every_preset_matches_its_golden_image() {
         // tracer in tests/physical.rs.
         if settings.field.enabled && settings.lighting == cumulo::Lighting::Physical {
             settings.physical.photons = cumulo::settings::MIN_PHOTONS;
+        }
+        // A physical preset of one cloud is drawn with a quarter of its 2 million photons: at
+        // 2 million each first frame took about 15 s here, eight of them most of this test's
+        // four minutes. The passes are the same; the light's noise is 2x larger. Between drivers
+        // the frames differ more with fewer photons (the web page against lavapipe: 0.03 to
+        // 0.10/255 at 2 million, 0.35 to 1.42 at 100 000; not measured at 500 000).
+        if !settings.field.enabled && settings.lighting == cumulo::Lighting::Physical {
+            settings.physical.photons = settings.physical.photons.min(SINGLE_CLOUD_PHOTONS);
         }
         // The light and fog volumes do not pay at this size: the frame as shipped leaves them
         // out, so render with them forced too. Both must match the golden image. They are paper
@@ -90,6 +101,7 @@ fn every_preset_matches_its_golden_image() {
         let actual = render(&gpu, &mut renderer, &settings, WIDTH, HEIGHT, 1.0);
         images.push(("as shipped", actual));
         assert_no_wgpu_errors(&gpu);
+        eprintln!("{name}: drawn in {:.1} s", started.elapsed().as_secs_f64());
         for (what, image) in &images {
             if bless {
                 break;
