@@ -29,10 +29,11 @@ const HEIGHT: u32 = 90;
 /// from the unjittered steps.
 const PHYSICAL_CONVERGED_MEAN: f64 = 0.1;
 const PHYSICAL_CONVERGED_WINDOW: f64 = 0.2;
-/// Still frames' per-pixel standard deviation over the cloud: measured mean 0.032 and worst
-/// 0.98 (physical; paper lighting 0).
-const FLICKER_MEAN: f64 = 0.04;
-const FLICKER_WORST: f64 = 1.25;
+/// Still frames' per-pixel standard deviation over the cloud, over `STILL_FRAMES`: measured
+/// mean 0.0224 and worst 0.866 (physical; paper lighting 0). Over 60 frames (until
+/// 2026-12-24) they read 0.032 and 0.98, bounded by 0.04 and 1.25.
+const FLICKER_MEAN: f64 = 0.028;
+const FLICKER_WORST: f64 = 1.1;
 
 /// The worst frame's mean over the cloud and the worst window's, during a pan or an orbit:
 /// measured (paper 4 / 16 phases) 1.009 / 2.962 and windows 2.335 / 6.701; (physical) 0.603 /
@@ -139,11 +140,18 @@ fn front_to_back(settings: &Settings) -> Settings {
     settings
 }
 
+/// Still frames after the first 16, over which the flicker is measured.
+const STILL_FRAMES: usize = 32;
+
+/// A still camera: after 16 frames the reuse's image is the full-resolution frame (drawn front
+/// to back, as the layer is), and over the `STILL_FRAMES` after them no pixel of the cloud
+/// flickers (its standard deviation over them). Each lighting with its one cloud, and as a sky
+/// (`[field]`) of one cloud in its place; 4 and 16 phases. One test for both, as they draw the
+/// same first 16 frames.
 #[test]
-fn still_frames_converge_to_full_resolution() {
+fn still_frames_converge_to_full_resolution_and_do_not_flicker() {
     let gpu = gpu();
     let cases = [Lighting::Paper, Lighting::Physical];
-    // Each lighting with its one cloud, and as a sky (`[field]`) of one cloud in its place.
     for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
         let settings = scene_or_sky(lighting, sky);
         let camera = Camera::from(&settings.camera);
@@ -157,6 +165,9 @@ fn still_frames_converge_to_full_resolution() {
             for _ in 1..16 {
                 last = reuse.draw(&gpu, &camera, 0.0);
             }
+            let still: Vec<Vec<u8>> = (0..STILL_FRAMES)
+                .map(|_| reuse.draw(&gpu, &camera, 0.0))
+                .collect();
             assert_no_wgpu_errors(&gpu);
             let (_, first_share) = difference(&first, &reference);
             let (_, share) = difference(&last, &reference);
@@ -173,6 +184,28 @@ fn still_frames_converge_to_full_resolution() {
                 last.mean,
                 last.worst_window,
                 share * 100.0
+            );
+            // The flicker: each cloud value's standard deviation over the still frames.
+            let cloud = cloud_pixels(&still[0], &backdrop);
+            let count = still.len() as f64;
+            let (mut sum, mut worst, mut values) = (0.0f64, 0.0f64, 0usize);
+            for i in (0..still[0].len()).filter(|i| i % 4 != 3 && cloud[i / 4]) {
+                let mean = still.iter().map(|f| f64::from(f[i])).sum::<f64>() / count;
+                let variance = still
+                    .iter()
+                    .map(|f| (f64::from(f[i]) - mean).powi(2))
+                    .sum::<f64>()
+                    / count;
+                sum += variance.sqrt();
+                worst = worst.max(variance.sqrt());
+                values += 1;
+            }
+            let mean_deviation = sum / values.max(1) as f64;
+            eprintln!(
+                "{lighting:?} (sky {sky}), {phases} phases: per-pixel standard deviation over \
+                 {STILL_FRAMES} still frames, over {} cloud pixels: mean \
+                 {mean_deviation:.4}/255, worst {worst:.3}/255",
+                values / 3
             );
             // Paper lighting draws each pixel exactly once in 16 frames; physical lighting's
             // jittered march averages its samples, which differ from the unjittered steps.
@@ -199,46 +232,6 @@ fn still_frames_converge_to_full_resolution() {
                 "{lighting:?}, {phases} phases: the history added nothing ({} then {})",
                 first.mean,
                 last.mean
-            );
-        }
-    }
-}
-
-#[test]
-fn still_frames_do_not_flicker() {
-    let gpu = gpu();
-    let cases = [Lighting::Paper, Lighting::Physical];
-    for (lighting, sky) in cases.into_iter().flat_map(|l| [(l, false), (l, true)]) {
-        let settings = scene_or_sky(lighting, sky);
-        let camera = Camera::from(&settings.camera);
-        let backdrop =
-            Frames::new(&gpu, &common::without_clouds(&settings), 1).draw(&gpu, &camera, 0.0);
-        for phases in [4, 16] {
-            let mut reuse = Frames::new(&gpu, &settings, phases);
-            for _ in 0..16 {
-                reuse.draw(&gpu, &camera, 0.0);
-            }
-            let frames: Vec<Vec<u8>> = (0..60).map(|_| reuse.draw(&gpu, &camera, 0.0)).collect();
-            assert_no_wgpu_errors(&gpu);
-            let cloud = cloud_pixels(&frames[0], &backdrop);
-            let (mut sum, mut worst, mut values) = (0.0f64, 0.0f64, 0usize);
-            for i in (0..frames[0].len()).filter(|i| i % 4 != 3 && cloud[i / 4]) {
-                let mean = frames.iter().map(|f| f64::from(f[i])).sum::<f64>() / 60.0;
-                let variance = frames
-                    .iter()
-                    .map(|f| (f64::from(f[i]) - mean).powi(2))
-                    .sum::<f64>()
-                    / 60.0;
-                sum += variance.sqrt();
-                worst = worst.max(variance.sqrt());
-                values += 1;
-            }
-            let mean_deviation = sum / values.max(1) as f64;
-            eprintln!(
-                "{lighting:?} (sky {sky}), {phases} phases: per-pixel standard deviation over 60 \
-                 still frames, over {} cloud pixels: mean {mean_deviation:.4}/255, worst \
-                 {worst:.3}/255",
-                values / 3
             );
             assert!(values > 900, "{lighting:?}: {} cloud pixels", values / 3);
             assert!(
