@@ -341,9 +341,9 @@ fn web_page_says_so_when_the_device_is_lost() {
     }
 }
 
-/// Pages the every-preset check keeps open at once: a page waits on the browser more than it
-/// draws (measured: the check's process and its browsers used 40% of this 2-core machine's
-/// CPU, one page at a time), so two at a time take about half as long.
+/// Pages the every-preset check keeps open at once: a page waits on its browser part of the
+/// time, leaving the CPU idle (measured on this 2-core machine with every cloud of the skies:
+/// one page at a time 363 s, two at once 281 s, the CPU then 92% busy).
 const PAGES_AT_ONCE: usize = 2;
 
 /// Preset `name`'s first frame in the page (`size`) against the native one: `None` where they
