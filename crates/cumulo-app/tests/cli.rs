@@ -829,31 +829,32 @@ fn the_lighting_flag_replaces_the_settings_lighting() {
         "extends = \"scattered-cumulus\"\nlighting = \"paper\"\n",
     )
     .expect("settings");
-    let size = ["--size", "64x36"];
     let flag = cumulo(
         dir.path(),
         &[
-            &[
-                "render",
-                "--preset",
-                "scattered-cumulus",
-                "--lighting",
-                "paper",
-                "-o",
-                "flag.png",
-            ][..],
-            &size[..],
-        ]
-        .concat(),
+            "render",
+            "--preset",
+            "scattered-cumulus",
+            "--lighting",
+            "paper",
+            "--size",
+            "64x36",
+            "-o",
+            "flag.png",
+        ],
     );
     assert!(flag.status.success(), "{}", stderr(&flag));
     let file = cumulo(
         dir.path(),
         &[
-            &["render", "--settings", "paper.toml", "-o", "file.png"][..],
-            &size[..],
-        ]
-        .concat(),
+            "render",
+            "--settings",
+            "paper.toml",
+            "--size",
+            "64x36",
+            "-o",
+            "file.png",
+        ],
     );
     assert!(file.status.success(), "{}", stderr(&file));
     let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
@@ -862,11 +863,6 @@ fn the_lighting_flag_replaces_the_settings_lighting() {
         dir.path(),
         &["render", "--lighting", "sunny", "-o", "bad.png"],
     );
-    assert!(!bad.status.success());
-    let text = stderr(&bad);
-    assert!(
-        text.contains("paper") && text.contains("physical"),
-        "{text}"
-    );
+    assert_fails_with(&bad, &["paper", "physical"]);
     assert!(!dir.path().join("bad.png").exists());
 }

@@ -73,17 +73,18 @@ fn every_preset_matches_its_golden_image() {
         // A physical sky's first frame traces every cloud's photons (250000 each; overcast's
         // 260 clouds took minutes on lavapipe): its golden image is drawn with the fewest
         // photons, through the same passes; the photons' light is checked against the path
-        // tracer in tests/physical.rs.
-        if settings.field.enabled && settings.lighting == cumulo::Lighting::Physical {
-            settings.physical.photons = cumulo::settings::MIN_PHOTONS;
-        }
-        // A physical preset of one cloud is drawn with a quarter of its 2 million photons: at
-        // 2 million each first frame took about 15 s here, eight of them most of this test's
-        // four minutes. The passes are the same; the light's noise is 2x larger. Between drivers
-        // the frames differ more with fewer photons (the web page against lavapipe: 0.03 to
-        // 0.10/255 at 2 million, 0.35 to 1.42 at 100 000; not measured at 500 000).
-        if !settings.field.enabled && settings.lighting == cumulo::Lighting::Physical {
-            settings.physical.photons = settings.physical.photons.min(SINGLE_CLOUD_PHOTONS);
+        // tracer in tests/physical.rs. A physical preset of one cloud is drawn with a quarter
+        // of its 2 million photons: at 2 million each first frame took about 15 s here, eight
+        // of them most of this test's four minutes. The passes are the same; the light's noise
+        // is 2x larger. Between drivers the frames differ more with fewer photons (the web page
+        // against lavapipe: 0.03 to 0.10/255 at 2 million, 0.35 to 1.42 at 100 000; not
+        // measured at 500 000).
+        if settings.lighting == cumulo::Lighting::Physical {
+            settings.physical.photons = if settings.field.enabled {
+                cumulo::settings::MIN_PHOTONS
+            } else {
+                settings.physical.photons.min(SINGLE_CLOUD_PHOTONS)
+            };
         }
         // The light and fog volumes do not pay at this size: the frame as shipped leaves them
         // out, so render with them forced too. Both must match the golden image. They are paper
