@@ -265,7 +265,10 @@ pub fn apply(settings: &Settings) -> Settings {
     if !day.enabled {
         return out;
     }
-    let light = daylight(day);
+    let mut light = daylight(day);
+    if settings.atmosphere.enabled {
+        light.sun_color = sun_through_atmosphere(settings, &light);
+    }
     let centre = Vec3::from(settings.volume.position);
     let offset = light.sun_direction * day.sun_distance;
     out.sun.position = (centre + offset).to_array();
@@ -288,6 +291,17 @@ pub fn apply(settings: &Settings) -> Settings {
     out
 }
 
+/// With `[atmosphere]` enabled, the sun's colour at the cloud (at the height of the volume's
+/// centre) through the atmosphere's air instead of the air-mass model: its transmittance from
+/// there toward the sun over the overhead sun's at the ground (white-balanced as
+/// [`Daylight::sun_color`] is); 0 where the planet hides the sun.
+fn sun_through_atmosphere(settings: &Settings, light: &Daylight) -> Vec3 {
+    let air = &settings.atmosphere;
+    let altitude = air.altitude_km(settings.volume.position[1]);
+    let overhead = air.transmittance(0.0, 1.0).max(Vec3::splat(1e-6));
+    air.transmittance(altitude, light.sun_direction.y) / overhead
+}
+
 /// A colour scaled so that its largest channel is 1 (black stays black).
 fn chroma(c: Vec3) -> Vec3 {
     let largest = c.max_element();
@@ -305,7 +319,10 @@ pub fn paper_tint(settings: &Settings) -> [f32; 3] {
     if !settings.daylight.enabled {
         return [1.0; 3];
     }
-    let light = daylight(&settings.daylight);
+    let mut light = daylight(&settings.daylight);
+    if settings.atmosphere.enabled {
+        light.sun_color = sun_through_atmosphere(settings, &light);
+    }
     let up = ((light.elevation_degrees + 4.0) / 6.0).clamp(0.0, 1.0);
     let up = up * up * (3.0 - 2.0 * up);
     let night = (chroma(light.sky_zenith) + Vec3::ONE) / 6.0;
@@ -403,6 +420,46 @@ mod tests {
         assert!(
             (direction(0.0, 0.0) + Vec3::Z).length() < 1e-6,
             "north is -z"
+        );
+    }
+
+    /// With the atmosphere, the sun at a cloud comes through its air: white overhead at the
+    /// ground, redder toward the horizon, less red for a cloud higher up (less air to cross),
+    /// gone where the planet hides it; at 5° up on the ground its red over blue within 5% of
+    /// the air-mass model's (Kasten and Young's air mass, Leckner's Rayleigh depth, aerosols of
+    /// the same optical depth; measured 1.8% apart): a second, published anchor for the
+    /// transmittance.
+    #[test]
+    fn the_atmosphere_colours_the_sun_at_each_cloud() {
+        let mut settings = Settings::default();
+        settings.daylight.enabled = true;
+        settings.atmosphere.enabled = true;
+        let at = |elevation: f32, height: f32| {
+            let mut s = settings.clone();
+            s.daylight.elevation_degrees = elevation;
+            s.volume.position[1] = height;
+            Vec3::from(apply(&s).physical.sun_irradiance) / NOON_SUN
+        };
+        let noon = at(90.0, 0.0);
+        assert!((noon - Vec3::ONE).abs().max_element() < 1e-3, "{noon}");
+        let low = at(5.0, 0.0);
+        let (red_low, red_high) = (low.x / low.z, at(5.0, 30.0).x / at(5.0, 30.0).z);
+        assert!(red_low > 2.0 && red_high < red_low, "{red_low} {red_high}");
+        // 3 km up the sun is still above the planet's edge at -1.5°; at the ground it is not.
+        assert_eq!(at(-1.5, 0.0), Vec3::ZERO);
+        assert!(at(-1.5, 30.0).x > 0.0);
+        // The air-mass model with aerosols of the atmosphere's optical depth at 550 nm (Mie's
+        // 0.004 / km over its 1.2 km: Ångström's beta 0.0024, Preetham's turbidity 1.05).
+        let mie = settings.atmosphere.mie_scattering + settings.atmosphere.mie_absorption;
+        let beta = mie * settings.atmosphere.mie_scale_height_km * 0.55f32.powf(1.3);
+        let turbidity = (beta + 0.04586) / 0.04608;
+        let air_mass = Vec3::from(sun_transmittance(5.0, turbidity))
+            / Vec3::from(sun_transmittance(90.0, turbidity));
+        let kasten = air_mass.x / air_mass.z;
+        println!("red/blue at 5°: atmosphere {red_low:.3}, air mass {kasten:.3} (turbidity {turbidity:.3})");
+        assert!(
+            (red_low / kasten - 1.0).abs() < 0.05,
+            "{red_low} against {kasten}"
         );
     }
 

@@ -39,6 +39,7 @@
 //! allow), [`reference`] (CPU ports of the passes, in shader-like Rust, that the tests compare
 //! the GPU against).
 
+pub mod atmosphere;
 pub mod billboard_order;
 pub mod cloud_resources;
 pub mod cloudscape;

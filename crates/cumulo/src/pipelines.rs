@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 use crate::error::Error;
 use crate::gpu;
 use crate::noise::NoiseVolume;
+use crate::passes::atmosphere::AtmospherePasses;
 use crate::passes::cloud::Cloud;
 use crate::passes::cloud_shadow::CloudShadowPass;
 use crate::passes::composite::Composite;
@@ -58,6 +59,8 @@ pub struct Pipelines {
     pub(crate) voxelize: Voxelize,
     pub(crate) highlight: Highlight,
     pub(crate) mips: Mips,
+    /// The atmosphere's tables' passes, and the layout of the group the sky's passes read.
+    pub(crate) atmosphere: AtmospherePasses,
     pub(crate) sky: Sky,
     pub(crate) cloud: Cloud,
     pub(crate) light_volume: LightVolume,
@@ -178,6 +181,8 @@ impl Pipelines {
         frame_layout: &wgpu::BindGroupLayout,
         target_format: wgpu::TextureFormat,
     ) -> Self {
+        let atmosphere = AtmospherePasses::new(device);
+        let sky_layouts = [frame_layout, &atmosphere.sky_layout];
         Self {
             noise: Mutex::new(Vec::new()),
             target_format,
@@ -185,7 +190,7 @@ impl Pipelines {
             voxelize: Voxelize::new(device, frame_layout),
             highlight: Highlight::new(device, frame_layout),
             mips: Mips::new(device),
-            sky: Sky::new(device, frame_layout, target_format),
+            sky: Sky::new(device, sky_layouts, target_format),
             cloud: Cloud::new(device, frame_layout, target_format),
             light_volume: LightVolume::new(device, frame_layout),
             fog_volume: FogVolume::new(device, frame_layout),
@@ -194,20 +199,21 @@ impl Pipelines {
             physical_photons: PhysicalPhotons::new(device, frame_layout),
             physical: Physical::new(
                 device,
-                frame_layout,
+                sky_layouts,
                 target_format,
                 target_format == RADIANCE_FORMAT,
             ),
             cloud_shadow: CloudShadowPass::new(device, frame_layout),
             shadow_splat: ShadowSplat::new(device),
-            upsample: Upsample::new(device, frame_layout, target_format),
+            upsample: Upsample::new(device, sky_layouts, target_format),
             temporal: Temporal::new(device, frame_layout),
             physical_radiance: (target_format != RADIANCE_FORMAT)
-                .then(|| Physical::new(device, frame_layout, RADIANCE_FORMAT, true)),
+                .then(|| Physical::new(device, sky_layouts, RADIANCE_FORMAT, true)),
             composite: Composite::new(device, target_format),
             debug: Debug::new(device, frame_layout, target_format),
             voxels: Voxels::new(device, frame_layout, target_format),
             scene_depth: Mutex::new(SceneDepthPass::new(device)),
+            atmosphere,
             placeholder_distance: scene_depth::distance_texture(device, 1, 1)
                 .create_view(&Default::default()),
         }

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::atmosphere::AtmosphereUniforms;
 use crate::billboard_order::{self, CloudKeys, Run};
 use crate::cloud_resources::{in_turn, span_of, CloudPool, CloudResources, SINGLE_CLOUD};
 use crate::cloudscape::{Cloudscape, CloudscapeStats};
@@ -23,6 +24,7 @@ use crate::march_order::{self, MarchCloud, Viewpoint};
 use crate::noise::NoiseVolume;
 use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
+use crate::passes::physical::MarchGroups;
 use crate::passes::physical::{JointAtlas, JointMember, JointMembers, JOINT_ATLAS_RESOLUTION};
 use crate::passes::physical_photons;
 use crate::passes::scene_depth::{self, SceneDistanceImage};
@@ -546,6 +548,7 @@ impl Renderer {
         self.background = frame.background;
         // 3. Each cloud's uniforms and billboards.
         self.write_uniforms(device, queue, frame, performance.early_termination);
+        self.encode_atmosphere(queue, encoder, frame);
         // 4. Prepare every cloud.
         if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
             self.encode_preparation(queue, encoder, frame.time);
@@ -742,6 +745,31 @@ impl Renderer {
             || frame.camera.position() + frame.camera.forward() * 100.0,
             |cloud| cloud.centre,
         )
+    }
+
+    /// The atmosphere's values for this frame's eye and sun, and its tables where the air, the
+    /// sun or the eye's altitude changed (`passes/atmosphere.rs`).
+    fn encode_atmosphere(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &FrameInputs<'_>,
+    ) {
+        let eye = frame.camera.world_from_view().w_axis.truncate();
+        let lit = &self.effective;
+        let sun =
+            (Vec3::from(lit.sun.position) - Vec3::from(lit.volume.position)).normalize_or(Vec3::Y);
+        let disc = &self.drawn.sun;
+        let distance = Vec3::from(disc.position).distance(eye).max(1e-3);
+        let radius = if disc.visible {
+            (disc.inner_radius / distance).atan()
+        } else {
+            0.0
+        };
+        let values = AtmosphereUniforms::new(&self.drawn.atmosphere, eye.y, sun, radius);
+        self.view
+            .atmosphere
+            .encode(queue, encoder, &self.pipelines.atmosphere, values);
     }
 
     /// This frame's uniforms: the view's (its background's settings), then each drawn cloud's,
@@ -1137,9 +1165,12 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        self.pipelines
-            .physical
-            .draw(&mut pass, group, &grids.march_inputs, false);
+        let groups = MarchGroups {
+            frame: group,
+            inputs: &grids.march_inputs,
+            sky: &self.view.atmosphere.sky_group,
+        };
+        self.pipelines.physical.draw(&mut pass, groups, false);
     }
 
     /// The load operation of physical lighting's full-size pass: cumulo's sky is drawn by the
@@ -1247,10 +1278,15 @@ impl Renderer {
                 let [x, y, width, height] = scale_rect(rect, (target.width, target.height), size);
                 pass.set_scissor_rect(x, y, width, height);
             }
+            let groups = MarchGroups {
+                frame: group,
+                inputs,
+                sky: &self.view.atmosphere.sky_group,
+            };
             if *joint {
-                march_pipeline.draw_joint(&mut pass, group, inputs, cloud_depth.is_some());
+                march_pipeline.draw_joint(&mut pass, groups, cloud_depth.is_some());
             } else {
-                march_pipeline.draw(&mut pass, group, inputs, cloud_depth.is_some());
+                march_pipeline.draw(&mut pass, groups, cloud_depth.is_some());
             }
         }
         let upsampled = self
@@ -1269,9 +1305,11 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        self.pipelines
-            .upsample
-            .draw(&mut pass, self.view_group(), &inputs, true);
+        self.pipelines.upsample.draw(
+            &mut pass,
+            [self.view_group(), &inputs, &self.view.atmosphere.sky_group],
+            true,
+        );
     }
 
     /// Records what a frame at `time` needs before any camera looks at it: the voxelization, the
@@ -1549,8 +1587,10 @@ impl Renderer {
             .timer
             .as_mut()
             .and_then(|t| t.render_pass(CLOUDS, span));
-        // Behind a host's scene the sky is drawn where the scene has no geometry.
-        let sky_behind_scene = self.background == Background::Sky && self.view.scene_depth_on;
+        // Behind a host's scene, or from the atmosphere, the sky is drawn where the scene has
+        // no geometry.
+        let sky_behind_scene = self.background == Background::Sky
+            && (self.view.scene_depth_on || self.drawn.atmosphere.enabled);
         let clear = match self.background {
             Background::Sky if !sky_behind_scene => Some(wgpu::Color { r, g, b, a: 1.0 }),
             Background::Sky | Background::Keep => None,
@@ -1567,7 +1607,11 @@ impl Renderer {
             })
             .forget_lifetime();
         if sky_behind_scene {
-            self.pipelines.sky.fill(&mut pass, self.view_group());
+            self.pipelines.sky.fill(
+                &mut pass,
+                self.view_group(),
+                &self.view.atmosphere.sky_group,
+            );
         }
         if self.drawn.sun.visible && self.background == Background::Sky {
             self.pipelines.sky.draw(&mut pass, self.view_group());
@@ -1664,11 +1708,11 @@ impl Renderer {
             .map(|_| self.pipelines.upsample.bind(device, upsampled));
         let mut pass = self.begin_sky_pass(encoder, target, false);
         match &upsample_inputs {
-            Some(inputs) => {
-                self.pipelines
-                    .upsample
-                    .draw(&mut pass, self.view_group(), inputs, false)
-            }
+            Some(inputs) => self.pipelines.upsample.draw(
+                &mut pass,
+                [self.view_group(), inputs, &self.view.atmosphere.sky_group],
+                false,
+            ),
             None => self
                 .pipelines
                 .composite
@@ -1838,6 +1882,13 @@ impl Renderer {
     /// [`Renderer::spheres`]).
     pub fn noise(&self) -> Option<&NoiseVolume> {
         self.focus().map(|cloud| &*cloud.sized.noise)
+    }
+
+    /// The atmosphere's tables as last built (`passes/atmosphere.rs`): the transmittance
+    /// table, the multiple scattering table and its share from the lit ground, and the sky-view
+    /// table, `Rgba16Float`; for checks and debug views.
+    pub fn atmosphere_tables(&self) -> [&wgpu::Texture; 4] {
+        self.view.atmosphere.textures()
     }
 
     /// Bytes of GPU memory this renderer holds: every cloud's resources in the pool (the

@@ -59,6 +59,8 @@ pub struct Settings {
     /// The cloud's flat base and how its erosion grows toward the top (`shape.rs`); a sky's
     /// clouds take theirs from their kind.
     pub shape: ShapeSettings,
+    /// The air the sky is drawn from, per pixel (`atmosphere.rs`).
+    pub atmosphere: crate::atmosphere::AtmosphereSettings,
 }
 
 /// Time of day (`daylight.rs`). Where `enabled`, it replaces `sun.position`, the sun disc's
@@ -964,6 +966,7 @@ impl Settings {
 
         self.field.validate()?;
         self.shape.validate()?;
+        self.atmosphere.validate()?;
 
         let shadows = &self.shadows;
         count_in("shadows.resolution", shadows.resolution, 8, 2048)?;
@@ -1101,7 +1104,7 @@ fn positive_at_most(key: &str, value: f32, max: f32) -> Result<(), SettingsError
     }
 }
 
-fn vec3_in(key: &str, value: [f32; 3], min: f32, max: f32) -> Result<(), SettingsError> {
+pub(crate) fn vec3_in(key: &str, value: [f32; 3], min: f32, max: f32) -> Result<(), SettingsError> {
     for (axis, component) in ["x", "y", "z"].iter().zip(value) {
         in_range(&format!("{key}.{axis}"), component, min, max)?;
     }

@@ -8,6 +8,7 @@ use glam::Vec3;
 use crate::cloud_resources::uniform_buffer;
 use crate::gpu::{texture_2d, texture_bytes};
 use crate::history::{self, FrameHistory, TemporalState};
+use crate::passes::atmosphere::AtmosphereTables;
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{Temporal, HISTORY_FORMAT};
 use crate::passes::{ACCUMULATION_FORMAT, CLOUD_DEPTH_FORMAT};
@@ -47,6 +48,8 @@ pub(crate) struct ViewTargets {
     pub(crate) scene_distance: Option<SceneDistanceImage>,
     /// Whether this frame's cloud passes read `scene_distance`.
     pub(crate) scene_depth_on: bool,
+    /// The atmosphere's tables, seen from this view's eye (`passes/atmosphere.rs`).
+    pub(crate) atmosphere: AtmosphereTables,
 }
 
 impl ViewTargets {
@@ -71,6 +74,7 @@ impl ViewTargets {
             resolve_uniforms: Temporal::uniform_buffer(device),
             scene_distance: None,
             scene_depth_on: false,
+            atmosphere: AtmosphereTables::new(device, &pipelines.atmosphere),
         }
     }
 
@@ -158,7 +162,7 @@ impl ViewTargets {
 
     /// Bytes of GPU memory of the view's images.
     pub(crate) fn gpu_bytes(&self) -> u64 {
-        let mut bytes = 0;
+        let mut bytes = self.atmosphere.gpu_bytes();
         if let Some(a) = &self.accumulation {
             bytes += texture_bytes(&a.image) + texture_bytes(&a.snapshot);
         }

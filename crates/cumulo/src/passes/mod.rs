@@ -24,6 +24,7 @@
 //! | 1 | 0..1 | volume, params | voxels |
 //! | 0 | 0..1 | level buffer, level uniforms | mips |
 
+pub mod atmosphere;
 pub mod cloud;
 pub mod cloud_shadow;
 pub mod composite;
@@ -53,6 +54,9 @@ pub(crate) const NOISE_OCTAVES_WGSL: &str = include_str!("noise_octaves.wgsl");
 /// Physical lighting's shared helpers (the box, the grid's coordinates), also used by the
 /// cloud shadow.
 pub(crate) const PHYSICAL_COMMON_WGSL: &str = include_str!("physical_common.wgsl");
+/// Physical lighting's output over the background (the view march, the upsample); after
+/// [`PHYSICAL_COMMON_WGSL`] and the atmosphere's sky.
+pub(crate) const PHYSICAL_OUTPUT_WGSL: &str = include_str!("physical_output.wgsl");
 /// A sum of splatted shadow columns (the splats, their resolve, the light between clouds).
 pub(crate) const SHADOW_SUM_WGSL: &str = include_str!("shadow_sum.wgsl");
 /// The optical depth of the other clouds toward the sun, read from a cloud's entry image (the
@@ -83,6 +87,12 @@ pub(crate) fn compose(parts: &[&str]) -> String {
 /// Every composed shader, by name, for validation.
 pub fn shader_sources() -> Vec<(&'static str, String)> {
     vec![
+        (
+            "atmosphere_transmittance",
+            atmosphere::transmittance_source(),
+        ),
+        ("atmosphere_multiple", atmosphere::multiple_source()),
+        ("atmosphere_sky_view", atmosphere::sky_view_source()),
         ("voxelize", voxelize::source()),
         ("highlight", highlight::source()),
         ("mips", mips::source()),

@@ -18,6 +18,8 @@ pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
         super::PHYSICAL_COMMON_WGSL,
+        super::atmosphere::ATMOSPHERE_SKY_WGSL,
+        super::PHYSICAL_OUTPUT_WGSL,
         include_str!("physical_one.wgsl"),
         include_str!("physical.wgsl"),
     ])
@@ -29,6 +31,8 @@ pub(crate) fn joint_source() -> String {
         &format!("const MAX_JOINT: u32 = {MAX_JOINT}u;\n"),
         COMMON_WGSL,
         super::PHYSICAL_COMMON_WGSL,
+        super::atmosphere::ATMOSPHERE_SKY_WGSL,
+        super::PHYSICAL_OUTPUT_WGSL,
         include_str!("physical_joint.wgsl"),
         include_str!("physical.wgsl"),
     ])
@@ -63,18 +67,19 @@ struct MarchPipelines {
 }
 
 impl MarchPipelines {
-    /// The pipelines of `source` with bind groups `frame_layout` and `inputs_layout`.
+    /// The pipelines of `source` with bind groups `frame_layout`, `inputs_layout` and the
+    /// atmosphere's `sky_layout`.
     fn new(
         device: &wgpu::Device,
         label: &str,
-        [frame_layout, inputs_layout]: [&wgpu::BindGroupLayout; 2],
+        [frame_layout, inputs_layout, sky_layout]: [&wgpu::BindGroupLayout; 3],
         source: String,
         format: wgpu::TextureFormat,
     ) -> Self {
         let layout = pipeline_layout(
             device,
             &format!("{label}::pipeline_layout"),
-            &[frame_layout, inputs_layout],
+            &[frame_layout, inputs_layout, sky_layout],
         );
         let module = shader_module(device, &format!("{label}::shader"), source);
         let (main, layer) = (
@@ -99,22 +104,29 @@ impl MarchPipelines {
 
     /// Draws the pass's scissor: the march over the target; with `cloud_depth`, the clouds'
     /// depth into the pass's second color attachment as well.
-    fn draw(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
-        cloud_depth: bool,
-    ) {
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, groups: MarchGroups<'_>, cloud_depth: bool) {
         pass.set_pipeline(if cloud_depth {
             &self.layer_pipeline
         } else {
             &self.pipeline
         });
-        pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, inputs, &[]);
+        pass.set_bind_group(0, groups.frame, &[]);
+        pass.set_bind_group(1, groups.inputs, &[]);
+        pass.set_bind_group(2, groups.sky, &[]);
         pass.draw(0..3, 0..1);
     }
+}
+
+/// The bind groups a march draws with: the frame's (group 0), its grids' (1) and the
+/// atmosphere's sky (2, `AtmosphereTables::sky_group`).
+#[derive(Clone, Copy)]
+pub struct MarchGroups<'a> {
+    /// The frame's uniforms and scene distance.
+    pub frame: &'a wgpu::BindGroup,
+    /// The grids, from [`Physical::bind_inputs`] or [`Physical::bind_joint`].
+    pub inputs: &'a wgpu::BindGroup,
+    /// The atmosphere's tables.
+    pub sky: &'a wgpu::BindGroup,
 }
 
 /// The joint march's pipelines and the layout of its inputs.
@@ -137,7 +149,7 @@ impl Physical {
     /// Creates the pipelines for targets of `format`, with the joint march's where `joint`.
     pub fn new(
         device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
+        [frame_layout, sky_layout]: [&wgpu::BindGroupLayout; 2],
         format: wgpu::TextureFormat,
         joint: bool,
     ) -> Self {
@@ -155,13 +167,13 @@ impl Physical {
             march: MarchPipelines::new(
                 device,
                 "Physical",
-                [frame_layout, &inputs_layout],
+                [frame_layout, &inputs_layout, sky_layout],
                 source(),
                 format,
             ),
             inputs_layout,
             grid_sampler: super::cloud::volume_sampler(device),
-            joint: joint.then(|| JointPipelines::new(device, frame_layout, format)),
+            joint: joint.then(|| JointPipelines::new(device, [frame_layout, sky_layout], format)),
         }
     }
 
@@ -194,12 +206,11 @@ impl Physical {
     pub fn draw_joint(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        groups: MarchGroups<'_>,
         cloud_depth: bool,
     ) {
         if let Some(joint) = &self.joint {
-            joint.march.draw(pass, frame, inputs, cloud_depth);
+            joint.march.draw(pass, groups, cloud_depth);
         }
     }
 
@@ -226,18 +237,17 @@ impl Physical {
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
-        frame: &wgpu::BindGroup,
-        inputs: &wgpu::BindGroup,
+        groups: MarchGroups<'_>,
         cloud_depth: bool,
     ) {
-        self.march.draw(pass, frame, inputs, cloud_depth);
+        self.march.draw(pass, groups, cloud_depth);
     }
 }
 
 impl JointPipelines {
     fn new(
         device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
+        [frame_layout, sky_layout]: [&wgpu::BindGroupLayout; 2],
         format: wgpu::TextureFormat,
     ) -> Self {
         let fragment = wgpu::ShaderStages::FRAGMENT;
@@ -255,7 +265,7 @@ impl JointPipelines {
             march: MarchPipelines::new(
                 device,
                 "Physical::joint",
-                [frame_layout, &inputs_layout],
+                [frame_layout, &inputs_layout, sky_layout],
                 joint_source(),
                 format,
             ),

@@ -36,23 +36,6 @@ fn tail_weight(contribution: f32, embedded: f32) -> f32 {
     return frame.physical_tail * contribution / max(1.0 - ratio, 0.05);
 }
 
-// The sky behind the cloud: the gradient, and the sun's disc with its irradiance spread over its
-// solid angle.
-fn background(direction: vec3f) -> vec3f {
-    var radiance = sky_radiance(direction);
-    if frame.sun_outer_radius > 0.0 {
-        let to_sun = frame.sun_position.xyz - frame.camera_position.xyz;
-        let distance_to_sun = length(to_sun);
-        let angular_radius = atan(frame.sun_inner_radius / max(distance_to_sun, 1e-3));
-        let cos_radius = cos(angular_radius);
-        if dot(direction, -frame.light_direction.xyz) >= cos_radius {
-            let solid_angle = 2.0 * PI * (1.0 - cos_radius);
-            radiance += frame.physical_sun.rgb / max(solid_angle, 1e-6);
-        }
-    }
-    return radiance;
-}
-
 fn aces(x: vec3f) -> vec3f {
     return saturate((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14));
 }
@@ -72,40 +55,6 @@ fn to_display(color: vec3f) -> vec3f {
         mapped = linear_to_srgb(mapped);
     }
     return mapped;
-}
-
-// The view march's result as the target gets it: `radiance` in front of the scene (or the
-// box's far side) and the `transmittance` through it, along `direction`, with the host
-// scene at distance `scene` (NO_SCENE without one).
-fn physical_output(radiance: vec3f, transmittance: f32, direction: vec3f, scene: f32) -> vec4f {
-    // Blended with `One, OneMinusSrcAlpha`: over cumulo's sky (cleared to transparent black,
-    // alpha 1 or 1 - T; behind a host's scene, only where it has no geometry, opaque), over
-    // the host's image, or into a transparent layer.
-    if frame.scene_flags.z == 0u && scene >= NO_SCENE {
-        let color = radiance + transmittance * background(direction);
-        if frame.physical_flags.w != 0u {
-            return vec4f(color, select(1.0 - transmittance, 1.0, frame.scene_flags.x != 0u));
-        }
-        return vec4f(to_display(color), 1.0);
-    }
-    let coverage = 1.0 - transmittance;
-    if frame.physical_flags.w != 0u {
-        // Linear radiance is premultiplied by nature: L + T * (what lies behind).
-        var straight = radiance;
-        if frame.scene_flags.z == 3u {
-            straight = radiance / max(coverage, 1e-6);
-        }
-        return vec4f(straight, coverage);
-    }
-    if coverage < 1e-6 {
-        return vec4f(0.0);
-    }
-    // 8-bit: the cloud's own mean radiance tone-mapped, laid over by its coverage.
-    let shown = to_display(radiance / coverage);
-    if frame.scene_flags.z == 3u {
-        return vec4f(shown, coverage);
-    }
-    return vec4f(shown * coverage, coverage);
 }
 
 // The units of the photons' fixed-point sums (physical_photons.wgsl, physical_photons_blend

@@ -1,7 +1,8 @@
 //! The sky and the sun disc (SPEC.md §0, "Sun"): the sky is the clear color of the camera's
-//! pass, the sun a camera-facing disc drawn before the clouds (which draw over it). Behind a
-//! host's scene the sky is drawn instead where the scene depth has no geometry
-//! (`sky_fill.wgsl`), and the sun is hidden by the scene.
+//! pass, the sun a camera-facing disc drawn before the clouds (which draw over it). Where the
+//! atmosphere is drawn, or behind a host's scene, the sky is drawn instead by a full-screen
+//! pass where the scene depth has no geometry (`sky_fill.wgsl`): the atmosphere's per pixel,
+//! or the clear color; the sun is hidden by the scene.
 
 use super::{compose, pipeline_layout, shader_module, QuadPipeline, COMMON_WGSL};
 
@@ -10,7 +11,12 @@ pub(crate) fn source() -> String {
 }
 
 pub(crate) fn fill_source() -> String {
-    compose(&[COMMON_WGSL, include_str!("sky_fill.wgsl")])
+    compose(&[
+        COMMON_WGSL,
+        super::PHYSICAL_COMMON_WGSL,
+        super::atmosphere::ATMOSPHERE_SKY_WGSL,
+        include_str!("sky_fill.wgsl"),
+    ])
 }
 
 /// The sun disc's pipeline, and the sky fill's.
@@ -23,10 +29,15 @@ impl Sky {
     /// Creates the pipeline for targets of `format`.
     pub fn new(
         device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
+        [frame_layout, sky_layout]: [&wgpu::BindGroupLayout; 2],
         format: wgpu::TextureFormat,
     ) -> Self {
         let layout = pipeline_layout(device, "Sky::pipeline_layout", &[frame_layout]);
+        let fill_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("Sky::fill_layout"),
+            bind_group_layouts: &[Some(frame_layout), None, Some(sky_layout)],
+            immediate_size: 0,
+        });
         let module = shader_module(device, "Sky::shader", source());
         let pipeline = QuadPipeline {
             label: "Sky::pipeline",
@@ -42,7 +53,7 @@ impl Sky {
         let fill_module = shader_module(device, "Sky::fill_shader", fill_source());
         let fill = QuadPipeline {
             label: "Sky::fill",
-            layout: &layout,
+            layout: &fill_layout,
             module: &fill_module,
             fragment_entry: "fs_main",
             vertex_buffers: &[],
@@ -54,10 +65,17 @@ impl Sky {
         Self { pipeline, fill }
     }
 
-    /// Draws the sky color where the frame's scene depth has no geometry.
-    pub fn fill(&self, pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup) {
+    /// Draws the sky where the frame's scene depth has no geometry: the atmosphere's (`sky`,
+    /// its tables' group) where it is drawn, else the sky color.
+    pub fn fill(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        frame: &wgpu::BindGroup,
+        sky: &wgpu::BindGroup,
+    ) {
         pass.set_pipeline(&self.fill);
         pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(2, sky, &[]);
         pass.draw(0..6, 0..1);
     }
 

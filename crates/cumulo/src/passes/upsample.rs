@@ -12,6 +12,8 @@ pub(crate) fn source() -> String {
     compose(&[
         COMMON_WGSL,
         PHYSICAL_COMMON_WGSL,
+        super::atmosphere::ATMOSPHERE_SKY_WGSL,
+        super::PHYSICAL_OUTPUT_WGSL,
         include_str!("layer_filter.wgsl"),
         include_str!("upsample.wgsl"),
     ])
@@ -28,7 +30,7 @@ impl Upsample {
     /// Creates the pipelines for targets of `format`.
     pub fn new(
         device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
+        [frame_layout, sky_layout]: [&wgpu::BindGroupLayout; 2],
         format: wgpu::TextureFormat,
     ) -> Self {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -43,7 +45,7 @@ impl Upsample {
         let pipeline_layout = pipeline_layout(
             device,
             "Upsample::pipeline_layout",
-            &[frame_layout, &layout],
+            &[frame_layout, &layout, sky_layout],
         );
         let module = shader_module(device, "Upsample::shader", source());
         let build = |label, fragment_entry| {
@@ -79,8 +81,7 @@ impl Upsample {
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
-        frame: &wgpu::BindGroup,
-        layer: &wgpu::BindGroup,
+        [frame, layer, sky]: [&wgpu::BindGroup; 3],
         physical: bool,
     ) {
         pass.set_pipeline(if physical {
@@ -90,6 +91,7 @@ impl Upsample {
         });
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, layer, &[]);
+        pass.set_bind_group(2, sky, &[]);
         pass.draw(0..3, 0..1);
     }
 }

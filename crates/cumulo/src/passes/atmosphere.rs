@@ -1,0 +1,344 @@
+//! The atmosphere's tables (`atmosphere.rs`; Hillaire 2020): three compute passes that fill
+//! the transmittance table (256x64), the multiple scattering table (64x32) and the sky-view
+//! table (192x108), each rebuilt only when what it depends on changes; and the group the
+//! passes that draw the sky read them through (`atmosphere_sky.wgsl`, group 2).
+
+use super::{
+    compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, storage_texture_entry,
+    texture_binding, texture_entry, uniform_entry, FILTERABLE,
+};
+use crate::atmosphere::AtmosphereUniforms;
+
+const ATMOSPHERE_WGSL: &str = include_str!("atmosphere.wgsl");
+const LOOKUP_WGSL: &str = include_str!("atmosphere_lookup.wgsl");
+/// The sky per pixel from the tables, for a pass that binds [`AtmosphereTables::sky_group`] as
+/// its group 2.
+pub(crate) const ATMOSPHERE_SKY_WGSL: &str = concat!(
+    include_str!("atmosphere.wgsl"),
+    include_str!("atmosphere_lookup.wgsl"),
+    include_str!("atmosphere_sky.wgsl"),
+);
+
+/// The tables' format: filterable, writable by a compute pass on every backend.
+pub const TABLE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+/// Texels of the transmittance table, of the multiple scattering table and of the sky-view
+/// table (`atmosphere.wgsl`'s sizes).
+pub const TRANSMITTANCE_SIZE: (u32, u32) = (256, 64);
+/// See [`TRANSMITTANCE_SIZE`].
+pub const MULTIPLE_SIZE: (u32, u32) = (64, 32);
+/// See [`TRANSMITTANCE_SIZE`].
+pub const SKY_VIEW_SIZE: (u32, u32) = (192, 108);
+
+pub(crate) fn transmittance_source() -> String {
+    compose(&[
+        ATMOSPHERE_WGSL,
+        include_str!("atmosphere_transmittance.wgsl"),
+    ])
+}
+
+pub(crate) fn multiple_source() -> String {
+    compose(&[
+        ATMOSPHERE_WGSL,
+        LOOKUP_WGSL,
+        include_str!("atmosphere_multiple.wgsl"),
+    ])
+}
+
+pub(crate) fn sky_view_source() -> String {
+    compose(&[
+        ATMOSPHERE_WGSL,
+        LOOKUP_WGSL,
+        include_str!("atmosphere_sky_view.wgsl"),
+    ])
+}
+
+/// One table's compute pipeline and its group-0 layout.
+struct TablePass {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl TablePass {
+    /// A pass of `entries` running `entry` of `source`.
+    fn new(
+        device: &wgpu::Device,
+        label: &str,
+        entries: &[wgpu::BindGroupLayoutEntry],
+        source: String,
+        entry: &str,
+    ) -> Self {
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(&format!("{label}::layout")),
+            entries,
+        });
+        let pipeline_layout = pipeline_layout(device, label, &[&layout]);
+        let module = shader_module(device, &format!("{label}::shader"), source);
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(label),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        Self { pipeline, layout }
+    }
+}
+
+/// The atmosphere's pipelines (shared), the layout of the group the sky's passes read, and
+/// the tables' sampler.
+pub struct AtmospherePasses {
+    transmittance: TablePass,
+    multiple: TablePass,
+    sky_view: TablePass,
+    /// Group 2 of the passes that draw the sky (`atmosphere_sky.wgsl`).
+    pub(crate) sky_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+}
+
+impl AtmospherePasses {
+    /// Builds the three tables' pipelines.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let d2 = wgpu::TextureViewDimension::D2;
+        let out = |binding| storage_texture_entry(binding, compute, TABLE_FORMAT);
+        let transmittance = TablePass::new(
+            device,
+            "Atmosphere::transmittance",
+            &[uniform_entry(0, compute), out(1)],
+            transmittance_source(),
+            "build_transmittance",
+        );
+        let multiple = TablePass::new(
+            device,
+            "Atmosphere::multiple",
+            &[
+                uniform_entry(0, compute),
+                texture_entry(1, compute, d2, FILTERABLE),
+                sampler_entry(2, compute),
+                out(3),
+                out(4),
+            ],
+            multiple_source(),
+            "build_multiple",
+        );
+        let sky_view = TablePass::new(
+            device,
+            "Atmosphere::sky_view",
+            &[
+                uniform_entry(0, compute),
+                texture_entry(1, compute, d2, FILTERABLE),
+                sampler_entry(2, compute),
+                texture_entry(3, compute, d2, FILTERABLE),
+                out(4),
+                texture_entry(5, compute, d2, FILTERABLE),
+            ],
+            sky_view_source(),
+            "build_sky_view",
+        );
+        let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
+        let sky_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Atmosphere::sky_layout"),
+            entries: &[
+                uniform_entry(0, stages),
+                texture_entry(1, stages, d2, FILTERABLE),
+                texture_entry(2, stages, d2, FILTERABLE),
+                sampler_entry(3, stages),
+            ],
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("Atmosphere::sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
+        Self {
+            transmittance,
+            multiple,
+            sky_view,
+            sky_layout,
+            sampler,
+        }
+    }
+}
+
+/// A table's texture and its view.
+struct Table {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+}
+
+impl Table {
+    fn new(device: &wgpu::Device, label: &str, (width, height): (u32, u32)) -> Self {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: TABLE_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self { texture, view }
+    }
+}
+
+/// A view's atmosphere: its values, its three tables and the bind groups that build and read
+/// them. The sky-view table depends on the eye's altitude, so each view has its own.
+pub struct AtmosphereTables {
+    uniforms: wgpu::Buffer,
+    transmittance: Table,
+    multiple: Table,
+    /// The multiple scattering table's share from the lit ground, apart.
+    multiple_ground: Table,
+    sky_view: Table,
+    builds: [wgpu::BindGroup; 3],
+    /// Group 2 of the passes that draw the sky.
+    pub(crate) sky_group: wgpu::BindGroup,
+    /// The values the tables were last built for.
+    built: Option<AtmosphereUniforms>,
+}
+
+impl AtmosphereTables {
+    /// The tables of a view, not yet built.
+    pub fn new(device: &wgpu::Device, passes: &AtmospherePasses) -> Self {
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Atmosphere::uniforms"),
+            size: std::mem::size_of::<AtmosphereUniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let transmittance = Table::new(device, "Atmosphere::transmittance", TRANSMITTANCE_SIZE);
+        let multiple = Table::new(device, "Atmosphere::multiple", MULTIPLE_SIZE);
+        let multiple_ground = Table::new(device, "Atmosphere::multiple_ground", MULTIPLE_SIZE);
+        let sky_view = Table::new(device, "Atmosphere::sky_view", SKY_VIEW_SIZE);
+        let values = wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniforms.as_entire_binding(),
+        };
+        let group = |label, layout, entries: &[wgpu::BindGroupEntry<'_>]| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(label),
+                layout,
+                entries,
+            })
+        };
+        let sampler = &passes.sampler;
+        let builds = [
+            group(
+                "Atmosphere::build_transmittance",
+                &passes.transmittance.layout,
+                &[values.clone(), texture_binding(1, &transmittance.view)],
+            ),
+            group(
+                "Atmosphere::build_multiple",
+                &passes.multiple.layout,
+                &[
+                    values.clone(),
+                    texture_binding(1, &transmittance.view),
+                    sampler_binding(2, sampler),
+                    texture_binding(3, &multiple.view),
+                    texture_binding(4, &multiple_ground.view),
+                ],
+            ),
+            group(
+                "Atmosphere::build_sky_view",
+                &passes.sky_view.layout,
+                &[
+                    values.clone(),
+                    texture_binding(1, &transmittance.view),
+                    sampler_binding(2, sampler),
+                    texture_binding(3, &multiple.view),
+                    texture_binding(4, &sky_view.view),
+                    texture_binding(5, &multiple_ground.view),
+                ],
+            ),
+        ];
+        let sky_group = group(
+            "Atmosphere::sky_group",
+            &passes.sky_layout,
+            &[
+                values,
+                texture_binding(1, &transmittance.view),
+                texture_binding(2, &sky_view.view),
+                sampler_binding(3, sampler),
+            ],
+        );
+        Self {
+            uniforms,
+            transmittance,
+            multiple,
+            multiple_ground,
+            sky_view,
+            builds,
+            sky_group,
+            built: None,
+        }
+    }
+
+    /// Writes this frame's values and records the passes of the tables they change: the air
+    /// changed, all three; the eye's altitude or the sun, the sky's view. Where the atmosphere
+    /// is not drawn, only the values are written (the sky's passes read that it is off).
+    pub fn encode(
+        &mut self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &AtmospherePasses,
+        values: AtmosphereUniforms,
+    ) {
+        queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&values));
+        if values.eye[1] == 0.0 {
+            return;
+        }
+        let (air, view) = self
+            .built
+            .map_or((false, false), |built| built.same_tables(&values));
+        if air && view {
+            return;
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("Atmosphere::tables"),
+            timestamp_writes: None,
+        });
+        let run =
+            |pass: &mut wgpu::ComputePass<'_>, table: &TablePass, i: usize, size: (u32, u32)| {
+                pass.set_pipeline(&table.pipeline);
+                pass.set_bind_group(0, &self.builds[i], &[]);
+                pass.dispatch_workgroups(size.0.div_ceil(8), size.1.div_ceil(8), 1);
+            };
+        if !air {
+            run(&mut pass, &passes.transmittance, 0, TRANSMITTANCE_SIZE);
+            run(&mut pass, &passes.multiple, 1, MULTIPLE_SIZE);
+        }
+        run(&mut pass, &passes.sky_view, 2, SKY_VIEW_SIZE);
+        drop(pass);
+        self.built = Some(values);
+    }
+
+    /// The transmittance table, the multiple scattering table, its share from the lit ground,
+    /// and the sky-view table, for checks and debug views.
+    pub fn textures(&self) -> [&wgpu::Texture; 4] {
+        [
+            &self.transmittance.texture,
+            &self.multiple.texture,
+            &self.multiple_ground.texture,
+            &self.sky_view.texture,
+        ]
+    }
+
+    /// The tables' bytes on the GPU.
+    pub fn gpu_bytes(&self) -> u64 {
+        let texels = |(w, h): (u32, u32)| u64::from(w * h);
+        8 * (texels(TRANSMITTANCE_SIZE) + 2 * texels(MULTIPLE_SIZE) + texels(SKY_VIEW_SIZE))
+    }
+}

@@ -1,0 +1,45 @@
+// The sky per pixel from the atmosphere's tables (after atmosphere.wgsl and
+// atmosphere_lookup.wgsl), for the passes that draw the background: group 2.
+
+@group(2) @binding(0) var<uniform> atmosphere: Atmosphere;
+@group(2) @binding(1) var transmittance_lut: texture_2d<f32>;
+@group(2) @binding(2) var sky_view_lut: texture_2d<f32>;
+@group(2) @binding(3) var atmosphere_sampler: sampler;
+
+fn atmosphere_drawn() -> bool {
+    return atmosphere.eye.y > 0.5;
+}
+
+// The sky's radiance toward `direction` (unit, world): the air's light from the sky-view
+// table, where the ray ends on the ground the ground's, and the night's floor.
+fn atmosphere_sky(direction: vec3f) -> vec3f {
+    let r = air_planet_radius() + atmosphere.eye.x;
+    let sun = atmosphere.sun_direction.xyz;
+    let view_level = vec2f(direction.x, direction.z);
+    let sun_level = vec2f(sun.x, sun.z);
+    var cos_azimuth = 1.0;
+    if length(view_level) > 1e-6 && length(sun_level) > 1e-6 {
+        cos_azimuth = dot(normalize(view_level), normalize(sun_level));
+    }
+    let azimuth = acos(clamp(cos_azimuth, -1.0, 1.0));
+    let uv = air_sky_view_uv(r, clamp(direction.y, -1.0, 1.0), azimuth);
+    return textureSampleLevel(sky_view_lut, atmosphere_sampler, uv, 0.0).rgb + atmosphere.night.rgb;
+}
+
+// The sun's disc toward `direction`: its irradiance through the air at the eye spread over
+// its solid angle, darkened toward its limb (1 - u (1 - cos) of the angle from the disc's
+// centre as seen on the Sun's sphere, which keeps the irradiance); 0 off the disc.
+fn atmosphere_sun_disc(direction: vec3f) -> vec3f {
+    let radius = atmosphere.eye.z;
+    let sun = atmosphere.sun_direction.xyz;
+    let cos_angle = dot(direction, sun);
+    if radius <= 0.0 || cos_angle < cos(radius) {
+        return vec3f(0.0);
+    }
+    let x = saturate(acos(clamp(cos_angle, -1.0, 1.0)) / radius);
+    let u = atmosphere.sun_above_air.w;
+    let profile = (1.0 - u * (1.0 - sqrt(max(1.0 - x * x, 0.0)))) / (1.0 - u / 3.0);
+    let solid_angle = 2.0 * ATMOSPHERE_PI * (1.0 - cos(radius));
+    let r = air_planet_radius() + atmosphere.eye.x;
+    return air_sun_irradiance(r, sun.y) * profile / max(solid_angle, 1e-9);
+}

@@ -1,0 +1,549 @@
+//! The atmosphere (`[atmosphere]`, issue 29) against an independent reference: a CPU
+//! integration written here, not a port of the WGSL tables. The light scattered once is
+//! integrated along each view ray by quadrature (the sun's transmittance to every point by
+//! quadrature too); every higher order, by Monte Carlo random walks through the same air
+//! (free paths by delta tracking, the true Rayleigh and Henyey–Greenstein phases sampled at
+//! every vertex, the Lambertian ground bouncing, the sun met by next-event estimation), so the
+//! reference makes none of the tables' approximations (an isotropic phase for the orders past
+//! the first, their geometric sum, the tables' resolution).
+
+mod common;
+
+use cumulo::atmosphere::AtmosphereSettings;
+use cumulo::daylight::{NIGHT_SKY, NOON_SUN};
+use cumulo::headless::{render_and_read, OffscreenTarget};
+use cumulo::view::CameraMatrices;
+use cumulo::{Camera, Renderer, Settings};
+use glam::{DVec3, Vec3, Vec4};
+
+use common::{gpu, linear_pixels};
+
+/// The reference's air, in kilometres, from the settings' values alone.
+struct Air {
+    ground: f64,
+    top: f64,
+    rayleigh: DVec3,
+    rayleigh_height: f64,
+    mie: f64,
+    mie_absorption: f64,
+    mie_height: f64,
+    g: f64,
+    ozone: DVec3,
+    ozone_center: f64,
+    ozone_half_width: f64,
+    albedo: DVec3,
+}
+
+impl Air {
+    fn new(a: &AtmosphereSettings) -> Self {
+        let v = |c: [f32; 3]| DVec3::new(c[0].into(), c[1].into(), c[2].into());
+        Self {
+            ground: a.planet_radius_km.into(),
+            top: (a.planet_radius_km + a.thickness_km).into(),
+            rayleigh: v(a.rayleigh_scattering),
+            rayleigh_height: a.rayleigh_scale_height_km.into(),
+            mie: a.mie_scattering.into(),
+            mie_absorption: a.mie_absorption.into(),
+            mie_height: a.mie_scale_height_km.into(),
+            g: a.mie_asymmetry.into(),
+            ozone: v(a.ozone_absorption),
+            ozone_center: a.ozone_center_km.into(),
+            ozone_half_width: (0.5 * a.ozone_width_km).into(),
+            albedo: v(a.ground_albedo),
+        }
+    }
+
+    /// Rayleigh's and Mie's scattering and the extinction, channel `c`, at point `p`.
+    fn at(&self, p: DVec3, c: usize) -> (f64, f64, f64) {
+        let h = (p.length() - self.ground).max(0.0);
+        let rayleigh = self.rayleigh[c] * (-h / self.rayleigh_height).exp();
+        let mie_density = (-h / self.mie_height).exp();
+        let ozone = (1.0 - (h - self.ozone_center).abs() / self.ozone_half_width).max(0.0);
+        let mie = self.mie * mie_density;
+        let extinction =
+            rayleigh + (self.mie + self.mie_absorption) * mie_density + self.ozone[c] * ozone;
+        (rayleigh, mie, extinction)
+    }
+
+    /// The largest extinction anywhere, channel `c` (the ground's, plus the ozone's peak).
+    fn majorant(&self, c: usize) -> f64 {
+        self.rayleigh[c] + self.mie + self.mie_absorption + self.ozone[c]
+    }
+
+    /// Where a ray from `p` along unit `d` leaves the air (its distance), and whether it meets
+    /// the ground there instead.
+    fn exit(&self, p: DVec3, d: DVec3) -> (f64, bool) {
+        let b = p.dot(d);
+        let c = p.length_squared();
+        let ground = b * b - c + self.ground * self.ground;
+        if ground >= 0.0 {
+            let t = -b - ground.sqrt();
+            if t > 1e-9 {
+                return (t, true);
+            }
+        }
+        let top = (b * b - c + self.top * self.top).max(0.0);
+        ((-b + top.sqrt()).max(0.0), false)
+    }
+
+    /// The transmittance from `p` along `d` out of the air, channel `c` (0 into the ground):
+    /// the midpoint rule over 96 steps growing with the square of the distance.
+    fn transmittance(&self, p: DVec3, d: DVec3, c: usize) -> f64 {
+        let (length, ground) = self.exit(p, d);
+        if ground {
+            return 0.0;
+        }
+        const N: usize = 96;
+        let mut depth = 0.0;
+        for i in 0..N {
+            let (a, b) = (
+                (i as f64 / N as f64).powi(2),
+                ((i + 1) as f64 / N as f64).powi(2),
+            );
+            let t = 0.5 * (a + b) * length;
+            depth += self.at(p + d * t, c).2 * (b - a) * length;
+        }
+        (-depth).exp()
+    }
+
+    fn rayleigh_phase(cos: f64) -> f64 {
+        3.0 / (16.0 * std::f64::consts::PI) * (1.0 + cos * cos)
+    }
+
+    fn mie_phase(&self, cos: f64) -> f64 {
+        let g = self.g;
+        let d = 1.0 + g * g - 2.0 * g * cos;
+        (1.0 - g * g) / (4.0 * std::f64::consts::PI * d * d.sqrt())
+    }
+}
+
+/// A small, fast, seeded generator (SplitMix64), so the reference is the same every run.
+struct Random(u64);
+
+impl Random {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A unit vector at cosine `cos` from `axis`, at azimuth `phi` about it.
+fn around(axis: DVec3, cos: f64, phi: f64) -> DVec3 {
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let helper = if axis.x.abs() < 0.9 {
+        DVec3::X
+    } else {
+        DVec3::Y
+    };
+    let u = axis.cross(helper).normalize();
+    let v = axis.cross(u);
+    (u * phi.cos() * sin + v * phi.sin() * sin + axis * cos).normalize()
+}
+
+/// A direction scattered from `d` by Rayleigh's phase (by rejection) or Henyey–Greenstein's.
+fn scatter(air: &Air, d: DVec3, rayleigh: bool, random: &mut Random) -> DVec3 {
+    let phi = 2.0 * std::f64::consts::PI * random.next();
+    let cos = if rayleigh {
+        loop {
+            let cos = 2.0 * random.next() - 1.0;
+            if random.next() * 2.0 <= 1.0 + cos * cos {
+                break cos;
+            }
+        }
+    } else {
+        let g = air.g;
+        let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * random.next());
+        ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0)
+    };
+    around(d, cos, phi)
+}
+
+/// What a reference radiance is of: from `eye` along `view` (unit), under the sun toward `sun`
+/// with irradiance `e` above the air, in channel `c`.
+#[derive(Clone, Copy)]
+struct Sight {
+    eye: DVec3,
+    view: DVec3,
+    sun: DVec3,
+    e: f64,
+    c: usize,
+}
+
+/// The sky's radiance of `sight`: the first order by quadrature, the others by `walks` random
+/// walks.
+fn reference(air: &Air, sight: Sight, walks: usize, random: &mut Random) -> f64 {
+    let Sight {
+        eye,
+        view,
+        sun,
+        e,
+        c,
+    } = sight;
+    // Once scattered: 400 steps growing with the square of the distance, the optical depth
+    // at each step's end kept for the walks.
+    let (length, _) = air.exit(eye, view);
+    let cos = view.dot(sun);
+    let (pr, pm) = (Air::rayleigh_phase(cos), air.mie_phase(cos));
+    let mut once = 0.0;
+    const N: usize = 400;
+    let mut depths = vec![0.0; N + 1];
+    let mut ends = vec![0.0; N + 1];
+    for i in 0..N {
+        let (a, b) = (
+            (i as f64 / N as f64).powi(2),
+            ((i + 1) as f64 / N as f64).powi(2),
+        );
+        let dt = (b - a) * length;
+        let p = eye + view * (0.5 * (a + b) * length);
+        let (rayleigh, mie, extinction) = air.at(p, c);
+        let through = (-(depths[i] + 0.5 * extinction * dt)).exp();
+        once += through * (rayleigh * pr + mie * pm) * air.transmittance(p, sun, c) * dt;
+        depths[i + 1] = depths[i] + extinction * dt;
+        ends[i + 1] = b * length;
+    }
+    // Scattered more often: walks from the eye whose first collision is forced onto the view
+    // ray (drawn by its optical depth, weighted by the share of the light that collides); at
+    // every vertex past the first the sun by next-event estimation.
+    let total = depths[N];
+    let collides = 1.0 - (-total).exp();
+    let majorant = air.majorant(c);
+    let mut more = 0.0;
+    for _ in 0..walks {
+        let tau = -(1.0 - random.next() * collides).ln();
+        let i = depths.partition_point(|&d| d <= tau).clamp(1, N) - 1;
+        let share = (tau - depths[i]) / (depths[i + 1] - depths[i]).max(1e-12);
+        let t = ends[i] + share * (ends[i + 1] - ends[i]);
+        let first = eye + view * t;
+        let (rayleigh, mie, extinction) = air.at(first, c);
+        let mut weight = collides * (rayleigh + mie) / extinction;
+        let mut p = first;
+        let mut d = scatter(
+            air,
+            view,
+            random.next() < rayleigh / (rayleigh + mie),
+            random,
+        );
+        loop {
+            // The next real collision by delta tracking, or the ground, or out of the air.
+            let (exit, ground) = air.exit(p, d);
+            let mut t = 0.0;
+            let collided = loop {
+                t -= (1.0 - random.next()).ln() / majorant;
+                if t >= exit {
+                    break None;
+                }
+                let q = p + d * t;
+                let (rayleigh, mie, extinction) = air.at(q, c);
+                if random.next() * majorant < extinction {
+                    break Some((q, rayleigh, mie, extinction));
+                }
+            };
+            match collided {
+                Some((q, rayleigh, mie, extinction)) => {
+                    p = q;
+                    weight *= (rayleigh + mie) / extinction;
+                    let share = rayleigh / (rayleigh + mie);
+                    let cos = d.dot(sun);
+                    let phase =
+                        share * Air::rayleigh_phase(cos) + (1.0 - share) * air.mie_phase(cos);
+                    more += weight * phase * air.transmittance(p, sun, c);
+                    d = scatter(air, d, random.next() < share, random);
+                }
+                None if ground => {
+                    let up = (p + d * exit).normalize();
+                    p = up * (air.ground + 1e-6);
+                    let lit = up.dot(sun).max(0.0) * air.transmittance(p, sun, c);
+                    more += weight * air.albedo[c] / std::f64::consts::PI * lit;
+                    weight *= air.albedo[c];
+                    let (u, phi) = (random.next(), 2.0 * std::f64::consts::PI * random.next());
+                    d = around(up, u.sqrt(), phi);
+                }
+                None => break,
+            }
+            // Russian roulette once the weight is small.
+            if weight < 0.1 {
+                if random.next() < 0.5 {
+                    break;
+                }
+                weight *= 2.0;
+            }
+        }
+    }
+    e * (once + more / walks.max(1) as f64)
+}
+
+/// Random walks per sample and channel (`CUMULO_ATMOSPHERE_WALKS` changes it): about 1% of
+/// noise in a sample's radiance.
+const WALKS: usize = 2000;
+
+/// A sky with no clouds in physical lighting, the atmosphere on, the sun `elevation` degrees up
+/// at azimuth 180° (south), its disc off; the eye 100 m above the ground.
+fn sky(elevation: f32) -> Settings {
+    let mut settings = cumulo::presets::preset("cumulus-physical").expect("preset");
+    settings.billboards.count = 0;
+    settings.billboards.extra.clear();
+    settings.sun.visible = false;
+    settings.daylight.enabled = true;
+    settings.daylight.from_calendar = false;
+    settings.daylight.azimuth_degrees = 180.0;
+    settings.daylight.elevation_degrees = elevation;
+    settings.atmosphere.enabled = true;
+    settings.camera.position = [0.0, 1.0, 0.0];
+    settings.camera.fov_y_degrees = 90.0;
+    settings
+}
+
+/// The view directions of a 5x5 grid of pixels of a square `size` image seen by `camera`, with
+/// their pixels' indices.
+fn grid_directions(camera: &Camera, size: u32) -> Vec<(usize, Vec3)> {
+    let matrices = CameraMatrices::from_camera(camera, 1.0);
+    let world_from_clip = matrices.clip_from_world().inverse();
+    let mut out = Vec::new();
+    for j in 0..5u32 {
+        for i in 0..5u32 {
+            let (x, y) = (size * (2 * i + 1) / 10, size * (2 * j + 1) / 10);
+            let ndc = [
+                (x as f32 + 0.5) / size as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / size as f32 * 2.0,
+            ];
+            let far = world_from_clip * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
+            let direction = (far.truncate() / far.w - camera.position).normalize();
+            out.push(((y * size + x) as usize, direction));
+        }
+    }
+    out
+}
+
+/// What one elevation's comparison measured: over the samples, each channel's mean relative
+/// error and mean signed error (bias), and the luminance's.
+#[derive(Debug)]
+struct Comparison {
+    samples: usize,
+    channels: [f64; 3],
+    channel_bias: [f64; 3],
+    luminance: f64,
+    luminance_bias: f64,
+}
+
+/// The sky of `settings` rendered at 50+ directions (four views around the compass, 25° up,
+/// each 90° wide; the sky above 2° and more than 20° from the sun) against the reference with
+/// `walks` walks per sample and channel; the night's floor taken off the rendered sky (a
+/// constant it adds for moonlight and airglow).
+fn compare(gpu: &cumulo::headless::GpuContext, settings: &Settings, walks: usize) -> Comparison {
+    let size = 40;
+    let target = OffscreenTarget::new(&gpu.device, size, size, wgpu::TextureFormat::Rgba16Float)
+        .expect("target");
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba16Float,
+        settings,
+    )
+    .expect("renderer");
+    let air = Air::new(&settings.atmosphere);
+    let eye_y = settings.camera.position[1];
+    let altitude = f64::from(settings.atmosphere.altitude_km(eye_y));
+    let eye = DVec3::new(0.0, air.ground + altitude, 0.0);
+    let (azimuth, elevation) = cumulo::daylight::angles(&settings.daylight);
+    let sun_world = cumulo::daylight::direction(azimuth, elevation);
+    let sun = sun_world.as_dvec3();
+    // The sun above the air: white where it stands overhead, as the renderer's is.
+    let ground = DVec3::new(0.0, air.ground, 0.0);
+    let e = [0, 1, 2].map(|c| f64::from(NOON_SUN) / air.transmittance(ground, DVec3::Y, c));
+    let mut samples = Vec::new();
+    for look in [0.0f32, 90.0, 180.0, 270.0] {
+        let position = Vec3::new(0.0, eye_y, 0.0);
+        let camera = Camera {
+            position,
+            target: position + cumulo::daylight::direction(look, 25.0),
+            fov_y_radians: 90f32.to_radians(),
+            near: 0.1,
+            far: 1000.0,
+            paper_framing: false,
+        };
+        let pixels = linear_pixels(
+            &render_and_read(gpu, &mut renderer, &target, &camera, 0.0).expect("frame"),
+        );
+        for (index, direction) in grid_directions(&camera, size) {
+            if direction.y > 0.035 && direction.dot(sun_world) < 0.94 {
+                samples.push((pixels[index], direction));
+            }
+        }
+    }
+    common::assert_no_wgpu_errors(gpu);
+    // The reference of every sample and channel, on two threads.
+    let seed = u64::from(elevation.to_bits());
+    let references: Vec<[f64; 3]> = std::thread::scope(|scope| {
+        let halves: Vec<_> = samples
+            .chunks(samples.len().div_ceil(2))
+            .enumerate()
+            .map(|(half, chunk)| {
+                let air = &air;
+                scope.spawn(move || {
+                    let mut random = Random(seed * 2 + half as u64);
+                    chunk
+                        .iter()
+                        .map(|(_, direction)| {
+                            let view = direction.as_dvec3();
+                            [0, 1, 2].map(|c| {
+                                let sight = Sight {
+                                    eye,
+                                    view,
+                                    sun,
+                                    e: e[c],
+                                    c,
+                                };
+                                reference(air, sight, walks, &mut random)
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        halves
+            .into_iter()
+            .flat_map(|h| h.join().expect("reference thread"))
+            .collect()
+    });
+    let luminance = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let n = samples.len() as f64;
+    let mut out = Comparison {
+        samples: samples.len(),
+        channels: [0.0; 3],
+        channel_bias: [0.0; 3],
+        luminance: 0.0,
+        luminance_bias: 0.0,
+    };
+    for ((pixel, _), expected) in samples.iter().zip(&references) {
+        let got = [0, 1, 2].map(|c| f64::from(pixel[c] - NIGHT_SKY[c]));
+        for c in 0..3 {
+            let relative = (got[c] - expected[c]) / expected[c];
+            out.channels[c] += relative.abs() / n;
+            out.channel_bias[c] += relative / n;
+        }
+        let relative = (luminance(got) - luminance(*expected)) / luminance(*expected);
+        out.luminance += relative.abs() / n;
+        out.luminance_bias += relative / n;
+    }
+    out
+}
+
+/// Sky radiance at 50+ directions for the sun 60°, 20°, 5°, 0° and 4° below the horizon,
+/// against the reference: the luminance within 5% mean relative error and ±5% bias at each
+/// elevation (issue 29's bound); each channel within its measured error plus a margin.
+#[test]
+fn the_sky_matches_a_brute_force_integration_of_the_same_air() {
+    let gpu = gpu();
+    // (elevation, walks per sample as a multiple of WALKS, each channel's bound)
+    // Measured on lavapipe (r, g, b): 60° 0.051 0.040 0.020, 20° 0.025 0.022 0.015, 5° 0.013
+    // 0.014 0.021, 0° 0.009 0.012 0.020, -4° 0.014 0.020 0.038; the bounds about 30% above
+    // (at least half a point). The luminance measured 0.037, 0.019, 0.013, 0.011, 0.015.
+    let cases = [
+        (60.0f32, 1, [0.065, 0.053, 0.027]),
+        (20.0, 1, [0.033, 0.029, 0.020]),
+        (5.0, 1, [0.018, 0.019, 0.027]),
+        (0.0, 2, [0.014, 0.017, 0.026]),
+        (-4.0, 8, [0.019, 0.026, 0.049]),
+    ];
+    let mut failures = Vec::new();
+    for (elevation, walks, bounds) in cases {
+        let c = compare(&gpu, &sky(elevation), walks * WALKS);
+        println!(
+            "sun {elevation:5.1}°, {} directions: luminance {:.4} (bias {:+.4}); \
+             r {:.4} g {:.4} b {:.4} (bias {:+.4} {:+.4} {:+.4})",
+            c.samples,
+            c.luminance,
+            c.luminance_bias,
+            c.channels[0],
+            c.channels[1],
+            c.channels[2],
+            c.channel_bias[0],
+            c.channel_bias[1],
+            c.channel_bias[2]
+        );
+        assert!(c.samples >= 50, "{} directions", c.samples);
+        if c.luminance > 0.05 || c.luminance_bias.abs() > 0.05 {
+            failures.push(format!("sun {elevation}°: luminance {c:?}"));
+        }
+        for (k, (error, bound)) in c.channels.iter().zip(bounds).enumerate() {
+            if *error > bound {
+                failures.push(format!("sun {elevation}°: channel {k} {c:?}"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The transmittance table against the reference's own quadrature of the same air, at every
+/// texel: within 1% where it passes more than 1/1000 (issue 29's bound; a half float's step is
+/// 1/2048 of a value). The texels' rays are the table's definition (Bruneton 2017): x the
+/// distance to the top between its least and most at the texel's radius, y the distance to the
+/// ground's horizon, both from the first texel's centre to the last's.
+#[test]
+fn the_transmittance_table_matches_the_quadrature() {
+    let gpu = gpu();
+    let settings = sky(30.0);
+    let size = 16;
+    let target = OffscreenTarget::new(&gpu.device, size, size, wgpu::TextureFormat::Rgba16Float)
+        .expect("target");
+    let mut renderer = Renderer::new(
+        &gpu.device,
+        &gpu.queue,
+        wgpu::TextureFormat::Rgba16Float,
+        &settings,
+    )
+    .expect("renderer");
+    render_and_read(
+        &gpu,
+        &mut renderer,
+        &target,
+        &Camera::from(&settings.camera),
+        0.0,
+    )
+    .expect("frame");
+    let table = renderer.atmosphere_tables()[0];
+    let (width, height) = (table.width() as usize, table.height() as usize);
+    let texels = linear_pixels(&gpu.read_texture(table, 0));
+    common::assert_no_wgpu_errors(&gpu);
+    let air = Air::new(&settings.atmosphere);
+    let h = (air.top * air.top - air.ground * air.ground).sqrt();
+    let (mut worst, mut sum, mut counted) = (0.0f64, 0.0, 0);
+    for j in 0..height {
+        for i in 0..width {
+            let x_mu = i as f64 / (width - 1) as f64;
+            let x_r = j as f64 / (height - 1) as f64;
+            let rho = h * x_r;
+            let r = (rho * rho + air.ground * air.ground).sqrt();
+            let (d_min, d_max) = (air.top - r, rho + h);
+            let d = d_min + x_mu * (d_max - d_min);
+            let mu = if d > 0.0 {
+                ((h * h - rho * rho - d * d) / (2.0 * r * d)).clamp(-1.0, 1.0)
+            } else {
+                1.0
+            };
+            let p = DVec3::new(0.0, r, 0.0);
+            let direction = DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), mu, 0.0);
+            for (c, got) in texels[j * width + i][..3].iter().enumerate() {
+                let expected = air.transmittance(p, direction, c);
+                if expected < 1e-3 {
+                    continue;
+                }
+                let got = f64::from(*got);
+                let error = (got - expected).abs() / expected;
+                worst = worst.max(error);
+                sum += error;
+                counted += 1;
+            }
+        }
+    }
+    println!(
+        "transmittance table: {counted} texel channels over 1/1000, mean relative error {:.5}, \
+         worst {worst:.5}",
+        sum / counted as f64
+    );
+    assert!(counted > width * height, "{counted} texel channels counted");
+    assert!(worst < 0.01, "worst relative error {worst:.5}");
+}
