@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 14] = [
+pub const SWEEP_NAMES: [&str; 15] = [
     "billboards",
     "size",
     "volume",
@@ -295,6 +295,7 @@ pub const SWEEP_NAMES: [&str; 14] = [
     "grids-per-frame",
     "clouds",
     "gathering",
+    "atmosphere",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -426,6 +427,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
         "clouds" => {
             let count = number()?;
             plan.settings.field = cloud_sweep(&plan.settings, count, false);
+        }
+        "atmosphere" => {
+            plan.settings.atmosphere.enabled = match value {
+                "off" => false,
+                "on" => true,
+                other => bail!("sweep atmosphere: `{other}` is not `off` or `on`"),
+            }
         }
         "scene" => {
             plan.settings.terrain.enabled = match value {
@@ -697,6 +705,16 @@ mod tests {
         let gathered = apply_sweep(&plan, "gathering", "0.5").expect("valid");
         assert_eq!(gathered.settings.field.weather.gathering, 0.5);
         assert!(apply_sweep(&plan, "gathering", "lots").is_err());
+        let on = apply_sweep(&plan, "atmosphere", "on").expect("valid");
+        assert!(on.settings.atmosphere.enabled);
+        assert!(
+            !apply_sweep(&plan, "atmosphere", "off")
+                .expect("valid")
+                .settings
+                .atmosphere
+                .enabled
+        );
+        assert!(apply_sweep(&plan, "atmosphere", "maybe").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),

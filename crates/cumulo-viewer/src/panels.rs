@@ -381,9 +381,46 @@ pub fn daylight(ui: &mut Ui, editor: &mut SettingsEditor, play_hours_per_second:
         ui.add(Slider::new(&mut day.sun_distance, 1.0..=1000.0).text("sun distance"));
         ui.checkbox(&mut day.auto_exposure, "adapt the exposure to the light");
     });
-    if day.enabled && day.from_calendar && *play_hours_per_second > 0.0 {
+    let playing = day.enabled && day.from_calendar && *play_hours_per_second > 0.0;
+    atmosphere(ui, editor);
+    if playing {
         ui.ctx().request_repaint();
     }
+}
+
+/// The atmosphere (`[atmosphere]`, docs/SKY.md): the sky per pixel from the air, which also
+/// colours the sun at the clouds and lights their ambient.
+fn atmosphere(ui: &mut Ui, editor: &mut SettingsEditor) {
+    let air = &mut editor.draft.atmosphere;
+    ui.separator();
+    ui.checkbox(&mut air.enabled, "the sky from the atmosphere (per pixel)");
+    ui.add_enabled_ui(air.enabled, |ui| {
+        ui.add(
+            Slider::new(&mut air.mie_scattering, 0.0..=0.1)
+                .logarithmic(true)
+                .text("aerosols: Mie scattering (per km)"),
+        );
+        ui.add(Slider::new(&mut air.mie_asymmetry, 0.0..=0.99).text("aerosols: asymmetry g"));
+        ui.add(
+            Slider::new(&mut air.rayleigh_scale_height_km, 0.1..=100.0)
+                .logarithmic(true)
+                .text("Rayleigh scale height (km)"),
+        );
+        let mut albedo = air.ground_albedo[0];
+        if ui
+            .add(Slider::new(&mut albedo, 0.0..=1.0).text("ground albedo"))
+            .changed()
+        {
+            air.ground_albedo = [albedo; 3];
+        }
+        ui.add(
+            Slider::new(&mut air.meters_per_unit, 0.001..=100_000.0)
+                .logarithmic(true)
+                .text("metres per world unit"),
+        );
+        ui.add(Slider::new(&mut air.ground_height, -1000.0..=1000.0).text("ground's height (y)"));
+        ui.add(Slider::new(&mut air.limb_darkening, 0.0..=1.0).text("the sun's limb darkening"));
+    });
 }
 
 /// The sky (`[field]`): a cloudscape of many clouds instead of the one cloud: its coverage,

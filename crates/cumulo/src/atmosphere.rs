@@ -225,7 +225,8 @@ pub struct AtmosphereUniforms {
     /// The planet's radius and the top's, km; km per world unit; the ground's world y.
     pub radii: [f32; 4],
     /// The eye's altitude, km; 1 where the atmosphere is drawn; the sun disc's angular
-    /// radius (radians, 0: no disc); unused.
+    /// radius (radians, 0: no disc); the clouds' altitude, km (where their ambient is seen
+    /// from).
     pub eye: [f32; 4],
     /// The unit direction toward the sun (xyz); unused.
     pub sun_direction: [f32; 4],
@@ -234,11 +235,11 @@ pub struct AtmosphereUniforms {
 }
 
 impl AtmosphereUniforms {
-    /// The values of `settings` for an eye at world height `eye_y`, the sun toward
-    /// `sun_direction` (unit) with a disc of `sun_radius` radians (0 for none).
+    /// The values of `settings` for an eye at world height `eye_y` and clouds at `clouds_y`,
+    /// the sun toward `sun_direction` (unit) with a disc of `sun_radius` radians (0 for none).
     pub fn new(
         settings: &AtmosphereSettings,
-        eye_y: f32,
+        [eye_y, clouds_y]: [f32; 2],
         sun_direction: Vec3,
         sun_radius: f32,
     ) -> Self {
@@ -265,28 +266,28 @@ impl AtmosphereUniforms {
                 s.altitude_km(eye_y),
                 if s.enabled { 1.0 } else { 0.0 },
                 sun_radius,
-                0.0,
+                s.altitude_km(clouds_y),
             ],
             sun_direction: rgb(sun_direction.normalize_or(Vec3::Y).to_array(), 0.0),
             night: rgb(NIGHT_SKY, 0.0),
         }
     }
 
-    /// Whether the look-up tables built for `self` serve `other` too: the transmittance and
-    /// multiple scattering tables depend on the air alone (`.0`), the sky's view on the eye's
-    /// altitude and the sun too (`.1`).
-    pub fn same_tables(&self, other: &Self) -> (bool, bool) {
+    /// Whether what was built for `self` serves `other` too: the transmittance and multiple
+    /// scattering tables depend on the air alone (`.0`); the sky's view on the eye's altitude
+    /// and the sun too (`.1`); the clouds' ambient on their altitude and the sun (`.2`).
+    pub fn same_tables(&self, other: &Self) -> (bool, bool, bool) {
         let air = self.rayleigh == other.rayleigh
             && self.mie == other.mie
             && self.ozone == other.ozone
             && self.ground_albedo == other.ground_albedo
             && self.sun_above_air == other.sun_above_air
-            && self.radii[..2] == other.radii[..2];
-        let view = air
-            && self.eye[0] == other.eye[0]
-            && self.sun_direction == other.sun_direction
+            && self.radii[..2] == other.radii[..2]
             && self.night == other.night;
-        (air, view)
+        let sun = self.sun_direction == other.sun_direction;
+        let view = air && sun && self.eye[0] == other.eye[0];
+        let ambient = air && sun && self.eye[3] == other.eye[3];
+        (air, view, ambient)
     }
 }
 

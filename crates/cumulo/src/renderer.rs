@@ -39,7 +39,7 @@ use crate::sky_shadow::{
     plan_splats, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan, SunSquare,
 };
 use crate::targets::ViewTargets;
-use crate::timing::{GpuTimer, PassTimings, Span, CLOUDS};
+use crate::timing::{self, GpuTimer, PassTimings, Span, CLOUDS};
 use crate::uniforms::FrameUniforms;
 use crate::view::{AlphaMode, Background, CameraMatrices, FrameInputs};
 
@@ -548,7 +548,7 @@ impl Renderer {
         self.background = frame.background;
         // 3. Each cloud's uniforms and billboards.
         self.write_uniforms(device, queue, frame, performance.early_termination);
-        self.encode_atmosphere(queue, encoder, frame);
+        self.encode_atmosphere(queue, encoder, Some(frame.camera.position()));
         // 4. Prepare every cloud.
         if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
             self.encode_preparation(queue, encoder, frame.time);
@@ -747,15 +747,18 @@ impl Renderer {
         )
     }
 
-    /// The atmosphere's values for this frame's eye and sun, and its tables where the air, the
-    /// sun or the eye's altitude changed (`passes/atmosphere.rs`).
+    /// The atmosphere's values for the eye at `eye` (or the last frame's, for a preparation
+    /// ahead of its frame) and this frame's sun and clouds, its tables and the clouds' ambient
+    /// where the air, the sun, the eye's or the clouds' altitude changed
+    /// (`passes/atmosphere.rs`), and that ambient copied into every prepared cloud's uniforms.
     fn encode_atmosphere(
         &mut self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        frame: &FrameInputs<'_>,
+        eye: Option<Vec3>,
     ) {
-        let eye = frame.camera.world_from_view().w_axis.truncate();
+        let eye = eye.unwrap_or(self.view.atmosphere_eye);
+        self.view.atmosphere_eye = eye;
         let lit = &self.effective;
         let sun =
             (Vec3::from(lit.sun.position) - Vec3::from(lit.volume.position)).normalize_or(Vec3::Y);
@@ -766,10 +769,36 @@ impl Renderer {
         } else {
             0.0
         };
-        let values = AtmosphereUniforms::new(&self.drawn.atmosphere, eye.y, sun, radius);
+        // The clouds' ambient is seen from their mean height.
+        let slots = self.prepared_slots();
+        let heights: Vec<f32> = slots
+            .iter()
+            .map(|&slot| self.pool.slots()[slot].cloud.settings.volume.position[1])
+            .collect();
+        let clouds_y = if heights.is_empty() {
+            lit.volume.position[1]
+        } else {
+            heights.iter().sum::<f32>() / heights.len() as f32
+        };
+        let air = &self.drawn.atmosphere;
+        let values = AtmosphereUniforms::new(air, [eye.y, clouds_y], sun, radius);
+        let due = self.view.atmosphere.update(queue, values);
+        let timestamps = self
+            .timer
+            .as_mut()
+            .filter(|_| due.any())
+            .and_then(|t| t.compute_pass(timing::ATMOSPHERE, Span::Whole));
         self.view
             .atmosphere
-            .encode(queue, encoder, &self.pipelines.atmosphere, values);
+            .encode(encoder, &self.pipelines.atmosphere, due, timestamps);
+        if air.enabled && self.effective.lighting == Lighting::Physical {
+            for &slot in &slots {
+                let cloud = &self.pool.slots()[slot].cloud;
+                for uniforms in [&cloud.uniforms, &cloud.layer_uniforms] {
+                    self.view.atmosphere.copy_ambient(encoder, uniforms);
+                }
+            }
+        }
     }
 
     /// This frame's uniforms: the view's (its background's settings), then each drawn cloud's,
@@ -1382,6 +1411,7 @@ impl Renderer {
             let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
+        self.encode_atmosphere(queue, encoder, None);
         self.encode_preparation(queue, encoder, time);
         self.prepared = Some((time.to_bits(), slots));
     }

@@ -50,6 +50,9 @@ pub(crate) struct ViewTargets {
     pub(crate) scene_depth_on: bool,
     /// The atmosphere's tables, seen from this view's eye (`passes/atmosphere.rs`).
     pub(crate) atmosphere: AtmosphereTables,
+    /// The eye the atmosphere's sky was last seen from (a preparation ahead of a frame keeps
+    /// it).
+    pub(crate) atmosphere_eye: Vec3,
 }
 
 impl ViewTargets {
@@ -75,6 +78,7 @@ impl ViewTargets {
             scene_distance: None,
             scene_depth_on: false,
             atmosphere: AtmosphereTables::new(device, &pipelines.atmosphere),
+            atmosphere_eye: Vec3::ZERO,
         }
     }
 

@@ -317,6 +317,19 @@ fn grid_directions(camera: &Camera, size: u32) -> Vec<(usize, Vec3)> {
     out
 }
 
+/// A renderer of `settings` for `Rgba16Float` targets (linear radiance) and such a target of
+/// `size` x `size`.
+fn float_renderer(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &Settings,
+    size: u32,
+) -> (Renderer, OffscreenTarget) {
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let target = OffscreenTarget::new(&gpu.device, size, size, format).expect("target");
+    let renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+    (renderer, target)
+}
+
 /// What one elevation's comparison measured: over the samples, each channel's mean relative
 /// error and mean signed error (bias), and the luminance's.
 #[derive(Debug)]
@@ -334,15 +347,7 @@ struct Comparison {
 /// constant it adds for moonlight and airglow).
 fn compare(gpu: &cumulo::headless::GpuContext, settings: &Settings, walks: usize) -> Comparison {
     let size = 40;
-    let target = OffscreenTarget::new(&gpu.device, size, size, wgpu::TextureFormat::Rgba16Float)
-        .expect("target");
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        wgpu::TextureFormat::Rgba16Float,
-        settings,
-    )
-    .expect("renderer");
+    let (mut renderer, target) = float_renderer(gpu, settings, size);
     let air = Air::new(&settings.atmosphere);
     let eye_y = settings.camera.position[1];
     let altitude = f64::from(settings.atmosphere.altitude_km(eye_y));
@@ -486,16 +491,7 @@ fn the_sky_matches_a_brute_force_integration_of_the_same_air() {
 fn the_transmittance_table_matches_the_quadrature() {
     let gpu = gpu();
     let settings = sky(30.0);
-    let size = 16;
-    let target = OffscreenTarget::new(&gpu.device, size, size, wgpu::TextureFormat::Rgba16Float)
-        .expect("target");
-    let mut renderer = Renderer::new(
-        &gpu.device,
-        &gpu.queue,
-        wgpu::TextureFormat::Rgba16Float,
-        &settings,
-    )
-    .expect("renderer");
+    let (mut renderer, target) = float_renderer(&gpu, &settings, 16);
     render_and_read(
         &gpu,
         &mut renderer,
@@ -546,4 +542,61 @@ fn the_transmittance_table_matches_the_quadrature() {
     );
     assert!(counted > width * height, "{counted} texel channels counted");
     assert!(worst < 0.01, "worst relative error {worst:.5}");
+}
+
+/// The eye above the air (200 km up) and the sun under the horizon both draw: from space the
+/// sky above the planet's limb is black but for the night's floor and the lit air and ground
+/// below it are bright; after sunset (the sun 10° under) the sky is dim but not black, brightest
+/// toward the sun; every value finite.
+#[test]
+fn space_and_night_draw() {
+    let gpu = gpu();
+    let size = 32;
+    let read = |settings: &Settings, camera: &Camera| {
+        let (mut renderer, target) = float_renderer(&gpu, settings, size);
+        let pixels = linear_pixels(
+            &render_and_read(&gpu, &mut renderer, &target, camera, 0.0).expect("frame"),
+        );
+        common::assert_no_wgpu_errors(&gpu);
+        assert!(pixels.iter().flatten().all(|v| v.is_finite()), "finite");
+        pixels
+    };
+    let luminance = |p: [f32; 4]| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+    // From 200 km, looking level toward the sun (60° up): the limb lies 14° below the level.
+    let mut space = sky(60.0);
+    space.camera.position = [0.0, 2000.0, 0.0];
+    let eye = Vec3::new(0.0, 2000.0, 0.0);
+    let camera = Camera {
+        position: eye,
+        target: eye + cumulo::daylight::direction(180.0, -14.0),
+        fov_y_radians: 60f32.to_radians(),
+        near: 0.1,
+        far: 1000.0,
+        paper_framing: false,
+    };
+    let pixels = read(&space, &camera);
+    let row = |y: u32| luminance(pixels[(y * size + size / 2) as usize]);
+    let (above, below) = (row(1), row(size - 2));
+    let night = luminance([NIGHT_SKY[0], NIGHT_SKY[1], NIGHT_SKY[2], 0.0]);
+    println!("from space: above the limb {above:.5}, below {below:.5} (night floor {night:.5})");
+    assert!((above - night).abs() < 1e-3, "space is black: {above}");
+    assert!(below > 20.0 * night, "the lit planet: {below}");
+    // After sunset: level views toward and away from the sun.
+    let dusk = sky(-10.0);
+    let level = |azimuth: f32| {
+        let position = Vec3::new(0.0, 1.0, 0.0);
+        let camera = Camera {
+            position,
+            target: position + cumulo::daylight::direction(azimuth, 10.0),
+            fov_y_radians: 30f32.to_radians(),
+            near: 0.1,
+            far: 1000.0,
+            paper_framing: false,
+        };
+        luminance(read(&dusk, &camera)[(size * size / 2 + size / 2) as usize])
+    };
+    let (toward, away) = (level(180.0), level(0.0));
+    println!("the sun 10° under: toward it {toward:.5}, away {away:.5}");
+    assert!(toward >= night && away >= night, "not black");
+    assert!(toward > away, "brightest toward the sun");
 }

@@ -571,10 +571,13 @@ fn a_sky_draws_at_render_scale_and_with_temporal_reuse() {
         );
         // Measured on lavapipe (deterministic over 3 runs): render scale paper 5.33/255,
         // physical 2.17/255; converged paper 0.015/255, physical 0.031/255 (the jittered
-        // march). The bounds are those plus a quarter, and the temporal suite's bounds.
+        // march). With the atmosphere's sky (2026-12-24: a deeper blue behind the clouds'
+        // edges than the daylight's gradient, so an edge's error is larger) paper 5.16, physical
+        // 4.03; converged 0.034, 0.106 (without it, on the same build: 5.00, 2.24; 0.033,
+        // 0.067). The bounds are those plus a quarter.
         let (scale_bound, reuse_bound) = match lighting {
             Lighting::Paper => (6.7, 0.05),
-            Lighting::Physical => (2.7, 0.1),
+            Lighting::Physical => (5.0, 0.13),
         };
         assert!(
             scale_error < scale_bound,
@@ -1058,6 +1061,10 @@ fn interpenetrating_physical_clouds_are_marched_per_ray() {
     let gpu = gpu();
     let (width, height) = (96, 54);
     let mut base = sky(Lighting::Physical);
+    // The CPU march lights the grids with the uniforms' two sky colours as the settings give
+    // them; the atmosphere's ambient is made on the GPU (docs/SKY.md), so the atmosphere is
+    // off here: this test is of the march's order, the same light on both sides.
+    base.atmosphere.enabled = false;
     base.field.lod = false;
     base.shadows.enabled = false;
     base.performance.temporal_phases = 1;
@@ -1176,6 +1183,10 @@ fn clouds_finer_than_the_joint_atlas_are_marched_one_by_one() {
     let gpu = gpu();
     let (width, height) = (96, 54);
     let mut base = sky(Lighting::Physical);
+    // The CPU march lights the grids with the uniforms' two sky colours as the settings give
+    // them; the atmosphere's ambient is made on the GPU (docs/SKY.md), so the atmosphere is
+    // off here: this test is of the march's order, the same light on both sides.
+    base.atmosphere.enabled = false;
     base.field.lod = false;
     base.shadows.enabled = false;
     base.performance.temporal_phases = 1;

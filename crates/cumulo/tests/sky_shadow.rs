@@ -19,7 +19,10 @@ const HEIGHT: u32 = 108;
 /// seen from the side (looking along -z).
 fn row_of_clouds(lighting: Lighting, centres: &[[f32; 3]]) -> Settings {
     let mut s = cumulo::presets::preset("scattered-cumulus").expect("preset");
+    // The settings' own sun and sky (physical lighting's two colours), not the time of day's
+    // or the atmosphere's: the bounds below were measured under them.
     s.daylight.enabled = false;
+    s.atmosphere.enabled = false;
     let v = s.volume.position;
     s.sun.position = [v[0] - 95.0, v[1] + 14.25, v[2]];
     s.field.coverage = 0.0;

@@ -1,16 +1,20 @@
-//! The atmosphere's tables (`atmosphere.rs`; Hillaire 2020): three compute passes that fill
-//! the transmittance table (256x64), the multiple scattering table (64x32) and the sky-view
-//! table (192x108), each rebuilt only when what it depends on changes; and the group the
-//! passes that draw the sky read them through (`atmosphere_sky.wgsl`, group 2).
+//! The atmosphere's tables (`atmosphere.rs`; Hillaire 2020): compute passes that fill the
+//! transmittance table (256x64), the multiple scattering table (64x32, with its share from the
+//! lit ground apart), the sky-view table (192x108) and the clouds' ambient (physical lighting's
+//! two sky colours at the clouds' altitude), each rebuilt only when what it depends on changes;
+//! the group the passes that draw the sky read them through (`atmosphere_sky.wgsl`, group 2);
+//! and the copy of the ambient into the clouds' uniforms.
 
 use super::{
-    compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, storage_texture_entry,
-    texture_binding, texture_entry, uniform_entry, FILTERABLE,
+    compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, storage_buffer_entry,
+    storage_texture_entry, texture_binding, texture_entry, uniform_entry, FILTERABLE,
 };
 use crate::atmosphere::AtmosphereUniforms;
+use crate::uniforms::FrameUniforms;
 
 const ATMOSPHERE_WGSL: &str = include_str!("atmosphere.wgsl");
 const LOOKUP_WGSL: &str = include_str!("atmosphere_lookup.wgsl");
+const SCATTERING_WGSL: &str = include_str!("atmosphere_scattering.wgsl");
 /// The sky per pixel from the tables, for a pass that binds [`AtmosphereTables::sky_group`] as
 /// its group 2.
 pub(crate) const ATMOSPHERE_SKY_WGSL: &str = concat!(
@@ -48,7 +52,17 @@ pub(crate) fn sky_view_source() -> String {
     compose(&[
         ATMOSPHERE_WGSL,
         LOOKUP_WGSL,
+        SCATTERING_WGSL,
         include_str!("atmosphere_sky_view.wgsl"),
+    ])
+}
+
+pub(crate) fn ambient_source() -> String {
+    compose(&[
+        ATMOSPHERE_WGSL,
+        LOOKUP_WGSL,
+        SCATTERING_WGSL,
+        include_str!("atmosphere_ambient.wgsl"),
     ])
 }
 
@@ -91,6 +105,7 @@ pub struct AtmospherePasses {
     transmittance: TablePass,
     multiple: TablePass,
     sky_view: TablePass,
+    ambient: TablePass,
     /// Group 2 of the passes that draw the sky (`atmosphere_sky.wgsl`).
     pub(crate) sky_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -136,6 +151,20 @@ impl AtmospherePasses {
             sky_view_source(),
             "build_sky_view",
         );
+        let ambient = TablePass::new(
+            device,
+            "Atmosphere::ambient",
+            &[
+                uniform_entry(0, compute),
+                texture_entry(1, compute, d2, FILTERABLE),
+                sampler_entry(2, compute),
+                texture_entry(3, compute, d2, FILTERABLE),
+                texture_entry(5, compute, d2, FILTERABLE),
+                storage_buffer_entry(6, compute),
+            ],
+            ambient_source(),
+            "build_ambient",
+        );
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let sky_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Atmosphere::sky_layout"),
@@ -158,9 +187,28 @@ impl AtmospherePasses {
             transmittance,
             multiple,
             sky_view,
+            ambient,
             sky_layout,
             sampler,
         }
+    }
+}
+
+/// Which of a view's atmosphere tables a frame rebuilds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TablesDue {
+    /// The air changed: every table.
+    pub air: bool,
+    /// The eye's altitude or the sun: the sky-view table.
+    pub view: bool,
+    /// The clouds' altitude or the sun: their ambient.
+    pub ambient: bool,
+}
+
+impl TablesDue {
+    /// Whether any table is due.
+    pub fn any(&self) -> bool {
+        self.air || self.view || self.ambient
     }
 }
 
@@ -171,23 +219,11 @@ struct Table {
 }
 
 impl Table {
-    fn new(device: &wgpu::Device, label: &str, (width, height): (u32, u32)) -> Self {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: TABLE_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+    fn new(device: &wgpu::Device, label: &str, size: (u32, u32)) -> Self {
+        let usage = wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC;
+        let texture = crate::gpu::texture_2d(device, label, size, TABLE_FORMAT, usage);
         let view = texture.create_view(&Default::default());
         Self { texture, view }
     }
@@ -202,7 +238,9 @@ pub struct AtmosphereTables {
     /// The multiple scattering table's share from the lit ground, apart.
     multiple_ground: Table,
     sky_view: Table,
-    builds: [wgpu::BindGroup; 3],
+    /// The clouds' ambient: physical lighting's `sky_top` and `sky_bottom` (two `vec4f`).
+    ambient: wgpu::Buffer,
+    builds: [wgpu::BindGroup; 4],
     /// Group 2 of the passes that draw the sky.
     pub(crate) sky_group: wgpu::BindGroup,
     /// The values the tables were last built for.
@@ -222,6 +260,12 @@ impl AtmosphereTables {
         let multiple = Table::new(device, "Atmosphere::multiple", MULTIPLE_SIZE);
         let multiple_ground = Table::new(device, "Atmosphere::multiple_ground", MULTIPLE_SIZE);
         let sky_view = Table::new(device, "Atmosphere::sky_view", SKY_VIEW_SIZE);
+        let ambient = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Atmosphere::ambient"),
+            size: 32,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         let values = wgpu::BindGroupEntry {
             binding: 0,
             resource: uniforms.as_entire_binding(),
@@ -234,6 +278,19 @@ impl AtmosphereTables {
             })
         };
         let sampler = &passes.sampler;
+        // What the sky view and the ambient both read: the values, the transmittance and the
+        // multiple scattering tables (bindings 0 to 3 and 5).
+        let scattering = vec![
+            values.clone(),
+            texture_binding(1, &transmittance.view),
+            sampler_binding(2, sampler),
+            texture_binding(3, &multiple.view),
+            texture_binding(5, &multiple_ground.view),
+        ];
+        let ambient_entry = wgpu::BindGroupEntry {
+            binding: 6,
+            resource: ambient.as_entire_binding(),
+        };
         let builds = [
             group(
                 "Atmosphere::build_transmittance",
@@ -254,14 +311,12 @@ impl AtmosphereTables {
             group(
                 "Atmosphere::build_sky_view",
                 &passes.sky_view.layout,
-                &[
-                    values.clone(),
-                    texture_binding(1, &transmittance.view),
-                    sampler_binding(2, sampler),
-                    texture_binding(3, &multiple.view),
-                    texture_binding(4, &sky_view.view),
-                    texture_binding(5, &multiple_ground.view),
-                ],
+                &[scattering.clone(), vec![texture_binding(4, &sky_view.view)]].concat(),
+            ),
+            group(
+                "Atmosphere::build_ambient",
+                &passes.ambient.layout,
+                &[scattering, vec![ambient_entry]].concat(),
             ),
         ];
         let sky_group = group(
@@ -280,35 +335,46 @@ impl AtmosphereTables {
             multiple,
             multiple_ground,
             sky_view,
+            ambient,
             builds,
             sky_group,
             built: None,
         }
     }
 
-    /// Writes this frame's values and records the passes of the tables they change: the air
-    /// changed, all three; the eye's altitude or the sun, the sky's view. Where the atmosphere
-    /// is not drawn, only the values are written (the sky's passes read that it is off).
-    pub fn encode(
-        &mut self,
-        queue: &wgpu::Queue,
-        encoder: &mut wgpu::CommandEncoder,
-        passes: &AtmospherePasses,
-        values: AtmosphereUniforms,
-    ) {
+    /// Writes this frame's values and says which tables they change: the air changed, all of
+    /// them; the eye's altitude or the sun, the sky's view; the clouds' altitude or the sun,
+    /// their ambient. Where the atmosphere is not drawn, none (the sky's passes read that it is
+    /// off).
+    pub fn update(&mut self, queue: &wgpu::Queue, values: AtmosphereUniforms) -> TablesDue {
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&values));
         if values.eye[1] == 0.0 {
-            return;
+            return TablesDue::default();
         }
-        let (air, view) = self
-            .built
-            .map_or((false, false), |built| built.same_tables(&values));
-        if air && view {
+        let same = self.built.map(|built| built.same_tables(&values));
+        let (air, view, ambient) = same.unwrap_or_default();
+        self.built = Some(values);
+        TablesDue {
+            air: !air,
+            view: !view,
+            ambient: !ambient,
+        }
+    }
+
+    /// Records the passes of the tables `due` (from [`AtmosphereTables::update`]), if any.
+    pub fn encode(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &AtmospherePasses,
+        due: TablesDue,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        if !due.any() {
             return;
         }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("Atmosphere::tables"),
-            timestamp_writes: None,
+            timestamp_writes,
         });
         let run =
             |pass: &mut wgpu::ComputePass<'_>, table: &TablePass, i: usize, size: (u32, u32)| {
@@ -316,13 +382,27 @@ impl AtmosphereTables {
                 pass.set_bind_group(0, &self.builds[i], &[]);
                 pass.dispatch_workgroups(size.0.div_ceil(8), size.1.div_ceil(8), 1);
             };
-        if !air {
+        if due.air {
             run(&mut pass, &passes.transmittance, 0, TRANSMITTANCE_SIZE);
             run(&mut pass, &passes.multiple, 1, MULTIPLE_SIZE);
         }
-        run(&mut pass, &passes.sky_view, 2, SKY_VIEW_SIZE);
-        drop(pass);
-        self.built = Some(values);
+        if due.air || due.view {
+            run(&mut pass, &passes.sky_view, 2, SKY_VIEW_SIZE);
+        }
+        if due.air || due.ambient {
+            // One workgroup of 256 directions.
+            run(&mut pass, &passes.ambient, 3, (8, 8));
+        }
+    }
+
+    /// Copies the clouds' ambient into `uniforms` (a [`FrameUniforms`] buffer): its
+    /// `physical_sky_top` and `physical_sky_bottom` colours (their `w`s, which hold other
+    /// values, kept), after [`AtmosphereTables::encode`] and before the passes that read them.
+    pub fn copy_ambient(&self, encoder: &mut wgpu::CommandEncoder, uniforms: &wgpu::Buffer) {
+        let top = std::mem::offset_of!(FrameUniforms, physical_sky_top) as u64;
+        let bottom = std::mem::offset_of!(FrameUniforms, physical_sky_bottom) as u64;
+        encoder.copy_buffer_to_buffer(&self.ambient, 0, uniforms, top, 12);
+        encoder.copy_buffer_to_buffer(&self.ambient, 16, uniforms, bottom, 12);
     }
 
     /// The transmittance table, the multiple scattering table, its share from the lit ground,

@@ -1,7 +1,6 @@
 // The sky-view table (Hillaire 2020, §5.3): per texel a view ray from the eye's altitude
-// (zenith angle and azimuth from the sun), the light the air scatters into it toward the eye,
-// once from the sun (Rayleigh's and Mie's phases) and more often from the multiple scattering
-// table, and where it ends on the ground, the ground's lit albedo, through the air between.
+// (zenith angle and azimuth from the sun) and the light the air scatters into it toward the
+// eye (atmosphere_scattering.wgsl).
 
 @group(0) @binding(0) var<uniform> atmosphere: Atmosphere;
 @group(0) @binding(1) var transmittance_lut: texture_2d<f32>;
@@ -9,31 +8,6 @@
 @group(0) @binding(3) var multiple_lut: texture_2d<f32>;
 @group(0) @binding(4) var sky_view_out: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(5) var multiple_ground_lut: texture_2d<f32>;
-
-const SKY_VIEW_STEPS: u32 = 32u;
-
-// The light scattered twice or more toward a point at radius `r` under the sun at `mu_s`, per
-// unit of scattering, as scattered on by Rayleigh's (`.rayleigh`) and by Mie's (`.mie`) air
-// toward `toward` (unit, the light's new direction) at the point's `up`. All of it is taken to
-// be even in direction (Hillaire 2020), but for the share that rose from the lit ground: that
-// light goes up as a Lambertian surface sends it, its directions' mean cosine with the up 2/3,
-// so aerosols scatter it on as Henyey–Greenstein's phase of g 2/3 of theirs (the phase
-// convolved with the ground's spread, to its first moment) from straight up.
-struct MoreLight {
-    rayleigh: vec3f,
-    mie: vec3f,
-}
-
-fn air_multiple_scattering(r: f32, mu_s: f32, up: vec3f, toward: vec3f) -> MoreLight {
-    let uv = air_multiple_uv(r, mu_s);
-    let all = textureSampleLevel(multiple_lut, atmosphere_sampler, uv, 0.0).rgb;
-    let from_ground = textureSampleLevel(multiple_ground_lut, atmosphere_sampler, uv, 0.0).rgb;
-    let g = atmosphere.mie.w * 2.0 / 3.0;
-    let c = dot(up, toward);
-    let d = 1.0 + g * g - 2.0 * g * c;
-    let onward = (1.0 - g * g) / (d * sqrt(d));
-    return MoreLight(all, all + from_ground * (onward - 1.0));
-}
 
 @compute @workgroup_size(8, 8)
 fn build_sky_view(@builtin(global_invocation_id) id: vec3u) {
@@ -45,57 +19,7 @@ fn build_sky_view(@builtin(global_invocation_id) id: vec3u) {
     let mu = mu_azimuth.x;
     let sin_view = sqrt(max(1.0 - mu * mu, 0.0));
     let direction = vec3f(sin_view * cos(mu_azimuth.y), mu, sin_view * sin(mu_azimuth.y));
-    let sun_up = atmosphere.sun_direction.xyz;
-    let mu_s = sun_up.y;
+    let mu_s = atmosphere.sun_direction.y;
     let sun = vec3f(sqrt(max(1.0 - mu_s * mu_s, 0.0)), mu_s, 0.0);
-    var origin = vec3f(0.0, r, 0.0);
-    // From space, the ray starts where it enters the air (and sees none where it misses it).
-    if r > air_top_radius() {
-        let entry = air_distance_to_sphere(r, mu, air_top_radius());
-        if entry < 0.0 {
-            textureStore(sky_view_out, id.xy, vec4f(0.0, 0.0, 0.0, 1.0));
-            return;
-        }
-        origin += direction * entry;
-    }
-    let start_r = length(origin);
-    let start_mu = dot(origin, direction) / start_r;
-    let ground = air_meets_ground(start_r, start_mu);
-    var span = air_distance_to_top(start_r, start_mu);
-    if ground {
-        span = air_distance_to_sphere(start_r, start_mu, air_planet_radius());
-    }
-    let cos_sun = dot(direction, sun);
-    let phase_r = air_rayleigh_phase(cos_sun);
-    let phase_m = air_mie_phase(cos_sun);
-    let e = atmosphere.sun_above_air.rgb;
-    var through = vec3f(1.0);
-    var light = vec3f(0.0);
-    let n = f32(SKY_VIEW_STEPS);
-    for (var k = 0u; k < SKY_VIEW_STEPS; k++) {
-        // Steps growing with the square of the distance: finer near the eye, where the air is
-        // densest along a level ray.
-        let t0 = span * (f32(k) / n) * (f32(k) / n);
-        let t1 = span * (f32(k + 1u) / n) * (f32(k + 1u) / n);
-        let dt = t1 - t0;
-        let p = origin + direction * (0.5 * (t0 + t1));
-        let radius = length(p);
-        let medium = air_at(radius - air_planet_radius());
-        let sun_mu = dot(p, sun) / radius;
-        let sun_here = air_transmittance_to_top(radius, sun_mu);
-        let once = (medium.rayleigh * phase_r + vec3f(medium.mie * phase_m)) * sun_here;
-        let more_light = air_multiple_scattering(radius, sun_mu, p / radius, -direction);
-        let more = medium.rayleigh * more_light.rayleigh + medium.mie * more_light.mie;
-        let step = exp(-medium.extinction * dt);
-        light += through * (once + more) * e * (1.0 - step) / max(medium.extinction, vec3f(1e-9));
-        through *= step;
-    }
-    if ground {
-        let p = origin + direction * span;
-        let up = normalize(p);
-        let lit = air_transmittance_to_top(air_planet_radius(), dot(up, sun));
-        light += through * e * lit * saturate(dot(up, sun)) * atmosphere.ground_albedo.rgb
-            / ATMOSPHERE_PI;
-    }
-    textureStore(sky_view_out, id.xy, vec4f(light, 1.0));
+    textureStore(sky_view_out, id.xy, vec4f(air_in_scattered(r, direction, sun), 1.0));
 }

@@ -23,6 +23,8 @@ pub(crate) fn fill_source() -> String {
 pub struct Sky {
     pipeline: wgpu::RenderPipeline,
     fill: wgpu::RenderPipeline,
+    /// The fill's empty group 1.
+    empty: wgpu::BindGroup,
 }
 
 impl Sky {
@@ -33,11 +35,21 @@ impl Sky {
         format: wgpu::TextureFormat,
     ) -> Self {
         let layout = pipeline_layout(device, "Sky::pipeline_layout", &[frame_layout]);
-        let fill_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("Sky::fill_layout"),
-            bind_group_layouts: &[Some(frame_layout), None, Some(sky_layout)],
-            immediate_size: 0,
+        // Group 1 is empty (the atmosphere's group is 2 in every pass that draws the sky).
+        let empty_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Sky::empty_layout"),
+            entries: &[],
         });
+        let empty = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("Sky::empty"),
+            layout: &empty_layout,
+            entries: &[],
+        });
+        let fill_layout = pipeline_layout(
+            device,
+            "Sky::fill_layout",
+            &[frame_layout, &empty_layout, sky_layout],
+        );
         let module = shader_module(device, "Sky::shader", source());
         let pipeline = QuadPipeline {
             label: "Sky::pipeline",
@@ -62,7 +74,11 @@ impl Sky {
             depth: None,
         }
         .build(device);
-        Self { pipeline, fill }
+        Self {
+            pipeline,
+            fill,
+            empty,
+        }
     }
 
     /// Draws the sky where the frame's scene depth has no geometry: the atmosphere's (`sky`,
@@ -75,6 +91,7 @@ impl Sky {
     ) {
         pass.set_pipeline(&self.fill);
         pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, &self.empty, &[]);
         pass.set_bind_group(2, sky, &[]);
         pass.draw(0..6, 0..1);
     }
