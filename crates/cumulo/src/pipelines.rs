@@ -181,7 +181,7 @@ impl Pipelines {
         frame_layout: &wgpu::BindGroupLayout,
         target_format: wgpu::TextureFormat,
     ) -> Self {
-        let atmosphere = AtmospherePasses::new(device);
+        let atmosphere = AtmospherePasses::new(device, frame_layout);
         let sky_layouts = [frame_layout, &atmosphere.sky_layout];
         Self {
             noise: Mutex::new(Vec::new()),

@@ -546,11 +546,17 @@ impl Renderer {
             performance.early_termination = true;
         }
         self.background = frame.background;
-        // 3. Each cloud's uniforms and billboards.
+        // A frame's timings start here, or where its preparation was recorded ahead of it.
+        let prepared_ahead = self.prepared == Some((frame.time.to_bits(), self.prepared_slots()));
+        if let (Some(timer), false) = (&mut self.timer, prepared_ahead) {
+            timer.begin_frame();
+        }
+        // 3. Each cloud's uniforms and billboards; the atmosphere's tables and the clouds'
+        //    ambient.
         self.write_uniforms(device, queue, frame, performance.early_termination);
         self.encode_atmosphere(queue, encoder, Some(frame.camera.position()));
         // 4. Prepare every cloud.
-        if self.prepared != Some((frame.time.to_bits(), self.prepared_slots())) {
+        if !prepared_ahead {
             self.encode_preparation(queue, encoder, frame.time);
         }
         self.prepared = None;
@@ -757,6 +763,8 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         eye: Option<Vec3>,
     ) {
+        // The aerial perspective volume follows the frame's camera (a preparation has none).
+        let frame_camera = eye.is_some();
         let eye = eye.unwrap_or(self.view.atmosphere_eye);
         self.view.atmosphere_eye = eye;
         let lit = &self.effective;
@@ -783,14 +791,33 @@ impl Renderer {
         let air = &self.drawn.atmosphere;
         let values = AtmosphereUniforms::new(air, [eye.y, clouds_y], sun, radius);
         let due = self.view.atmosphere.update(queue, values);
-        let timestamps = self
-            .timer
-            .as_mut()
-            .filter(|_| due.any())
-            .and_then(|t| t.compute_pass(timing::ATMOSPHERE, Span::Whole));
+        let aerial = air.enabled && frame_camera;
+        // The tables' pass and the aerial perspective's are one entry of the timings.
+        let (tables_span, aerial_span) = match (due.any(), aerial) {
+            (true, true) => (Some(Span::First), Some(Span::Last)),
+            (true, false) => (Some(Span::Whole), None),
+            (false, true) => (None, Some(Span::Whole)),
+            (false, false) => (None, None),
+        };
+        let timestamps = tables_span.and_then(|span| {
+            let timer = self.timer.as_mut()?;
+            timer.compute_pass(timing::ATMOSPHERE, span)
+        });
         self.view
             .atmosphere
             .encode(encoder, &self.pipelines.atmosphere, due, timestamps);
+        if let Some(span) = aerial_span {
+            let timestamps = self
+                .timer
+                .as_mut()
+                .and_then(|t| t.compute_pass(timing::ATMOSPHERE, span));
+            self.view.atmosphere.encode_aerial(
+                encoder,
+                &self.pipelines.atmosphere,
+                &self.view.frame_group,
+                timestamps,
+            );
+        }
         if air.enabled && self.effective.lighting == Lighting::Physical {
             for &slot in &slots {
                 let cloud = &self.pool.slots()[slot].cloud;
@@ -1411,6 +1438,9 @@ impl Renderer {
             let uniforms = FrameUniforms::new(&cloud.settings, &view, 1.0, time, self.output_srgb);
             queue.write_buffer(&cloud.uniforms, 0, bytemuck::bytes_of(&uniforms));
         }
+        if let Some(timer) = &mut self.timer {
+            timer.begin_frame();
+        }
         self.encode_atmosphere(queue, encoder, None);
         self.encode_preparation(queue, encoder, time);
         self.prepared = Some((time.to_bits(), slots));
@@ -1434,9 +1464,6 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         time: f32,
     ) {
-        if let Some(timer) = &mut self.timer {
-            timer.begin_frame();
-        }
         let drawn: Vec<usize> = self.drawn_clouds.iter().map(|d| d.slot).collect();
         // The drawn clouds, and those that only cast shadows into the view.
         let prepared: Vec<usize> = drawn.iter().chain(&self.casters).copied().collect();
@@ -1915,9 +1942,9 @@ impl Renderer {
     }
 
     /// The atmosphere's tables as last built (`passes/atmosphere.rs`): the transmittance
-    /// table, the multiple scattering table and its share from the lit ground, and the sky-view
-    /// table, `Rgba16Float`; for checks and debug views.
-    pub fn atmosphere_tables(&self) -> [&wgpu::Texture; 4] {
+    /// table, the multiple scattering table and its share from the lit ground, the sky-view
+    /// table and the aerial perspective volume, `Rgba16Float`; for checks and debug views.
+    pub fn atmosphere_tables(&self) -> [&wgpu::Texture; 5] {
         self.view.atmosphere.textures()
     }
 

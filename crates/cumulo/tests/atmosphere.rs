@@ -175,6 +175,13 @@ struct Sight {
 /// The sky's radiance of `sight`: the first order by quadrature, the others by `walks` random
 /// walks.
 fn reference(air: &Air, sight: Sight, walks: usize, random: &mut Random) -> f64 {
+    reference_to(air, sight, f64::INFINITY, walks, random)
+}
+
+/// The light the air scatters toward the eye of `sight` from its first `reach` km (at most to
+/// where the ray leaves the air): the first order by quadrature, the others by `walks` random
+/// walks whose first collision lies within that reach (the walks then go anywhere).
+fn reference_to(air: &Air, sight: Sight, reach: f64, walks: usize, random: &mut Random) -> f64 {
     let Sight {
         eye,
         view,
@@ -184,7 +191,7 @@ fn reference(air: &Air, sight: Sight, walks: usize, random: &mut Random) -> f64 
     } = sight;
     // Once scattered: 400 steps growing with the square of the distance, the optical depth
     // at each step's end kept for the walks.
-    let (length, _) = air.exit(eye, view);
+    let length = air.exit(eye, view).0.min(reach);
     let cos = view.dot(sun);
     let (pr, pm) = (Air::rayleigh_phase(cos), air.mie_phase(cos));
     let mut once = 0.0;
@@ -599,4 +606,107 @@ fn space_and_night_draw() {
     println!("the sun 10° under: toward it {toward:.5}, away {away:.5}");
     assert!(toward >= night && away >= night, "not black");
     assert!(toward > away, "brightest toward the sun");
+}
+
+/// The aerial perspective volume against the reference: the air's light toward the eye and its
+/// transmittance from the eye to the slices ending 10.1 km and 32 km away (slices 9 and 16 of
+/// 32), through 9 of its columns above the horizon (the sun 20° up, the view 5° up and 90° from
+/// it, the eye 100 m up): within 5% in luminance each (issue 29's bound, at 10 and 30 km), the
+/// transmittance within 1%.
+#[test]
+fn the_aerial_perspective_matches_the_reference() {
+    use cumulo::passes::atmosphere::{AERIAL_DISTANCE_KM, AERIAL_SIZE};
+    let gpu = gpu();
+    let settings = sky(20.0);
+    let (mut renderer, target) = float_renderer(&gpu, &settings, 16);
+    let position = Vec3::new(0.0, 1.0, 0.0);
+    let camera = Camera {
+        position,
+        target: position + cumulo::daylight::direction(90.0, 5.0),
+        fov_y_radians: 60f32.to_radians(),
+        near: 0.1,
+        far: 1000.0,
+        paper_framing: false,
+    };
+    render_and_read(&gpu, &mut renderer, &target, &camera, 0.0).expect("frame");
+    let volume = renderer.atmosphere_tables()[4];
+    let texels = linear_pixels(&gpu.read_texture(volume, 0));
+    common::assert_no_wgpu_errors(&gpu);
+    let n = AERIAL_SIZE as usize;
+    let air = Air::new(&settings.atmosphere);
+    let eye = DVec3::new(
+        0.0,
+        air.ground + f64::from(settings.atmosphere.altitude_km(1.0)),
+        0.0,
+    );
+    let sun = cumulo::daylight::direction(180.0, 20.0).as_dvec3();
+    let ground = DVec3::new(0.0, air.ground, 0.0);
+    let e = [0, 1, 2].map(|c| f64::from(NOON_SUN) / air.transmittance(ground, DVec3::Y, c));
+    // The square target's aspect is 1, as the volume's columns are the screen's.
+    let matrices = CameraMatrices::from_camera(&camera, 1.0);
+    let world_from_clip = matrices.clip_from_world().inverse();
+    let luminance = |c: [f64; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let mut random = Random(29);
+    let mut worst = [0.0f64; 2];
+    // Columns whose rays stay above the ground's horizon to 32 km (the lowest 4° up).
+    for (i, j) in [
+        (4, 4),
+        (16, 4),
+        (27, 4),
+        (4, 10),
+        (16, 10),
+        (27, 10),
+        (4, 16),
+        (16, 16),
+        (27, 16),
+    ] {
+        let ndc = [
+            (i as f32 + 0.5) / n as f32 * 2.0 - 1.0,
+            1.0 - (j as f32 + 0.5) / n as f32 * 2.0,
+        ];
+        let far = world_from_clip * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
+        let view = (far.truncate() / far.w - position).normalize().as_dvec3();
+        for slice in [8usize, 15] {
+            let reach = f64::from(AERIAL_DISTANCE_KM) * ((slice + 1) as f64 / n as f64).powi(2);
+            let texel = texels[(slice * n + j) * n + i];
+            let expected = [0, 1, 2].map(|c| {
+                let sight = Sight {
+                    eye,
+                    view,
+                    sun,
+                    e: e[c],
+                    c,
+                };
+                reference_to(&air, sight, reach, 2 * WALKS, &mut random)
+            });
+            // The transmittance over the reach, the mean of the channels', by quadrature.
+            let through = (0..3)
+                .map(|c| {
+                    let steps = 400;
+                    let depth: f64 = (0..steps)
+                        .map(|k| {
+                            let t = (k as f64 + 0.5) / steps as f64 * reach;
+                            air.at(eye + view * t, c).2 * reach / steps as f64
+                        })
+                        .sum();
+                    (-depth).exp()
+                })
+                .sum::<f64>()
+                / 3.0;
+            let got = [0, 1, 2].map(|c| f64::from(texel[c]));
+            let light_error = (luminance(got) / luminance(expected) - 1.0).abs();
+            let through_error = (f64::from(texel[3]) / through - 1.0).abs();
+            println!(
+                "column ({i}, {j}) to {reach:.1} km: light {:.5} against {:.5} ({light_error:.4}), \
+                 transmittance {:.4} against {through:.4}",
+                luminance(got),
+                luminance(expected),
+                texel[3]
+            );
+            worst[0] = worst[0].max(light_error);
+            worst[1] = worst[1].max(through_error);
+        }
+    }
+    assert!(worst[0] < 0.05, "the air's light off by {:.4}", worst[0]);
+    assert!(worst[1] < 0.01, "the transmittance off by {:.4}", worst[1]);
 }

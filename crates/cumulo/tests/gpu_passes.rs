@@ -843,29 +843,38 @@ fn voxel_view_draws_lit_and_inside_voxels() {
 }
 
 /// Where the device has timestamp queries (lavapipe does), every pass reports a GPU time a
-/// frame or so after it ran; elsewhere there are none.
+/// frame or so after it ran (the atmosphere's where it is on, 0 where it is off); elsewhere
+/// there are none.
 #[test]
 fn gpu_timings_cover_every_pass() {
-    let settings = small_cloud();
     let gpu = gpu();
-    let mut renderer = renderer(&gpu, &settings);
-    for _ in 0..4 {
-        render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
-    }
-    if gpu
-        .device
-        .features()
-        .contains(wgpu::Features::TIMESTAMP_QUERY)
-    {
+    for atmosphere in [false, true] {
+        let mut settings = small_cloud();
+        settings.atmosphere.enabled = atmosphere;
+        let mut renderer = renderer(&gpu, &settings);
+        for _ in 0..4 {
+            render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+        }
+        if !gpu
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            assert!(renderer.gpu_timings().is_none());
+            continue;
+        }
         let timings = renderer.gpu_timings().expect("timings after four frames");
-        for (name, ms) in cumulo::timing::TIMED_PASSES
+        for (i, (name, ms)) in cumulo::timing::TIMED_PASSES
             .iter()
             .zip(timings.milliseconds)
+            .enumerate()
         {
-            assert!(ms > 0.0 && ms < 10_000.0, "{name}: {ms} ms");
+            if i == cumulo::timing::ATMOSPHERE && !atmosphere {
+                assert_eq!(ms, 0.0, "{name} with the atmosphere off");
+            } else {
+                assert!(ms > 0.0 && ms < 10_000.0, "{name}: {ms} ms");
+            }
         }
-    } else {
-        assert!(renderer.gpu_timings().is_none());
     }
     assert_no_wgpu_errors(&gpu);
 }

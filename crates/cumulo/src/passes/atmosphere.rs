@@ -32,6 +32,12 @@ pub const TRANSMITTANCE_SIZE: (u32, u32) = (256, 64);
 pub const MULTIPLE_SIZE: (u32, u32) = (64, 32);
 /// See [`TRANSMITTANCE_SIZE`].
 pub const SKY_VIEW_SIZE: (u32, u32) = (192, 108);
+/// Columns, rows and slices of the aerial perspective volume (`atmosphere.wgsl`'s
+/// `AERIAL_SIZE`), and the distance its last slice ends at, km (`AERIAL_DISTANCE`): slice k of
+/// 32 ends at `AERIAL_DISTANCE_KM ((k + 1) / 32)²`.
+pub const AERIAL_SIZE: u32 = 32;
+/// See [`AERIAL_SIZE`].
+pub const AERIAL_DISTANCE_KM: f32 = 128.0;
 
 pub(crate) fn transmittance_source() -> String {
     compose(&[
@@ -54,6 +60,16 @@ pub(crate) fn sky_view_source() -> String {
         LOOKUP_WGSL,
         SCATTERING_WGSL,
         include_str!("atmosphere_sky_view.wgsl"),
+    ])
+}
+
+pub(crate) fn aerial_source() -> String {
+    compose(&[
+        super::COMMON_WGSL,
+        ATMOSPHERE_WGSL,
+        LOOKUP_WGSL,
+        SCATTERING_WGSL,
+        include_str!("atmosphere_aerial.wgsl"),
     ])
 }
 
@@ -106,6 +122,9 @@ pub struct AtmospherePasses {
     multiple: TablePass,
     sky_view: TablePass,
     ambient: TablePass,
+    /// The aerial perspective volume's pass: the view's frame (group 0) and its tables (1).
+    aerial: wgpu::ComputePipeline,
+    aerial_layout: wgpu::BindGroupLayout,
     /// Group 2 of the passes that draw the sky (`atmosphere_sky.wgsl`).
     pub(crate) sky_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -113,7 +132,7 @@ pub struct AtmospherePasses {
 
 impl AtmospherePasses {
     /// Builds the three tables' pipelines.
-    pub fn new(device: &wgpu::Device) -> Self {
+    pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let compute = wgpu::ShaderStages::COMPUTE;
         let d2 = wgpu::TextureViewDimension::D2;
         let out = |binding| storage_texture_entry(binding, compute, TABLE_FORMAT);
@@ -165,6 +184,40 @@ impl AtmospherePasses {
             ambient_source(),
             "build_ambient",
         );
+        let aerial_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Atmosphere::aerial_layout"),
+            entries: &[
+                uniform_entry(0, compute),
+                texture_entry(1, compute, d2, FILTERABLE),
+                sampler_entry(2, compute),
+                texture_entry(3, compute, d2, FILTERABLE),
+                texture_entry(5, compute, d2, FILTERABLE),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 6,
+                    visibility: compute,
+                    ty: wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: TABLE_FORMAT,
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let aerial_pipeline_layout = pipeline_layout(
+            device,
+            "Atmosphere::aerial",
+            &[frame_layout, &aerial_layout],
+        );
+        let aerial_module = shader_module(device, "Atmosphere::aerial::shader", aerial_source());
+        let aerial = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("Atmosphere::aerial"),
+            layout: Some(&aerial_pipeline_layout),
+            module: &aerial_module,
+            entry_point: Some("build_aerial"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
         let stages = wgpu::ShaderStages::FRAGMENT | wgpu::ShaderStages::COMPUTE;
         let sky_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Atmosphere::sky_layout"),
@@ -173,6 +226,7 @@ impl AtmospherePasses {
                 texture_entry(1, stages, d2, FILTERABLE),
                 texture_entry(2, stages, d2, FILTERABLE),
                 sampler_entry(3, stages),
+                texture_entry(4, stages, wgpu::TextureViewDimension::D3, FILTERABLE),
             ],
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -188,6 +242,8 @@ impl AtmospherePasses {
             multiple,
             sky_view,
             ambient,
+            aerial,
+            aerial_layout,
             sky_layout,
             sampler,
         }
@@ -240,6 +296,9 @@ pub struct AtmosphereTables {
     sky_view: Table,
     /// The clouds' ambient: physical lighting's `sky_top` and `sky_bottom` (two `vec4f`).
     ambient: wgpu::Buffer,
+    /// The aerial perspective volume, and the group its pass writes it through.
+    aerial: wgpu::Texture,
+    aerial_group: wgpu::BindGroup,
     builds: [wgpu::BindGroup; 4],
     /// Group 2 of the passes that draw the sky.
     pub(crate) sky_group: wgpu::BindGroup,
@@ -291,6 +350,28 @@ impl AtmosphereTables {
             binding: 6,
             resource: ambient.as_entire_binding(),
         };
+        let aerial = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("Atmosphere::aerial"),
+            size: wgpu::Extent3d {
+                width: AERIAL_SIZE,
+                height: AERIAL_SIZE,
+                depth_or_array_layers: AERIAL_SIZE,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: TABLE_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let aerial_view = aerial.create_view(&Default::default());
+        let aerial_group = group(
+            "Atmosphere::build_aerial",
+            &passes.aerial_layout,
+            &[scattering.clone(), vec![texture_binding(6, &aerial_view)]].concat(),
+        );
         let builds = [
             group(
                 "Atmosphere::build_transmittance",
@@ -327,6 +408,7 @@ impl AtmosphereTables {
                 texture_binding(1, &transmittance.view),
                 texture_binding(2, &sky_view.view),
                 sampler_binding(3, sampler),
+                texture_binding(4, &aerial_view),
             ],
         );
         Self {
@@ -336,6 +418,8 @@ impl AtmosphereTables {
             multiple_ground,
             sky_view,
             ambient,
+            aerial,
+            aerial_group,
             builds,
             sky_group,
             built: None,
@@ -395,6 +479,25 @@ impl AtmosphereTables {
         }
     }
 
+    /// Records the aerial perspective volume's pass for the view whose frame group (its
+    /// uniforms: the camera) is `frame`: every frame the atmosphere is drawn (the camera moves).
+    pub fn encode_aerial(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &AtmospherePasses,
+        frame: &wgpu::BindGroup,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("Atmosphere::aerial"),
+            timestamp_writes,
+        });
+        pass.set_pipeline(&passes.aerial);
+        pass.set_bind_group(0, frame, &[]);
+        pass.set_bind_group(1, &self.aerial_group, &[]);
+        pass.dispatch_workgroups(AERIAL_SIZE.div_ceil(8), AERIAL_SIZE.div_ceil(8), 1);
+    }
+
     /// Copies the clouds' ambient into `uniforms` (a [`FrameUniforms`] buffer): its
     /// `physical_sky_top` and `physical_sky_bottom` colours (their `w`s, which hold other
     /// values, kept), after [`AtmosphereTables::encode`] and before the passes that read them.
@@ -406,13 +509,14 @@ impl AtmosphereTables {
     }
 
     /// The transmittance table, the multiple scattering table, its share from the lit ground,
-    /// and the sky-view table, for checks and debug views.
-    pub fn textures(&self) -> [&wgpu::Texture; 4] {
+    /// the sky-view table and the aerial perspective volume, for checks and debug views.
+    pub fn textures(&self) -> [&wgpu::Texture; 5] {
         [
             &self.transmittance.texture,
             &self.multiple.texture,
             &self.multiple_ground.texture,
             &self.sky_view.texture,
+            &self.aerial,
         ]
     }
 
@@ -420,5 +524,6 @@ impl AtmosphereTables {
     pub fn gpu_bytes(&self) -> u64 {
         let texels = |(w, h): (u32, u32)| u64::from(w * h);
         8 * (texels(TRANSMITTANCE_SIZE) + 2 * texels(MULTIPLE_SIZE) + texels(SKY_VIEW_SIZE))
+            + 8 * u64::from(AERIAL_SIZE).pow(3)
     }
 }

@@ -30,6 +30,31 @@ fn air_multiple_scattering(r: f32, mu_s: f32, up: vec3f, toward: vec3f) -> MoreL
     return MoreLight(all, all + from_ground * (onward - 1.0));
 }
 
+// The air at point `p` (planet-centred, km) seen along `direction` (unit, away from the eye)
+// under the sun toward `sun`: the light it scatters toward the eye per km (`source`, times the
+// sun above the air) and its extinction. `phases` holds Rayleigh's and Mie's phases of the
+// angle between the ray and the sun.
+struct AirPoint {
+    source: vec3f,
+    extinction: vec3f,
+}
+
+fn air_point(p: vec3f, direction: vec3f, sun: vec3f, phases: vec2f) -> AirPoint {
+    let radius = length(p);
+    let medium = air_at(radius - air_planet_radius());
+    let sun_mu = dot(p, sun) / radius;
+    let sun_here = air_transmittance_to_top(radius, sun_mu);
+    let once = (medium.rayleigh * phases.x + vec3f(medium.mie * phases.y)) * sun_here;
+    let more_light = air_multiple_scattering(radius, sun_mu, p / radius, -direction);
+    let more = medium.rayleigh * more_light.rayleigh + medium.mie * more_light.mie;
+    return AirPoint((once + more) * atmosphere.sun_above_air.rgb, medium.extinction);
+}
+
+fn air_phases(direction: vec3f, sun: vec3f) -> vec2f {
+    let cos_sun = dot(direction, sun);
+    return vec2f(air_rayleigh_phase(cos_sun), air_mie_phase(cos_sun));
+}
+
 // The light scattered toward a point at radius `r` (on the y axis) along the view ray
 // `direction` (unit, away from the point) under the sun toward `sun`, in the frame where the
 // point's up is y: 0 for a ray from space that misses the air.
@@ -51,10 +76,7 @@ fn air_in_scattered(r: f32, direction: vec3f, sun: vec3f) -> vec3f {
     if ground {
         span = air_distance_to_sphere(start_r, start_mu, air_planet_radius());
     }
-    let cos_sun = dot(direction, sun);
-    let phase_r = air_rayleigh_phase(cos_sun);
-    let phase_m = air_mie_phase(cos_sun);
-    let e = atmosphere.sun_above_air.rgb;
+    let phases = air_phases(direction, sun);
     var through = vec3f(1.0);
     var light = vec3f(0.0);
     let n = f32(SCATTERING_STEPS);
@@ -64,24 +86,17 @@ fn air_in_scattered(r: f32, direction: vec3f, sun: vec3f) -> vec3f {
         let t0 = span * (f32(k) / n) * (f32(k) / n);
         let t1 = span * (f32(k + 1u) / n) * (f32(k + 1u) / n);
         let dt = t1 - t0;
-        let p = origin + direction * (0.5 * (t0 + t1));
-        let radius = length(p);
-        let medium = air_at(radius - air_planet_radius());
-        let sun_mu = dot(p, sun) / radius;
-        let sun_here = air_transmittance_to_top(radius, sun_mu);
-        let once = (medium.rayleigh * phase_r + vec3f(medium.mie * phase_m)) * sun_here;
-        let more_light = air_multiple_scattering(radius, sun_mu, p / radius, -direction);
-        let more = medium.rayleigh * more_light.rayleigh + medium.mie * more_light.mie;
-        let step = exp(-medium.extinction * dt);
-        light += through * (once + more) * e * (1.0 - step) / max(medium.extinction, vec3f(1e-9));
+        let air = air_point(origin + direction * (0.5 * (t0 + t1)), direction, sun, phases);
+        let step = exp(-air.extinction * dt);
+        light += through * air.source * (1.0 - step) / max(air.extinction, vec3f(1e-9));
         through *= step;
     }
     if ground {
         let p = origin + direction * span;
         let up = normalize(p);
         let lit = air_transmittance_to_top(air_planet_radius(), dot(up, sun));
-        light += through * e * lit * saturate(dot(up, sun)) * atmosphere.ground_albedo.rgb
-            / ATMOSPHERE_PI;
+        light += through * atmosphere.sun_above_air.rgb * lit * saturate(dot(up, sun))
+            * atmosphere.ground_albedo.rgb / ATMOSPHERE_PI;
     }
     return light;
 }

@@ -5,6 +5,7 @@
 @group(2) @binding(1) var transmittance_lut: texture_2d<f32>;
 @group(2) @binding(2) var sky_view_lut: texture_2d<f32>;
 @group(2) @binding(3) var atmosphere_sampler: sampler;
+@group(2) @binding(4) var aerial_lut: texture_3d<f32>;
 
 fn atmosphere_drawn() -> bool {
     return atmosphere.eye.y > 0.5;
@@ -42,4 +43,22 @@ fn atmosphere_sun_disc(direction: vec3f) -> vec3f {
     let solid_angle = 2.0 * ATMOSPHERE_PI * (1.0 - cos(radius));
     let r = air_planet_radius() + atmosphere.eye.x;
     return air_sun_irradiance(r, sun.y) * profile / max(solid_angle, 1e-9);
+}
+
+// The air between the eye and a point `distance` world units along the view ray through `ndc`
+// (the view's normalized device coordinates): the light it scatters toward the eye (rgb) and
+// its transmittance (a); no air (0, 1) where the atmosphere is not drawn. From the aerial
+// perspective volume: its first slice, nearer than its end, fades in from the eye.
+fn atmosphere_aerial(ndc: vec2f, distance: f32) -> vec4f {
+    if !atmosphere_drawn() {
+        return vec4f(0.0, 0.0, 0.0, 1.0);
+    }
+    let km = distance * atmosphere.radii.z;
+    let w = air_aerial_depth(km) * AERIAL_SIZE;
+    // Texel centres: slice k (its end's value) at depth k + 0.5.
+    let uvw = vec3f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, (w - 0.5) / AERIAL_SIZE);
+    let air = textureSampleLevel(aerial_lut, atmosphere_sampler, saturate(uvw), 0.0);
+    // Before the first slice's end, the air fades in linearly from none at the eye.
+    let near = saturate(w);
+    return vec4f(air.rgb * near, mix(1.0, air.a, near));
 }

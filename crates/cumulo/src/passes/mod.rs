@@ -94,6 +94,7 @@ pub fn shader_sources() -> Vec<(&'static str, String)> {
         ("atmosphere_multiple", atmosphere::multiple_source()),
         ("atmosphere_sky_view", atmosphere::sky_view_source()),
         ("atmosphere_ambient", atmosphere::ambient_source()),
+        ("atmosphere_aerial", atmosphere::aerial_source()),
         ("voxelize", voxelize::source()),
         ("highlight", highlight::source()),
         ("mips", mips::source()),

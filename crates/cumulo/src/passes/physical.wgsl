@@ -200,10 +200,19 @@ fn march(in: VertexOutput) -> March {
     return March(g.radiance, g.transmittance, depth, ray.direction, scene);
 }
 
+// The march's radiance seen through the air between the eye and the cloud (the atmosphere's
+// aerial perspective, at the march's transmittance-weighted depth): dimmed by the air's
+// transmittance, and the air's own light added where the cloud hides what lies behind (the
+// sky behind it already holds the air's light all the way).
+fn through_air(in: VertexOutput, m: March) -> vec3f {
+    let air = atmosphere_aerial(in.ndc, m.depth);
+    return m.radiance * air.a + (1.0 - m.transmittance) * air.rgb;
+}
+
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     let m = march(in);
-    return physical_output(m.radiance, m.transmittance, m.direction, m.scene);
+    return physical_output(through_air(in, m), m.transmittance, m.direction, m.scene);
 }
 
 // Temporal reuse's layer: the march's premultiplied radiance and coverage, and in a second
@@ -217,6 +226,6 @@ struct LayerOutput {
 fn fs_layer_depth(in: VertexOutput) -> LayerOutput {
     let m = march(in);
     let coverage = 1.0 - m.transmittance;
-    let color = physical_output(m.radiance, m.transmittance, m.direction, m.scene);
+    let color = physical_output(through_air(in, m), m.transmittance, m.direction, m.scene);
     return LayerOutput(color, vec4f(m.depth * coverage, 0.0, 0.0, coverage));
 }
