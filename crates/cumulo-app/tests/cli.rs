@@ -408,7 +408,12 @@ fn bench_runs_and_its_json_parses() {
     assert_eq!(measurements.len(), 3);
     assert_eq!(measurements[1]["billboards"], 5);
     for m in measurements {
-        assert_eq!(m["gpu_passes"].as_array().map(Vec::len), Some(5), "{m}");
+        let passes = cumulo::timing::TIMED_PASSES.len();
+        assert_eq!(
+            m["gpu_passes"].as_array().map(Vec::len),
+            Some(passes),
+            "{m}"
+        );
         assert!(m["wall_frame"]["median_ms"]
             .as_f64()
             .is_some_and(|ms| ms > 0.0));

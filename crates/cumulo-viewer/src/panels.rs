@@ -420,6 +420,10 @@ fn atmosphere(ui: &mut Ui, editor: &mut SettingsEditor) {
         );
         ui.add(Slider::new(&mut air.ground_height, -1000.0..=1000.0).text("ground's height (y)"));
         ui.add(Slider::new(&mut air.limb_darkening, 0.0..=1.0).text("the sun's limb darkening"));
+        ui.checkbox(
+            &mut air.aerial_perspective,
+            "aerial perspective (the clouds seen through the air)",
+        );
     });
 }
 

@@ -59,6 +59,9 @@ pub struct AtmosphereSettings {
     /// The sun's limb darkening: its disc's rim is `1 - limb_darkening` as bright as its
     /// centre, in [0, 1] (0.6, the Sun's in the visible).
     pub limb_darkening: f32,
+    /// Physical lighting's clouds seen through the air between the eye and them (dimmed, and
+    /// the air's light added).
+    pub aerial_perspective: bool,
 }
 
 impl Default for AtmosphereSettings {
@@ -80,6 +83,7 @@ impl Default for AtmosphereSettings {
             meters_per_unit: 100.0,
             ground_height: 0.0,
             limb_darkening: 0.6,
+            aerial_perspective: true,
         }
     }
 }
@@ -230,7 +234,8 @@ pub struct AtmosphereUniforms {
     pub eye: [f32; 4],
     /// The unit direction toward the sun (xyz); unused.
     pub sun_direction: [f32; 4],
-    /// The night's floor of sky radiance (rgb); unused.
+    /// The night's floor of sky radiance (rgb); 1 where the clouds are seen through the air
+    /// (aerial perspective).
     pub night: [f32; 4],
 }
 
@@ -269,7 +274,7 @@ impl AtmosphereUniforms {
                 s.altitude_km(clouds_y),
             ],
             sun_direction: rgb(sun_direction.normalize_or(Vec3::Y).to_array(), 0.0),
-            night: rgb(NIGHT_SKY, 0.0),
+            night: rgb(NIGHT_SKY, if s.aerial_perspective { 1.0 } else { 0.0 }),
         }
     }
 

@@ -791,7 +791,7 @@ impl Renderer {
         let air = &self.drawn.atmosphere;
         let values = AtmosphereUniforms::new(air, [eye.y, clouds_y], sun, radius);
         let due = self.view.atmosphere.update(queue, values);
-        let aerial = air.enabled && frame_camera;
+        let aerial = air.enabled && air.aerial_perspective && frame_camera;
         // The tables' pass and the aerial perspective's are one entry of the timings.
         let (tables_span, aerial_span) = match (due.any(), aerial) {
             (true, true) => (Some(Span::First), Some(Span::Last)),

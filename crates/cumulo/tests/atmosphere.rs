@@ -710,3 +710,89 @@ fn the_aerial_perspective_matches_the_reference() {
     assert!(worst[0] < 0.05, "the air's light off by {:.4}", worst[0]);
     assert!(worst[1] < 0.01, "the transmittance off by {:.4}", worst[1]);
 }
+
+/// The aerial perspective as the clouds get it (`atmosphere_aerial` in the march): a small
+/// physical cloud 15 km away (one world unit for 15 m) drawn into a premultiplied layer with
+/// and without aerial perspective; each pixel it covers (coverage over 0.3) against the cloud
+/// without it seen through the volume's air at the cloud's distance, `L T + (1 - T_cloud) S`,
+/// the volume read back and sampled trilinearly where the march samples it. Mean luminance
+/// within 1.5%, and the air visibly there (the cloud at least 3% changed). It checks the
+/// composition and the lookup's place on the screen; it does not see the lookup one slice
+/// (2.8 km) off: a white cloud is close to the haze's own colour (that break read 0.49%).
+#[test]
+fn the_clouds_are_seen_through_the_air() {
+    use cumulo::headless::render_frame_and_read;
+    use cumulo::passes::atmosphere::{AERIAL_DISTANCE_KM, AERIAL_SIZE};
+    use cumulo::view::{AlphaMode, Background};
+    let gpu = gpu();
+    let mut settings =
+        common::octaves(cumulo::presets::preset("cumulus-physical").expect("preset"));
+    settings.sun.visible = false;
+    settings.daylight.enabled = true;
+    settings.daylight.elevation_degrees = 30.0;
+    settings.atmosphere.enabled = true;
+    settings.atmosphere.meters_per_unit = 15.0;
+    settings.volume.position = [0.0, 133.0, -1000.0];
+    settings.camera.position = [0.0, 1.0, 0.0];
+    settings.camera.target = settings.volume.position;
+    settings.camera.fov_y_degrees = 2.0;
+    settings.camera.far = 5000.0;
+    let size = 48;
+    let layer = |aerial: bool| {
+        let mut s = settings.clone();
+        s.atmosphere.aerial_perspective = aerial;
+        let (mut renderer, target) = float_renderer(&gpu, &s, size);
+        let camera = Camera::from(&s.camera);
+        let matrices = CameraMatrices::from_camera(&camera, 1.0);
+        let background = Background::Transparent(AlphaMode::Premultiplied);
+        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, background)
+            .expect("frame");
+        let volume = linear_pixels(&gpu.read_texture(renderer.atmosphere_tables()[4], 0));
+        (linear_pixels(&bytes), volume)
+    };
+    let (plain, _) = layer(false);
+    let (seen, volume) = layer(true);
+    common::assert_no_wgpu_errors(&gpu);
+    // The volume at screen share (u, v) and distance `km`, as the march samples it.
+    let n = AERIAL_SIZE as f32;
+    let sample = |u: f32, v: f32, km: f32| {
+        let w = (km / AERIAL_DISTANCE_KM).sqrt() * n;
+        let at = [u * n - 0.5, v * n - 0.5, w - 0.5].map(|x| x.clamp(0.0, n - 1.0));
+        let base = at.map(|x| (x.floor() as usize).min(AERIAL_SIZE as usize - 2));
+        let f = [0, 1, 2].map(|a| at[a] - base[a] as f32);
+        let mut out = Vec4::ZERO;
+        for corner in 0..8 {
+            let o = [corner & 1, (corner >> 1) & 1, corner >> 2];
+            let weight: f32 = (0..3)
+                .map(|a| if o[a] == 1 { f[a] } else { 1.0 - f[a] })
+                .product();
+            let n = AERIAL_SIZE as usize;
+            let texel = volume[((base[2] + o[2]) * n + base[1] + o[1]) * n + base[0] + o[0]];
+            out += Vec4::from(texel) * weight;
+        }
+        out
+    };
+    let km = Vec3::from(settings.volume.position).distance(Vec3::from(settings.camera.position))
+        * settings.atmosphere.meters_per_unit
+        * 1e-3;
+    let luminance = |c: Vec3| c.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    let (mut error, mut changed, mut count) = (0.0f32, 0.0f32, 0usize);
+    for (i, (p, q)) in plain.iter().zip(&seen).enumerate() {
+        if p[3] < 0.3 {
+            continue;
+        }
+        let (x, y) = ((i % size as usize) as f32, (i / size as usize) as f32);
+        let air = sample((x + 0.5) / size as f32, (y + 0.5) / size as f32, km);
+        let expected = Vec3::new(p[0], p[1], p[2]) * air.w + p[3] * air.truncate();
+        let got = Vec3::new(q[0], q[1], q[2]);
+        error += (luminance(got) / luminance(expected) - 1.0).abs();
+        changed += (luminance(got) / luminance(Vec3::new(p[0], p[1], p[2])) - 1.0).abs();
+        count += 1;
+    }
+    let (error, changed) = (error / count as f32, changed / count as f32);
+    println!("{count} cloud pixels at {km:.1} km: {error:.4} from the expected air, changed by {changed:.4}");
+    assert!(count > 100, "{count} cloud pixels");
+    // Measured 0.0054 (438 pixels, changed by 0.089): the bound about three times that.
+    assert!(error < 0.015, "{error:.4} from L T + (1 - T) S");
+    assert!(changed > 0.03, "the air changed the cloud by {changed:.4}");
+}

@@ -18,6 +18,7 @@ struct Atmosphere {
     // The eye's altitude (km), 1 where drawn, the sun disc's angular radius, unused.
     eye: vec4f,
     sun_direction: vec4f,
+    // The night's floor (rgb), 1 where the clouds are seen through the air (w).
     night: vec4f,
 }
 

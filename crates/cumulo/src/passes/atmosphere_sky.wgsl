@@ -47,10 +47,10 @@ fn atmosphere_sun_disc(direction: vec3f) -> vec3f {
 
 // The air between the eye and a point `distance` world units along the view ray through `ndc`
 // (the view's normalized device coordinates): the light it scatters toward the eye (rgb) and
-// its transmittance (a); no air (0, 1) where the atmosphere is not drawn. From the aerial
+// its transmittance (a); no air (0, 1) where the atmosphere or its aerial perspective is off. From the aerial
 // perspective volume: its first slice, nearer than its end, fades in from the eye.
 fn atmosphere_aerial(ndc: vec2f, distance: f32) -> vec4f {
-    if !atmosphere_drawn() {
+    if !atmosphere_drawn() || atmosphere.night.w < 0.5 {
         return vec4f(0.0, 0.0, 0.0, 1.0);
     }
     let km = distance * atmosphere.radii.z;
