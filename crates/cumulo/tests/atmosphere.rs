@@ -324,6 +324,19 @@ fn grid_directions(camera: &Camera, size: u32) -> Vec<(usize, Vec3)> {
     out
 }
 
+/// A camera at `position` looking toward `azimuth` degrees at `elevation` degrees up, `fov`
+/// degrees high.
+fn looking(position: Vec3, azimuth: f32, elevation: f32, fov: f32) -> Camera {
+    Camera {
+        position,
+        target: position + cumulo::daylight::direction(azimuth, elevation),
+        fov_y_radians: fov.to_radians(),
+        near: 0.1,
+        far: 1000.0,
+        paper_framing: false,
+    }
+}
+
 /// A renderer of `settings` for `Rgba16Float` targets (linear radiance) and such a target of
 /// `size` x `size`.
 fn float_renderer(
@@ -368,14 +381,7 @@ fn compare(gpu: &cumulo::headless::GpuContext, settings: &Settings, walks: usize
     let mut samples = Vec::new();
     for look in [0.0f32, 90.0, 180.0, 270.0] {
         let position = Vec3::new(0.0, eye_y, 0.0);
-        let camera = Camera {
-            position,
-            target: position + cumulo::daylight::direction(look, 25.0),
-            fov_y_radians: 90f32.to_radians(),
-            near: 0.1,
-            far: 1000.0,
-            paper_framing: false,
-        };
+        let camera = looking(position, look, 25.0, 90.0);
         let pixels = linear_pixels(
             &render_and_read(gpu, &mut renderer, &target, &camera, 0.0).expect("frame"),
         );
@@ -573,14 +579,7 @@ fn space_and_night_draw() {
     let mut space = sky(60.0);
     space.camera.position = [0.0, 2000.0, 0.0];
     let eye = Vec3::new(0.0, 2000.0, 0.0);
-    let camera = Camera {
-        position: eye,
-        target: eye + cumulo::daylight::direction(180.0, -14.0),
-        fov_y_radians: 60f32.to_radians(),
-        near: 0.1,
-        far: 1000.0,
-        paper_framing: false,
-    };
+    let camera = looking(eye, 180.0, -14.0, 60.0);
     let pixels = read(&space, &camera);
     let row = |y: u32| luminance(pixels[(y * size + size / 2) as usize]);
     let (above, below) = (row(1), row(size - 2));
@@ -592,14 +591,7 @@ fn space_and_night_draw() {
     let dusk = sky(-10.0);
     let level = |azimuth: f32| {
         let position = Vec3::new(0.0, 1.0, 0.0);
-        let camera = Camera {
-            position,
-            target: position + cumulo::daylight::direction(azimuth, 10.0),
-            fov_y_radians: 30f32.to_radians(),
-            near: 0.1,
-            far: 1000.0,
-            paper_framing: false,
-        };
+        let camera = looking(position, azimuth, 10.0, 30.0);
         luminance(read(&dusk, &camera)[(size * size / 2 + size / 2) as usize])
     };
     let (toward, away) = (level(180.0), level(0.0));
@@ -620,14 +612,7 @@ fn the_aerial_perspective_matches_the_reference() {
     let settings = sky(20.0);
     let (mut renderer, target) = float_renderer(&gpu, &settings, 16);
     let position = Vec3::new(0.0, 1.0, 0.0);
-    let camera = Camera {
-        position,
-        target: position + cumulo::daylight::direction(90.0, 5.0),
-        fov_y_radians: 60f32.to_radians(),
-        near: 0.1,
-        far: 1000.0,
-        paper_framing: false,
-    };
+    let camera = looking(position, 90.0, 5.0, 60.0);
     render_and_read(&gpu, &mut renderer, &target, &camera, 0.0).expect("frame");
     let volume = renderer.atmosphere_tables()[4];
     let texels = linear_pixels(&gpu.read_texture(volume, 0));

@@ -136,6 +136,15 @@ impl AtmospherePasses {
         let compute = wgpu::ShaderStages::COMPUTE;
         let d2 = wgpu::TextureViewDimension::D2;
         let out = |binding| storage_texture_entry(binding, compute, TABLE_FORMAT);
+        // What the passes after the transmittance read: the values (0), the transmittance table
+        // (1) and its sampler (2), the multiple scattering table (3) and its ground share (5).
+        let reads = [
+            uniform_entry(0, compute),
+            texture_entry(1, compute, d2, FILTERABLE),
+            sampler_entry(2, compute),
+            texture_entry(3, compute, d2, FILTERABLE),
+        ];
+        let ground_table = texture_entry(5, compute, d2, FILTERABLE);
         let transmittance = TablePass::new(
             device,
             "Atmosphere::transmittance",
@@ -146,27 +155,14 @@ impl AtmospherePasses {
         let multiple = TablePass::new(
             device,
             "Atmosphere::multiple",
-            &[
-                uniform_entry(0, compute),
-                texture_entry(1, compute, d2, FILTERABLE),
-                sampler_entry(2, compute),
-                out(3),
-                out(4),
-            ],
+            &[reads[0], reads[1], reads[2], out(3), out(4)],
             multiple_source(),
             "build_multiple",
         );
         let sky_view = TablePass::new(
             device,
             "Atmosphere::sky_view",
-            &[
-                uniform_entry(0, compute),
-                texture_entry(1, compute, d2, FILTERABLE),
-                sampler_entry(2, compute),
-                texture_entry(3, compute, d2, FILTERABLE),
-                out(4),
-                texture_entry(5, compute, d2, FILTERABLE),
-            ],
+            &[reads.as_slice(), &[out(4), ground_table]].concat(),
             sky_view_source(),
             "build_sky_view",
         );
@@ -174,24 +170,21 @@ impl AtmospherePasses {
             device,
             "Atmosphere::ambient",
             &[
-                uniform_entry(0, compute),
-                texture_entry(1, compute, d2, FILTERABLE),
-                sampler_entry(2, compute),
-                texture_entry(3, compute, d2, FILTERABLE),
-                texture_entry(5, compute, d2, FILTERABLE),
-                storage_buffer_entry(6, compute),
-            ],
+                reads.as_slice(),
+                &[ground_table, storage_buffer_entry(6, compute)],
+            ]
+            .concat(),
             ambient_source(),
             "build_ambient",
         );
         let aerial_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("Atmosphere::aerial_layout"),
             entries: &[
-                uniform_entry(0, compute),
-                texture_entry(1, compute, d2, FILTERABLE),
-                sampler_entry(2, compute),
-                texture_entry(3, compute, d2, FILTERABLE),
-                texture_entry(5, compute, d2, FILTERABLE),
+                reads[0],
+                reads[1],
+                reads[2],
+                reads[3],
+                ground_table,
                 wgpu::BindGroupLayoutEntry {
                     binding: 6,
                     visibility: compute,
