@@ -373,8 +373,16 @@ fn check_preset(name: &str, size: (u32, u32)) -> Option<String> {
         Report::Frame(pixels) => {
             let d = compare(pixels, &settings, size, name);
             // Looser than the 320x180 checks above: at 96x54 a pixel is a larger share of an
-            // edge, and the skies' far clouds are a few pixels each.
-            (d.mean >= 2.0 || d.share_over >= 0.03).then(|| {
+            // edge, and the skies' far clouds are a few pixels each. The skies looser still
+            // since they draw the atmosphere's sky (2026-12-24): a deeper blue behind their
+            // edges, so the same edge differs by more; `stratocumulus-deck` read 2.426/255 and
+            // 5.38% over 8 (1.829 and under 3% before), the bound that plus a quarter.
+            let (mean, share) = if settings.field.enabled {
+                (3.0, 0.07)
+            } else {
+                (2.0, 0.03)
+            };
+            (d.mean >= mean || d.share_over >= share).then(|| {
                 format!(
                     "{name}: mean {:.3}/255, {:.2}% over 8/255",
                     d.mean,
