@@ -701,9 +701,8 @@ fn the_aerial_perspective_matches_the_reference() {
 /// and without aerial perspective; each pixel it covers (coverage over 0.3) against the cloud
 /// without it seen through the volume's air at the cloud's distance, `L T + (1 - T_cloud) S`,
 /// the volume read back and sampled trilinearly where the march samples it. Mean luminance
-/// within 1.5%, and the air visibly there (the cloud at least 3% changed). It checks the
-/// composition and the lookup's place on the screen; it does not see the lookup one slice
-/// (2.8 km) off: a white cloud is close to the haze's own colour (that break read 0.49%).
+/// within 1%, and the air visibly there (the cloud at least 3% changed). The cloud read 1 km
+/// nearer or farther is 2.2% to 2.5% off: the check sees the depth too.
 #[test]
 fn the_clouds_are_seen_through_the_air() {
     use cumulo::headless::render_frame_and_read;
@@ -713,6 +712,10 @@ fn the_clouds_are_seen_through_the_air() {
     let mut settings =
         common::octaves(cumulo::presets::preset("cumulus-physical").expect("preset"));
     settings.sun.visible = false;
+    // A dark cloud (its droplets absorbing most light): the air's own light is then most of
+    // what the eye gets from it, so the depth it is read at shows (a white cloud is close to
+    // the haze's own colour, and a lookup one slice off read 0.49% from it).
+    settings.physical.albedo = 0.2;
     settings.daylight.enabled = true;
     settings.daylight.elevation_degrees = 30.0;
     settings.atmosphere.enabled = true;
@@ -742,7 +745,8 @@ fn the_clouds_are_seen_through_the_air() {
     let n = AERIAL_SIZE as f32;
     let sample = |u: f32, v: f32, km: f32| {
         let w = (km / AERIAL_DISTANCE_KM).sqrt() * n;
-        let at = [u * n - 0.5, v * n - 0.5, w - 0.5].map(|x| x.clamp(0.0, n - 1.0));
+        // Texel k of the depth holds the end of slice k, where w = k + 1.
+        let at = [u * n - 0.5, v * n - 0.5, w - 1.0].map(|x| x.clamp(0.0, n - 1.0));
         let base = at.map(|x| (x.floor() as usize).min(AERIAL_SIZE as usize - 2));
         let f = [0, 1, 2].map(|a| at[a] - base[a] as f32);
         let mut out = Vec4::ZERO;
@@ -777,7 +781,8 @@ fn the_clouds_are_seen_through_the_air() {
     let (error, changed) = (error / count as f32, changed / count as f32);
     println!("{count} cloud pixels at {km:.1} km: {error:.4} from the expected air, changed by {changed:.4}");
     assert!(count > 100, "{count} cloud pixels");
-    // Measured 0.0054 (438 pixels, changed by 0.089): the bound about three times that.
-    assert!(error < 0.015, "{error:.4} from L T + (1 - T) S");
+    // Measured 0.0019 (438 pixels, changed by 0.94; 1 km off in depth 0.022 to 0.025): the
+    // bound between.
+    assert!(error < 0.01, "{error:.4} from L T + (1 - T) S");
     assert!(changed > 0.03, "the air changed the cloud by {changed:.4}");
 }
