@@ -350,25 +350,62 @@ mod tests {
         assert!(low.x / low.z > 3.0, "{low}");
     }
 
+    /// Every value out of its range, or not a number, is refused naming its key, through the
+    /// settings' own validation too; an unknown key in a settings file by its name.
     #[test]
     fn values_out_of_range_are_refused_by_name() {
         type Change = fn(&mut AtmosphereSettings);
-        let cases: [(&str, Change); 4] = [
+        let cases: [(&str, Change); 18] = [
             ("atmosphere.planet_radius_km", |a| a.planet_radius_km = 10.0),
-            ("atmosphere.mie_asymmetry", |a| a.mie_asymmetry = 1.0),
+            ("atmosphere.thickness_km", |a| a.thickness_km = 0.5),
             ("atmosphere.rayleigh_scattering.z", |a| {
                 a.rayleigh_scattering[2] = f32::NAN
             }),
+            ("atmosphere.rayleigh_scattering.x", |a| {
+                a.rayleigh_scattering[0] = -0.1
+            }),
+            ("atmosphere.rayleigh_scale_height_km", |a| {
+                a.rayleigh_scale_height_km = 0.0
+            }),
+            ("atmosphere.mie_scattering", |a| a.mie_scattering = 2.0),
+            ("atmosphere.mie_absorption", |a| a.mie_absorption = -1.0),
+            ("atmosphere.mie_scale_height_km", |a| {
+                a.mie_scale_height_km = f32::INFINITY
+            }),
+            ("atmosphere.mie_asymmetry", |a| a.mie_asymmetry = 1.0),
+            ("atmosphere.ozone_absorption.y", |a| {
+                a.ozone_absorption[1] = 5.0
+            }),
+            ("atmosphere.ozone_center_km", |a| a.ozone_center_km = -1.0),
+            ("atmosphere.ozone_width_km", |a| a.ozone_width_km = 0.0),
+            ("atmosphere.ground_albedo.x", |a| a.ground_albedo[0] = 1.5),
             ("atmosphere.meters_per_unit", |a| a.meters_per_unit = 0.0),
+            ("atmosphere.meters_per_unit", |a| a.meters_per_unit = 1e9),
+            ("atmosphere.ground_height", |a| a.ground_height = 1e6),
+            ("atmosphere.limb_darkening", |a| a.limb_darkening = 1.5),
+            ("atmosphere.limb_darkening", |a| a.limb_darkening = f32::NAN),
         ];
         for (key, change) in cases {
             let mut air = AtmosphereSettings::default();
             change(&mut air);
             let message = air.validate().expect_err(key).to_string();
             assert!(message.contains(key), "{message}");
+            let settings = crate::settings::Settings {
+                atmosphere: air,
+                ..Default::default()
+            };
+            let message = settings.validate().expect_err(key).to_string();
+            assert!(message.contains(key), "{message}");
         }
         AtmosphereSettings::default()
             .validate()
             .expect("Earth's air");
+        let error = crate::presets::settings_from_toml(
+            "[atmosphere]\nenabled = true\nhaze = 3.0\n",
+            "test.toml",
+            &mut |_| None,
+        )
+        .expect_err("an unknown key");
+        assert!(error.to_string().contains("haze"), "{error}");
     }
 }
