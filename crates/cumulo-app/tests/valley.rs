@@ -149,3 +149,73 @@ fn the_skys_clouds_shadow_the_terrain() {
         "{brighter} pixels brighter with the shadows"
     );
 }
+
+/// The terrain seen through the same air as the clouds (issue 29): `valley-physical` with the
+/// atmosphere, with and without `atmosphere.aerial_perspective`, the terrain reading the
+/// renderer's volume through cumulo's shipped `cumulo_aerial_perspective`. Over the bottom
+/// quarter (all terrain) the air adds its blue: the terrain bluer and nearer the horizon
+/// sky's colour; the sky corner unchanged (its air is in the sky already).
+#[test]
+fn the_terrain_fades_into_the_same_haze_as_the_clouds() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let air =
+        "extends = \"valley-physical\"\n[atmosphere]\nenabled = true\nground_height = -14.0\n";
+    std::fs::write(dir.path().join("seen.toml"), air).expect("settings");
+    std::fs::write(
+        dir.path().join("plain.toml"),
+        format!("{air}aerial_perspective = false\n"),
+    )
+    .expect("settings");
+    let seen = render(dir.path(), "seen", &["--settings", "seen.toml"]);
+    let plain = render(dir.path(), "plain", &["--settings", "plain.toml"]);
+    // The horizon's sky: the bright band just above the far end of the valley.
+    let mut horizon = [0.0f64; 3];
+    let mut samples = 0.0;
+    for x in WIDTH * 2 / 5..WIDTH * 3 / 5 {
+        let p = plain.get_pixel(x, HEIGHT * 11 / 20);
+        for (sum, value) in horizon.iter_mut().zip(p.0) {
+            *sum += f64::from(value);
+        }
+        samples += 1.0;
+    }
+    let horizon = horizon.map(|h| h / samples);
+    let (mut blue, mut nearer, mut count) = (0.0f64, 0.0f64, 0.0f64);
+    for y in HEIGHT * 3 / 4..HEIGHT {
+        for x in 0..WIDTH {
+            let (a, b) = (seen.get_pixel(x, y), plain.get_pixel(x, y));
+            blue += f64::from(a.0[2]) - f64::from(b.0[2]);
+            let distance = |p: &image::Rgba<u8>| {
+                (0..3)
+                    .map(|c| (f64::from(p.0[c]) - horizon[c]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            nearer += distance(b) - distance(a);
+            count += 1.0;
+        }
+    }
+    let (blue, nearer) = (blue / count, nearer / count);
+    let top = |image: &image::RgbaImage| {
+        image::imageops::crop_imm(image, WIDTH / 2, 0, WIDTH / 2, HEIGHT / 8).to_image()
+    };
+    let sky_changed = changed_share(&top(&seen), &top(&plain));
+    eprintln!(
+        "the terrain through the air: {blue:+.2}/255 bluer, {nearer:+.2}/255 nearer the horizon \
+         sky {horizon:.0?}; the sky corner changed {:.1}%",
+        sky_changed * 100.0
+    );
+    // Measured +29.53 and +25.09 (160x90, lavapipe): at least half of each.
+    assert!(
+        blue > 15.0,
+        "the terrain is not seen through the air: {blue:+.2}/255 bluer"
+    );
+    assert!(
+        nearer > 12.0,
+        "the air does not bring the terrain toward the haze: {nearer:+.2}"
+    );
+    assert!(
+        sky_changed < 0.01,
+        "the sky changed: {:.2}%",
+        sky_changed * 100.0
+    );
+}

@@ -211,6 +211,24 @@ impl AtmosphereSettings {
     }
 }
 
+/// The WGSL a host includes to see its world through the same air as the clouds:
+/// `cumulo_aerial_perspective(volume, sampler, clip_from_world, eye, km_per_unit, world) ->
+/// vec4f` (the air's light toward the eye, rgb, and its transmittance, a), reading
+/// [`crate::Renderer::aerial_perspective`]'s volume.
+pub const AERIAL_WGSL: &str = include_str!("aerial.wgsl");
+
+/// The aerial perspective volume of the last frame (or preparation) and what a host needs to
+/// read it with [`AERIAL_WGSL`].
+#[derive(Clone, Copy, Debug)]
+pub struct AerialPerspective<'a> {
+    /// The `rgba16float` 3D texture (`TEXTURE_BINDING`, filterable: sample it linearly).
+    pub texture: &'a wgpu::Texture,
+    /// Its view.
+    pub view: &'a wgpu::TextureView,
+    /// The atmosphere's kilometres per world unit (`meters_per_unit / 1000`).
+    pub km_per_unit: f32,
+}
+
 /// What the atmosphere's passes read (`atmosphere.wgsl`'s `Atmosphere`, same fields, same
 /// order).
 #[repr(C)]

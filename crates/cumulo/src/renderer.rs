@@ -817,6 +817,7 @@ impl Renderer {
                 &self.view.frame_group,
                 timestamps,
             );
+            self.view.aerial_built = true;
         }
         if air.enabled && self.effective.lighting == Lighting::Physical {
             for &slot in &slots {
@@ -1387,7 +1388,7 @@ impl Renderer {
             return Ok(());
         }
         self.drawn_clouds = vec![self.single_cloud()];
-        self.record_preparation(queue, encoder, time);
+        self.record_preparation(queue, encoder, time, None);
         Ok(())
     }
 
@@ -1407,18 +1408,21 @@ impl Renderer {
         (width, height): (u32, u32),
         time: f32,
     ) -> Result<(), Error> {
-        if self.cloudscape.is_none() {
-            return self.prepare(queue, encoder, time);
-        }
         if !time.is_finite() {
             return Err(Error::NonFiniteTime { time });
         }
         camera.check()?;
+        if self.cloudscape.is_none() {
+            // One cloud: prepared as `prepare` does, the aerial perspective for this camera.
+            self.drawn_clouds = vec![self.single_cloud()];
+            self.record_preparation(queue, encoder, time, Some(camera.position()));
+            return Ok(());
+        }
         if width == 0 || height == 0 {
             return Err(Error::EmptyTarget { width, height });
         }
         self.select_clouds(device, queue, camera, (width, height), time);
-        self.record_preparation(queue, encoder, time);
+        self.record_preparation(queue, encoder, time, Some(camera.position()));
         Ok(())
     }
 
@@ -1430,6 +1434,7 @@ impl Renderer {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         time: f32,
+        eye: Option<Vec3>,
     ) {
         let slots = self.prepared_slots();
         for &slot in &slots {
@@ -1441,7 +1446,9 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
-        self.encode_atmosphere(queue, encoder, None);
+        // With the view's camera (`prepare_view`), the aerial perspective volume is built for it
+        // too: its uniforms are the frame's, written before this submission runs.
+        self.encode_atmosphere(queue, encoder, eye);
         self.encode_preparation(queue, encoder, time);
         self.prepared = Some((time.to_bits(), slots));
     }
@@ -1939,6 +1946,24 @@ impl Renderer {
     /// [`Renderer::spheres`]).
     pub fn noise(&self) -> Option<&NoiseVolume> {
         self.focus().map(|cloud| &*cloud.sized.noise)
+    }
+
+    /// The aerial perspective volume of the last frame or preparation, for a host's shaders
+    /// ([`crate::atmosphere::AERIAL_WGSL`]), where the atmosphere and its aerial perspective are
+    /// on and a view has been seen; else `None`. [`Renderer::prepare_view`] builds it for its
+    /// camera, so a host that draws its world between that and `render_frame` reads this
+    /// frame's.
+    pub fn aerial_perspective(&self) -> Option<crate::atmosphere::AerialPerspective<'_>> {
+        let air = &self.drawn.atmosphere;
+        if !(air.enabled && air.aerial_perspective && self.view.aerial_built) {
+            return None;
+        }
+        let (texture, view) = self.view.atmosphere.aerial();
+        Some(crate::atmosphere::AerialPerspective {
+            texture,
+            view,
+            km_per_unit: air.meters_per_unit * 1e-3,
+        })
     }
 
     /// The atmosphere's tables as last built (`passes/atmosphere.rs`): the transmittance

@@ -53,6 +53,8 @@ pub(crate) struct ViewTargets {
     /// The eye the atmosphere's sky was last seen from (a preparation ahead of a frame keeps
     /// it).
     pub(crate) atmosphere_eye: Vec3,
+    /// Whether the aerial perspective volume has been built for a view yet.
+    pub(crate) aerial_built: bool,
 }
 
 impl ViewTargets {
@@ -79,6 +81,7 @@ impl ViewTargets {
             scene_depth_on: false,
             atmosphere: AtmosphereTables::new(device, &pipelines.atmosphere),
             atmosphere_eye: Vec3::ZERO,
+            aerial_built: false,
         }
     }
 

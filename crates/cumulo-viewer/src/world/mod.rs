@@ -104,7 +104,7 @@ impl World {
             depth_view,
             &matrices,
             renderer.effective_settings(),
-            renderer.cloud_shadow(),
+            (renderer.cloud_shadow(), renderer.aerial_perspective()),
         );
         renderer.render_frame(
             device,

@@ -2,6 +2,7 @@
 //! between hills) as a mesh, drawn with its own depth buffer before the clouds, lit by cumulo's
 //! sun and shadowed through cumulo's shipped WGSL (`cumulo::shadow::WGSL`).
 
+use cumulo::atmosphere::AerialPerspective;
 use cumulo::scene::LightCamera;
 use cumulo::shadow::CloudShadow;
 use cumulo::{CameraMatrices, Lighting, Settings, TerrainSettings};
@@ -107,6 +108,8 @@ struct TerrainUniforms {
     ambient: [f32; 4],
     low: [f32; 4],
     high: [f32; 4],
+    /// The eye (xyz) and the atmosphere's km per world unit (w; 0: no aerial perspective).
+    aerial: [f32; 4],
     flags: [u32; 4],
 }
 
@@ -120,6 +123,9 @@ pub struct Terrain {
     uniforms: wgpu::Buffer,
     /// Bound where the settings make no shadow map.
     no_shadow: wgpu::TextureView,
+    /// Bound where there is no aerial perspective, and the sampler of the volume.
+    no_aerial: wgpu::TextureView,
+    aerial_sampler: wgpu::Sampler,
     format: wgpu::TextureFormat,
 }
 
@@ -131,7 +137,12 @@ impl Terrain {
         settings: &TerrainSettings,
     ) -> Self {
         let (vertices, indices) = mesh(settings);
-        let source = format!("{}\n{}", cumulo::shadow::WGSL, include_str!("terrain.wgsl"));
+        let source = format!(
+            "{}\n{}\n{}",
+            cumulo::shadow::WGSL,
+            cumulo::atmosphere::AERIAL_WGSL,
+            include_str!("terrain.wgsl")
+        );
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("Terrain::shader"),
             source: wgpu::ShaderSource::Wgsl(source.into()),
@@ -157,6 +168,22 @@ impl Terrain {
                         view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
             ],
@@ -216,6 +243,28 @@ impl Terrain {
                 view_formats: &[],
             })
             .create_view(&Default::default());
+        let no_aerial = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("Terrain::no_aerial"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::Rgba16Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default());
+        let aerial_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("Terrain::aerial_sampler"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
         Self {
             settings: settings.clone(),
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -237,6 +286,8 @@ impl Terrain {
                 mapped_at_creation: false,
             }),
             no_shadow,
+            no_aerial,
+            aerial_sampler,
             format,
         }
     }
@@ -247,7 +298,8 @@ impl Terrain {
     }
 
     /// Clears `target` and `depth`, and draws the terrain seen by `camera`, lit by the sun of
-    /// `settings` and shadowed by `shadow` (this frame's, from `Renderer::prepare`).
+    /// `settings`, shadowed by `shadow` (this frame's, from `Renderer::prepare`) and, in physical
+    /// lighting, seen through the air of `aerial` (`Renderer::aerial_perspective`).
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
@@ -258,7 +310,7 @@ impl Terrain {
         depth: &wgpu::TextureView,
         camera: &CameraMatrices,
         settings: &Settings,
-        shadow: Option<CloudShadow<'_>>,
+        (shadow, aerial): (Option<CloudShadow<'_>>, Option<AerialPerspective<'_>>),
     ) {
         let light = LightCamera::new(settings);
         let physical = settings.lighting == Lighting::Physical;
@@ -290,6 +342,10 @@ impl Terrain {
             ambient: ambient.to_array(),
             low: Vec3::from(t.low_color).extend(t.center[1]).to_array(),
             high: Vec3::from(t.high_color).extend(t.height).to_array(),
+            aerial: camera
+                .position()
+                .extend(aerial.map_or(0.0, |a| a.km_per_unit))
+                .to_array(),
             flags: [u32::from(!hdr && !self.format.is_srgb()), 0, 0, 0],
         };
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&uniforms));
@@ -306,6 +362,16 @@ impl Terrain {
                     resource: wgpu::BindingResource::TextureView(
                         shadow.map_or(&self.no_shadow, |s| s.view),
                     ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(
+                        aerial.map_or(&self.no_aerial, |a| a.view),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.aerial_sampler),
                 },
             ],
         });

@@ -17,12 +17,16 @@ struct Terrain {
     low: vec4f,
     // Reflectance on the hilltops; w = the hills' height.
     high: vec4f,
+    // The eye (xyz) and the atmosphere's km per world unit (w; 0: no aerial perspective).
+    aerial: vec4f,
     // x = 1 where the target needs the sRGB encoding written by the shader.
     flags: vec4u,
 }
 
 @group(0) @binding(0) var<uniform> terrain: Terrain;
 @group(0) @binding(1) var cloud_shadow_map: texture_2d<f32>;
+@group(0) @binding(2) var aerial_volume: texture_3d<f32>;
+@group(0) @binding(3) var aerial_sampler: sampler;
 
 struct VertexOutput {
     @builtin(position) clip: vec4f,
@@ -65,8 +69,14 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
         // Paper lighting: a share of ambient light plus the sun's color.
         color = albedo * (terrain.ambient.rgb + terrain.sun.rgb * direct);
     } else {
-        // Lambertian radiance: albedo / π (E_sun cos θ T) + albedo × the sky's mean radiance.
-        let radiance = albedo * (terrain.sun.rgb * direct / 3.14159265 + terrain.ambient.rgb);
+        // Lambertian radiance: albedo / π (E_sun cos θ T) + albedo × the sky's mean radiance;
+        // seen through the same air as the clouds (cumulo's aerial perspective, aerial.wgsl).
+        var radiance = albedo * (terrain.sun.rgb * direct / 3.14159265 + terrain.ambient.rgb);
+        if terrain.aerial.w > 0.0 {
+            let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler,
+                terrain.clip_from_world, terrain.aerial.xyz, terrain.aerial.w, in.world);
+            radiance = radiance * air.a + air.rgb;
+        }
         if mode > 1.5 {
             return vec4f(radiance, 1.0);
         }

@@ -289,8 +289,9 @@ pub struct AtmosphereTables {
     sky_view: Table,
     /// The clouds' ambient: physical lighting's `sky_top` and `sky_bottom` (two `vec4f`).
     ambient: wgpu::Buffer,
-    /// The aerial perspective volume, and the group its pass writes it through.
+    /// The aerial perspective volume, its view, and the group its pass writes it through.
     aerial: wgpu::Texture,
+    aerial_view: wgpu::TextureView,
     aerial_group: wgpu::BindGroup,
     builds: [wgpu::BindGroup; 4],
     /// Group 2 of the passes that draw the sky.
@@ -412,6 +413,7 @@ impl AtmosphereTables {
             sky_view,
             ambient,
             aerial,
+            aerial_view,
             aerial_group,
             builds,
             sky_group,
@@ -511,6 +513,11 @@ impl AtmosphereTables {
             &self.sky_view.texture,
             &self.aerial,
         ]
+    }
+
+    /// The aerial perspective volume and its view.
+    pub fn aerial(&self) -> (&wgpu::Texture, &wgpu::TextureView) {
+        (&self.aerial, &self.aerial_view)
     }
 
     /// The tables' bytes on the GPU.
