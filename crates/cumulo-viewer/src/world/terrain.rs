@@ -113,6 +113,49 @@ struct TerrainUniforms {
     flags: [u32; 4],
 }
 
+/// A fragment shader's float texture at `binding`.
+fn texture_entry(
+    binding: u32,
+    view_dimension: wgpu::TextureViewDimension,
+    filterable: bool,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable },
+            view_dimension,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// A texture of one texel, bound where there is nothing to read.
+fn one_texel(
+    device: &wgpu::Device,
+    label: &str,
+    dimension: wgpu::TextureDimension,
+    format: wgpu::TextureFormat,
+) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size: wgpu::Extent3d {
+                width: 1,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension,
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
 /// The terrain's mesh, pipeline and uniforms.
 pub struct Terrain {
     settings: TerrainSettings,
@@ -160,26 +203,8 @@ impl Terrain {
                     },
                     count: None,
                 },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
+                texture_entry(1, wgpu::TextureViewDimension::D2, false),
+                texture_entry(2, wgpu::TextureViewDimension::D3, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -227,38 +252,18 @@ impl Terrain {
             multiview_mask: None,
             cache: None,
         });
-        let no_shadow = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("Terrain::no_shadow"),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::Rgba32Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
-        let no_aerial = device
-            .create_texture(&wgpu::TextureDescriptor {
-                label: Some("Terrain::no_aerial"),
-                size: wgpu::Extent3d {
-                    width: 1,
-                    height: 1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format: wgpu::TextureFormat::Rgba16Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            })
-            .create_view(&Default::default());
+        let no_shadow = one_texel(
+            device,
+            "Terrain::no_shadow",
+            wgpu::TextureDimension::D2,
+            wgpu::TextureFormat::Rgba32Float,
+        );
+        let no_aerial = one_texel(
+            device,
+            "Terrain::no_aerial",
+            wgpu::TextureDimension::D3,
+            wgpu::TextureFormat::Rgba16Float,
+        );
         let aerial_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("Terrain::aerial_sampler"),
             mag_filter: wgpu::FilterMode::Linear,
