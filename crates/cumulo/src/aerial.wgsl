@@ -15,6 +15,28 @@
 const CUMULO_AERIAL_SIZE: f32 = 32.0;
 const CUMULO_AERIAL_DISTANCE_KM: f32 = 128.0;
 
+// The slices' distance (km) from the eye at share `w` of the volume's depth (growing with the
+// square of the distance), and its inverse.
+fn cumulo_aerial_distance(w: f32) -> f32 {
+    return CUMULO_AERIAL_DISTANCE_KM * w * w;
+}
+
+fn cumulo_aerial_depth(km: f32) -> f32 {
+    return sqrt(max(km, 0.0) / CUMULO_AERIAL_DISTANCE_KM);
+}
+
+// The volume at `ndc` (the view's normalized device coordinates) and `km` from the eye: the
+// air's light toward the eye (rgb) and its transmittance (a).
+fn cumulo_aerial_at(volume: texture_3d<f32>, volume_sampler: sampler, ndc: vec2f, km: f32) -> vec4f {
+    let w = cumulo_aerial_depth(km) * CUMULO_AERIAL_SIZE;
+    // Texel centres: slice k (its end's value) at depth k + 0.5.
+    let uvw = vec3f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, (w - 0.5) / CUMULO_AERIAL_SIZE);
+    let air = textureSampleLevel(volume, volume_sampler, saturate(uvw), 0.0);
+    // Before the first slice's end, the air fades in from none at the eye.
+    let near = saturate(w);
+    return vec4f(air.rgb * near, mix(1.0, air.a, near));
+}
+
 // The air between `eye` and world point `world` seen by the view `clip_from_world`: its light
 // toward the eye (rgb) and its transmittance (a).
 fn cumulo_aerial_perspective(
@@ -27,12 +49,5 @@ fn cumulo_aerial_perspective(
 ) -> vec4f {
     let clip = clip_from_world * vec4f(world, 1.0);
     let ndc = clip.xy / max(abs(clip.w), 1e-6);
-    let km = distance(world, eye) * km_per_unit;
-    let w = sqrt(max(km, 0.0) / CUMULO_AERIAL_DISTANCE_KM) * CUMULO_AERIAL_SIZE;
-    // Texel centres: slice k (its end's value) at depth k + 0.5.
-    let uvw = vec3f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, (w - 0.5) / CUMULO_AERIAL_SIZE);
-    let air = textureSampleLevel(volume, volume_sampler, saturate(uvw), 0.0);
-    // Before the first slice's end, the air fades in from none at the eye.
-    let near = saturate(w);
-    return vec4f(air.rgb * near, mix(1.0, air.a, near));
+    return cumulo_aerial_at(volume, volume_sampler, ndc, distance(world, eye) * km_per_unit);
 }

@@ -265,10 +265,7 @@ pub fn apply(settings: &Settings) -> Settings {
     if !day.enabled {
         return out;
     }
-    let mut light = daylight(day);
-    if settings.atmosphere.enabled {
-        light.sun_color = sun_through_atmosphere(settings, &light);
-    }
+    let light = light_of(settings);
     let centre = Vec3::from(settings.volume.position);
     let offset = light.sun_direction * day.sun_distance;
     out.sun.position = (centre + offset).to_array();
@@ -291,15 +288,20 @@ pub fn apply(settings: &Settings) -> Settings {
     out
 }
 
-/// With `[atmosphere]` enabled, the sun's colour at the cloud (at the height of the volume's
-/// centre) through the atmosphere's air instead of the air-mass model: its transmittance from
-/// there toward the sun over the overhead sun's at the ground (white-balanced as
-/// [`Daylight::sun_color`] is); 0 where the planet hides the sun.
-fn sun_through_atmosphere(settings: &Settings, light: &Daylight) -> Vec3 {
+/// The light of `settings`' moment ([`daylight`]); with `[atmosphere]` enabled, the sun's
+/// colour at the cloud (at the height of the volume's centre) through the atmosphere's air
+/// instead of the air-mass model, white-balanced as [`Daylight::sun_color`] is (the sun above
+/// the air is [`crate::atmosphere::AtmosphereSettings::sun_above_air`]); 0 where the planet hides
+/// the sun.
+fn light_of(settings: &Settings) -> Daylight {
+    let mut light = daylight(&settings.daylight);
     let air = &settings.atmosphere;
-    let altitude = air.altitude_km(settings.volume.position[1]);
-    let overhead = air.transmittance(0.0, 1.0).max(Vec3::splat(1e-6));
-    air.transmittance(altitude, light.sun_direction.y) / overhead
+    if air.enabled {
+        let altitude = air.altitude_km(settings.volume.position[1]);
+        light.sun_color =
+            air.sun_above_air() * air.transmittance(altitude, light.sun_direction.y) / NOON_SUN;
+    }
+    light
 }
 
 /// A colour scaled so that its largest channel is 1 (black stays black).
@@ -319,10 +321,7 @@ pub fn paper_tint(settings: &Settings) -> [f32; 3] {
     if !settings.daylight.enabled {
         return [1.0; 3];
     }
-    let mut light = daylight(&settings.daylight);
-    if settings.atmosphere.enabled {
-        light.sun_color = sun_through_atmosphere(settings, &light);
-    }
+    let light = light_of(settings);
     let up = ((light.elevation_degrees + 4.0) / 6.0).clamp(0.0, 1.0);
     let up = up * up * (3.0 - 2.0 * up);
     let night = (chroma(light.sky_zenith) + Vec3::ONE) / 6.0;

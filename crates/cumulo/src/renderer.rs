@@ -32,7 +32,7 @@ use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
 use crate::pipelines::Pipelines;
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
-use crate::scene::{Camera, Sphere};
+use crate::scene::{Camera, LightCamera, Sphere};
 use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::shadow::CloudShadow;
 use crate::sky_shadow::{
@@ -554,7 +554,14 @@ impl Renderer {
         // 3. Each cloud's uniforms and billboards; the atmosphere's tables and the clouds'
         //    ambient.
         self.write_uniforms(device, queue, frame, performance.early_termination);
-        self.encode_atmosphere(queue, encoder, Some(frame.camera.position()));
+        // A `prepare_view` that built the aerial perspective volume for this camera leaves it.
+        let aerial_prepared = std::mem::take(&mut self.view.aerial_prepared) && prepared_ahead;
+        self.encode_atmosphere(
+            queue,
+            encoder,
+            Some(frame.camera.position()),
+            !aerial_prepared,
+        );
         // 4. Prepare every cloud.
         if !prepared_ahead {
             self.encode_preparation(queue, encoder, frame.time);
@@ -756,20 +763,22 @@ impl Renderer {
     /// The atmosphere's values for the eye at `eye` (or the last frame's, for a preparation
     /// ahead of its frame) and this frame's sun and clouds, its tables and the clouds' ambient
     /// where the air, the sun, the eye's or the clouds' altitude changed
-    /// (`passes/atmosphere.rs`), and that ambient copied into every prepared cloud's uniforms.
+    /// (`passes/atmosphere.rs`), and that ambient copied into every prepared cloud's uniforms;
+    /// the aerial perspective volume for the camera at `eye` where `aerial_for_camera`. Says
+    /// whether it built the volume.
     fn encode_atmosphere(
         &mut self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         eye: Option<Vec3>,
-    ) {
-        // The aerial perspective volume follows the frame's camera (a preparation has none).
-        let frame_camera = eye.is_some();
+        aerial_for_camera: bool,
+    ) -> bool {
+        // The aerial perspective volume follows the camera given (`prepare` has none).
+        let frame_camera = eye.is_some() && aerial_for_camera;
         let eye = eye.unwrap_or(self.view.atmosphere_eye);
         self.view.atmosphere_eye = eye;
         let lit = &self.effective;
-        let sun =
-            (Vec3::from(lit.sun.position) - Vec3::from(lit.volume.position)).normalize_or(Vec3::Y);
+        let sun = -LightCamera::new(lit).direction;
         let disc = &self.drawn.sun;
         let distance = Vec3::from(disc.position).distance(eye).max(1e-3);
         let radius = if disc.visible {
@@ -779,14 +788,11 @@ impl Renderer {
         };
         // The clouds' ambient is seen from their mean height.
         let slots = self.prepared_slots();
-        let heights: Vec<f32> = slots
-            .iter()
-            .map(|&slot| self.pool.slots()[slot].cloud.settings.volume.position[1])
-            .collect();
-        let clouds_y = if heights.is_empty() {
+        let clouds_y = if slots.is_empty() {
             lit.volume.position[1]
         } else {
-            heights.iter().sum::<f32>() / heights.len() as f32
+            let height = |&slot: &usize| self.pool.slots()[slot].cloud.settings.volume.position[1];
+            slots.iter().map(height).sum::<f32>() / slots.len() as f32
         };
         let air = &self.drawn.atmosphere;
         let values = AtmosphereUniforms::new(air, [eye.y, clouds_y], sun, radius);
@@ -827,6 +833,7 @@ impl Renderer {
                 }
             }
         }
+        aerial_span.is_some()
     }
 
     /// This frame's uniforms: the view's (its background's settings), then each drawn cloud's,
@@ -1448,7 +1455,7 @@ impl Renderer {
         }
         // With the view's camera (`prepare_view`), the aerial perspective volume is built for it
         // too: its uniforms are the frame's, written before this submission runs.
-        self.encode_atmosphere(queue, encoder, eye);
+        self.view.aerial_prepared = self.encode_atmosphere(queue, encoder, eye, true);
         self.encode_preparation(queue, encoder, time);
         self.prepared = Some((time.to_bits(), slots));
     }
@@ -1653,10 +1660,10 @@ impl Renderer {
             .and_then(|t| t.render_pass(CLOUDS, span));
         // Behind a host's scene, or from the atmosphere, the sky is drawn where the scene has
         // no geometry.
-        let sky_behind_scene = self.background == Background::Sky
+        let fill_sky = self.background == Background::Sky
             && (self.view.scene_depth_on || self.drawn.atmosphere.enabled);
         let clear = match self.background {
-            Background::Sky if !sky_behind_scene => Some(wgpu::Color { r, g, b, a: 1.0 }),
+            Background::Sky if !fill_sky => Some(wgpu::Color { r, g, b, a: 1.0 }),
             Background::Sky | Background::Keep => None,
             Background::Transparent(_) => Some(wgpu::Color::TRANSPARENT),
         };
@@ -1670,7 +1677,7 @@ impl Renderer {
                 multiview_mask: None,
             })
             .forget_lifetime();
-        if sky_behind_scene {
+        if fill_sky {
             self.pipelines.sky.fill(
                 &mut pass,
                 self.view_group(),

@@ -53,8 +53,10 @@ pub(crate) struct ViewTargets {
     /// The eye the atmosphere's sky was last seen from (a preparation ahead of a frame keeps
     /// it).
     pub(crate) atmosphere_eye: Vec3,
-    /// Whether the aerial perspective volume has been built for a view yet.
+    /// Whether the aerial perspective volume has been built for a view yet, and whether this
+    /// frame's `prepare_view` built it for its camera.
     pub(crate) aerial_built: bool,
+    pub(crate) aerial_prepared: bool,
 }
 
 impl ViewTargets {
@@ -82,6 +84,7 @@ impl ViewTargets {
             atmosphere: AtmosphereTables::new(device, &pipelines.atmosphere),
             atmosphere_eye: Vec3::ZERO,
             aerial_built: false,
+            aerial_prepared: false,
         }
     }
 

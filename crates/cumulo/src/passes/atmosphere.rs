@@ -12,12 +12,18 @@ use super::{
 use crate::atmosphere::AtmosphereUniforms;
 use crate::uniforms::FrameUniforms;
 
-const ATMOSPHERE_WGSL: &str = include_str!("atmosphere.wgsl");
+/// The medium and the tables' coordinates, after the aerial perspective's lookup (the hosts'
+/// `aerial.wgsl`, whose slices the volume's pass and the clouds share).
+const ATMOSPHERE_WGSL: &str = concat!(
+    include_str!("../aerial.wgsl"),
+    include_str!("atmosphere.wgsl")
+);
 const LOOKUP_WGSL: &str = include_str!("atmosphere_lookup.wgsl");
 const SCATTERING_WGSL: &str = include_str!("atmosphere_scattering.wgsl");
 /// The sky per pixel from the tables, for a pass that binds [`AtmosphereTables::sky_group`] as
 /// its group 2.
 pub(crate) const ATMOSPHERE_SKY_WGSL: &str = concat!(
+    include_str!("../aerial.wgsl"),
     include_str!("atmosphere.wgsl"),
     include_str!("atmosphere_lookup.wgsl"),
     include_str!("atmosphere_sky.wgsl"),

@@ -26,20 +26,7 @@ const ATMOSPHERE_PI: f32 = 3.14159265;
 const TRANSMITTANCE_SIZE: vec2f = vec2f(256.0, 64.0);
 const MULTIPLE_SIZE: vec2f = vec2f(64.0, 32.0);
 const SKY_VIEW_SIZE: vec2f = vec2f(192.0, 108.0);
-// The aerial perspective volume's columns and slices per side, and the distance its last slice
-// ends at, km.
-const AERIAL_SIZE: f32 = 32.0;
-const AERIAL_DISTANCE: f32 = 128.0;
-
-// The distance (km) from the eye at share `w` of the aerial perspective volume's depth
-// (slices growing with the square of the distance), and its inverse.
-fn air_aerial_distance(w: f32) -> f32 {
-    return AERIAL_DISTANCE * w * w;
-}
-
-fn air_aerial_depth(distance: f32) -> f32 {
-    return sqrt(max(distance, 0.0) / AERIAL_DISTANCE);
-}
+// The aerial perspective volume's size and slices: aerial.wgsl (composed before this file).
 
 // The medium at `altitude` km: scattering of Rayleigh (rgb) and Mie (a), and the extinction.
 struct AirMedium {

@@ -1,5 +1,5 @@
 // The aerial perspective volume (Hillaire 2020, §5.4): over the view's frustum, 32x32 columns
-// of the screen by 32 slices of distance from the eye (slice k ends at AERIAL_DISTANCE
+// of the screen by 32 slices of distance from the eye (slice k ends at CUMULO_AERIAL_DISTANCE_KM
 // ((k + 1) / 32)² km: finer near the eye), the light the air between the eye and there
 // scatters toward the eye (rgb) and its transmittance (a, the mean of the channels'), through
 // each column's centre. After the frame's uniforms (group 0: the view's camera) and the
@@ -17,10 +17,10 @@ const AERIAL_STEPS: u32 = 2u;
 
 @compute @workgroup_size(8, 8)
 fn build_aerial(@builtin(global_invocation_id) id: vec3u) {
-    if any(vec2f(id.xy) >= vec2f(AERIAL_SIZE)) {
+    if any(vec2f(id.xy) >= vec2f(CUMULO_AERIAL_SIZE)) {
         return;
     }
-    let uv = (vec2f(id.xy) + 0.5) / f32(AERIAL_SIZE);
+    let uv = (vec2f(id.xy) + 0.5) / CUMULO_AERIAL_SIZE;
     let ray = view_ray_ndc(vec2f(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0));
     let direction = ray.direction;
     let sun = atmosphere.sun_direction.xyz;
@@ -31,8 +31,8 @@ fn build_aerial(@builtin(global_invocation_id) id: vec3u) {
     var through = vec3f(1.0);
     var light = vec3f(0.0);
     var t = 0.0;
-    for (var k = 0u; k < u32(AERIAL_SIZE); k++) {
-        let end = air_aerial_distance(f32(k + 1u) / f32(AERIAL_SIZE));
+    for (var k = 0u; k < u32(CUMULO_AERIAL_SIZE); k++) {
+        let end = cumulo_aerial_distance(f32(k + 1u) / CUMULO_AERIAL_SIZE);
         let dt = (end - t) / f32(AERIAL_STEPS);
         for (var j = 0u; j < AERIAL_STEPS; j++) {
             let p = origin + direction * (t + (f32(j) + 0.5) * dt);

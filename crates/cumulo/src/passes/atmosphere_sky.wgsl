@@ -47,18 +47,11 @@ fn atmosphere_sun_disc(direction: vec3f) -> vec3f {
 
 // The air between the eye and a point `distance` world units along the view ray through `ndc`
 // (the view's normalized device coordinates): the light it scatters toward the eye (rgb) and
-// its transmittance (a); no air (0, 1) where the atmosphere or its aerial perspective is off. From the aerial
-// perspective volume: its first slice, nearer than its end, fades in from the eye.
+// its transmittance (a); no air (0, 1) where the atmosphere or its aerial perspective is off.
+// The same lookup as a host's (aerial.wgsl).
 fn atmosphere_aerial(ndc: vec2f, distance: f32) -> vec4f {
     if !atmosphere_drawn() || atmosphere.night.w < 0.5 {
         return vec4f(0.0, 0.0, 0.0, 1.0);
     }
-    let km = distance * atmosphere.radii.z;
-    let w = air_aerial_depth(km) * AERIAL_SIZE;
-    // Texel centres: slice k (its end's value) at depth k + 0.5.
-    let uvw = vec3f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5, (w - 0.5) / AERIAL_SIZE);
-    let air = textureSampleLevel(aerial_lut, atmosphere_sampler, saturate(uvw), 0.0);
-    // Before the first slice's end, the air fades in linearly from none at the eye.
-    let near = saturate(w);
-    return vec4f(air.rgb * near, mix(1.0, air.a, near));
+    return cumulo_aerial_at(aerial_lut, atmosphere_sampler, ndc, distance * atmosphere.radii.z);
 }
