@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 15] = [
+pub const SWEEP_NAMES: [&str; 16] = [
     "billboards",
     "size",
     "volume",
@@ -296,6 +296,7 @@ pub const SWEEP_NAMES: [&str; 15] = [
     "clouds",
     "gathering",
     "atmosphere",
+    "shafts",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -433,6 +434,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 "off" => false,
                 "on" => true,
                 other => bail!("sweep atmosphere: `{other}` is not `off` or `on`"),
+            }
+        }
+        "shafts" => {
+            plan.settings.atmosphere.light_shafts = match value {
+                "off" => false,
+                "on" => true,
+                other => bail!("sweep shafts: `{other}` is not `off` or `on`"),
             }
         }
         "scene" => {
@@ -715,6 +723,11 @@ mod tests {
                 .enabled
         );
         assert!(apply_sweep(&plan, "atmosphere", "maybe").is_err());
+        for (value, on) in [("off", false), ("on", true)] {
+            let swept = apply_sweep(&plan, "shafts", value).expect("valid");
+            assert_eq!(swept.settings.atmosphere.light_shafts, on);
+        }
+        assert!(apply_sweep(&plan, "shafts", "1").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),

@@ -260,7 +260,7 @@ struct BenchArgs {
     orbit: bool,
     /// Also measure with one variable changed, e.g. billboards=10,50,200 or size=640x360,1280x720
     /// (volume=…, light-map=…, steps=…, lighting=paper,physical, multiple=octaves,photons,
-    /// gathering=0,1, atmosphere=off,on too); repeatable.
+    /// gathering=0,1, atmosphere=off,on, shafts=off,on too); repeatable.
     #[arg(long)]
     sweep: Vec<bench::Sweep>,
     /// Write the measurements as JSON to this file as well.

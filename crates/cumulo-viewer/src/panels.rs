@@ -424,6 +424,14 @@ fn atmosphere(ui: &mut Ui, editor: &mut SettingsEditor) {
             &mut air.aerial_perspective,
             "aerial perspective (the clouds seen through the air)",
         );
+        ui.checkbox(
+            &mut air.light_shafts,
+            "light shafts (the clouds' shadows in the air; needs shadows)",
+        );
+        ui.add_enabled(
+            air.light_shafts,
+            Slider::new(&mut air.shaft_pixels, 2..=64).text("light shafts: pixels per column"),
+        );
     });
 }
 

@@ -1,7 +1,8 @@
 //! Embedding cumulo in your own wgpu program (docs/INTEGRATION.md): the program draws its own
 //! world, a ground and a tower reaching into the cloud, with its own depth buffer, lit by the
-//! sun and shadowed by the cloud; then cumulo adds the cloud, hidden by the tower where the
-//! tower is in front, and its sky behind everything. Headless; writes a PNG.
+//! sun in physical lighting's units, shadowed by the cloud and seen through cumulo's air (its
+//! aerial perspective, light shafts included); then cumulo adds the cloud, hidden by the tower
+//! where the tower is in front, and its sky behind everything. Headless; writes a PNG.
 //!
 //! ```sh
 //! cargo run --release -p cumulo --example embed -- embed.png
@@ -16,11 +17,24 @@ const HEIGHT: u32 = 540;
 const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// The world's shader: cumulo's shadow lookup (`cumulo::shadow::WGSL`) is included before it.
+/// The world's shader: cumulo's shadow lookup (`cumulo::shadow::WGSL`) and aerial perspective
+/// (`cumulo::atmosphere::AERIAL_WGSL`) are included before it.
 const WORLD_WGSL: &str = "
-struct World { clip_from_world: mat4x4f, map_from_world: mat4x4f, to_sun: vec4f }
+struct World {
+    clip_from_world: mat4x4f,
+    map_from_world: mat4x4f,
+    // Toward the sun (xyz); the exposure (w).
+    to_sun: vec4f,
+    // The sun's irradiance (rgb) and the sky's mean radiance (physical lighting's units).
+    sun: vec4f,
+    sky: vec4f,
+    // The eye (xyz) and the atmosphere's kilometres per world unit (w).
+    eye: vec4f,
+}
 @group(0) @binding(0) var<uniform> world: World;
 @group(0) @binding(1) var cloud_shadow_map: texture_2d<f32>;
+@group(0) @binding(2) var aerial_volume: texture_3d<f32>;
+@group(0) @binding(3) var aerial_sampler: sampler;
 
 struct Out { @builtin(position) clip: vec4f, @location(0) position: vec3f,
              @location(1) normal: vec3f, @location(2) color: vec3f }
@@ -33,7 +47,14 @@ struct Out { @builtin(position) clip: vec4f, @location(0) position: vec3f,
     // How much sunlight reaches this point through the clouds: cumulo's shadow map.
     let sunlight = cumulo_cloud_transmittance(cloud_shadow_map, world.map_from_world, in.position);
     let direct = max(dot(normalize(in.normal), world.to_sun.xyz), 0.0) * sunlight;
-    return vec4f(in.color * (0.25 + 0.9 * direct), 1.0);
+    // A Lambertian surface's radiance, seen through the air between the eye and it.
+    var radiance = in.color * (world.sun.rgb * direct / 3.14159265 + world.sky.rgb);
+    let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler, world.clip_from_world,
+                                        world.eye.xyz, world.eye.w, in.position);
+    radiance = radiance * air.a + air.rgb;
+    // The exposure and the tone map cumulo's physical lighting uses (ACES, fitted).
+    let x = radiance * world.to_sun.w;
+    return vec4f(saturate((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)), 1.0);
 }";
 
 /// A box's 36 vertices (position, normal, color) from `min` to `max`.
@@ -105,9 +126,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     }))?;
 
-    // 2. cumulo's renderer, for your target's format, and its settings (a preset here).
+    // 2. cumulo's renderer, for your target's format, and its settings (a preset here): the
+    //    sun from the time of day, the sky and the haze from the atmosphere (one world unit
+    //    for 100 m, the ground at y = -12).
     let mut settings = cumulo::presets::preset("cumulus-physical")?;
-    settings.sun.position = [5.0, 40.0, -25.0];
+    settings.daylight.enabled = true;
+    settings.daylight.azimuth_degrees = 320.0;
+    settings.daylight.elevation_degrees = 50.0;
+    settings.atmosphere.enabled = true;
+    settings.atmosphere.ground_height = -12.0;
+    settings.atmosphere.mie_scattering = 0.01;
     let mut clouds = cumulo::Renderer::new(&device, &queue, FORMAT, &settings)?;
 
     // 3. Your world: a ground under the cloud and a tower reaching into it.
@@ -128,7 +156,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("world"),
-        source: wgpu::ShaderSource::Wgsl(format!("{}{WORLD_WGSL}", cumulo::shadow::WGSL).into()),
+        source: wgpu::ShaderSource::Wgsl(
+            format!(
+                "{}{}{WORLD_WGSL}",
+                cumulo::shadow::WGSL,
+                cumulo::atmosphere::AERIAL_WGSL
+            )
+            .into(),
+        ),
     });
     let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some("world"),
@@ -189,16 +224,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let time = 0.0;
 
-    // 4. One frame: cumulo's preparation (voxelization and this frame's shadow map), your
-    //    world reading the shadow map, then the clouds with your depth.
+    // 4. One frame: cumulo's preparation for your camera (voxelization, this frame's shadow
+    //    map, the aerial perspective volume), your world reading them, then the clouds with
+    //    your depth.
     let mut encoder = device.create_command_encoder(&Default::default());
-    clouds.prepare(&queue, &mut encoder, time)?;
+    clouds.prepare_view(
+        &device,
+        &queue,
+        &mut encoder,
+        &camera,
+        (WIDTH, HEIGHT),
+        time,
+    )?;
     let shadow = clouds.cloud_shadow().ok_or("shadows are on by default")?;
-    let to_sun =
-        (Vec3::from(settings.sun.position) - Vec3::from(settings.volume.position)).normalize();
+    let air = clouds.aerial_perspective().ok_or("the atmosphere is on")?;
+    // The light as cumulo lights the cloud (the time of day applied).
+    let lit = clouds.effective_settings();
+    let to_sun = cumulo::daylight::direction(
+        settings.daylight.azimuth_degrees,
+        settings.daylight.elevation_degrees,
+    );
+    let sky = (Vec3::from(lit.physical.sky_top) + Vec3::from(lit.physical.sky_bottom)) * 0.5;
     let mut uniforms = camera.clip_from_world().to_cols_array().to_vec();
     uniforms.extend(shadow.map_from_world.to_cols_array());
-    uniforms.extend([to_sun.x, to_sun.y, to_sun.z, 0.0]);
+    uniforms.extend(to_sun.extend(lit.physical.exposure).to_array());
+    uniforms.extend(
+        Vec3::from(lit.physical.sun_irradiance)
+            .extend(0.0)
+            .to_array(),
+    );
+    uniforms.extend(sky.extend(0.0).to_array());
+    uniforms.extend(camera.position().extend(air.km_per_unit).to_array());
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
     let uniform_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("world uniforms"),
         contents: bytemuck::cast_slice(&uniforms),
@@ -215,6 +276,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             wgpu::BindGroupEntry {
                 binding: 1,
                 resource: wgpu::BindingResource::TextureView(shadow.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(air.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::Sampler(&sampler),
             },
         ],
     });

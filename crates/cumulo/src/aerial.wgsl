@@ -1,16 +1,19 @@
 // cumulo's aerial perspective, for a host's shaders (docs/SKY.md, "The atmosphere"). Include
 // this text in a shader, bind the renderer's aerial perspective volume
-// (`Renderer::aerial_perspective`: a 32x32x32 `rgba16float` 3D texture, with a filtering
+// (`Renderer::aerial_perspective`: an `rgba16float` 3D texture of 32 slices, with a filtering
 // sampler) and pass the view's matrix, its eye, and the atmosphere's kilometres per world unit:
 //
 //   let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler, clip_from_world, eye,
 //                                       km_per_unit, world_position);
 //   radiance = radiance * air.a + air.rgb;   // in physical lighting's units, before exposure
 //
-// The volume holds, over the view's frustum (32x32 columns of the screen by 32 slices of
-// distance from the eye, slice k ending at 128 ((k + 1) / 32)² km), the light the air between
-// the eye and there scatters toward the eye (rgb) and its transmittance (a). It is built for
-// the frame's camera by `Renderer::prepare_view` (or the frame before, without it).
+// The volume holds, over the view's frustum (columns of the screen, 32x32 or with the light
+// shafts one per `atmosphere.shaft_pixels` of the target, by 32 slices of distance from the
+// eye, slice k ending at 128 ((k + 1) / 32)² km), the light the air between the eye and there
+// scatters toward the eye (rgb) and its transmittance (a). With the light shafts, that light
+// is what reaches the air past the clouds' shadows, so a host's world shows the shafts in
+// front of it and none behind it. It is built for the frame's camera by
+// `Renderer::prepare_view` (or the frame before, without it), after the frame's shadow maps.
 
 const CUMULO_AERIAL_SIZE: f32 = 32.0;
 const CUMULO_AERIAL_DISTANCE_KM: f32 = 128.0;

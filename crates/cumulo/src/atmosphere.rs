@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::daylight::{NIGHT_SKY, NOON_SUN};
 use crate::error::SettingsError;
-use crate::settings::{in_range, vec3_in};
+use crate::settings::{count_in, in_range, vec3_in};
 
 /// `[atmosphere]`: the air the sky is drawn from. The defaults are Earth's, as Hillaire (2020)
 /// tabulates them (the coefficients per kilometre at 680, 550 and 440 nm).
@@ -62,6 +62,14 @@ pub struct AtmosphereSettings {
     /// Physical lighting's clouds seen through the air between the eye and them (dimmed, and
     /// the air's light added).
     pub aerial_perspective: bool,
+    /// Light shafts: the sunlight the clouds' shadows (the shadow map, `shadows.enabled`) take
+    /// from the air along each view ray, taken from the sky behind them, from the aerial
+    /// perspective of the clouds and of the host's world (which then end at its depth).
+    pub light_shafts: bool,
+    /// The light shafts' resolution: target pixels per column of the aerial perspective volume
+    /// they are built in, across and down, a whole number in [2, 64] (8: 160x90 columns at
+    /// 1280x720; never fewer than 32 each way).
+    pub shaft_pixels: u32,
 }
 
 impl Default for AtmosphereSettings {
@@ -84,6 +92,8 @@ impl Default for AtmosphereSettings {
             ground_height: 0.0,
             limb_darkening: 0.6,
             aerial_perspective: true,
+            light_shafts: true,
+            shaft_pixels: 8,
         }
     }
 }
@@ -151,6 +161,7 @@ impl AtmosphereSettings {
             100_000.0,
         )?;
         in_range("atmosphere.limb_darkening", self.limb_darkening, 0.0, 1.0)?;
+        count_in("atmosphere.shaft_pixels", self.shaft_pixels, 2, 64)?;
         Ok(())
     }
 
@@ -250,7 +261,8 @@ pub struct AtmosphereUniforms {
     /// radius (radians, 0: no disc); the clouds' altitude, km (where their ambient is seen
     /// from).
     pub eye: [f32; 4],
-    /// The unit direction toward the sun (xyz); unused.
+    /// The unit direction toward the sun (xyz); 1 where the light shafts are drawn (the sky
+    /// takes the shadows' loss from the aerial perspective's pass).
     pub sun_direction: [f32; 4],
     /// The night's floor of sky radiance (rgb); 1 where the clouds are seen through the air
     /// (aerial perspective).
@@ -291,7 +303,10 @@ impl AtmosphereUniforms {
                 sun_radius,
                 s.altitude_km(clouds_y),
             ],
-            sun_direction: rgb(sun_direction.normalize_or(Vec3::Y).to_array(), 0.0),
+            sun_direction: rgb(
+                sun_direction.normalize_or(Vec3::Y).to_array(),
+                if s.light_shafts { 1.0 } else { 0.0 },
+            ),
             night: rgb(NIGHT_SKY, if s.aerial_perspective { 1.0 } else { 0.0 }),
         }
     }
@@ -307,7 +322,7 @@ impl AtmosphereUniforms {
             && self.sun_above_air == other.sun_above_air
             && self.radii[..2] == other.radii[..2]
             && self.night == other.night;
-        let sun = self.sun_direction == other.sun_direction;
+        let sun = self.sun_direction[..3] == other.sun_direction[..3];
         let view = air && sun && self.eye[0] == other.eye[0];
         let ambient = air && sun && self.eye[3] == other.eye[3];
         (air, view, ambient)
@@ -373,7 +388,7 @@ mod tests {
     #[test]
     fn values_out_of_range_are_refused_by_name() {
         type Change = fn(&mut AtmosphereSettings);
-        let cases: [(&str, Change); 18] = [
+        let cases: [(&str, Change); 20] = [
             ("atmosphere.planet_radius_km", |a| a.planet_radius_km = 10.0),
             ("atmosphere.thickness_km", |a| a.thickness_km = 0.5),
             ("atmosphere.rayleigh_scattering.z", |a| {
@@ -402,6 +417,8 @@ mod tests {
             ("atmosphere.ground_height", |a| a.ground_height = 1e6),
             ("atmosphere.limb_darkening", |a| a.limb_darkening = 1.5),
             ("atmosphere.limb_darkening", |a| a.limb_darkening = f32::NAN),
+            ("atmosphere.shaft_pixels", |a| a.shaft_pixels = 1),
+            ("atmosphere.shaft_pixels", |a| a.shaft_pixels = 65),
         ];
         for (key, change) in cases {
             let mut air = AtmosphereSettings::default();

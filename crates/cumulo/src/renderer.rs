@@ -554,17 +554,15 @@ impl Renderer {
         // 3. Each cloud's uniforms and billboards; the atmosphere's tables and the clouds'
         //    ambient.
         self.write_uniforms(device, queue, frame, performance.early_termination);
-        // A `prepare_view` that built the aerial perspective volume for this camera leaves it.
+        self.encode_atmosphere(queue, encoder, Some(frame.camera.position()));
+        // 4. Prepare every cloud; then the aerial perspective and light shafts through their
+        //    shadows (a `prepare_view` that built them for this camera leaves them).
         let aerial_prepared = std::mem::take(&mut self.view.aerial_prepared) && prepared_ahead;
-        self.encode_atmosphere(
-            queue,
-            encoder,
-            Some(frame.camera.position()),
-            !aerial_prepared,
-        );
-        // 4. Prepare every cloud.
         if !prepared_ahead {
             self.encode_preparation(queue, encoder, frame.time);
+        }
+        if !aerial_prepared {
+            self.encode_aerial(device, queue, encoder, size);
         }
         self.prepared = None;
         // 5. The scene depth.
@@ -763,18 +761,13 @@ impl Renderer {
     /// The atmosphere's values for the eye at `eye` (or the last frame's, for a preparation
     /// ahead of its frame) and this frame's sun and clouds, its tables and the clouds' ambient
     /// where the air, the sun, the eye's or the clouds' altitude changed
-    /// (`passes/atmosphere.rs`), and that ambient copied into every prepared cloud's uniforms;
-    /// the aerial perspective volume for the camera at `eye` where `aerial_for_camera`. Says
-    /// whether it built the volume.
+    /// (`passes/atmosphere.rs`), and that ambient copied into every prepared cloud's uniforms.
     fn encode_atmosphere(
         &mut self,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         eye: Option<Vec3>,
-        aerial_for_camera: bool,
-    ) -> bool {
-        // The aerial perspective volume follows the camera given (`prepare` has none).
-        let frame_camera = eye.is_some() && aerial_for_camera;
+    ) {
         let eye = eye.unwrap_or(self.view.atmosphere_eye);
         self.view.atmosphere_eye = eye;
         let lit = &self.effective;
@@ -797,34 +790,17 @@ impl Renderer {
         let air = &self.drawn.atmosphere;
         let values = AtmosphereUniforms::new(air, [eye.y, clouds_y], sun, radius);
         let due = self.view.atmosphere.update(queue, values);
-        let aerial = air.enabled && air.aerial_perspective && frame_camera;
-        // The tables' pass and the aerial perspective's are one entry of the timings.
-        let (tables_span, aerial_span) = match (due.any(), aerial) {
-            (true, true) => (Some(Span::First), Some(Span::Last)),
-            (true, false) => (Some(Span::Whole), None),
-            (false, true) => (None, Some(Span::Whole)),
-            (false, false) => (None, None),
-        };
-        let timestamps = tables_span.and_then(|span| {
-            let timer = self.timer.as_mut()?;
-            timer.compute_pass(timing::ATMOSPHERE, span)
-        });
+        let timestamps = due
+            .any()
+            .then(|| {
+                self.timer
+                    .as_mut()?
+                    .compute_pass(timing::ATMOSPHERE, Span::Whole)
+            })
+            .flatten();
         self.view
             .atmosphere
             .encode(encoder, &self.pipelines.atmosphere, due, timestamps);
-        if let Some(span) = aerial_span {
-            let timestamps = self
-                .timer
-                .as_mut()
-                .and_then(|t| t.compute_pass(timing::ATMOSPHERE, span));
-            self.view.atmosphere.encode_aerial(
-                encoder,
-                &self.pipelines.atmosphere,
-                &self.view.frame_group,
-                timestamps,
-            );
-            self.view.aerial_built = true;
-        }
         if air.enabled && self.effective.lighting == Lighting::Physical {
             for &slot in &slots {
                 let cloud = &self.pool.slots()[slot].cloud;
@@ -833,7 +809,51 @@ impl Renderer {
                 }
             }
         }
-        aerial_span.is_some()
+    }
+
+    /// The aerial perspective volume for the view's camera (its frame uniforms) and a target
+    /// of `size` pixels, after the frame's shadow maps: its light shafts read the sky's (or the
+    /// cloud's) this frame. Says whether it built it (the atmosphere and its aerial perspective
+    /// or light shafts on).
+    fn encode_aerial(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        size: (u32, u32),
+    ) -> bool {
+        let air = &self.drawn.atmosphere;
+        if !(air.enabled && (air.aerial_perspective || air.light_shafts)) {
+            return false;
+        }
+        let limit = device.limits().max_texture_dimension_3d;
+        let columns = crate::passes::atmosphere::aerial_columns(air, size, limit);
+        let shadow = if !air.light_shafts {
+            None
+        } else if self.cloudscape.is_some() {
+            let sky = self.sky_shadow.as_ref();
+            sky.map(|sky| (&sky.map_view, sky.square.map_from_world()))
+        } else {
+            let cloud = self.pool.slots().first();
+            let shadow = cloud.and_then(|slot| slot.cloud.cloud_shadow());
+            shadow.map(|shadow| (shadow.view, shadow.map_from_world))
+        };
+        let timestamps = self
+            .timer
+            .as_mut()
+            .and_then(|t| t.compute_pass(timing::AERIAL, Span::Whole));
+        self.view.atmosphere.encode_aerial(
+            device,
+            queue,
+            encoder,
+            &self.pipelines.atmosphere,
+            &self.view.frame_group,
+            columns,
+            shadow,
+            timestamps,
+        );
+        self.view.aerial_built = true;
+        true
     }
 
     /// This frame's uniforms: the view's (its background's settings), then each drawn cloud's,
@@ -1419,17 +1439,19 @@ impl Renderer {
             return Err(Error::NonFiniteTime { time });
         }
         camera.check()?;
-        if self.cloudscape.is_none() {
-            // One cloud: prepared as `prepare` does, the aerial perspective for this camera.
-            self.drawn_clouds = vec![self.single_cloud()];
-            self.record_preparation(queue, encoder, time, Some(camera.position()));
-            return Ok(());
-        }
         if width == 0 || height == 0 {
             return Err(Error::EmptyTarget { width, height });
         }
+        if self.cloudscape.is_none() {
+            // One cloud: prepared as `prepare` does, the aerial perspective for this camera.
+            self.drawn_clouds = vec![self.single_cloud()];
+            let view = (device, camera.position(), (width, height));
+            self.record_preparation(queue, encoder, time, Some(view));
+            return Ok(());
+        }
         self.select_clouds(device, queue, camera, (width, height), time);
-        self.record_preparation(queue, encoder, time, Some(camera.position()));
+        let view = (device, camera.position(), (width, height));
+        self.record_preparation(queue, encoder, time, Some(view));
         Ok(())
     }
 
@@ -1441,7 +1463,7 @@ impl Renderer {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         time: f32,
-        eye: Option<Vec3>,
+        view: Option<(&wgpu::Device, Vec3, (u32, u32))>,
     ) {
         let slots = self.prepared_slots();
         for &slot in &slots {
@@ -1453,10 +1475,15 @@ impl Renderer {
         if let Some(timer) = &mut self.timer {
             timer.begin_frame();
         }
-        // With the view's camera (`prepare_view`), the aerial perspective volume is built for it
-        // too: its uniforms are the frame's, written before this submission runs.
-        self.view.aerial_prepared = self.encode_atmosphere(queue, encoder, eye, true);
+        self.encode_atmosphere(queue, encoder, view.map(|(_, eye, _)| eye));
         self.encode_preparation(queue, encoder, time);
+        // With the view's camera (`prepare_view`), the aerial perspective volume is built for it
+        // too, through this preparation's shadows: its uniforms are the frame's, written before
+        // this submission runs.
+        self.view.aerial_prepared = match view {
+            Some((device, _, size)) => self.encode_aerial(device, queue, encoder, size),
+            None => false,
+        };
         self.prepared = Some((time.to_bits(), slots));
     }
 
@@ -1975,8 +2002,9 @@ impl Renderer {
 
     /// The atmosphere's tables as last built (`passes/atmosphere.rs`): the transmittance
     /// table, the multiple scattering table and its share from the lit ground, the sky-view
-    /// table and the aerial perspective volume, `Rgba16Float`; for checks and debug views.
-    pub fn atmosphere_tables(&self) -> [&wgpu::Texture; 5] {
+    /// table, the aerial perspective volume and the light shafts' image (what the clouds'
+    /// shadows take from each of its columns), `Rgba16Float`; for checks and debug views.
+    pub fn atmosphere_tables(&self) -> [&wgpu::Texture; 6] {
         self.view.atmosphere.textures()
     }
 

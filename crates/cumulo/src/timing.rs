@@ -5,16 +5,18 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-/// The timed passes, in frame order but the last (the atmosphere's, which run first). A pass
-/// that did not run in a frame (the light volume when `performance.light_volume` is off, the
-/// voxelization when `debug.voxelize` is off, the atmosphere when it is off) reads 0.
-pub const TIMED_PASSES: [&str; 6] = [
+/// The timed passes, in frame order but the atmosphere's tables (which run first, listed after
+/// the clouds). A pass that did not run in a frame (the light volume when
+/// `performance.light_volume` is off, the voxelization when `debug.voxelize` is off, the
+/// atmosphere's when it is off) reads 0.
+pub const TIMED_PASSES: [&str; 7] = [
     "voxelize",
     "highlight",
     "mips",
     "grids (light, fog, physical)",
     "clouds (sky and billboards, or view march)",
-    "atmosphere (its tables where due, the aerial perspective; before the others)",
+    "atmosphere (its tables where due; before the others)",
+    "aerial perspective and light shafts (after the grids)",
 ];
 
 /// The index of the clouds in [`TIMED_PASSES`]: every frame draws them.
@@ -22,10 +24,12 @@ pub const CLOUDS: usize = 4;
 /// The index of the grids (light and fog volumes, physical lighting's grids) in
 /// [`TIMED_PASSES`].
 pub const LIGHT_VOLUME: usize = 3;
-/// The index of the atmosphere's passes in [`TIMED_PASSES`] (its tables where due and the
-/// aerial perspective volume, every frame it is drawn; they run first, listed last; 0 where
-/// the atmosphere is off).
+/// The index of the atmosphere's tables in [`TIMED_PASSES`] (where due; they run first,
+/// listed after the clouds; 0 where the atmosphere is off or no table is due).
 pub const ATMOSPHERE: usize = 5;
+/// The index of the aerial perspective volume and its light shafts in [`TIMED_PASSES`] (every
+/// frame the atmosphere draws them, after the shadow maps).
+pub const AERIAL: usize = 6;
 
 /// GPU milliseconds of each of [`TIMED_PASSES`] in one frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -786,3 +786,517 @@ fn the_clouds_are_seen_through_the_air() {
     assert!(error < 0.01, "{error:.4} from L T + (1 - T) S");
     assert!(changed > 0.03, "the air changed the cloud by {changed:.4}");
 }
+
+/// The light shafts' scene: one physical cloud 1.5 km up (one world unit for 100 m), the sun
+/// 15° up in the south behind it, a hazy day's aerosols (`mie_scattering` 0.02 per km), the
+/// eye 100 m up 4 km north of the cloud and 1.2 km aside, looking south, 12° up, 70° wide:
+/// its rays on the right pass under the cloud through the shadow the cloud casts into the
+/// air, those on the left miss it. `shaft_pixels` 2 on a
+/// 32x32 target gives the volume 32 columns, one per pixel (its centre the pixel's).
+fn shaft_scene() -> Settings {
+    let mut settings =
+        common::octaves(cumulo::presets::preset("cumulus-physical").expect("preset"));
+    settings.sun.visible = false;
+    settings.daylight.enabled = true;
+    settings.daylight.from_calendar = false;
+    settings.daylight.azimuth_degrees = 180.0;
+    settings.daylight.elevation_degrees = 15.0;
+    settings.atmosphere.enabled = true;
+    settings.atmosphere.mie_scattering = 0.02;
+    settings.atmosphere.shaft_pixels = 2;
+    settings.volume.position = [0.0, 15.0, 0.0];
+    settings.camera.position = [-12.0, 1.0, -40.0];
+    settings.camera.target = [-12.0, 1.0 + 40.0 * 12f32.to_radians().tan(), 0.0];
+    settings.camera.fov_y_degrees = 70.0;
+    settings.camera.far = 2000.0;
+    settings
+}
+
+/// The share of the sunlight that reaches world point `world` past the clouds, as the light
+/// shafts read it: the shadow map's lookup (`cumulo::shadow::transmittance`), 1 off the map,
+/// faded to 1 over its edge's `SHAFT_EDGE`.
+fn sunlit(map: &[[f32; 4]], size: u32, map_from_world: glam::Mat4, world: Vec3) -> f64 {
+    let p = map_from_world.transform_point3(world);
+    let edge = p.x.min(1.0 - p.x).min(p.y).min(1.0 - p.y);
+    if edge <= 0.0 {
+        return 1.0;
+    }
+    let through = cumulo::shadow::transmittance(map, size, map_from_world, world);
+    let fade = (edge / cumulo::passes::atmosphere::SHAFT_EDGE).min(1.0);
+    f64::from(1.0 + (through - 1.0) * fade)
+}
+
+/// What the clouds' shadows take from the light the air scatters once toward the eye along
+/// `sight` from its first `reach` km (at most 128 km, the volume's reach, or to where the ray
+/// leaves the air): the first order integrated as `reference_to` does (the midpoint rule over
+/// 800 steps growing with the square of the distance, the sun's transmittance by quadrature),
+/// each point's sunlight scaled by what the shadow map lets through, `sunlit(world point)`.
+/// The eye's world position is `world_eye`, `units_per_km` world units a kilometre.
+fn shadow_loss(
+    air: &Air,
+    sight: &Sight,
+    reach: f64,
+    world_eye: Vec3,
+    units_per_km: f64,
+    sunlit: &dyn Fn(Vec3) -> f64,
+) -> f64 {
+    let Sight {
+        eye,
+        view,
+        sun,
+        e,
+        c,
+    } = *sight;
+    let length = air.exit(eye, view).0.min(reach).min(128.0);
+    let cos = view.dot(sun);
+    let (pr, pm) = (Air::rayleigh_phase(cos), air.mie_phase(cos));
+    const N: usize = 800;
+    let (mut depth, mut lost) = (0.0, 0.0);
+    for i in 0..N {
+        let (a, b) = (
+            (i as f64 / N as f64).powi(2),
+            ((i + 1) as f64 / N as f64).powi(2),
+        );
+        let dt = (b - a) * length;
+        let t = 0.5 * (a + b) * length;
+        let p = eye + view * t;
+        let (rayleigh, mie, extinction) = air.at(p, c);
+        let world = world_eye + (view * (t * units_per_km)).as_vec3();
+        let shadow = 1.0 - sunlit(world);
+        if shadow > 1e-6 {
+            let through = (-(depth + 0.5 * extinction * dt)).exp();
+            lost +=
+                through * (rayleigh * pr + mie * pm) * air.transmittance(p, sun, c) * shadow * dt;
+        }
+        depth += extinction * dt;
+    }
+    e * lost
+}
+
+/// What the shafts' checks share: the reference air of the scene, the eye in it, the sun, the
+/// sun above the air per channel and the view's rays per pixel of a 32x32 target.
+struct ShaftSight {
+    air: Air,
+    eye: DVec3,
+    world_eye: Vec3,
+    sun: DVec3,
+    e: [f64; 3],
+    units_per_km: f64,
+    rays: Vec<DVec3>,
+}
+
+impl ShaftSight {
+    fn new(settings: &Settings, matrices: &CameraMatrices, size: u32) -> Self {
+        let air = Air::new(&settings.atmosphere);
+        let world_eye = Vec3::from(settings.camera.position);
+        let altitude = f64::from(settings.atmosphere.altitude_km(world_eye.y));
+        let ground = DVec3::new(0.0, air.ground, 0.0);
+        let e = [0, 1, 2].map(|c| f64::from(NOON_SUN) / air.transmittance(ground, DVec3::Y, c));
+        let (azimuth, elevation) = cumulo::daylight::angles(&settings.daylight);
+        let world_from_clip = matrices.clip_from_world().inverse();
+        let rays = (0..size * size)
+            .map(|i| {
+                let (x, y) = ((i % size) as f32, (i / size) as f32);
+                let ndc = [
+                    (x + 0.5) / size as f32 * 2.0 - 1.0,
+                    1.0 - (y + 0.5) / size as f32 * 2.0,
+                ];
+                let far = world_from_clip * Vec4::new(ndc[0], ndc[1], 1.0, 1.0);
+                (far.truncate() / far.w - world_eye).normalize().as_dvec3()
+            })
+            .collect();
+        Self {
+            eye: DVec3::new(0.0, air.ground + altitude, 0.0),
+            air,
+            world_eye,
+            sun: cumulo::daylight::direction(azimuth, elevation).as_dvec3(),
+            e,
+            units_per_km: 1e3 / f64::from(settings.atmosphere.meters_per_unit),
+            rays,
+        }
+    }
+
+    /// The shadows' loss along pixel `i`'s ray from its first `reach` km, per channel.
+    fn loss(&self, i: usize, reach: f64, sunlit: &dyn Fn(Vec3) -> f64) -> [f64; 3] {
+        [0, 1, 2].map(|c| {
+            let sight = Sight {
+                eye: self.eye,
+                view: self.rays[i],
+                sun: self.sun,
+                e: self.e[c],
+                c,
+            };
+            shadow_loss(
+                &self.air,
+                &sight,
+                reach,
+                self.world_eye,
+                self.units_per_km,
+                sunlit,
+            )
+        })
+    }
+}
+
+fn luminance(c: [f64; 3]) -> f64 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// The cloud's shadow map as the renderer made it for its last frame: its texels, side and
+/// `map_from_world`.
+fn shadow_map(
+    gpu: &cumulo::headless::GpuContext,
+    renderer: &Renderer,
+) -> (Vec<[f32; 4]>, u32, glam::Mat4) {
+    let shadow = renderer.cloud_shadow().expect("the cloud's shadow map");
+    let bytes = gpu.read_texture(shadow.texture, 0);
+    let texels = bytemuck::cast_slice::<u8, f32>(&bytes)
+        .chunks_exact(4)
+        .map(|t| [t[0], t[1], t[2], t[3]])
+        .collect();
+    (texels, shadow.texture.width(), shadow.map_from_world)
+}
+
+/// Light shafts (issue 29): a cloud between the sun and the eye shadows the air under it,
+/// and the sky seen through that air loses the light the shadowed air would have scattered.
+/// The sky without the shafts less the sky with them, at every pixel the cloud does not cover
+/// (coverage under 0.001), against the CPU march of the same shadow map (read back) through
+/// the reference air: where the shafts take at least a tenth of the most they take anywhere,
+/// the luminance within 5% mean relative error (measured 1.3% over 153 pixels); where the
+/// march finds no shadow (under 0.1% of that most), the sky unchanged (within 0.5% of its own
+/// luminance; measured 0.21%, the half floats' step).
+#[test]
+fn the_light_shafts_match_a_march_through_the_shadow_map() {
+    use cumulo::headless::render_frame_and_read;
+    use cumulo::view::{AlphaMode, Background};
+    let gpu = gpu();
+    let settings = shaft_scene();
+    let size = 32;
+    let camera = Camera::from(&settings.camera);
+    let matrices = CameraMatrices::from_camera(&camera, 1.0);
+    let frame = |shafts: bool, background: Background| {
+        let mut s = settings.clone();
+        s.atmosphere.light_shafts = shafts;
+        let (mut renderer, target) = float_renderer(&gpu, &s, size);
+        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, background)
+            .expect("frame");
+        (linear_pixels(&bytes), renderer)
+    };
+    let (with, renderer) = frame(true, Background::Sky);
+    let (without, _) = frame(false, Background::Sky);
+    let (layer, _) = frame(true, Background::Transparent(AlphaMode::Premultiplied));
+    let (map, map_size, map_from_world) = shadow_map(&gpu, &renderer);
+    common::assert_no_wgpu_errors(&gpu);
+    let sight = ShaftSight::new(&settings, &matrices, size);
+    let lit = |world: Vec3| sunlit(&map, map_size, map_from_world, world);
+    let sky: Vec<usize> = (0..(size * size) as usize)
+        .filter(|&i| layer[i][3] < 1e-3)
+        .collect();
+    let expected: Vec<f64> = sky
+        .iter()
+        .map(|&i| luminance(sight.loss(i, f64::INFINITY, &lit)))
+        .collect();
+    let most = expected.iter().copied().fold(0.0, f64::max);
+    let (mut error, mut shafts, mut worst_unshadowed, mut unshadowed) = (0.0, 0, 0.0f64, 0);
+    for (&i, &expected) in sky.iter().zip(&expected) {
+        let got = luminance([0, 1, 2].map(|c| f64::from(without[i][c] - with[i][c])));
+        let sky_luminance = luminance([0, 1, 2].map(|c| f64::from(without[i][c])));
+        if expected >= 0.1 * most {
+            error += (got / expected - 1.0).abs();
+            shafts += 1;
+        } else if expected < 1e-3 * most {
+            worst_unshadowed = worst_unshadowed.max(got.abs() / sky_luminance);
+            unshadowed += 1;
+        }
+    }
+    let error = error / shafts.max(1) as f64;
+    let deepest = sky[expected.iter().position(|&e| e == most).unwrap_or(0)];
+    println!(
+        "{} sky pixels; the most the shadows take {most:.5} (the sky {:.5} there); {shafts} \
+         in the shafts: {error:.4} mean relative error; {unshadowed} unshadowed: changed by at \
+         most {worst_unshadowed:.5}",
+        sky.len(),
+        luminance([0, 1, 2].map(|c| f64::from(without[deepest][c])))
+    );
+    assert!(shafts >= 40, "{shafts} pixels in the shafts");
+    assert!(unshadowed >= 20, "{unshadowed} pixels out of the shadow");
+    assert!(error < 0.05, "the shafts off by {error:.4}");
+    assert!(
+        worst_unshadowed < 0.005,
+        "the sky out of the shadow changed by {worst_unshadowed:.5}"
+    );
+}
+
+/// A host's wall seen through cumulo's air: a plane across the whole view at view depth
+/// `depth`, drawn black and seen through `cumulo_aerial_perspective` (the shipped
+/// `AERIAL_WGSL`) reading the renderer's volume, into `target` (`Rgba16Float`), its depth
+/// into `depth_texture` (`Depth32Float`).
+fn draw_hazy_wall(
+    gpu: &cumulo::headless::GpuContext,
+    renderer: &Renderer,
+    encoder: &mut wgpu::CommandEncoder,
+    matrices: &CameraMatrices,
+    (target, depth_texture): (&wgpu::TextureView, &wgpu::TextureView),
+    depth: f32,
+) {
+    use wgpu::util::DeviceExt;
+    let device = &gpu.device;
+    let aerial = renderer
+        .aerial_perspective()
+        .expect("the aerial perspective volume");
+    let source = format!(
+        "{}
+         struct Host {{ clip_from_world: mat4x4f, eye: vec4f }}
+         @group(0) @binding(0) var<uniform> host: Host;
+         @group(0) @binding(1) var volume: texture_3d<f32>;
+         @group(0) @binding(2) var volume_sampler: sampler;
+         struct Out {{ @builtin(position) clip: vec4f, @location(0) world: vec3f }}
+         @vertex fn vs(@location(0) p: vec3f) -> Out {{
+             return Out(host.clip_from_world * vec4f(p, 1.0), p);
+         }}
+         @fragment fn fs(in: Out) -> @location(0) vec4f {{
+             let air = cumulo_aerial_perspective(volume, volume_sampler, host.clip_from_world,
+                 host.eye.xyz, host.eye.w, in.world);
+             return vec4f(vec3f(0.0) * air.a + air.rgb, 1.0);
+         }}",
+        cumulo::atmosphere::AERIAL_WGSL
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("Host::hazy_wall"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("Host::hazy_wall"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+            })],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba16Float.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let clip_from_world = matrices.clip_from_world();
+    let mut values = clip_from_world.to_cols_array().to_vec();
+    values.extend(matrices.position().extend(aerial.km_per_unit).to_array());
+    let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("Host::hazy_wall_uniforms"),
+        contents: bytemuck::cast_slice(&values),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("Host::hazy_wall"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(aerial.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    });
+    // The plane at the view depth, over NDC [-1.5, 1.5]².
+    let p = matrices.clip_from_view * Vec4::new(0.0, 0.0, -depth, 1.0);
+    let z = p.z / p.w;
+    let world_from_clip = clip_from_world.inverse();
+    let at = |x: f32, y: f32| {
+        world_from_clip
+            .project_point3(Vec3::new(x, y, z))
+            .to_array()
+    };
+    let (a, b, c, d) = (at(-1.5, -1.5), at(1.5, -1.5), at(1.5, 1.5), at(-1.5, 1.5));
+    let corners = [a, b, c, a, c, d];
+    let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("Host::hazy_wall_vertices"),
+        contents: bytemuck::cast_slice(&corners.concat()),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("Host::hazy_wall"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: target,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth_texture,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(&pipeline);
+    pass.set_bind_group(0, &group, &[]);
+    pass.set_vertex_buffer(0, vertices.slice(..));
+    pass.draw(0..6, 0..1);
+}
+
+/// A shaft ends at the host's depth (issue 29): a host draws a black wall across the view
+/// 2 km away (its view depth 20 units), seen through cumulo's air (`cumulo_aerial_perspective`
+/// between `prepare_view` and `render_frame`, as docs/INTEGRATION.md does), in the shafts'
+/// scene, with its depth handed to the frame. The wall without the shafts less the wall with
+/// them, per pixel where the shadows take at least a tenth of the most they take before it,
+/// against the CPU march of the shadow map stopped at the wall: within 5% mean relative error
+/// (measured 3.3%: the volume is read between two of its slices there); and the march not
+/// stopped at the wall (through the shadow behind it as well) at least 20% off (measured 34%),
+/// so the check tells the two apart.
+#[test]
+fn a_shaft_ends_at_the_hosts_depth() {
+    use cumulo::view::{Background, DepthEncoding, FrameInputs, SceneDepth, Target};
+    let gpu = gpu();
+    let settings = shaft_scene();
+    let size = 32;
+    let camera = Camera::from(&settings.camera);
+    let matrices = CameraMatrices::from_camera(&camera, 1.0);
+    let wall = 20.0;
+    let texture = |format, usage| {
+        gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("Host::texture"),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | usage,
+            view_formats: &[],
+        })
+    };
+    let frame = |shafts: bool| {
+        let mut s = settings.clone();
+        s.atmosphere.light_shafts = shafts;
+        let format = wgpu::TextureFormat::Rgba16Float;
+        let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, &s).expect("renderer");
+        let target = texture(format, wgpu::TextureUsages::COPY_SRC);
+        let depth = texture(
+            wgpu::TextureFormat::Depth32Float,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+        );
+        let (target_view, depth_view) = (
+            target.create_view(&Default::default()),
+            depth.create_view(&Default::default()),
+        );
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        renderer
+            .prepare_view(
+                &gpu.device,
+                &gpu.queue,
+                &mut encoder,
+                &matrices,
+                (size, size),
+                0.0,
+            )
+            .expect("prepare_view");
+        draw_hazy_wall(
+            &gpu,
+            &renderer,
+            &mut encoder,
+            &matrices,
+            (&target_view, &depth_view),
+            wall,
+        );
+        let inputs = FrameInputs {
+            target: Target {
+                view: &target_view,
+                width: size,
+                height: size,
+            },
+            camera: matrices,
+            time: 0.0,
+            scene_depth: Some(SceneDepth {
+                texture: &depth,
+                encoding: DepthEncoding::Projected,
+            }),
+            background: Background::Sky,
+        };
+        renderer
+            .render_frame(&gpu.device, &gpu.queue, &mut encoder, &inputs)
+            .expect("frame");
+        gpu.queue.submit([encoder.finish()]);
+        let pixels = linear_pixels(&gpu.read_texture(&target, 0));
+        (pixels, renderer)
+    };
+    let (with, renderer) = frame(true);
+    let (without, _) = frame(false);
+    let (map, map_size, map_from_world) = shadow_map(&gpu, &renderer);
+    common::assert_no_wgpu_errors(&gpu);
+    let sight = ShaftSight::new(&settings, &matrices, size);
+    let lit = |world: Vec3| sunlit(&map, map_size, map_from_world, world);
+    let forward = matrices.forward().as_dvec3();
+    let km_per_unit = f64::from(settings.atmosphere.meters_per_unit) * 1e-3;
+    let n = (size * size) as usize;
+    let to_wall: Vec<f64> = (0..n)
+        .map(|i| wall as f64 / sight.rays[i].dot(forward) * km_per_unit)
+        .collect();
+    let stopped: Vec<f64> = (0..n)
+        .map(|i| luminance(sight.loss(i, to_wall[i], &lit)))
+        .collect();
+    let most = stopped.iter().copied().fold(0.0, f64::max);
+    let (mut error, mut beyond, mut count) = (0.0, 0.0, 0);
+    for i in 0..n {
+        if stopped[i] < 0.1 * most {
+            continue;
+        }
+        let got = luminance([0, 1, 2].map(|c| f64::from(without[i][c] - with[i][c])));
+        let through = luminance(sight.loss(i, f64::INFINITY, &lit));
+        error += (got / stopped[i] - 1.0).abs();
+        beyond += (got / through - 1.0).abs();
+        count += 1;
+    }
+    let (error, beyond) = (error / count.max(1) as f64, beyond / count.max(1) as f64);
+    println!(
+        "{count} wall pixels in the shafts (the most the shadows take before the wall \
+         {most:.5}): {error:.4} from the march stopped at the wall, {beyond:.4} from the march \
+         through it"
+    );
+    assert!(count >= 40, "{count} wall pixels in the shafts");
+    assert!(error < 0.05, "the shafts before the wall off by {error:.4}");
+    assert!(
+        beyond > 0.2,
+        "the shafts behind the wall are {beyond:.4} from it"
+    );
+}

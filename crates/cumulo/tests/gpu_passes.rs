@@ -869,8 +869,13 @@ fn gpu_timings_cover_every_pass() {
             .zip(timings.milliseconds)
             .enumerate()
         {
-            if i == cumulo::timing::ATMOSPHERE && !atmosphere {
+            let air = [cumulo::timing::ATMOSPHERE, cumulo::timing::AERIAL].contains(&i);
+            if air && !atmosphere {
                 assert_eq!(ms, 0.0, "{name} with the atmosphere off");
+            } else if i == cumulo::timing::ATMOSPHERE {
+                // The tables are built where the air, the sun or the eye changed: the first
+                // frame here, whose timings may not be the latest.
+                assert!((0.0..10_000.0).contains(&ms), "{name}: {ms} ms");
             } else {
                 assert!(ms > 0.0 && ms < 10_000.0, "{name}: {ms} ms");
             }

@@ -9,8 +9,13 @@ use super::{
     compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, storage_buffer_entry,
     storage_texture_entry, texture_binding, texture_entry, uniform_entry, FILTERABLE,
 };
-use crate::atmosphere::AtmosphereUniforms;
+
+/// An unfilterable float texture's sample type (the shadow map's `rgba32float`).
+const UNFILTERABLE: wgpu::TextureSampleType = wgpu::TextureSampleType::Float { filterable: false };
+use super::cloud_shadow::SHADOW_MAP_FORMAT;
+use crate::atmosphere::{AtmosphereSettings, AtmosphereUniforms};
 use crate::uniforms::FrameUniforms;
+use glam::Mat4;
 
 /// The medium and the tables' coordinates, after the aerial perspective's lookup (the hosts'
 /// `aerial.wgsl`, whose slices the volume's pass and the clouds share).
@@ -38,12 +43,16 @@ pub const TRANSMITTANCE_SIZE: (u32, u32) = (256, 64);
 pub const MULTIPLE_SIZE: (u32, u32) = (64, 32);
 /// See [`TRANSMITTANCE_SIZE`].
 pub const SKY_VIEW_SIZE: (u32, u32) = (192, 108);
-/// Columns, rows and slices of the aerial perspective volume (`atmosphere.wgsl`'s
-/// `AERIAL_SIZE`), and the distance its last slice ends at, km (`AERIAL_DISTANCE`): slice k of
+/// Slices of the aerial perspective volume (aerial.wgsl's `CUMULO_AERIAL_SIZE`; its columns
+/// and rows too without the light shafts, [`aerial_columns`]), and the distance its last slice
+/// ends at, km (`CUMULO_AERIAL_DISTANCE_KM`): slice k of
 /// 32 ends at `AERIAL_DISTANCE_KM ((k + 1) / 32)²`.
 pub const AERIAL_SIZE: u32 = 32;
 /// See [`AERIAL_SIZE`].
 pub const AERIAL_DISTANCE_KM: f32 = 128.0;
+/// The share of the shadow map's width over which, toward its edge, the light shafts fade to
+/// no shadow (so that they do not end on a line where the map does).
+pub const SHAFT_EDGE: f32 = 0.05;
 
 pub(crate) fn transmittance_source() -> String {
     compose(&[
@@ -72,6 +81,7 @@ pub(crate) fn sky_view_source() -> String {
 pub(crate) fn aerial_source() -> String {
     compose(&[
         super::COMMON_WGSL,
+        crate::shadow::WGSL,
         ATMOSPHERE_WGSL,
         LOOKUP_WGSL,
         SCATTERING_WGSL,
@@ -128,9 +138,13 @@ pub struct AtmospherePasses {
     multiple: TablePass,
     sky_view: TablePass,
     ambient: TablePass,
-    /// The aerial perspective volume's pass: the view's frame (group 0) and its tables (1).
+    /// The aerial perspective volume's pass: the view's frame (group 0), its tables (1) and
+    /// the clouds' shadow map its light shafts read (2).
     aerial: wgpu::ComputePipeline,
     aerial_layout: wgpu::BindGroupLayout,
+    shafts_layout: wgpu::BindGroupLayout,
+    /// A shadow map of one texel and no cloud, for a frame without one.
+    no_shadow: wgpu::TextureView,
     /// Group 2 of the passes that draw the sky (`atmosphere_sky.wgsl`).
     pub(crate) sky_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -201,12 +215,28 @@ impl AtmospherePasses {
                     },
                     count: None,
                 },
+                out(7),
             ],
         });
+        let shafts_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("Atmosphere::shafts_layout"),
+            entries: &[
+                texture_entry(0, compute, d2, UNFILTERABLE),
+                uniform_entry(1, compute),
+            ],
+        });
+        let no_shadow = crate::gpu::texture_2d(
+            device,
+            "Atmosphere::no_shadow",
+            (1, 1),
+            SHADOW_MAP_FORMAT,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+        )
+        .create_view(&Default::default());
         let aerial_pipeline_layout = pipeline_layout(
             device,
             "Atmosphere::aerial",
-            &[frame_layout, &aerial_layout],
+            &[frame_layout, &aerial_layout, &shafts_layout],
         );
         let aerial_module = shader_module(device, "Atmosphere::aerial::shader", aerial_source());
         let aerial = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -226,6 +256,7 @@ impl AtmospherePasses {
                 texture_entry(2, stages, d2, FILTERABLE),
                 sampler_entry(3, stages),
                 texture_entry(4, stages, wgpu::TextureViewDimension::D3, FILTERABLE),
+                texture_entry(5, stages, d2, FILTERABLE),
             ],
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -243,6 +274,8 @@ impl AtmospherePasses {
             ambient,
             aerial,
             aerial_layout,
+            shafts_layout,
+            no_shadow,
             sky_layout,
             sampler,
         }
@@ -284,8 +317,131 @@ impl Table {
     }
 }
 
-/// A view's atmosphere: its values, its three tables and the bind groups that build and read
-/// them. The sky-view table depends on the eye's altitude, so each view has its own.
+/// The aerial perspective volume at a view's size (`columns` by 32 slices), the light
+/// shafts' image beside it (what the clouds' shadows take from each whole column), and the
+/// group its pass writes them through.
+struct AerialVolume {
+    columns: (u32, u32),
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    shafts: Table,
+    group: wgpu::BindGroup,
+}
+
+/// What the aerial perspective's pass and the sky's passes read of a view's tables.
+struct ReadTables<'a> {
+    uniforms: &'a wgpu::Buffer,
+    transmittance: &'a Table,
+    multiple: &'a Table,
+    multiple_ground: &'a Table,
+    sky_view: &'a Table,
+}
+
+impl AerialVolume {
+    /// The volume `columns` wide and high over `tables`, and the group of the sky's passes
+    /// that reads them.
+    fn new(
+        device: &wgpu::Device,
+        passes: &AtmospherePasses,
+        tables: ReadTables<'_>,
+        columns: (u32, u32),
+    ) -> (Self, wgpu::BindGroup) {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("Atmosphere::aerial"),
+            size: wgpu::Extent3d {
+                width: columns.0,
+                height: columns.1,
+                depth_or_array_layers: AERIAL_SIZE,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: TABLE_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        let shafts = Table::new(device, "Atmosphere::shafts", columns);
+        let values = wgpu::BindGroupEntry {
+            binding: 0,
+            resource: tables.uniforms.as_entire_binding(),
+        };
+        let sampler = &passes.sampler;
+        let writes = group(
+            device,
+            "Atmosphere::build_aerial",
+            &passes.aerial_layout,
+            &[
+                values.clone(),
+                texture_binding(1, &tables.transmittance.view),
+                sampler_binding(2, sampler),
+                texture_binding(3, &tables.multiple.view),
+                texture_binding(5, &tables.multiple_ground.view),
+                texture_binding(6, &view),
+                texture_binding(7, &shafts.view),
+            ],
+        );
+        let sky_group = group(
+            device,
+            "Atmosphere::sky_group",
+            &passes.sky_layout,
+            &[
+                values,
+                texture_binding(1, &tables.transmittance.view),
+                texture_binding(2, &tables.sky_view.view),
+                sampler_binding(3, sampler),
+                texture_binding(4, &view),
+                texture_binding(5, &shafts.view),
+            ],
+        );
+        let volume = Self {
+            columns,
+            texture,
+            view,
+            shafts,
+            group: writes,
+        };
+        (volume, sky_group)
+    }
+}
+
+fn group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    entries: &[wgpu::BindGroupEntry<'_>],
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries,
+    })
+}
+
+/// The aerial perspective volume's columns for a target of `size` pixels: 32x32, or with the
+/// light shafts one for every `shaft_pixels` pixels each way (at least 32, at most `limit`,
+/// the device's 3D texture limit).
+pub fn aerial_columns(
+    air: &AtmosphereSettings,
+    (width, height): (u32, u32),
+    limit: u32,
+) -> (u32, u32) {
+    if !air.light_shafts {
+        return (AERIAL_SIZE, AERIAL_SIZE);
+    }
+    let columns = |pixels: u32| {
+        pixels
+            .div_ceil(air.shaft_pixels)
+            .clamp(AERIAL_SIZE, limit.max(AERIAL_SIZE))
+    };
+    (columns(width), columns(height))
+}
+
+/// A view's atmosphere: its values, its three tables, its aerial perspective volume and the
+/// bind groups that build and read them. The sky-view table depends on the eye's altitude, so
+/// each view has its own.
 pub struct AtmosphereTables {
     uniforms: wgpu::Buffer,
     transmittance: Table,
@@ -295,10 +451,9 @@ pub struct AtmosphereTables {
     sky_view: Table,
     /// The clouds' ambient: physical lighting's `sky_top` and `sky_bottom` (two `vec4f`).
     ambient: wgpu::Buffer,
-    /// The aerial perspective volume, its view, and the group its pass writes it through.
-    aerial: wgpu::Texture,
-    aerial_view: wgpu::TextureView,
-    aerial_group: wgpu::BindGroup,
+    aerial: AerialVolume,
+    /// The light shafts' values: the shadow map's `map_from_world`, whether it is read.
+    shafts_uniforms: wgpu::Buffer,
     builds: [wgpu::BindGroup; 4],
     /// Group 2 of the passes that draw the sky.
     pub(crate) sky_group: wgpu::BindGroup,
@@ -325,20 +480,17 @@ impl AtmosphereTables {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
+        let shafts_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Atmosphere::shafts"),
+            size: 80,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         let values = wgpu::BindGroupEntry {
             binding: 0,
             resource: uniforms.as_entire_binding(),
         };
-        let group = |label, layout, entries: &[wgpu::BindGroupEntry<'_>]| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(label),
-                layout,
-                entries,
-            })
-        };
         let sampler = &passes.sampler;
-        // What the sky view and the ambient both read: the values, the transmittance and the
-        // multiple scattering tables (bindings 0 to 3 and 5).
         let scattering = vec![
             values.clone(),
             texture_binding(1, &transmittance.view),
@@ -350,35 +502,15 @@ impl AtmosphereTables {
             binding: 6,
             resource: ambient.as_entire_binding(),
         };
-        let aerial = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("Atmosphere::aerial"),
-            size: wgpu::Extent3d {
-                width: AERIAL_SIZE,
-                height: AERIAL_SIZE,
-                depth_or_array_layers: AERIAL_SIZE,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: TABLE_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
-        let aerial_view = aerial.create_view(&Default::default());
-        let aerial_group = group(
-            "Atmosphere::build_aerial",
-            &passes.aerial_layout,
-            &[scattering.clone(), vec![texture_binding(6, &aerial_view)]].concat(),
-        );
         let builds = [
             group(
+                device,
                 "Atmosphere::build_transmittance",
                 &passes.transmittance.layout,
                 &[values.clone(), texture_binding(1, &transmittance.view)],
             ),
             group(
+                device,
                 "Atmosphere::build_multiple",
                 &passes.multiple.layout,
                 &[
@@ -390,26 +522,29 @@ impl AtmosphereTables {
                 ],
             ),
             group(
+                device,
                 "Atmosphere::build_sky_view",
                 &passes.sky_view.layout,
                 &[scattering.clone(), vec![texture_binding(4, &sky_view.view)]].concat(),
             ),
             group(
+                device,
                 "Atmosphere::build_ambient",
                 &passes.ambient.layout,
                 &[scattering, vec![ambient_entry]].concat(),
             ),
         ];
-        let sky_group = group(
-            "Atmosphere::sky_group",
-            &passes.sky_layout,
-            &[
-                values,
-                texture_binding(1, &transmittance.view),
-                texture_binding(2, &sky_view.view),
-                sampler_binding(3, sampler),
-                texture_binding(4, &aerial_view),
-            ],
+        let (aerial, sky_group) = AerialVolume::new(
+            device,
+            passes,
+            ReadTables {
+                uniforms: &uniforms,
+                transmittance: &transmittance,
+                multiple: &multiple,
+                multiple_ground: &multiple_ground,
+                sky_view: &sky_view,
+            },
+            (AERIAL_SIZE, AERIAL_SIZE),
         );
         Self {
             uniforms,
@@ -419,12 +554,32 @@ impl AtmosphereTables {
             sky_view,
             ambient,
             aerial,
-            aerial_view,
-            aerial_group,
+            shafts_uniforms,
             builds,
             sky_group,
             built: None,
         }
+    }
+
+    /// Makes the aerial perspective volume `columns` wide and high (and the light shafts'
+    /// image beside it), and the groups that write and read them, where its size changes.
+    fn resize_aerial(
+        &mut self,
+        device: &wgpu::Device,
+        passes: &AtmospherePasses,
+        columns: (u32, u32),
+    ) {
+        if self.aerial.columns == columns {
+            return;
+        }
+        let tables = ReadTables {
+            uniforms: &self.uniforms,
+            transmittance: &self.transmittance,
+            multiple: &self.multiple,
+            multiple_ground: &self.multiple_ground,
+            sky_view: &self.sky_view,
+        };
+        (self.aerial, self.sky_group) = AerialVolume::new(device, passes, tables, columns);
     }
 
     /// Writes this frame's values and says which tables they change: the air changed, all of
@@ -481,22 +636,52 @@ impl AtmosphereTables {
     }
 
     /// Records the aerial perspective volume's pass for the view whose frame group (its
-    /// uniforms: the camera) is `frame`: every frame the atmosphere is drawn (the camera moves).
+    /// uniforms: the camera) is `frame`, every frame the atmosphere is drawn (the camera
+    /// moves), `columns` wide and high ([`aerial_columns`]); its light shafts through
+    /// `shadow`, the clouds' shadow map and its `map_from_world`, where there is one.
+    #[allow(clippy::too_many_arguments)]
     pub fn encode_aerial(
-        &self,
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         passes: &AtmospherePasses,
         frame: &wgpu::BindGroup,
+        columns: (u32, u32),
+        shadow: Option<(&wgpu::TextureView, Mat4)>,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
+        self.resize_aerial(device, passes, columns);
+        let (map, map_from_world, read) = match shadow {
+            Some((map, matrix)) => (map, matrix, 1.0f32),
+            None => (&passes.no_shadow, Mat4::IDENTITY, 0.0),
+        };
+        let mut values = [0.0f32; 20];
+        values[..16].copy_from_slice(&map_from_world.to_cols_array());
+        values[16] = read;
+        values[17] = SHAFT_EDGE;
+        queue.write_buffer(&self.shafts_uniforms, 0, bytemuck::cast_slice(&values));
+        let shadow_group = group(
+            device,
+            "Atmosphere::shafts",
+            &passes.shafts_layout,
+            &[
+                texture_binding(0, map),
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.shafts_uniforms.as_entire_binding(),
+                },
+            ],
+        );
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("Atmosphere::aerial"),
             timestamp_writes,
         });
         pass.set_pipeline(&passes.aerial);
         pass.set_bind_group(0, frame, &[]);
-        pass.set_bind_group(1, &self.aerial_group, &[]);
-        pass.dispatch_workgroups(AERIAL_SIZE.div_ceil(8), AERIAL_SIZE.div_ceil(8), 1);
+        pass.set_bind_group(1, &self.aerial.group, &[]);
+        pass.set_bind_group(2, &shadow_group, &[]);
+        pass.dispatch_workgroups(columns.0.div_ceil(8), columns.1.div_ceil(8), 1);
     }
 
     /// Copies the clouds' ambient into `uniforms` (a [`FrameUniforms`] buffer): its
@@ -510,26 +695,29 @@ impl AtmosphereTables {
     }
 
     /// The transmittance table, the multiple scattering table, its share from the lit ground,
-    /// the sky-view table and the aerial perspective volume, for checks and debug views.
-    pub fn textures(&self) -> [&wgpu::Texture; 5] {
+    /// the sky-view table, the aerial perspective volume and the light shafts' image, for
+    /// checks and debug views.
+    pub fn textures(&self) -> [&wgpu::Texture; 6] {
         [
             &self.transmittance.texture,
             &self.multiple.texture,
             &self.multiple_ground.texture,
             &self.sky_view.texture,
-            &self.aerial,
+            &self.aerial.texture,
+            &self.aerial.shafts.texture,
         ]
     }
 
     /// The aerial perspective volume and its view.
     pub fn aerial(&self) -> (&wgpu::Texture, &wgpu::TextureView) {
-        (&self.aerial, &self.aerial_view)
+        (&self.aerial.texture, &self.aerial.view)
     }
 
     /// The tables' bytes on the GPU.
     pub fn gpu_bytes(&self) -> u64 {
         let texels = |(w, h): (u32, u32)| u64::from(w * h);
+        let columns = texels(self.aerial.columns);
         8 * (texels(TRANSMITTANCE_SIZE) + 2 * texels(MULTIPLE_SIZE) + texels(SKY_VIEW_SIZE))
-            + 8 * u64::from(AERIAL_SIZE).pow(3)
+            + 8 * columns * u64::from(AERIAL_SIZE + 1)
     }
 }

@@ -15,8 +15,10 @@ struct Atmosphere {
     sun_above_air: vec4f,
     // Planet radius, top radius (km), km per world unit, the ground's world y.
     radii: vec4f,
-    // The eye's altitude (km), 1 where drawn, the sun disc's angular radius, unused.
+    // The eye's altitude (km), 1 where drawn, the sun disc's angular radius, the clouds'
+    // altitude (km).
     eye: vec4f,
+    // Toward the sun (xyz), 1 where the light shafts are drawn (w).
     sun_direction: vec4f,
     // The night's floor (rgb), 1 where the clouds are seen through the air (w).
     night: vec4f,

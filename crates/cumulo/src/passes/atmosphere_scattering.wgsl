@@ -37,9 +37,18 @@ fn air_multiple_scattering(r: f32, mu_s: f32, up: vec3f, toward: vec3f) -> MoreL
 struct AirPoint {
     source: vec3f,
     extinction: vec3f,
+    // What of the light scattered once from the sun the clouds' shadow takes (`air_point_lit`).
+    shadowed: vec3f,
 }
 
 fn air_point(p: vec3f, direction: vec3f, sun: vec3f, phases: vec2f) -> AirPoint {
+    return air_point_lit(p, direction, sun, phases, 1.0);
+}
+
+// `air_point` with a share `sunlit` of the sunlight reaching the point past the clouds: the
+// light scattered once from the sun is scaled by it (its loss in `shadowed`); the light
+// scattered more often, which comes from the whole sky, is not (Hillaire 2020, §5.5).
+fn air_point_lit(p: vec3f, direction: vec3f, sun: vec3f, phases: vec2f, sunlit: f32) -> AirPoint {
     let radius = length(p);
     let medium = air_at(radius - air_planet_radius());
     let sun_mu = dot(p, sun) / radius;
@@ -47,7 +56,8 @@ fn air_point(p: vec3f, direction: vec3f, sun: vec3f, phases: vec2f) -> AirPoint 
     let once = (medium.rayleigh * phases.x + vec3f(medium.mie * phases.y)) * sun_here;
     let more_light = air_multiple_scattering(radius, sun_mu, p / radius, -direction);
     let more = medium.rayleigh * more_light.rayleigh + medium.mie * more_light.mie;
-    return AirPoint((once + more) * atmosphere.sun_above_air.rgb, medium.extinction);
+    let above = atmosphere.sun_above_air.rgb;
+    return AirPoint((once * sunlit + more) * above, medium.extinction, once * (1.0 - sunlit) * above);
 }
 
 fn air_phases(direction: vec3f, sun: vec3f) -> vec2f {

@@ -6,6 +6,7 @@
 @group(2) @binding(2) var sky_view_lut: texture_2d<f32>;
 @group(2) @binding(3) var atmosphere_sampler: sampler;
 @group(2) @binding(4) var aerial_lut: texture_3d<f32>;
+@group(2) @binding(5) var shafts_lut: texture_2d<f32>;
 
 fn atmosphere_drawn() -> bool {
     return atmosphere.eye.y > 0.5;
@@ -25,6 +26,19 @@ fn atmosphere_sky(direction: vec3f) -> vec3f {
     let azimuth = acos(clamp(cos_azimuth, -1.0, 1.0));
     let uv = air_sky_view_uv(r, clamp(direction.y, -1.0, 1.0), azimuth);
     return textureSampleLevel(sky_view_lut, atmosphere_sampler, uv, 0.0).rgb + atmosphere.night.rgb;
+}
+
+// The sky toward `direction` seen through `ndc` (the view's normalized device coordinates):
+// `atmosphere_sky`, less the light the clouds' shadows take from the air along the view ray
+// (the light shafts, from the aerial perspective's pass) where they are drawn.
+fn atmosphere_sky_seen(ndc: vec2f, direction: vec3f) -> vec3f {
+    let sky = atmosphere_sky(direction);
+    if atmosphere.sun_direction.w < 0.5 {
+        return sky;
+    }
+    let uv = vec2f(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5);
+    let shadowed = textureSampleLevel(shafts_lut, atmosphere_sampler, saturate(uv), 0.0).rgb;
+    return max(sky - shadowed, vec3f(0.0));
 }
 
 // The sun's disc toward `direction`: its irradiance through the air at the eye spread over

@@ -212,7 +212,7 @@ fn through_air(in: VertexOutput, m: March) -> vec3f {
 @fragment
 fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     let m = march(in);
-    return physical_output(through_air(in, m), m.transmittance, m.direction, m.scene);
+    return physical_output(through_air(in, m), m.transmittance, in.ndc, m.direction, m.scene);
 }
 
 // Temporal reuse's layer: the march's premultiplied radiance and coverage, and in a second
@@ -226,6 +226,6 @@ struct LayerOutput {
 fn fs_layer_depth(in: VertexOutput) -> LayerOutput {
     let m = march(in);
     let coverage = 1.0 - m.transmittance;
-    let color = physical_output(through_air(in, m), m.transmittance, m.direction, m.scene);
+    let color = physical_output(through_air(in, m), m.transmittance, in.ndc, m.direction, m.scene);
     return LayerOutput(color, vec4f(m.depth * coverage, 0.0, 0.0, coverage));
 }

@@ -1,11 +1,12 @@
 // Physical lighting's output over the sky (after physical_common.wgsl and the atmosphere's sky,
 // atmosphere_sky.wgsl): the passes that compose the clouds with the background.
 
-// The sky behind the cloud: the atmosphere's per pixel and its sun's disc where it is drawn;
-// else the gradient, and the sun's disc with its irradiance spread over its solid angle.
-fn background(direction: vec3f) -> vec3f {
+// The sky behind the cloud toward `direction` through `ndc`: the atmosphere's per pixel (its
+// light shafts too) and its sun's disc where it is drawn; else the gradient, and the sun's
+// disc with its irradiance spread over its solid angle.
+fn background(ndc: vec2f, direction: vec3f) -> vec3f {
     if atmosphere_drawn() {
-        return atmosphere_sky(direction) + atmosphere_sun_disc(direction);
+        return atmosphere_sky_seen(ndc, direction) + atmosphere_sun_disc(direction);
     }
     var radiance = sky_radiance(direction);
     if frame.sun_outer_radius > 0.0 {
@@ -22,14 +23,20 @@ fn background(direction: vec3f) -> vec3f {
 }
 
 // The view march's result as the target gets it: `radiance` in front of the scene (or the
-// box's far side) and the `transmittance` through it, along `direction`, with the host
-// scene at distance `scene` (NO_SCENE without one).
-fn physical_output(radiance: vec3f, transmittance: f32, direction: vec3f, scene: f32) -> vec4f {
+// box's far side) and the `transmittance` through it, along `direction` through `ndc`, with
+// the host scene at distance `scene` (NO_SCENE without one).
+fn physical_output(
+    radiance: vec3f,
+    transmittance: f32,
+    ndc: vec2f,
+    direction: vec3f,
+    scene: f32,
+) -> vec4f {
     // Blended with `One, OneMinusSrcAlpha`: over cumulo's sky (cleared to transparent black,
     // alpha 1 or 1 - T; behind a host's scene, only where it has no geometry, opaque), over
     // the host's image, or into a transparent layer.
     if frame.scene_flags.z == 0u && scene >= NO_SCENE {
-        let color = radiance + transmittance * background(direction);
+        let color = radiance + transmittance * background(ndc, direction);
         if frame.physical_flags.w != 0u {
             return vec4f(color, select(1.0 - transmittance, 1.0, frame.scene_flags.x != 0u));
         }
