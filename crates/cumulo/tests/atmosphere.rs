@@ -962,7 +962,7 @@ fn shadow_map(
 /// The sky without the shafts less the sky with them, at every pixel the cloud does not cover
 /// (coverage under 0.001), against the CPU march of the same shadow map (read back) through
 /// the reference air: where the shafts take at least a tenth of the most they take anywhere,
-/// the luminance within 5% mean relative error (measured 1.3% over 153 pixels); where the
+/// the luminance within 3% mean relative error (measured 1.3% over 153 pixels); where the
 /// march finds no shadow (under 0.1% of that most), the sky unchanged (within 0.5% of its own
 /// luminance; measured 0.21%, the half floats' step).
 #[test]
@@ -1020,7 +1020,9 @@ fn the_light_shafts_match_a_march_through_the_shadow_map() {
     );
     assert!(shafts >= 40, "{shafts} pixels in the shafts");
     assert!(unshadowed >= 20, "{unshadowed} pixels out of the shadow");
-    assert!(error < 0.05, "the shafts off by {error:.4}");
+    // Measured 1.3%; the bound leaves room for another driver's rounding (without the view's
+    // transmittance on the shadows' loss, the sky read 5.0% off).
+    assert!(error < 0.03, "the shafts off by {error:.4}");
     assert!(
         worst_unshadowed < 0.005,
         "the sky out of the shadow changed by {worst_unshadowed:.5}"
