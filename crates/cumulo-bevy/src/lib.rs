@@ -10,7 +10,8 @@
 //!
 //! Meshes drawn with a [`CloudShadowMaterial`] (a `StandardMaterial` extension) are shadowed
 //! by the clouds: the directional light reaching them is scaled by cumulo's shadow map of the
-//! same frame (module [`shadow`]). Settings can also come from a TOML file loaded as an asset
+//! same frame (module [`shadow`]), and seen through cumulo's air where the clouds have an
+//! atmosphere (module [`aerial`]). Settings can also come from a TOML file loaded as an asset
 //! and hot-reloaded ([`CloudSettings`], [`CloudSettingsHandle`]).
 //!
 //! Each frame, per camera: `cumulo::Renderer::prepare` (voxelization, grids, shadow map) before
@@ -37,6 +38,7 @@
 //! App::new().add_plugins((DefaultPlugins, CumuloPlugin)).add_systems(Startup, setup).run();
 //! ```
 
+pub mod aerial;
 mod render;
 pub mod settings_asset;
 pub mod shadow;
@@ -46,6 +48,7 @@ use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
 use bevy::render::extract_resource::ExtractResourcePlugin;
 use bevy::transform::TransformSystems;
 
+pub use aerial::CloudAerialPerspective;
 pub use bevy::core_pipeline::prepass::DepthPrepass;
 pub use render::CloudRenderers;
 pub use settings_asset::{CloudSettings, CloudSettingsHandle, CloudSettingsLoader};
@@ -98,13 +101,20 @@ impl Plugin for CumuloPlugin {
         app.add_plugins((
             ExtractComponentPlugin::<CloudFrame>::default(),
             ExtractResourcePlugin::<CloudShadowMap>::default(),
+            ExtractResourcePlugin::<CloudAerialPerspective>::default(),
             MaterialPlugin::<CloudShadowMaterial>::default(),
             settings_asset::SettingsAssetPlugin,
         ))
         .init_resource::<CloudShadowMap>()
+        .init_resource::<CloudAerialPerspective>()
         .add_systems(
             PostUpdate,
-            (advance_time, frame_clouds, shadow::update_cloud_shadow)
+            (
+                advance_time,
+                frame_clouds,
+                shadow::update_cloud_shadow,
+                aerial::update_aerial_perspective,
+            )
                 .chain()
                 .after(TransformSystems::Propagate),
         );

@@ -14,7 +14,7 @@ use bevy::render::texture::GpuImage;
 use bevy::render::view::{ExtractedView, ViewTarget};
 use bevy::render::{Render, RenderApp, RenderSystems};
 
-use crate::{CloudFrame, CloudShadowMap, camera_matrices};
+use crate::{CloudAerialPerspective, CloudFrame, CloudShadowMap, camera_matrices};
 
 pub(crate) fn build(app: &mut App) {
     let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
@@ -132,14 +132,16 @@ fn forget_cameras(mut renderers: ResMut<CloudRenderers>) {
         .retain(|_, camera| std::mem::take(&mut camera.prepared));
 }
 
-/// Before the opaque pass: the camera's renderer made or updated, its voxelization, grids and
-/// shadow map recorded, and, for the camera that casts the meshes' cloud shadows, the shadow
-/// map copied into [`CloudShadowMap`]'s image.
+/// Before the opaque pass: the camera's renderer made or updated, its voxelization, grids,
+/// shadow map and aerial perspective recorded, and, for the camera that casts the meshes'
+/// cloud shadows, the shadow map copied into [`CloudShadowMap`]'s image (for the camera whose
+/// air they are seen through, the volume into [`CloudAerialPerspective`]'s).
 #[allow(clippy::type_complexity)]
 fn prepare_clouds(
     view: ViewQuery<(&ViewTarget, &ExtractedView, &CloudFrame, &MainEntity)>,
     queue: Res<RenderQueue>,
     shadow_map: Option<Res<CloudShadowMap>>,
+    air: Option<Res<CloudAerialPerspective>>,
     images: Res<RenderAssets<GpuImage>>,
     mut renderers: ResMut<CloudRenderers>,
     mut ctx: RenderContext,
@@ -167,6 +169,23 @@ fn prepare_clouds(
     if let Err(error) = prepared {
         camera.report("the clouds were not prepared", error.to_string());
         return;
+    }
+    // The camera whose air the meshes are seen through: its aerial perspective volume.
+    let volume = air
+        .filter(|air| air.source == Some(main_entity.id()))
+        .and_then(|air| images.get(air.image.id()))
+        .zip(camera.renderer.aerial_perspective());
+    if let Some((image, source)) = volume {
+        // Remade at a new size in the main world; until then it keeps the last volume.
+        if source.texture.size() == image.texture.size()
+            && source.texture.format() == image.texture.format()
+        {
+            encoder.copy_texture_to_texture(
+                source.texture.as_image_copy(),
+                image.texture.as_image_copy(),
+                source.texture.size(),
+            );
+        }
     }
     let Some(shadow_map) = shadow_map else {
         return;

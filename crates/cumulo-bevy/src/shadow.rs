@@ -2,7 +2,8 @@
 //!
 //! [`CloudShadowMaterial`] is a `StandardMaterial` with [`CloudShadowExtension`]: its
 //! directional light is scaled by the clouds' transmittance toward the sun, read from cumulo's
-//! shadow map of the same frame (`cumulo::shadow`, docs/INTEGRATION.md). The plugin copies the
+//! shadow map of the same frame (`cumulo::shadow`, docs/INTEGRATION.md), and, where the clouds
+//! have `[atmosphere]`, its lit colour is seen through cumulo's air (module [`crate::aerial`]). The plugin copies the
 //! map of the first camera with clouds (lowest `Camera::order`, then the first spawned) into
 //! [`CloudShadowMap`]'s image before the opaque pass and keeps every such material's binding
 //! and matrix current.
@@ -29,6 +30,10 @@ use crate::{CloudFrame, bevy_mat4};
 /// `cumulo_bevy::cumulo_shadow`.
 pub const CUMULO_SHADOW_SHADER: Handle<Shader> =
     uuid_handle!("6f1c3b2e-8a41-4d7e-9c55-2b7e0f4a9d13");
+/// cumulo's aerial perspective lookup (`cumulo::atmosphere::AERIAL_WGSL`) as a WESL module,
+/// `cumulo_bevy::cumulo_aerial`.
+pub const CUMULO_AERIAL_SHADER: Handle<Shader> =
+    uuid_handle!("0d4e8f6a-3b27-4c91-a5e2-7f18c6d09b34");
 /// The fragment shader of [`CloudShadowExtension`].
 pub const CLOUD_SHADOW_MATERIAL_SHADER: Handle<Shader> =
     uuid_handle!("a3d95e70-1f62-4b8c-8e07-5c4f2d9b7a61");
@@ -48,8 +53,15 @@ pub struct CloudShadowExtension {
     pub strength: f32,
     #[uniform(100)]
     active: f32,
+    /// cumulo's air (module [`crate::aerial`]): kilometres per world unit, 1 where the plugin
+    /// gave it a volume, the clouds' exposure.
+    #[uniform(100)]
+    air: Vec4,
     #[texture(101, sample_type = "float", filterable = false)]
     map: Handle<Image>,
+    #[texture(102, dimension = "3d")]
+    #[sampler(103)]
+    air_volume: Handle<Image>,
 }
 
 impl Default for CloudShadowExtension {
@@ -58,7 +70,9 @@ impl Default for CloudShadowExtension {
             map_from_world: Mat4::ZERO,
             strength: 1.0,
             active: 0.0,
+            air: Vec4::ZERO,
             map: Handle::default(),
+            air_volume: Handle::default(),
         }
     }
 }
@@ -67,6 +81,21 @@ impl CloudShadowExtension {
     /// Whether the plugin gave it a shadow map (a camera with clouds and shadows exists).
     pub fn is_active(&self) -> bool {
         self.active > 0.0
+    }
+
+    /// Whether the plugin gave it cumulo's air (a camera with clouds, the atmosphere and its
+    /// aerial perspective on exists).
+    pub fn sees_the_air(&self) -> bool {
+        self.air.y > 0.0
+    }
+
+    pub(crate) fn sees_air(&self, volume: &Handle<Image>, params: Vec4) -> bool {
+        &self.air_volume == volume && self.air == params
+    }
+
+    pub(crate) fn set_air(&mut self, volume: Handle<Image>, params: Vec4) {
+        self.air_volume = volume;
+        self.air = params;
     }
 
     /// The same material with `strength`.
@@ -125,12 +154,16 @@ fn blank_map(resolution: u32) -> Image {
     )
 }
 
-/// Registers the two shaders.
+/// Registers the three shaders.
 pub(crate) fn load_shaders(app: &mut App) {
     let mut shaders = app.world_mut().resource_mut::<Assets<Shader>>();
     let lookup = Shader::from_wesl(
         cumulo::shadow::WGSL,
         "embedded://cumulo_bevy/cumulo_shadow.wesl",
+    );
+    let aerial = Shader::from_wesl(
+        cumulo::atmosphere::AERIAL_WGSL,
+        "embedded://cumulo_bevy/cumulo_aerial.wesl",
     );
     let material = Shader::from_wesl(
         include_str!("cloud_shadow_material.wesl"),
@@ -138,6 +171,7 @@ pub(crate) fn load_shaders(app: &mut App) {
     );
     for (handle, shader) in [
         (CUMULO_SHADOW_SHADER, lookup),
+        (CUMULO_AERIAL_SHADER, aerial),
         (CLOUD_SHADOW_MATERIAL_SHADER, material),
     ] {
         if let Err(error) = shaders.insert(handle.id(), shader) {
