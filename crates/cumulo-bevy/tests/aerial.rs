@@ -1,9 +1,9 @@
-//! cumulo's air on a Bevy mesh. A headless app draws a long level ground under a clear sky,
-//! seen from 100 m up looking toward the horizon, with `CloudShadowMaterial`, the clouds'
-//! atmosphere on (hazy air), once with `atmosphere.aerial_perspective` and once without. With
-//! the air, the far ground (near the horizon, kilometres away) must fade toward the haze's
-//! colour (its blue up, by more than its green), and the near ground (a few hundred metres
-//! away) hardly change.
+//! cumulo's air on a Bevy mesh. A headless app draws a long level ground under cumulo's
+//! clouds' atmosphere (hazy air, one world unit for 100 m), seen from 100 m up looking toward
+//! the horizon, with `CloudShadowMaterial`: without `atmosphere.aerial_perspective`, with it,
+//! and with it over a black ground. The material must see the ground through the air the
+//! library's volume holds: its transmittance at each distance as the CPU integrates the same
+//! air, its light blue.
 
 use std::sync::{Arc, Mutex};
 
@@ -35,8 +35,9 @@ fn settings(aerial_perspective: bool) -> cumulo::Settings {
     settings
 }
 
-/// The frame, read back (RGBA8 sRGB rows), and whether the materials saw the air.
-fn frame(aerial_perspective: bool) -> (Vec<u8>, bool) {
+/// The frame of a ground of colour `ground`, read back (RGBA8 sRGB rows), and whether the
+/// materials saw the air.
+fn frame(aerial_perspective: bool, ground: Color) -> (Vec<u8>, bool) {
     let pixels: Arc<Mutex<Option<Vec<u8>>>> = Arc::default();
     let sink = Arc::clone(&pixels);
     let mut app = App::new();
@@ -57,7 +58,8 @@ fn frame(aerial_perspective: bool) -> (Vec<u8>, bool) {
                 Tonemapping::None,
                 Msaa::Off,
                 DepthPrepass,
-                Transform::from_xyz(0.0, 1.0, 0.0).looking_to(Vec3::new(0.0, -0.12, -1.0), Vec3::Y),
+                Transform::from_xyz(0.0, 1.0, 0.0)
+                    .looking_to(Vec3::new(0.0, -PITCH, -1.0), Vec3::Y),
                 CumuloClouds {
                     follow_light: false,
                     fixed_time: Some(1.0),
@@ -72,7 +74,7 @@ fn frame(aerial_perspective: bool) -> (Vec<u8>, bool) {
                 Transform::default().looking_to(Vec3::new(0.3, -0.8, 0.4), Vec3::Y),
             ));
             let base = StandardMaterial {
-                base_color: Color::srgb(0.25, 0.4, 0.15),
+                base_color: ground,
                 perceptual_roughness: 1.0,
                 reflectance: 0.0,
                 ..default()
@@ -111,26 +113,71 @@ fn frame(aerial_perspective: bool) -> (Vec<u8>, bool) {
     (frame, sees)
 }
 
-/// The mean colour (0 to 255) of rows `rows` over the middle half of the picture's width.
-fn mean(frame: &[u8], rows: std::ops::Range<u32>) -> Vec3 {
-    let mut sum = Vec3::ZERO;
-    let mut n = 0.0;
-    for y in rows {
-        for x in WIDTH / 4..3 * WIDTH / 4 {
-            let i = ((y * WIDTH + x) * 4) as usize;
-            sum += Vec3::new(frame[i].into(), frame[i + 1].into(), frame[i + 2].into());
-            n += 1.0;
-        }
-    }
-    sum / n
+/// The camera's pitch: looking `PITCH` down the level (its `looking_to`), 45° high (Bevy's
+/// default), from 1 unit (100 m) up.
+const PITCH: f32 = 0.12;
+
+/// The distance (world units) to the ground along the ray through the centre of row `y`, in
+/// the middle of the picture's width.
+fn ground_distance(y: u32) -> f32 {
+    let half = (std::f32::consts::FRAC_PI_4 / 2.0).tan();
+    let ndc = 1.0 - (y as f32 + 0.5) / HEIGHT as f32 * 2.0;
+    let forward = Vec3::new(0.0, -PITCH, -1.0).normalize();
+    let up = Vec3::X.cross(forward).normalize();
+    let ray = (forward + up * ndc * half).normalize();
+    1.0 / -ray.y
 }
 
+fn linear(srgb: u8) -> f32 {
+    let c = f32::from(srgb) / 255.0;
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// The green channel (linear) of row `y`, averaged over the middle columns.
+fn green(frame: &[u8], y: u32) -> f32 {
+    let columns = WIDTH / 2 - 4..WIDTH / 2 + 4;
+    let n = columns.len() as f32;
+    columns
+        .map(|x| linear(frame[((y * WIDTH + x) * 4 + 1) as usize]))
+        .sum::<f32>()
+        / n
+}
+
+/// The air's transmittance (the mean of the channels', as the volume keeps it) from the eye
+/// 100 m up to the ground `distance` world units away along the ray, by the midpoint rule over
+/// `cumulo::atmosphere::AtmosphereSettings::extinction` (one unit for 100 m).
+fn expected_transmittance(air: &cumulo::atmosphere::AtmosphereSettings, distance: f32) -> f32 {
+    let km = distance * air.meters_per_unit * 1e-3;
+    let eye = air.altitude_km(1.0);
+    let steps = 400;
+    let mut depth = cumulo::glam::Vec3::ZERO;
+    for i in 0..steps {
+        let share = (i as f32 + 0.5) / steps as f32;
+        depth += air.extinction(eye * (1.0 - share)) * km / steps as f32;
+    }
+    let t = (-depth).exp();
+    (t.x + t.y + t.z) / 3.0
+}
+
+/// The ground through the air: three frames, a green ground without aerial perspective, the
+/// same ground with it, and a black ground with it, give at each row the air's transmittance
+/// `T = (hazy - black) / plain` (the material's `colour T + S exposure`, linear light) and its
+/// light `S exposure` (the black ground's). Over the ground rows from 1 to 5 km away, `T`
+/// against the CPU's quadrature of the same air along the same ray: within 5% each (the
+/// volume's slices interpolated, 8-bit steps); the air's light bluer than it is green, and
+/// rising with the distance.
 #[test]
-fn the_ground_fades_into_the_same_haze_as_the_clouds() {
-    let (plain, plain_sees) = frame(false);
-    let (hazy, hazy_sees) = frame(true);
+fn the_ground_is_seen_through_the_clouds_air() {
+    let green_ground = Color::srgb(0.25, 0.4, 0.15);
+    let (plain, plain_sees) = frame(false, green_ground);
+    let (hazy, hazy_sees) = frame(true, green_ground);
+    let (black, _) = frame(true, Color::BLACK);
     if let Ok(dir) = std::env::var("CUMULO_BEVY_FRAMES") {
-        for (name, frame) in [("plain", &plain), ("hazy", &hazy)] {
+        for (name, frame) in [("plain", &plain), ("hazy", &hazy), ("black", &black)] {
             let path = format!("{dir}/aerial-{name}.png");
             image::save_buffer(&path, frame, WIDTH, HEIGHT, image::ColorType::Rgba8).expect("png");
         }
@@ -140,35 +187,39 @@ fn the_ground_fades_into_the_same_haze_as_the_clouds() {
         "without aerial perspective the material reads no air"
     );
     assert!(hazy_sees, "with it the material reads the camera's air");
-    // The horizon: the first row from the top with ground (the plugin draws no sky over
-    // Bevy's clear colour, black here).
-    let horizon = (0..HEIGHT)
-        .find(|&y| mean(&plain, y..y + 1).element_sum() > 10.0)
-        .expect("the ground is in view");
-    assert!(horizon + 8 < HEIGHT, "the horizon at row {horizon}");
-    let far = horizon + 1..horizon + 4;
-    let near = HEIGHT - 4..HEIGHT;
-    let (far_plain, far_hazy) = (mean(&plain, far.clone()), mean(&hazy, far));
-    let (near_plain, near_hazy) = (mean(&plain, near.clone()), mean(&hazy, near));
-    println!(
-        "horizon at row {horizon}; far ground {far_plain} -> {far_hazy}, near {near_plain} -> \
-         {near_hazy}"
-    );
-    // The haze is blue-white: the far ground's blue rises, and by more than its green (the
-    // ground's own colour, dimmed by the air).
-    let bluer = far_hazy.z - far_plain.z;
-    let greener = far_hazy.y - far_plain.y;
-    let near_change = near_hazy.distance(near_plain);
-    // Measured (lavapipe): blue up 51.1/255, green 9.7; the near ground changed by 5.8 against
-    // the far ground's 53.2. The bounds: half the measured rises, about three times the near
-    // ground's share.
-    assert!(bluer > 25.0, "the far ground {bluer:.1}/255 bluer");
+    let air = settings(true).atmosphere;
+    let (mut worst, mut rows, mut last_light) = (0.0f32, 0, 0.0f32);
+    for y in (0..HEIGHT).rev() {
+        let distance = ground_distance(y);
+        let km = distance * air.meters_per_unit * 1e-3;
+        if !(1.0..=5.0).contains(&km) {
+            continue;
+        }
+        let light = green(&black, y);
+        let t = (green(&hazy, y) - light) / green(&plain, y).max(1e-4);
+        let expected = expected_transmittance(&air, distance);
+        let error = (t / expected - 1.0).abs();
+        println!(
+            "row {y}: {km:.2} km, T {t:.4} against {expected:.4} ({error:.4}), light {light:.4}"
+        );
+        worst = worst.max(error);
+        assert!(
+            light >= last_light - 2e-3,
+            "the air's light falls at row {y}"
+        );
+        last_light = light;
+        rows += 1;
+    }
+    let i = ((HEIGHT / 2 * WIDTH + WIDTH / 2) * 4) as usize;
+    let haze = [0, 1, 2].map(|c| linear(black[i + c]));
+    println!("{rows} rows, worst {worst:.4}; the air's light at the middle {haze:?}");
+    assert!(rows >= 6, "{rows} ground rows 1 to 5 km away");
+    // Measured 2.9% at worst (4.4 km). Farther, at the horizon's row (10 km), 8.3%: there the
+    // transmittance changes by a fifth from one row to the next, which the volume's 32 rows
+    // over the picture's 64 interpolate.
+    assert!(worst < 0.05, "the transmittance off by {worst:.4}");
     assert!(
-        bluer > greener + 20.0,
-        "blue up {bluer:.1}, green {greener:.1}"
-    );
-    assert!(
-        near_change < 0.3 * far_hazy.distance(far_plain),
-        "the near ground changed by {near_change:.1}/255"
+        haze[2] > haze[1],
+        "the air's light is bluer than green: {haze:?}"
     );
 }
