@@ -205,16 +205,7 @@ impl AtmospherePasses {
                 reads[2],
                 reads[3],
                 ground_table,
-                wgpu::BindGroupLayoutEntry {
-                    binding: 6,
-                    visibility: compute,
-                    ty: wgpu::BindingType::StorageTexture {
-                        access: wgpu::StorageTextureAccess::WriteOnly,
-                        format: TABLE_FORMAT,
-                        view_dimension: wgpu::TextureViewDimension::D3,
-                    },
-                    count: None,
-                },
+                storage_buffer_entry(6, compute),
                 out(7),
             ],
         });
@@ -324,8 +315,17 @@ struct AerialVolume {
     columns: (u32, u32),
     texture: wgpu::Texture,
     view: wgpu::TextureView,
+    /// What the pass writes, copied into `texture` after it (`atmosphere_aerial.wgsl`: wgpu's
+    /// GL backend writes only the first slice of a 3D storage texture).
+    written: wgpu::Buffer,
     shafts: Table,
     group: wgpu::BindGroup,
+}
+
+/// Texels a row of the volume's buffer holds (`atmosphere_aerial.wgsl`'s
+/// `aerial_row_texels`): the columns rounded up to 256 bytes.
+fn row_texels(columns: u32) -> u32 {
+    columns.div_ceil(32) * 32
 }
 
 /// What the aerial perspective's pass and the sky's passes read of a view's tables.
@@ -357,12 +357,18 @@ impl AerialVolume {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D3,
             format: TABLE_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
                 | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
+        let written = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("Atmosphere::aerial_written"),
+            size: 8 * u64::from(row_texels(columns.0) * columns.1 * AERIAL_SIZE),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
         let shafts = Table::new(device, "Atmosphere::shafts", columns);
         let values = wgpu::BindGroupEntry {
             binding: 0,
@@ -379,7 +385,10 @@ impl AerialVolume {
                 sampler_binding(2, sampler),
                 texture_binding(3, &tables.multiple.view),
                 texture_binding(5, &tables.multiple_ground.view),
-                texture_binding(6, &view),
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: written.as_entire_binding(),
+                },
                 texture_binding(7, &shafts.view),
             ],
         );
@@ -400,6 +409,7 @@ impl AerialVolume {
             columns,
             texture,
             view,
+            written,
             shafts,
             group: writes,
         };
@@ -682,6 +692,24 @@ impl AtmosphereTables {
         pass.set_bind_group(1, &self.aerial.group, &[]);
         pass.set_bind_group(2, &shadow_group, &[]);
         pass.dispatch_workgroups(columns.0.div_ceil(8), columns.1.div_ceil(8), 1);
+        drop(pass);
+        let volume = &self.aerial;
+        encoder.copy_buffer_to_texture(
+            wgpu::TexelCopyBufferInfo {
+                buffer: &volume.written,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(8 * row_texels(columns.0)),
+                    rows_per_image: Some(columns.1),
+                },
+            },
+            volume.texture.as_image_copy(),
+            wgpu::Extent3d {
+                width: columns.0,
+                height: columns.1,
+                depth_or_array_layers: AERIAL_SIZE,
+            },
+        );
     }
 
     /// Copies the clouds' ambient into `uniforms` (a [`FrameUniforms`] buffer): its
@@ -717,7 +745,9 @@ impl AtmosphereTables {
     pub fn gpu_bytes(&self) -> u64 {
         let texels = |(w, h): (u32, u32)| u64::from(w * h);
         let columns = texels(self.aerial.columns);
+        let written = self.aerial.written.size();
         8 * (texels(TRANSMITTANCE_SIZE) + 2 * texels(MULTIPLE_SIZE) + texels(SKY_VIEW_SIZE))
             + 8 * columns * u64::from(AERIAL_SIZE + 1)
+            + written
     }
 }

@@ -14,8 +14,17 @@
 @group(1) @binding(2) var atmosphere_sampler: sampler;
 @group(1) @binding(3) var multiple_lut: texture_2d<f32>;
 @group(1) @binding(5) var multiple_ground_lut: texture_2d<f32>;
-@group(1) @binding(6) var aerial_out: texture_storage_3d<rgba16float, write>;
+// The volume's texels as half floats (rg, then ba), row after row, each row
+// `aerial_row_texels` long, slice after slice: copied into the 3D texture after the pass (a
+// buffer, because wgpu's GL backend writes only the first slice of a 3D storage texture).
+@group(1) @binding(6) var<storage, read_write> aerial_out: array<vec2u>;
 @group(1) @binding(7) var shafts_out: texture_storage_2d<rgba16float, write>;
+
+// Texels a row of the volume's buffer holds: the columns, rounded up to 32 (256 bytes, the
+// copy's row alignment).
+fn aerial_row_texels(columns: u32) -> u32 {
+    return (columns + 31u) / 32u * 32u;
+}
 
 struct Shafts {
     // World to the shadow map's space (shadow.wgsl).
@@ -49,7 +58,9 @@ fn shaft_sunlit(world: vec3f) -> f32 {
 
 @compute @workgroup_size(8, 8)
 fn build_aerial(@builtin(global_invocation_id) id: vec3u) {
-    let columns = textureDimensions(aerial_out).xy;
+    // The volume's columns are the shafts' image's.
+    let columns = textureDimensions(shafts_out);
+    let row = aerial_row_texels(columns.x);
     if any(id.xy >= columns) {
         return;
     }
@@ -85,7 +96,9 @@ fn build_aerial(@builtin(global_invocation_id) id: vec3u) {
             }
         }
         t = end;
-        textureStore(aerial_out, vec3u(id.xy, k), vec4f(light, dot(through, vec3f(1.0 / 3.0))));
+        let texel = vec4f(light, dot(through, vec3f(1.0 / 3.0)));
+        let index = (k * columns.y + id.y) * row + id.x;
+        aerial_out[index] = vec2u(pack2x16float(texel.rg), pack2x16float(texel.ba));
     }
     textureStore(shafts_out, id.xy, vec4f(shadowed, 0.0));
 }
