@@ -191,7 +191,7 @@ impl Pipelines {
             highlight: Highlight::new(device, frame_layout),
             mips: Mips::new(device),
             sky: Sky::new(device, sky_layouts, target_format),
-            cloud: Cloud::new(device, frame_layout, target_format),
+            cloud: Cloud::new(device, sky_layouts, target_format),
             light_volume: LightVolume::new(device, frame_layout),
             fog_volume: FogVolume::new(device, frame_layout),
             physical_density: PhysicalDensity::new(device, frame_layout),

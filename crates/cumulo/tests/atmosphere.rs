@@ -706,25 +706,12 @@ fn the_aerial_perspective_matches_the_reference() {
 #[test]
 fn the_clouds_are_seen_through_the_air() {
     use cumulo::headless::render_frame_and_read;
-    use cumulo::passes::atmosphere::{AERIAL_DISTANCE_KM, AERIAL_SIZE};
     use cumulo::view::{AlphaMode, Background};
     let gpu = gpu();
-    let mut settings =
-        common::octaves(cumulo::presets::preset("cumulus-physical").expect("preset"));
-    settings.sun.visible = false;
     // A dark cloud (its droplets absorbing most light): the air's own light is then most of
     // what the eye gets from it, so the depth it is read at shows (a white cloud is close to
     // the haze's own colour, and a lookup one slice off read 0.49% from it).
-    settings.physical.albedo = 0.2;
-    settings.daylight.enabled = true;
-    settings.daylight.elevation_degrees = 30.0;
-    settings.atmosphere.enabled = true;
-    settings.atmosphere.meters_per_unit = 15.0;
-    settings.volume.position = [0.0, 133.0, -1000.0];
-    settings.camera.position = [0.0, 1.0, 0.0];
-    settings.camera.target = settings.volume.position;
-    settings.camera.fov_y_degrees = 2.0;
-    settings.camera.far = 5000.0;
+    let settings = far_cloud_scene(cumulo::Lighting::Physical);
     let size = 48;
     let layer = |aerial: bool| {
         let mut s = settings.clone();
@@ -741,26 +728,7 @@ fn the_clouds_are_seen_through_the_air() {
     let (plain, _) = layer(false);
     let (seen, volume) = layer(true);
     common::assert_no_wgpu_errors(&gpu);
-    // The volume at screen share (u, v) and distance `km`, as the march samples it.
-    let n = AERIAL_SIZE as f32;
-    let sample = |u: f32, v: f32, km: f32| {
-        let w = (km / AERIAL_DISTANCE_KM).sqrt() * n;
-        // Texel k of the depth holds the end of slice k, where w = k + 1.
-        let at = [u * n - 0.5, v * n - 0.5, w - 1.0].map(|x| x.clamp(0.0, n - 1.0));
-        let base = at.map(|x| (x.floor() as usize).min(AERIAL_SIZE as usize - 2));
-        let f = [0, 1, 2].map(|a| at[a] - base[a] as f32);
-        let mut out = Vec4::ZERO;
-        for corner in 0..8 {
-            let o = [corner & 1, (corner >> 1) & 1, corner >> 2];
-            let weight: f32 = (0..3)
-                .map(|a| if o[a] == 1 { f[a] } else { 1.0 - f[a] })
-                .product();
-            let n = AERIAL_SIZE as usize;
-            let texel = volume[((base[2] + o[2]) * n + base[1] + o[1]) * n + base[0] + o[0]];
-            out += Vec4::from(texel) * weight;
-        }
-        out
-    };
+    let sample = |u: f32, v: f32, km: f32| sample_volume(&volume, u, v, km);
     let km = Vec3::from(settings.volume.position).distance(Vec3::from(settings.camera.position))
         * settings.atmosphere.meters_per_unit
         * 1e-3;
@@ -1301,4 +1269,142 @@ fn a_shaft_ends_at_the_hosts_depth() {
         beyond > 0.2,
         "the shafts behind the wall are {beyond:.4} from it"
     );
+}
+
+/// The 32x32x32 aerial perspective volume read back (`texels`) at screen share (u, v) and
+/// distance `km`, trilinearly, as the march and the billboards sample it.
+fn sample_volume(texels: &[[f32; 4]], u: f32, v: f32, km: f32) -> Vec4 {
+    use cumulo::passes::atmosphere::{AERIAL_DISTANCE_KM, AERIAL_SIZE};
+    let n = AERIAL_SIZE as f32;
+    let w = (km / AERIAL_DISTANCE_KM).sqrt() * n;
+    // Texel k of the depth holds the end of slice k, where w = k + 1.
+    let at = [u * n - 0.5, v * n - 0.5, w - 1.0].map(|x| x.clamp(0.0, n - 1.0));
+    let base = at.map(|x| (x.floor() as usize).min(AERIAL_SIZE as usize - 2));
+    let f = [0, 1, 2].map(|a| at[a] - base[a] as f32);
+    let mut out = Vec4::ZERO;
+    for corner in 0..8 {
+        let o = [corner & 1, (corner >> 1) & 1, corner >> 2];
+        let weight: f32 = (0..3)
+            .map(|a| if o[a] == 1 { f[a] } else { 1.0 - f[a] })
+            .product();
+        let n = AERIAL_SIZE as usize;
+        let texel = texels[((base[2] + o[2]) * n + base[1] + o[1]) * n + base[0] + o[0]];
+        out += Vec4::from(texel) * weight;
+    }
+    out
+}
+
+/// A dark cloud 15 km away seen through the air (the scene of `the_clouds_are_seen_through_the_air`).
+fn far_cloud_scene(lighting: cumulo::Lighting) -> Settings {
+    let mut settings =
+        common::octaves(cumulo::presets::preset("cumulus-physical").expect("preset"));
+    settings.lighting = lighting;
+    settings.sun.visible = false;
+    settings.physical.albedo = 0.2;
+    settings.daylight.enabled = true;
+    settings.daylight.elevation_degrees = 30.0;
+    settings.atmosphere.enabled = true;
+    settings.atmosphere.meters_per_unit = 15.0;
+    settings.volume.position = [0.0, 133.0, -1000.0];
+    settings.camera.position = [0.0, 1.0, 0.0];
+    settings.camera.target = settings.volume.position;
+    settings.camera.fov_y_degrees = 2.0;
+    settings.camera.far = 5000.0;
+    settings
+}
+
+fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.0031308 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+fn aces(x: f32) -> f32 {
+    ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+}
+
+/// Paper lighting's clouds seen through the air (issue 29): the same far cloud drawn with the
+/// paper's lighting into a premultiplied layer with and without aerial perspective. Paper
+/// lighting is display-referred, so its colour is faded, in display-linear light, toward the
+/// haze's own display colour (the air's light over its opacity, exposed and tone-mapped with
+/// ACES as the sky is) by the air's opacity: each covered pixel (coverage over 0.3) against
+/// the plain cloud faded so with the volume read back at the cloud's centre (the cloud is 300 m
+/// deep at 15 km): mean luminance within 0.5%, and the air visibly there (the colour changed by
+/// over 5% of its length).
+#[test]
+fn paper_clouds_are_seen_through_the_air() {
+    use cumulo::headless::render_frame_and_read;
+    use cumulo::view::{AlphaMode, Background};
+    let gpu = gpu();
+    let mut settings = far_cloud_scene(cumulo::Lighting::Paper);
+    // Every billboard the same colour (the sun's tint; no noise, no cone trace), so that the
+    // blend of the faded billboards is the faded blend: with them on, the mix of sRGB-encoded
+    // colours, each faded in linear light, read 4.1% from the pixel's mix faded.
+    settings.noise.enabled = false;
+    settings.cone_trace.enabled = false;
+    // A low sun: the cloud's tint orange, far from the haze's blue-white.
+    settings.daylight.elevation_degrees = 6.0;
+    let size = 48;
+    let layer = |aerial: bool| {
+        let mut s = settings.clone();
+        s.atmosphere.aerial_perspective = aerial;
+        let (mut renderer, target) = float_renderer(&gpu, &s, size);
+        let camera = Camera::from(&s.camera);
+        let matrices = CameraMatrices::from_camera(&camera, 1.0);
+        let background = Background::Transparent(AlphaMode::Premultiplied);
+        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, background)
+            .expect("frame");
+        let volume = linear_pixels(&gpu.read_texture(renderer.atmosphere_tables()[4], 0));
+        let exposure = renderer.effective_settings().physical.exposure;
+        (linear_pixels(&bytes), volume, exposure)
+    };
+    let (plain, _, _) = layer(false);
+    let (seen, volume, exposure) = layer(true);
+    common::assert_no_wgpu_errors(&gpu);
+    assert_eq!(settings.physical.tone_map, cumulo::settings::ToneMap::Aces);
+    let km = Vec3::from(settings.volume.position).distance(Vec3::from(settings.camera.position))
+        * settings.atmosphere.meters_per_unit
+        * 1e-3;
+    let luminance = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+    let (mut error, mut changed, mut count) = (0.0f32, 0.0f32, 0usize);
+    for (i, (p, q)) in plain.iter().zip(&seen).enumerate() {
+        if p[3] < 0.3 || q[3] < 0.3 {
+            continue;
+        }
+        let (x, y) = ((i % size as usize) as f32, (i / size as usize) as f32);
+        let air = sample_volume(
+            &volume,
+            (x + 0.5) / size as f32,
+            (y + 0.5) / size as f32,
+            km,
+        );
+        let opacity = 1.0 - air.w;
+        // The layer holds display values (sRGB-encoded) premultiplied by coverage.
+        let expected = [0, 1, 2].map(|c| {
+            let haze = aces(air[c] / opacity * exposure);
+            let plain = srgb_to_linear(p[c] / p[3]);
+            linear_to_srgb(plain * air.w + opacity * haze)
+        });
+        let got = [0, 1, 2].map(|c| q[c] / q[3]);
+        let before = [0, 1, 2].map(|c| p[c] / p[3]);
+        error += (luminance(got) / luminance(expected) - 1.0).abs();
+        changed += Vec3::from(got).distance(Vec3::from(before)) / Vec3::from(before).length();
+        count += 1;
+    }
+    let (error, changed) = (error / count as f32, changed / count as f32);
+    println!("{count} paper cloud pixels at {km:.1} km: {error:.4} from the faded colour, changed by {changed:.4}");
+    assert!(count > 100, "{count} cloud pixels");
+    // Measured 0.0002; the bound leaves room for another driver's rounding.
+    assert!(error < 0.005, "{error:.4} from the faded colour");
+    assert!(changed > 0.05, "the air changed the cloud by {changed:.4}");
 }

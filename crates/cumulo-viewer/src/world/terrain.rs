@@ -303,8 +303,9 @@ impl Terrain {
     }
 
     /// Clears `target` and `depth`, and draws the terrain seen by `camera`, lit by the sun of
-    /// `settings`, shadowed by `shadow` (this frame's, from `Renderer::prepare`) and, in physical
-    /// lighting, seen through the air of `aerial` (`Renderer::aerial_perspective`).
+    /// `settings`, shadowed by `shadow` (this frame's, from `Renderer::prepare`) and seen
+    /// through the air of `aerial` (`Renderer::aerial_perspective`; paper lighting's display
+    /// colours faded toward the haze's).
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
@@ -330,7 +331,7 @@ impl Terrain {
             )
         } else {
             (
-                Vec3::from(settings.sun.inner_color).extend(1.0),
+                Vec3::from(settings.sun.inner_color).extend(p.exposure),
                 Vec3::splat(0.3).extend(0.0),
             )
         };

@@ -8,7 +8,7 @@ struct Terrain {
     map_from_world: mat4x4f,
     // Unit vector toward the sun; w = 1 where the shadow map is read.
     to_sun: vec4f,
-    // Sun color (paper) or irradiance (physical); w = exposure.
+    // Sun color (paper) or irradiance (physical); w = exposure (paper: of the haze).
     sun: vec4f,
     // Ambient light: sky radiance (physical) or share (paper); w = 0 paper, 1 physical
     // tone-mapped, 2 physical linear.
@@ -66,8 +66,18 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     let mode = terrain.ambient.w;
     var color: vec3f;
     if mode < 0.5 {
-        // Paper lighting: a share of ambient light plus the sun's color.
-        color = albedo * (terrain.ambient.rgb + terrain.sun.rgb * direct);
+        // Paper lighting: a share of ambient light plus the sun's color, display-referred: faded
+        // toward the haze's own display colour (the air's light over its opacity, exposed and
+        // tone-mapped as the sky is) by the air's opacity, as paper lighting's clouds are.
+        color = saturate(albedo * (terrain.ambient.rgb + terrain.sun.rgb * direct));
+        if terrain.aerial.w > 0.0 {
+            let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler,
+                terrain.clip_from_world, terrain.aerial.xyz, terrain.aerial.w, in.world);
+            let opacity = 1.0 - air.a;
+            if opacity > 1e-4 {
+                color = color * air.a + opacity * aces(air.rgb / opacity * terrain.sun.w);
+            }
+        }
     } else {
         // Lambertian radiance: albedo / π (E_sun cos θ T) + albedo × the sky's mean radiance;
         // seen through the same air as the clouds (cumulo's aerial perspective, aerial.wgsl).

@@ -23,6 +23,8 @@ pub(crate) fn source() -> String {
         super::BETWEEN_CLOUDS_WGSL,
         CONE_TRACE_WGSL,
         NOISE_OCTAVES_WGSL,
+        super::PHYSICAL_COMMON_WGSL,
+        super::atmosphere::ATMOSPHERE_SKY_WGSL,
         include_str!("cloud.wgsl"),
     ])
 }
@@ -90,7 +92,7 @@ impl Cloud {
     /// Creates the pipelines for targets of `format`.
     pub fn new(
         device: &wgpu::Device,
-        frame_layout: &wgpu::BindGroupLayout,
+        [frame_layout, sky_layout]: [&wgpu::BindGroupLayout; 2],
         format: wgpu::TextureFormat,
     ) -> Self {
         let fragment = wgpu::ShaderStages::FRAGMENT;
@@ -120,7 +122,7 @@ impl Cloud {
         let back_to_front_layout = pipeline_layout(
             device,
             "Cloud::back_to_front_layout",
-            &[frame_layout, &inputs_layout],
+            &[frame_layout, &inputs_layout, sky_layout],
         );
         let back_to_front = QuadPipeline {
             label: "Cloud::back_to_front",
@@ -136,7 +138,7 @@ impl Cloud {
         let front_to_back_layout = pipeline_layout(
             device,
             "Cloud::front_to_back_layout",
-            &[frame_layout, &inputs_layout, &snapshot_layout],
+            &[frame_layout, &inputs_layout, sky_layout, &snapshot_layout],
         );
         let instances = [Some(sphere_instance_layout())];
         let front_to_back_pipeline = |label, fragment_entry| QuadPipeline {
@@ -207,12 +209,14 @@ impl Cloud {
     }
 
     /// Draws the billboards `instances` of `spheres`, already sorted in the order `blending`
-    /// needs.
+    /// needs, seen through the air of `sky` (the atmosphere's group, `atmosphere_sky.wgsl`).
+    #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         frame: &wgpu::BindGroup,
         inputs: &wgpu::BindGroup,
+        sky: &wgpu::BindGroup,
         spheres: &wgpu::Buffer,
         instances: std::ops::Range<u32>,
         blending: Blending<'_>,
@@ -224,15 +228,16 @@ impl Cloud {
             Blending::BackToFront => pass.set_pipeline(&self.back_to_front),
             Blending::FrontToBack(snapshot) => {
                 pass.set_pipeline(&self.front_to_back);
-                pass.set_bind_group(2, snapshot, &[]);
+                pass.set_bind_group(3, snapshot, &[]);
             }
             Blending::FrontToBackWithDepth(snapshot) => {
                 pass.set_pipeline(&self.front_to_back_depth);
-                pass.set_bind_group(2, snapshot, &[]);
+                pass.set_bind_group(3, snapshot, &[]);
             }
         }
         pass.set_bind_group(0, frame, &[]);
         pass.set_bind_group(1, inputs, &[]);
+        pass.set_bind_group(2, sky, &[]);
         pass.set_vertex_buffer(0, spheres.slice(..));
         pass.draw(0..6, instances);
     }

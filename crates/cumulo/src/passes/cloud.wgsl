@@ -203,7 +203,29 @@ fn shade(in: VertexOutput) -> vec4f {
     }
     color.a *= in.near_fade;
     color = vec4f(color.rgb * frame.paper_tint.rgb, color.a);
-    return to_target(saturate(color));
+    return to_target(vec4f(through_air_paper(in, saturate(color.rgb)), saturate(color.a)));
+}
+
+// The billboard's display colour `color` (sRGB-encoded, as paper lighting's are) seen through
+// the air between the eye and the fragment (the atmosphere's aerial perspective): paper
+// lighting is display-referred, so its colour is faded, in display-linear light, toward the
+// haze's own display colour (the air's light over its opacity, exposed and tone-mapped as the
+// sky behind is) by the air's opacity. Unchanged where the atmosphere or its aerial perspective
+// is off.
+fn through_air_paper(in: VertexOutput, color: vec3f) -> vec3f {
+    let pixel = in.clip.xy;
+    let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
+    let air = atmosphere_aerial(ndc, distance(in.world, frame.camera_position.xyz));
+    let opacity = 1.0 - air.a;
+    if opacity <= 1e-4 {
+        return color;
+    }
+    var haze = air.rgb / opacity * frame.physical_sun.w;
+    if frame.physical_flags.z == 0u {
+        haze = aces(haze);
+    }
+    let linear = select(pow((color + 0.055) / 1.055, vec3f(2.4)), color / 12.92, color <= vec3f(0.04045));
+    return linear_to_srgb(saturate(linear * air.a + opacity * saturate(haze)));
 }
 
 // The first implementation: blended back to front into the target.
@@ -222,7 +244,7 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
 // invocation may still run to the end with its lane masked (llvmpipe does), a branch that no
 // lane takes is jumped over. A fragment that adds nothing returns zero, which the blend
 // leaves without effect.
-@group(2) @binding(0) var opacity_snapshot: texture_2d<f32>;
+@group(3) @binding(0) var opacity_snapshot: texture_2d<f32>;
 
 fn front_to_back(in: VertexOutput) -> vec4f {
     let covered = textureLoad(opacity_snapshot, vec2i(in.clip.xy), 0).a;
