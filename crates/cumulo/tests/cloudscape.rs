@@ -944,6 +944,9 @@ fn interpenetrating_clouds_blend_their_billboards_by_distance() {
     base.field.shade_each_other = false;
     base.field.billboards = 48;
     base.shadows.enabled = false;
+    // The CPU reference shades the billboards without the air between them and the eye
+    // (paper lighting's aerial perspective fades each by its own distance).
+    base.atmosphere.aerial_perspective = false;
     let camera = Camera::from(&base.camera);
     let (near, far) = interpenetrating(&camera);
     for early_termination in [false, true] {
