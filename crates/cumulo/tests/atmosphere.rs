@@ -705,28 +705,14 @@ fn the_aerial_perspective_matches_the_reference() {
 /// nearer or farther is 2.2% to 2.5% off: the check sees the depth too.
 #[test]
 fn the_clouds_are_seen_through_the_air() {
-    use cumulo::headless::render_frame_and_read;
-    use cumulo::view::{AlphaMode, Background};
     let gpu = gpu();
     // A dark cloud (its droplets absorbing most light): the air's own light is then most of
     // what the eye gets from it, so the depth it is read at shows (a white cloud is close to
     // the haze's own colour, and a lookup one slice off read 0.49% from it).
     let settings = far_cloud_scene(cumulo::Lighting::Physical);
     let size = 48;
-    let layer = |aerial: bool| {
-        let mut s = settings.clone();
-        s.atmosphere.aerial_perspective = aerial;
-        let (mut renderer, target) = float_renderer(&gpu, &s, size);
-        let camera = Camera::from(&s.camera);
-        let matrices = CameraMatrices::from_camera(&camera, 1.0);
-        let background = Background::Transparent(AlphaMode::Premultiplied);
-        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, background)
-            .expect("frame");
-        let volume = linear_pixels(&gpu.read_texture(renderer.atmosphere_tables()[4], 0));
-        (linear_pixels(&bytes), volume)
-    };
-    let (plain, _) = layer(false);
-    let (seen, volume) = layer(true);
+    let (plain, _) = far_cloud_layer(&gpu, &settings, false, size);
+    let (seen, FarAir { volume, .. }) = far_cloud_layer(&gpu, &settings, true, size);
     common::assert_no_wgpu_errors(&gpu);
     let sample = |u: f32, v: f32, km: f32| sample_volume(&volume, u, v, km);
     let km = Vec3::from(settings.volume.position).distance(Vec3::from(settings.camera.position))
@@ -1294,6 +1280,37 @@ fn sample_volume(texels: &[[f32; 4]], u: f32, v: f32, km: f32) -> Vec4 {
     out
 }
 
+/// The aerial perspective volume read back after a frame, and the exposure the frame drew with.
+struct FarAir {
+    volume: Vec<[f32; 4]>,
+    exposure: f32,
+}
+
+/// `settings` (with `aerial_perspective` as given) drawn into a premultiplied `Rgba16Float`
+/// layer `size` square: its pixels, and the air it was drawn through.
+fn far_cloud_layer(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &Settings,
+    aerial: bool,
+    size: u32,
+) -> (Vec<[f32; 4]>, FarAir) {
+    use cumulo::headless::render_frame_and_read;
+    use cumulo::view::{AlphaMode, Background};
+    let mut s = settings.clone();
+    s.atmosphere.aerial_perspective = aerial;
+    let (mut renderer, target) = float_renderer(gpu, &s, size);
+    let camera = Camera::from(&s.camera);
+    let matrices = CameraMatrices::from_camera(&camera, 1.0);
+    let background = Background::Transparent(AlphaMode::Premultiplied);
+    let bytes = render_frame_and_read(gpu, &mut renderer, &target, matrices, 0.0, background)
+        .expect("frame");
+    let air = FarAir {
+        volume: linear_pixels(&gpu.read_texture(renderer.atmosphere_tables()[4], 0)),
+        exposure: renderer.effective_settings().physical.exposure,
+    };
+    (linear_pixels(&bytes), air)
+}
+
 /// A dark cloud 15 km away seen through the air (the scene of `the_clouds_are_seen_through_the_air`).
 fn far_cloud_scene(lighting: cumulo::Lighting) -> Settings {
     let mut settings =
@@ -1343,8 +1360,6 @@ fn aces(x: f32) -> f32 {
 /// over 5% of its length).
 #[test]
 fn paper_clouds_are_seen_through_the_air() {
-    use cumulo::headless::render_frame_and_read;
-    use cumulo::view::{AlphaMode, Background};
     let gpu = gpu();
     let mut settings = far_cloud_scene(cumulo::Lighting::Paper);
     // Every billboard the same colour (the sun's tint; no noise, no cone trace), so that the
@@ -1355,21 +1370,8 @@ fn paper_clouds_are_seen_through_the_air() {
     // A low sun: the cloud's tint orange, far from the haze's blue-white.
     settings.daylight.elevation_degrees = 6.0;
     let size = 48;
-    let layer = |aerial: bool| {
-        let mut s = settings.clone();
-        s.atmosphere.aerial_perspective = aerial;
-        let (mut renderer, target) = float_renderer(&gpu, &s, size);
-        let camera = Camera::from(&s.camera);
-        let matrices = CameraMatrices::from_camera(&camera, 1.0);
-        let background = Background::Transparent(AlphaMode::Premultiplied);
-        let bytes = render_frame_and_read(&gpu, &mut renderer, &target, matrices, 0.0, background)
-            .expect("frame");
-        let volume = linear_pixels(&gpu.read_texture(renderer.atmosphere_tables()[4], 0));
-        let exposure = renderer.effective_settings().physical.exposure;
-        (linear_pixels(&bytes), volume, exposure)
-    };
-    let (plain, _, _) = layer(false);
-    let (seen, volume, exposure) = layer(true);
+    let (plain, _) = far_cloud_layer(&gpu, &settings, false, size);
+    let (seen, FarAir { volume, exposure }) = far_cloud_layer(&gpu, &settings, true, size);
     common::assert_no_wgpu_errors(&gpu);
     assert_eq!(settings.physical.tone_map, cumulo::settings::ToneMap::Aces);
     let km = Vec3::from(settings.volume.position).distance(Vec3::from(settings.camera.position))
