@@ -242,6 +242,24 @@ impl UniformContext<'_> {
 /// the tone map): the drawn settings (`effective`) with the sun in its direction from the
 /// volume, but seen from `eye` and as far from it as the settings put it from their camera (so
 /// the disc is the size they give it).
+/// The frame's cloud shadow map ([`Renderer::cloud_shadow`]): for a sky (`sky`), the sky's map
+/// around the eye; else the one cloud's.
+fn frame_shadow<'a>(
+    sky: bool,
+    sky_shadow: Option<&'a SkyShadowMap>,
+    pool: &'a CloudPool,
+) -> Option<CloudShadow<'a>> {
+    if sky {
+        let map = sky_shadow?;
+        return Some(CloudShadow {
+            texture: &map.map,
+            view: &map.map_view,
+            map_from_world: map.square.map_from_world(),
+        });
+    }
+    pool.slots().first()?.cloud.cloud_shadow()
+}
+
 fn background_settings(effective: &Settings, requested: &Settings, eye: Vec3) -> Settings {
     let sun = Vec3::from(effective.sun.position);
     let direction = (sun - Vec3::from(effective.volume.position)).normalize_or(Vec3::Y);
@@ -828,16 +846,15 @@ impl Renderer {
         }
         let limit = device.limits().max_texture_dimension_3d;
         let columns = crate::passes::atmosphere::aerial_columns(air, size, limit);
-        let shadow = if !air.light_shafts {
-            None
-        } else if self.cloudscape.is_some() {
-            let sky = self.sky_shadow.as_ref();
-            sky.map(|sky| (&sky.map_view, sky.square.map_from_world()))
-        } else {
-            let cloud = self.pool.slots().first();
-            let shadow = cloud.and_then(|slot| slot.cloud.cloud_shadow());
-            shadow.map(|shadow| (shadow.view, shadow.map_from_world))
-        };
+        // `Renderer::cloud_shadow`, from the fields the volume's pass does not borrow.
+        let shadow = air
+            .light_shafts
+            .then(|| {
+                let sky = self.sky_shadow.as_ref();
+                frame_shadow(self.cloudscape.is_some(), sky, &self.pool)
+            })
+            .flatten()
+            .map(|shadow| (shadow.view, shadow.map_from_world));
         let timestamps = self
             .timer
             .as_mut()
@@ -1653,15 +1670,11 @@ impl Renderer {
     /// (shadow.rs; for a sky, the sky's map around the eye, sky_shadow.rs), or `None` where
     /// `shadows.enabled` is off.
     pub fn cloud_shadow(&self) -> Option<CloudShadow<'_>> {
-        if self.cloudscape.is_some() {
-            let sky = self.sky_shadow.as_ref()?;
-            return Some(CloudShadow {
-                texture: &sky.map,
-                view: &sky.map_view,
-                map_from_world: sky.square.map_from_world(),
-            });
-        }
-        self.pool.slots().first()?.cloud.cloud_shadow()
+        frame_shadow(
+            self.cloudscape.is_some(),
+            self.sky_shadow.as_ref(),
+            &self.pool,
+        )
     }
 
     /// Begins the clouds' pass over the frame's background: clears `target` to the sky and

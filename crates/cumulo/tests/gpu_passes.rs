@@ -852,8 +852,12 @@ fn gpu_timings_cover_every_pass() {
         let mut settings = small_cloud();
         settings.atmosphere.enabled = atmosphere;
         let mut renderer = renderer(&gpu, &settings);
-        for _ in 0..4 {
-            render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+        // The eye rises a little each frame, so the atmosphere's sky-view table is due in every
+        // frame (its tables are built only where the air, the sun or the eye changed).
+        for k in 0..4 {
+            let mut moved = settings.clone();
+            moved.camera.position[1] += 0.5 * k as f32;
+            render(&gpu, &mut renderer, &moved, 64, 36, 0.0);
         }
         if !gpu
             .device
@@ -872,10 +876,6 @@ fn gpu_timings_cover_every_pass() {
             let air = [cumulo::timing::ATMOSPHERE, cumulo::timing::AERIAL].contains(&i);
             if air && !atmosphere {
                 assert_eq!(ms, 0.0, "{name} with the atmosphere off");
-            } else if i == cumulo::timing::ATMOSPHERE {
-                // The tables are built where the air, the sun or the eye changed: the first
-                // frame here, whose timings may not be the latest.
-                assert!((0.0..10_000.0).contains(&ms), "{name}: {ms} ms");
             } else {
                 assert!(ms > 0.0 && ms < 10_000.0, "{name}: {ms} ms");
             }

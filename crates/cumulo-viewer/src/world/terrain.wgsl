@@ -64,29 +64,28 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4f {
     }
     let direct = max(dot(n, terrain.to_sun.xyz), 0.0) * sunlight;
     let mode = terrain.ambient.w;
+    // The air between the eye and the point (cumulo's aerial perspective, aerial.wgsl): its
+    // light (rgb) and transmittance (a); none without it.
+    var air = vec4f(0.0, 0.0, 0.0, 1.0);
+    if terrain.aerial.w > 0.0 {
+        air = cumulo_aerial_perspective(aerial_volume, aerial_sampler, terrain.clip_from_world,
+            terrain.aerial.xyz, terrain.aerial.w, in.world);
+    }
     var color: vec3f;
     if mode < 0.5 {
         // Paper lighting: a share of ambient light plus the sun's color, display-referred: faded
         // toward the haze's own display colour (the air's light over its opacity, exposed and
         // tone-mapped as the sky is) by the air's opacity, as paper lighting's clouds are.
         color = saturate(albedo * (terrain.ambient.rgb + terrain.sun.rgb * direct));
-        if terrain.aerial.w > 0.0 {
-            let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler,
-                terrain.clip_from_world, terrain.aerial.xyz, terrain.aerial.w, in.world);
-            let opacity = 1.0 - air.a;
-            if opacity > 1e-4 {
-                color = color * air.a + opacity * aces(air.rgb / opacity * terrain.sun.w);
-            }
+        let opacity = 1.0 - air.a;
+        if opacity > 1e-4 {
+            color = color * air.a + opacity * aces(air.rgb / opacity * terrain.sun.w);
         }
     } else {
         // Lambertian radiance: albedo / π (E_sun cos θ T) + albedo × the sky's mean radiance;
         // seen through the same air as the clouds (cumulo's aerial perspective, aerial.wgsl).
         var radiance = albedo * (terrain.sun.rgb * direct / 3.14159265 + terrain.ambient.rgb);
-        if terrain.aerial.w > 0.0 {
-            let air = cumulo_aerial_perspective(aerial_volume, aerial_sampler,
-                terrain.clip_from_world, terrain.aerial.xyz, terrain.aerial.w, in.world);
-            radiance = radiance * air.a + air.rgb;
-        }
+        radiance = radiance * air.a + air.rgb;
         if mode > 1.5 {
             return vec4f(radiance, 1.0);
         }

@@ -5,14 +5,11 @@
 //! the group the passes that draw the sky read them through (`atmosphere_sky.wgsl`, group 2);
 //! and the copy of the ambient into the clouds' uniforms.
 
+use super::cloud_shadow::SHADOW_MAP_FORMAT;
 use super::{
     compose, pipeline_layout, sampler_binding, sampler_entry, shader_module, storage_buffer_entry,
-    storage_texture_entry, texture_binding, texture_entry, uniform_entry, FILTERABLE,
+    storage_texture_entry, texture_binding, texture_entry, uniform_entry, FILTERABLE, UNFILTERABLE,
 };
-
-/// An unfilterable float texture's sample type (the shadow map's `rgba32float`).
-const UNFILTERABLE: wgpu::TextureSampleType = wgpu::TextureSampleType::Float { filterable: false };
-use super::cloud_shadow::SHADOW_MAP_FORMAT;
 use crate::atmosphere::{AtmosphereSettings, AtmosphereUniforms};
 use crate::uniforms::FrameUniforms;
 use glam::Mat4;
@@ -329,12 +326,40 @@ fn row_texels(columns: u32) -> u32 {
 }
 
 /// What the aerial perspective's pass and the sky's passes read of a view's tables.
+#[derive(Clone, Copy)]
 struct ReadTables<'a> {
     uniforms: &'a wgpu::Buffer,
     transmittance: &'a Table,
     multiple: &'a Table,
     multiple_ground: &'a Table,
     sky_view: &'a Table,
+}
+
+impl<'a> ReadTables<'a> {
+    /// What the passes that scatter light read (the sky view, the ambient, the aerial
+    /// perspective): the values, the transmittance table and its sampler, the multiple
+    /// scattering table and its ground share (bindings 0 to 3 and 5).
+    fn scattering(&self, sampler: &'a wgpu::Sampler) -> Vec<wgpu::BindGroupEntry<'a>> {
+        vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: self.uniforms.as_entire_binding(),
+            },
+            texture_binding(1, &self.transmittance.view),
+            sampler_binding(2, sampler),
+            texture_binding(3, &self.multiple.view),
+            texture_binding(5, &self.multiple_ground.view),
+        ]
+    }
+}
+
+/// The light shafts' values (`atmosphere_aerial.wgsl`'s `Shafts`).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ShaftUniforms {
+    map_from_world: [[f32; 4]; 4],
+    /// 1 where the shadow map is read; [`SHAFT_EDGE`]; unused.
+    flags: [f32; 4],
 }
 
 impl AerialVolume {
@@ -380,17 +405,16 @@ impl AerialVolume {
             "Atmosphere::build_aerial",
             &passes.aerial_layout,
             &[
-                values.clone(),
-                texture_binding(1, &tables.transmittance.view),
-                sampler_binding(2, sampler),
-                texture_binding(3, &tables.multiple.view),
-                texture_binding(5, &tables.multiple_ground.view),
-                wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: written.as_entire_binding(),
-                },
-                texture_binding(7, &shafts.view),
-            ],
+                tables.scattering(sampler),
+                vec![
+                    wgpu::BindGroupEntry {
+                        binding: 6,
+                        resource: written.as_entire_binding(),
+                    },
+                    texture_binding(7, &shafts.view),
+                ],
+            ]
+            .concat(),
         );
         let sky_group = group(
             device,
@@ -492,7 +516,7 @@ impl AtmosphereTables {
         });
         let shafts_uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("Atmosphere::shafts"),
-            size: 80,
+            size: std::mem::size_of::<ShaftUniforms>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -501,13 +525,15 @@ impl AtmosphereTables {
             resource: uniforms.as_entire_binding(),
         };
         let sampler = &passes.sampler;
-        let scattering = vec![
-            values.clone(),
-            texture_binding(1, &transmittance.view),
-            sampler_binding(2, sampler),
-            texture_binding(3, &multiple.view),
-            texture_binding(5, &multiple_ground.view),
-        ];
+        let read = ReadTables {
+            uniforms: &uniforms,
+            transmittance: &transmittance,
+            multiple: &multiple,
+            multiple_ground: &multiple_ground,
+            sky_view: &sky_view,
+        };
+        // What the sky view and the ambient both read.
+        let scattering = read.scattering(sampler);
         let ambient_entry = wgpu::BindGroupEntry {
             binding: 6,
             resource: ambient.as_entire_binding(),
@@ -544,18 +570,8 @@ impl AtmosphereTables {
                 &[scattering, vec![ambient_entry]].concat(),
             ),
         ];
-        let (aerial, sky_group) = AerialVolume::new(
-            device,
-            passes,
-            ReadTables {
-                uniforms: &uniforms,
-                transmittance: &transmittance,
-                multiple: &multiple,
-                multiple_ground: &multiple_ground,
-                sky_view: &sky_view,
-            },
-            (AERIAL_SIZE, AERIAL_SIZE),
-        );
+        let (aerial, sky_group) =
+            AerialVolume::new(device, passes, read, (AERIAL_SIZE, AERIAL_SIZE));
         Self {
             uniforms,
             transmittance,
@@ -666,11 +682,11 @@ impl AtmosphereTables {
             Some((map, matrix)) => (map, matrix, 1.0f32),
             None => (&passes.no_shadow, Mat4::IDENTITY, 0.0),
         };
-        let mut values = [0.0f32; 20];
-        values[..16].copy_from_slice(&map_from_world.to_cols_array());
-        values[16] = read;
-        values[17] = SHAFT_EDGE;
-        queue.write_buffer(&self.shafts_uniforms, 0, bytemuck::cast_slice(&values));
+        let values = ShaftUniforms {
+            map_from_world: map_from_world.to_cols_array_2d(),
+            flags: [read, SHAFT_EDGE, 0.0, 0.0],
+        };
+        queue.write_buffer(&self.shafts_uniforms, 0, bytemuck::bytes_of(&values));
         let shadow_group = group(
             device,
             "Atmosphere::shafts",

@@ -213,19 +213,13 @@ fn shade(in: VertexOutput) -> vec4f {
 // sky behind is) by the air's opacity. Unchanged where the atmosphere or its aerial perspective
 // is off.
 fn through_air_paper(in: VertexOutput, color: vec3f) -> vec3f {
-    let pixel = in.clip.xy;
-    let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
-    let air = atmosphere_aerial(ndc, distance(in.world, frame.camera_position.xyz));
+    let air = atmosphere_aerial(pixel_ndc(in.clip.xy), distance(in.world, frame.camera_position.xyz));
     let opacity = 1.0 - air.a;
     if opacity <= 1e-4 {
         return color;
     }
-    var haze = air.rgb / opacity * frame.physical_sun.w;
-    if frame.physical_flags.z == 0u {
-        haze = aces(haze);
-    }
-    let linear = select(pow((color + 0.055) / 1.055, vec3f(2.4)), color / 12.92, color <= vec3f(0.04045));
-    return linear_to_srgb(saturate(linear * air.a + opacity * saturate(haze)));
+    let haze = exposed(air.rgb / opacity);
+    return linear_to_srgb(saturate(srgb_to_linear(color) * air.a + opacity * haze));
 }
 
 // The first implementation: blended back to front into the target.

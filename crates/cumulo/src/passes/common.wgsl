@@ -187,7 +187,15 @@ fn to_target(color: vec4f) -> vec4f {
     if frame.output_srgb == 0u {
         return color;
     }
-    let c = clamp(color.rgb, vec3f(0.0), vec3f(1.0));
-    let linear = select(pow((c + 0.055) / 1.055, vec3f(2.4)), c / 12.92, c <= vec3f(0.04045));
-    return vec4f(linear, color.a);
+    return vec4f(srgb_to_linear(clamp(color.rgb, vec3f(0.0), vec3f(1.0))), color.a);
+}
+
+// The sRGB transfer function's inverse: encoded `c` in [0, 1] to linear light.
+fn srgb_to_linear(c: vec3f) -> vec3f {
+    return select(pow((c + 0.055) / 1.055, vec3f(2.4)), c / 12.92, c <= vec3f(0.04045));
+}
+
+// The view's normalized device coordinates of the framebuffer position `pixel`.
+fn pixel_ndc(pixel: vec2f) -> vec2f {
+    return vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
 }

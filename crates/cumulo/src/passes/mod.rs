@@ -323,6 +323,10 @@ pub(crate) fn dispatch(
 pub(crate) const FILTERABLE: wgpu::TextureSampleType =
     wgpu::TextureSampleType::Float { filterable: true };
 
+/// An unfilterable float texture's sample type (`rgba32float`, read with `textureLoad`).
+pub(crate) const UNFILTERABLE: wgpu::TextureSampleType =
+    wgpu::TextureSampleType::Float { filterable: false };
+
 /// A filtering sampler's layout entry.
 pub(crate) fn sampler_entry(
     binding: u32,

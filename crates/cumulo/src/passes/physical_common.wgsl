@@ -44,13 +44,18 @@ fn linear_to_srgb(c: vec3f) -> vec3f {
     return select(1.055 * pow(c, vec3f(1.0 / 2.4)) - 0.055, c * 12.92, c <= vec3f(0.0031308));
 }
 
-// Exposure, the tone map, and the sRGB encoding where the target does not do it.
-fn to_display(color: vec3f) -> vec3f {
+// Exposure and the tone map: radiance to display-linear light in [0, 1].
+fn exposed(color: vec3f) -> vec3f {
     var mapped = color * frame.physical_sun.w;
     if frame.physical_flags.z == 0u {
         mapped = aces(mapped);
     }
-    mapped = saturate(mapped);
+    return saturate(mapped);
+}
+
+// Exposure, the tone map, and the sRGB encoding where the target does not do it.
+fn to_display(color: vec3f) -> vec3f {
+    var mapped = exposed(color);
     if frame.output_srgb == 0u {
         mapped = linear_to_srgb(mapped);
     }

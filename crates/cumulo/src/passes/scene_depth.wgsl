@@ -7,10 +7,6 @@
 @group(1) @binding(1) var view_depth: texture_2d<f32>;
 @group(1) @binding(2) var distance_out: texture_storage_2d<r32float, write>;
 
-fn pixel_ndc(pixel: vec2f) -> vec2f {
-    return vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
-}
-
 // A finite distance, or NO_SCENE.
 fn finite_or_none(t: f32) -> f32 {
     if t >= 0.0 && t < NO_SCENE {

@@ -13,7 +13,7 @@ fn fs_main(@builtin(position) pixel: vec4f) -> @location(0) vec4f {
         discard;
     }
     if atmosphere_drawn() {
-        let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
+        let ndc = pixel_ndc(pixel.xy);
         return vec4f(to_display(atmosphere_sky_seen(ndc, view_ray_ndc(ndc).direction)), 1.0);
     }
     return to_target(vec4f(frame.sky_color.rgb, 1.0));

@@ -123,7 +123,7 @@ fn fs_main(@builtin(position) position: vec4f) -> @location(0) vec4f {
         // full-resolution value once drawn).
         past = textureLoad(history, vec2i(pixel), 0);
     } else {
-        let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
+        let ndc = pixel_ndc(pixel.xy);
         let ray = view_ray_ndc(ndc);
         var depth = fallback_depth(ray);
         if coverage_sum > 1e-3 {

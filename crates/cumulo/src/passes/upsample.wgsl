@@ -37,7 +37,7 @@ fn fs_paper(@builtin(position) pixel: vec4f) -> @location(0) vec4f {
 @fragment
 fn fs_physical(@builtin(position) pixel: vec4f) -> @location(0) vec4f {
     let c = upsampled(pixel.xy);
-    let ndc = vec2f(pixel.x * 2.0 * frame.viewport.z - 1.0, 1.0 - pixel.y * 2.0 * frame.viewport.w);
+    let ndc = pixel_ndc(pixel.xy);
     let ray = view_ray_ndc(ndc);
     return physical_output(c.rgb, 1.0 - c.a, ndc, ray.direction, scene_distance_at(pixel.xy));
 }
