@@ -7,7 +7,8 @@ path-traced reference, both tone-mapped alike (docs/renders/sky-vs-path-tracer.p
     cargo build --release -p cumulo-app
     python3 tools/sky_pictures.py   # needs numpy, Pillow and Mitsuba 3 (pip) to read the EXRs
 
-SKIP_PRESETS=1 makes the path-tracer comparison alone.
+SKIP_PRESETS=1 makes the path-tracer comparison alone; PRESETS=a,b renders those presets only
+(the sheet takes the others' pictures as they are in docs/renders).
 """
 
 import os
@@ -63,10 +64,16 @@ def main():
         sys.exit(f"{CUMULO} is missing: cargo build --release -p cumulo-app")
     if not os.environ.get("SKIP_PRESETS"):
         shots = []
+        chosen = os.environ.get("PRESETS")
+        chosen = chosen.split(",") if chosen else PRESETS
+        for name in chosen:
+            if name not in PRESETS:
+                sys.exit(f"PRESETS: {name!r} is not a sky preset ({', '.join(PRESETS)})")
         for name in PRESETS:
             path = RENDERS / f"sky-{name}.png"
-            subprocess.run([str(CUMULO), "render", "--preset", name, "--size", "1280x720",
-                            "-o", str(path)], check=True)
+            if name in chosen:
+                subprocess.run([str(CUMULO), "render", "--preset", name, "--size", "1280x720",
+                                "-o", str(path)], check=True)
             shots.append(labelled(Image.open(path).resize((640, 360), Image.LANCZOS), name))
         sheet(shots, 2).save(RENDERS / "sky-presets.png")
     pairs = []

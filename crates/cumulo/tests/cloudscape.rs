@@ -346,32 +346,44 @@ fn an_lod_switch_changes_the_image_by_little() {
 
 /// Twelve moments of an hour, each drawn with the frame 1/30 s later: consecutive frames
 /// differ by little over the clouds' pixels (the clouds grow, drift and fade smoothly), in the
-/// mean and in the worst 16x16 window, and the share of the frame under cloud stays near the
-/// hour's mean (the field keeps its coverage).
+/// mean and in the worst 16x16 window, with the preset's clouds gathered into groups as shipped
+/// (more clouds in a view toward a group: none may pop in or out at the cap). With the field
+/// even (`gathering = 0`), the share of the frame under cloud stays near the hour's mean (the
+/// field keeps its coverage; gathered, a group drifting through the view moves it by design).
 #[test]
 fn over_an_hour_consecutive_frames_change_by_little_and_the_cover_holds() {
     let gpu = gpu();
     let settings = sky(Lighting::Paper);
+    assert!(settings.field.weather.gathering > 0.0, "the preset gathers");
     let camera = Camera::from(&settings.camera);
     let mut renderer = common::renderer(&gpu, &settings);
+    // The even field as this check measured it before the preset gathered (seed 7).
+    let mut even = settings.clone();
+    even.field.weather.gathering = 0.0;
+    even.field.seed = 7;
+    let mut even_renderer = common::renderer(&gpu, &even);
     let clear = placed(settings.clone(), Vec::new());
     let mut backdrop_renderer = common::renderer(&gpu, &clear);
     let (backdrop, _) = frame(&gpu, &mut backdrop_renderer, &camera, 0.0);
     let (mut worst, mut worst_window, mut worst_whole) = (0.0f64, 0.0f64, 0.0f64);
     let mut shares = Vec::new();
+    let mut most_capped = 0;
     for step in 0..12 {
         let t = step as f32 * 300.0;
-        let (a, _) = frame(&gpu, &mut renderer, &camera, t);
+        let (a, stats) = frame(&gpu, &mut renderer, &camera, t);
         let (b, _) = frame(&gpu, &mut renderer, &camera, t + 1.0 / 30.0);
-        let mask = cloud_pixels(&a, &backdrop);
+        most_capped = most_capped.max(stats.capped);
         let either = cloud_pixels_of_either(&a, &b, &backdrop);
         let change = masked_difference(&a, &b, WIDTH, &either);
         // The whole frame's mean, as this test measured before issue 26: printed to compare.
         worst_whole = worst_whole.max(mean_difference(&a, &b, |_| true).0);
         worst = worst.max(change.mean);
         worst_window = worst_window.max(change.worst_window);
+        let (spread, _) = frame(&gpu, &mut even_renderer, &camera, t);
+        let mask = cloud_pixels(&spread, &backdrop);
         shares.push(mask.iter().filter(|&&m| m).count() as f64 / mask.len() as f64);
     }
+    eprintln!("at most {most_capped} clouds in view beyond field.max_visible");
     let mean = shares.iter().sum::<f64>() / shares.len() as f64;
     eprintln!(
         "over the clouds' pixels: worst consecutive change {worst:.3}/255, worst window \

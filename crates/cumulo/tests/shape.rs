@@ -77,8 +77,8 @@ fn outline_spreads(mask: &[bool]) -> (f64, f64) {
 /// A cumulus seen level from the side has a flat base under a rounded top: over the middle 80%
 /// of its width the spread of its bottom outline is at most a third of its top outline's (the
 /// issue's bound; round puffs come near 1), for three clouds in each lighting, 640x360.
-/// Measured (lavapipe): bottom / top 0.03 to 0.12 (physical), 0 (paper); `CUMULO_SHAPE_DUMP=
-/// PREFIX` saves the frames.
+/// Measured (lavapipe): bottom / top 0.071 to 0.095 (physical), 0 to 0.211 (paper);
+/// `CUMULO_SHAPE_DUMP=PREFIX` saves the frames.
 #[test]
 fn a_cumulus_has_a_flat_base_under_a_rounded_top() {
     let gpu = gpu();
@@ -221,15 +221,12 @@ const SMALLEST: f64 = 50.0;
 /// preset (its seed and the next two). `CUMULO_SHAPE_DUMP=PREFIX` saves the coverage seen from
 /// above.
 ///
-/// Not met by the presets yet (issue 28 is open): their clouds are spread evenly, and D is
-/// 1.301 (`scattered-cumulus`) but 1.024 (`fair-weather`: its tenth of the sky seldom merges).
-/// With the clouds gathered by the weather map (`CUMULO_SHAPE_GATHERING=1`:
-/// `field.weather.gathering = 1`, not yet the presets' value) it measured 1.379
-/// (`scattered-cumulus`, 92 clouds over 2.25 decades), 1.324 (`fair-weather`, 85 over 2.04)
-/// and 1.303 (`sunset`, 70 over 2.64). Slow (nine 800² frames, about 18 minutes here): run
-/// with `--ignored`; docs/SKY.md.
+/// Measured (lavapipe, the presets as shipped, gathered by the weather map since 2026-12-24):
+/// 1.399 (`scattered-cumulus`, 74 clouds over 2.09 decades), 1.300 (`fair-weather`, 58 over
+/// 2.82), 1.303 (`sunset`, 70 over 2.64). With the clouds even (`CUMULO_SHAPE_GATHERING=0`)
+/// they read 1.238, 1.001 and 1.213 (a tenth of the sky seldom merges): the groups' merged
+/// outlines are what raise D. Nine 800² frames, about 100 s here; docs/SKY.md.
 #[test]
-#[ignore = "slow; issue 28: fair-weather's D is 1.02 until the presets gather (docs/SKY.md)"]
 fn cloud_outlines_from_above_are_fractal() {
     let gpu = gpu();
     let mut failures = Vec::new();

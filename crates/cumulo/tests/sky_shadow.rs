@@ -190,8 +190,8 @@ fn paper_march(gpu: &GpuContext, renderer: &Renderer) -> impl Fn(Vec3) -> f32 {
 /// The sky's shadow map over scattered-cumulus agrees with a march through every cloud the
 /// frame prepared, and follows the eye in whole texels: as the camera slides by fractions of a
 /// texel (fixed sun, fixed time, no levels of detail), the shadow on a fixed patch of ground
-/// stays put. Measured: the transmittance at fixed points and the shadow's centre, each frame
-/// against the first.
+/// stays put. Measured: the transmittance at fixed points of the ground every frame sees and
+/// the shadow's centre, each frame against the first.
 #[test]
 fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
     let gpu = gpu();
@@ -202,16 +202,32 @@ fn the_sky_shadow_does_not_swim_as_the_camera_moves() {
     let target =
         OffscreenTarget::new(&gpu.device, 64, 36, wgpu::TextureFormat::Rgba8Unorm).expect("target");
     let base = Camera::from(&settings.camera);
-    let points = ground_grid(base.position, 40.0, 48);
+    let slide = |step: usize| Vec3::new(0.37, 0.0, -0.23) * step as f32;
+    // The ground in view of every frame: a cloud whose shadow falls only outside the view is
+    // not prepared (nothing there is drawn), so out of view a shadow may come and go.
+    let seen = |p: Vec3| {
+        (0..8).all(|step| {
+            let mut camera = base;
+            camera.position += slide(step);
+            camera.target += slide(step);
+            let clip = cumulo::view::CameraMatrices::from_camera(&camera, 64.0 / 36.0)
+                .clip_from_world()
+                * p.extend(1.0);
+            clip.w > 0.0 && clip.x.abs() < clip.w && clip.y.abs() < clip.w
+        })
+    };
+    let points: Vec<Vec3> = ground_grid(base.position, 40.0, 48)
+        .into_iter()
+        .filter(|&p| seen(p))
+        .collect();
     let texel = 2.0 * settings.field.area * std::f32::consts::FRAC_1_SQRT_2
         / settings.field.shadow_resolution as f32;
     let (mut first, mut worst_change, mut worst_shift, mut shadowed) = (None, 0.0f32, 0.0f32, 0);
     let mut march_error = 0.0f32;
     for step in 0..8 {
         let mut camera = base;
-        let slide = Vec3::new(0.37, 0.0, -0.23) * step as f32;
-        camera.position += slide;
-        camera.target += slide;
+        camera.position += slide(step);
+        camera.target += slide(step);
         render_and_read(&gpu, &mut renderer, &target, &camera, 100.0).expect("render");
         let (texels, size, map_from_world) = sky_map(&gpu, &renderer);
         let t: Vec<f32> = points
