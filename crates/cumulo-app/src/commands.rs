@@ -50,6 +50,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 render_scale: args.render_scale,
                 temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
                 weather_map: args.weather_map.clone(),
+                spheres: args.spheres.clone(),
+                lighting: args.lighting,
                 ..SceneArgs::default()
             })?;
             viewer::run(
@@ -96,6 +98,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     render_scale: None,
                     temporal_phases: None,
                     weather_map: None,
+                    spheres: None,
                     lighting: None,
                 },
                 time: 0.0,
@@ -158,6 +161,9 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
     }
     if let Some(path) = &scene.weather_map {
         crate::settings_file::load_weather_map(&mut settings, path)?;
+    }
+    if let Some(path) = &scene.spheres {
+        crate::settings_file::load_spheres(&mut settings, path)?;
     }
     if let Some(scale) = scene.render_scale {
         settings.performance.render_scale = scale;

@@ -140,6 +140,10 @@ struct SceneArgs {
     /// are, of which kind and how tall.
     #[arg(long)]
     weather_map: Option<PathBuf>,
+    /// A sphere list, CSV or JSON (`source.spheres`, docs/DATA.md): the one cloud's
+    /// billboards, its volume's box fitted around them.
+    #[arg(long)]
+    spheres: Option<PathBuf>,
     /// The lighting model in place of the settings' (`lighting`): `paper` (the paper's cone
     /// tracing) or `physical` (docs/PHYSICAL.md; the sky presets' own).
     #[arg(long, value_enum)]
@@ -222,6 +226,13 @@ struct ViewArgs {
     /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md).
     #[arg(long)]
     weather_map: Option<PathBuf>,
+    /// A sphere list, CSV or JSON (`source.spheres`, docs/DATA.md): the one cloud's
+    /// billboards.
+    #[arg(long)]
+    spheres: Option<PathBuf>,
+    /// The lighting model in place of the settings' (`lighting`): `paper` or `physical`.
+    #[arg(long, value_enum)]
+    lighting: Option<LightingChoice>,
     /// Don't wait for the display's refresh (the top bar's vsync box toggles it live).
     #[arg(long)]
     no_vsync: bool,

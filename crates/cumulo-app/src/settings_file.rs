@@ -37,7 +37,21 @@ pub fn load(path: &Path) -> Result<Settings> {
         load_weather_map(&mut settings, &folder_of(path).join(file))
             .with_context(|| format!("in settings file {}", path.display()))?;
     }
+    if let Some(file) = settings.source.spheres.clone() {
+        load_spheres(&mut settings, &folder_of(path).join(file))
+            .with_context(|| format!("in settings file {}", path.display()))?;
+    }
     Ok(settings)
+}
+
+/// Reads the sphere list at `path` (CSV or JSON, docs/DATA.md) into `settings`: the one
+/// cloud's billboards, its box fitted around them; its path becomes `source.spheres`.
+pub fn load_spheres(settings: &mut Settings, path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("cannot read sphere list {}", path.display()))?;
+    let list = cumulo::spheres::SphereList::parse(&path.display().to_string(), &bytes)?;
+    std::sync::Arc::new(list).apply(settings)?;
+    Ok(())
 }
 
 /// Reads the weather map at `path` (PNG or EXR, docs/SKY.md) into `settings`' field: its path

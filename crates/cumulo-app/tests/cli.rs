@@ -871,3 +871,131 @@ fn the_lighting_flag_replaces_the_settings_lighting() {
     assert_fails_with(&bad, &["paper", "physical"]);
     assert!(!dir.path().join("bad.png").exists());
 }
+
+/// A sphere list (CSV or JSON, docs/DATA.md) read from `--spheres` or the file a settings file
+/// names (relative to it) becomes the one cloud: the same spheres draw the same image from
+/// either format and either place, spheres moved to one side draw the cloud to that side of
+/// the one of spheres around the centre; a file that is not a list, a bad line, a missing file and a
+/// list given to a sky are refused naming the file and what is allowed, nothing written.
+#[test]
+fn a_sphere_list_is_read_as_the_cloud_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(dir.path().join("lists")).expect("mkdir");
+    let write = |file: &str, text: &str| {
+        std::fs::write(dir.path().join(file), text).expect("write");
+    };
+    // Three lists of the same five spheres: around the centre, and moved 4 units across the
+    // view each way (the default camera looks down +x, so +z is to its right).
+    let spheres = [
+        ([0.0f32, 0.0, 0.0], 2.4f32),
+        ([1.2, 0.4, 1.8], 1.7),
+        ([-1.1, 0.2, -1.8], 1.8),
+        ([0.3, 1.4, 0.2], 1.5),
+        ([-0.2, -0.9, 0.9], 1.4),
+    ];
+    let csv = |dz: f32| {
+        let mut text = String::from("# five spheres\nx,y,z,radius\n");
+        for ([x, y, z], r) in spheres {
+            text.push_str(&format!("{x},{y},{},{r}\n", z + dz));
+        }
+        text
+    };
+    write("lists/centre.csv", &csv(0.0));
+    write("lists/left.csv", &csv(-4.0));
+    write("lists/right.csv", &csv(4.0));
+    let json: Vec<String> = spheres
+        .iter()
+        .map(|([x, y, z], r)| format!("{{\"centre\": [{x}, {y}, {z}], \"radius\": {r}}}"))
+        .collect();
+    write(
+        "lists/centre.json",
+        &format!("{{\"spheres\": [{}]}}", json.join(", ")),
+    );
+    write("named.toml", "[source]\nspheres = \"lists/centre.csv\"\n");
+    write("clear.toml", "[billboards]\ncount = 0\n");
+    std::fs::write(
+        dir.path().join("lists/binary.csv"),
+        [0x89, 0xff, 0xfe, 0x00],
+    )
+    .expect("write");
+    write("lists/short.csv", "x,y,z,radius\n1,2,3,1\n4,5,6\n");
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec!["render", "--size", "96x54", "-o", out];
+        all.extend_from_slice(args);
+        cumulo(dir.path(), &all)
+    };
+    for (args, out) in [
+        (&["--spheres", "lists/centre.csv"][..], "csv.png"),
+        (&["--spheres", "lists/centre.json"][..], "json.png"),
+        (&["--settings", "named.toml"][..], "named.png"),
+        (&["--spheres", "lists/left.csv"][..], "left.png"),
+        (&["--spheres", "lists/right.csv"][..], "right.png"),
+        (&["--settings", "clear.toml"][..], "clear.png"),
+    ] {
+        let done = render(args, out);
+        assert!(done.status.success(), "{args:?}: {}", stderr(&done));
+    }
+    let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
+    assert_eq!(read("csv.png"), read("json.png"), "CSV and JSON differ");
+    assert_eq!(
+        read("csv.png"),
+        read("named.png"),
+        "--spheres and [source] differ"
+    );
+    // The mean column of the pixels that differ from the cloudless frame.
+    let clear = read("clear.png");
+    let centroid = |out: &str| {
+        let image = read(out);
+        let (mut sum, mut count) = (0.0f64, 0u32);
+        for (x, y, p) in image.enumerate_pixels() {
+            let q = clear.get_pixel(x, y);
+            if p.0.iter().zip(q.0).any(|(a, b)| a.abs_diff(b) > 8) {
+                sum += f64::from(x);
+                count += 1;
+            }
+        }
+        assert!(count > 20, "{out}: {count} cloud pixels");
+        sum / f64::from(count)
+    };
+    let (left, centre, right) = (
+        centroid("left.png"),
+        centroid("csv.png"),
+        centroid("right.png"),
+    );
+    eprintln!("cloud centroids: left {left:.1}, centre {centre:.1}, right {right:.1} px");
+    assert!(
+        left < centre - 5.0 && right > centre + 5.0,
+        "the cloud did not move with its spheres: {left:.1}, {centre:.1}, {right:.1}"
+    );
+    for (args, needles, out) in [
+        (
+            &["--spheres", "lists/binary.csv"][..],
+            &["lists/binary.csv", "CSV", "JSON"][..],
+            "binary.png",
+        ),
+        (
+            &["--spheres", "lists/short.csv"],
+            &["lists/short.csv", "line 3", "four numbers"],
+            "short.png",
+        ),
+        (
+            &["--spheres", "lists/gone.csv"],
+            &["cannot read sphere list", "lists/gone.csv"],
+            "gone.png",
+        ),
+        (
+            &[
+                "--preset",
+                "scattered-cumulus",
+                "--spheres",
+                "lists/centre.csv",
+            ],
+            &["lists/centre.csv", "field.enabled"],
+            "sky.png",
+        ),
+    ] {
+        let refused = render(args, out);
+        assert_fails_with(&refused, needles);
+        assert!(!dir.path().join(out).exists(), "{out} written");
+    }
+}

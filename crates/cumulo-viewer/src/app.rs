@@ -260,9 +260,30 @@ impl ViewerApp {
 
     /// A settings file that has arrived: taken when it is valid, refused by name when not.
     fn take_settings_file(&mut self) {
-        let Some((name, loaded)) = self.platform.take_settings_file() else {
+        if let Some((name, loaded)) = self.platform.take_settings_file() {
+            self.load(name, loaded);
+        }
+    }
+
+    /// A sphere list that has arrived: the cloud's billboards, its box fitted around them, when
+    /// it fits these settings; refused by name when not, the cloud kept.
+    fn take_sphere_list(&mut self) {
+        let Some((name, loaded)) = self.platform.take_sphere_list() else {
             return;
         };
+        let applied = loaded.and_then(|list| {
+            let mut settings = self.editor.applied.clone();
+            Arc::new(list)
+                .apply(&mut settings)
+                .map(|()| settings)
+                .map_err(|e| e.to_string())
+        });
+        self.load(name, applied);
+    }
+
+    /// Settings from the file `name` handed to the editor (applied next frame), or its refusal
+    /// reported and shown.
+    fn load(&mut self, name: String, loaded: Result<cumulo::Settings, String>) {
         match loaded {
             Ok(settings) => {
                 self.editor.load(&name, Ok(settings));
@@ -452,7 +473,17 @@ impl ViewerApp {
             }
             if ui.button("Save").clicked() {
                 self.store_camera();
-                let text = self.editor.applied.to_toml_string();
+                // A `.csv` or `.json` name saves the cloud's billboards as a sphere list.
+                let text = if crate::is_sphere_list(&self.file_path) {
+                    let spheres = cumulo::scene::billboards(&self.editor.applied);
+                    if self.file_path.to_ascii_lowercase().ends_with(".json") {
+                        cumulo::spheres::SphereList::to_json(&spheres)
+                    } else {
+                        cumulo::spheres::SphereList::to_csv(&spheres)
+                    }
+                } else {
+                    self.editor.applied.to_toml_string()
+                };
                 let result = self.platform.save(&self.file_path, text.as_bytes());
                 self.report(&result);
             }
@@ -908,6 +939,7 @@ impl eframe::App for ViewerApp {
         self.finish_screenshot(&ctx);
         self.finish_readbacks();
         self.take_settings_file();
+        self.take_sphere_list();
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));
         egui::Panel::left("settings")
             .resizable(true)

@@ -67,6 +67,15 @@ pub trait Platform {
     /// refused.
     fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)>;
 
+    /// A sphere list that has arrived (a Load of a `.csv` or `.json` name, docs/DATA.md): what
+    /// it is called, and the list or why it was refused. The viewer makes it the cloud's
+    /// billboards, or keeps its cloud and shows the reason.
+    fn take_sphere_list(
+        &mut self,
+    ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
+        None
+    }
+
     /// What became of a settings file: applied, or refused with the reason (the viewer keeps
     /// its settings then).
     fn settings_file_outcome(&mut self, _name: &str, _outcome: Result<(), &str>) {}
@@ -92,6 +101,13 @@ pub trait Platform {
     fn file_field_hint(&self) -> &'static str {
         "the settings file's path"
     }
+}
+
+/// Whether Load and Save treat `name` as a sphere list (`.csv` or `.json`, docs/DATA.md) rather
+/// than a settings file.
+pub fn is_sphere_list(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    lower.ends_with(".csv") || lower.ends_with(".json")
 }
 
 /// The device the viewer asks for: the adapter's own limits (big volumes and light maps) and

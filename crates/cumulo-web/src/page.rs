@@ -174,9 +174,33 @@ impl Platform for Browser {
     }
 
     fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
-        let (name, text) = self.inbox.borrow_mut().take()?;
+        let mut inbox = self.inbox.borrow_mut();
+        // A sphere list waits for `take_sphere_list`.
+        if inbox
+            .as_ref()
+            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name))
+        {
+            return None;
+        }
+        let (name, text) = inbox.take()?;
         let settings = crate::settings_from_file_text(&text).map_err(|e| format!("{name}: {e}"));
         Some((name, settings))
+    }
+
+    fn take_sphere_list(
+        &mut self,
+    ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
+        let mut inbox = self.inbox.borrow_mut();
+        if !inbox
+            .as_ref()
+            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name))
+        {
+            return None;
+        }
+        let (name, text) = inbox.take()?;
+        let list =
+            cumulo::spheres::SphereList::parse(&name, text.as_bytes()).map_err(|e| e.to_string());
+        Some((name, list))
     }
 
     fn settings_file_outcome(&mut self, name: &str, outcome: Result<(), &str>) {

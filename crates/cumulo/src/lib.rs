@@ -65,6 +65,7 @@ pub mod settings;
 pub mod shadow;
 pub mod shape;
 pub mod sky_shadow;
+pub mod spheres;
 pub mod targets;
 pub mod timing;
 pub mod uniforms;

@@ -61,6 +61,9 @@ pub struct Settings {
     pub shape: ShapeSettings,
     /// The air the sky is drawn from, per pixel (`atmosphere.rs`).
     pub atmosphere: crate::atmosphere::AtmosphereSettings,
+    /// Where the one cloud's billboards come from: a sphere list a host read (`spheres.rs`,
+    /// docs/DATA.md), or the random and hand-placed ones of `[billboards]`.
+    pub source: crate::spheres::SourceSettings,
 }
 
 /// Time of day (`daylight.rs`). Where `enabled`, it replaces `sun.position`, the sun disc's
@@ -768,6 +771,7 @@ impl Settings {
     /// Checks every field against its documented range. This is the one place where what is
     /// allowed is decided.
     pub fn validate(&self) -> Result<(), SettingsError> {
+        self.source.validate()?;
         let sun = &self.sun;
         vec3_in("sun.position", sun.position, -100.0, 100.0)?;
         vec3_in("sun.inner_color", sun.inner_color, 0.0, 1.0)?;

@@ -24,6 +24,7 @@ pub fn display_available() -> bool {
 #[derive(Default)]
 struct Files {
     opened: Option<(String, Result<Settings, String>)>,
+    spheres: Option<(String, Result<cumulo::spheres::SphereList, String>)>,
 }
 
 impl Platform for Files {
@@ -37,12 +38,27 @@ impl Platform for Files {
     }
 
     fn open_settings_file(&mut self, name: &str) {
+        if cumulo_viewer::is_sphere_list(name) {
+            let list = std::fs::read(name)
+                .map_err(|e| format!("cannot read sphere list {name}: {e}"))
+                .and_then(|bytes| {
+                    cumulo::spheres::SphereList::parse(name, &bytes).map_err(|e| e.to_string())
+                });
+            self.spheres = Some((name.to_string(), list));
+            return;
+        }
         let loaded = crate::settings_file::load(Path::new(name)).map_err(|e| format!("{e:#}"));
         self.opened = Some((name.to_string(), loaded));
     }
 
     fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
         self.opened.take()
+    }
+
+    fn take_sphere_list(
+        &mut self,
+    ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
+        self.spheres.take()
     }
 }
 
@@ -139,5 +155,37 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&saved).expect("read"), text);
         let missing = dir.path().join("missing/x.toml");
         assert!(files.save(&missing.display().to_string(), b"x").is_err());
+    }
+
+    /// Load of a `.csv` or `.json` name reads a sphere list, not settings: a good one arrives
+    /// as its spheres (once), a bad or missing one as a refusal naming the file; the settings
+    /// inbox stays empty. The CSV the viewer's Save writes of a cloud's billboards reads back
+    /// as them.
+    #[test]
+    fn files_load_sphere_lists_and_refuse_bad_ones_by_name() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let settings = cumulo::presets::preset("paper-fig9").expect("preset");
+        let billboards = cumulo::scene::billboards(&settings);
+        let good = dir.path().join("cloud.CSV");
+        std::fs::write(&good, cumulo::spheres::SphereList::to_csv(&billboards)).expect("write");
+        let bad = dir.path().join("bad.json");
+        std::fs::write(&bad, "{\"spheres\": [{\"radius\": 1}]}").expect("write");
+        let gone = dir.path().join("gone.csv");
+        let mut files = Files::default();
+        files.open_settings_file(&good.display().to_string());
+        assert!(files.take_settings_file().is_none(), "not a settings file");
+        let (name, list) = files.take_sphere_list().expect("arrived");
+        assert!(name.ends_with("cloud.CSV"));
+        assert_eq!(list.expect("valid").spheres(), billboards.as_slice());
+        assert!(files.take_sphere_list().is_none(), "taken once");
+        for (path, words) in [
+            (&bad, ["bad.json", "no centre"]),
+            (&gone, ["gone.csv", "cannot read"]),
+        ] {
+            files.open_settings_file(&path.display().to_string());
+            let (_, refused) = files.take_sphere_list().expect("arrived");
+            let error = refused.expect_err("refused");
+            assert!(words.iter().all(|w| error.contains(w)), "{error}");
+        }
     }
 }
