@@ -137,8 +137,9 @@ struct SceneArgs {
     #[arg(long)]
     temporal_phases: Option<u32>,
     /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md): where a sky's clouds
-    /// are, of which kind and how tall.
-    #[arg(long)]
+    /// are, of which kind and how tall; or a NetCDF weather-model file (`--weather`), its cloud
+    /// fraction as the coverage (docs/DATA.md).
+    #[arg(long, visible_alias = "weather")]
     weather_map: Option<PathBuf>,
     /// A sphere list, CSV or JSON (`source.spheres`, docs/DATA.md): the one cloud's
     /// billboards, its volume's box fitted around them.
@@ -223,8 +224,9 @@ struct ViewArgs {
     /// uses 16 unless told otherwise (the Performance panel changes it live).
     #[arg(long)]
     temporal_phases: Option<u32>,
-    /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md).
-    #[arg(long)]
+    /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md), or a NetCDF weather
+    /// file (`--weather`, docs/DATA.md).
+    #[arg(long, visible_alias = "weather")]
     weather_map: Option<PathBuf>,
     /// A sphere list, CSV or JSON (`source.spheres`, docs/DATA.md): the one cloud's
     /// billboards.

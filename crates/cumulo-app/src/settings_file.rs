@@ -54,12 +54,17 @@ pub fn load_spheres(settings: &mut Settings, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Reads the weather map at `path` (PNG or EXR, docs/SKY.md) into `settings`' field: its path
-/// becomes `field.weather.file`, its texels `field.weather.map`.
+/// Reads the weather map at `path` (PNG or EXR, docs/SKY.md, or NetCDF, docs/DATA.md) into
+/// `settings`' field: its path becomes `field.weather.file`, its texels `field.weather.map`.
 pub fn load_weather_map(settings: &mut Settings, path: &Path) -> Result<()> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("cannot read weather map {}", path.display()))?;
-    let map = cumulo::weather::WeatherMap::from_image(&path.display().to_string(), &bytes)?;
+    let name = path.display().to_string();
+    let map = if cumulo::netcdf::is_netcdf(&bytes) {
+        cumulo::netcdf::weather_map(&name, &bytes, &settings.field.weather.netcdf)?
+    } else {
+        cumulo::weather::WeatherMap::from_image(&name, &bytes)?
+    };
     settings.field.weather.file = Some(path.display().to_string());
     settings.field.weather.map = Some(std::sync::Arc::new(map));
     Ok(())

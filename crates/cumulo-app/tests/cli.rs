@@ -999,3 +999,57 @@ fn a_sphere_list_is_read_as_the_cloud_and_bad_ones_are_refused() {
         assert!(!dir.path().join(out).exists(), "{out} written");
     }
 }
+
+/// A NetCDF weather file (netCDF4-python's, `crates/cumulo/tests/weather/`) is read by
+/// `--weather` as the sky's weather map: its front draws clouds where the even preset's frame
+/// differs; a variable the file lacks (named in the settings) is refused listing those it has,
+/// and a file cut short is refused naming it, nothing written.
+#[test]
+fn a_netcdf_weather_file_is_read_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../cumulo/tests/weather/front-nc4.nc"
+    );
+    let bytes = std::fs::read(data).expect("the test file");
+    std::fs::write(dir.path().join("front.nc"), &bytes).expect("write");
+    std::fs::write(dir.path().join("cut.nc"), &bytes[..bytes.len() / 2]).expect("write");
+    let sky = "extends = \"scattered-cumulus\"\nlighting = \"paper\"\n";
+    std::fs::write(dir.path().join("sky.toml"), sky).expect("settings");
+    std::fs::write(
+        dir.path().join("tcc.toml"),
+        format!("{sky}[field.weather.netcdf]\ncloud_fraction = \"tcc\"\n"),
+    )
+    .expect("settings");
+    let render = |settings: &str, extra: &[&str], out: &str| {
+        let mut args = vec![
+            "render",
+            "--settings",
+            settings,
+            "--size",
+            "96x54",
+            "-o",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        cumulo(dir.path(), &args)
+    };
+    let plain = render("sky.toml", &[], "plain.png");
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let front = render("sky.toml", &["--weather", "front.nc"], "front.png");
+    assert!(front.status.success(), "{}", stderr(&front));
+    let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
+    assert_ne!(
+        read("front.png"),
+        read("plain.png"),
+        "the front moved no cloud"
+    );
+    let missing = render("tcc.toml", &["--weather", "front.nc"], "tcc.png");
+    assert_fails_with(
+        &missing,
+        &["front.nc", "\"tcc\"", "latitude, longitude, level, cc"],
+    );
+    let cut = render("sky.toml", &["--weather", "cut.nc"], "cut.png");
+    assert_fails_with(&cut, &["cut.nc", "NetCDF"]);
+    assert!(!dir.path().join("tcc.png").exists() && !dir.path().join("cut.png").exists());
+}

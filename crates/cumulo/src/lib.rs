@@ -53,6 +53,7 @@ pub mod headless;
 pub mod history;
 pub mod limits;
 pub mod march_order;
+pub mod netcdf;
 pub mod noise;
 pub mod passes;
 pub mod pipelines;

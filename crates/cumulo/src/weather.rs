@@ -54,10 +54,11 @@ pub(crate) fn gathered_coverage(coverage: f32) -> f32 {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WeatherParams {
-    /// A painted map, PNG or EXR (its channels in the module's docs, docs/SKY.md): the path
-    /// relative to the settings file that names it. The app and the viewer read it into `map`;
-    /// the library reads no files, so a host that sets `file` must load it
-    /// ([`WeatherMap::from_image`]) and set `map`. Its coverage replaces `field.coverage`.
+    /// A painted map, PNG or EXR (its channels in the module's docs, docs/SKY.md), or a NetCDF
+    /// weather-model file (its cloud fraction, `netcdf.rs`, docs/DATA.md): the path relative to
+    /// the settings file that names it. The app and the viewer read it into `map`; the library
+    /// reads no files, so a host that sets `file` must load it ([`WeatherMap::from_image`],
+    /// [`crate::netcdf::weather_map`]) and set `map`. Its coverage replaces `field.coverage`.
     pub file: Option<String>,
     /// How much the clouds gather into groups, in [0, 1]: 0 spreads them evenly over the area
     /// (at random), 1 puts them all where the procedural map's noise is high, between mixes
@@ -70,6 +71,8 @@ pub struct WeatherParams {
     /// wavelength), in [0.3, 0.9]: higher gives more ragged groups. 2^−0.65 ≈ 0.64 makes the
     /// level sets' outlines of dimension 1.35, as Lovejoy measured for clouds.
     pub roughness: f32,
+    /// The names in a NetCDF weather `file` (`netcdf.rs`, docs/DATA.md): ERA5's by default.
+    pub netcdf: crate::netcdf::NetcdfParams,
     /// The map a host or the app loaded (from `file` or an array); not part of a settings file.
     #[serde(skip)]
     pub map: Option<Arc<WeatherMap>>,
@@ -82,6 +85,7 @@ impl Default for WeatherParams {
             gathering: 0.0,
             scale: 60.0,
             roughness: 0.64,
+            netcdf: crate::netcdf::NetcdfParams::default(),
             map: None,
         }
     }
@@ -100,6 +104,7 @@ impl PartialEq for WeatherParams {
             && self.gathering == other.gathering
             && self.scale == other.scale
             && self.roughness == other.roughness
+            && self.netcdf == other.netcdf
     }
 }
 

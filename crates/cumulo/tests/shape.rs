@@ -103,48 +103,6 @@ fn a_cumulus_has_a_flat_base_under_a_rounded_top() {
     );
 }
 
-/// Each pixel's cloud coverage (1 − transmittance) in a top-down orthographic frame of
-/// `settings`' sky, `side` world units square around the origin at `pixels` per side, the
-/// clouds alone over a transparent background.
-fn top_down_coverage(
-    gpu: &cumulo::headless::GpuContext,
-    settings: &Settings,
-    side: f32,
-    pixels: u32,
-) -> Vec<f32> {
-    use cumulo::headless::OffscreenTarget;
-    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
-    use glam::{Mat4, Vec3};
-    let format = wgpu::TextureFormat::Rgba16Float;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
-    let target = OffscreenTarget::new(&gpu.device, pixels, pixels, format).expect("target");
-    let half = side / 2.0;
-    let camera = CameraMatrices {
-        view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
-        clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
-    };
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    renderer
-        .render_frame(
-            &gpu.device,
-            &gpu.queue,
-            &mut encoder,
-            &FrameInputs {
-                target: target.target(),
-                camera,
-                time: 0.0,
-                scene_depth: None,
-                background: Background::Transparent(AlphaMode::Premultiplied),
-            },
-        )
-        .expect("frame");
-    gpu.queue.submit([encoder.finish()]);
-    renderer.after_submit();
-    let bytes = gpu.read_texture(&target.texture, 0);
-    assert_no_wgpu_errors(gpu);
-    common::linear_pixels(&bytes).iter().map(|p| p[3]).collect()
-}
-
 /// The connected components (4-neighbours) of `mask` (`side` pixels square) that do not touch
 /// its border: each one's area and perimeter in pixels (its pixels' edges that face a pixel
 /// outside the mask).
@@ -251,7 +209,7 @@ fn cloud_outlines_from_above_are_fractal() {
                 settings.field.weather.gathering = gathering;
             }
             let side = 800;
-            let coverage = top_down_coverage(&gpu, &settings, settings.field.area, side);
+            let coverage = common::top_down_coverage(&gpu, &settings, settings.field.area, side);
             let mask: Vec<bool> = coverage.iter().map(|&c| c > 0.5).collect();
             if let Ok(path) = std::env::var("CUMULO_SHAPE_DUMP") {
                 let grey: Vec<u8> = coverage

@@ -237,6 +237,44 @@ fn web_page_applies_a_good_settings_file() {
     assert_matches_native(frame, &loaded, "after-a-good-file");
 }
 
+/// A sphere list (docs/DATA.md) handed to the page's Load becomes the cloud, its box fitted,
+/// drawn as the native renderer draws the same settings; a bad list is refused by name and the
+/// cloud kept.
+#[test]
+fn web_page_loads_a_sphere_list_and_refuses_a_bad_one() {
+    // The preset's own billboards, moved 1.5 units across the view and 20% smaller: as solid
+    // a cloud as the preset's, somewhere else.
+    let moved: Vec<cumulo::settings::Billboard> =
+        cumulo::scene::billboards(&self::preset("paper-fig9"))
+            .into_iter()
+            .map(|b| cumulo::settings::Billboard {
+                offset: [b.offset[0], b.offset[1], b.offset[2] + 1.5],
+                radius: b.radius * 0.8,
+            })
+            .collect();
+    let list = cumulo::spheres::SphereList::to_csv(&moved);
+    std::fs::write(site().join("cloud.csv"), &list).expect("write");
+    let (outcome, frame) = load_settings_file("paper-fig9", "cloud.csv");
+    assert_eq!(outcome, "applied cloud.csv");
+    let mut loaded = self::preset("paper-fig9");
+    let parsed = cumulo::spheres::SphereList::parse("cloud.csv", list.as_bytes()).expect("valid");
+    std::sync::Arc::new(parsed)
+        .apply(&mut loaded)
+        .expect("fits");
+    assert_matches_native(frame, &loaded, "after-a-sphere-list");
+
+    std::fs::write(site().join("bad.json"), "{\"spheres\": [{\"radius\": 1}]}").expect("write");
+    let preset = "paper-fig9";
+    let (outcome, frame) = load_settings_file(preset, "bad.json");
+    assert!(
+        outcome.starts_with("refused")
+            && outcome.contains("bad.json")
+            && outcome.contains("centre"),
+        "the error names the file and what is missing: {outcome}"
+    );
+    assert_matches_native(frame, &self::preset(preset), "after-a-bad-sphere-list");
+}
+
 #[test]
 fn web_page_says_what_is_wrong_with_a_bad_address() {
     match page_report("?preset=nope&report=1") {

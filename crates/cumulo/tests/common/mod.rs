@@ -211,3 +211,45 @@ pub fn without_clouds(settings: &Settings) -> Settings {
     clear.billboards.extra.clear();
     clear
 }
+
+/// Each pixel's cloud coverage (1 − transmittance) in a top-down orthographic frame of
+/// `settings`' sky, `side` world units square around the origin at `pixels` per side, the
+/// clouds alone over a transparent background.
+pub fn top_down_coverage(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &Settings,
+    side: f32,
+    pixels: u32,
+) -> Vec<f32> {
+    use cumulo::headless::OffscreenTarget;
+    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
+    use glam::{Mat4, Vec3};
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+    let target = OffscreenTarget::new(&gpu.device, pixels, pixels, format).expect("target");
+    let half = side / 2.0;
+    let camera = CameraMatrices {
+        view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+        clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
+    };
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    renderer
+        .render_frame(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &FrameInputs {
+                target: target.target(),
+                camera,
+                time: 0.0,
+                scene_depth: None,
+                background: Background::Transparent(AlphaMode::Premultiplied),
+            },
+        )
+        .expect("frame");
+    gpu.queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    let bytes = gpu.read_texture(&target.texture, 0);
+    assert_no_wgpu_errors(gpu);
+    linear_pixels(&bytes).iter().map(|p| p[3]).collect()
+}

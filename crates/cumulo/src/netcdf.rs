@@ -1,0 +1,418 @@
+//! Weather-model fields as a sky's weather map (issue 30, docs/DATA.md): a NetCDF file (classic
+//! or NetCDF-4, read by the pure-Rust `netcdf-reader`, so the web build keeps it) with the
+//! fraction of cloud cover per model level on a latitude-longitude grid becomes the map's
+//! coverage over the field's square. The library reads no files: a host hands the bytes to
+//! [`weather_map`].
+//!
+//! Each column's cover from its levels' fractions is the maximum-random overlap of Geleyn and
+//! Hollingsworth (1979), as ERA5's own total cloud cover: the layers of a run of cloudy levels
+//! overlap as much as they can (the run covers its largest fraction), and runs parted by a
+//! clear level overlap at random (`1 − Π(1 − run)`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::weather::WeatherMap;
+
+/// The largest side of the map a file makes, texels (a finer grid is sampled down).
+const MAX_SIDE: usize = 1024;
+
+/// What a NetCDF weather file holds, by name (`[field.weather.netcdf]`): ERA5's names by
+/// default.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetcdfParams {
+    /// The fraction of cloud cover per level, in [0, 1] (ERA5: `cc`), over (time, level,
+    /// latitude, longitude), (level, latitude, longitude) or (latitude, longitude); the first
+    /// time is read.
+    pub cloud_fraction: String,
+    /// The latitude coordinate, degrees north (ERA5: `latitude`).
+    pub latitude: String,
+    /// The longitude coordinate, degrees east (ERA5: `longitude`).
+    pub longitude: String,
+    /// The region the field's square spans, degrees: west, south, east, north; empty for the
+    /// file's whole grid (its points the centres of its cells, as ERA5's are). Its first row is the north, its first column the west, as the
+    /// weather map's.
+    pub region: Vec<f32>,
+}
+
+impl Default for NetcdfParams {
+    fn default() -> Self {
+        Self {
+            cloud_fraction: "cc".into(),
+            latitude: "latitude".into(),
+            longitude: "longitude".into(),
+            region: Vec::new(),
+        }
+    }
+}
+
+/// What a NetCDF weather file was refused for, naming it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NetcdfError {
+    /// Not a NetCDF file this reads, or a damaged one.
+    #[error("weather file {name}: {reason}; allowed: NetCDF classic or NetCDF-4")]
+    Unreadable {
+        /// The file's name.
+        name: String,
+        /// What the reader said.
+        reason: String,
+    },
+    /// A variable the settings name is not in the file.
+    #[error("weather file {name}: no variable {variable:?} ({key}); the file has: {present}")]
+    Missing {
+        /// The file's name.
+        name: String,
+        /// The variable asked for.
+        variable: String,
+        /// The settings key that names it.
+        key: &'static str,
+        /// The variables the file has.
+        present: String,
+    },
+    /// A variable of a shape or values that cannot be used.
+    #[error("weather file {name}: {problem}")]
+    Content {
+        /// The file's name.
+        name: String,
+        /// What is wrong, and what is allowed.
+        problem: String,
+    },
+}
+
+/// Whether `bytes` start as a NetCDF file does (classic `CDF`, or NetCDF-4's HDF5 signature).
+pub fn is_netcdf(bytes: &[u8]) -> bool {
+    bytes.starts_with(b"CDF") || bytes.starts_with(b"\x89HDF\r\n\x1a\n")
+}
+
+/// A column's cover from its levels' cloud fractions, top to bottom or bottom to top (the
+/// same): maximum overlap within a run of cloudy levels, random between runs.
+pub fn column_cover(fractions: impl IntoIterator<Item = f32>) -> f32 {
+    let (mut clear, mut run) = (1.0f32, 0.0f32);
+    for f in fractions {
+        if f > 0.0 {
+            run = run.max(f);
+        } else {
+            clear *= 1.0 - run;
+            run = 0.0;
+        }
+    }
+    1.0 - clear * (1.0 - run)
+}
+
+/// The weather map of a NetCDF file's cloud fraction (module docs): coverage alone, over the
+/// region `params` gives (or the file's grid), sampled bilinearly onto a square map of the
+/// grid's larger side (at most 1024). Refused, naming `name`, where the file does not read,
+/// lacks a variable (listing those it has), has the wrong dimensions, or holds a fraction that
+/// is not a finite number in [0, 1].
+pub fn weather_map(
+    name: &str,
+    bytes: &[u8],
+    params: &NetcdfParams,
+) -> Result<WeatherMap, NetcdfError> {
+    let unreadable = |e: netcdf_reader::Error| NetcdfError::Unreadable {
+        name: name.into(),
+        reason: e.to_string(),
+    };
+    let content = |problem: String| NetcdfError::Content {
+        name: name.into(),
+        problem,
+    };
+    if !is_netcdf(bytes) {
+        return Err(NetcdfError::Unreadable {
+            name: name.into(),
+            reason: "it does not start as a NetCDF file".into(),
+        });
+    }
+    let file = netcdf_reader::NcFile::from_bytes(bytes).map_err(unreadable)?;
+    let variables = file.variables().map_err(unreadable)?;
+    let present = || {
+        variables
+            .iter()
+            .map(|v| v.name().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let find = |variable: &str, key: &'static str| {
+        variables
+            .iter()
+            .find(|v| v.name() == variable)
+            .ok_or_else(|| NetcdfError::Missing {
+                name: name.into(),
+                variable: variable.into(),
+                key,
+                present: present(),
+            })
+    };
+    let fraction = find(
+        &params.cloud_fraction,
+        "field.weather.netcdf.cloud_fraction",
+    )?;
+    find(&params.latitude, "field.weather.netcdf.latitude")?;
+    find(&params.longitude, "field.weather.netcdf.longitude")?;
+    let dims: Vec<(String, usize)> = fraction
+        .dimensions()
+        .iter()
+        .map(|d| (d.name.clone(), d.size as usize))
+        .collect();
+    let n = dims.len();
+    if !(2..=4).contains(&n)
+        || dims[n - 2].0 != params.latitude
+        || dims[n - 1].0 != params.longitude
+    {
+        return Err(content(format!(
+            "{} has the dimensions {dims:?}; allowed: ([time,] [level,] {}, {})",
+            params.cloud_fraction, params.latitude, params.longitude
+        )));
+    }
+    let (rows, columns) = (dims[n - 2].1, dims[n - 1].1);
+    let levels = if n >= 3 { dims[n - 3].1 } else { 1 };
+    if rows < 2 || columns < 2 || levels == 0 {
+        return Err(content(format!(
+            "{} has {rows} latitudes, {columns} longitudes and {levels} levels; allowed: at \
+             least 2 latitudes and 2 longitudes",
+            params.cloud_fraction
+        )));
+    }
+    let read = |variable: &str| file.read_variable_as_f64(variable).map_err(unreadable);
+    let values = read(&params.cloud_fraction)?;
+    let values: Vec<f64> = values.iter().copied().collect();
+    let latitudes: Vec<f64> = read(&params.latitude)?.iter().copied().collect();
+    let longitudes: Vec<f64> = read(&params.longitude)?.iter().copied().collect();
+    if latitudes.len() != rows || longitudes.len() != columns {
+        return Err(content(format!(
+            "{} and {} have {} and {} values, the grid {rows} x {columns}",
+            params.latitude,
+            params.longitude,
+            latitudes.len(),
+            longitudes.len()
+        )));
+    }
+    let monotonic = |v: &[f64]| {
+        v.iter().all(|x| x.is_finite())
+            && (v.windows(2).all(|w| w[1] > w[0]) || v.windows(2).all(|w| w[1] < w[0]))
+    };
+    for (axis, v) in [
+        (&params.latitude, &latitudes),
+        (&params.longitude, &longitudes),
+    ] {
+        if !monotonic(v) {
+            return Err(content(format!(
+                "{axis} is not finite and strictly increasing or decreasing"
+            )));
+        }
+    }
+    // The first time's levels: each column's cover.
+    let plane = rows * columns;
+    let mut cover = vec![0.0f32; plane];
+    for (i, c) in cover.iter_mut().enumerate() {
+        let mut column = Vec::with_capacity(levels);
+        for level in 0..levels {
+            let value = values[level * plane + i];
+            if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+                let (row, col) = (i / columns, i % columns);
+                return Err(content(format!(
+                    "{} at level {level}, {} {}, {} {} is {value}; allowed: a finite number in \
+                     [0, 1]",
+                    params.cloud_fraction,
+                    params.latitude,
+                    latitudes[row],
+                    params.longitude,
+                    longitudes[col]
+                )));
+            }
+            column.push(value as f32);
+        }
+        *c = column_cover(column);
+    }
+    let region = match params.region.as_slice() {
+        [] => {
+            // The grid's points as the centres of its cells: half a spacing beyond the first
+            // and the last, so that a map of the grid's size has a texel at every point.
+            let span = |v: &[f64]| {
+                let (low, high) = (
+                    v.iter().copied().fold(f64::MAX, f64::min),
+                    v.iter().copied().fold(f64::MIN, f64::max),
+                );
+                let half = 0.5 * (high - low) / (v.len() - 1) as f64;
+                (low - half, high + half)
+            };
+            let ((west, east), (south, north)) = (span(&longitudes), span(&latitudes));
+            [west, south, east, north]
+        }
+        &[west, south, east, north] => [west, south, east, north].map(f64::from),
+        other => {
+            return Err(content(format!(
+                "field.weather.netcdf.region = {other:?}; allowed: [west, south, east, north] \
+                 in degrees, or [] for the file's grid"
+            )))
+        }
+    };
+    let [west, south, east, north] = region;
+    if !(west < east && south < north) {
+        return Err(content(format!(
+            "field.weather.netcdf.region = {region:?}; allowed: west < east and south < north"
+        )));
+    }
+    // The map: its first row at the north, its first column at the west, each texel centre
+    // read between the grid's points bilinearly (clamped at the grid's edges).
+    let side = rows.max(columns).clamp(2, MAX_SIDE);
+    let index = |v: &[f64], x: f64| {
+        // The fractional index of `x` along the monotonic coordinate `v`.
+        let last = v.len() - 1;
+        let ascending = v[last] > v[0];
+        let at = |i: usize| if ascending { v[i] } else { v[last - i] };
+        let (low, high) = (at(0), at(last));
+        let x = x.clamp(low, high);
+        let mut i = 0;
+        while i + 1 < last && at(i + 1) < x {
+            i += 1;
+        }
+        let t = ((x - at(i)) / (at(i + 1) - at(i))).clamp(0.0, 1.0);
+        let f = i as f64 + t;
+        if ascending {
+            f
+        } else {
+            last as f64 - f
+        }
+    };
+    let mut map = Vec::with_capacity(side * side);
+    for y in 0..side {
+        let latitude = north - (north - south) * (y as f64 + 0.5) / side as f64;
+        let r = index(&latitudes, latitude);
+        for x in 0..side {
+            let longitude = west + (east - west) * (x as f64 + 0.5) / side as f64;
+            let c = index(&longitudes, longitude);
+            let (r0, c0) = (r.floor() as usize, c.floor() as usize);
+            let (r1, c1) = ((r0 + 1).min(rows - 1), (c0 + 1).min(columns - 1));
+            let (tr, tc) = ((r - r0 as f64) as f32, (c - c0 as f64) as f32);
+            let at = |row: usize, col: usize| cover[row * columns + col];
+            let top = at(r0, c0) * (1.0 - tc) + at(r0, c1) * tc;
+            let bottom = at(r1, c0) * (1.0 - tc) + at(r1, c1) * tc;
+            map.push((top * (1.0 - tr) + bottom * tr).clamp(0.0, 1.0));
+        }
+    }
+    WeatherMap::new(name, (side as u32, side as u32), 1, &map).map_err(|e| content(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(name: &str) -> Vec<u8> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/weather/");
+        std::fs::read(format!("{path}{name}")).expect("a test file (tools/netcdf_test_files.py)")
+    }
+
+    /// The mean coverage of the map's texels whose centres lie in `columns` (shares of the
+    /// width from the west).
+    fn mean(map: &WeatherMap, columns: std::ops::Range<f32>) -> f32 {
+        let side = map.side() as usize;
+        let (mut sum, mut n) = (0.0, 0);
+        for (i, c) in map.coverage().enumerate() {
+            if columns.contains(&(((i % side) as f32 + 0.5) / side as f32)) {
+                sum += c;
+                n += 1;
+            }
+        }
+        sum / n as f32
+    }
+
+    /// netCDF4-python's front (cloud fraction 0.1 on the west half, 0.8 on the east, on one
+    /// level of three), classic and NetCDF-4: the map's coverage is 0.1 and 0.8 away from the
+    /// border between, the same from either format, and a region of the east half alone is
+    /// 0.8 all over.
+    #[test]
+    fn a_front_reads_as_its_coverage_from_either_format() {
+        let params = NetcdfParams::default();
+        let classic =
+            weather_map("front-classic.nc", &file("front-classic.nc"), &params).expect("classic");
+        let nc4 = weather_map("front-nc4.nc", &file("front-nc4.nc"), &params).expect("nc4");
+        assert_eq!(classic, nc4);
+        let (west, east) = (mean(&classic, 0.0..0.4), mean(&classic, 0.6..1.0));
+        assert!(
+            (west - 0.1).abs() < 1e-4 && (east - 0.8).abs() < 1e-4,
+            "{west} {east}"
+        );
+        let east_only = NetcdfParams {
+            region: vec![3.0, 43.0, 10.0, 50.0],
+            ..params
+        };
+        let map = weather_map("front-nc4.nc", &file("front-nc4.nc"), &east_only).expect("east");
+        let all = mean(&map, 0.0..1.0);
+        assert!((all - 0.8).abs() < 1e-4, "{all}");
+    }
+
+    /// Layers overlap as ERA5's cover assumes: two adjacent cloudy levels (0.3, 0.5) cover 0.5,
+    /// the same parted by a clear level 1 − 0.7 · 0.5 = 0.65; read from a file and alone.
+    #[test]
+    fn layers_overlap_maximally_when_adjacent_and_at_random_when_parted() {
+        assert!((column_cover([0.0, 0.3, 0.5, 0.0]) - 0.5).abs() < 1e-6);
+        assert!((column_cover([0.3, 0.0, 0.5, 0.0]) - 0.65).abs() < 1e-6);
+        assert_eq!(column_cover([0.0; 3]), 0.0);
+        let map = weather_map("overlap.nc", &file("overlap.nc"), &NetcdfParams::default())
+            .expect("overlap");
+        let (west, east) = (mean(&map, 0.0..0.5), mean(&map, 0.5..1.0));
+        assert!(
+            (west - 0.5).abs() < 1e-4 && (east - 0.65).abs() < 1e-4,
+            "{west} {east}"
+        );
+    }
+
+    /// Bad files and settings are refused naming the file and what is wrong: not NetCDF, cut
+    /// short, a missing variable (listing those there), a NaN (naming where), a bad region.
+    #[test]
+    fn bad_weather_files_are_refused_by_name() {
+        let params = NetcdfParams::default();
+        let refused = |name: &str, bytes: &[u8], params: &NetcdfParams| {
+            weather_map(name, bytes, params)
+                .expect_err("refused")
+                .to_string()
+        };
+        let front = file("front-nc4.nc");
+        let cases: Vec<(String, Vec<&str>)> = vec![
+            (
+                refused("a.png", b"\x89PNG\r\n", &params),
+                vec!["a.png", "NetCDF"],
+            ),
+            (
+                refused("cut.nc", &front[..front.len() / 2], &params),
+                vec!["cut.nc", "NetCDF"],
+            ),
+            (
+                refused(
+                    "front-nc4.nc",
+                    &front,
+                    &NetcdfParams {
+                        cloud_fraction: "tcc".into(),
+                        ..params.clone()
+                    },
+                ),
+                vec![
+                    "\"tcc\"",
+                    "cloud_fraction",
+                    "latitude, longitude, level, cc",
+                ],
+            ),
+            (
+                refused("nan.nc", &file("nan.nc"), &params),
+                vec!["nan.nc", "NaN", "level 1"],
+            ),
+            (
+                refused(
+                    "front-nc4.nc",
+                    &front,
+                    &NetcdfParams {
+                        region: vec![10.0, 43.0, 3.0, 50.0],
+                        ..params.clone()
+                    },
+                ),
+                vec!["region", "west < east"],
+            ),
+        ];
+        for (message, words) in cases {
+            for word in words {
+                assert!(message.contains(word), "{message:?} lacks {word:?}");
+            }
+        }
+    }
+}

@@ -1,0 +1,66 @@
+#!/usr/bin/python3
+"""The NetCDF test files of crates/cumulo/tests/weather/ (docs/DATA.md), written by netCDF4-python
+(Debian's python3-netcdf4, on /usr/bin/python3) so that cumulo's reader is checked against
+files the real tool wrote, not its own:
+
+- front-classic.nc and front-nc4.nc: ERA5's names and layout (cc, the fraction of cloud cover,
+  over time x level x latitude x longitude; latitude from north to south), a front over 16 x 8
+  points: cloud fraction 0.1 on the west half, 0.8 on the east, on one level of three.
+- overlap.nc: one column pair for the overlap of layers: west, 0.3 and 0.5 on adjacent levels
+  (maximum overlap: 0.5); east, 0.3 and 0.5 with a clear level between (random: 0.65).
+- nan.nc: the front with one value not a number.
+
+    /usr/bin/python3 tools/netcdf_test_files.py
+"""
+
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+
+OUT = Path(__file__).resolve().parent.parent / "crates/cumulo/tests/weather"
+
+
+def era5_like(name, fmt, cc, levels):
+    d = netCDF4.Dataset(OUT / name, "w", format=fmt)
+    _, nlev, nlat, nlon = cc.shape
+    d.createDimension("time", 1)
+    d.createDimension("level", nlev)
+    d.createDimension("latitude", nlat)
+    d.createDimension("longitude", nlon)
+    lat = d.createVariable("latitude", "f4", ("latitude",))
+    lat.units = "degrees_north"
+    lon = d.createVariable("longitude", "f4", ("longitude",))
+    lon.units = "degrees_east"
+    lev = d.createVariable("level", "i4", ("level",))
+    lev.units = "millibars"
+    var = d.createVariable("cc", "f4", ("time", "level", "latitude", "longitude"))
+    var.units = "(0 - 1)"
+    var.long_name = "Fraction of cloud cover"
+    lat[:] = np.linspace(50.0, 43.0, nlat)
+    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    lev[:] = levels
+    var[:] = cc
+    d.close()
+
+
+def main():
+    OUT.mkdir(parents=True, exist_ok=True)
+    front = np.zeros((1, 3, 8, 16), np.float32)
+    front[0, 1, :, :8] = 0.1
+    front[0, 1, :, 8:] = 0.8
+    era5_like("front-classic.nc", "NETCDF3_CLASSIC", front, [700, 850, 925])
+    era5_like("front-nc4.nc", "NETCDF4", front, [700, 850, 925])
+    overlap = np.zeros((1, 4, 2, 2), np.float32)
+    overlap[0, 1, :, 0] = 0.3  # west: two adjacent cloudy levels
+    overlap[0, 2, :, 0] = 0.5
+    overlap[0, 0, :, 1] = 0.3  # east: a clear level between them
+    overlap[0, 2, :, 1] = 0.5
+    era5_like("overlap.nc", "NETCDF4", overlap, [600, 700, 850, 925])
+    bad = front.copy()
+    bad[0, 1, 3, 5] = np.nan
+    era5_like("nan.nc", "NETCDF4", bad, [700, 850, 925])
+
+
+if __name__ == "__main__":
+    main()
