@@ -42,6 +42,21 @@ fn assert_fails_with(output: &Output, needles: &[&str]) {
     assert!(!message.contains("panicked"), "panicked: {message}");
 }
 
+/// `cumulo render --settings SETTINGS --size 96x54 -o OUT EXTRA…` in `dir`.
+fn render_settings(dir: &Path, settings: &str, extra: &[&str], out: &str) -> Output {
+    let mut args = vec![
+        "render",
+        "--settings",
+        settings,
+        "--size",
+        "96x54",
+        "-o",
+        out,
+    ];
+    args.extend_from_slice(extra);
+    cumulo(dir, &args)
+}
+
 fn files_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .expect("read dir")
@@ -628,17 +643,7 @@ fn a_weather_map_file_is_read_and_bad_ones_are_refused() {
     write("none.toml", "[field.weather]\nfile = \"maps/none.png\"\n");
     write("plain.toml", "");
     let render = |settings: &str, extra: &[&str], out: &str| {
-        let mut args = vec![
-            "render",
-            "--settings",
-            settings,
-            "--size",
-            "96x54",
-            "-o",
-            out,
-        ];
-        args.extend_from_slice(extra);
-        cumulo(dir.path(), &args)
+        render_settings(dir.path(), settings, extra, out)
     };
     let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
     for (settings, extra, out) in [
@@ -1022,17 +1027,7 @@ fn a_netcdf_weather_file_is_read_and_bad_ones_are_refused() {
     )
     .expect("settings");
     let render = |settings: &str, extra: &[&str], out: &str| {
-        let mut args = vec![
-            "render",
-            "--settings",
-            settings,
-            "--size",
-            "96x54",
-            "-o",
-            out,
-        ];
-        args.extend_from_slice(extra);
-        cumulo(dir.path(), &args)
+        render_settings(dir.path(), settings, extra, out)
     };
     let plain = render("sky.toml", &[], "plain.png");
     assert!(plain.status.success(), "{}", stderr(&plain));
