@@ -156,6 +156,22 @@ struct Browser {
     frame_times: Vec<f64>,
 }
 
+impl Browser {
+    /// The file in the inbox, taken where it is a sphere list (`sphere_list`) or a settings
+    /// file (not); left there otherwise.
+    fn take_file(&self, sphere_list: bool) -> Option<(String, String)> {
+        let mut inbox = self.inbox.borrow_mut();
+        let wanted = inbox
+            .as_ref()
+            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name) == sphere_list);
+        if wanted {
+            inbox.take()
+        } else {
+            None
+        }
+    }
+}
+
 impl Platform for Browser {
     fn save(&mut self, name: &str, bytes: &[u8]) -> Result<String, String> {
         if self.options.report {
@@ -174,15 +190,8 @@ impl Platform for Browser {
     }
 
     fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
-        let mut inbox = self.inbox.borrow_mut();
         // A sphere list waits for `take_sphere_list`.
-        if inbox
-            .as_ref()
-            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name))
-        {
-            return None;
-        }
-        let (name, text) = inbox.take()?;
+        let (name, text) = self.take_file(false)?;
         let settings = crate::settings_from_file_text(&text).map_err(|e| format!("{name}: {e}"));
         Some((name, settings))
     }
@@ -190,14 +199,7 @@ impl Platform for Browser {
     fn take_sphere_list(
         &mut self,
     ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
-        let mut inbox = self.inbox.borrow_mut();
-        if !inbox
-            .as_ref()
-            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name))
-        {
-            return None;
-        }
-        let (name, text) = inbox.take()?;
+        let (name, text) = self.take_file(true)?;
         let list =
             cumulo::spheres::SphereList::parse(&name, text.as_bytes()).map_err(|e| e.to_string());
         Some((name, list))

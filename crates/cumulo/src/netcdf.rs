@@ -30,8 +30,8 @@ pub struct NetcdfParams {
     /// The longitude coordinate, degrees east (ERA5: `longitude`).
     pub longitude: String,
     /// The region the field's square spans, degrees: west, south, east, north; empty for the
-    /// file's whole grid (its points the centres of its cells, as ERA5's are). Its first row is the north, its first column the west, as the
-    /// weather map's.
+    /// file's whole grid (its points the centres of its cells, as ERA5's are). Its first row is
+    /// the north, its first column the west, as the weather map's.
     pub region: Vec<f32>,
 }
 
@@ -201,29 +201,27 @@ pub fn weather_map(
             )));
         }
     }
-    // The first time's levels: each column's cover.
+    // The first time's levels: every fraction checked, then each column's cover.
     let plane = rows * columns;
-    let mut cover = vec![0.0f32; plane];
-    for (i, c) in cover.iter_mut().enumerate() {
-        let mut column = Vec::with_capacity(levels);
-        for level in 0..levels {
-            let value = values[level * plane + i];
-            if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
-                let (row, col) = (i / columns, i % columns);
-                return Err(content(format!(
-                    "{} at level {level}, {} {}, {} {} is {value}; allowed: a finite number in \
-                     [0, 1]",
-                    params.cloud_fraction,
-                    params.latitude,
-                    latitudes[row],
-                    params.longitude,
-                    longitudes[col]
-                )));
-            }
-            column.push(value as f32);
-        }
-        *c = column_cover(column);
+    let first = &values[..levels * plane];
+    if let Some(at) = first
+        .iter()
+        .position(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
+    {
+        let (level, row, col) = (at / plane, at % plane / columns, at % columns);
+        return Err(content(format!(
+            "{} at level {level}, {} {}, {} {} is {}; allowed: a finite number in [0, 1]",
+            params.cloud_fraction,
+            params.latitude,
+            latitudes[row],
+            params.longitude,
+            longitudes[col],
+            first[at]
+        )));
     }
+    let cover: Vec<f32> = (0..plane)
+        .map(|i| column_cover((0..levels).map(|level| first[level * plane + i] as f32)))
+        .collect();
     let region = match params.region.as_slice() {
         [] => {
             // The grid's points as the centres of its cells: half a spacing beyond the first
@@ -256,35 +254,23 @@ pub fn weather_map(
     // The map: its first row at the north, its first column at the west, each texel centre
     // read between the grid's points bilinearly (clamped at the grid's edges).
     let side = rows.max(columns).clamp(2, MAX_SIDE);
-    let index = |v: &[f64], x: f64| {
-        // The fractional index of `x` along the monotonic coordinate `v`.
-        let last = v.len() - 1;
-        let ascending = v[last] > v[0];
-        let at = |i: usize| if ascending { v[i] } else { v[last - i] };
-        let (low, high) = (at(0), at(last));
-        let x = x.clamp(low, high);
-        let mut i = 0;
-        while i + 1 < last && at(i + 1) < x {
-            i += 1;
-        }
-        let t = ((x - at(i)) / (at(i + 1) - at(i))).clamp(0.0, 1.0);
-        let f = i as f64 + t;
-        if ascending {
-            f
-        } else {
-            last as f64 - f
-        }
+    // The fractional grid index of each texel centre along an axis, from `from` to `to`.
+    let along = |v: &[f64], from: f64, to: f64| -> Vec<f64> {
+        (0..side)
+            .map(|k| fractional_index(v, from + (to - from) * (k as f64 + 0.5) / side as f64))
+            .collect()
     };
+    let (row_at, column_at) = (
+        along(&latitudes, north, south),
+        along(&longitudes, west, east),
+    );
     let mut map = Vec::with_capacity(side * side);
-    for y in 0..side {
-        let latitude = north - (north - south) * (y as f64 + 0.5) / side as f64;
-        let r = index(&latitudes, latitude);
-        for x in 0..side {
-            let longitude = west + (east - west) * (x as f64 + 0.5) / side as f64;
-            let c = index(&longitudes, longitude);
-            let (r0, c0) = (r.floor() as usize, c.floor() as usize);
-            let (r1, c1) = ((r0 + 1).min(rows - 1), (c0 + 1).min(columns - 1));
-            let (tr, tc) = ((r - r0 as f64) as f32, (c - c0 as f64) as f32);
+    for &r in &row_at {
+        let (r0, tr) = (r.floor() as usize, (r - r.floor()) as f32);
+        let r1 = (r0 + 1).min(rows - 1);
+        for &c in &column_at {
+            let (c0, tc) = (c.floor() as usize, (c - c.floor()) as f32);
+            let c1 = (c0 + 1).min(columns - 1);
             let at = |row: usize, col: usize| cover[row * columns + col];
             let top = at(r0, c0) * (1.0 - tc) + at(r0, c1) * tc;
             let bottom = at(r1, c0) * (1.0 - tc) + at(r1, c1) * tc;
@@ -292,6 +278,25 @@ pub fn weather_map(
         }
     }
     WeatherMap::new(name, (side as u32, side as u32), 1, &map).map_err(|e| content(e.to_string()))
+}
+
+/// The fractional index of `x` along the strictly monotonic coordinate `v` (at least two
+/// values), clamped to its ends.
+fn fractional_index(v: &[f64], x: f64) -> f64 {
+    let last = v.len() - 1;
+    let ascending = v[last] > v[0];
+    let at = |i: usize| if ascending { v[i] } else { v[last - i] };
+    let x = x.clamp(at(0), at(last));
+    let mut i = 0;
+    while i + 1 < last && at(i + 1) < x {
+        i += 1;
+    }
+    let f = i as f64 + ((x - at(i)) / (at(i + 1) - at(i))).clamp(0.0, 1.0);
+    if ascending {
+        f
+    } else {
+        last as f64 - f
+    }
 }
 
 #[cfg(test)]

@@ -131,18 +131,24 @@ impl SphereList {
     /// A list of `spheres` under `name`, refused where a sphere is not finite, a radius is not
     /// above 0, or the count is not 1 to `MAX_BILLBOARDS`.
     pub fn new(name: &str, spheres: Vec<Billboard>) -> Result<Self, SphereListError> {
-        if spheres.is_empty() || spheres.len() > MAX_BILLBOARDS as usize {
-            return Err(SphereListError::Count {
-                name: name.into(),
-                count: spheres.len(),
-            });
-        }
         for (i, s) in spheres.iter().enumerate() {
             check_sphere(s).map_err(|problem| SphereListError::Sphere {
                 name: name.into(),
                 place: format!("sphere {i}"),
                 problem,
             })?;
+        }
+        Self::counted(name, spheres)
+    }
+
+    /// A list of spheres each already checked, refused where the count is not 1 to
+    /// `MAX_BILLBOARDS` (the parsers check each sphere as they read it, naming its line).
+    fn counted(name: &str, spheres: Vec<Billboard>) -> Result<Self, SphereListError> {
+        if spheres.is_empty() || spheres.len() > MAX_BILLBOARDS as usize {
+            return Err(SphereListError::Count {
+                name: name.into(),
+                count: spheres.len(),
+            });
         }
         Ok(Self {
             name: name.into(),
@@ -386,7 +392,7 @@ fn parse_csv(name: &str, text: &str) -> Result<SphereList, SphereListError> {
             });
         }
     }
-    SphereList::new(name, spheres)
+    SphereList::counted(name, spheres)
 }
 
 fn parse_json(name: &str, text: &str) -> Result<SphereList, SphereListError> {
@@ -471,7 +477,7 @@ fn parse_json(name: &str, text: &str) -> Result<SphereList, SphereListError> {
         check_sphere(&sphere).map_err(refuse)?;
         spheres.push(sphere);
     }
-    SphereList::new(name, spheres)
+    SphereList::counted(name, spheres)
 }
 
 #[cfg(test)]
