@@ -70,6 +70,7 @@ pub mod spheres;
 pub mod targets;
 pub mod timing;
 pub mod uniforms;
+pub mod vdb;
 pub mod view;
 pub mod volume;
 pub mod weather;

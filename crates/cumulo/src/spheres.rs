@@ -22,7 +22,7 @@ use crate::error::SettingsError;
 use crate::settings::{Billboard, Settings, MAX_BILLBOARDS};
 
 /// The largest half extent of a cloud's volume box, world units (`volume.bounds_*`).
-const MAX_HALF_EXTENT: f32 = 20.0;
+pub(crate) const MAX_HALF_EXTENT: f32 = 20.0;
 /// The largest offset and radius of a billboard, world units (`billboards.extra`).
 const MAX_OFFSET: f32 = 100.0;
 
@@ -38,6 +38,19 @@ pub struct SourceSettings {
     /// The list read from `spheres`, set by [`SphereList::apply`] (not saved).
     #[serde(skip)]
     pub list: Option<Arc<SphereList>>,
+    /// An OpenVDB file, relative to the settings file (the app reads it; a host hands its
+    /// bytes to [`crate::vdb::DensityGrid::read`]): the one cloud, in physical lighting.
+    pub vdb: Option<String>,
+    /// The float grid of `vdb` to draw.
+    pub vdb_grid: String,
+    /// Multiplies the grid's world coordinates (the file's units) into world units, in
+    /// [1e-6, 1e6].
+    pub vdb_scale: f32,
+    /// Centres the grid's box on the volume's position (else the file's origin is there).
+    pub vdb_centred: bool,
+    /// The grid read from `vdb`, set by [`crate::vdb::DensityGrid::apply`] (not saved).
+    #[serde(skip)]
+    pub density: Option<Arc<crate::vdb::DensityGrid>>,
 }
 
 impl Default for SourceSettings {
@@ -46,6 +59,11 @@ impl Default for SourceSettings {
             spheres: None,
             spheres_scale: 1.0,
             list: None,
+            vdb: None,
+            vdb_grid: "density".into(),
+            vdb_scale: 1.0,
+            vdb_centred: true,
+            density: None,
         }
     }
 }
@@ -58,6 +76,20 @@ impl SourceSettings {
                 key: "source.spheres_scale".into(),
                 value: self.spheres_scale.to_string(),
                 allowed: "a number in [1e-6, 1e6]".into(),
+            });
+        }
+        if !(self.vdb_scale.is_finite() && (1e-6..=1e6).contains(&self.vdb_scale)) {
+            return Err(SettingsError::OutOfRange {
+                key: "source.vdb_scale".into(),
+                value: self.vdb_scale.to_string(),
+                allowed: "a number in [1e-6, 1e6]".into(),
+            });
+        }
+        if let (Some(spheres), Some(vdb)) = (&self.spheres, &self.vdb) {
+            return Err(SettingsError::OutOfRange {
+                key: "source.vdb".into(),
+                value: format!("{vdb:?} with source.spheres = {spheres:?}"),
+                allowed: "one source of the cloud: a sphere list or a VDB grid".into(),
             });
         }
         Ok(())
@@ -73,6 +105,16 @@ impl SourceSettings {
                 allowed: "a sphere list the host has read (the app reads it from the settings \
                           file's folder; a library host hands its bytes to \
                           cumulo::spheres::SphereList::parse and calls apply)"
+                    .into(),
+            });
+        }
+        if let (Some(file), None) = (&self.vdb, &self.density) {
+            return Err(SettingsError::OutOfRange {
+                key: "source.vdb".into(),
+                value: format!("{file:?}"),
+                allowed: "a VDB grid the host has read (the app reads it from the settings \
+                          file's folder; a library host hands its bytes to \
+                          cumulo::vdb::DensityGrid::read and calls apply)"
                     .into(),
             });
         }
