@@ -20,6 +20,12 @@ scenes=("$@")
 for name in "${scenes[@]}"; do
     scene="crates/cumulo/tests/physical/$name.toml"
     target/release/cumulo export-density --settings "$scene" -o "$scratch/$name.f32"
+    if [[ $name == vdb-* ]]; then
+        # A grid from an OpenVDB file: traced from the voxels OpenVDB reads, not cumulo's grid.
+        /usr/bin/python3 tools/vdb_reference.py "$scene" "$scratch/$name.f32" -o "$scratch/$name-openvdb.f32"
+        mv "$scratch/$name-openvdb.f32" "$scratch/$name.f32"
+        mv "$scratch/$name-openvdb.json" "$scratch/$name.json"
+    fi
     [ -n "${COVERAGE_ONLY:-}" ] || python3 tools/mitsuba_reference.py "$scratch/$name.f32" \
         -o "crates/cumulo/tests/physical/$name-reference.exr" --size "$SIZE" --spp "$SPP"
     [ -n "${LIT_ONLY:-}" ] || python3 tools/mitsuba_reference.py "$scratch/$name.f32" --coverage \

@@ -51,6 +51,8 @@ pub fn run(cli: Cli) -> Result<()> {
                 temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
                 weather_map: args.weather_map.clone(),
                 spheres: args.spheres.clone(),
+                vdb: args.vdb.clone(),
+                vdb_grid: args.vdb_grid.clone(),
                 lighting: args.lighting,
                 ..SceneArgs::default()
             })?;
@@ -99,6 +101,8 @@ pub fn run(cli: Cli) -> Result<()> {
                     temporal_phases: None,
                     weather_map: None,
                     spheres: None,
+                    vdb: None,
+                    vdb_grid: None,
                     lighting: None,
                 },
                 time: 0.0,
@@ -156,14 +160,22 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
     };
     WorldScene::apply(scene.scene, &mut settings);
-    if let Some(lighting) = scene.lighting {
-        settings.lighting = lighting.into();
-    }
     if let Some(path) = &scene.weather_map {
         crate::settings_file::load_weather_map(&mut settings, path)?;
     }
     if let Some(path) = &scene.spheres {
         crate::settings_file::load_spheres(&mut settings, path)?;
+    }
+    if let Some(path) = &scene.vdb {
+        if let Some(grid) = &scene.vdb_grid {
+            settings.source.vdb_grid.clone_from(grid);
+        }
+        crate::settings_file::load_vdb(&mut settings, path)?;
+    }
+    // After the data: a VDB grid sets physical lighting, and `--lighting paper` is then refused
+    // by name when the renderer is made.
+    if let Some(lighting) = scene.lighting {
+        settings.lighting = lighting.into();
     }
     if let Some(scale) = scene.render_scale {
         settings.performance.render_scale = scale;

@@ -145,6 +145,13 @@ struct SceneArgs {
     /// billboards, its volume's box fitted around them.
     #[arg(long)]
     spheres: Option<PathBuf>,
+    /// An OpenVDB file (`source.vdb`, docs/DATA.md): its float grid `--vdb-grid` as the one
+    /// cloud, in physical lighting, the volume's box the grid's.
+    #[arg(long)]
+    vdb: Option<PathBuf>,
+    /// The grid of `--vdb` to draw (`source.vdb_grid`; default `density`).
+    #[arg(long, requires = "vdb")]
+    vdb_grid: Option<String>,
     /// The lighting model in place of the settings' (`lighting`): `paper` (the paper's cone
     /// tracing) or `physical` (docs/PHYSICAL.md; the sky presets' own).
     #[arg(long, value_enum)]
@@ -232,6 +239,13 @@ struct ViewArgs {
     /// billboards.
     #[arg(long)]
     spheres: Option<PathBuf>,
+    /// An OpenVDB file (`source.vdb`, docs/DATA.md): its float grid as the one cloud, in
+    /// physical lighting.
+    #[arg(long)]
+    vdb: Option<PathBuf>,
+    /// The grid of `--vdb` to draw (`source.vdb_grid`; default `density`).
+    #[arg(long, requires = "vdb")]
+    vdb_grid: Option<String>,
     /// The lighting model in place of the settings' (`lighting`): `paper` or `physical`.
     #[arg(long, value_enum)]
     lighting: Option<LightingChoice>,

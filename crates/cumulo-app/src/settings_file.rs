@@ -41,7 +41,22 @@ pub fn load(path: &Path) -> Result<Settings> {
         load_spheres(&mut settings, &folder_of(path).join(file))
             .with_context(|| format!("in settings file {}", path.display()))?;
     }
+    if let Some(file) = settings.source.vdb.clone() {
+        load_vdb(&mut settings, &folder_of(path).join(file))
+            .with_context(|| format!("in settings file {}", path.display()))?;
+    }
     Ok(settings)
+}
+
+/// Reads the OpenVDB file at `path` (docs/DATA.md): its grid `source.vdb_grid` becomes the one
+/// cloud, in physical lighting, the volume's box the grid's; its path becomes `source.vdb`.
+pub fn load_vdb(settings: &mut Settings, path: &Path) -> Result<()> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("cannot read VDB file {}", path.display()))?;
+    let name = path.display().to_string();
+    let grid = cumulo::vdb::DensityGrid::read(&name, &bytes, &settings.source.vdb_grid)?;
+    std::sync::Arc::new(grid).apply(settings)?;
+    Ok(())
 }
 
 /// Reads the sphere list at `path` (CSV or JSON, docs/DATA.md) into `settings`: the one

@@ -1005,6 +1005,129 @@ fn a_sphere_list_is_read_as_the_cloud_and_bad_ones_are_refused() {
     }
 }
 
+/// An OpenVDB file (OpenVDB 10's, `crates/cumulo/tests/vdb/`) is read by `--vdb` or
+/// `[source] vdb` as the one cloud in physical lighting: both draw the same image, the cloud
+/// where no cloud was, and with `vdb_centred = false` the grid's own place (its index box from
+/// 0 up: the cloud higher and to the right); a vector grid, a missing grid (listing the file's),
+/// negative and NaN densities, a file that is not VDB, one cut short, a missing file, paper
+/// lighting and a sky are refused naming the file and what is allowed, nothing written.
+#[test]
+fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    std::fs::create_dir(dir.path().join("grids")).expect("mkdir");
+    let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../cumulo/tests/vdb/");
+    for file in ["sphere.vdb", "two-grids.vdb", "neg-nan.vdb"] {
+        std::fs::copy(format!("{data}{file}"), dir.path().join("grids").join(file)).expect("copy");
+    }
+    let sphere = std::fs::read(format!("{data}sphere.vdb")).expect("read");
+    let write = |file: &str, bytes: &[u8]| {
+        std::fs::write(dir.path().join(file), bytes).expect("write");
+    };
+    write("grids/cut.vdb", &sphere[..sphere.len() / 2]);
+    write("grids/text.vdb", b"x,y,z,radius\n0,0,0,1\n");
+    write("named.toml", b"[source]\nvdb = \"grids/sphere.vdb\"\n");
+    write(
+        "placed.toml",
+        b"[source]\nvdb = \"grids/sphere.vdb\"\nvdb_centred = false\n",
+    );
+    write(
+        "clear.toml",
+        b"lighting = \"physical\"\n[billboards]\ncount = 0\n",
+    );
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec!["render", "--size", "96x54", "-o", out];
+        all.extend_from_slice(args);
+        cumulo(dir.path(), &all)
+    };
+    for (args, out) in [
+        (&["--vdb", "grids/sphere.vdb"][..], "flag.png"),
+        (&["--settings", "named.toml"][..], "named.png"),
+        (&["--settings", "placed.toml"][..], "placed.png"),
+        (&["--settings", "clear.toml"][..], "clear.png"),
+    ] {
+        let done = render(args, out);
+        assert!(done.status.success(), "{args:?}: {}", stderr(&done));
+    }
+    let read = |out: &str| image::open(dir.path().join(out)).expect("png").to_rgba8();
+    assert_eq!(
+        read("flag.png"),
+        read("named.png"),
+        "--vdb and [source] differ"
+    );
+    // The mean pixel of those that differ from the cloudless frame.
+    let clear = read("clear.png");
+    let centroid = |out: &str| {
+        let image = read(out);
+        let (mut sum, mut count) = ([0.0f64; 2], 0u32);
+        for (x, y, p) in image.enumerate_pixels() {
+            let q = clear.get_pixel(x, y);
+            if p.0.iter().zip(q.0).any(|(a, b)| a.abs_diff(b) > 8) {
+                sum[0] += f64::from(x);
+                sum[1] += f64::from(y);
+                count += 1;
+            }
+        }
+        assert!(count > 40, "{out}: {count} cloud pixels");
+        sum.map(|s| s / f64::from(count))
+    };
+    let (centred, placed) = (centroid("flag.png"), centroid("placed.png"));
+    eprintln!("cloud centroids: centred {centred:.1?}, in the file's place {placed:.1?} px");
+    assert!(
+        placed[0] > centred[0] + 3.0 && placed[1] < centred[1] - 3.0,
+        "the grid was not drawn in its place: {centred:.1?} then {placed:.1?}"
+    );
+    for (args, needles, out) in [
+        (
+            &["--vdb", "grids/two-grids.vdb", "--vdb-grid", "v"][..],
+            &["grids/two-grids.vdb", "a grid of vectors", "allowed"][..],
+            "vectors.png",
+        ),
+        (
+            &["--vdb", "grids/two-grids.vdb", "--vdb-grid", "smoke"],
+            &[
+                "no grid \"smoke\"",
+                "\"density\" (Tree_float_5_4_3)",
+                "\"v\"",
+            ],
+            "missing.png",
+        ),
+        (
+            &["--vdb", "grids/neg-nan.vdb"],
+            &["grids/neg-nan.vdb", "negative or not finite", "densities"],
+            "neg-nan.png",
+        ),
+        (
+            &["--vdb", "grids/text.vdb"],
+            &["grids/text.vdb", "not an OpenVDB file"],
+            "text.png",
+        ),
+        (
+            &["--vdb", "grids/cut.vdb"],
+            &["grids/cut.vdb", "truncated"],
+            "cut.png",
+        ),
+        (
+            &["--vdb", "grids/gone.vdb"],
+            &["cannot read VDB file", "grids/gone.vdb"],
+            "gone.png",
+        ),
+        (
+            &["--vdb", "grids/sphere.vdb", "--lighting", "paper"],
+            &["source.vdb", "physical lighting"],
+            "paper.png",
+        ),
+        (
+            &["--preset", "scattered-cumulus", "--vdb", "grids/sphere.vdb"],
+            &["grids/sphere.vdb", "field.enabled"],
+            "sky.png",
+        ),
+    ] {
+        let refused = render(args, out);
+        assert_fails_with(&refused, needles);
+        assert!(!dir.path().join(out).exists(), "{out} written");
+    }
+}
+
 /// A NetCDF weather file (netCDF4-python's, `crates/cumulo/tests/weather/`) is read by
 /// `--weather` as the sky's weather map: its front draws clouds where the even preset's frame
 /// differs; a variable the file lacks (named in the settings) is refused listing those it has,

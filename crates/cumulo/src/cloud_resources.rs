@@ -308,6 +308,17 @@ pub(crate) struct CloudResources {
     columns_from: Option<(u64, crate::settings::ShadowSettings)>,
     light_volume_from: Option<(u64, crate::settings::ConeTraceSettings)>,
     fog_volume_from: Option<FogSource>,
+    /// A VDB grid's density (`[source] vdb`) box-filtered to the extinction grid's size, and
+    /// the extinction its σt was last uploaded with.
+    loaded_density: Option<LoadedDensity>,
+}
+
+/// A loaded grid's density box-filtered to `resolution`³ cells, and what it was uploaded with.
+struct LoadedDensity {
+    grid: Arc<crate::vdb::DensityGrid>,
+    resolution: u32,
+    density: Vec<f32>,
+    uploaded_extinction: Option<f32>,
 }
 
 /// What physical lighting's grids were made from: the voxelization, the time and the volume's
@@ -490,10 +501,12 @@ impl CloudResources {
             columns_from: None,
             light_volume_from: None,
             fog_volume_from: None,
+            loaded_density: None,
             requested,
             settings,
         };
         cloud.upload_light_spheres(device, queue);
+        cloud.upload_loaded_density(queue);
         cloud
     }
 
@@ -517,6 +530,9 @@ impl CloudResources {
             self.columns_from = None;
             self.light_volume_from = None;
             self.fog_volume_from = None;
+            if let Some(loaded) = &mut self.loaded_density {
+                loaded.uploaded_extinction = None;
+            }
         }
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
@@ -526,6 +542,56 @@ impl CloudResources {
             self.spheres = cloud_spheres(&self.settings);
             self.upload_light_spheres(device, queue);
         }
+        self.upload_loaded_density(queue);
+    }
+
+    /// With a VDB grid (`[source] vdb`), its σt (`physical.extinction` × the density, box-
+    /// filtered to the extinction grid's cells over the volume's box, which is the grid's) into
+    /// the extinction grid, where the grid, the grid's size or the extinction changed: the
+    /// extinction pass does not run for it.
+    fn upload_loaded_density(&mut self, queue: &wgpu::Queue) {
+        let (Some(grid), Some(grids)) = (&self.settings.source.density, &self.sized.physical)
+        else {
+            self.loaded_density = None;
+            return;
+        };
+        let resolution = grids.density.resolution;
+        let same = |l: &LoadedDensity| Arc::ptr_eq(&l.grid, grid) && l.resolution == resolution;
+        if !self.loaded_density.as_ref().is_some_and(same) {
+            self.loaded_density = Some(LoadedDensity {
+                grid: Arc::clone(grid),
+                resolution,
+                density: grid.box_filter([resolution; 3]),
+                uploaded_extinction: None,
+            });
+        }
+        let extinction = self.settings.physical.extinction;
+        let Some(loaded) = self.loaded_density.as_mut() else {
+            return;
+        };
+        if loaded.uploaded_extinction == Some(extinction) {
+            return;
+        }
+        let sigma: Vec<u16> = loaded
+            .density
+            .iter()
+            .map(|&d| half::f16::from_f32(d * extinction).to_bits())
+            .collect();
+        queue.write_texture(
+            grids.density.texture.as_image_copy(),
+            bytemuck::cast_slice(&sigma),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(resolution * 2),
+                rows_per_image: Some(resolution),
+            },
+            wgpu::Extent3d {
+                width: resolution,
+                height: resolution,
+                depth_or_array_layers: resolution,
+            },
+        );
+        loaded.uploaded_extinction = Some(extinction);
     }
 
     fn upload_light_spheres(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
@@ -721,7 +787,8 @@ impl CloudResources {
         if !self.density_now {
             return;
         }
-        {
+        // A loaded grid's extinction was uploaded (`upload_loaded_density`).
+        if self.loaded_density.is_none() {
             let mut pass = begin_grid_pass(encoder, "PhysicalDensity::pass", timer, span);
             pipelines.physical_density.dispatch(
                 &mut pass,
@@ -729,8 +796,9 @@ impl CloudResources {
                 &grids.density_inputs,
                 &grids.density,
             );
+            drop(pass);
+            grids.density.copy_to_texture(encoder);
         }
-        grids.density.copy_to_texture(encoder);
         self.encode_shadow(pipelines, encoder);
     }
 

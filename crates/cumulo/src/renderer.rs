@@ -314,7 +314,7 @@ impl Renderer {
             return Err(Error::UnsupportedTargetFormat(target_format));
         }
         settings.validate()?;
-        settings.source.check_loaded()?;
+        settings.source.check_loaded(settings)?;
         check_limits(device, settings)?;
         let pipelines = Pipelines::new(device, target_format)?;
         Self::with_checked(device, queue, &pipelines, settings)
@@ -330,7 +330,7 @@ impl Renderer {
         settings: &Settings,
     ) -> Result<Self, Error> {
         settings.validate()?;
-        settings.source.check_loaded()?;
+        settings.source.check_loaded(settings)?;
         check_limits(device, settings)?;
         Self::with_checked(device, queue, pipelines, settings)
     }
@@ -443,7 +443,7 @@ impl Renderer {
         settings: &Settings,
     ) -> Result<(), Error> {
         settings.validate()?;
-        settings.source.check_loaded()?;
+        settings.source.check_loaded(settings)?;
         check_limits(device, settings)?;
         match (&mut self.cloudscape, settings.field.enabled) {
             (Some(sky), true) => sky.set_settings(settings)?,

@@ -19,7 +19,7 @@
 use std::sync::Arc;
 
 use crate::error::SettingsError;
-use crate::settings::{Billboard, Settings, MAX_BILLBOARDS};
+use crate::settings::{Billboard, Lighting, Settings, MAX_BILLBOARDS};
 
 /// The largest half extent of a cloud's volume box, world units (`volume.bounds_*`).
 pub(crate) const MAX_HALF_EXTENT: f32 = 20.0;
@@ -44,8 +44,9 @@ pub struct SourceSettings {
     /// The float grid of `vdb` to draw.
     pub vdb_grid: String,
     /// Multiplies the grid's world coordinates (the file's units) into world units, in
-    /// [1e-6, 1e6].
-    pub vdb_scale: f32,
+    /// [1e-6, 1e6]; unset, the grid is scaled so that its largest side is
+    /// [`crate::vdb::FIT_SIDE`] world units (the size the presets' cameras frame).
+    pub vdb_scale: Option<f32>,
     /// Centres the grid's box on the volume's position (else the file's origin is there).
     pub vdb_centred: bool,
     /// The grid read from `vdb`, set by [`crate::vdb::DensityGrid::apply`] (not saved).
@@ -61,7 +62,7 @@ impl Default for SourceSettings {
             list: None,
             vdb: None,
             vdb_grid: "density".into(),
-            vdb_scale: 1.0,
+            vdb_scale: None,
             vdb_centred: true,
             density: None,
         }
@@ -78,10 +79,13 @@ impl SourceSettings {
                 allowed: "a number in [1e-6, 1e6]".into(),
             });
         }
-        if !(self.vdb_scale.is_finite() && (1e-6..=1e6).contains(&self.vdb_scale)) {
+        if let Some(scale) = self
+            .vdb_scale
+            .filter(|s| !(s.is_finite() && (1e-6..=1e6).contains(s)))
+        {
             return Err(SettingsError::OutOfRange {
                 key: "source.vdb_scale".into(),
-                value: self.vdb_scale.to_string(),
+                value: scale.to_string(),
                 allowed: "a number in [1e-6, 1e6]".into(),
             });
         }
@@ -95,9 +99,10 @@ impl SourceSettings {
         Ok(())
     }
 
-    /// Refuses a `spheres` file that no host read (a renderer is made only from what was
-    /// read), by name.
-    pub fn check_loaded(&self) -> Result<(), SettingsError> {
+    /// Refuses a `spheres` or `vdb` file that no host read (a renderer is made only from what
+    /// was read), by name, and a VDB grid in `settings` (whose source this is) that would be
+    /// drawn in paper lighting or in a sky.
+    pub fn check_loaded(&self, settings: &Settings) -> Result<(), SettingsError> {
         if let (Some(file), None) = (&self.spheres, &self.list) {
             return Err(SettingsError::OutOfRange {
                 key: "source.spheres".into(),
@@ -117,6 +122,20 @@ impl SourceSettings {
                           cumulo::vdb::DensityGrid::read and calls apply)"
                     .into(),
             });
+        }
+        if let Some(file) = self.density.as_ref().and(self.vdb.as_ref()) {
+            if settings.lighting != Lighting::Physical || settings.field.enabled {
+                return Err(SettingsError::OutOfRange {
+                    key: "source.vdb".into(),
+                    value: format!(
+                        "{file:?} with lighting = {:?} and field.enabled = {}",
+                        settings.lighting, settings.field.enabled
+                    ),
+                    allowed: "a VDB grid drawn as one cloud in physical lighting (paper \
+                              lighting's voxelization of a grid is not built yet)"
+                        .into(),
+                });
+            }
         }
         Ok(())
     }
@@ -320,6 +339,8 @@ impl SphereList {
         settings.volume.bounds_max = high;
         settings.source.spheres = Some(self.name.clone());
         settings.source.list = Some(Arc::clone(self));
+        settings.source.vdb = None;
+        settings.source.density = None;
         Ok(())
     }
 }
@@ -681,7 +702,7 @@ mod tests {
         unread.validate().expect("a name alone is valid settings");
         let message = unread
             .source
-            .check_loaded()
+            .check_loaded(&unread)
             .expect_err("not read")
             .to_string();
         assert!(message.contains("source.spheres") && message.contains("nowhere.csv"));

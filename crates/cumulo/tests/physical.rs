@@ -594,3 +594,46 @@ fn whole_skies_match_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
     assert!(failures.is_empty(), "whole skies: {failures:?}");
 }
+
+/// The largest mean relative luminance error allowed for a cloud read from an OpenVDB file
+/// (issue 30: 15%).
+const VDB_RELATIVE_ERROR: f64 = 0.15;
+
+/// A cloud read from an OpenVDB file (issue 30): `tests/vdb/noise.vdb` (OpenVDB 10's, 40 x 24
+/// x 40 voxels) box-filtered to cumulo's 32³ extinction grid and lit by the photons (the
+/// default), against the path tracer's render of the voxels OpenVDB itself reads from the file
+/// (tools/vdb_reference.py: not cumulo's reader, not its reduced grid): within the issue's 15%
+/// over the cloud's pixels, its silhouette as the path tracer's.
+#[test]
+fn a_vdb_grid_matches_the_path_tracer() {
+    let gpu = gpu();
+    let name = "vdb-noise";
+    let mut settings = scene_with(name, MultipleScattering::Photons);
+    let file = settings.source.vdb.clone().expect("the scene's grid");
+    let bytes = std::fs::read(physical_scenes::scene_path(&file)).expect("the grid's file");
+    let grid = cumulo::vdb::DensityGrid::read(&file, &bytes, &settings.source.vdb_grid)
+        .unwrap_or_else(|e| panic!("{e}"));
+    Arc::new(grid).apply(&mut settings).expect("the grid fits");
+    let e = rendered(&gpu, name, &settings).errors();
+    eprintln!(
+        "{name}: {} cloud pixels, mean relative luminance error {:.3}, median {:.3}, 90th \
+         percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
+        e.pixels, e.mean, e.median, e.p90, e.bias, e.iou
+    );
+    assert_no_wgpu_errors(&gpu);
+    assert!(
+        e.pixels > 900,
+        "{name}: the cloud covers only {} pixels",
+        e.pixels
+    );
+    assert!(
+        e.mean <= VDB_RELATIVE_ERROR,
+        "{name}: mean error {:.3} (allowed {VDB_RELATIVE_ERROR})",
+        e.mean
+    );
+    assert!(
+        e.iou >= SILHOUETTE_IOU,
+        "{name}: silhouette IoU {:.3}",
+        e.iou
+    );
+}

@@ -18,6 +18,9 @@ use std::sync::Arc;
 
 use crate::settings::{Lighting, Settings};
 
+/// The largest side of a grid's box in world units where `source.vdb_scale` is unset: the
+/// default cloud's size, which the presets' cameras frame.
+pub const FIT_SIDE: f32 = 8.0;
 /// The magic number every OpenVDB file starts with (an int64).
 const MAGIC: i64 = 0x5644_4220;
 /// The oldest file format read: OpenVDB 3's node mask compression, and per-grid compression.
@@ -427,10 +430,11 @@ impl DensityGrid {
     }
 
     /// Makes the grid the one cloud of `settings`: the volume's box the grid's world box times
-    /// `source.vdb_scale` (centred on the volume's position with `source.vdb_centred`), drawn
-    /// in physical lighting as σt = `physical.extinction` × the grid's values. Refused for a
-    /// sky (`field.enabled`), in paper lighting, and where the box would reach past ±20 world
-    /// units from the volume's centre (the message gives the scale that fits).
+    /// `source.vdb_scale` (unset: scaled to [`FIT_SIDE`]; centred on the volume's position with `source.vdb_centred`), drawn
+    /// in physical lighting (`lighting` becomes physical: paper lighting's voxelization of a
+    /// grid is not built) as σt = `physical.extinction` × the grid's values. Refused for a sky
+    /// (`field.enabled`) and where the box would reach past ±20 world units from the volume's
+    /// centre (the message gives the scale that fits).
     pub fn apply(self: &Arc<Self>, settings: &mut Settings) -> Result<(), VdbError> {
         let refuse = |problem: String, allowed: &str| VdbError {
             name: self.file.clone(),
@@ -444,16 +448,12 @@ impl DensityGrid {
                 "settings of one cloud",
             ));
         }
-        if settings.lighting != Lighting::Physical {
-            return Err(refuse(
-                "a VDB grid is drawn in physical lighting, and these settings use paper \
-                 lighting (paper lighting's voxelization of a grid is not built yet)"
-                    .into(),
-                "lighting = \"physical\" (or --lighting physical)",
-            ));
-        }
         let (low, high) = self.world_box();
-        let scale = f64::from(settings.source.vdb_scale);
+        let largest = (0..3).map(|a| high[a] - low[a]).fold(0.0, f64::max);
+        let scale = settings
+            .source
+            .vdb_scale
+            .map_or(f64::from(FIT_SIDE) / largest, f64::from);
         let centre: [f64; 3] = std::array::from_fn(|a| {
             if settings.source.vdb_centred {
                 0.5 * (low[a] + high[a])
@@ -469,7 +469,7 @@ impl DensityGrid {
             return Err(refuse(
                 format!(
                     "grid {:?} reaches {reach:.4} world units from the volume's centre (its box \
-                     {low:.4?} to {high:.4?} times source.vdb_scale = {scale}{})",
+                     {low:.4?} to {high:.4?} times a scale of {scale}{})",
                     self.grid,
                     if settings.source.vdb_centred {
                         ", centred"
@@ -486,6 +486,9 @@ impl DensityGrid {
         settings.volume.bounds_min = std::array::from_fn(|a| ((low[a] - centre[a]) * scale) as f32);
         settings.volume.bounds_max =
             std::array::from_fn(|a| ((high[a] - centre[a]) * scale) as f32);
+        settings.lighting = Lighting::Physical;
+        settings.source.spheres = None;
+        settings.source.list = None;
         settings.source.vdb = Some(self.file.clone());
         settings.source.vdb_grid.clone_from(&self.grid);
         settings.source.density = Some(Arc::clone(self));
