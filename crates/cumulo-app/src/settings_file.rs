@@ -51,11 +51,30 @@ pub fn load(path: &Path) -> Result<Settings> {
 /// Reads the OpenVDB file at `path` (docs/DATA.md): its grid `source.vdb_grid` becomes the one
 /// cloud, in physical lighting, the volume's box the grid's; its path becomes `source.vdb`.
 pub fn load_vdb(settings: &mut Settings, path: &Path) -> Result<()> {
+    let start = std::time::Instant::now();
     let bytes =
         std::fs::read(path).with_context(|| format!("cannot read VDB file {}", path.display()))?;
     let name = path.display().to_string();
-    let grid = cumulo::vdb::DensityGrid::read(&name, &bytes, &settings.source.vdb_grid)?;
-    std::sync::Arc::new(grid).apply(settings)?;
+    let grid = std::sync::Arc::new(cumulo::vdb::DensityGrid::read(
+        &name,
+        &bytes,
+        &settings.source.vdb_grid,
+    )?);
+    grid.apply(settings)?;
+    // The extinction grid's cells, made here once so that the load's cost is told whole.
+    let cells = settings.physical.density_resolution;
+    grid.reduced(cells);
+    let [x, y, z] = grid.dims();
+    eprintln!(
+        "cumulo: read grid {:?} of {name}: {x}x{y}x{z} voxels, {} active{}, {:.1} MiB in memory, \
+         reduced to {cells}³ ({:.1} MiB on the GPU), in {:.0} ms",
+        grid.grid,
+        grid.active_voxels,
+        if grid.half { ", half floats" } else { "" },
+        grid.memory_bytes() as f64 / (1 << 20) as f64,
+        f64::from(cells).powi(3) * 2.0 / f64::from(1 << 20),
+        start.elapsed().as_secs_f64() * 1e3
+    );
     Ok(())
 }
 

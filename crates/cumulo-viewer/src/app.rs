@@ -281,6 +281,22 @@ impl ViewerApp {
         self.load(name, applied);
     }
 
+    /// An OpenVDB file that has arrived: its grid `source.vdb_grid` the cloud, in physical
+    /// lighting, when it reads and fits; refused by name when not, the cloud kept.
+    fn take_vdb_file(&mut self) {
+        let Some((name, bytes)) = self.platform.take_vdb_file() else {
+            return;
+        };
+        let applied = bytes.and_then(|bytes| {
+            let mut settings = self.editor.applied.clone();
+            cumulo::vdb::DensityGrid::read(&name, &bytes, &settings.source.vdb_grid)
+                .and_then(|grid| Arc::new(grid).apply(&mut settings))
+                .map(|()| settings)
+                .map_err(|e| e.to_string())
+        });
+        self.load(name, applied);
+    }
+
     /// Settings from the file `name` handed to the editor (applied next frame), or its refusal
     /// reported and shown.
     fn load(&mut self, name: String, loaded: Result<cumulo::Settings, String>) {
@@ -477,14 +493,21 @@ impl ViewerApp {
                 let text = if crate::is_sphere_list(&self.file_path) {
                     let spheres = cumulo::scene::billboards(&self.editor.applied);
                     if self.file_path.to_ascii_lowercase().ends_with(".json") {
-                        cumulo::spheres::SphereList::to_json(&spheres)
+                        Ok(cumulo::spheres::SphereList::to_json(&spheres))
                     } else {
-                        cumulo::spheres::SphereList::to_csv(&spheres)
+                        Ok(cumulo::spheres::SphereList::to_csv(&spheres))
                     }
+                } else if crate::is_vdb_file(&self.file_path) {
+                    Err(format!(
+                        "{}: Save writes settings (.toml) or the billboards as a sphere list \
+                         (.csv, .json); a VDB file is read, not written",
+                        self.file_path
+                    ))
                 } else {
-                    self.editor.applied.to_toml_string()
+                    Ok(self.editor.applied.to_toml_string())
                 };
-                let result = self.platform.save(&self.file_path, text.as_bytes());
+                let result =
+                    text.and_then(|text| self.platform.save(&self.file_path, text.as_bytes()));
                 self.report(&result);
             }
             ui.separator();
@@ -940,6 +963,7 @@ impl eframe::App for ViewerApp {
         self.finish_readbacks();
         self.take_settings_file();
         self.take_sphere_list();
+        self.take_vdb_file();
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));
         egui::Panel::left("settings")
             .resizable(true)

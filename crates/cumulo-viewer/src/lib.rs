@@ -76,6 +76,13 @@ pub trait Platform {
         None
     }
 
+    /// An OpenVDB file that has arrived (a Load of a `.vdb` name, docs/DATA.md): what it is
+    /// called, and its bytes or why they could not be read. The viewer reads its grid
+    /// (`source.vdb_grid`) as the cloud, or keeps its cloud and shows the reason.
+    fn take_vdb_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        None
+    }
+
     /// What became of a settings file: applied, or refused with the reason (the viewer keeps
     /// its settings then).
     fn settings_file_outcome(&mut self, _name: &str, _outcome: Result<(), &str>) {}
@@ -108,6 +115,11 @@ pub trait Platform {
 pub fn is_sphere_list(name: &str) -> bool {
     let lower = name.to_ascii_lowercase();
     lower.ends_with(".csv") || lower.ends_with(".json")
+}
+
+/// Whether Load treats `name` as an OpenVDB file (`.vdb`, docs/DATA.md).
+pub fn is_vdb_file(name: &str) -> bool {
+    name.to_ascii_lowercase().ends_with(".vdb")
 }
 
 /// The device the viewer asks for: the adapter's own limits (big volumes and light maps) and

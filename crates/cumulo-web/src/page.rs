@@ -70,13 +70,38 @@ fn download(name: &str, bytes: &[u8]) -> Result<(), String> {
 }
 
 /// A file handed to the page (picked by the user, or fetched for `settings=FILE`): its name and
-/// text, waiting for the viewer's next frame.
-type Inbox = Rc<RefCell<Option<(String, String)>>>;
+/// bytes, waiting for the viewer's next frame.
+type Inbox = Rc<RefCell<Option<(String, Vec<u8>)>>>;
+
+/// What a file in the inbox is: settings, a sphere list or an OpenVDB file (by its name).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum FileKind {
+    Settings,
+    SphereList,
+    Vdb,
+}
+
+impl FileKind {
+    fn of(name: &str) -> Self {
+        if cumulo_viewer::is_vdb_file(name) {
+            Self::Vdb
+        } else if cumulo_viewer::is_sphere_list(name) {
+            Self::SphereList
+        } else {
+            Self::Settings
+        }
+    }
+}
+
+/// The bytes of a JavaScript ArrayBuffer.
+fn buffer_bytes(buffer: &JsValue) -> Vec<u8> {
+    js_sys::Uint8Array::new(buffer).to_vec()
+}
 
 /// Fetches `name` from the page's server into `inbox`; on failure, says so to the server.
 fn fetch_settings(name: String, inbox: Inbox) {
     wasm_bindgen_futures::spawn_local(async move {
-        let text = async {
+        let fetched = async {
             let window = web_sys::window().ok_or("no window")?;
             let response: web_sys::Response =
                 wasm_bindgen_futures::JsFuture::from(window.fetch_with_str(&name))
@@ -87,16 +112,18 @@ fn fetch_settings(name: String, inbox: Inbox) {
             if !response.ok() {
                 return Err("the server has no such file");
             }
-            let text = wasm_bindgen_futures::JsFuture::from(
-                response.text().map_err(|_| "the response has no text")?,
+            let buffer = wasm_bindgen_futures::JsFuture::from(
+                response
+                    .array_buffer()
+                    .map_err(|_| "the response has no body")?,
             )
             .await
             .map_err(|_| "the file could not be read")?;
-            text.as_string().ok_or("the file is not text")
+            Ok(buffer_bytes(&buffer))
         }
         .await;
-        match text {
-            Ok(text) => *inbox.borrow_mut() = Some((name, text)),
+        match fetched {
+            Ok(bytes) => *inbox.borrow_mut() = Some((name, bytes)),
             Err(why) => post(
                 "/settings",
                 &JsValue::from_str(&format!("refused: {name}: {why}")),
@@ -117,9 +144,9 @@ fn listen_for_picked_files(inbox: &Inbox) -> Result<(), String> {
         let inbox = Rc::clone(&inbox);
         let name = file.name();
         wasm_bindgen_futures::spawn_local(async move {
-            let text = wasm_bindgen_futures::JsFuture::from(file.text()).await;
-            let text = text.ok().and_then(|text| text.as_string());
-            *inbox.borrow_mut() = Some((name, text.unwrap_or_default()));
+            let buffer = wasm_bindgen_futures::JsFuture::from(file.array_buffer()).await;
+            let bytes = buffer.map(|b| buffer_bytes(&b)).unwrap_or_default();
+            *inbox.borrow_mut() = Some((name, bytes));
         });
         // The same file picked again is a change too.
         picker.set_value("");
@@ -157,13 +184,12 @@ struct Browser {
 }
 
 impl Browser {
-    /// The file in the inbox, taken where it is a sphere list (`sphere_list`) or a settings
-    /// file (not); left there otherwise.
-    fn take_file(&self, sphere_list: bool) -> Option<(String, String)> {
+    /// The file in the inbox, taken where it is of `kind`; left there otherwise.
+    fn take_file(&self, kind: FileKind) -> Option<(String, Vec<u8>)> {
         let mut inbox = self.inbox.borrow_mut();
         let wanted = inbox
             .as_ref()
-            .is_some_and(|(name, _)| cumulo_viewer::is_sphere_list(name) == sphere_list);
+            .is_some_and(|(name, _)| FileKind::of(name) == kind);
         if wanted {
             inbox.take()
         } else {
@@ -190,19 +216,26 @@ impl Platform for Browser {
     }
 
     fn take_settings_file(&mut self) -> Option<(String, Result<Settings, String>)> {
-        // A sphere list waits for `take_sphere_list`.
-        let (name, text) = self.take_file(false)?;
-        let settings = crate::settings_from_file_text(&text).map_err(|e| format!("{name}: {e}"));
+        // A sphere list or a VDB file waits for its own taker.
+        let (name, bytes) = self.take_file(FileKind::Settings)?;
+        let settings = String::from_utf8(bytes)
+            .map_err(|_| "the file is not text (settings are TOML)".to_string())
+            .and_then(|text| crate::settings_from_file_text(&text))
+            .map_err(|e| format!("{name}: {e}"));
         Some((name, settings))
     }
 
     fn take_sphere_list(
         &mut self,
     ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
-        let (name, text) = self.take_file(true)?;
-        let list =
-            cumulo::spheres::SphereList::parse(&name, text.as_bytes()).map_err(|e| e.to_string());
+        let (name, bytes) = self.take_file(FileKind::SphereList)?;
+        let list = cumulo::spheres::SphereList::parse(&name, &bytes).map_err(|e| e.to_string());
         Some((name, list))
+    }
+
+    fn take_vdb_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        let (name, bytes) = self.take_file(FileKind::Vdb)?;
+        Some((name, Ok(bytes)))
     }
 
     fn settings_file_outcome(&mut self, name: &str, outcome: Result<(), &str>) {

@@ -317,7 +317,7 @@ pub(crate) struct CloudResources {
 struct LoadedDensity {
     grid: Arc<crate::vdb::DensityGrid>,
     resolution: u32,
-    density: Vec<f32>,
+    density: Arc<Vec<f32>>,
     uploaded_extinction: Option<f32>,
 }
 
@@ -561,7 +561,7 @@ impl CloudResources {
             self.loaded_density = Some(LoadedDensity {
                 grid: Arc::clone(grid),
                 resolution,
-                density: grid.box_filter([resolution; 3]),
+                density: grid.reduced(resolution),
                 uploaded_extinction: None,
             });
         }

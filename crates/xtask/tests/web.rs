@@ -192,8 +192,14 @@ fn web_page_draws_the_preset_as_the_native_renderer_does() {
 /// viewer's Load after the first frame; returns what the page said of the file and the cloud
 /// image of the frame after it.
 fn load_settings_file(preset: &str, file: &str) -> (String, Vec<u8>) {
-    let query =
-        format!("?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings={file}");
+    load_file(preset, file, "")
+}
+
+/// As [`load_settings_file`], the page's address ending in `extra` (`&photons=N`).
+fn load_file(preset: &str, file: &str, extra: &str) -> (String, Vec<u8>) {
+    let query = format!(
+        "?preset={preset}&size={WIDTH}x{HEIGHT}&time={TIME}&report=1&settings={file}{extra}"
+    );
     let (server, _browser) = open_page(&query);
     let mut frames = Vec::new();
     let mut outcome = None;
@@ -273,6 +279,43 @@ fn web_page_loads_a_sphere_list_and_refuses_a_bad_one() {
         "the error names the file and what is missing: {outcome}"
     );
     assert_matches_native(frame, &self::preset(preset), "after-a-bad-sphere-list");
+}
+
+/// An OpenVDB file (OpenVDB 10's fog ball, `crates/cumulo/tests/vdb/`) handed to the page's
+/// Load (its bytes, as the file picker reads them) becomes the cloud in physical lighting,
+/// drawn as the native renderer draws the same grid; a file cut short is refused by name and
+/// the cloud kept.
+#[test]
+fn web_page_loads_a_vdb_grid_and_refuses_a_bad_one() {
+    let grid = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../cumulo/tests/vdb/sphere.vdb"
+    );
+    let bytes = std::fs::read(grid).expect("the test file");
+    std::fs::write(site().join("cloud.vdb"), &bytes).expect("write");
+    std::fs::write(site().join("cut.vdb"), &bytes[..bytes.len() / 2]).expect("write");
+    // The photons of the every-preset check, in the page and the native frame alike.
+    let preset = "cumulus-physical";
+    let photons = format!("&photons={PHOTONS}");
+    let (outcome, frame) = load_file(preset, "cloud.vdb", &photons);
+    assert_eq!(outcome, "applied cloud.vdb");
+    let mut loaded = self::preset(preset);
+    loaded.physical.photons = PHOTONS;
+    let read = cumulo::vdb::DensityGrid::read("cloud.vdb", &bytes, "density").expect("valid");
+    std::sync::Arc::new(read).apply(&mut loaded).expect("fits");
+    assert_matches_native(frame, &loaded, "after-a-vdb-grid");
+
+    // The refusal under a paper-lit preset, whose second frame is its first (a physical
+    // preset's photons go on adding to their estimate).
+    let preset = "paper-fig9";
+    let (outcome, frame) = load_settings_file(preset, "cut.vdb");
+    assert!(
+        outcome.starts_with("refused")
+            && outcome.contains("cut.vdb")
+            && outcome.contains("truncated"),
+        "the error names the file and what is wrong: {outcome}"
+    );
+    assert_matches_native(frame, &self::preset(preset), "after-a-bad-vdb-file");
 }
 
 #[test]

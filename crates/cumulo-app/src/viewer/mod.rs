@@ -25,6 +25,7 @@ pub fn display_available() -> bool {
 struct Files {
     opened: Option<(String, Result<Settings, String>)>,
     spheres: Option<(String, Result<cumulo::spheres::SphereList, String>)>,
+    vdb: Option<(String, Result<Vec<u8>, String>)>,
 }
 
 impl Platform for Files {
@@ -38,6 +39,12 @@ impl Platform for Files {
     }
 
     fn open_settings_file(&mut self, name: &str) {
+        if cumulo_viewer::is_vdb_file(name) {
+            let bytes =
+                std::fs::read(name).map_err(|e| format!("cannot read VDB file {name}: {e}"));
+            self.vdb = Some((name.to_string(), bytes));
+            return;
+        }
         if cumulo_viewer::is_sphere_list(name) {
             let list = std::fs::read(name)
                 .map_err(|e| format!("cannot read sphere list {name}: {e}"))
@@ -59,6 +66,10 @@ impl Platform for Files {
         &mut self,
     ) -> Option<(String, Result<cumulo::spheres::SphereList, String>)> {
         self.spheres.take()
+    }
+
+    fn take_vdb_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        self.vdb.take()
     }
 }
 
@@ -155,6 +166,36 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&saved).expect("read"), text);
         let missing = dir.path().join("missing/x.toml");
         assert!(files.save(&missing.display().to_string(), b"x").is_err());
+    }
+
+    /// Load of a `.vdb` name hands its bytes to the viewer, not settings nor a sphere list;
+    /// a missing file arrives as a refusal naming it.
+    #[test]
+    fn files_load_vdb_files_and_refuse_missing_ones_by_name() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let grid = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../cumulo/tests/vdb/sphere.vdb"
+        );
+        let good = dir.path().join("Cloud.VDB");
+        std::fs::copy(grid, &good).expect("copy");
+        let mut files = Files::default();
+        files.open_settings_file(&good.display().to_string());
+        assert!(files.take_settings_file().is_none(), "not a settings file");
+        assert!(files.take_sphere_list().is_none(), "not a sphere list");
+        let (name, bytes) = files.take_vdb_file().expect("arrived");
+        assert!(name.ends_with("Cloud.VDB"));
+        let bytes = bytes.expect("read");
+        assert!(cumulo::vdb::is_vdb(&bytes));
+        assert!(files.take_vdb_file().is_none(), "taken once");
+        let gone = dir.path().join("gone.vdb").display().to_string();
+        files.open_settings_file(&gone);
+        let (_, refused) = files.take_vdb_file().expect("arrived");
+        let error = refused.expect_err("refused");
+        assert!(
+            error.contains("cannot read VDB file") && error.contains("gone.vdb"),
+            "{error}"
+        );
     }
 
     /// Load of a `.csv` or `.json` name reads a sphere list, not settings: a good one arrives

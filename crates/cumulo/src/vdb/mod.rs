@@ -3,8 +3,8 @@
 //! to the extinction grid physical lighting marches by a box filter of σt, which keeps every
 //! cell's optical depth through it.
 //!
-//! The reader follows OpenVDB's file format as OpenVDB 3 to 12 write it (file format 222 to
-//! 224, `openvdb/io/Archive.cc`, `Compression.h`, `tree/RootNode.h`, `InternalNode.h`,
+//! The reader follows OpenVDB's file format as OpenVDB 3 and later write it (file format 222
+//! on; tested on OpenVDB 10's, 224; `openvdb/io/Archive.cc`, `Compression.h`, `tree/RootNode.h`, `InternalNode.h`,
 //! `LeafNode.h`): the header, the grid descriptors, then each grid's compression, metadata,
 //! transform, topology (root tiles and children, each internal node's child and value masks
 //! and tile values) and the leaves' values, every value block optionally mask-compressed
@@ -19,11 +19,11 @@ use std::sync::Arc;
 use crate::settings::{Lighting, Settings};
 
 /// The largest side of a grid's box in world units where `source.vdb_scale` is unset: the
-/// default cloud's size, which the presets' cameras frame.
-pub const FIT_SIDE: f32 = 8.0;
+/// side of the default volume's box (±5), which the presets' cameras frame.
+pub const FIT_SIDE: f32 = 10.0;
 /// The magic number every OpenVDB file starts with (an int64).
 const MAGIC: i64 = 0x5644_4220;
-/// The oldest file format read: OpenVDB 3's node mask compression, and per-grid compression.
+/// The oldest file format read: node mask compression and per-grid compression (OpenVDB 3).
 const OLDEST_FORMAT: u32 = 222;
 /// Grid instancing: a parent's name in each descriptor.
 const FORMAT_INSTANCING: u32 = 216;
@@ -208,7 +208,7 @@ struct Tile {
 
 /// A float grid read from a `.vdb` file: its active voxels (leaves and tiles), its transform,
 /// and what it takes in memory. Densities: a fog volume's values, 0 where nothing is.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct DensityGrid {
     /// The file's name (a path), for messages.
     pub file: String,
@@ -229,6 +229,27 @@ pub struct DensityGrid {
     leaf_log2: u32,
     leaves: Vec<Leaf>,
     tiles: Vec<Tile>,
+    /// The last [`DensityGrid::reduced`] grid: its cells a side and densities.
+    reduced: std::sync::Mutex<Option<(u32, Arc<Vec<f32>>)>>,
+}
+
+impl Clone for DensityGrid {
+    fn clone(&self) -> Self {
+        Self {
+            file: self.file.clone(),
+            grid: self.grid.clone(),
+            voxel_size: self.voxel_size,
+            translation: self.translation,
+            index_min: self.index_min,
+            index_max: self.index_max,
+            active_voxels: self.active_voxels,
+            half: self.half,
+            leaf_log2: self.leaf_log2,
+            leaves: self.leaves.clone(),
+            tiles: self.tiles.clone(),
+            reduced: std::sync::Mutex::new(None),
+        }
+    }
 }
 
 impl PartialEq for DensityGrid {
@@ -429,6 +450,23 @@ impl DensityGrid {
         sums.into_iter().map(|s| s as f32).collect()
     }
 
+    /// [`DensityGrid::box_filter`] to `resolution`³ cells, made once for each size in turn
+    /// (the renderer's extinction grid asks for it; a host may make it ahead, off its frame).
+    pub fn reduced(&self, resolution: u32) -> Arc<Vec<f32>> {
+        let mut cached = self
+            .reduced
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        match &*cached {
+            Some((r, cells)) if *r == resolution => Arc::clone(cells),
+            _ => {
+                let cells = Arc::new(self.box_filter([resolution; 3]));
+                *cached = Some((resolution, Arc::clone(&cells)));
+                cells
+            }
+        }
+    }
+
     /// Makes the grid the one cloud of `settings`: the volume's box the grid's world box times
     /// `source.vdb_scale` (unset: scaled to [`FIT_SIDE`]; centred on the volume's position with `source.vdb_centred`), drawn
     /// in physical lighting (`lighting` becomes physical: paper lighting's voxelization of a
@@ -510,7 +548,7 @@ fn read_file(bytes: &[u8], wanted: &str) -> Read<DensityGrid> {
     if format < OLDEST_FORMAT {
         return Err(Problem {
             problem: format!("file format {format}, from before OpenVDB 3"),
-            allowed: "file format 222 or later (OpenVDB 3 to 12)",
+            allowed: "file format 222 or later (OpenVDB 3 and later)",
         });
     }
     let _library = (r.u32("the library version")?, r.u32("the library version")?);
@@ -656,6 +694,7 @@ fn read_grid(r: &mut Bytes<'_>, name: &str, kind: &str) -> Read<DensityGrid> {
         leaf_log2,
         leaves: tree.leaves,
         tiles: tree.tiles,
+        reduced: std::sync::Mutex::new(None),
     };
     grid.measure(name)?;
     Ok(grid)
