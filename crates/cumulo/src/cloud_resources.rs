@@ -787,16 +787,21 @@ impl CloudResources {
         if !self.density_now {
             return;
         }
-        // A loaded grid's extinction was uploaded (`upload_loaded_density`).
-        if self.loaded_density.is_none() {
+        // A loaded grid's extinction was uploaded (`upload_loaded_density`): its pass is empty,
+        // there only for the timed entry's timestamps.
+        let made_here = self.loaded_density.is_none();
+        {
             let mut pass = begin_grid_pass(encoder, "PhysicalDensity::pass", timer, span);
-            pipelines.physical_density.dispatch(
-                &mut pass,
-                &self.frame_group,
-                &grids.density_inputs,
-                &grids.density,
-            );
-            drop(pass);
+            if made_here {
+                pipelines.physical_density.dispatch(
+                    &mut pass,
+                    &self.frame_group,
+                    &grids.density_inputs,
+                    &grids.density,
+                );
+            }
+        }
+        if made_here {
             grids.density.copy_to_texture(encoder);
         }
         self.encode_shadow(pipelines, encoder);

@@ -525,6 +525,9 @@ impl DensityGrid {
         settings.volume.bounds_max =
             std::array::from_fn(|a| ((high[a] - centre[a]) * scale) as f32);
         settings.lighting = Lighting::Physical;
+        // No billboards: nothing is voxelized for the grid's cloud.
+        settings.billboards.count = 0;
+        settings.billboards.extra.clear();
         settings.source.spheres = None;
         settings.source.list = None;
         settings.source.vdb = Some(self.file.clone());
