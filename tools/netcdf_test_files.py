@@ -9,6 +9,9 @@ files the real tool wrote, not its own:
 - overlap.nc: one column pair for the overlap of layers: west, 0.3 and 0.5 on adjacent levels
   (maximum overlap: 0.5); east, 0.3 and 0.5 with a clear level between (random: 0.65).
 - nan.nc: the front with one value not a number.
+- depth.nc: clouds of two depths over 16 x 8 points on seven pressure levels (300 to 925
+  hPa): the west half cloudy (0.6) at 925 hPa alone, a shallow sheet; the east half at 850 to
+  400 hPa, a deep tower.
 
     /usr/bin/python3 tools/netcdf_test_files.py
 """
@@ -60,6 +63,11 @@ def main():
     bad = front.copy()
     bad[0, 1, 3, 5] = np.nan
     era5_like("nan.nc", "NETCDF4", bad, [700, 850, 925])
+    levels = [300, 400, 500, 600, 700, 850, 925]
+    depth = np.zeros((1, len(levels), 8, 16), np.float32)
+    depth[0, 6, :, :8] = 0.6
+    depth[0, 1:6, :, 8:] = 0.6
+    era5_like("depth.nc", "NETCDF4", depth, levels)
 
 
 if __name__ == "__main__":

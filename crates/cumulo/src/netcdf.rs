@@ -8,6 +8,12 @@
 //! Hollingsworth (1979), as ERA5's own total cloud cover: the layers of a run of cloudy levels
 //! overlap as much as they can (the run covers its largest fraction), and runs parted by a
 //! clear level overlap at random (`1 − Π(1 − run)`).
+//!
+//! Where the file gives its levels' heights or pressures (the `level` coordinate, its `units`),
+//! each column's cloud depth (from the bottom of its lowest cloudy level to the top of its
+//! highest, each level reaching half way to its neighbours) becomes the map's kind and height
+//! ([`kind_of_depth`], [`height_of_depth`]); pressures are turned into heights by the U.S.
+//! Standard Atmosphere 1976's troposphere (`z = 44330.8 m × (1 − (p / 1013.25 hPa)^0.190263)`).
 
 use serde::{Deserialize, Serialize};
 
@@ -33,6 +39,15 @@ pub struct NetcdfParams {
     /// file's whole grid (its points the centres of its cells, as ERA5's are). Its first row is
     /// the north, its first column the west, as the weather map's.
     pub region: Vec<f32>,
+    /// The level coordinate (ERA5: `level`, pressure in millibars). Where the file has it, each
+    /// column's cloud depth sets the map's kind and height; without it, coverage alone.
+    pub level: String,
+    /// The level coordinate's units, where its `units` attribute is missing or wrong: `hPa`
+    /// (also `millibars`, `mbar`), `Pa`, `m` or `km`; empty to read the attribute.
+    pub level_units: String,
+    /// The cloud fraction from which a level counts as cloudy for the column's depth, in
+    /// (0, 1].
+    pub cloudy: f32,
 }
 
 impl Default for NetcdfParams {
@@ -42,6 +57,9 @@ impl Default for NetcdfParams {
             latitude: "latitude".into(),
             longitude: "longitude".into(),
             region: Vec::new(),
+            level: "level".into(),
+            level_units: String::new(),
+            cloudy: 0.05,
         }
     }
 }
@@ -99,11 +117,91 @@ pub fn column_cover(fractions: impl IntoIterator<Item = f32>) -> f32 {
     1.0 - clear * (1.0 - run)
 }
 
-/// The weather map of a NetCDF file's cloud fraction (module docs): coverage alone, over the
+/// The height of a pressure level in the U.S. Standard Atmosphere 1976's troposphere, metres.
+fn standard_height(hpa: f64) -> f64 {
+    44_330.8 * (1.0 - (hpa / 1013.25).powf(0.190_263))
+}
+
+/// The typical depths of the kinds, metres: a stratocumulus sheet's few hundred metres, a
+/// fair-weather cumulus's kilometre and a half, a towering cumulus's five (the WMO's
+/// International Cloud Atlas gives sheets under a kilometre, cumulus mediocris about as deep as
+/// wide, congestus and towering cumulus several kilometres).
+const KIND_DEPTHS: [f64; 3] = [500.0, 1500.0, 5000.0];
+
+/// The weather map's kind (0 stratocumulus, 0.5 cumulus, 1 towering) of a column of cloud
+/// `depth` metres deep: 0 up to 1 km, 0.5 from 2 to 3 km, 1 from 6 km, linear between.
+pub fn kind_of_depth(depth: f64) -> f32 {
+    let ramp = |from: f64, to: f64| ((depth - from) / (to - from)).clamp(0.0, 1.0);
+    (0.5 * ramp(1000.0, 2000.0) + 0.5 * ramp(3000.0, 6000.0)) as f32
+}
+
+/// The weather map's height (its clouds' height is their kind's × 2^(2h − 1)) of a column of
+/// cloud `depth` metres deep and kind `kind`: `depth` over the kind's typical depth
+/// ([`KIND_DEPTHS`], weighted as the field weighs the kinds), clamped to [0, 1] (half to twice).
+pub fn height_of_depth(depth: f64, kind: f32) -> f32 {
+    let k = f64::from(kind);
+    let typical = if k < 0.5 {
+        KIND_DEPTHS[0] * (1.0 - 2.0 * k) + KIND_DEPTHS[1] * 2.0 * k
+    } else {
+        KIND_DEPTHS[1] * (2.0 - 2.0 * k) + KIND_DEPTHS[2] * (2.0 * k - 1.0)
+    };
+    (0.5 + 0.5 * (depth / typical).log2()).clamp(0.0, 1.0) as f32
+}
+
+/// The heights of `levels` in metres, from their values in `units`, or why they cannot be.
+fn level_heights(levels: &[f64], units: &str) -> Result<Vec<f64>, String> {
+    let unit = units.trim().to_ascii_lowercase();
+    let height = |f: &dyn Fn(f64) -> f64| levels.iter().map(|&v| f(v)).collect::<Vec<f64>>();
+    let heights = match unit.as_str() {
+        "hpa" | "millibars" | "millibar" | "mbar" | "mb" => height(&standard_height),
+        "pa" => height(&|p| standard_height(p / 100.0)),
+        "m" | "meters" | "metres" | "meter" | "metre" => height(&|z| z),
+        "km" | "kilometers" | "kilometres" => height(&|z| z * 1000.0),
+        other => {
+            return Err(format!(
+                "units {other:?}; allowed: hPa (millibars, mbar), Pa, m or km (set \
+                 field.weather.netcdf.level_units where the file's are missing or wrong)"
+            ))
+        }
+    };
+    if heights.iter().any(|h| !h.is_finite()) || levels.iter().any(|l| !l.is_finite()) {
+        return Err("values that are not finite heights".into());
+    }
+    let mut sorted = heights.clone();
+    sorted.sort_by(f64::total_cmp);
+    if sorted.windows(2).any(|w| w[1] <= w[0]) {
+        return Err("two levels at the same height".into());
+    }
+    Ok(heights)
+}
+
+/// Each level's bottom and top, metres: half way to its neighbours (as far beyond the lowest and
+/// the highest as to the level next to them).
+fn level_spans(heights: &[f64]) -> Vec<(f64, f64)> {
+    let mut order: Vec<usize> = (0..heights.len()).collect();
+    order.sort_by(|&a, &b| heights[a].total_cmp(&heights[b]));
+    let mut spans = vec![(0.0, 0.0); heights.len()];
+    for (rank, &i) in order.iter().enumerate() {
+        let below = rank.checked_sub(1).map(|r| heights[order[r]]);
+        let above = order.get(rank + 1).map(|&j| heights[j]);
+        let h = heights[i];
+        let half_down = below
+            .or(above.map(|a| 2.0 * h - a))
+            .map_or(0.0, |b| 0.5 * (h - b));
+        let half_up = above
+            .or(below.map(|b| 2.0 * h - b))
+            .map_or(0.0, |a| 0.5 * (a - h));
+        spans[i] = (h - half_down, h + half_up);
+    }
+    spans
+}
+
+/// The weather map of a NetCDF file's cloud fraction (module docs): coverage, and kind and
+/// height where the file gives its levels' heights, over the
 /// region `params` gives (or the file's grid), sampled bilinearly onto a square map of the
 /// grid's larger side (at most 1024). Refused, naming `name`, where the file does not read,
-/// lacks a variable (listing those it has), has the wrong dimensions, or holds a fraction that
-/// is not a finite number in [0, 1].
+/// lacks a variable (listing those it has), has the wrong dimensions, holds a fraction that
+/// is not a finite number in [0, 1], or levels whose units or values are not heights.
 pub fn weather_map(
     name: &str,
     bytes: &[u8],
@@ -222,6 +320,55 @@ pub fn weather_map(
     let cover: Vec<f32> = (0..plane)
         .map(|i| column_cover((0..levels).map(|level| first[level * plane + i] as f32)))
         .collect();
+    // Each column's kind and height from its cloud depth, where the file has its levels.
+    let level_variable = variables.iter().find(|v| v.name() == params.level);
+    let shape: Option<Vec<[f32; 2]>> = match level_variable.filter(|_| n >= 3) {
+        None => None,
+        Some(variable) => {
+            let units = if params.level_units.is_empty() {
+                variable
+                    .attribute("units")
+                    .and_then(|a| a.value.as_string())
+                    .unwrap_or_default()
+            } else {
+                params.level_units.clone()
+            };
+            let values: Vec<f64> = read(&params.level)?.iter().copied().collect();
+            if values.len() != levels {
+                return Err(content(format!(
+                    "{} has {} values, {} {levels} levels",
+                    params.level,
+                    values.len(),
+                    params.cloud_fraction
+                )));
+            }
+            let heights = level_heights(&values, &units)
+                .map_err(|why| content(format!("the levels {}: {why}", params.level)))?;
+            if !(params.cloudy > 0.0 && params.cloudy <= 1.0) {
+                return Err(content(format!(
+                    "field.weather.netcdf.cloudy = {}; allowed: (0, 1]",
+                    params.cloudy
+                )));
+            }
+            let spans = level_spans(&heights);
+            Some(
+                (0..plane)
+                    .map(|i| {
+                        let cloudy = (0..levels)
+                            .filter(|&level| first[level * plane + i] as f32 >= params.cloudy);
+                        let (bottom, top) = cloudy.fold((f64::MAX, f64::MIN), |(b, t), level| {
+                            (b.min(spans[level].0), t.max(spans[level].1))
+                        });
+                        if top < bottom {
+                            return [0.5, 0.5];
+                        }
+                        let kind = kind_of_depth(top - bottom);
+                        [kind, height_of_depth(top - bottom, kind)]
+                    })
+                    .collect(),
+            )
+        }
+    };
     let region = match params.region.as_slice() {
         [] => {
             // The grid's points as the centres of its cells: half a spacing beyond the first
@@ -264,20 +411,43 @@ pub fn weather_map(
         along(&latitudes, north, south),
         along(&longitudes, west, east),
     );
-    let mut map = Vec::with_capacity(side * side);
+    let channels = if shape.is_some() { 3 } else { 1 };
+    let mut map = Vec::with_capacity(side * side * channels);
     for &r in &row_at {
         let (r0, tr) = (r.floor() as usize, (r - r.floor()) as f32);
         let r1 = (r0 + 1).min(rows - 1);
         for &c in &column_at {
             let (c0, tc) = (c.floor() as usize, (c - c.floor()) as f32);
             let c1 = (c0 + 1).min(columns - 1);
-            let at = |row: usize, col: usize| cover[row * columns + col];
-            let top = at(r0, c0) * (1.0 - tc) + at(r0, c1) * tc;
-            let bottom = at(r1, c0) * (1.0 - tc) + at(r1, c1) * tc;
-            map.push((top * (1.0 - tr) + bottom * tr).clamp(0.0, 1.0));
+            let corners = [
+                (r0 * columns + c0, (1.0 - tr) * (1.0 - tc)),
+                (r0 * columns + c1, (1.0 - tr) * tc),
+                (r1 * columns + c0, tr * (1.0 - tc)),
+                (r1 * columns + c1, tr * tc),
+            ];
+            let coverage: f32 = corners.iter().map(|&(i, w)| w * cover[i]).sum();
+            map.push(coverage.clamp(0.0, 1.0));
+            if let Some(shape) = &shape {
+                // Kind and height weighted by the corners' cover too: a clear column next to
+                // a towering one does not make it half as tall.
+                let weight = coverage;
+                let blended: [f32; 2] = std::array::from_fn(|channel| {
+                    if weight > 0.0 {
+                        corners
+                            .iter()
+                            .map(|&(i, w)| w * cover[i] * shape[i][channel])
+                            .sum::<f32>()
+                            / weight
+                    } else {
+                        0.5
+                    }
+                });
+                map.extend(blended.map(|v| v.clamp(0.0, 1.0)));
+            }
         }
     }
-    WeatherMap::new(name, (side as u32, side as u32), 1, &map).map_err(|e| content(e.to_string()))
+    WeatherMap::new(name, (side as u32, side as u32), channels, &map)
+        .map_err(|e| content(e.to_string()))
 }
 
 /// The fractional index of `x` along the strictly monotonic coordinate `v` (at least two
@@ -419,5 +589,103 @@ mod tests {
                 assert!(message.contains(word), "{message:?} lacks {word:?}");
             }
         }
+    }
+
+    /// netCDF4-python's clouds of two depths (tools/netcdf_test_files.py, seven pressure levels
+    /// in millibars): the west half's sheet at 925 hPa reads as stratocumulus, the east half's
+    /// tower from 850 to 400 hPa as towering cumulus, each height the depth over its kind's
+    /// typical depth; the field then draws those kinds there. The depths here come from this
+    /// test's own reading of the levels: from half way to the level below the lowest cloudy
+    /// one to half way to the level above the highest, heights by the standard atmosphere.
+    #[test]
+    fn the_levels_give_each_column_its_kind_and_height() {
+        let map = weather_map("depth.nc", &file("depth.nc"), &NetcdfParams::default())
+            .expect("depth.nc reads");
+        let metres = |hpa: f64| 44_330.8 * (1.0 - (hpa / 1013.25f64).powf(0.190_263));
+        let (z300, z400, z850, z925) = (metres(300.0), metres(400.0), metres(850.0), metres(925.0));
+        let west_depth = z850 - z925; // half way down and half way up from 925
+        let east_depth = 0.5 * (z300 + z400) - 0.5 * (z850 + z925);
+        let expected_height = |depth: f64, typical: f64| {
+            (0.5 + 0.5 * (depth / typical).log2()).clamp(0.0, 1.0) as f32
+        };
+        for (u, depth, kind, typical) in [
+            (0.2, west_depth, 0.0, 500.0),
+            (0.8, east_depth, 1.0, 5000.0),
+        ] {
+            let here = map.sample(u, 0.5);
+            let (k, h) = (here.kind.expect("a kind"), here.height.expect("a height"));
+            assert!(
+                (k - kind).abs() < 1e-4,
+                "at u = {u}: kind {k} for {depth:.0} m"
+            );
+            let want = expected_height(depth, typical);
+            assert!(
+                (h - want).abs() < 1e-3,
+                "at u = {u}: height {h}, {want} for {depth:.0} m"
+            );
+            assert!(
+                (here.coverage - 0.6).abs() < 1e-4,
+                "at u = {u}: coverage {}",
+                here.coverage
+            );
+        }
+        // The field places the kinds where the map says (away from the border between halves).
+        let params = crate::field::FieldParams {
+            enabled: true,
+            coverage: 0.5,
+            weather: crate::weather::WeatherParams {
+                map: Some(std::sync::Arc::new(map)),
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let field = crate::field::Field::new(&params).expect("a field");
+        let half = 0.5 * params.area;
+        let (mut west, mut east) = (0, 0);
+        for cloud in field.clouds_at(0.0, glam::Vec3::ZERO) {
+            let x = cloud.centre.x;
+            if !(0.1 * half..0.9 * half).contains(&x.abs()) {
+                continue;
+            }
+            let want = if x > 0.0 {
+                east += 1;
+                crate::field::CloudType::Towering
+            } else {
+                west += 1;
+                crate::field::CloudType::Stratocumulus
+            };
+            assert_eq!(cloud.kind, want, "a cloud at x = {x}");
+        }
+        assert!(
+            west > 5 && east > 5,
+            "{west} clouds in the west, {east} in the east"
+        );
+    }
+
+    /// Levels in units that are not heights or pressures are refused, naming the units and the
+    /// setting that overrides them; the setting's own units are used when given.
+    #[test]
+    fn levels_in_unknown_units_are_refused_by_name() {
+        let params = NetcdfParams {
+            level_units: "furlongs".into(),
+            ..NetcdfParams::default()
+        };
+        let error = weather_map("depth.nc", &file("depth.nc"), &params).expect_err("refused");
+        let message = error.to_string();
+        assert!(
+            message.contains("depth.nc")
+                && message.contains("furlongs")
+                && message.contains("level_units"),
+            "{message}"
+        );
+        // Read as metres instead, the levels 300 to 925 are a few hundred metres apart, and
+        // the tower's is under a kilometre deep: no longer towering.
+        let params = NetcdfParams {
+            level_units: "m".into(),
+            ..NetcdfParams::default()
+        };
+        let map = weather_map("depth.nc", &file("depth.nc"), &params).expect("metres");
+        let kind = map.sample(0.8, 0.5).kind.expect("a kind");
+        assert!(kind < 0.01, "kind {kind}");
     }
 }
