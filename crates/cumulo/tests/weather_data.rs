@@ -13,13 +13,16 @@ use cumulo::Lighting;
 /// border (and the periodic seam), the share of pixels more than half covered is within 0.1
 /// of the file's, in three fields (the preset's seed and two more).
 ///
-/// **Not met yet** (issue 30 is open): measured west 0.099, 0.069, 0.078 and east 0.676,
-/// 0.681, 0.685. The field counts each cloud's footprint as its whole ellipse at maturity,
-/// and a drawn cloud fills less of it more than half opaque: the same shortfall leaves
-/// `overcast` showing more sky than its coverage (docs/SKY.md). Counting pixels over 0.05
-/// opaque instead reads east 0.74 to 0.75; no threshold was chosen to pass. About 60 s here.
+/// Measured on lavapipe: west 0.162, 0.113, 0.071 and east 0.894, 0.855, 0.883 (seeds 5 to 7),
+/// since the file's levels give the kind (issue 30): the front's one cloudy level is 1.1 km
+/// deep, so the map's kind is stratocumulus (0.06), whose sheets fill more of their
+/// footprints than cumulus do. Before, with the preset's cumulus, the east read 0.68: the field
+/// counts each cloud's footprint as its whole ellipse at maturity, and a drawn cumulus fills
+/// less of it more than half opaque (the same shortfall leaves `overcast` showing more sky
+/// than its coverage, docs/SKY.md). A front of deep cumulus would still read short: the fix
+/// belongs to the field's coverage model (the area a cloud draws). The east's margin is thin
+/// (0.006 at seed 5). About 40 s here.
 #[test]
-#[ignore = "issue 30: the drawn coverage falls short of the map's (east 0.68 against 0.8)"]
 fn a_weather_files_front_is_drawn_with_its_coverage() {
     let gpu = gpu();
     let bytes = std::fs::read(concat!(
