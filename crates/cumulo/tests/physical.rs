@@ -599,41 +599,47 @@ fn whole_skies_match_the_path_tracer() {
 /// (issue 30: 15%).
 const VDB_RELATIVE_ERROR: f64 = 0.15;
 
-/// A cloud read from an OpenVDB file (issue 30): `tests/vdb/noise.vdb` (OpenVDB 10's, 40 x 24
-/// x 40 voxels) box-filtered to cumulo's 32³ extinction grid and lit by the photons (the
-/// default), against the path tracer's render of the voxels OpenVDB itself reads from the file
-/// (tools/vdb_reference.py: not cumulo's reader, not its reduced grid): within the issue's 15%
+/// The scenes of clouds read from OpenVDB files (issue 30), each path-traced from the voxels
+/// OpenVDB itself reads.
+const VDB_SCENES: [&str; 2] = ["vdb-noise", "vdb-torus-back"];
+
+/// Clouds read from OpenVDB files (issue 30): `tests/vdb/noise.vdb` (40 x 24 x 40 voxels)
+/// box-filtered to a 32³ extinction grid under a high side sun, and `tests/vdb/torus.vdb` (its
+/// 34 x 10 x 34 active voxels) filtered to 64³ (finer than the grid in y) under a low sun
+/// behind it, both written by OpenVDB 10 and lit by the photons (the default), each against
+/// the path tracer's render of the voxels OpenVDB itself reads from the file
+/// (tools/vdb_reference.py: not cumulo's reader, not its filtered grid): within the issue's 15%
 /// over the cloud's pixels, its silhouette as the path tracer's.
 #[test]
-fn a_vdb_grid_matches_the_path_tracer() {
+fn vdb_grids_match_the_path_tracer() {
     let gpu = gpu();
-    let name = "vdb-noise";
-    let mut settings = scene_with(name, MultipleScattering::Photons);
-    let file = settings.source.vdb.clone().expect("the scene's grid");
-    let bytes = std::fs::read(physical_scenes::scene_path(&file)).expect("the grid's file");
-    let grid = cumulo::vdb::DensityGrid::read(&file, &bytes, &settings.source.vdb_grid)
-        .unwrap_or_else(|e| panic!("{e}"));
-    Arc::new(grid).apply(&mut settings).expect("the grid fits");
-    let e = rendered(&gpu, name, &settings).errors();
-    eprintln!(
-        "{name}: {} cloud pixels, mean relative luminance error {:.3}, median {:.3}, 90th \
-         percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
-        e.pixels, e.mean, e.median, e.p90, e.bias, e.iou
-    );
+    let mut failures = Vec::new();
+    for name in VDB_SCENES {
+        let mut settings = scene_with(name, MultipleScattering::Photons);
+        let file = settings.source.vdb.clone().expect("the scene's grid");
+        let bytes = std::fs::read(physical_scenes::scene_path(&file)).expect("the grid's file");
+        let grid = cumulo::vdb::DensityGrid::read(&file, &bytes, &settings.source.vdb_grid)
+            .unwrap_or_else(|e| panic!("{e}"));
+        Arc::new(grid).apply(&mut settings).expect("the grid fits");
+        let e = rendered(&gpu, name, &settings).errors();
+        eprintln!(
+            "{name}: {} cloud pixels, mean relative luminance error {:.3}, median {:.3}, 90th \
+             percentile {:.3}, bias {:+.3}; silhouette IoU {:.3}",
+            e.pixels, e.mean, e.median, e.p90, e.bias, e.iou
+        );
+        if e.pixels <= 900 {
+            failures.push(format!("{name}: the cloud covers only {} pixels", e.pixels));
+        }
+        if e.mean > VDB_RELATIVE_ERROR {
+            failures.push(format!(
+                "{name}: mean error {:.3} (allowed {VDB_RELATIVE_ERROR})",
+                e.mean
+            ));
+        }
+        if e.iou < SILHOUETTE_IOU {
+            failures.push(format!("{name}: silhouette IoU {:.3}", e.iou));
+        }
+    }
     assert_no_wgpu_errors(&gpu);
-    assert!(
-        e.pixels > 900,
-        "{name}: the cloud covers only {} pixels",
-        e.pixels
-    );
-    assert!(
-        e.mean <= VDB_RELATIVE_ERROR,
-        "{name}: mean error {:.3} (allowed {VDB_RELATIVE_ERROR})",
-        e.mean
-    );
-    assert!(
-        e.iou >= SILHOUETTE_IOU,
-        "{name}: silhouette IoU {:.3}",
-        e.iou
-    );
+    assert!(failures.is_empty(), "{failures:?}");
 }
