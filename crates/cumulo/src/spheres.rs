@@ -103,25 +103,23 @@ impl SourceSettings {
     /// was read), by name, and a VDB grid in `settings` (whose source this is) that would be
     /// drawn in paper lighting or in a sky.
     pub fn check_loaded(&self, settings: &Settings) -> Result<(), SettingsError> {
+        let unread = |key: &str, file: &str, reader: &str| SettingsError::OutOfRange {
+            key: key.into(),
+            value: format!("{file:?}"),
+            allowed: format!(
+                "a file the host has read (the app reads it from the settings file's folder; a \
+                 library host hands its bytes to {reader} and calls apply)"
+            ),
+        };
         if let (Some(file), None) = (&self.spheres, &self.list) {
-            return Err(SettingsError::OutOfRange {
-                key: "source.spheres".into(),
-                value: format!("{file:?}"),
-                allowed: "a sphere list the host has read (the app reads it from the settings \
-                          file's folder; a library host hands its bytes to \
-                          cumulo::spheres::SphereList::parse and calls apply)"
-                    .into(),
-            });
+            return Err(unread(
+                "source.spheres",
+                file,
+                "cumulo::spheres::SphereList::parse",
+            ));
         }
         if let (Some(file), None) = (&self.vdb, &self.density) {
-            return Err(SettingsError::OutOfRange {
-                key: "source.vdb".into(),
-                value: format!("{file:?}"),
-                allowed: "a VDB grid the host has read (the app reads it from the settings \
-                          file's folder; a library host hands its bytes to \
-                          cumulo::vdb::DensityGrid::read and calls apply)"
-                    .into(),
-            });
+            return Err(unread("source.vdb", file, "cumulo::vdb::DensityGrid::read"));
         }
         if let Some(file) = self.density.as_ref().and(self.vdb.as_ref()) {
             if settings.lighting != Lighting::Physical || settings.field.enabled {

@@ -233,25 +233,6 @@ pub struct DensityGrid {
     reduced: std::sync::Mutex<Option<(u32, Arc<Vec<f32>>)>>,
 }
 
-impl Clone for DensityGrid {
-    fn clone(&self) -> Self {
-        Self {
-            file: self.file.clone(),
-            grid: self.grid.clone(),
-            voxel_size: self.voxel_size,
-            translation: self.translation,
-            index_min: self.index_min,
-            index_max: self.index_max,
-            active_voxels: self.active_voxels,
-            half: self.half,
-            leaf_log2: self.leaf_log2,
-            leaves: self.leaves.clone(),
-            tiles: self.tiles.clone(),
-            reduced: std::sync::Mutex::new(None),
-        }
-    }
-}
-
 impl PartialEq for DensityGrid {
     /// The same grid read once: settings that share it compare equal, and a grid read again
     /// is uploaded again.
