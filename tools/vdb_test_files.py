@@ -19,6 +19,8 @@ The files:
   to 1/256;
 - noise: a noise cloud whose active voxels span several leaf and internal nodes, quantized to
   1/64 so that the file stays small;
+- tiles: a 16³ block of one value, which OpenVDB keeps as eight active tiles rather than
+  leaves, beside a few single voxels;
 - two-grids: "density" and a Vec3 grid "v";
 - neg-nan: negative values and NaNs, at negative coordinates;
 - level-set: OpenVDB's level-set sphere (distances, not densities);
@@ -147,6 +149,16 @@ t.transform = vdb.createLinearTransform(
 write("torus", [t])
 
 write("noise", [fog(noise(), ijk=(-20, 110, -60), voxel=0.125)])
+
+tiles = vdb.FloatGrid()
+tiles.name = "density"
+tiles.gridClass = vdb.GridClass.FOG_VOLUME
+tiles.transform = vdb.createLinearTransform(voxelSize=0.1)
+tiles.fill((8, 0, -16), (23, 15, -1), 0.5, True)
+accessor = tiles.getAccessor()
+for ijk, value in [((30, 2, 3), 0.25), ((-5, 7, 1), 1.0), ((24, 0, -16), 0.75)]:
+    accessor.setValueOn(ijk, value)
+write("tiles", [tiles])
 
 v = vdb.Vec3SGrid()
 n = 16

@@ -313,7 +313,8 @@ impl DensityGrid {
         self.leaves.len() * leaf + self.tiles.len() * std::mem::size_of::<Tile>()
     }
 
-    /// Calls `f` with every active voxel's index and value (tiles voxel by voxel).
+    /// Calls `f` with every active voxel's index and value (tiles voxel by voxel: a grid with
+    /// large active tiles calls it that many times).
     pub fn for_each_active(&self, mut f: impl FnMut([i32; 3], f32)) {
         let side = 1i32 << self.leaf_log2;
         for leaf in &self.leaves {
@@ -349,12 +350,24 @@ impl DensityGrid {
     fn check_values(&self) -> Result<(), String> {
         let mut bad = 0u64;
         let mut first = None;
-        self.for_each_active(|at, value| {
+        let mut check = |at: [i32; 3], value: f32, voxels: u64| {
             if !(value.is_finite() && value >= 0.0) {
-                bad += 1;
+                bad += voxels;
                 first.get_or_insert((at, value));
             }
-        });
+        };
+        let side = 1i32 << self.leaf_log2;
+        for leaf in &self.leaves {
+            for (n, &value) in leaf.values.iter().enumerate() {
+                if is_on(&leaf.active, n) {
+                    check(self.leaf_voxel(leaf, n, side), value, 1);
+                }
+            }
+        }
+        // A tile once, not voxel by voxel (a root tile is 4096³ voxels).
+        for tile in &self.tiles {
+            check(tile.origin, tile.value, (tile.side as u64).pow(3));
+        }
         match first {
             None => Ok(()),
             Some((at, value)) => Err(format!(

@@ -78,7 +78,7 @@ fn every_compression_reads_the_voxels_openvdb_reads() {
 }
 
 #[test]
-fn a_torus_a_noise_cloud_and_a_second_grid_read_as_openvdb_reads_them() {
+fn a_torus_a_noise_cloud_tiles_and_a_second_grid_read_as_openvdb_reads_them() {
     let torus = read("torus.vdb", test_file!("torus.vdb"));
     assert_exact(&torus, test_file!("torus.voxels"));
     // OpenVDB stores the transform's matrix as it composed it (0.05 reads 0.04999999999999999).
@@ -107,6 +107,18 @@ fn a_torus_a_noise_cloud_and_a_second_grid_read_as_openvdb_reads_them() {
 
     let two = read("two-grids.vdb", test_file!("two-grids.vdb"));
     assert_exact(&two, test_file!("two-grids.voxels"));
+
+    // A 16³ block OpenVDB keeps as eight active tiles of an internal node, beside three
+    // voxels in leaves: the tiles read as their voxels, the filter counts them whole.
+    let tiles = read("tiles.vdb", test_file!("tiles.vdb"));
+    assert_eq!((tiles.tiles.len(), tiles.leaves.len()), (8, 3));
+    assert_exact(&tiles, test_file!("tiles.voxels"));
+    let cells = tiles.dims();
+    let integral: f64 = tiles.box_filter(cells).iter().map(|&v| f64::from(v)).sum();
+    assert!(
+        (integral - (4096.0 * 0.5 + 0.25 + 1.0 + 0.75)).abs() < 1e-6,
+        "{integral}"
+    );
 }
 
 /// The box filter's definition, voxel by voxel: each cell the sum over the voxels of value
