@@ -287,14 +287,29 @@ impl ViewerApp {
         let Some((name, bytes)) = self.platform.take_vdb_file() else {
             return;
         };
+        let mut told = None;
         let applied = bytes.and_then(|bytes| {
             let mut settings = self.editor.applied.clone();
-            cumulo::vdb::DensityGrid::read(&name, &bytes, &settings.source.vdb_grid)
-                .and_then(|grid| Arc::new(grid).apply(&mut settings))
+            let grid = cumulo::vdb::DensityGrid::read(&name, &bytes, &settings.source.vdb_grid)
+                .map_err(|e| e.to_string())?;
+            let [x, y, z] = grid.dims();
+            told = Some(format!(
+                "loaded {name}: grid {:?}, {x}x{y}x{z} voxels, {} active, {:.1} MiB",
+                grid.grid,
+                grid.active_voxels,
+                grid.memory_bytes() as f64 / f64::from(1 << 20)
+            ));
+            Arc::new(grid)
+                .apply(&mut settings)
                 .map(|()| settings)
                 .map_err(|e| e.to_string())
         });
+        let loaded = applied.is_ok();
         self.load(name, applied);
+        if loaded {
+            // What was read and what it takes, in place of "loaded NAME".
+            self.editor.status = told;
+        }
     }
 
     /// Settings from the file `name` handed to the editor (applied next frame), or its refusal
