@@ -11,7 +11,8 @@ files the real tool wrote, not its own:
 - nan.nc: the front with one value not a number.
 - depth.nc: clouds of two depths over 16 x 8 points on seven pressure levels (300 to 925
   hPa): the west half cloudy (0.6) at 925 hPa alone, a shallow sheet; the east half at 850 to
-  400 hPa, a deep tower.
+  400 hPa, a deep tower; with ERA5's specific cloud liquid water (clwc), 1e-4 kg/kg in the
+  west's cloud and 2e-4 in the east's.
 
     /usr/bin/python3 tools/netcdf_test_files.py
 """
@@ -24,7 +25,7 @@ import numpy as np
 OUT = Path(__file__).resolve().parent.parent / "crates/cumulo/tests/weather"
 
 
-def era5_like(name, fmt, cc, levels):
+def era5_like(name, fmt, cc, levels, clwc=None):
     d = netCDF4.Dataset(OUT / name, "w", format=fmt)
     _, nlev, nlat, nlon = cc.shape
     d.createDimension("time", 1)
@@ -44,6 +45,11 @@ def era5_like(name, fmt, cc, levels):
     lon[:] = np.linspace(-5.0, 10.0, nlon)
     lev[:] = levels
     var[:] = cc
+    if clwc is not None:
+        water = d.createVariable("clwc", "f4", ("time", "level", "latitude", "longitude"))
+        water.units = "kg kg**-1"
+        water.long_name = "Specific cloud liquid water content"
+        water[:] = clwc
     d.close()
 
 
@@ -67,7 +73,11 @@ def main():
     depth = np.zeros((1, len(levels), 8, 16), np.float32)
     depth[0, 6, :, :8] = 0.6
     depth[0, 1:6, :, 8:] = 0.6
-    era5_like("depth.nc", "NETCDF4", depth, levels)
+    # Liquid water, the grid's mean (ERA5's): in cloud 1e-4 kg/kg in the west, 2e-4 in the east.
+    water = np.zeros_like(depth)
+    water[0, 6, :, :8] = 0.6 * 1e-4
+    water[0, 1:6, :, 8:] = 0.6 * 2e-4
+    era5_like("depth.nc", "NETCDF4", depth, levels, clwc=water)
 
 
 if __name__ == "__main__":

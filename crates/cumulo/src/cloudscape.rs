@@ -166,6 +166,7 @@ impl Cloudscape {
                     half_extent: Vec3::from(placed.half_extent),
                     growth: 1.0,
                     density: 1.0,
+                    extinction: None,
                     seed: placed.seed,
                 }),
         );
@@ -418,7 +419,14 @@ pub fn cloud_settings(base: &Settings, cloud: &FieldCloud, half_box: Vec3, level
     boards.count = 0;
     boards.extra = cloud_billboards(cloud, base.field.billboards, level);
     s.noise.opacity = base.noise.opacity * cloud.density;
-    s.physical.extinction = base.physical.extinction * cloud.density;
+    // A weather model's extinction (σt per metre) in world units, within physical lighting's
+    // range; else the field's.
+    let extinction = cloud
+        .extinction
+        .map_or(base.physical.extinction, |per_metre| {
+            (per_metre * base.atmosphere.meters_per_unit).clamp(1e-3, 100.0)
+        });
+    s.physical.extinction = extinction * cloud.density;
     s.performance.temporal_phases = 1;
     s.performance.render_scale = 1.0;
     // The shadow columns the frame's shadows lay over other clouds and the sky's map

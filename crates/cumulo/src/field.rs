@@ -285,6 +285,9 @@ pub struct FieldCloud {
     pub growth: f32,
     /// Its density as a share of a mature cloud's, in [0, 1].
     pub density: f32,
+    /// Its extinction at maturity, σt per metre, where the weather map gives it (else the
+    /// field's `physical.extinction`).
+    pub extinction: Option<f32>,
     /// A seed for its billboards.
     pub seed: u64,
 }
@@ -473,6 +476,7 @@ impl Field {
             );
             let mut kind = None;
             let mut height = 1.0;
+            let mut extinction = None;
             if let Some(map) = &self.weather {
                 // The map moves with the wind: read where the cloud was born, in the wind's
                 // frame (its place less the wind times its birth's time), the same all its life.
@@ -489,6 +493,7 @@ impl Field {
                     .kind
                     .map(|k| pick(kind_weights(k), unit(p.seed, s, n, 5)));
                 height = here.height.map_or(1.0, |h| (2.0 * h - 1.0).exp2());
+                extinction = here.extinction;
             }
             let drifted = born + wind * into as f32;
             // The periodic image nearest the viewer.
@@ -507,6 +512,7 @@ impl Field {
                 half_extent,
                 growth: 0.3 + 0.7 * value,
                 density: value,
+                extinction,
                 seed: p.seed ^ (s << 32) ^ n.wrapping_mul(0x2545_F491_4F6C_DD1D),
             });
         }

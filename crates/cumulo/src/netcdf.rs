@@ -48,6 +48,16 @@ pub struct NetcdfParams {
     /// The cloud fraction from which a level counts as cloudy for the column's depth, in
     /// (0, 1].
     pub cloudy: f32,
+    /// Liquid water per level, over the cloud fraction's dimensions (ERA5: `clwc`, specific
+    /// cloud liquid water content in kg kg**-1; also kg m**-3 or g m**-3 by its `units`): where
+    /// the file has it, the clouds' extinction.
+    pub liquid_water: String,
+    /// Ice water per level, as `liquid_water` (ERA5: `ciwc`).
+    pub ice_water: String,
+    /// The cloud droplets' effective radius, µm, in [1, 100].
+    pub liquid_radius_um: f32,
+    /// The ice crystals' effective radius, µm, in [1, 300].
+    pub ice_radius_um: f32,
 }
 
 impl Default for NetcdfParams {
@@ -60,6 +70,10 @@ impl Default for NetcdfParams {
             level: "level".into(),
             level_units: String::new(),
             cloudy: 0.05,
+            liquid_water: "clwc".into(),
+            ice_water: "ciwc".into(),
+            liquid_radius_um: 10.0,
+            ice_radius_um: 30.0,
         }
     }
 }
@@ -148,6 +162,29 @@ pub fn height_of_depth(depth: f64, kind: f32) -> f32 {
     (0.5 + 0.5 * (depth / typical).log2()).clamp(0.0, 1.0) as f32
 }
 
+/// Liquid water's density, kg m⁻³.
+const WATER_DENSITY: f64 = 1000.0;
+/// Ice's density, kg m⁻³.
+const ICE_DENSITY: f64 = 917.0;
+/// The specific gas constant of dry air, J kg⁻¹ K⁻¹.
+const DRY_AIR: f64 = 287.05;
+
+/// The extinction, σt per metre, of water `content` kg m⁻³ in drops or crystals of effective
+/// radius `radius` metres and density `density` kg m⁻³: β = 3·content / (2·density·radius)
+/// (geometric optics, an extinction efficiency of 2: Stephens 1978, "Radiation profiles in
+/// extended water clouds. II", J. Atmos. Sci. 35).
+pub fn extinction_of_water(content: f64, radius: f64, density: f64) -> f64 {
+    3.0 * content / (2.0 * density * radius)
+}
+
+/// The standard atmosphere's air density at `height` metres (U.S. Standard Atmosphere 1976:
+/// its pressure and its temperature, 288.15 K less 6.5 K a kilometre, 216.65 K above 11 km).
+fn standard_air_density(height: f64) -> f64 {
+    let pressure = 101_325.0 * (1.0 - height / 44_330.8).max(0.0).powf(1.0 / 0.190_263);
+    let temperature = (288.15 - 0.0065 * height).max(216.65);
+    pressure / (DRY_AIR * temperature)
+}
+
 /// The heights of `levels` in metres, from their values in `units`, or why they cannot be.
 fn level_heights(levels: &[f64], units: &str) -> Result<Vec<f64>, String> {
     let unit = units.trim().to_ascii_lowercase();
@@ -173,6 +210,113 @@ fn level_heights(levels: &[f64], units: &str) -> Result<Vec<f64>, String> {
         return Err("two levels at the same height".into());
     }
     Ok(heights)
+}
+
+/// Each column's clouds' extinction, σt per metre, from the file's liquid and ice water (those
+/// of the two it has; `None` for neither): at each level of at least `cloudy` fraction, the
+/// in-cloud water (the grid's mean over the fraction) as extinction, averaged over the cloudy
+/// levels' spans. Specific contents (kg kg**-1) are made densities with the standard
+/// atmosphere's air at the level's height.
+#[allow(clippy::too_many_arguments)]
+fn water_extinction(
+    file: &netcdf_reader::NcFile,
+    variables: &[netcdf_reader::NcVariable],
+    params: &NetcdfParams,
+    heights: &[f64],
+    spans: &[(f64, f64)],
+    levels: usize,
+    plane: usize,
+    fractions: &[f64],
+) -> Result<Option<Vec<f64>>, String> {
+    let radius_ok = |r: f32, most: f32| (1.0..=most).contains(&r);
+    if !radius_ok(params.liquid_radius_um, 100.0) || !radius_ok(params.ice_radius_um, 300.0) {
+        return Err(format!(
+            "field.weather.netcdf.liquid_radius_um = {} and ice_radius_um = {}; allowed: [1, \
+             100] and [1, 300] µm",
+            params.liquid_radius_um, params.ice_radius_um
+        ));
+    }
+    let kinds = [
+        (&params.liquid_water, params.liquid_radius_um, WATER_DENSITY),
+        (&params.ice_water, params.ice_radius_um, ICE_DENSITY),
+    ];
+    let mut sum = vec![0.0f64; levels * plane];
+    let mut any = false;
+    for (variable, radius_um, density) in kinds {
+        let Some(found) = variables.iter().find(|v| v.name() == variable.as_str()) else {
+            continue;
+        };
+        let units = found
+            .attribute("units")
+            .and_then(|a| a.value.as_string())
+            .unwrap_or_default();
+        let per_kg_of_air = match units.trim() {
+            "kg kg**-1" | "kg kg-1" | "kg/kg" | "1" | "" => true,
+            "kg m**-3" | "kg m-3" | "kg/m3" | "kg/m^3" => false,
+            "g m**-3" | "g m-3" | "g/m3" | "g/m^3" => false,
+            other => {
+                return Err(format!(
+                    "{variable} is in {other:?}; allowed: kg kg**-1 (specific), kg m**-3 or g \
+                     m**-3"
+                ))
+            }
+        };
+        let grams = units.trim().starts_with('g');
+        let values: Vec<f64> = file
+            .read_variable_as_f64(variable)
+            .map_err(|e| format!("{variable} could not be read ({e})"))?
+            .iter()
+            .copied()
+            .collect();
+        if values.len() < levels * plane {
+            return Err(format!(
+                "{variable} has {} values, the cloud fraction {} a time",
+                values.len(),
+                levels * plane
+            ));
+        }
+        let radius = f64::from(radius_um) * 1e-6;
+        for (at, &q) in values[..levels * plane].iter().enumerate() {
+            if !(q.is_finite() && q >= 0.0) {
+                return Err(format!(
+                    "{variable} at level {} is {q}; allowed: finite, at least 0",
+                    at / plane
+                ));
+            }
+            let content = if per_kg_of_air {
+                q * standard_air_density(heights[at / plane])
+            } else if grams {
+                q * 1e-3
+            } else {
+                q
+            };
+            sum[at] += extinction_of_water(content, radius, density);
+        }
+        any = true;
+    }
+    if !any {
+        return Ok(None);
+    }
+    Ok(Some(
+        (0..plane)
+            .map(|i| {
+                let (mut weighted, mut depth) = (0.0, 0.0);
+                for level in 0..levels {
+                    let f = fractions[level * plane + i];
+                    if f as f32 >= params.cloudy {
+                        let thickness = spans[level].1 - spans[level].0;
+                        weighted += sum[level * plane + i] / f * thickness;
+                        depth += thickness;
+                    }
+                }
+                if depth > 0.0 {
+                    weighted / depth
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    ))
 }
 
 /// Each level's bottom and top, metres: half way to its neighbours (as far beyond the lowest and
@@ -320,7 +464,9 @@ pub fn weather_map(
     let cover: Vec<f32> = (0..plane)
         .map(|i| column_cover((0..levels).map(|level| first[level * plane + i] as f32)))
         .collect();
-    // Each column's kind and height from its cloud depth, where the file has its levels.
+    // Each column's kind and height from its cloud depth, where the file has its levels, and
+    // its clouds' extinction where it has their water.
+    let mut extinction: Option<Vec<f64>> = None;
     let level_variable = variables.iter().find(|v| v.name() == params.level);
     let shape: Option<Vec<[f32; 2]>> = match level_variable.filter(|_| n >= 3) {
         None => None,
@@ -351,6 +497,10 @@ pub fn weather_map(
                 )));
             }
             let spans = level_spans(&heights);
+            extinction = water_extinction(
+                &file, variables, params, &heights, &spans, levels, plane, first,
+            )
+            .map_err(content)?;
             Some(
                 (0..plane)
                     .map(|i| {
@@ -413,6 +563,7 @@ pub fn weather_map(
     );
     let channels = if shape.is_some() { 3 } else { 1 };
     let mut map = Vec::with_capacity(side * side * channels);
+    let mut texel_extinction = Vec::new();
     for &r in &row_at {
         let (r0, tr) = (r.floor() as usize, (r - r.floor()) as f32);
         let r1 = (r0 + 1).min(rows - 1);
@@ -444,10 +595,27 @@ pub fn weather_map(
                 });
                 map.extend(blended.map(|v| v.clamp(0.0, 1.0)));
             }
+            if let Some(extinction) = &extinction {
+                // Weighted by cover as the kind: the clouds' own extinction, not the area's.
+                let value = if coverage > 0.0 {
+                    corners
+                        .iter()
+                        .map(|&(i, w)| f64::from(w * cover[i]) * extinction[i])
+                        .sum::<f64>()
+                        / f64::from(coverage)
+                } else {
+                    0.0
+                };
+                texel_extinction.push(value as f32);
+            }
         }
     }
-    WeatherMap::new(name, (side as u32, side as u32), channels, &map)
-        .map_err(|e| content(e.to_string()))
+    let map = WeatherMap::new(name, (side as u32, side as u32), channels, &map)
+        .map_err(|e| content(e.to_string()))?;
+    if extinction.is_none() {
+        return Ok(map);
+    }
+    map.with_extinction(texel_extinction).map_err(content)
 }
 
 /// The fractional index of `x` along the strictly monotonic coordinate `v` (at least two
@@ -687,5 +855,65 @@ mod tests {
         let map = weather_map("depth.nc", &file("depth.nc"), &params).expect("metres");
         let kind = map.sample(0.8, 0.5).kind.expect("a kind");
         assert!(kind < 0.01, "kind {kind}");
+    }
+
+    /// ERA5's specific cloud liquid water in netCDF4-python's depth file (in cloud 1e-4 kg/kg
+    /// in the west's sheet, 2e-4 in the east's tower): each column's extinction is Stephens'
+    /// β = 3·LWC / (2·ρw·r_eff) at 10 µm, the water made a density with the standard
+    /// atmosphere's air at each level (this test's own: the ideal gas at 288.15 K less 6.5 K a
+    /// kilometre), averaged over the cloudy levels' spans; the field's clouds there take it,
+    /// in world units (`meters_per_unit`), times their life's density.
+    #[test]
+    fn liquid_water_gives_the_clouds_their_extinction() {
+        let params = NetcdfParams::default();
+        let map = weather_map("depth.nc", &file("depth.nc"), &params).expect("depth.nc reads");
+        let metres = |hpa: f64| 44_330.8 * (1.0 - (hpa / 1013.25f64).powf(0.190_263));
+        let air = |hpa: f64| hpa * 100.0 / (287.05 * (288.15 - 0.0065 * metres(hpa)));
+        let beta = |q: f64, hpa: f64| 3.0 * q * air(hpa) / (2.0 * 1000.0 * 10e-6);
+        let west = beta(1e-4, 925.0);
+        // The tower's levels, each over its span (half way to its neighbours).
+        let levels = [300.0, 400.0, 500.0, 600.0, 700.0, 850.0, 925.0].map(metres);
+        let (mut weighted, mut depth) = (0.0, 0.0);
+        for (k, hpa) in [400.0, 500.0, 600.0, 700.0, 850.0].into_iter().enumerate() {
+            let i = k + 1;
+            let span = 0.5 * (levels[i - 1] - levels[i + 1]);
+            weighted += beta(2e-4, hpa) * span;
+            depth += span;
+        }
+        let east = weighted / depth;
+        for (u, want) in [(0.2, west), (0.8, east)] {
+            let got = f64::from(map.sample(u, 0.5).extinction.expect("an extinction"));
+            assert!(
+                (got / want - 1.0).abs() < 1e-4,
+                "at u = {u}: {got} per metre, {want}"
+            );
+        }
+        // Twice the water in thinner air: more extinction, not twice as much.
+        assert!(
+            east > 1.2 * west && west > 0.01,
+            "west {west}, east {east} per metre"
+        );
+
+        let mut settings = crate::presets::preset("scattered-cumulus").expect("preset");
+        settings.field.weather.map = Some(std::sync::Arc::new(map));
+        let scape = crate::cloudscape::Cloudscape::new(&settings).expect("a sky");
+        let per_unit = f64::from(settings.atmosphere.meters_per_unit);
+        let mut checked = 0;
+        for cloud in scape.clouds_at(0.0, glam::Vec3::ZERO) {
+            let Some(per_metre) = cloud.extinction else {
+                continue;
+            };
+            let half_box = crate::cloudscape::half_box(&cloud);
+            let drawn = crate::cloudscape::cloud_settings(&settings, &cloud, half_box, 0.0)
+                .physical
+                .extinction;
+            let want = (f64::from(per_metre) * per_unit).min(100.0) * f64::from(cloud.density);
+            assert!(
+                (f64::from(drawn) - want).abs() < 1e-4 * want.max(1.0),
+                "{drawn} vs {want}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 10, "{checked} clouds took the map's extinction");
     }
 }

@@ -199,6 +199,8 @@ pub struct WeatherMap {
     channels: usize,
     /// `channels` values a texel, row by row from the north-west corner.
     values: Vec<f32>,
+    /// The clouds' extinction per texel, σt per metre, where the map has it.
+    extinction: Option<Vec<f32>>,
 }
 
 impl fmt::Debug for WeatherMap {
@@ -221,6 +223,9 @@ pub struct WeatherSample {
     pub kind: Option<f32>,
     /// The height, in [0, 1] (0.5 the kind's own), where the map has one.
     pub height: Option<f32>,
+    /// The clouds' extinction there, σt per metre, where the map has it (a weather model's
+    /// liquid and ice water, docs/DATA.md).
+    pub extinction: Option<f32>,
 }
 
 impl WeatherMap {
@@ -264,6 +269,7 @@ impl WeatherMap {
             side: width,
             channels: kept,
             values: read,
+            extinction: None,
         })
     }
 
@@ -333,12 +339,32 @@ impl WeatherMap {
             side,
             channels: 1,
             values,
+            extinction: None,
         }
     }
 
     /// Texels on a side.
     pub fn side(&self) -> u32 {
         self.side
+    }
+
+    /// The map with the clouds' extinction per texel (σt per metre, row by row as the map's
+    /// texels), or why it cannot have it: a value per texel, each finite and at least 0.
+    pub fn with_extinction(mut self, extinction: Vec<f32>) -> Result<Self, String> {
+        let texels = (self.side as usize).pow(2);
+        if extinction.len() != texels {
+            return Err(format!(
+                "{} extinctions for {texels} texels",
+                extinction.len()
+            ));
+        }
+        if let Some(bad) = extinction.iter().find(|e| !(e.is_finite() && **e >= 0.0)) {
+            return Err(format!(
+                "an extinction of {bad}; allowed: finite, at least 0"
+            ));
+        }
+        self.extinction = Some(extinction);
+        Ok(self)
     }
 
     /// Each texel's coverage, row by row.
@@ -350,10 +376,12 @@ impl WeatherMap {
     pub fn texels(&self) -> impl Iterator<Item = WeatherSample> + '_ {
         self.values
             .chunks_exact(self.channels)
-            .map(|t| WeatherSample {
+            .enumerate()
+            .map(|(i, t)| WeatherSample {
                 coverage: t[0],
                 kind: t.get(1).copied(),
                 height: t.get(2).copied(),
+                extinction: self.extinction.as_ref().map(|e| e[i]),
             })
     }
 
@@ -367,16 +395,20 @@ impl WeatherMap {
         let wrap = |i: f32| (i.rem_euclid(n)) as usize;
         let (x0, x1, y0, y1) = (wrap(x0), wrap(x0 + 1.0), wrap(y0), wrap(y0 + 1.0));
         let side = self.side as usize;
-        let at = |x: usize, y: usize, c: usize| self.values[(y * side + x) * self.channels + c];
-        let value = |c: usize| {
-            let top = at(x0, y0, c) * (1.0 - fx) + at(x1, y0, c) * fx;
-            let bottom = at(x0, y1, c) * (1.0 - fx) + at(x1, y1, c) * fx;
+        let bilinear = |at: &dyn Fn(usize, usize) -> f32| {
+            let top = at(x0, y0) * (1.0 - fx) + at(x1, y0) * fx;
+            let bottom = at(x0, y1) * (1.0 - fx) + at(x1, y1) * fx;
             top * (1.0 - fy) + bottom * fy
         };
+        let value = |c: usize| bilinear(&|x, y| self.values[(y * side + x) * self.channels + c]);
         WeatherSample {
             coverage: value(0),
             kind: (self.channels >= 2).then(|| value(1)),
             height: (self.channels >= 3).then(|| value(2)),
+            extinction: self
+                .extinction
+                .as_ref()
+                .map(|e| bilinear(&|x, y| e[y * side + x])),
         }
     }
 }

@@ -162,6 +162,7 @@ fn clouds_outside_the_frustum_are_culled_and_ones_across_its_edge_drawn() {
             half_extent: Vec3::from(c.half_extent),
             growth: 1.0,
             density: 1.0,
+            extinction: None,
             seed: c.seed,
         };
         let radius = half_box(&as_field(&across)).length();
@@ -288,6 +289,7 @@ fn an_lod_switch_changes_the_image_by_little() {
             half_extent: Vec3::from(cloud.half_extent),
             growth: 1.0,
             density: 1.0,
+            extinction: None,
             seed: 1,
         })
         .max_element();
