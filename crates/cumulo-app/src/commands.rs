@@ -49,10 +49,7 @@ pub fn run(cli: Cli) -> Result<()> {
                 scene: args.scene,
                 render_scale: args.render_scale,
                 temporal_phases: Some(args.temporal_phases.unwrap_or(VIEWER_TEMPORAL_PHASES)),
-                weather_map: args.weather_map.clone(),
-                spheres: args.spheres.clone(),
-                vdb: args.vdb.clone(),
-                vdb_grid: args.vdb_grid.clone(),
+                data: args.data.clone(),
                 lighting: args.lighting,
                 ..SceneArgs::default()
             })?;
@@ -99,10 +96,7 @@ pub fn run(cli: Cli) -> Result<()> {
                     scene: None,
                     render_scale: None,
                     temporal_phases: None,
-                    weather_map: None,
-                    spheres: None,
-                    vdb: None,
-                    vdb_grid: None,
+                    data: Default::default(),
                     lighting: None,
                 },
                 time: 0.0,
@@ -160,14 +154,14 @@ fn load_settings(scene: &SceneArgs) -> Result<Settings> {
         None => presets::preset(scene.preset.as_deref().unwrap_or("default"))?,
     };
     WorldScene::apply(scene.scene, &mut settings);
-    if let Some(path) = &scene.weather_map {
+    if let Some(path) = &scene.data.weather_map {
         crate::settings_file::load_weather_map(&mut settings, path)?;
     }
-    if let Some(path) = &scene.spheres {
+    if let Some(path) = &scene.data.spheres {
         crate::settings_file::load_spheres(&mut settings, path)?;
     }
-    if let Some(path) = &scene.vdb {
-        if let Some(grid) = &scene.vdb_grid {
+    if let Some(path) = &scene.data.vdb {
+        if let Some(grid) = &scene.data.vdb_grid {
             settings.source.vdb_grid.clone_from(grid);
         }
         crate::settings_file::load_vdb(&mut settings, path)?;

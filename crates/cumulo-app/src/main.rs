@@ -136,6 +136,18 @@ struct SceneArgs {
     /// `render` draws as many frames as phases, so its image is the converged one.
     #[arg(long)]
     temporal_phases: Option<u32>,
+    /// Data the clouds come from (docs/DATA.md).
+    #[command(flatten)]
+    data: DataArgs,
+    /// The lighting model in place of the settings' (`lighting`): `paper` (the paper's cone
+    /// tracing) or `physical` (docs/PHYSICAL.md; the sky presets' own).
+    #[arg(long, value_enum)]
+    lighting: Option<LightingChoice>,
+}
+
+/// The files a scene's clouds come from, for `render`, `animate`, `bench` and `view`.
+#[derive(Args, Debug, Clone, Default)]
+struct DataArgs {
     /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md): where a sky's clouds
     /// are, of which kind and how tall; or a NetCDF weather-model file (`--weather`), its cloud
     /// fraction as the coverage (docs/DATA.md).
@@ -152,10 +164,6 @@ struct SceneArgs {
     /// The grid of `--vdb` to draw (`source.vdb_grid`; default `density`).
     #[arg(long, requires = "vdb")]
     vdb_grid: Option<String>,
-    /// The lighting model in place of the settings' (`lighting`): `paper` (the paper's cone
-    /// tracing) or `physical` (docs/PHYSICAL.md; the sky presets' own).
-    #[arg(long, value_enum)]
-    lighting: Option<LightingChoice>,
 }
 
 /// The lighting models of `--lighting`.
@@ -231,21 +239,9 @@ struct ViewArgs {
     /// uses 16 unless told otherwise (the Performance panel changes it live).
     #[arg(long)]
     temporal_phases: Option<u32>,
-    /// A weather map, PNG or EXR (`field.weather.file`, docs/SKY.md), or a NetCDF weather
-    /// file (`--weather`, docs/DATA.md).
-    #[arg(long, visible_alias = "weather")]
-    weather_map: Option<PathBuf>,
-    /// A sphere list, CSV or JSON (`source.spheres`, docs/DATA.md): the one cloud's
-    /// billboards.
-    #[arg(long)]
-    spheres: Option<PathBuf>,
-    /// An OpenVDB file (`source.vdb`, docs/DATA.md): its float grid as the one cloud, in
-    /// physical lighting.
-    #[arg(long)]
-    vdb: Option<PathBuf>,
-    /// The grid of `--vdb` to draw (`source.vdb_grid`; default `density`).
-    #[arg(long, requires = "vdb")]
-    vdb_grid: Option<String>,
+    /// Data the clouds come from (docs/DATA.md).
+    #[command(flatten)]
+    data: DataArgs,
     /// The lighting model in place of the settings' (`lighting`): `paper` or `physical`.
     #[arg(long, value_enum)]
     lighting: Option<LightingChoice>,

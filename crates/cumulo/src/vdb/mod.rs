@@ -316,13 +316,8 @@ impl DensityGrid {
     /// Calls `f` with every active voxel's index and value (tiles voxel by voxel: a grid with
     /// large active tiles calls it that many times).
     pub fn for_each_active(&self, mut f: impl FnMut([i32; 3], f32)) {
-        let side = 1i32 << self.leaf_log2;
-        for leaf in &self.leaves {
-            for (n, &value) in leaf.values.iter().enumerate() {
-                if is_on(&leaf.active, n) {
-                    f(self.leaf_voxel(leaf, n, side), value);
-                }
-            }
+        for (at, value) in self.leaf_voxels() {
+            f(at, value);
         }
         for tile in &self.tiles {
             for i in 0..tile.side {
@@ -356,13 +351,8 @@ impl DensityGrid {
                 first.get_or_insert((at, value));
             }
         };
-        let side = 1i32 << self.leaf_log2;
-        for leaf in &self.leaves {
-            for (n, &value) in leaf.values.iter().enumerate() {
-                if is_on(&leaf.active, n) {
-                    check(self.leaf_voxel(leaf, n, side), value, 1);
-                }
-            }
+        for (at, value) in self.leaf_voxels() {
+            check(at, value, 1);
         }
         // A tile once, not voxel by voxel (a root tile is 4096³ voxels).
         for tile in &self.tiles {
@@ -422,17 +412,11 @@ impl DensityGrid {
                 }
             }
         };
-        let side = 1i32 << self.leaf_log2;
-        for leaf in &self.leaves {
-            for (n, &value) in leaf.values.iter().enumerate() {
-                if value != 0.0 && is_on(&leaf.active, n) {
-                    let at = self.leaf_voxel(leaf, n, side);
-                    let o: [&[(usize, f64)]; 3] = std::array::from_fn(|a| {
-                        voxel_overlaps[a][(at[a] - self.index_min[a]) as usize].as_slice()
-                    });
-                    add(o[0], o[1], o[2], f64::from(value));
-                }
-            }
+        for (at, value) in self.leaf_voxels().filter(|&(_, v)| v != 0.0) {
+            let o: [&[(usize, f64)]; 3] = std::array::from_fn(|a| {
+                voxel_overlaps[a][(at[a] - self.index_min[a]) as usize].as_slice()
+            });
+            add(o[0], o[1], o[2], f64::from(value));
         }
         for tile in self.tiles.iter().filter(|t| t.value != 0.0) {
             let o: [Vec<(usize, f64)>; 3] = std::array::from_fn(|a| {
@@ -937,13 +921,13 @@ impl DensityGrid {
     /// The active box and count, or a refusal of a grid with nothing active or too large a box.
     fn measure(&mut self, name: &str) -> Read<()> {
         let (mut low, mut high, mut count) = ([i32::MAX; 3], [i32::MIN; 3], 0u64);
-        self.for_each_leaf_voxel(|at| {
+        for (at, _) in self.leaf_voxels() {
             count += 1;
             for a in 0..3 {
                 low[a] = low[a].min(at[a]);
                 high[a] = high[a].max(at[a]);
             }
-        });
+        }
         for tile in &self.tiles {
             count += (tile.side as u64).pow(3);
             for a in 0..3 {
@@ -973,18 +957,25 @@ impl DensityGrid {
         Ok(())
     }
 
-    fn for_each_leaf_voxel(&self, mut f: impl FnMut([i32; 3])) {
+    /// The leaves' active voxels: index and value, leaf by leaf, each leaf's in its mask's
+    /// order (the set bits of each word of the mask).
+    fn leaf_voxels(&self) -> impl Iterator<Item = ([i32; 3], f32)> + '_ {
         let side = 1i32 << self.leaf_log2;
-        for leaf in &self.leaves {
-            for word in 0..leaf.active.len() {
-                let mut bits = leaf.active[word];
-                while bits != 0 {
-                    let n = word * 64 + bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    f(self.leaf_voxel(leaf, n, side));
-                }
-            }
-        }
+        self.leaves.iter().flat_map(move |leaf| {
+            leaf.active
+                .iter()
+                .enumerate()
+                .flat_map(move |(word, &bits)| {
+                    std::iter::successors((bits != 0).then_some(bits), |b| {
+                        let rest = b & (b - 1);
+                        (rest != 0).then_some(rest)
+                    })
+                    .map(move |b| {
+                        let n = word * 64 + b.trailing_zeros() as usize;
+                        (self.leaf_voxel(leaf, n, side), leaf.values[n])
+                    })
+                })
+        })
     }
 }
 
