@@ -280,7 +280,7 @@ pub struct Sweep {
 }
 
 /// The variables `--sweep` knows.
-pub const SWEEP_NAMES: [&str; 16] = [
+pub const SWEEP_NAMES: [&str; 17] = [
     "billboards",
     "size",
     "volume",
@@ -297,6 +297,7 @@ pub const SWEEP_NAMES: [&str; 16] = [
     "gathering",
     "atmosphere",
     "shafts",
+    "light-each-other",
 ];
 
 impl std::str::FromStr for Sweep {
@@ -441,6 +442,13 @@ pub fn apply_sweep(base: &BenchPlan, name: &str, value: &str) -> Result<BenchPla
                 "off" => false,
                 "on" => true,
                 other => bail!("sweep shafts: `{other}` is not `off` or `on`"),
+            }
+        }
+        "light-each-other" => {
+            plan.settings.field.light_each_other = match value {
+                "off" => false,
+                "on" => true,
+                other => bail!("sweep light-each-other: `{other}` is not `off` or `on`"),
             }
         }
         "scene" => {
@@ -728,6 +736,11 @@ mod tests {
             assert_eq!(swept.settings.atmosphere.light_shafts, on);
         }
         assert!(apply_sweep(&plan, "shafts", "1").is_err());
+        for (value, on) in [("off", false), ("on", true)] {
+            let swept = apply_sweep(&plan, "light-each-other", value).expect("valid");
+            assert_eq!(swept.settings.field.light_each_other, on);
+        }
+        assert!(apply_sweep(&plan, "light-each-other", "yes").is_err());
         let refused = apply_sweep(&plan, "volume", "48").expect_err("not a power of two");
         assert!(
             format!("{refused:#}").contains("volume.resolution"),

@@ -496,6 +496,10 @@ pub fn sky(ui: &mut Ui, editor: &mut SettingsEditor) {
             &mut field.shade_each_other,
             "clouds shade each other (the sun's light through the clouds before it)",
         );
+        ui.checkbox(
+            &mut field.light_each_other,
+            "clouds light each other (physical lighting: the light one scatters onto another)",
+        );
         ui.add(
             Slider::new(&mut field.shadow_resolution, 16..=4096)
                 .logarithmic(true)

@@ -815,8 +815,16 @@ impl CloudResources {
     }
 
     /// With `physical.multiple = "photons"`, sets the batch of photons this frame traces
-    /// into its lighting grid: before the grid is made.
-    pub(crate) fn prepare_photons(&mut self, queue: &wgpu::Queue) {
+    /// into its lighting grid (before the grid is made), the cloud in `slot` of the sky's
+    /// records of scattered light (`records`, cloud_light.rs), its own traced anew with
+    /// `appearance` photons (0: the clouds do not light each other this frame).
+    pub(crate) fn prepare_photons(
+        &mut self,
+        queue: &wgpu::Queue,
+        slot: usize,
+        appearance: u32,
+        records: &wgpu::BindGroup,
+    ) {
         let settings = &self.settings;
         let Some(photons) = self.sized.photons_mut() else {
             return;
@@ -826,7 +834,55 @@ impl CloudResources {
         let (min, max) = (settings.volume.bounds_min, settings.volume.bounds_max);
         let bounds = [min[0], min[1], min[2], max[0], max[1], max[2]];
         let light = LightCamera::new(settings).direction;
-        photons.prepare(queue, &settings.physical, bounds, light);
+        photons.prepare(
+            queue,
+            &settings.physical,
+            bounds,
+            light,
+            slot,
+            appearance,
+            records,
+        );
+    }
+
+    /// Whether the cloud lights its photons and its estimate holds some: its record of the
+    /// light it scatters was traced with it (cloud_light.rs).
+    pub(crate) fn photons_traced(&self) -> bool {
+        self.sized
+            .physical
+            .as_ref()
+            .and_then(|grids| grids.photons.as_ref())
+            .is_some_and(|photons| photons.traced())
+    }
+
+    /// The cloud's record of the light it scatters, for the other clouds' photons (after its
+    /// extinction grid and shadows, before any cloud's lighting grid), where its lighting grid
+    /// is made this frame and its batch asks for one.
+    pub(crate) fn encode_photon_appearance(
+        &mut self,
+        pipelines: &Pipelines,
+        encoder: &mut wgpu::CommandEncoder,
+        _timer: Option<&mut GpuTimer>,
+        _span: Option<Span>,
+    ) {
+        let Some(photons) = self
+            .sized
+            .physical
+            .as_ref()
+            .and_then(|g| g.photons.as_ref())
+        else {
+            return;
+        };
+        if !self.light_now {
+            return;
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("PhysicalPhotons::appearance_pass"),
+            timestamp_writes: None,
+        });
+        pipelines
+            .physical_photons
+            .dispatch_appearance(&mut pass, &self.frame_group, photons);
     }
 
     /// Physical lighting's lighting grid (after the extinction grid), copied into its texture.

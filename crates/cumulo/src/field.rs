@@ -151,6 +151,9 @@ pub struct FieldParams {
     /// The clouds shade each other: the sun's light reaching a cloud passes through every cloud
     /// between it and the sun (`sky_shadow.rs`), in both lightings.
     pub shade_each_other: bool,
+    /// The clouds light each other, in physical lighting with the photons: the light a cloud
+    /// scatters reaches the clouds beside it, one bounce (`cloud_light.rs`, docs/PHYSICAL.md).
+    pub light_each_other: bool,
     /// Texels per side of the sky's shadow map (`shadows.enabled`; sky_shadow.rs), in
     /// [16, 4096] and the device's 2D texture limit: it spans `area / √2` each way from the eye,
     /// 0.55 world units a texel at the default area and 512; 4096² of `rgba32float` and its
@@ -180,6 +183,7 @@ impl Default for FieldParams {
             lod: true,
             lod_voxel_pixels: 1.0,
             shade_each_other: true,
+            light_each_other: true,
             shadow_resolution: 512,
             placed: Vec::new(),
             weather: WeatherParams::default(),

@@ -41,6 +41,7 @@
 
 pub mod atmosphere;
 pub mod billboard_order;
+mod cloud_light;
 pub mod cloud_resources;
 pub mod cloudscape;
 pub mod daylight;

@@ -12,6 +12,7 @@ use glam::Vec3;
 
 use crate::atmosphere::AtmosphereUniforms;
 use crate::billboard_order::{self, CloudKeys, Run};
+use crate::cloud_light::{CloudLight, Neighbour};
 use crate::cloud_resources::{in_turn, span_of, CloudPool, CloudResources, SINGLE_CLOUD};
 use crate::cloudscape::{Cloudscape, CloudscapeStats};
 use crate::daylight;
@@ -26,14 +27,14 @@ use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
 use crate::passes::physical::MarchGroups;
 use crate::passes::physical::{JointAtlas, JointMember, JointMembers, JOINT_ATLAS_RESOLUTION};
-use crate::passes::physical_photons;
+use crate::passes::physical_photons::{self, appearance_photons};
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
 use crate::pipelines::Pipelines;
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{Camera, LightCamera, Sphere};
-use crate::settings::{Lighting, PerformanceSettings, Settings};
+use crate::settings::{Lighting, MultipleScattering, PerformanceSettings, Settings};
 use crate::shadow::CloudShadow;
 use crate::sky_shadow::{
     plan_splats, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan, SunSquare,
@@ -65,6 +66,9 @@ pub struct Renderer {
     output_hdr: bool,
     /// The clouds' resources: the one cloud's slot, or a sky's pool.
     pool: CloudPool,
+    /// The light a sky's clouds scatter onto each other (physical lighting's photons), one
+    /// record a slot of the pool.
+    cloud_light: CloudLight,
     /// This frame's clouds, far to near.
     drawn_clouds: Vec<DrawnCloud>,
     /// Paper lighting's billboards of every drawn cloud, back to front across clouds.
@@ -363,6 +367,7 @@ impl Renderer {
             requested: settings.clone(),
             drawn: effective.clone(),
             effective,
+            cloud_light: CloudLight::new(device, &pipelines.physical_photons, 1),
             pipelines: Arc::clone(pipelines),
             output_srgb: target_format.is_srgb(),
             output_hdr: target_format == wgpu::TextureFormat::Rgba16Float,
@@ -642,6 +647,11 @@ impl Renderer {
         let mut slots = self
             .pool
             .assign(device, queue, &self.pipelines, &wanted, self.frame);
+        self.cloud_light.hold(
+            device,
+            &self.pipelines.physical_photons,
+            self.pool.slots().len(),
+        );
         self.casters = slots.split_off(selection.clouds.len());
         self.drawn_clouds = selection
             .clouds
@@ -1546,8 +1556,40 @@ impl Renderer {
         }
         if self.effective.lighting == Lighting::Physical {
             let (density, light) = self.grids_due(&prepared, &drawn, time);
+            // The clouds with a record of the light they scatter: those whose lighting grids
+            // are made now trace theirs anew, the other drawn ones keep theirs
+            // (cloud_light.rs).
+            let neighbours: Vec<Neighbour> = drawn
+                .iter()
+                .filter(|&&slot| {
+                    let cloud = &self.pool.slots()[slot].cloud;
+                    self.effective.field.light_each_other
+                        && self.cloud_light.holds(slot)
+                        && (cloud.photons_traced() || light.contains(&slot))
+                        && cloud.settings.physical.multiple == MultipleScattering::Photons
+                })
+                .map(|&slot| {
+                    let (low, high) = self.pool.slots()[slot].cloud.settings.volume.world_box();
+                    Neighbour { slot, low, high }
+                })
+                .collect();
+            let lit = self.cloud_light.write_list(queue, &neighbours);
+            let appearance = match lit {
+                true => appearance_photons(self.effective.physical.photons),
+                false => 0,
+            };
             for &slot in &light {
-                self.pool.slots_mut()[slot].cloud.prepare_photons(queue);
+                let traces = appearance > 0 && neighbours.iter().any(|n| n.slot == slot);
+                let records = &self.cloud_light.bind_group;
+                self.pool.slots_mut()[slot].cloud.prepare_photons(
+                    queue,
+                    slot,
+                    if traces { appearance } else { 0 },
+                    records,
+                );
+                if traces {
+                    self.cloud_light.clear_record(encoder, slot);
+                }
             }
             // The grids entry's first timestamp at the first extinction grid, its last at the
             // last lighting grid.
@@ -1562,6 +1604,14 @@ impl Renderer {
                 |i| span_of(i, k),
             );
             self.encode_shadows(encoder, Some(&light));
+            if lit {
+                self.run_stage(
+                    encoder,
+                    |c, p, e, t, s| c.encode_photon_appearance(p, e, t, s),
+                    &light,
+                    |_| None,
+                );
+            }
             self.run_stage(
                 encoder,
                 |c, p, e, t, s| c.encode_physical_light(p, e, t, s),
@@ -2033,6 +2083,7 @@ impl Renderer {
     /// texture or the pipelines.
     pub fn gpu_bytes(&self) -> u64 {
         self.pool.gpu_bytes()
+            + self.cloud_light.gpu_bytes()
             + self.view.gpu_bytes()
             + self.sky_shadow.as_ref().map_or(0, SkyShadowMap::gpu_bytes)
             + self.splats.as_ref().map_or(0, SplatBuffer::gpu_bytes)

@@ -130,10 +130,23 @@ fn rendered(
     Arc::clone(cell.get_or_init(|| Arc::new(Comparison::new(gpu, name, settings))))
 }
 
-/// Scene `name` with the orders above the first lit by `model`.
+/// Photons a cloud's estimate holds in these tests where its scene names none and its camera
+/// is outside the cloud: half the default 2 million, for CI's time (the default's first frame
+/// traced for 14 s a scene on lavapipe). Fewer photons only add noise; at 500 000 it showed
+/// (strong-forward's mean 8.9% → 10.0%, the issue's bound). A camera inside the cloud keeps the
+/// default: it sees a few cells up close, where fewer photons read as a bias (inside-cumulus
+/// +2.2% → +11.8% at 500 000). The records below are at these counts.
+const TEST_PHOTONS: u32 = 1_000_000;
+
+/// Scene `name` with the orders above the first lit by `model` (the photons at
+/// [`TEST_PHOTONS`] where the scene names no count and its camera is outside).
 fn scene_with(name: &str, model: MultipleScattering) -> cumulo::Settings {
     let mut settings = physical_scenes::scene(name);
     settings.physical.multiple = model;
+    let default = cumulo::settings::PhysicalSettings::default().photons;
+    if settings.physical.photons == default && !name.starts_with("inside") {
+        settings.physical.photons = TEST_PHOTONS;
+    }
     settings
 }
 
@@ -333,7 +346,7 @@ fn clouds_shade_each_other_as_in_the_path_tracer() {
 fn photons_see_the_clouds_between_them_and_the_sun() {
     let gpu = gpu();
     let with_photons = |name: &str| {
-        let comparison = rendered(&gpu, name, &physical_scenes::scene(name));
+        let comparison = rendered(&gpu, name, &scene_with(name, MultipleScattering::Photons));
         let e = comparison.errors();
         eprintln!(
             "{name} (photons): mean {:.3}, bias {:+.3}, {} cloud pixels",
@@ -451,32 +464,35 @@ const COMPUTED_RELATIVE_ERROR: f64 = 0.10;
 /// Issue 27's bound on each scene's bias: within ±5%.
 const COMPUTED_BIAS: f64 = 0.05;
 
-/// Each scene's mean error and bias with `multiple = "photons"` (2 million photons, the
-/// default, traced at once in a renderer's first frame; the view march through the phase's
-/// first two bands), as measured on lavapipe on 2026-12-23 (docs/PHYSICAL.md). Nothing is
-/// fitted: the photons follow the settings' own medium and phase.
+/// Each scene's mean error and bias with `multiple = "photons"` (the default; at
+/// [`TEST_PHOTONS`], the inside views at the default 2 million, traced at once in a renderer's
+/// first frame; the view march through the phase's first two bands), as measured on lavapipe
+/// on 2026-12-24 (docs/PHYSICAL.md). The records at 2 million (2026-12-23) were within a point
+/// of these, but for cluster-of-three's bias (-3.7% then): its three clouds light each other
+/// since (cloud_light.rs). Nothing is fitted: the photons follow the settings' own medium and
+/// phase.
 const COMPUTED_RECORDED: [(&str, f64, f64); 21] = [
     ("front-lit", 0.059, -0.028),
-    ("side-lit", 0.057, 0.029),
-    ("back-lit", 0.040, -0.012),
-    ("wide-cloud", 0.050, 0.002),
-    ("dense-low-sun", 0.067, -0.044),
+    ("side-lit", 0.059, 0.033),
+    ("back-lit", 0.044, -0.010),
+    ("wide-cloud", 0.053, 0.004),
+    ("dense-low-sun", 0.069, -0.044),
     ("inside-cumulus", 0.095, 0.022),
-    ("thin-front", 0.058, -0.033),
-    ("thin-overhead", 0.069, 0.037),
-    ("small-cloud", 0.049, -0.002),
-    ("below", 0.030, -0.012),
+    ("thin-front", 0.059, -0.034),
+    ("thin-overhead", 0.070, 0.039),
+    ("small-cloud", 0.051, -0.002),
+    ("below", 0.035, -0.009),
     ("inside", 0.072, -0.016),
-    ("one-lobe", 0.043, 0.002),
-    ("back-low-thin", 0.050, -0.021),
-    ("thin-high-side", 0.067, 0.035),
-    ("mid-overhead", 0.058, 0.024),
-    ("sheet-from-below", 0.057, -0.009),
-    ("towering", 0.058, -0.006),
-    ("cluster-of-three", 0.069, -0.037),
-    ("thin-wisp", 0.068, 0.021),
-    ("from-above", 0.063, -0.036),
-    ("strong-forward", 0.089, -0.030),
+    ("one-lobe", 0.046, 0.003),
+    ("back-low-thin", 0.054, -0.023),
+    ("thin-high-side", 0.072, 0.042),
+    ("mid-overhead", 0.060, 0.026),
+    ("sheet-from-below", 0.059, -0.009),
+    ("towering", 0.060, -0.005),
+    ("cluster-of-three", 0.064, -0.016),
+    ("thin-wisp", 0.063, 0.016),
+    ("from-above", 0.064, -0.034),
+    ("strong-forward", 0.094, -0.025),
 ];
 
 /// Multiple scattering computed by photons from the sun and the sky, on every fit, held-out
@@ -499,7 +515,7 @@ fn computed_multiple_scattering_holds_every_scene() {
         "the photons are the default"
     );
     for (name, recorded_mean, recorded_bias) in COMPUTED_RECORDED {
-        let e = rendered(&gpu, name, &physical_scenes::scene(name)).errors();
+        let e = rendered(&gpu, name, &scene_with(name, MultipleScattering::Photons)).errors();
         eprintln!(
             "{name} (photons): mean {:.3} (recorded {recorded_mean:.3}), bias {:+.3}",
             e.mean, e.bias
@@ -528,25 +544,26 @@ fn computed_multiple_scattering_holds_every_scene() {
 /// Issue 28's bound on a whole sky: the mean relative luminance error over its cloud pixels at
 /// most 15%.
 const SKY_RELATIVE_ERROR: f64 = 0.15;
-/// Issue 28's bound on the bias: the four skies' mean signed error within ±5% (as the held-out
-/// set's, taken together; each sky's own is held to its record).
+/// Issue 28's bound on the bias: each sky's signed error within ±5%, and the four skies' mean.
 const SKY_BIAS: f64 = 0.05;
 
 /// Each sky scene's mean error, bias and silhouette IoU in physical lighting as the sky presets
-/// draw it, measured on lavapipe on 2026-12-24 (docs/PHYSICAL.md, "Whole skies").
+/// draw it, the clouds lighting each other (`field.light_each_other`, cloud_light.rs), measured
+/// on lavapipe on 2026-12-24 (docs/PHYSICAL.md, "Whole skies"). Without that light they read
+/// 0.099, 0.061, 0.065, 0.113 and biases -0.061, -0.034, -0.041, -0.028.
 const SKY_RECORDED: [(&str, f64, f64, f64); 4] = [
-    ("sky-high-sun", 0.099, -0.061, 0.975),
-    ("sky-low-sun-behind", 0.061, -0.034, 0.962),
-    ("sky-low-sun-ahead", 0.065, -0.041, 0.957),
-    ("sky-deck-below", 0.113, -0.028, 0.985),
+    ("sky-high-sun", 0.088, -0.027, 0.975),
+    ("sky-low-sun-behind", 0.057, -0.030, 0.962),
+    ("sky-low-sun-ahead", 0.063, -0.038, 0.957),
+    ("sky-deck-below", 0.110, 0.001, 0.985),
 ];
 
 /// Whole skies against the path tracer: each of the four sky scenes (a few cumulus under a high
 /// sun, a low sun behind the camera, a low sun in view, a stratocumulus deck from below), every
 /// cloud the frame prepared summed into one grid and path-traced under the same daylight sky:
 /// each within issue 28's 15% mean error and no more than 2 points over its record, its bias
-/// within 2 points of its record, its silhouette as the path tracer's; the four biases' mean
-/// within issue 28's ±5%.
+/// within issue 28's ±5% and 2 points of its record, its silhouette as the path tracer's; the
+/// four biases' mean within ±5% too.
 #[test]
 fn whole_skies_match_the_path_tracer() {
     let gpu = gpu();
@@ -569,9 +586,10 @@ fn whole_skies_match_the_path_tracer() {
                 e.mean
             ));
         }
-        if (e.bias - recorded_bias).abs() > REGRESSION {
+        if (e.bias - recorded_bias).abs() > REGRESSION || e.bias.abs() > SKY_BIAS {
             failures.push(format!(
-                "{name}: bias {:+.3}, recorded {recorded_bias:+.3} (allowed ±{REGRESSION})",
+                "{name}: bias {:+.3}, recorded {recorded_bias:+.3} (allowed ±{REGRESSION} of \
+                 it, and ±{SKY_BIAS})",
                 e.bias
             ));
         }

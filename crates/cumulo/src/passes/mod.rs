@@ -199,6 +199,23 @@ pub(crate) fn storage_buffer_entry(
     }
 }
 
+/// A storage buffer's layout entry, read only.
+pub(crate) fn read_only_storage_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only: true },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
 /// A write-only 2D storage texture's layout entry.
 pub(crate) fn storage_texture_entry(
     binding: u32,

@@ -93,10 +93,15 @@ const PHOTON_SUMS_PER_CELL: u32 = 16u;
 
 // One batch of photons (physical_photons.rs, `PhotonBatch`): photons traced, the batch's
 // number since its estimate started (their seed), its weight in the estimate (1 starts it
-// anew), unused.
+// anew), the cloud's slot (its record of the light it scatters, cloud_light.rs), the photons
+// that trace that record, unused ×3.
 struct PhotonBatch {
     photons: u32,
     seed: u32,
     weight: f32,
-    unused: u32,
+    slot: u32,
+    appearance: u32,
+    unused0: u32,
+    unused1: u32,
+    unused2: u32,
 }

@@ -12,8 +12,9 @@
 //! 1 / (photon_frames + 1): the estimate of a still cloud converges, a moving one's follows it.
 
 use super::{
-    compose, compute_pipeline, dispatch, sampler_binding, sampler_entry, storage_buffer_entry,
-    texture_binding, texture_entry, uniform_entry, COMMON_WGSL, FILTERABLE,
+    compose, compute_pipeline, dispatch, pipeline_layout, read_only_storage_entry, sampler_binding,
+    sampler_entry, shader_module, storage_buffer_entry, texture_binding, texture_entry,
+    uniform_entry, COMMON_WGSL, FILTERABLE,
 };
 use crate::settings::{PhysicalSettings, Settings};
 use crate::volume::GridTexture;
@@ -130,8 +131,12 @@ pub struct PhotonBatch {
     pub seed: u32,
     /// The batch's weight in the estimate: 1 starts it anew.
     pub weight: f32,
-    /// Padding to 16 bytes.
-    pub unused: u32,
+    /// The cloud's slot: its record of the light it scatters (cloud_light.rs).
+    pub slot: u32,
+    /// Photons that trace that record, where the clouds light each other this frame.
+    pub appearance: u32,
+    /// Padding to 32 bytes.
+    pub unused: [u32; 3],
 }
 
 /// What a cloud's estimate was made from, and how many photons it holds: the CPU's side of
@@ -183,7 +188,9 @@ impl PhotonHistory {
             photons,
             seed: self.batches,
             weight: weight as f32,
-            unused: 0,
+            slot: 0,
+            appearance: 0,
+            unused: [0; 3],
         };
         self.batches = self.batches.wrapping_add(1);
         self.from = Some((key, bounds, light));
@@ -207,6 +214,9 @@ pub struct PhotonGrids {
     batch: PhotonBatch,
     /// What the estimate was made from.
     history: PhotonHistory,
+    /// The sky's records of the light its clouds scatter (cloud_light.rs), as this frame binds
+    /// them.
+    light: Option<wgpu::BindGroup>,
 }
 
 impl PhotonGrids {
@@ -216,23 +226,48 @@ impl PhotonGrids {
     }
 
     /// Sets this frame's batch for a cloud drawn with `physical` in the box `bounds` lit from
-    /// `light` and writes it for the passes.
-    pub fn prepare(
+    /// `light`, its record of scattered light in `slot` of `records` (traced with
+    /// `appearance` photons, 0 where the clouds do not light each other this frame), and
+    /// writes it for the passes.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn prepare(
         &mut self,
         queue: &wgpu::Queue,
         physical: &PhysicalSettings,
         bounds: [f32; 6],
         light: Vec3,
+        slot: usize,
+        appearance: u32,
+        records: &wgpu::BindGroup,
     ) {
-        self.batch = self.history.next(physical, bounds, light);
+        self.batch = PhotonBatch {
+            slot: slot as u32,
+            appearance,
+            ..self.history.next(physical, bounds, light)
+        };
+        self.light = Some(records.clone());
         queue.write_buffer(&self.batch_buffer, 0, bytemuck::bytes_of(&self.batch));
     }
+
+    /// Whether the estimate holds photons: its record of scattered light was traced with it.
+    pub(crate) fn traced(&self) -> bool {
+        self.history.held > 0
+    }
+}
+
+/// Photons that trace a cloud's record of the light it scatters, for an estimate of
+/// `photons`: an eighth of them, at least 4096 and at most 32768 (the record's fixed point
+/// holds that many).
+pub fn appearance_photons(photons: u32) -> u32 {
+    (photons / 8).clamp(4096, 32768)
 }
 
 /// The three passes' pipelines and layouts.
 pub struct PhysicalPhotons {
     trace: wgpu::ComputePipeline,
+    appearance: wgpu::ComputePipeline,
     trace_layout: wgpu::BindGroupLayout,
+    light_layout: wgpu::BindGroupLayout,
     blend: wgpu::ComputePipeline,
     blend_layout: wgpu::BindGroupLayout,
     resolve: wgpu::ComputePipeline,
@@ -251,19 +286,40 @@ impl PhysicalPhotons {
     /// Creates the pipelines.
     pub fn new(device: &wgpu::Device, frame_layout: &wgpu::BindGroupLayout) -> Self {
         let compute = wgpu::ShaderStages::COMPUTE;
-        let (trace, trace_layout) = compute_pipeline(
-            device,
-            "PhysicalPhotons::trace",
-            frame_layout,
-            &[
+        let trace_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("PhysicalPhotons::trace::inputs_layout"),
+            entries: &[
                 texture_entry(0, compute, wgpu::TextureViewDimension::D3, FILTERABLE),
                 sampler_entry(1, compute),
                 storage_buffer_entry(2, compute),
                 texture_entry(3, compute, wgpu::TextureViewDimension::D2, FILTERABLE),
                 uniform_entry(4, compute),
             ],
-            trace_source(),
+        });
+        let light_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("PhysicalPhotons::cloud_light_layout"),
+            entries: &[
+                storage_buffer_entry(0, compute),
+                read_only_storage_entry(1, compute),
+            ],
+        });
+        let layout = pipeline_layout(
+            device,
+            "PhysicalPhotons::trace::pipeline_layout",
+            &[frame_layout, &trace_layout, &light_layout],
         );
+        let module = shader_module(device, "PhysicalPhotons::trace::shader", trace_source());
+        let traced = |entry_point: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&format!("PhysicalPhotons::{entry_point}::pipeline")),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let (trace, appearance) = (traced("main"), traced("appearance"));
         let (blend, blend_layout) = compute_pipeline(
             device,
             "PhysicalPhotons::blend",
@@ -287,7 +343,9 @@ impl PhysicalPhotons {
         );
         Self {
             trace,
+            appearance,
             trace_layout,
+            light_layout,
             blend,
             blend_layout,
             resolve,
@@ -363,10 +421,47 @@ impl PhysicalPhotons {
                 photons: 0,
                 seed: 0,
                 weight: 1.0,
-                unused: 0,
+                slot: 0,
+                appearance: 0,
+                unused: [0; 3],
             },
             history: PhotonHistory::default(),
+            light: None,
         }
+    }
+
+    /// The sky's records of the light its clouds scatter and the list of this frame's clouds
+    /// that have one (cloud_light.rs), bound for the trace.
+    pub(crate) fn bind_cloud_light(
+        &self,
+        device: &wgpu::Device,
+        records: &wgpu::Buffer,
+        list: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("PhysicalPhotons::cloud_light"),
+            layout: &self.light_layout,
+            entries: &[buffer_binding(0, records), buffer_binding(1, list)],
+        })
+    }
+
+    /// Traces the cloud's record of the light it scatters (after its extinction grid, before
+    /// any cloud's estimate reads it), where this frame's batch asks for one.
+    pub(crate) fn dispatch_appearance(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        frame: &wgpu::BindGroup,
+        grids: &PhotonGrids,
+    ) {
+        let Some(light) = &grids.light else {
+            return;
+        };
+        if grids.batch.appearance == 0 {
+            return;
+        }
+        let groups = grids.batch.appearance.div_ceil(PHOTONS_PER_GROUP);
+        pass.set_bind_group(2, light, &[]);
+        dispatch(pass, &self.appearance, frame, &grids.trace, [groups, 1, 1]);
     }
 
     /// Traces this frame's batch into the fluence sums (zero: the blend clears them), blends
@@ -379,8 +474,12 @@ impl PhysicalPhotons {
         grids: &PhotonGrids,
         lighting: &GridTexture,
     ) {
+        let Some(light) = &grids.light else {
+            return;
+        };
         let groups = grids.batch.photons.div_ceil(PHOTONS_PER_GROUP);
         let rows = groups.div_ceil(GROUPS_PER_ROW);
+        pass.set_bind_group(2, light, &[]);
         dispatch(
             pass,
             &self.trace,
