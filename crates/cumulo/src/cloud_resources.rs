@@ -816,13 +816,13 @@ impl CloudResources {
 
     /// With `physical.multiple = "photons"`, sets the batch of photons this frame traces
     /// into its lighting grid (before the grid is made), the cloud in `slot` of the sky's
-    /// records of scattered light (`records`, cloud_light.rs), its own traced anew with
-    /// `appearance` photons (0: the clouds do not light each other this frame).
+    /// records of scattered light (`records`, cloud_light.rs), its own traced anew where `lit`
+    /// (the clouds light each other this frame).
     pub(crate) fn prepare_photons(
         &mut self,
         queue: &wgpu::Queue,
         slot: usize,
-        appearance: u32,
+        lit: bool,
         records: &wgpu::BindGroup,
     ) {
         let settings = &self.settings;
@@ -834,15 +834,7 @@ impl CloudResources {
         let (min, max) = (settings.volume.bounds_min, settings.volume.bounds_max);
         let bounds = [min[0], min[1], min[2], max[0], max[1], max[2]];
         let light = LightCamera::new(settings).direction;
-        photons.prepare(
-            queue,
-            &settings.physical,
-            bounds,
-            light,
-            slot,
-            appearance,
-            records,
-        );
+        photons.prepare(queue, &settings.physical, bounds, light, slot, lit, records);
     }
 
     /// Whether the cloud lights its photons and its estimate holds some: its record of the

@@ -149,11 +149,19 @@ impl Cloudscape {
         self.stats = stats;
     }
 
-    /// Every cloud alive at `time`, at its image nearest `eye`: the field's, then the
-    /// hand-placed ones.
+    /// Every cloud alive at `time`, at its image nearest `eye`: the field's (those the weather
+    /// map gives a base standing on it, `atmosphere.meters_per_unit` metres a world unit above
+    /// `atmosphere.ground_height`), then the hand-placed ones.
     pub fn clouds_at(&self, time: f32, eye: Vec3) -> Vec<FieldCloud> {
         let field = &self.settings.field;
+        let air = &self.settings.atmosphere;
         let mut clouds = self.field.clouds_at(time, eye);
+        for cloud in &mut clouds {
+            if let Some(base) = cloud.base {
+                let stands = air.ground_height + base / air.meters_per_unit;
+                cloud.centre.y = stands + cloud.half_extent.y;
+            }
+        }
         clouds.extend(
             field
                 .placed
@@ -167,6 +175,7 @@ impl Cloudscape {
                     growth: 1.0,
                     density: 1.0,
                     extinction: None,
+                    base: None,
                     seed: placed.seed,
                 }),
         );

@@ -292,6 +292,10 @@ pub struct FieldCloud {
     /// Its extinction at maturity, σt per metre, where the weather map gives it (else the
     /// field's `physical.extinction`).
     pub extinction: Option<f32>,
+    /// Its base's height above the ground, metres, where the weather map gives it: the
+    /// cloudscape stands it there ([`crate::cloudscape::Cloudscape::clouds_at`]); else its
+    /// base is at the field's altitude, as `centre` has it.
+    pub base: Option<f32>,
     /// A seed for its billboards.
     pub seed: u64,
 }
@@ -481,6 +485,7 @@ impl Field {
             let mut kind = None;
             let mut height = 1.0;
             let mut extinction = None;
+            let mut base = None;
             if let Some(map) = &self.weather {
                 // The map moves with the wind: read where the cloud was born, in the wind's
                 // frame (its place less the wind times its birth's time), the same all its life.
@@ -498,6 +503,7 @@ impl Field {
                     .map(|k| pick(kind_weights(k), unit(p.seed, s, n, 5)));
                 height = here.height.map_or(1.0, |h| (2.0 * h - 1.0).exp2());
                 extinction = here.extinction;
+                base = here.base;
             }
             let drifted = born + wind * into as f32;
             // The periodic image nearest the viewer.
@@ -517,6 +523,7 @@ impl Field {
                 growth: 0.3 + 0.7 * value,
                 density: value,
                 extinction,
+                base,
                 seed: p.seed ^ (s << 32) ^ n.wrapping_mul(0x2545_F491_4F6C_DD1D),
             });
         }

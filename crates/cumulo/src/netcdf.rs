@@ -48,6 +48,10 @@ pub struct NetcdfParams {
     /// The cloud fraction from which a level counts as cloudy for the column's depth, in
     /// (0, 1].
     pub cloudy: f32,
+    /// Where the file has its levels, each place's clouds stand on its lowest cloudy level's
+    /// bottom (metres above the ground, `atmosphere.meters_per_unit` a world unit), not on
+    /// `field.altitude`.
+    pub base_from_levels: bool,
     /// Liquid water per level, over the cloud fraction's dimensions (ERA5: `clwc`, specific
     /// cloud liquid water content in kg kg**-1; also kg m**-3 or g m**-3 by its `units`): where
     /// the file has it, the clouds' extinction.
@@ -70,6 +74,7 @@ impl Default for NetcdfParams {
             level: "level".into(),
             level_units: String::new(),
             cloudy: 0.05,
+            base_from_levels: true,
             liquid_water: "clwc".into(),
             ice_water: "ciwc".into(),
             liquid_radius_um: 10.0,
@@ -468,7 +473,7 @@ pub fn weather_map(
     // its clouds' extinction where it has their water.
     let mut extinction: Option<Vec<f64>> = None;
     let level_variable = variables.iter().find(|v| v.name() == params.level);
-    let shape: Option<Vec<[f32; 2]>> = match level_variable.filter(|_| n >= 3) {
+    let shape: Option<Vec<[f32; 3]>> = match level_variable.filter(|_| n >= 3) {
         None => None,
         Some(variable) => {
             let units = if params.level_units.is_empty() {
@@ -510,10 +515,14 @@ pub fn weather_map(
                             (b.min(spans[level].0), t.max(spans[level].1))
                         });
                         if top < bottom {
-                            return [0.5, 0.5];
+                            return [0.5, 0.5, f32::NAN];
                         }
                         let kind = kind_of_depth(top - bottom);
-                        [kind, height_of_depth(top - bottom, kind)]
+                        [
+                            kind,
+                            height_of_depth(top - bottom, kind),
+                            bottom.max(0.0) as f32,
+                        ]
                     })
                     .collect(),
             )
@@ -564,6 +573,20 @@ pub fn weather_map(
     let channels = if shape.is_some() { 3 } else { 1 };
     let mut map = Vec::with_capacity(side * side * channels);
     let mut texel_extinction = Vec::new();
+    let mut texel_base = Vec::new();
+    // A clear column's base: the mean of the cloudy ones' (a map's clear texel reads it, so
+    // that reading between it and a cloudy one keeps a cloud's base).
+    let mean_base = shape.as_ref().map(|shape| {
+        let bases: Vec<f64> = shape
+            .iter()
+            .filter(|s| s[2].is_finite())
+            .map(|s| f64::from(s[2]))
+            .collect();
+        match bases.len() {
+            0 => 0.0,
+            count => (bases.iter().sum::<f64>() / count as f64) as f32,
+        }
+    });
     for &r in &row_at {
         let (r0, tr) = (r.floor() as usize, (r - r.floor()) as f32);
         let r1 = (r0 + 1).min(rows - 1);
@@ -594,6 +617,21 @@ pub fn weather_map(
                     }
                 });
                 map.extend(blended.map(|v| v.clamp(0.0, 1.0)));
+                // The base weighted by the cloudy corners' cover alone.
+                let (mut sum, mut total) = (0.0f64, 0.0f64);
+                for &(i, w) in &corners {
+                    if shape[i][2].is_finite() {
+                        let weight = f64::from(w * cover[i]);
+                        sum += weight * f64::from(shape[i][2]);
+                        total += weight;
+                    }
+                }
+                let base = if total > 0.0 {
+                    (sum / total) as f32
+                } else {
+                    mean_base.unwrap_or(0.0)
+                };
+                texel_base.push(base);
             }
             if let Some(extinction) = &extinction {
                 // Weighted by cover as the kind: the clouds' own extinction, not the area's.
@@ -610,8 +648,11 @@ pub fn weather_map(
             }
         }
     }
-    let map = WeatherMap::new(name, (side as u32, side as u32), channels, &map)
+    let mut map = WeatherMap::new(name, (side as u32, side as u32), channels, &map)
         .map_err(|e| content(e.to_string()))?;
+    if shape.is_some() && params.base_from_levels {
+        map = map.with_base(texel_base).map_err(content)?;
+    }
     if extinction.is_none() {
         return Ok(map);
     }
@@ -828,6 +869,93 @@ mod tests {
             west > 5 && east > 5,
             "{west} clouds in the west, {east} in the east"
         );
+    }
+
+    /// Each place's clouds stand on its lowest cloudy level: depth.nc's west sheet at 925 hPa
+    /// (its lowest level) reaching down as far as half way up to 850 hPa, its east tower from
+    /// half way between 925 and 850 hPa, heights by this test's own standard atmosphere; the cloudscape stands
+    /// each cloud there (`meters_per_unit` metres a world unit above the ground), its base
+    /// within a millimetre of the map's, and with `base_from_levels = false` on the field's
+    /// altitude. A clear place reads the cloudy ones' mean.
+    #[test]
+    fn the_lowest_cloudy_level_gives_each_place_its_base() {
+        let map = weather_map("depth.nc", &file("depth.nc"), &NetcdfParams::default())
+            .expect("depth.nc reads");
+        let metres = |hpa: f64| 44_330.8 * (1.0 - (hpa / 1013.25f64).powf(0.190_263));
+        let west = metres(925.0) - 0.5 * (metres(850.0) - metres(925.0));
+        let east = 0.5 * (metres(925.0) + metres(850.0));
+        for (u, want) in [(0.2, west), (0.8, east)] {
+            let base = map.sample(u, 0.5).base.expect("a base");
+            assert!(
+                (f64::from(base) - want).abs() < 0.5,
+                "at u = {u}: base {base} m, {want:.1} m from the levels"
+            );
+        }
+        assert!(west > 300.0 && east > west + 300.0, "{west} and {east}");
+        let mut settings = crate::Settings::default();
+        settings.field.enabled = true;
+        settings.field.coverage = 0.5;
+        settings.field.weather.map = Some(std::sync::Arc::new(map.clone()));
+        settings.atmosphere.meters_per_unit = 50.0;
+        settings.atmosphere.ground_height = -3.0;
+        let sky = crate::cloudscape::Cloudscape::new(&settings).expect("a sky");
+        let clouds: Vec<_> = sky
+            .clouds_at(0.0, glam::Vec3::ZERO)
+            .into_iter()
+            .filter(|c| c.id.0 != u32::MAX)
+            .collect();
+        assert!(clouds.len() > 10, "{} clouds", clouds.len());
+        let area = settings.field.area;
+        for cloud in &clouds {
+            let u = (cloud.centre.x / area + 0.5).rem_euclid(1.0);
+            let v = (cloud.centre.z / area + 0.5).rem_euclid(1.0);
+            let base = cloud.base.expect("a base from the map");
+            let stands = cloud.centre.y - cloud.half_extent.y;
+            let want = -3.0 + base / 50.0;
+            assert!(
+                (stands - want).abs() < 1e-3,
+                "a cloud at u = {u:.2}, v = {v:.2} stands at {stands}, its base {want}"
+            );
+        }
+        // The east's clouds stand higher than the west's (away from the border).
+        let mean_base = |east: bool| {
+            let sides: Vec<f32> = clouds
+                .iter()
+                .filter(|c| (0.1 * area * 0.5..0.9 * area * 0.5).contains(&c.centre.x.abs()))
+                .filter(|c| (c.centre.x > 0.0) == east)
+                .map(|c| c.centre.y - c.half_extent.y)
+                .collect();
+            sides.iter().sum::<f32>() / sides.len().max(1) as f32
+        };
+        let (w, e) = (mean_base(false), mean_base(true));
+        assert!(
+            (f64::from(w) - (-3.0 + west / 50.0)).abs() < 0.5
+                && (f64::from(e) - (-3.0 + east / 50.0)).abs() < 0.5,
+            "the west's clouds stand at {w}, the east's at {e}"
+        );
+        // Without the levels' base, every cloud stands on the field's altitude.
+        let params = NetcdfParams {
+            base_from_levels: false,
+            ..NetcdfParams::default()
+        };
+        let flat = weather_map("depth.nc", &file("depth.nc"), &params).expect("reads");
+        assert!(flat.sample(0.5, 0.5).base.is_none());
+        settings.field.weather.map = Some(std::sync::Arc::new(flat));
+        let sky = crate::cloudscape::Cloudscape::new(&settings).expect("a sky");
+        for cloud in sky.clouds_at(0.0, glam::Vec3::ZERO) {
+            let stands = cloud.centre.y - cloud.half_extent.y;
+            assert!(
+                cloud.id.0 == u32::MAX || (stands - settings.field.altitude).abs() < 1e-3,
+                "stands at {stands}"
+            );
+        }
+        // A map's clear texel reads the mean of the cloudy ones' bases.
+        let texels: Vec<_> = map.texels().collect();
+        let clear = texels.iter().find(|t| t.coverage == 0.0);
+        if let Some(clear) = clear {
+            let base = clear.base.expect("a base");
+            assert!(base > 0.0 && base < east as f32 + 1.0, "{base}");
+        }
     }
 
     /// Levels in units that are not heights or pressures are refused, naming the units and the

@@ -27,7 +27,7 @@ use crate::passes::cloud::Blending;
 use crate::passes::debug::DebugView;
 use crate::passes::physical::MarchGroups;
 use crate::passes::physical::{JointAtlas, JointMember, JointMembers, JOINT_ATLAS_RESOLUTION};
-use crate::passes::physical_photons::{self, appearance_photons};
+use crate::passes::physical_photons;
 use crate::passes::scene_depth::{self, SceneDistanceImage};
 use crate::passes::temporal::{ResolveInputs, TemporalUniforms};
 use crate::passes::voxels::VoxelViewOptions;
@@ -1574,19 +1574,12 @@ impl Renderer {
                 })
                 .collect();
             let lit = self.cloud_light.write_list(queue, &neighbours);
-            let appearance = match lit {
-                true => appearance_photons(self.effective.physical.photons),
-                false => 0,
-            };
             for &slot in &light {
-                let traces = appearance > 0 && neighbours.iter().any(|n| n.slot == slot);
+                let traces = lit && neighbours.iter().any(|n| n.slot == slot);
                 let records = &self.cloud_light.bind_group;
-                self.pool.slots_mut()[slot].cloud.prepare_photons(
-                    queue,
-                    slot,
-                    if traces { appearance } else { 0 },
-                    records,
-                );
+                self.pool.slots_mut()[slot]
+                    .cloud
+                    .prepare_photons(queue, slot, traces, records);
                 if traces {
                     self.cloud_light.clear_record(encoder, slot);
                 }

@@ -41,6 +41,9 @@ pub const MIN_WEATHER_MAP_SIDE: u32 = 2;
 /// floats).
 pub const MAX_WEATHER_MAP_SIDE: u32 = 4096;
 
+/// The highest cloud base a map may hold, metres above the ground.
+pub const MAX_BASE_METRES: f32 = 20_000.0;
+
 /// Texels on a side of a procedural map.
 const PROCEDURAL_SIDE: u32 = 256;
 
@@ -201,6 +204,8 @@ pub struct WeatherMap {
     values: Vec<f32>,
     /// The clouds' extinction per texel, σt per metre, where the map has it.
     extinction: Option<Vec<f32>>,
+    /// The clouds' base per texel, metres above the ground, where the map has it.
+    base: Option<Vec<f32>>,
 }
 
 impl fmt::Debug for WeatherMap {
@@ -226,6 +231,9 @@ pub struct WeatherSample {
     /// The clouds' extinction there, σt per metre, where the map has it (a weather model's
     /// liquid and ice water, docs/DATA.md).
     pub extinction: Option<f32>,
+    /// The clouds' base there, metres above the ground, where the map has it (a weather
+    /// model's lowest cloudy level, docs/DATA.md).
+    pub base: Option<f32>,
 }
 
 impl WeatherMap {
@@ -270,6 +278,7 @@ impl WeatherMap {
             channels: kept,
             values: read,
             extinction: None,
+            base: None,
         })
     }
 
@@ -340,6 +349,7 @@ impl WeatherMap {
             channels: 1,
             values,
             extinction: None,
+            base: None,
         }
     }
 
@@ -367,6 +377,26 @@ impl WeatherMap {
         Ok(self)
     }
 
+    /// The map with the clouds' base per texel (metres above the ground, row by row as the
+    /// map's texels), or why it cannot have it: a value per texel, each finite and in
+    /// [0, 20000].
+    pub fn with_base(mut self, base: Vec<f32>) -> Result<Self, String> {
+        let texels = (self.side as usize).pow(2);
+        if base.len() != texels {
+            return Err(format!("{} bases for {texels} texels", base.len()));
+        }
+        if let Some(bad) = base
+            .iter()
+            .find(|b| !(b.is_finite() && (0.0..=MAX_BASE_METRES).contains(*b)))
+        {
+            return Err(format!(
+                "a cloud base of {bad} m; allowed: finite, in [0, {MAX_BASE_METRES}]"
+            ));
+        }
+        self.base = Some(base);
+        Ok(self)
+    }
+
     /// Each texel's coverage, row by row.
     pub fn coverage(&self) -> impl Iterator<Item = f32> + '_ {
         self.values.iter().step_by(self.channels).copied()
@@ -382,6 +412,7 @@ impl WeatherMap {
                 kind: t.get(1).copied(),
                 height: t.get(2).copied(),
                 extinction: self.extinction.as_ref().map(|e| e[i]),
+                base: self.base.as_ref().map(|b| b[i]),
             })
     }
 
@@ -409,6 +440,10 @@ impl WeatherMap {
                 .extinction
                 .as_ref()
                 .map(|e| bilinear(&|x, y| e[y * side + x])),
+            base: self
+                .base
+                .as_ref()
+                .map(|b| bilinear(&|x, y| b[y * side + x])),
         }
     }
 }

@@ -163,6 +163,7 @@ fn clouds_outside_the_frustum_are_culled_and_ones_across_its_edge_drawn() {
             growth: 1.0,
             density: 1.0,
             extinction: None,
+            base: None,
             seed: c.seed,
         };
         let radius = half_box(&as_field(&across)).length();
@@ -290,6 +291,7 @@ fn an_lod_switch_changes_the_image_by_little() {
             growth: 1.0,
             density: 1.0,
             extinction: None,
+            base: None,
             seed: 1,
         })
         .max_element();

@@ -226,9 +226,8 @@ impl PhotonGrids {
     }
 
     /// Sets this frame's batch for a cloud drawn with `physical` in the box `bounds` lit from
-    /// `light`, its record of scattered light in `slot` of `records` (traced with
-    /// `appearance` photons, 0 where the clouds do not light each other this frame), and
-    /// writes it for the passes.
+    /// `light`, its record of scattered light in `slot` of `records` (traced anew where
+    /// `lit`: the clouds light each other this frame), and writes it for the passes.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn prepare(
         &mut self,
@@ -237,13 +236,18 @@ impl PhotonGrids {
         bounds: [f32; 6],
         light: Vec3,
         slot: usize,
-        appearance: u32,
+        lit: bool,
         records: &wgpu::BindGroup,
     ) {
+        let batch = self.history.next(physical, bounds, light);
         self.batch = PhotonBatch {
             slot: slot as u32,
-            appearance,
-            ..self.history.next(physical, bounds, light)
+            appearance: if lit {
+                appearance_photons(batch.photons)
+            } else {
+                0
+            },
+            ..batch
         };
         self.light = Some(records.clone());
         queue.write_buffer(&self.batch_buffer, 0, bytemuck::bytes_of(&self.batch));
@@ -255,11 +259,12 @@ impl PhotonGrids {
     }
 }
 
-/// Photons that trace a cloud's record of the light it scatters, for an estimate of
-/// `photons`: an eighth of them, at least 4096 and at most 32768 (the record's fixed point
-/// holds that many).
+/// Photons that trace a cloud's record of the light it scatters, beside a batch of `photons`
+/// (the whole estimate, or a frame's share of it): an eighth of them, at least 1024 and at
+/// most 32768 (the record's fixed point holds that many). A frame's share of an estimate
+/// blends in with the others, and so do the records it read.
 pub fn appearance_photons(photons: u32) -> u32 {
-    (photons / 8).clamp(4096, 32768)
+    (photons / 8).clamp(1024, 32768)
 }
 
 /// The three passes' pipelines and layouts.
