@@ -13,6 +13,11 @@ files the real tool wrote, not its own:
   hPa): the west half cloudy (0.6) at 925 hPa alone, a shallow sheet; the east half at 850 to
   400 hPa, a deep tower; with ERA5's specific cloud liquid water (clwc), 1e-4 kg/kg in the
   west's cloud and 2e-4 in the east's.
+- projected.nc: the front on a projected grid, as regional models write it (CF conventions):
+  cc over level x y x, y and x in kilometres (standard names projection_y_coordinate and
+  projection_x_coordinate, 2.5 km apart), a Lambert conformal conic grid mapping, and 2D
+  latitude and longitude beside them (auxiliary coordinates, not the grid's axes); its two
+  northernmost rows of the east at 0.3.
 
     /usr/bin/python3 tools/netcdf_test_files.py
 """
@@ -53,6 +58,45 @@ def era5_like(name, fmt, cc, levels, clwc=None):
     d.close()
 
 
+def projected(name, cc):
+    d = netCDF4.Dataset(OUT / name, "w", format="NETCDF4")
+    nlev, ny, nx = cc.shape
+    d.createDimension("level", nlev)
+    d.createDimension("y", ny)
+    d.createDimension("x", nx)
+    x = d.createVariable("x", "f8", ("x",))
+    x.standard_name = "projection_x_coordinate"
+    x.units = "km"
+    y = d.createVariable("y", "f8", ("y",))
+    y.standard_name = "projection_y_coordinate"
+    y.units = "km"
+    x[:] = -20.0 + 2.5 * np.arange(nx)
+    y[:] = 100.0 + 2.5 * np.arange(ny)
+    mapping = d.createVariable("lambert_conformal_conic", "i4")
+    mapping.grid_mapping_name = "lambert_conformal_conic"
+    mapping.standard_parallel = [45.0, 55.0]
+    mapping.longitude_of_central_meridian = 10.0
+    mapping.latitude_of_projection_origin = 50.0
+    lat = d.createVariable("latitude", "f4", ("y", "x"))
+    lat.units = "degrees_north"
+    lon = d.createVariable("longitude", "f4", ("y", "x"))
+    lon.units = "degrees_east"
+    # Near enough for an auxiliary coordinate: 111 km a degree of latitude.
+    xx, yy = np.meshgrid(np.asarray(x[:]), np.asarray(y[:]))
+    lat[:] = 50.0 + yy / 111.0
+    lon[:] = 10.0 + xx / (111.0 * np.cos(np.radians(50.0)))
+    lev = d.createVariable("level", "i4", ("level",))
+    lev.units = "millibars"
+    lev[:] = [700, 850, 925][:nlev]
+    var = d.createVariable("cc", "f4", ("level", "y", "x"))
+    var.units = "(0 - 1)"
+    var.long_name = "Fraction of cloud cover"
+    var.grid_mapping = "lambert_conformal_conic"
+    var.coordinates = "latitude longitude"
+    var[:] = cc
+    d.close()
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
     front = np.zeros((1, 3, 8, 16), np.float32)
@@ -78,6 +122,12 @@ def main():
     water[0, 6, :, :8] = 0.6 * 1e-4
     water[0, 1:6, :, 8:] = 0.6 * 2e-4
     era5_like("depth.nc", "NETCDF4", depth, levels, clwc=water)
+    # The front on a projected grid, its two northernmost rows of the east at 0.3: y runs south
+    # to north here (ERA5's latitude north to south), so they are the file's last rows and the
+    # map's first.
+    north = front[0].copy()
+    north[1, -2:, 8:] = 0.3
+    projected("projected.nc", north)
 
 
 if __name__ == "__main__":

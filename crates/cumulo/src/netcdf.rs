@@ -31,13 +31,18 @@ pub struct NetcdfParams {
     /// latitude, longitude), (level, latitude, longitude) or (latitude, longitude); the first
     /// time is read.
     pub cloud_fraction: String,
-    /// The latitude coordinate, degrees north (ERA5: `latitude`).
+    /// The latitude coordinate, degrees north (ERA5: `latitude`). A projected grid needs no
+    /// name: where the fraction's last two dimensions have coordinates of the CF standard names
+    /// `projection_y_coordinate` and `projection_x_coordinate`, those are its axes (north and
+    /// east).
     pub latitude: String,
     /// The longitude coordinate, degrees east (ERA5: `longitude`).
     pub longitude: String,
-    /// The region the field's square spans, degrees: west, south, east, north; empty for the
-    /// file's whole grid (its points the centres of its cells, as ERA5's are). Its first row is
-    /// the north, its first column the west, as the weather map's.
+    /// The region the field's square spans: west, south, east, north, in the grid's
+    /// coordinates (degrees; a projected grid's y and x in their own units, kilometres or
+    /// metres); empty for the file's whole grid (its points the centres of its cells, as
+    /// ERA5's are). Its first row is the north, its first column the west, as the weather
+    /// map's.
     pub region: Vec<f32>,
     /// The level coordinate (ERA5: `level`, pressure in millibars). Where the file has it, each
     /// column's cloud depth sets the map's kind and height; without it, coverage alone.
@@ -394,20 +399,39 @@ pub fn weather_map(
         &params.cloud_fraction,
         "field.weather.netcdf.cloud_fraction",
     )?;
-    find(&params.latitude, "field.weather.netcdf.latitude")?;
-    find(&params.longitude, "field.weather.netcdf.longitude")?;
     let dims: Vec<(String, usize)> = fraction
         .dimensions()
         .iter()
         .map(|d| (d.name.clone(), d.size as usize))
         .collect();
     let n = dims.len();
-    if !(2..=4).contains(&n)
-        || dims[n - 2].0 != params.latitude
-        || dims[n - 1].0 != params.longitude
-    {
+    // The grid's axes: latitude and longitude by their names, or a projected grid's y and x
+    // (the fraction's last two dimensions, their coordinates of the CF standard names
+    // projection_y_coordinate and projection_x_coordinate; 2D latitudes beside them are only
+    // auxiliary).
+    let standard_name = |dim: &str| {
+        variables
+            .iter()
+            .find(|v| v.name() == dim)
+            .and_then(|v| v.attribute("standard_name"))
+            .and_then(|a| a.value.as_string())
+            .unwrap_or_default()
+    };
+    let projected = (2..=4).contains(&n)
+        && standard_name(&dims[n - 2].0) == "projection_y_coordinate"
+        && standard_name(&dims[n - 1].0) == "projection_x_coordinate";
+    let (north_axis, east_axis) = if projected {
+        (dims[n - 2].0.clone(), dims[n - 1].0.clone())
+    } else {
+        find(&params.latitude, "field.weather.netcdf.latitude")?;
+        find(&params.longitude, "field.weather.netcdf.longitude")?;
+        (params.latitude.clone(), params.longitude.clone())
+    };
+    if !(2..=4).contains(&n) || dims[n - 2].0 != north_axis || dims[n - 1].0 != east_axis {
         return Err(content(format!(
-            "{} has the dimensions {dims:?}; allowed: ([time,] [level,] {}, {})",
+            "{} has the dimensions {dims:?}; allowed: ([time,] [level,] {}, {}), or a \
+             projected grid's (y, x) of the CF standard names projection_y_coordinate and \
+             projection_x_coordinate",
             params.cloud_fraction, params.latitude, params.longitude
         )));
     }
@@ -415,21 +439,21 @@ pub fn weather_map(
     let levels = if n >= 3 { dims[n - 3].1 } else { 1 };
     if rows < 2 || columns < 2 || levels == 0 {
         return Err(content(format!(
-            "{} has {rows} latitudes, {columns} longitudes and {levels} levels; allowed: at \
-             least 2 latitudes and 2 longitudes",
+            "{} has {rows} {north_axis} points, {columns} {east_axis} points and {levels} \
+             levels; allowed: at least 2 of each axis",
             params.cloud_fraction
         )));
     }
     let read = |variable: &str| file.read_variable_as_f64(variable).map_err(unreadable);
     let values = read(&params.cloud_fraction)?;
     let values: Vec<f64> = values.iter().copied().collect();
-    let latitudes: Vec<f64> = read(&params.latitude)?.iter().copied().collect();
-    let longitudes: Vec<f64> = read(&params.longitude)?.iter().copied().collect();
+    let latitudes: Vec<f64> = read(&north_axis)?.iter().copied().collect();
+    let longitudes: Vec<f64> = read(&east_axis)?.iter().copied().collect();
     if latitudes.len() != rows || longitudes.len() != columns {
         return Err(content(format!(
             "{} and {} have {} and {} values, the grid {rows} x {columns}",
-            params.latitude,
-            params.longitude,
+            north_axis,
+            east_axis,
             latitudes.len(),
             longitudes.len()
         )));
@@ -438,10 +462,7 @@ pub fn weather_map(
         v.iter().all(|x| x.is_finite())
             && (v.windows(2).all(|w| w[1] > w[0]) || v.windows(2).all(|w| w[1] < w[0]))
     };
-    for (axis, v) in [
-        (&params.latitude, &latitudes),
-        (&params.longitude, &longitudes),
-    ] {
+    for (axis, v) in [(&north_axis, &latitudes), (&east_axis, &longitudes)] {
         if !monotonic(v) {
             return Err(content(format!(
                 "{axis} is not finite and strictly increasing or decreasing"
@@ -459,9 +480,9 @@ pub fn weather_map(
         return Err(content(format!(
             "{} at level {level}, {} {}, {} {} is {}; allowed: a finite number in [0, 1]",
             params.cloud_fraction,
-            params.latitude,
+            north_axis,
             latitudes[row],
-            params.longitude,
+            east_axis,
             longitudes[col],
             first[at]
         )));
@@ -547,7 +568,8 @@ pub fn weather_map(
         other => {
             return Err(content(format!(
                 "field.weather.netcdf.region = {other:?}; allowed: [west, south, east, north] \
-                 in degrees, or [] for the file's grid"
+                 in the grid's coordinates (degrees, or a projected grid's own units), or [] \
+                 for the file's grid"
             )))
         }
     };
@@ -722,6 +744,39 @@ mod tests {
             ..params
         };
         let map = weather_map("front-nc4.nc", &file("front-nc4.nc"), &east_only).expect("east");
+        let all = mean(&map, 0.0..1.0);
+        assert!((all - 0.8).abs() < 1e-4, "{all}");
+    }
+
+    /// A projected grid (netCDF4-python's projected.nc: the front over y and x in kilometres of
+    /// a Lambert conformal conic mapping, CF's standard names, 2D latitudes and longitudes
+    /// beside them) reads by its axes with the default settings: the front's west 0.1 and east
+    /// 0.8, the two northernmost rows of the east (the file's last: its y runs south to north)
+    /// at the map's top, 0.3; a region in kilometres picks the east's south, 0.8.
+    #[test]
+    fn a_projected_grid_reads_by_its_axes() {
+        let params = NetcdfParams::default();
+        let map = weather_map("projected.nc", &file("projected.nc"), &params).expect("reads");
+        let at = |u: f32, v: f32| map.sample(u, v).coverage;
+        for (u, v, want) in [
+            (0.2, 0.5, 0.1),
+            (0.2, 0.05, 0.1),
+            (0.8, 0.9, 0.8),
+            (0.8, 0.55, 0.8),
+            (0.8, 0.05, 0.3),
+            (0.8, 0.12, 0.3),
+        ] {
+            let got = at(u, v);
+            assert!(
+                (got - want).abs() < 1e-4,
+                "at ({u}, {v}): {got}, the file {want}"
+            );
+        }
+        let south_east = NetcdfParams {
+            region: vec![5.0, 100.0, 17.5, 110.0],
+            ..params
+        };
+        let map = weather_map("projected.nc", &file("projected.nc"), &south_east).expect("east");
         let all = mean(&map, 0.0..1.0);
         assert!((all - 0.8).abs() < 1e-4, "{all}");
     }
