@@ -52,6 +52,61 @@ fn cloud_mask(gpu: &cumulo::headless::GpuContext, settings: &Settings) -> Vec<bo
     common::cloud_pixels(&image, &clear)
 }
 
+/// The cloud's coverage (1 − transmittance) in a frame of `settings`, per pixel: the frame
+/// drawn over a transparent background, its alpha.
+fn coverage(gpu: &cumulo::headless::GpuContext, settings: &Settings) -> Vec<f32> {
+    use cumulo::headless::{render_frame_and_read, OffscreenTarget};
+    let format = wgpu::TextureFormat::Rgba8Unorm;
+    let mut renderer = common::renderer(gpu, settings);
+    let target = OffscreenTarget::new(&gpu.device, WIDTH, HEIGHT, format).expect("target");
+    let camera = cumulo::Camera::from(&settings.camera);
+    let matrices = cumulo::CameraMatrices::from_camera(&camera, WIDTH as f32 / HEIGHT as f32);
+    let straight = cumulo::Background::Transparent(cumulo::AlphaMode::Straight);
+    let bytes =
+        render_frame_and_read(gpu, &mut renderer, &target, matrices, 0.0, straight).expect("frame");
+    assert_no_wgpu_errors(gpu);
+    bytes
+        .chunks_exact(4)
+        .map(|p| f32::from(p[3]) / 255.0)
+        .collect()
+}
+
+/// How soft a cloud's bottom and top edges are, pixels: over the middle 80% of its width,
+/// for each column whose coverage reaches 0.3, the rows between where its coverage first
+/// reaches a tenth of the column's largest and where it reaches nine tenths, from below and
+/// from above; the medians. A base cut
+/// flat is as sharp as its pixels; one faded in over its lowest rows is as soft as the fade
+/// is tall.
+fn edge_widths(coverage: &[f32]) -> (f64, f64) {
+    let at = |x: u32, y: usize| coverage[y * WIDTH as usize + x as usize];
+    let rows = HEIGHT as usize;
+    let covered: Vec<u32> = (0..WIDTH)
+        .filter(|&x| (0..rows).any(|y| at(x, y) >= 0.1))
+        .collect();
+    let (left, right) = (covered[0], covered[covered.len() - 1]);
+    let margin = (right - left) / 10;
+    let (mut bottoms, mut tops) = (Vec::new(), Vec::new());
+    for x in left + margin..=right - margin {
+        let most = (0..rows).map(|y| at(x, y)).fold(0.0, f32::max);
+        if most < 0.3 {
+            continue;
+        }
+        let from_below = |c: f32| (0..rows).rev().find(|&y| at(x, y) >= c * most);
+        let from_above = |c: f32| (0..rows).find(|&y| at(x, y) >= c * most);
+        if let (Some(a), Some(b)) = (from_below(0.1), from_below(0.9)) {
+            bottoms.push((a - b) as f64);
+        }
+        if let (Some(a), Some(b)) = (from_above(0.1), from_above(0.9)) {
+            tops.push((b - a) as f64);
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    (median(bottoms), median(tops))
+}
+
 /// The spread (10th to 90th percentile, pixels) of a mask's bottom and top outlines over the
 /// middle 80% of its width: for each column there, the lowest and the highest cloud pixel.
 fn outline_spreads(mask: &[bool]) -> (f64, f64) {
@@ -74,10 +129,17 @@ fn outline_spreads(mask: &[bool]) -> (f64, f64) {
     (spread(bottoms), spread(tops))
 }
 
+/// The softest a physically lit cumulus's base edge may be, pixels at 640x360 in this view.
+const BASE_EDGE_PIXELS: f64 = 2.0;
+
 /// A cumulus seen level from the side has a flat base under a rounded top: over the middle 80%
 /// of its width the spread of its bottom outline is at most a third of its top outline's (the
-/// issue's bound; round puffs come near 1), for three clouds in each lighting, 640x360.
-/// Measured (lavapipe): bottom / top 0.071 to 0.095 (physical), 0 to 0.211 (paper);
+/// issue's bound; round puffs come near 1), for three clouds in each lighting, 640x360; and in
+/// physical lighting the base is cut, not faded: its edge (coverage from a tenth to nine
+/// tenths of the column's most, [`edge_widths`]) at most [`BASE_EDGE_PIXELS`]. Measured
+/// (lavapipe): bottom / top 0.071 to 0.095 (physical), 0 to 0.211 (paper); edges 1 px at the
+/// base and 8 at the top (physical; a base faded in over its lowest 15% reads 3, over 40% 6),
+/// 13 to 32 px and 43 to 63 (paper, whose soft particles fade every edge: not held);
 /// `CUMULO_SHAPE_DUMP=PREFIX` saves the frames.
 #[test]
 fn a_cumulus_has_a_flat_base_under_a_rounded_top() {
@@ -85,15 +147,26 @@ fn a_cumulus_has_a_flat_base_under_a_rounded_top() {
     let mut failures = Vec::new();
     for lighting in [Lighting::Physical, Lighting::Paper] {
         for seed in [3, 8, 21] {
-            let mask = cloud_mask(&gpu, &one_cloud(CloudType::Cumulus, lighting, seed));
+            let settings = one_cloud(CloudType::Cumulus, lighting, seed);
+            let mask = cloud_mask(&gpu, &settings);
             let (bottom, top) = outline_spreads(&mask);
             let ratio = bottom / top.max(1.0);
+            let (bottom_edge, top_edge) = edge_widths(&coverage(&gpu, &settings));
             eprintln!(
                 "{lighting:?}, seed {seed}: bottom outline spread {bottom} px, top {top} px: \
-                 {ratio:.3}"
+                 {ratio:.3}; edges {bottom_edge} px at the base, {top_edge} px at the top"
             );
             if top < 10.0 || ratio > 1.0 / 3.0 {
                 failures.push(format!("{lighting:?} seed {seed}: {bottom} / {top} px"));
+            }
+            // Cut, not faded (physical lighting, the sky presets' own): the base's edge at
+            // most 2 pixels (the measured 1 and a pixel).
+            let sharp = bottom_edge <= BASE_EDGE_PIXELS;
+            if lighting == Lighting::Physical && !sharp {
+                failures.push(format!(
+                    "{lighting:?} seed {seed}: the base's edge {bottom_edge} px, the top's \
+                     {top_edge} px (allowed at most {BASE_EDGE_PIXELS} px)"
+                ));
             }
         }
     }
