@@ -613,6 +613,35 @@ fn whole_skies_match_the_path_tracer() {
     assert!(failures.is_empty(), "whole skies: {failures:?}");
 }
 
+/// A fresh whole sky (`tests/physical/sky-fresh-towers.toml`): the `towering-cumulus` preset's
+/// field as it ships (gathered), 0.45 of the sky, the sun 30° up to the side, chosen on
+/// 2026-12-24 after the clouds began to light each other and never used to choose anything.
+/// Its reference is at 64 samples a pixel (the others' 256 and 512), whose own noise reads as
+/// most of the mean error (16.1%, with or without the light between clouds), so only its
+/// bias, which that noise does not move, and its silhouette are held: the bias within issue
+/// 28's ±5% and 2 points of its record (−4.2%; −5.9% with `field.light_each_other` off), the
+/// IoU at least 0.95 (0.976).
+#[test]
+fn a_fresh_sky_holds_its_bias() {
+    let gpu = gpu();
+    let name = "sky-fresh-towers";
+    let e = compare_over(&gpu, name, MultipleScattering::Photons, 900).errors();
+    let recorded = -0.042;
+    assert!(
+        e.bias.abs() <= SKY_BIAS && (e.bias - recorded).abs() <= REGRESSION,
+        "{name}: bias {:+.3}, recorded {recorded:+.3} (allowed ±{REGRESSION} of it, and \
+         ±{SKY_BIAS}); mean error {:.3}",
+        e.bias,
+        e.mean
+    );
+    assert!(
+        e.iou >= SILHOUETTE_IOU,
+        "{name}: silhouette IoU {:.3}",
+        e.iou
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
 /// The largest mean relative luminance error allowed for a cloud read from an OpenVDB file
 /// (issue 30: 15%).
 const VDB_RELATIVE_ERROR: f64 = 0.15;
