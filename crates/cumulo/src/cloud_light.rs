@@ -72,19 +72,15 @@ impl CloudLight {
         }
     }
 
-    /// Writes this frame's list of the clouds with a record (`neighbours`, their slots held):
-    /// with fewer than two, an empty one (nothing lights another). Returns whether the clouds
-    /// light each other this frame.
+    /// Writes this frame's list of the clouds with a record (`neighbours`, their slots held:
+    /// [`CloudLight::holds`]): with fewer than two, an empty one (nothing lights another).
+    /// Returns whether the clouds light each other this frame.
     pub(crate) fn write_list(&self, queue: &wgpu::Queue, neighbours: &[Neighbour]) -> bool {
-        let held: Vec<&Neighbour> = neighbours
-            .iter()
-            .filter(|n| n.slot < self.capacity)
-            .collect();
-        let lit = held.len() >= 2;
-        let count = if lit { held.len() } else { 0 };
+        let lit = neighbours.len() >= 2;
+        let count = if lit { neighbours.len() } else { 0 };
         let mut bytes = Vec::with_capacity((LIST_HEADER + count as u64 * LIST_ENTRY) as usize);
         bytes.extend_from_slice(bytemuck::cast_slice(&[count as u32, 0, 0, 0]));
-        for n in held.iter().take(count) {
+        for n in neighbours.iter().take(count) {
             let entry = [
                 n.low.x,
                 n.low.y,

@@ -245,6 +245,10 @@ impl SizedResources {
     fn photons_mut(&mut self) -> Option<&mut PhotonGrids> {
         self.physical.as_mut()?.photons.as_mut()
     }
+
+    fn photons(&self) -> Option<&PhotonGrids> {
+        self.physical.as_ref()?.photons.as_ref()
+    }
 }
 
 /// Texels per side of the shadow map, where the settings make one.
@@ -837,14 +841,10 @@ impl CloudResources {
         photons.prepare(queue, &settings.physical, bounds, light, slot, lit, records);
     }
 
-    /// Whether the cloud lights its photons and its estimate holds some: its record of the
-    /// light it scatters was traced with it (cloud_light.rs).
-    pub(crate) fn photons_traced(&self) -> bool {
-        self.sized
-            .physical
-            .as_ref()
-            .and_then(|grids| grids.photons.as_ref())
-            .is_some_and(|photons| photons.traced())
+    /// Whether the cloud is lit by photons (`Some`), and whether its estimate holds some: its
+    /// record of the light it scatters was traced with it (cloud_light.rs).
+    pub(crate) fn photons_traced(&self) -> Option<bool> {
+        self.sized.photons().map(PhotonGrids::traced)
     }
 
     /// The cloud's record of the light it scatters, for the other clouds' photons (after its
@@ -857,12 +857,7 @@ impl CloudResources {
         _timer: Option<&mut GpuTimer>,
         _span: Option<Span>,
     ) {
-        let Some(photons) = self
-            .sized
-            .physical
-            .as_ref()
-            .and_then(|g| g.photons.as_ref())
-        else {
+        let Some(photons) = self.sized.photons() else {
             return;
         };
         if !self.light_now {

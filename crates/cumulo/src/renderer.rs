@@ -34,7 +34,7 @@ use crate::passes::voxels::VoxelViewOptions;
 use crate::pipelines::Pipelines;
 use crate::plan::{estimated_fragments_for, plan, FramePlan};
 use crate::scene::{Camera, LightCamera, Sphere};
-use crate::settings::{Lighting, MultipleScattering, PerformanceSettings, Settings};
+use crate::settings::{Lighting, PerformanceSettings, Settings};
 use crate::shadow::CloudShadow;
 use crate::sky_shadow::{
     plan_splats, Receiver, ShadowCloud, SkyShadowMap, SplatBuffer, SplatPlan, SunSquare,
@@ -1562,11 +1562,10 @@ impl Renderer {
             let neighbours: Vec<Neighbour> = drawn
                 .iter()
                 .filter(|&&slot| {
-                    let cloud = &self.pool.slots()[slot].cloud;
+                    let traced = self.pool.slots()[slot].cloud.photons_traced();
                     self.effective.field.light_each_other
                         && self.cloud_light.holds(slot)
-                        && (cloud.photons_traced() || light.contains(&slot))
-                        && cloud.settings.physical.multiple == MultipleScattering::Photons
+                        && traced.is_some_and(|traced| traced || light.contains(&slot))
                 })
                 .map(|&slot| {
                     let (low, high) = self.pool.slots()[slot].cloud.settings.volume.world_box();
