@@ -158,7 +158,8 @@ struct DataArgs {
     #[arg(long)]
     spheres: Option<PathBuf>,
     /// An OpenVDB file (`source.vdb`, docs/DATA.md): its float grid `--vdb-grid` as the one
-    /// cloud, in physical lighting, the volume's box the grid's.
+    /// cloud, in physical lighting (with `--lighting paper`, as billboards packed into it), the
+    /// volume's box the grid's.
     #[arg(long)]
     vdb: Option<PathBuf>,
     /// The grid of `--vdb` to draw (`source.vdb_grid`; default `density`).

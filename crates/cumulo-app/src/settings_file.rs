@@ -49,7 +49,8 @@ pub fn load(path: &Path) -> Result<Settings> {
 }
 
 /// Reads the OpenVDB file at `path` (docs/DATA.md): its grid `source.vdb_grid` becomes the one
-/// cloud, in physical lighting, the volume's box the grid's; its path becomes `source.vdb`.
+/// cloud, in physical lighting (paper lighting set after it draws the grid's billboards), the
+/// volume's box the grid's; its path becomes `source.vdb`.
 pub fn load_vdb(settings: &mut Settings, path: &Path) -> Result<()> {
     let start = std::time::Instant::now();
     let bytes =

@@ -1009,8 +1009,9 @@ fn a_sphere_list_is_read_as_the_cloud_and_bad_ones_are_refused() {
 /// `[source] vdb` as the one cloud in physical lighting: both draw the same image, the cloud
 /// where no cloud was, and with `vdb_centred = false` the grid's own place (its index box from
 /// 0 up: the cloud higher and to the right); a vector grid, a missing grid (listing the file's),
-/// negative and NaN densities, a file that is not VDB, one cut short, a missing file, paper
-/// lighting and a sky are refused naming the file and what is allowed, nothing written.
+/// negative and NaN densities, a file that is not VDB, one cut short, a missing file and a
+/// sky are refused naming the file and what is allowed, nothing written. `--lighting paper`
+/// draws the grid's billboards in the physical cloud's place (centroids within 3 px).
 #[test]
 fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -1034,6 +1035,7 @@ fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
         "clear.toml",
         b"lighting = \"physical\"\n[billboards]\ncount = 0\n",
     );
+    write("clear-paper.toml", b"[billboards]\ncount = 0\n");
     let render = |args: &[&str], out: &str| {
         let mut all = vec!["render", "--size", "96x54", "-o", out];
         all.extend_from_slice(args);
@@ -1044,6 +1046,11 @@ fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
         (&["--settings", "named.toml"][..], "named.png"),
         (&["--settings", "placed.toml"][..], "placed.png"),
         (&["--settings", "clear.toml"][..], "clear.png"),
+        (
+            &["--vdb", "grids/sphere.vdb", "--lighting", "paper"][..],
+            "paper.png",
+        ),
+        (&["--settings", "clear-paper.toml"][..], "clear-paper.png"),
     ] {
         let done = render(args, out);
         assert!(done.status.success(), "{args:?}: {}", stderr(&done));
@@ -1055,9 +1062,8 @@ fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
         "--vdb and [source] differ"
     );
     // The mean pixel of those that differ from the cloudless frame.
-    let clear = read("clear.png");
-    let centroid = |out: &str| {
-        let image = read(out);
+    let centroid_over = |out: &str, clear: &str| {
+        let (image, clear) = (read(out), read(clear));
         let (mut sum, mut count) = ([0.0f64; 2], 0u32);
         for (x, y, p) in image.enumerate_pixels() {
             let q = clear.get_pixel(x, y);
@@ -1070,7 +1076,15 @@ fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
         assert!(count > 40, "{out}: {count} cloud pixels");
         sum.map(|s| s / f64::from(count))
     };
+    let centroid = |out: &str| centroid_over(out, "clear.png");
     let (centred, placed) = (centroid("flag.png"), centroid("placed.png"));
+    // Paper lighting draws the grid's billboards where the physical grid is.
+    let paper = centroid_over("paper.png", "clear-paper.png");
+    eprintln!("paper lighting's cloud centroid {paper:.1?} px");
+    assert!(
+        (0..2).all(|a| (paper[a] - centred[a]).abs() < 3.0),
+        "paper lighting's cloud at {paper:.1?}, the physical one at {centred:.1?}"
+    );
     eprintln!("cloud centroids: centred {centred:.1?}, in the file's place {placed:.1?} px");
     assert!(
         placed[0] > centred[0] + 3.0 && placed[1] < centred[1] - 3.0,
@@ -1110,11 +1124,6 @@ fn a_vdb_grid_is_read_as_the_cloud_and_bad_ones_are_refused() {
             &["--vdb", "grids/gone.vdb"],
             &["cannot read VDB file", "grids/gone.vdb"],
             "gone.png",
-        ),
-        (
-            &["--vdb", "grids/sphere.vdb", "--lighting", "paper"],
-            &["source.vdb", "physical lighting"],
-            "paper.png",
         ),
         (
             &["--preset", "scattered-cumulus", "--vdb", "grids/sphere.vdb"],

@@ -104,6 +104,7 @@ impl SettingsEditor {
         self.draft.billboards.extra.push(Billboard {
             offset: [0.0; 3],
             radius: 2.0,
+            density: 1.0,
         });
         self.draft.billboards.extra.len() - 1
     }

@@ -179,6 +179,7 @@ pub fn billboards(ui: &mut Ui, editor: &mut SettingsEditor, selection: &mut Bill
         ui.label(format!("selected: hand-placed #{index}"));
         vec3(ui, "offset", &mut board.offset, 0.05, (-100.0, 100.0));
         ui.add(Slider::new(&mut board.radius, 0.1..=10.0).text("radius"));
+        ui.add(Slider::new(&mut board.density, 0.01..=1.0).text("density"));
     }
     ui.label(format!("{} hand-placed:", extra.len()));
     egui::ScrollArea::vertical()
@@ -186,10 +187,13 @@ pub fn billboards(ui: &mut Ui, editor: &mut SettingsEditor, selection: &mut Bill
         .max_height(140.0)
         .show(ui, |ui| {
             for (index, board) in extra.iter().enumerate() {
-                let text = format!(
+                let mut text = format!(
                     "#{index}  ({:.1}, {:.1}, {:.1})  r {:.2}",
                     board.offset[0], board.offset[1], board.offset[2], board.radius
                 );
+                if board.density != 1.0 {
+                    text.push_str(&format!("  d {:.2}", board.density));
+                }
                 if ui
                     .selectable_label(selection.selected == Some(index), text)
                     .clicked()

@@ -45,7 +45,7 @@ impl SphereBuffer {
         let capacity = capacity.max(1);
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: (capacity * 16) as u64,
+            size: capacity as u64 * crate::passes::SPHERE_INSTANCE_BYTES,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -60,7 +60,7 @@ impl SphereBuffer {
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        spheres: &[[f32; 4]],
+        spheres: &[[f32; 5]],
     ) {
         if spheres.len() > self.capacity {
             *self = Self::new(device, self.label, spheres.len().next_power_of_two());
@@ -118,12 +118,13 @@ pub(crate) struct ShadowMap {
     pub(crate) columns: wgpu::BindGroup,
 }
 
-fn sphere_instance(sphere: &Sphere) -> [f32; 4] {
+fn sphere_instance(sphere: &Sphere) -> [f32; 5] {
     [
         sphere.center.x,
         sphere.center.y,
         sphere.center.z,
         sphere.radius,
+        sphere.density,
     ]
 }
 
@@ -279,7 +280,7 @@ pub(crate) struct CloudResources {
     sort_keys: Vec<(f32, u32)>,
     /// The sort keys of `camera_spheres`' billboards, back to front (`billboard_order.rs`).
     pub(crate) back_to_front_keys: Vec<f32>,
-    sorted: Vec<[f32; 4]>,
+    sorted: Vec<[f32; 5]>,
     /// The frame's uniforms of this cloud, and of the passes drawing it into the smaller image
     /// (`render_scale`, temporal reuse's layer).
     pub(crate) uniforms: wgpu::Buffer,
@@ -538,9 +539,17 @@ impl CloudResources {
                 loaded.uploaded_extinction = None;
             }
         }
+        // A VDB grid's billboards follow its box, its lighting and its settings too.
+        let grid_moved = settings.source.density.is_some()
+            && (old.source != settings.source
+                || old.lighting != settings.lighting
+                || old.volume.bounds_min != settings.volume.bounds_min
+                || old.volume.bounds_max != settings.volume.bounds_max);
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
-            || old.volume.fluffiness != settings.volume.fluffiness;
+            || old.volume.fluffiness != settings.volume.fluffiness
+            || old.source.density.is_some() != settings.source.density.is_some()
+            || grid_moved;
         self.settings = settings;
         if moved {
             self.spheres = cloud_spheres(&self.settings);

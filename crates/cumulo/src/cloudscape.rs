@@ -479,6 +479,7 @@ fn cloud_billboards(cloud: &FieldCloud, full: u32, level: f32) -> Vec<Billboard>
             (size > 1e-3).then_some(Sphere {
                 center: sphere.center,
                 radius: sphere.radius * size,
+                density: sphere.density,
             })
         })
         .collect();
@@ -491,6 +492,7 @@ fn cloud_billboards(cloud: &FieldCloud, full: u32, level: f32) -> Vec<Billboard>
         .map(|s| Billboard {
             offset: (s.center - cloud.centre).into(),
             radius: s.radius,
+            density: s.density,
         })
         .collect()
 }

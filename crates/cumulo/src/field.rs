@@ -614,6 +614,7 @@ pub fn billboards(cloud: &FieldCloud, count: u32) -> Vec<Sphere> {
             Sphere {
                 center: cloud.centre + offset,
                 radius: smallest * share.min(0.8) * cloud.growth,
+                density: 1.0,
             }
         })
         .collect()

@@ -147,6 +147,7 @@ mod tests {
         let at = |z: f32, radius: f32| Sphere {
             center: Vec3::new(0.0, 0.0, z),
             radius,
+            density: 1.0,
         };
         let disc = std::f64::consts::PI * 100.0;
         for z in [-5.0, -50.0] {
@@ -170,6 +171,7 @@ mod tests {
         let sphere = Sphere {
             center: Vec3::new(0.0, 0.0, -10.0),
             radius: 1.0,
+            density: 1.0,
         };
         let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-5;
         let one = estimated_fragments(&[sphere], &camera, 200, 100);
@@ -189,6 +191,7 @@ mod tests {
         let around = Sphere {
             center: Vec3::ZERO,
             radius: 2.0,
+            density: 1.0,
         };
         assert_eq!(estimated_fragments(&[around], &camera, 200, 100), 20000.0);
     }

@@ -156,9 +156,20 @@ fn voxel_of(u: &FrameUniforms, world: Vec3) -> Option<[u32; 3]> {
 }
 
 fn mark(level: &mut VolumeLevel, u: &FrameUniforms, world: Vec3, channel: usize) {
+    mark_at_least(level, u, world, channel, 255);
+}
+
+/// Raises a texel's `channel` byte to `value` at least (voxel_store.wgsl's `mark_inside`).
+fn mark_at_least(
+    level: &mut VolumeLevel,
+    u: &FrameUniforms,
+    world: Vec3,
+    channel: usize,
+    value: u8,
+) {
     if let Some([x, y, z]) = voxel_of(u, world) {
         let i = level.index(x, y, z);
-        level.texels[i + channel] = 255;
+        level.texels[i + channel] = level.texels[i + channel].max(value);
     }
 }
 
@@ -201,9 +212,10 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
                 }
                 let half_chord = sphere.radius * s;
                 let near = frag_world + toward_light * half_chord;
+                let inside = (sphere.density.clamp(0.0, 1.0) * 255.0).round() as u8;
                 let mut t = 0.0;
                 while t < 2.0 * half_chord {
-                    mark(&mut level, &u, near - toward_light * t, 1);
+                    mark_at_least(&mut level, &u, near - toward_light * t, 1, inside);
                     t += u.voxel_size;
                 }
                 let depth =
@@ -238,15 +250,11 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
     level
 }
 
-/// The mips pass's first step on level 0: blue = 255 where a voxel is inside and not lit, else
-/// 0.
+/// The mips pass's first step on level 0: blue = the inside byte where a voxel is inside and
+/// not lit, else 0.
 pub fn mark_body(level: &mut VolumeLevel) {
     for texel in level.texels.chunks_exact_mut(4) {
-        texel[2] = if texel[1] != 0 && texel[0] == 0 {
-            255
-        } else {
-            0
-        };
+        texel[2] = if texel[0] == 0 { texel[1] } else { 0 };
     }
 }
 
@@ -794,7 +802,7 @@ impl<'a> ReferenceFrame<'a> {
             color.x * tint.x,
             color.y * tint.y,
             color.z * tint.z,
-            color.w * fade,
+            color.w * fade * sphere.density,
         );
         Some(color.clamp(Vec4::ZERO, Vec4::ONE))
     }

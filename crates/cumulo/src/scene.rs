@@ -47,19 +47,32 @@ pub struct Sphere {
     pub center: Vec3,
     /// World-space radius.
     pub radius: f32,
+    /// Its share of the cloud's density, in (0, 1] ([`Billboard::density`]).
+    pub density: f32,
 }
 
 /// The cloud's billboards as the settings describe them, before the volume position and
 /// the fluffiness apply: `billboards.count` random ones from the seed, then the hand-placed
-/// `billboards.extra`.
+/// `billboards.extra`. A VDB grid's cloud (`source.density`) in paper lighting has the grid's
+/// own ([`crate::vdb::DensityGrid::billboards`]), in physical lighting none.
 pub fn billboards(settings: &Settings) -> Vec<Billboard> {
+    if let Some(grid) = &settings.source.density {
+        return match settings.lighting {
+            crate::settings::Lighting::Paper => grid.billboards(settings),
+            crate::settings::Lighting::Physical => Vec::new(),
+        };
+    }
     let boards = &settings.billboards;
     let mut rng = SeededRng::new(boards.seed);
     let random = (0..boards.count).map(|_| {
         let offset =
             [0, 1, 2].map(|axis| rng.range(boards.offset_min[axis], boards.offset_max[axis]));
         let radius = rng.range(boards.radius_min, boards.radius_max);
-        Billboard { offset, radius }
+        Billboard {
+            offset,
+            radius,
+            density: 1.0,
+        }
     });
     random.chain(boards.extra.iter().copied()).collect()
 }
@@ -74,6 +87,7 @@ pub fn cloud_spheres(settings: &Settings) -> Vec<Sphere> {
         .map(|board| Sphere {
             center: volume_center + Vec3::from(board.offset),
             radius: board.radius * fluffiness,
+            density: board.density,
         })
         .collect()
 }

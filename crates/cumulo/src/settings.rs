@@ -467,6 +467,19 @@ pub struct Billboard {
     pub offset: [f32; 3],
     /// Sphere radius before `volume.fluffiness`, in (0, 100].
     pub radius: f32,
+    /// The sphere's share of the cloud's density, in (0, 1]; 1, the cloud's own, when unset
+    /// (and then not written). Physical lighting's body and paper lighting's fog and body
+    /// take it (docs/DATA.md, "A density per sphere").
+    #[serde(default = "full_density", skip_serializing_if = "is_full_density")]
+    pub density: f32,
+}
+
+fn full_density() -> f32 {
+    1.0
+}
+
+fn is_full_density(density: &f32) -> bool {
+    *density == 1.0
 }
 
 /// How the cloud's billboards are made (SPEC.md §0, "Billboards").
@@ -843,6 +856,11 @@ impl Settings {
                 &format!("billboards.extra[{i}].radius"),
                 board.radius,
                 100.0,
+            )?;
+            positive_at_most(
+                &format!("billboards.extra[{i}].density"),
+                board.density,
+                1.0,
             )?;
         }
 
@@ -1228,6 +1246,7 @@ mod tests {
         let board = Billboard {
             offset: [0.0; 3],
             radius: 1.0,
+            density: 1.0,
         };
         settings.billboards.extra = vec![board];
         assert!(settings.validate().is_ok(), "at the limit");

@@ -5,11 +5,15 @@
 //!
 //! Two formats, told apart by their first character that is not blank:
 //!
-//! - **CSV** (`x,y,z,radius` a line): an optional header line naming the columns in any order
-//!   (`x`, `y`, `z`, `radius` or `r`), blank lines and lines starting with `#` skipped, commas,
-//!   semicolons or blanks between the numbers.
-//! - **JSON** (starting with `{` or `[`): `{"spheres": [{"centre": [x, y, z], "radius": r}, …]}`
-//!   or the bare array; `center` is read as `centre`.
+//! - **CSV** (`x,y,z,radius` or `x,y,z,radius,density` a line): an optional header line naming
+//!   the columns in any order (`x`, `y`, `z`, `radius` or `r`, and `density` if there is one),
+//!   blank lines and lines starting with `#` skipped, commas, semicolons or blanks between the
+//!   numbers.
+//! - **JSON** (starting with `{` or `[`): `{"spheres": [{"centre": [x, y, z], "radius": r,
+//!   "density": d}, …]}` or the bare array, `density` optional; `center` is read as `centre`.
+//!
+//! A sphere's density is its share of the cloud's, in (0, 1]: 1 (the cloud's own) where the
+//! list has none.
 //!
 //! Each centre is the sphere's offset from the cloud's volume centre (`volume.position`), and
 //! each radius is before `volume.fluffiness`, as the settings' `billboards.extra` are; both in
@@ -19,7 +23,7 @@
 use std::sync::Arc;
 
 use crate::error::SettingsError;
-use crate::settings::{Billboard, Lighting, Settings, MAX_BILLBOARDS};
+use crate::settings::{Billboard, Settings, MAX_BILLBOARDS};
 
 /// The largest half extent of a cloud's volume box, world units (`volume.bounds_*`).
 pub(crate) const MAX_HALF_EXTENT: f32 = 20.0;
@@ -49,6 +53,13 @@ pub struct SourceSettings {
     pub vdb_scale: Option<f32>,
     /// Centres the grid's box on the volume's position (else the file's origin is there).
     pub vdb_centred: bool,
+    /// In paper lighting, the share of the grid's densest cell (of 32³ over its box) from
+    /// which a cell is inside the cloud, in (0, 1]: the billboards are packed into those
+    /// cells (`vdb/billboards.rs`).
+    pub vdb_inside: f32,
+    /// In paper lighting, the grid's billboards' summed volume over its inside's, in [1, 100]:
+    /// about how many pass through each point of the inside (the default cloud's about 15).
+    pub vdb_overlap: f32,
     /// The grid read from `vdb`, set by [`crate::vdb::DensityGrid::apply`] (not saved).
     #[serde(skip)]
     pub density: Option<Arc<crate::vdb::DensityGrid>>,
@@ -64,6 +75,8 @@ impl Default for SourceSettings {
             vdb_grid: "density".into(),
             vdb_scale: None,
             vdb_centred: true,
+            vdb_inside: 0.1,
+            vdb_overlap: 15.0,
             density: None,
         }
     }
@@ -89,6 +102,20 @@ impl SourceSettings {
                 allowed: "a number in [1e-6, 1e6]".into(),
             });
         }
+        if !(self.vdb_inside.is_finite() && self.vdb_inside > 0.0 && self.vdb_inside <= 1.0) {
+            return Err(SettingsError::OutOfRange {
+                key: "source.vdb_inside".into(),
+                value: self.vdb_inside.to_string(),
+                allowed: "a number in (0, 1], a share of the grid's densest cell".into(),
+            });
+        }
+        if !(self.vdb_overlap.is_finite() && (1.0..=100.0).contains(&self.vdb_overlap)) {
+            return Err(SettingsError::OutOfRange {
+                key: "source.vdb_overlap".into(),
+                value: self.vdb_overlap.to_string(),
+                allowed: "a number in [1, 100], the billboards' volume over the inside's".into(),
+            });
+        }
         if let (Some(spheres), Some(vdb)) = (&self.spheres, &self.vdb) {
             return Err(SettingsError::OutOfRange {
                 key: "source.vdb".into(),
@@ -101,7 +128,7 @@ impl SourceSettings {
 
     /// Refuses a `spheres` or `vdb` file that no host read (a renderer is made only from what
     /// was read), by name, and a VDB grid in `settings` (whose source this is) that would be
-    /// drawn in paper lighting or in a sky.
+    /// drawn in a sky.
     pub fn check_loaded(&self, settings: &Settings) -> Result<(), SettingsError> {
         let unread = |key: &str, file: &str, reader: &str| SettingsError::OutOfRange {
             key: key.into(),
@@ -122,16 +149,11 @@ impl SourceSettings {
             return Err(unread("source.vdb", file, "cumulo::vdb::DensityGrid::read"));
         }
         if let Some(file) = self.density.as_ref().and(self.vdb.as_ref()) {
-            if settings.lighting != Lighting::Physical || settings.field.enabled {
+            if settings.field.enabled {
                 return Err(SettingsError::OutOfRange {
                     key: "source.vdb".into(),
-                    value: format!(
-                        "{file:?} with lighting = {:?} and field.enabled = {}",
-                        settings.lighting, settings.field.enabled
-                    ),
-                    allowed: "a VDB grid drawn as one cloud in physical lighting (paper \
-                              lighting's voxelization of a grid is not built yet)"
-                        .into(),
+                    value: format!("{file:?} with field.enabled = true"),
+                    allowed: "a VDB grid drawn as one cloud (field.enabled = false)".into(),
                 });
             }
         }
@@ -143,7 +165,7 @@ impl SourceSettings {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SphereListError {
     /// Not a list this reads.
-    #[error("sphere list {name}: {reason}; allowed: CSV (x,y,z,radius a line) or JSON ({{\"spheres\": [{{\"centre\": [x, y, z], \"radius\": r}}]}})")]
+    #[error("sphere list {name}: {reason}; allowed: CSV (x,y,z,radius[,density] a line) or JSON ({{\"spheres\": [{{\"centre\": [x, y, z], \"radius\": r}}]}})")]
     Unreadable {
         /// The list's name.
         name: String,
@@ -244,25 +266,40 @@ impl SphereList {
 
     /// `spheres` (a list's, or a cloud's `billboards.extra`) as CSV with its header, which
     /// [`SphereList::parse`] reads back the same (every number written with the digits that
-    /// give back the same f32).
+    /// give back the same f32). The density column is written where a sphere's density is
+    /// not 1.
     pub fn to_csv(spheres: &[Billboard]) -> String {
-        let mut text = String::from("x,y,z,radius\n");
+        let densities = spheres.iter().any(|s| s.density != 1.0);
+        let mut text = String::from(if densities {
+            "x,y,z,radius,density\n"
+        } else {
+            "x,y,z,radius\n"
+        });
         for s in spheres {
             let [x, y, z] = s.offset;
-            text.push_str(&format!("{x},{y},{z},{}\n", s.radius));
+            text.push_str(&format!("{x},{y},{z},{}", s.radius));
+            if densities {
+                text.push_str(&format!(",{}", s.density));
+            }
+            text.push('\n');
         }
         text
     }
 
-    /// `spheres` as JSON (`{"spheres": [{"centre": [x, y, z], "radius": r}, …]}`), which
-    /// [`SphereList::parse`] reads back the same.
+    /// `spheres` as JSON (`{"spheres": [{"centre": [x, y, z], "radius": r}, …]}`, with
+    /// `"density"` where a sphere's is not 1), which [`SphereList::parse`] reads back the same.
     pub fn to_json(spheres: &[Billboard]) -> String {
         let entries: Vec<String> = spheres
             .iter()
             .map(|s| {
                 let [x, y, z] = s.offset;
+                let density = if s.density != 1.0 {
+                    format!(", \"density\": {}", s.density)
+                } else {
+                    String::new()
+                };
                 format!(
-                    "  {{\"centre\": [{x}, {y}, {z}], \"radius\": {}}}",
+                    "  {{\"centre\": [{x}, {y}, {z}], \"radius\": {}{density}}}",
                     s.radius
                 )
             })
@@ -295,6 +332,7 @@ impl SphereList {
             .map(|s| Billboard {
                 offset: s.offset.map(|c| c * scale),
                 radius: s.radius * scale,
+                density: s.density,
             })
             .collect();
         let (mut low, mut high) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
@@ -358,33 +396,58 @@ fn check_sphere(s: &Billboard) -> Result<(), String> {
             s.radius
         ));
     }
+    if !(s.density.is_finite() && s.density > 0.0 && s.density <= 1.0) {
+        return Err(format!(
+            "density = {}; allowed: a number in (0, 1], the sphere's share of the cloud's \
+             density",
+            s.density
+        ));
+    }
     Ok(())
 }
 
-/// The columns a CSV list has, in the order of its lines: indices of x, y, z and radius.
-fn csv_columns(name: &str, line: usize, header: &[&str]) -> Result<[usize; 4], SphereListError> {
+/// Where a CSV list's values are on its lines: the indices of x, y, z and radius, and of the
+/// density if the list has one.
+#[derive(Clone, Copy)]
+struct CsvColumns {
+    at: [usize; 4],
+    density: Option<usize>,
+}
+
+impl CsvColumns {
+    /// The columns of a list without a header: `count` (4 or 5) values a line, in the order
+    /// x, y, z, radius, density.
+    fn in_order(count: usize) -> Self {
+        Self {
+            at: [0, 1, 2, 3],
+            density: (count == 5).then_some(4),
+        }
+    }
+
+    fn count(&self) -> usize {
+        4 + usize::from(self.density.is_some())
+    }
+}
+
+/// The columns a CSV list's header names, in the order of its lines.
+fn csv_columns(name: &str, line: usize, header: &[&str]) -> Result<CsvColumns, SphereListError> {
     let refuse = |problem: String| SphereListError::Sphere {
         name: name.into(),
         place: format!("line {line}"),
         problem,
     };
-    let mut at = [usize::MAX; 4];
+    let mut at = [usize::MAX; 5];
     for (i, column) in header.iter().enumerate() {
         let slot = match column.to_ascii_lowercase().as_str() {
             "x" => 0,
             "y" => 1,
             "z" => 2,
             "radius" | "r" => 3,
-            "density" => {
-                return Err(refuse(
-                    "a density column: a sphere's own density is not read yet (every sphere \
-                     takes the cloud's); allowed columns: x, y, z, radius"
-                        .into(),
-                ))
-            }
+            "density" => 4,
             other => {
                 return Err(refuse(format!(
-                    "a column named {other:?}; allowed columns: x, y, z, radius (or r)"
+                    "a column named {other:?}; allowed columns: x, y, z, radius (or r), and \
+                     density"
                 )))
             }
         };
@@ -393,16 +456,22 @@ fn csv_columns(name: &str, line: usize, header: &[&str]) -> Result<[usize; 4], S
         }
         at[slot] = i;
     }
-    if at.contains(&usize::MAX) || header.len() != 4 {
+    let density = (at[4] != usize::MAX).then_some(at[4]);
+    let columns = CsvColumns {
+        at: [at[0], at[1], at[2], at[3]],
+        density,
+    };
+    if columns.at.contains(&usize::MAX) || header.len() != columns.count() {
         return Err(refuse(format!(
-            "the header names {header:?}; allowed: the four columns x, y, z, radius in any order"
+            "the header names {header:?}; allowed: the columns x, y, z, radius and optionally \
+             density, in any order"
         )));
     }
-    Ok(at)
+    Ok(columns)
 }
 
 fn parse_csv(name: &str, text: &str) -> Result<SphereList, SphereListError> {
-    let mut columns: Option<[usize; 4]> = None;
+    let mut columns: Option<CsvColumns> = None;
     let mut spheres = Vec::new();
     for (index, raw) in text.lines().enumerate() {
         let line = index + 1;
@@ -424,25 +493,40 @@ fn parse_csv(name: &str, text: &str) -> Result<SphereList, SphereListError> {
             place: format!("line {line}"),
             problem,
         };
-        if fields.len() != 4 {
+        // Without a header, the first sphere's line says whether there is a density.
+        if columns.is_none() && (fields.len() == 4 || fields.len() == 5) {
+            columns = Some(CsvColumns::in_order(fields.len()));
+        }
+        let order = columns.unwrap_or(CsvColumns::in_order(4));
+        let allowed = if order.density.is_some() {
+            "five numbers, x, y, z, radius and density"
+        } else {
+            "four numbers, x, y, z and radius (and a fifth, the density, on every line)"
+        };
+        if fields.len() != order.count() {
             return Err(refuse(format!(
-                "{} values ({trimmed:?}); allowed: four numbers, x, y, z and radius",
+                "{} values ({trimmed:?}); allowed: {allowed}",
                 fields.len()
             )));
         }
-        let order = columns.unwrap_or([0, 1, 2, 3]);
-        let mut values = [0.0f32; 4];
-        for (slot, &i) in order.iter().enumerate() {
-            values[slot] = fields[i].parse().map_err(|_| {
+        let number = |i: usize| {
+            fields[i].parse::<f32>().map_err(|_| {
                 refuse(format!(
-                    "{:?} is not a number; allowed: four numbers, x, y, z and radius",
+                    "{:?} is not a number; allowed: {allowed}",
                     fields[i]
                 ))
-            })?;
-        }
+            })
+        };
+        let values = [
+            number(order.at[0])?,
+            number(order.at[1])?,
+            number(order.at[2])?,
+            number(order.at[3])?,
+        ];
         let sphere = Billboard {
             offset: [values[0], values[1], values[2]],
             radius: values[3],
+            density: order.density.map(number).transpose()?.unwrap_or(1.0),
         };
         check_sphere(&sphere).map_err(refuse)?;
         spheres.push(sphere);
@@ -488,23 +572,17 @@ fn parse_json(name: &str, text: &str) -> Result<SphereList, SphereListError> {
             place: format!("sphere {i}"),
             problem,
         };
-        let allowed = "allowed: {\"centre\": [x, y, z], \"radius\": r}";
+        let allowed = "allowed: {\"centre\": [x, y, z], \"radius\": r, \"density\": d}, density \
+                       optional";
         let serde_json::Value::Object(object) = entry else {
             return Err(refuse(format!("{entry} is not an object; {allowed}")));
         };
         for key in object.keys() {
             match key.as_str() {
-                "centre" | "center" | "radius" => {}
-                "density" => {
-                    return Err(refuse(
-                        "a density: a sphere's own density is not read yet (every sphere takes \
-                         the cloud's); allowed keys: centre (or center), radius"
-                            .into(),
-                    ))
-                }
+                "centre" | "center" | "radius" | "density" => {}
                 other => {
                     return Err(refuse(format!(
-                        "the key {other:?}; allowed keys: centre (or center), radius"
+                        "the key {other:?}; allowed keys: centre (or center), radius, density"
                     )))
                 }
             }
@@ -534,7 +612,16 @@ fn parse_json(name: &str, text: &str) -> Result<SphereList, SphereListError> {
             }
             None => return Err(refuse(format!("no radius; {allowed}"))),
         };
-        let sphere = Billboard { offset, radius };
+        let density = match object.get("density") {
+            Some(d) => number(d)
+                .ok_or_else(|| refuse(format!("density {d} is not a number; {allowed}")))?,
+            None => 1.0,
+        };
+        let sphere = Billboard {
+            offset,
+            radius,
+            density,
+        };
         check_sphere(&sphere).map_err(refuse)?;
         spheres.push(sphere);
     }
@@ -546,7 +633,11 @@ mod tests {
     use super::*;
 
     fn sphere(offset: [f32; 3], radius: f32) -> Billboard {
-        Billboard { offset, radius }
+        Billboard {
+            offset,
+            radius,
+            density: 1.0,
+        }
     }
 
     fn refused(name: &str, text: &str) -> String {
@@ -581,16 +672,53 @@ mod tests {
             sphere([0.1, 1.0 / 3.0, -7.25e-5], 1e-3),
             sphere([99.9, 0.0, 1e6], 3.5),
         ];
-        for written in [SphereList::to_csv(&odd), SphereList::to_json(&odd)] {
-            let read = SphereList::parse("written", written.as_bytes()).expect(&written);
-            assert_eq!(read.spheres(), odd.as_slice(), "{written}");
+        let mut thin = odd.clone();
+        thin[1].density = 1.0 / 7.0;
+        for spheres in [odd, thin] {
+            for written in [SphereList::to_csv(&spheres), SphereList::to_json(&spheres)] {
+                let read = SphereList::parse("written", written.as_bytes()).expect(&written);
+                assert_eq!(read.spheres(), spheres.as_slice(), "{written}");
+            }
         }
+        // A list of the cloud's own density writes no density.
+        assert!(!SphereList::to_csv(&expected).contains("density"));
+    }
+
+    /// A density column or key (in any place, CSV with or without a header, JSON) gives each
+    /// sphere its density; a sphere without one in JSON takes 1.
+    #[test]
+    fn a_density_per_sphere_is_read_where_the_list_has_one() {
+        let mut expected = vec![
+            sphere([1.0, -2.5, 3.0], 0.75),
+            sphere([0.0, 0.5, -1e-3], 2.0),
+        ];
+        expected[0].density = 0.25;
+        let lists = [
+            "1,-2.5,3,0.75,0.25\n0,0.5,-0.001,2,1\n",
+            "density,x,y,z,r\n0.25,1,-2.5,3,0.75\n1,0,0.5,-0.001,2\n",
+            "[{\"centre\": [1, -2.5, 3], \"radius\": 0.75, \"density\": 0.25}, \
+             {\"centre\": [0, 0.5, -1e-3], \"radius\": 2}]",
+        ];
+        for text in lists {
+            let list = SphereList::parse("list", text.as_bytes()).expect(text);
+            assert_eq!(list.spheres(), expected.as_slice(), "{text}");
+        }
+        let mut settings = Settings::default();
+        Arc::new(SphereList::new("d.csv", expected.clone()).expect("valid"))
+            .apply(&mut settings)
+            .expect("fits");
+        settings.validate().expect("valid settings");
+        let densities: Vec<f32> = crate::scene::cloud_spheres(&settings)
+            .iter()
+            .map(|s| s.density)
+            .collect();
+        assert_eq!(densities, [0.25, 1.0]);
     }
 
     /// Each bad list is refused with its name, the line or sphere, and what is allowed.
     #[test]
     fn bad_lists_are_refused_naming_the_file_the_place_and_what_is_allowed() {
-        let cases: [(&str, &[&str]); 14] = [
+        let cases: [(&str, &[&str]); 18] = [
             ("", &["a.csv", "empty"]),
             ("1,2,3\n", &["a.csv", "line 1", "3 values", "four numbers"]),
             ("1,2,3,4\n1,2,x,4\n", &["line 2", "\"x\" is not a number"]),
@@ -598,7 +726,19 @@ mod tests {
             ("1,2,3,0\n", &["line 1", "radius = 0"]),
             ("1,NaN,3,1\n", &["line 1", "centre y = NaN", "finite"]),
             ("1,2,inf,1\n", &["centre z = inf"]),
-            ("x,y,z,radius,density\n", &["density", "not read yet"]),
+            (
+                "x,y,z,radius,density\n1,2,3,1,0\n",
+                &["line 2", "density = 0", "(0, 1]"],
+            ),
+            ("1,2,3,1,1.5\n", &["line 1", "density = 1.5", "(0, 1]"]),
+            (
+                "1,2,3,4\n1,2,3,4,0.5\n",
+                &["line 2", "5 values", "on every line"],
+            ),
+            (
+                "1,2,3,4,0.5\n1,2,3,4\n",
+                &["line 2", "4 values", "five numbers"],
+            ),
             (
                 "x,y,w,radius\n1,2,3,4\n",
                 &["column named \"w\"", "x, y, z, radius"],
@@ -611,8 +751,12 @@ mod tests {
             ),
             ("[{\"centre\": [1, 2, 3]}]", &["sphere 0", "no radius"]),
             (
-                "[{\"centre\": [1, 2, 3], \"radius\": 1, \"density\": 0.5}]",
-                &["density"],
+                "[{\"centre\": [1, 2, 3], \"radius\": 1, \"density\": \"thick\"}]",
+                &["sphere 0", "density \"thick\" is not a number"],
+            ),
+            (
+                "[{\"centre\": [1, 2, 3], \"radius\": 1, \"density\": -0.5}]",
+                &["sphere 0", "density = -0.5"],
             ),
         ];
         for (text, words) in cases {

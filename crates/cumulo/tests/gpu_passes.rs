@@ -128,6 +128,159 @@ fn check_mip_chain(settings: &Settings) {
     }
 }
 
+/// `small_cloud`'s billboards, those on the −x side at a density of 0.35 (a sphere list's
+/// `density`), the rest at the cloud's own.
+fn thin_on_one_side() -> Settings {
+    let mut settings = small_cloud();
+    settings.billboards.extra = cumulo::scene::billboards(&settings)
+        .into_iter()
+        .map(|mut b| {
+            if b.offset[0] < 0.0 {
+                b.density = 0.35;
+            }
+            b
+        })
+        .collect();
+    settings.billboards.count = 0;
+    settings
+}
+
+/// A sphere's density is its voxels' inside byte (the densest sphere's where they overlap),
+/// the body byte of those not lit, and a share of its billboard's opacity, as the CPU port
+/// has them: level 0 of the GPU's volume holds the CPU's bytes, 89 (0.35 of 255) and 255 both
+/// present, at all but the voxels a boundary moves (at least 98% of the inside voxels the
+/// same byte; measured on lavapipe: see the printed line); the shading matches the CPU's at
+/// sampled pixels as `combined_shading_matches_cpu_at_sampled_pixels` does; and the thin
+/// spheres draw the cloud fainter than at full density (the mean difference from the sky over
+/// the cloud's pixels lower by at least a tenth).
+#[test]
+fn a_spheres_density_is_its_inside_byte_and_a_share_of_its_opacity() {
+    let settings = thin_on_one_side();
+    let (gpu, mut renderer, levels) = voxelized_on_gpu(&settings);
+    let cpu = reference::voxelize(&settings);
+    let (mut inside, mut same, mut thin, mut full) = (0usize, 0usize, 0usize, 0usize);
+    for (g, c) in levels[0]
+        .texels
+        .chunks_exact(4)
+        .zip(cpu.texels.chunks_exact(4))
+    {
+        if g[1] > 0 && c[1] > 0 {
+            inside += 1;
+            same += usize::from(g[1] == c[1]);
+            thin += usize::from(g[1] == 89);
+            full += usize::from(g[1] == 255);
+        }
+    }
+    let share = same as f64 / inside as f64;
+    eprintln!(
+        "inside bytes: {same} of {inside} the CPU's ({share:.4}); {thin} at 89, {full} at 255"
+    );
+    assert!(
+        thin > 300 && full > 300,
+        "{thin} thin and {full} full voxels"
+    );
+    assert!(share >= 0.98, "{share} of the inside bytes are the CPU's");
+    let body_of_thin = levels[0]
+        .texels
+        .chunks_exact(4)
+        .filter(|t| t[1] == 89 && t[0] == 0)
+        .all(|t| t[2] == 89);
+    assert!(
+        body_of_thin,
+        "a thin voxel's body byte is not its inside byte"
+    );
+
+    compare_pixels(&settings, 96, 54, 0.0).assert_close("spheres of their own density");
+
+    let sky = [51u8, 77, 128];
+    let from_sky = |pixels: &[u8]| {
+        let (mut total, mut count) = (0.0f64, 0usize);
+        for p in pixels.chunks_exact(4) {
+            let d: u32 = (0..3).map(|c| u32::from(p[c].abs_diff(sky[c]))).sum();
+            if d > 0 {
+                total += f64::from(d);
+                count += 1;
+            }
+        }
+        total / count.max(1) as f64
+    };
+    let thin_frame = from_sky(&render(&gpu, &mut renderer, &settings, 96, 54, 0.0));
+    let (full_gpu, mut full_renderer, _) = voxelized_on_gpu(&small_cloud());
+    let full_frame = from_sky(&render(
+        &full_gpu,
+        &mut full_renderer,
+        &small_cloud(),
+        96,
+        54,
+        0.0,
+    ));
+    eprintln!("from the sky: {thin_frame:.2} thin, {full_frame:.2} at full density");
+    assert!(
+        thin_frame < 0.9 * full_frame,
+        "{thin_frame} against {full_frame}"
+    );
+    assert_no_wgpu_errors(&gpu);
+}
+
+/// In physical lighting a sphere's density scales the body its extinction is made of: two
+/// spheres apart, one at 0.35 and one at the cloud's own, the noise off so the body is all
+/// there is. The mean σt of the extinction grid's points within half a radius of each centre
+/// keeps their ratio, 0.35 within 0.02 (measured on lavapipe: see the printed line), and the
+/// dense sphere's core is the full `physical.extinction` within 2%.
+#[test]
+fn a_spheres_density_scales_its_physical_body() {
+    let mut settings = small_cloud();
+    settings.lighting = cumulo::Lighting::Physical;
+    settings.noise.enabled = false;
+    settings.billboards.count = 0;
+    let sphere = |x: f32, density: f32| cumulo::settings::Billboard {
+        offset: [x, 0.0, 0.0],
+        radius: 3.0,
+        density,
+    };
+    settings.billboards.extra = vec![sphere(-4.5, 0.35), sphere(4.5, 1.0)];
+    let gpu = gpu();
+    let mut renderer = renderer(&gpu, &settings);
+    render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+    let grid = renderer.density_texture().expect("physical grid");
+    let dim = grid.width();
+    let values: Vec<f32> = gpu
+        .read_texture(grid, 0)
+        .chunks_exact(2)
+        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+        .collect();
+    assert_no_wgpu_errors(&gpu);
+    let (low, high) = (
+        glam::Vec3::from(settings.volume.bounds_min),
+        glam::Vec3::from(settings.volume.bounds_max),
+    );
+    let radius = 3.0 * settings.volume.fluffiness;
+    let core = |x: f32| {
+        let centre = glam::Vec3::new(x, 0.0, 0.0);
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for (i, v) in values.iter().enumerate() {
+            let i = i as u32;
+            let point = glam::UVec3::new(i % dim, (i / dim) % dim, i / (dim * dim));
+            let world = low + (point.as_vec3() + 0.5) / dim as f32 * (high - low);
+            if world.distance(centre) < 0.5 * radius {
+                sum += f64::from(*v);
+                count += 1;
+            }
+        }
+        assert!(count > 20, "{count} grid points in the core at {x}");
+        sum / count as f64
+    };
+    let (thin, full) = (core(-4.5), core(4.5));
+    let ratio = thin / full;
+    eprintln!("physical cores: {thin:.4} thin, {full:.4} full, ratio {ratio:.4}");
+    assert!((ratio - 0.35).abs() <= 0.02, "ratio {ratio}");
+    let extinction = f64::from(settings.physical.extinction);
+    assert!(
+        (full / extinction - 1.0).abs() <= 0.02,
+        "{full} against {extinction}"
+    );
+}
+
 /// Whether the optimised frame of `settings` sums the octaves in a fog volume.
 fn fog_volume_in_use(settings: &Settings) -> bool {
     let mut optimised = settings.clone();

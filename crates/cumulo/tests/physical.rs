@@ -690,3 +690,143 @@ fn vdb_grids_match_the_path_tracer() {
     assert_no_wgpu_errors(&gpu);
     assert!(failures.is_empty(), "{failures:?}");
 }
+
+/// A paper-lit VDB grid against the path tracer's render of the same grid (issue 30): its
+/// silhouette, at the path tracer's area, and the brightness of its two sides.
+struct PaperGrid {
+    /// The IoU of the path tracer's silhouette (coverage over `CLOUD_COVERAGE`) and ours at
+    /// the same area (the as many pixels of ours that are most covered). Paper lighting's
+    /// opacity is the noise's (`noise.opacity`), not the grid's σt, so the area is matched
+    /// and the shape compared.
+    iou: f64,
+    /// The path tracer's silhouette's pixels.
+    pixels: usize,
+    /// The mean luminance of the cloud's colour (straight, not premultiplied) over its pixels
+    /// (ours at that area) left of their centre, then right of it.
+    sides: [f64; 2],
+}
+
+/// Scene `name`'s grid in paper lighting (its sun moved to `sun_x` along x if given) against
+/// the scene's path-traced coverage.
+fn paper_grid(gpu: &cumulo::headless::GpuContext, name: &str, sun_x: Option<f32>) -> PaperGrid {
+    let mut settings = physical_scenes::scene(name);
+    let file = settings.source.vdb.clone().expect("the scene's grid");
+    let bytes = std::fs::read(physical_scenes::scene_path(&file)).expect("the grid's file");
+    let grid = cumulo::vdb::DensityGrid::read(&file, &bytes, &settings.source.vdb_grid)
+        .unwrap_or_else(|e| panic!("{e}"));
+    Arc::new(grid).apply(&mut settings).expect("the grid fits");
+    settings.lighting = cumulo::Lighting::Paper;
+    if let Some(x) = sun_x {
+        settings.sun.position[0] = x;
+    }
+    let ours = over_transparency(gpu, &settings);
+    let theirs = physical_scenes::reference_coverage(name);
+    let silhouette: Vec<bool> = theirs
+        .iter()
+        .map(|&c| c > physical_scenes::CLOUD_COVERAGE)
+        .collect();
+    let pixels = silhouette.iter().filter(|&&s| s).count();
+    let mut by_coverage: Vec<usize> = (0..ours.len()).collect();
+    by_coverage.sort_by(|&a, &b| ours[b][3].total_cmp(&ours[a][3]));
+    let mut cloud = vec![false; ours.len()];
+    for &i in &by_coverage[..pixels] {
+        cloud[i] = true;
+    }
+    let width = physical_scenes::WIDTH as usize;
+    let centre = by_coverage[..pixels]
+        .iter()
+        .map(|&i| (i % width) as f64)
+        .sum::<f64>()
+        / pixels.max(1) as f64;
+    let mut sides = [(0.0f64, 0usize); 2];
+    for &i in &by_coverage[..pixels] {
+        let [r, g, b, a] = ours[i];
+        let side = usize::from((i % width) as f64 >= centre);
+        sides[side].0 += f64::from((0.2126 * r + 0.7152 * g + 0.0722 * b) / a.max(1e-3));
+        sides[side].1 += 1;
+    }
+    PaperGrid {
+        iou: common::iou(&cloud, &silhouette),
+        pixels,
+        sides: sides.map(|(sum, n)| sum / n.max(1) as f64),
+    }
+}
+
+/// The paper-lit grids' silhouettes against the path tracer's at the same area, each at least
+/// its record less 0.05 (measured on lavapipe: `vdb-noise` 0.746, its thin outlying wisps
+/// below `source.vdb_inside` and not drawn; `vdb-torus-back` 0.964).
+const PAPER_GRID_IOU: [(&str, f64); 2] = [("vdb-noise", 0.746), ("vdb-torus-back", 0.964)];
+
+/// OpenVDB grids in paper lighting (issue 30): the grid packed into billboards
+/// (`vdb/billboards.rs`), voxelized and lit from the sun as the paper's method lights any
+/// cloud. Each of the two VDB scenes stands where the path tracer's render of the same voxels
+/// does (the silhouettes' IoU at the same area, [`PAPER_GRID_IOU`]), and its lit side follows
+/// the sun: with the sun moved to either side (x = ±40), the side of the cloud toward it is the
+/// brighter, both ways, by at least a tenth of the mean (measured: see the printed lines).
+#[test]
+fn vdb_grids_in_paper_lighting_stand_as_the_grid_and_are_lit_from_the_sun() {
+    let gpu = gpu();
+    let mut failures = Vec::new();
+    for (name, record) in PAPER_GRID_IOU {
+        let m = paper_grid(&gpu, name, None);
+        eprintln!(
+            "{name} in paper lighting: silhouette IoU {:.3} over {} pixels",
+            m.iou, m.pixels
+        );
+        if m.iou < record - 0.05 {
+            failures.push(format!(
+                "{name}: silhouette IoU {:.3} (record {record})",
+                m.iou
+            ));
+        }
+        // The camera looks along +z: the world's +x is the image's left.
+        for (sun_x, lit) in [(40.0, 0), (-40.0, 1)] {
+            let sides = paper_grid(&gpu, name, Some(sun_x)).sides;
+            let lead = (sides[lit] - sides[1 - lit]) / (0.5 * (sides[0] + sides[1]));
+            eprintln!("{name}, the sun at x = {sun_x}: sides {sides:.4?}, the lit side {lead:+.3} of the mean");
+            if lead.is_nan() || lead < 0.1 {
+                failures.push(format!(
+                    "{name}, the sun at x = {sun_x}: the lit side leads by {lead:.3}"
+                ));
+            }
+        }
+    }
+    assert_no_wgpu_errors(&gpu);
+    assert!(failures.is_empty(), "{failures:?}");
+}
+
+/// `settings` drawn at the references' size over a transparent background, premultiplied, in
+/// linear RGBA: alpha is the clouds' coverage, in either lighting.
+fn over_transparency(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &cumulo::Settings,
+) -> Vec<[f32; 4]> {
+    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let (width, height) = (physical_scenes::WIDTH, physical_scenes::HEIGHT);
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+    let target =
+        cumulo::headless::OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
+    let camera = CameraMatrices::from_camera(
+        &cumulo::Camera::from(&settings.camera),
+        width as f32 / height as f32,
+    );
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    renderer
+        .render_frame(
+            &gpu.device,
+            &gpu.queue,
+            &mut encoder,
+            &FrameInputs {
+                target: target.target(),
+                camera,
+                time: 0.0,
+                scene_depth: None,
+                background: Background::Transparent(AlphaMode::Premultiplied),
+            },
+        )
+        .expect("frame");
+    gpu.queue.submit([encoder.finish()]);
+    renderer.after_submit();
+    common::linear_pixels(&gpu.read_texture(&target.texture, 0))
+}

@@ -256,6 +256,7 @@ fn web_page_loads_a_sphere_list_and_refuses_a_bad_one() {
             .map(|b| cumulo::settings::Billboard {
                 offset: [b.offset[0], b.offset[1], b.offset[2] + 1.5],
                 radius: b.radius * 0.8,
+                density: b.density,
             })
             .collect();
     let list = cumulo::spheres::SphereList::to_csv(&moved);

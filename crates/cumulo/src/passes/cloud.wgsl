@@ -21,10 +21,16 @@ struct VertexOutput {
     // Fades the billboard out as the near plane comes within a radius of its center, so that
     // a camera flying through the cloud sees no billboard pop when the near plane cuts it.
     @location(4) @interpolate(flat) near_fade: f32,
+    // The sphere's share of the cloud's density (`Billboard::density`): its opacity's share.
+    @location(5) @interpolate(flat) density: f32,
 }
 
 @vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f) -> VertexOutput {
+fn vs_main(
+    @builtin(vertex_index) vertex_index: u32,
+    @location(0) sphere: vec4f,
+    @location(1) density: f32,
+) -> VertexOutput {
     let corner = quad_corner(vertex_index);
     let world = sphere.xyz
         + sphere.w * (frame.camera_right.xyz * corner.x + frame.camera_up.xyz * corner.y);
@@ -35,6 +41,7 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
     out.center = sphere.xyz;
     out.radius = sphere.w;
     out.near_fade = near_fade(sphere.xyz, sphere.w);
+    out.density = density;
     return out;
 }
 
@@ -201,7 +208,7 @@ fn shade(in: VertexOutput) -> vec4f {
     } else {
         color = vec4f(1.0, 1.0, 1.0, s * visible);
     }
-    color.a *= in.near_fade;
+    color.a *= in.near_fade * in.density;
     color = vec4f(color.rgb * frame.paper_tint.rgb, color.a);
     return to_target(vec4f(through_air_paper(in, saturate(color.rgb)), saturate(color.a)));
 }

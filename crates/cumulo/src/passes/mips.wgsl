@@ -18,8 +18,8 @@ struct MipLevel {
 @group(0) @binding(0) var<storage, read_write> levels: array<u32>;
 @group(0) @binding(1) var<uniform> level: MipLevel;
 
-// Level 0: blue = 255 where a voxel is inside the body but not lit (the level's uniforms name
-// it as the destination).
+// Level 0: blue = the inside byte (the sphere's density, 255 for the cloud's own) where a voxel
+// is inside the body but not lit (the level's uniforms name it as the destination).
 @compute @workgroup_size(4, 4, 4)
 fn mark_body(@builtin(global_invocation_id) id: vec3u) {
     if any(id >= vec3u(level.destination_dim)) {
@@ -28,8 +28,9 @@ fn mark_body(@builtin(global_invocation_id) id: vec3u) {
     let word = level.destination_offset
         + (id.z * level.destination_dim + id.y) * level.destination_row_stride + id.x;
     let texel = levels[word];
-    let body = (texel & 0x0000ff00u) != 0u && (texel & 0x000000ffu) == 0u;
-    levels[word] = (texel & 0xff00ffffu) | select(0u, 0x00ff0000u, body);
+    let lit = (texel & 0x000000ffu) != 0u;
+    let body = select((texel & 0x0000ff00u) << 8u, 0u, lit);
+    levels[word] = (texel & 0xff00ffffu) | body;
 }
 
 @compute @workgroup_size(4, 4, 4)

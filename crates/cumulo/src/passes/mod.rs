@@ -135,13 +135,16 @@ pub(crate) fn shader_module(
     })
 }
 
-/// Billboard instances: one `vec4f` each, sphere center (world) and radius.
-pub(crate) const SPHERE_INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 1] =
-    wgpu::vertex_attr_array![0 => Float32x4];
+/// Billboard instances: a `vec4f` each, sphere center (world) and radius, then its density.
+pub(crate) const SPHERE_INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+    wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32];
+
+/// The bytes of one billboard instance ([`SPHERE_INSTANCE_ATTRIBUTES`]).
+pub(crate) const SPHERE_INSTANCE_BYTES: u64 = 20;
 
 pub(crate) fn sphere_instance_layout() -> wgpu::VertexBufferLayout<'static> {
     wgpu::VertexBufferLayout {
-        array_stride: 16,
+        array_stride: SPHERE_INSTANCE_BYTES,
         step_mode: wgpu::VertexStepMode::Instance,
         attributes: &SPHERE_INSTANCE_ATTRIBUTES,
     }

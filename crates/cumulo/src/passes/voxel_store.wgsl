@@ -7,3 +7,12 @@ fn mark_voxel(world: vec3f, bits: u32) {
         atomicOr(&volume_level0[word], bits);
     }
 }
+
+// Raises the voxel's word to `word_value` at least: its inside byte (`INSIDE_BITS`, shifted) to
+// the largest written, where the voxel holds no other bits.
+fn mark_inside(world: vec3f, word_value: u32) {
+    let word = voxel_word(world);
+    if word >= 0 {
+        atomicMax(&volume_level0[word], word_value);
+    }
+}

@@ -1,5 +1,6 @@
 // SPEC.md §1, pass 1: light-facing spherical billboards. Each fragment fills the chord of its
-// sphere with "inside" voxels and writes the sphere point nearest the light to the position
+// sphere with "inside" voxels (the inside byte is the sphere's density, 255 for the cloud's own,
+// the densest sphere's where spheres overlap) and writes the sphere point nearest the light to the position
 // map, with that point's own depth, so the depth test keeps the nearest sphere surface.
 
 struct VertexOutput {
@@ -7,10 +8,15 @@ struct VertexOutput {
     @location(0) world: vec3f,
     @location(1) @interpolate(flat) center: vec3f,
     @location(2) @interpolate(flat) radius: f32,
+    @location(3) @interpolate(flat) density: f32,
 }
 
 @vertex
-fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f) -> VertexOutput {
+fn vs_main(
+    @builtin(vertex_index) vertex_index: u32,
+    @location(0) sphere: vec4f,
+    @location(1) density: f32,
+) -> VertexOutput {
     let corner = quad_corner(vertex_index);
     let world = sphere.xyz
         + sphere.w * (frame.light_right.xyz * corner.x + frame.light_up.xyz * corner.y);
@@ -19,6 +25,7 @@ fn vs_main(@builtin(vertex_index) vertex_index: u32, @location(0) sphere: vec4f)
     out.world = world;
     out.center = sphere.xyz;
     out.radius = sphere.w;
+    out.density = density;
     return out;
 }
 
@@ -37,13 +44,15 @@ fn fs_main(in: VertexOutput) -> FragmentOutput {
     let half_chord = in.radius * s;
     let toward_light = -frame.light_direction.xyz;
     let nearest = in.world + toward_light * half_chord;
-    // Fill the chord: the cloud body.
+    // Fill the chord: the cloud body. The volume is clear before this pass (no lit bits yet), so
+    // the word's largest value is its largest inside byte.
+    let inside = u32(round(saturate(in.density) * 255.0)) << 8u;
     var t = 0.0;
     loop {
         if t >= 2.0 * half_chord {
             break;
         }
-        mark_voxel(nearest - toward_light * t, INSIDE_BITS);
+        mark_inside(nearest - toward_light * t, inside);
         t += frame.voxel_size;
     }
     let clip = frame.light_clip_from_world * vec4f(nearest, 1.0);

@@ -12,9 +12,12 @@
 //! blosc-compressed. Float grids, full or half (`saveFloatAsHalf`), of any node sizes; the
 //! transform a scale and a translation.
 
+mod billboards;
 mod blosc;
 
 use std::sync::Arc;
+
+pub use billboards::{MIN_RADIUS_CELLS, PACKING_CELLS};
 
 use crate::settings::{Lighting, Settings};
 
@@ -447,8 +450,9 @@ impl DensityGrid {
 
     /// Makes the grid the one cloud of `settings`: the volume's box the grid's world box times
     /// `source.vdb_scale` (unset: scaled to [`FIT_SIDE`]; centred on the volume's position with `source.vdb_centred`), drawn
-    /// in physical lighting (`lighting` becomes physical: paper lighting's voxelization of a
-    /// grid is not built) as σt = `physical.extinction` × the grid's values. Refused for a sky
+    /// in physical lighting (`lighting` becomes physical; set paper lighting after, and the
+    /// grid is drawn as its billboards, [`DensityGrid::billboards`]) as σt =
+    /// `physical.extinction` × the grid's values. Refused for a sky
     /// (`field.enabled`) and where the box would reach past ±20 world units from the volume's
     /// centre (the message gives the scale that fits).
     pub fn apply(self: &Arc<Self>, settings: &mut Settings) -> Result<(), VdbError> {
