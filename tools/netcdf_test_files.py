@@ -18,6 +18,16 @@ files the real tool wrote, not its own:
   projection_x_coordinate, 2.5 km apart), a Lambert conformal conic grid mapping, and 2D
   latitude and longitude beside them (auxiliary coordinates, not the grid's axes); its two
   northernmost rows of the east at 0.3.
+- lat-lon.nc: the front over dimensions named lat, lon and plev (pascals), latitudes from south
+  to north, as many models and tools write it: told apart by their units alone.
+- era5-packed.nc: as the Climate Data Store wrote ERA5 before 2024 (NETCDF3_64BIT_OFFSET, cc and
+  clwc packed as shorts with scale_factor and add_offset, _FillValue and missing_value -32767),
+  on a global grid of 5 degrees (longitudes 0 to 355, latitudes 90 to -90) and three levels:
+  a front across the prime meridian, cc 0.1 from 340 to 355 degrees east and 0.8 from 0 to 20
+  at 700 hPa, 1000 hPa missing (below the ground) over the front's eastern part.
+- era5-cds.nc: as the Climate Data Store writes ERA5 since 2024 (NETCDF4, zlib-compressed
+  float32, dimensions valid_time and pressure_level listed from the ground up, _FillValue NaN):
+  depth.nc's two depths, 300 hPa over the west missing (NaN, the declared fill value).
 
     /usr/bin/python3 tools/netcdf_test_files.py
 """
@@ -97,6 +107,120 @@ def projected(name, cc):
     d.close()
 
 
+def era5_packed(name):
+    d = netCDF4.Dataset(OUT / name, "w", format="NETCDF3_64BIT_OFFSET")
+    lats = np.arange(90.0, -90.1, -5.0)
+    lons = np.arange(0.0, 360.0, 5.0)
+    levels = [700, 850, 1000]
+    d.createDimension("longitude", len(lons))
+    d.createDimension("latitude", len(lats))
+    d.createDimension("level", len(levels))
+    d.createDimension("time", None)
+    lon = d.createVariable("longitude", "f4", ("longitude",))
+    lon.units = "degrees_east"
+    lon.long_name = "longitude"
+    lat = d.createVariable("latitude", "f4", ("latitude",))
+    lat.units = "degrees_north"
+    lat.long_name = "latitude"
+    lev = d.createVariable("level", "i4", ("level",))
+    lev.units = "millibars"
+    lev.long_name = "pressure_level"
+    time = d.createVariable("time", "i4", ("time",))
+    time.units = "hours since 1900-01-01 00:00:00.0"
+    time.calendar = "gregorian"
+    lon[:] = lons
+    lat[:] = lats
+    lev[:] = levels
+    time[:] = [1078500]
+    cc = np.zeros((1, len(levels), len(lats), len(lons)))
+    clwc = np.zeros_like(cc)
+    west = (lons >= 340.0) & (lons <= 355.0)
+    east = lons <= 20.0
+    band = (lats <= 60.0) & (lats >= 30.0)
+    cc[0, 0][np.ix_(band, west)] = 0.1
+    cc[0, 0][np.ix_(band, east)] = 0.8
+    clwc[0, 0][np.ix_(band, east)] = 0.8 * 2e-4
+    missing = np.zeros(cc.shape, bool)
+    missing[0, 2][np.ix_(band, east)] = True  # below the ground: no value
+    for short_name, long_name, units, values in [
+        ("cc", "Fraction of cloud cover", "(0 - 1)", cc),
+        ("clwc", "Specific cloud liquid water content", "kg kg**-1", clwc),
+    ]:
+        var = d.createVariable(
+            short_name, "i2", ("time", "level", "latitude", "longitude"), fill_value=-32767
+        )
+        var.missing_value = np.int16(-32767)
+        var.units = units
+        var.long_name = long_name
+        # The CDS's packing: the values' range over the shorts' (-32766 to 32767, a step
+        # spare so that rounding cannot overflow).
+        low, high = float(values.min()), float(values.max())
+        var.scale_factor = (high - low) / (2**16 - 4)
+        var.add_offset = low + 32766 * var.scale_factor
+        var.set_auto_maskandscale(True)
+        var[:] = np.ma.masked_array(values, mask=missing)
+    d.close()
+
+
+def era5_cds(name, depth, water, levels):
+    d = netCDF4.Dataset(OUT / name, "w", format="NETCDF4")
+    _, nlev, nlat, nlon = depth.shape
+    d.createDimension("valid_time", 1)
+    d.createDimension("pressure_level", nlev)
+    d.createDimension("latitude", nlat)
+    d.createDimension("longitude", nlon)
+    time = d.createVariable("valid_time", "i8", ("valid_time",))
+    time.units = "seconds since 1970-01-01"
+    time.standard_name = "time"
+    level = d.createVariable("pressure_level", "f8", ("pressure_level",))
+    level.units = "hPa"
+    level.standard_name = "air_pressure"
+    lat = d.createVariable("latitude", "f8", ("latitude",))
+    lat.units = "degrees_north"
+    lat.standard_name = "latitude"
+    lon = d.createVariable("longitude", "f8", ("longitude",))
+    lon.units = "degrees_east"
+    lon.standard_name = "longitude"
+    time[:] = [1700000000]
+    # The CDS lists the levels from the ground up (1000 hPa first), depth.nc from the top down.
+    level[:] = levels[::-1]
+    lat[:] = np.linspace(50.0, 43.0, nlat)
+    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    dims = ("valid_time", "pressure_level", "latitude", "longitude")
+    for short_name, units, values in [("cc", "(0 - 1)", depth), ("clwc", "kg kg**-1", water)]:
+        var = d.createVariable(short_name, "f4", dims, zlib=True, complevel=1, fill_value=np.nan)
+        var.units = units
+        ground_up = values[:, ::-1].copy()
+        # No value at 300 hPa (the last level) over the west: the fill value, NaN.
+        ground_up[0, -1, :, : nlon // 2] = np.nan
+        var[:] = ground_up
+    d.close()
+
+
+def lat_lon(name, cc):
+    """The front as many models and tools write it: dimensions lat and lon (not ERA5's names),
+    told apart only by their units."""
+    d = netCDF4.Dataset(OUT / name, "w", format="NETCDF4")
+    _, nlev, nlat, nlon = cc.shape
+    d.createDimension("time", 1)
+    d.createDimension("plev", nlev)
+    d.createDimension("lat", nlat)
+    d.createDimension("lon", nlon)
+    lat = d.createVariable("lat", "f8", ("lat",))
+    lat.units = "degrees_north"
+    lon = d.createVariable("lon", "f8", ("lon",))
+    lon.units = "degrees_east"
+    lev = d.createVariable("plev", "f8", ("plev",))
+    lev.units = "Pa"
+    lat[:] = np.linspace(43.0, 50.0, nlat)  # south to north, as CMIP writes it
+    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    lev[:] = [70000.0, 85000.0, 92500.0][:nlev]
+    var = d.createVariable("cc", "f4", ("time", "plev", "lat", "lon"))
+    var.units = "1"
+    var[:] = cc[:, :, ::-1, :]
+    d.close()
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
     front = np.zeros((1, 3, 8, 16), np.float32)
@@ -128,6 +252,9 @@ def main():
     north = front[0].copy()
     north[1, -2:, 8:] = 0.3
     projected("projected.nc", north)
+    lat_lon("lat-lon.nc", front)
+    era5_packed("era5-packed.nc")
+    era5_cds("era5-cds.nc", depth, water, levels)
 
 
 if __name__ == "__main__":

@@ -272,12 +272,8 @@ fn water_extinction(
             }
         };
         let grams = units.trim().starts_with('g');
-        let values: Vec<f64> = file
-            .read_variable_as_f64(variable)
-            .map_err(|e| format!("{variable} could not be read ({e})"))?
-            .iter()
-            .copied()
-            .collect();
+        let (values, step) =
+            decoded(file, found).map_err(|e| format!("{variable} could not be read ({e})"))?;
         if values.len() < levels * plane {
             return Err(format!(
                 "{variable} has {} values, the cloud fraction {} a time",
@@ -287,12 +283,14 @@ fn water_extinction(
         }
         let radius = f64::from(radius_um) * 1e-6;
         for (at, &q) in values[..levels * plane].iter().enumerate() {
-            if !(q.is_finite() && q >= 0.0) {
+            // A packed content may read a step below 0.
+            if !(q.is_finite() && q >= -step) {
                 return Err(format!(
                     "{variable} at level {} is {q}; allowed: finite, at least 0",
                     at / plane
                 ));
             }
+            let q = q.max(0.0);
             let content = if per_kg_of_air {
                 q * standard_air_density(heights[at / plane])
             } else if grams {
@@ -350,12 +348,51 @@ fn level_spans(heights: &[f64]) -> Vec<(f64, f64)> {
     spans
 }
 
+/// A variable's values as CF decodes them (`scale_factor` and `add_offset` applied), and what
+/// they may be off by: a packed variable's step (its `scale_factor`), else 0. Values the file
+/// declares missing (`_FillValue`, `missing_value`, outside `valid_min`, `valid_max` or
+/// `valid_range`) read as 0, no cloud and no water: ERA5's levels below the ground, another
+/// model's points outside its domain. A NaN the file does not declare missing stays NaN, and
+/// the checks refuse it.
+fn decoded(
+    file: &netcdf_reader::NcFile,
+    variable: &netcdf_reader::NcVariable,
+) -> Result<(Vec<f64>, f64), netcdf_reader::Error> {
+    let name = variable.name();
+    let raw = file.read_variable_as_f64(name)?;
+    let masked = file.read_variable_unpacked_masked(name)?;
+    let number = |key: &str| variable.attribute(key).and_then(|a| a.value.as_f64());
+    let nan_declared = [number("_FillValue"), number("missing_value")]
+        .into_iter()
+        .flatten()
+        .any(f64::is_nan);
+    let values = raw
+        .iter()
+        .zip(masked.iter())
+        .map(|(&raw, &value)| {
+            let declared = !raw.is_nan() || nan_declared;
+            if value.is_nan() && declared {
+                0.0
+            } else {
+                value
+            }
+        })
+        .collect();
+    Ok((values, number("scale_factor").map_or(0.0, f64::abs)))
+}
+
+/// A coordinate variable's values, as CF decodes them.
+fn coordinate(file: &netcdf_reader::NcFile, name: &str) -> Result<Vec<f64>, netcdf_reader::Error> {
+    Ok(file.read_variable_unpacked(name)?.iter().copied().collect())
+}
+
 /// The weather map of a NetCDF file's cloud fraction (module docs): coverage, and kind and
-/// height where the file gives its levels' heights, over the
-/// region `params` gives (or the file's grid), sampled bilinearly onto a square map of the
-/// grid's larger side (at most 1024). Refused, naming `name`, where the file does not read,
-/// lacks a variable (listing those it has), has the wrong dimensions, holds a fraction that
-/// is not a finite number in [0, 1], or levels whose units or values are not heights.
+/// height where the file gives its levels' heights, over the region `params` gives (or the
+/// file's grid), sampled bilinearly onto a square map of the grid's larger side (at most
+/// 1024). Values are read as CF decodes them (packed shorts unpacked, declared missing values
+/// as no cloud). Refused, naming `name`, where the file does not read, lacks a variable
+/// (listing those it has), has the wrong dimensions, holds a fraction that is not a finite
+/// number in [0, 1], levels whose units or values are not heights, or a region off its grid.
 pub fn weather_map(
     name: &str,
     bytes: &[u8],
@@ -420,7 +457,35 @@ pub fn weather_map(
     let projected = (2..=4).contains(&n)
         && standard_name(&dims[n - 2].0) == "projection_y_coordinate"
         && standard_name(&dims[n - 1].0) == "projection_x_coordinate";
-    let (north_axis, east_axis) = if projected {
+    // Or the fraction's last two dimensions' coordinates say they are latitude and longitude
+    // (CF's standard names, or units of degrees north and east), whatever their names.
+    let units_of = |dim: &str| {
+        variables
+            .iter()
+            .find(|v| v.name() == dim)
+            .and_then(|v| v.attribute("units"))
+            .and_then(|a| a.value.as_string())
+            .unwrap_or_default()
+    };
+    let says = |dim: &str, standard: &str, units: &[&str]| {
+        standard_name(dim) == standard || units.contains(&units_of(dim).trim())
+    };
+    let named = |dim: &str| variables.iter().any(|v| v.name() == dim);
+    let geographic = (2..=4).contains(&n)
+        && !(dims[n - 2].0 == params.latitude && dims[n - 1].0 == params.longitude)
+        && named(&dims[n - 2].0)
+        && named(&dims[n - 1].0)
+        && says(
+            &dims[n - 2].0,
+            "latitude",
+            &["degrees_north", "degree_north", "degrees_N"],
+        )
+        && says(
+            &dims[n - 1].0,
+            "longitude",
+            &["degrees_east", "degree_east", "degrees_E"],
+        );
+    let (north_axis, east_axis) = if projected || geographic {
         (dims[n - 2].0.clone(), dims[n - 1].0.clone())
     } else {
         find(&params.latitude, "field.weather.netcdf.latitude")?;
@@ -444,11 +509,10 @@ pub fn weather_map(
             params.cloud_fraction
         )));
     }
-    let read = |variable: &str| file.read_variable_as_f64(variable).map_err(unreadable);
-    let values = read(&params.cloud_fraction)?;
-    let values: Vec<f64> = values.iter().copied().collect();
-    let latitudes: Vec<f64> = read(&north_axis)?.iter().copied().collect();
-    let longitudes: Vec<f64> = read(&east_axis)?.iter().copied().collect();
+    let read = |variable: &str| coordinate(&file, variable).map_err(unreadable);
+    let (values, step) = decoded(&file, fraction).map_err(unreadable)?;
+    let latitudes: Vec<f64> = read(&north_axis)?;
+    let longitudes: Vec<f64> = read(&east_axis)?;
     if latitudes.len() != rows || longitudes.len() != columns {
         return Err(content(format!(
             "{} and {} have {} and {} values, the grid {rows} x {columns}",
@@ -469,12 +533,22 @@ pub fn weather_map(
             )));
         }
     }
-    // The first time's levels: every fraction checked, then each column's cover.
+    // The first time's levels: every fraction checked (a packed one within its step, and a
+    // float's rounding, of [0, 1], then clamped), then each column's cover.
     let plane = rows * columns;
-    let first = &values[..levels * plane];
+    if values.len() < levels * plane {
+        return Err(content(format!(
+            "{} has {} values, fewer than its dimensions' {}",
+            params.cloud_fraction,
+            values.len(),
+            levels * plane
+        )));
+    }
+    let slack = step + 1e-6;
+    let first: Vec<f64> = values[..levels * plane].to_vec();
     if let Some(at) = first
         .iter()
-        .position(|v| !(v.is_finite() && (0.0..=1.0).contains(v)))
+        .position(|v| !(v.is_finite() && (-slack..=1.0 + slack).contains(v)))
     {
         let (level, row, col) = (at / plane, at % plane / columns, at % columns);
         return Err(content(format!(
@@ -487,13 +561,24 @@ pub fn weather_map(
             first[at]
         )));
     }
+    let first: Vec<f64> = first.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+    let first = first.as_slice();
     let cover: Vec<f32> = (0..plane)
         .map(|i| column_cover((0..levels).map(|level| first[level * plane + i] as f32)))
         .collect();
     // Each column's kind and height from its cloud depth, where the file has its levels, and
     // its clouds' extinction where it has their water.
     let mut extinction: Option<Vec<f64>> = None;
-    let level_variable = variables.iter().find(|v| v.name() == params.level);
+    // The levels' coordinate: the one the settings name, else the fraction's level dimension's
+    // own (ERA5 from the Climate Data Store since 2024 calls it `pressure_level`).
+    let level_variable = variables
+        .iter()
+        .find(|v| v.name() == params.level)
+        .or_else(|| {
+            (n >= 3)
+                .then(|| variables.iter().find(|v| v.name() == dims[n - 3].0))
+                .flatten()
+        });
     let shape: Option<Vec<[f32; 3]>> = match level_variable.filter(|_| n >= 3) {
         None => None,
         Some(variable) => {
@@ -505,17 +590,17 @@ pub fn weather_map(
             } else {
                 params.level_units.clone()
             };
-            let values: Vec<f64> = read(&params.level)?.iter().copied().collect();
+            let level_name = variable.name();
+            let values: Vec<f64> = read(level_name)?;
             if values.len() != levels {
                 return Err(content(format!(
-                    "{} has {} values, {} {levels} levels",
-                    params.level,
+                    "{level_name} has {} values, {} {levels} levels",
                     values.len(),
                     params.cloud_fraction
                 )));
             }
             let heights = level_heights(&values, &units)
-                .map_err(|why| content(format!("the levels {}: {why}", params.level)))?;
+                .map_err(|why| content(format!("the levels {level_name}: {why}")))?;
             if !(params.cloudy > 0.0 && params.cloudy <= 1.0) {
                 return Err(content(format!(
                     "field.weather.netcdf.cloudy = {}; allowed: (0, 1]",
@@ -579,6 +664,26 @@ pub fn weather_map(
             "field.weather.netcdf.region = {region:?}; allowed: west < east and south < north"
         )));
     }
+    // A grid whose longitudes go all the way round (a spacing apart, 0 to 359.75 as ERA5's)
+    // wraps: a region across its seam (the prime meridian for 0 to 360) reads both sides.
+    let extent = |v: &[f64]| {
+        let (low, high) = (v[0].min(v[v.len() - 1]), v[0].max(v[v.len() - 1]));
+        let half = 0.5 * (high - low) / (v.len() - 1) as f64;
+        (low, high, half)
+    };
+    let (lon_low, lon_high, lon_half) = extent(&longitudes);
+    let wraps = !projected
+        && longitudes[columns - 1] > longitudes[0]
+        && (lon_high - lon_low + 2.0 * lon_half - 360.0).abs() < lon_half;
+    let (lat_low, lat_high, lat_half) = extent(&latitudes);
+    let off_east = !wraps && (east <= lon_low - lon_half || west >= lon_high + lon_half);
+    if off_east || north <= lat_low - lat_half || south >= lat_high + lat_half {
+        return Err(content(format!(
+            "field.weather.netcdf.region = {region:?} lies off the grid, whose {east_axis} run \
+             from {lon_low} to {lon_high} and {north_axis} from {lat_low} to {lat_high}; \
+             allowed: a region that overlaps it, in its coordinates"
+        )));
+    }
     // The map: its first row at the north, its first column at the west, each texel centre
     // read between the grid's points bilinearly (clamped at the grid's edges).
     let side = rows.max(columns).clamp(2, MAX_SIDE);
@@ -588,10 +693,25 @@ pub fn weather_map(
             .map(|k| fractional_index(v, from + (to - from) * (k as f64 + 0.5) / side as f64))
             .collect()
     };
-    let (row_at, column_at) = (
-        along(&latitudes, north, south),
-        along(&longitudes, west, east),
-    );
+    let row_at = along(&latitudes, north, south);
+    let column_at: Vec<f64> = if wraps {
+        // Each texel's longitude taken round into the grid's turn; past its last point, the
+        // way to its first point one turn on (the seam's cell).
+        (0..side)
+            .map(|k| {
+                let x = west + (east - west) * (k as f64 + 0.5) / side as f64;
+                let x = lon_low + (x - lon_low).rem_euclid(360.0);
+                if x > lon_high {
+                    let t = (x - lon_high) / (lon_low + 360.0 - lon_high);
+                    (columns - 1) as f64 + t.min(1.0 - 1e-9)
+                } else {
+                    fractional_index(&longitudes, x)
+                }
+            })
+            .collect()
+    } else {
+        along(&longitudes, west, east)
+    };
     let channels = if shape.is_some() { 3 } else { 1 };
     let mut map = Vec::with_capacity(side * side * channels);
     let mut texel_extinction = Vec::new();
@@ -614,7 +734,11 @@ pub fn weather_map(
         let r1 = (r0 + 1).min(rows - 1);
         for &c in &column_at {
             let (c0, tc) = (c.floor() as usize, (c - c.floor()) as f32);
-            let c1 = (c0 + 1).min(columns - 1);
+            let c1 = if wraps {
+                (c0 + 1) % columns
+            } else {
+                (c0 + 1).min(columns - 1)
+            };
             let corners = [
                 (r0 * columns + c0, (1.0 - tr) * (1.0 - tc)),
                 (r0 * columns + c1, (1.0 - tr) * tc),
@@ -1038,6 +1162,103 @@ mod tests {
         let map = weather_map("depth.nc", &file("depth.nc"), &params).expect("metres");
         let kind = map.sample(0.8, 0.5).kind.expect("a kind");
         assert!(kind < 0.01, "kind {kind}");
+    }
+
+    /// ERA5 as the Climate Data Store wrote it before 2024 (netCDF4-python's era5-packed.nc:
+    /// classic 64-bit offset, cc and clwc packed as shorts with scale_factor and add_offset,
+    /// fill value −32767, a global grid of 5 degrees, longitudes 0 to 355): unpacked, a region
+    /// across the prime meridian reads the front on both sides of the seam, 0.1 in the west
+    /// (340 to 355 degrees east) and 0.8 in the east (0 to 20) within a packing step, the
+    /// east's extinction Stephens' for 2e-4 kg kg⁻¹ in cloud at 700 hPa (the test's own
+    /// standard atmosphere) within 10⁻³; and a region off the grid's latitudes is refused
+    /// naming the grid's range.
+    #[test]
+    fn an_era5_file_packed_as_the_cds_wrote_it_reads_across_the_prime_meridian() {
+        let params = NetcdfParams {
+            region: vec![-20.0, 30.0, 20.0, 60.0],
+            ..NetcdfParams::default()
+        };
+        let bytes = file("era5-packed.nc");
+        let map = weather_map("era5-packed.nc", &bytes, &params).expect("reads");
+        let (west, east) = (mean(&map, 0.05..0.35), mean(&map, 0.55..0.95));
+        assert!(
+            (west - 0.1).abs() < 1e-4 && (east - 0.8).abs() < 1e-4,
+            "west {west}, east {east}"
+        );
+        let metres = |hpa: f64| 44_330.8 * (1.0 - (hpa / 1013.25f64).powf(0.190_263));
+        let air = |hpa: f64| hpa * 100.0 / (287.05 * (288.15 - 0.0065 * metres(hpa)));
+        let want = 3.0 * 2e-4 * air(700.0) / (2.0 * 1000.0 * 10e-6);
+        let got = f64::from(map.sample(0.75, 0.5).extinction.expect("an extinction"));
+        assert!((got / want - 1.0).abs() < 1e-3, "{got} per metre, {want}");
+        // The default region, the whole globe: the front in its place, 340 to 20 degrees east
+        // at the map's two ends.
+        let globe = weather_map("era5-packed.nc", &bytes, &NetcdfParams::default()).expect("globe");
+        let at = |lon: f32, lat: f32| {
+            let u = (lon + 2.5) / 360.0;
+            let v = (92.5 - lat) / 185.0;
+            globe.sample(u, v).coverage
+        };
+        for (lon, lat, want) in [(350.0, 45.0, 0.1), (10.0, 45.0, 0.8), (180.0, 45.0, 0.0)] {
+            let got = at(lon, lat);
+            assert!(
+                (got - want).abs() < 1e-4,
+                "at {lon} E, {lat} N: {got}, the file {want}"
+            );
+        }
+        let off = NetcdfParams {
+            region: vec![0.0, 95.0, 10.0, 99.0],
+            ..NetcdfParams::default()
+        };
+        let message = weather_map("era5-packed.nc", &bytes, &off)
+            .expect_err("off the grid")
+            .to_string();
+        for word in ["era5-packed.nc", "off the grid", "latitude", "-90 to 90"] {
+            assert!(message.contains(word), "{message:?} lacks {word:?}");
+        }
+    }
+
+    /// The front over dimensions named lat, lon and plev (netCDF4-python's lat-lon.nc, the
+    /// latitudes south to north, the levels in pascals): the default settings (which name
+    /// latitude, longitude and level) read the axes by their units and the levels by the
+    /// fraction's dimension, and the map is the front's, texel for texel.
+    #[test]
+    fn latitude_and_longitude_are_found_by_their_units_whatever_their_names() {
+        let params = NetcdfParams::default();
+        let named = weather_map("lat-lon.nc", &file("lat-lon.nc"), &params).expect("reads");
+        let front = weather_map("front-nc4.nc", &file("front-nc4.nc"), &params).expect("front");
+        for v in [0.1f32, 0.5, 0.9] {
+            for u in [0.05f32, 0.3, 0.7, 0.95] {
+                let (a, b) = (named.sample(u, v), front.sample(u, v));
+                assert!(
+                    (a.coverage - b.coverage).abs() < 1e-6,
+                    "at ({u}, {v}): {a:?} {b:?}"
+                );
+                assert_eq!((a.kind, a.height), (b.kind, b.height), "at ({u}, {v})");
+            }
+        }
+    }
+
+    /// ERA5 as the Climate Data Store writes it since 2024 (netCDF4-python's era5-cds.nc:
+    /// NetCDF-4, zlib-compressed floats, dimensions valid_time and pressure_level, the levels
+    /// from the ground up, a fill value of NaN over the west at 300 hPa): with the default
+    /// settings (which name `level`) the levels are found as the fraction's level dimension's
+    /// coordinate, the missing values read as no cloud, and the map is depth.nc's, texel for
+    /// texel.
+    #[test]
+    fn era5_as_the_cds_writes_it_since_2024_reads_with_the_default_settings() {
+        let params = NetcdfParams::default();
+        let cds = weather_map("era5-cds.nc", &file("era5-cds.nc"), &params).expect("reads");
+        let depth = weather_map("depth.nc", &file("depth.nc"), &params).expect("depth.nc");
+        assert_eq!(cds.side(), depth.side());
+        let mut checked = 0;
+        for v in [0.1f32, 0.5, 0.9] {
+            for u in [0.05f32, 0.2, 0.45, 0.55, 0.8, 0.95] {
+                let (a, b) = (cds.sample(u, v), depth.sample(u, v));
+                assert_eq!(a, b, "at ({u}, {v})");
+                checked += usize::from(a.kind.is_some());
+            }
+        }
+        assert_eq!(checked, 18, "the levels were not read");
     }
 
     /// ERA5's specific cloud liquid water in netCDF4-python's depth file (in cloud 1e-4 kg/kg
