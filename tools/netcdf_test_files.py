@@ -18,6 +18,7 @@ files the real tool wrote, not its own:
   projection_x_coordinate, 2.5 km apart), a Lambert conformal conic grid mapping, and 2D
   latitude and longitude beside them (auxiliary coordinates, not the grid's axes); its two
   northernmost rows of the east at 0.3.
+- tcc-front.nc: the front as ERA5's single-level total cloud cover (tcc, no levels).
 - lat-lon.nc: the front over dimensions named lat, lon and plev (pascals), latitudes from south
   to north, as many models and tools write it: told apart by their units alone.
 - era5-packed.nc: as the Climate Data Store wrote ERA5 before 2024 (NETCDF3_64BIT_OFFSET, cc and
@@ -221,6 +222,27 @@ def lat_lon(name, cc):
     d.close()
 
 
+def total_cover(name, tcc):
+    """ERA5's single-level total cloud cover (tcc over time x latitude x longitude): no levels,
+    so no kinds, heights or bases."""
+    d = netCDF4.Dataset(OUT / name, "w", format="NETCDF4")
+    _, nlat, nlon = tcc.shape
+    d.createDimension("time", 1)
+    d.createDimension("latitude", nlat)
+    d.createDimension("longitude", nlon)
+    lat = d.createVariable("latitude", "f4", ("latitude",))
+    lat.units = "degrees_north"
+    lon = d.createVariable("longitude", "f4", ("longitude",))
+    lon.units = "degrees_east"
+    lat[:] = np.linspace(50.0, 43.0, nlat)
+    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    var = d.createVariable("tcc", "f4", ("time", "latitude", "longitude"))
+    var.units = "(0 - 1)"
+    var.long_name = "Total cloud cover"
+    var[:] = tcc
+    d.close()
+
+
 def main():
     OUT.mkdir(parents=True, exist_ok=True)
     front = np.zeros((1, 3, 8, 16), np.float32)
@@ -253,6 +275,7 @@ def main():
     north[1, -2:, 8:] = 0.3
     projected("projected.nc", north)
     lat_lon("lat-lon.nc", front)
+    total_cover("tcc-front.nc", front[:, 1])
     era5_packed("era5-packed.nc")
     era5_cds("era5-cds.nc", depth, water, levels)
 

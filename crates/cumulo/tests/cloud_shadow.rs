@@ -195,11 +195,7 @@ fn medium(gpu: &GpuContext, renderer: &Renderer, settings: &Settings) -> Box<dyn
     if settings.lighting == Lighting::Physical {
         let grid = renderer.density_texture().expect("physical grid");
         let dim = grid.width();
-        let values: Vec<f32> = gpu
-            .read_texture(grid, 0)
-            .chunks_exact(2)
-            .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-            .collect();
+        let values = common::read_f16_texture(gpu, grid);
         Box::new(move |uvw| {
             trilinear(dim, uvw, |[x, y, z]| {
                 values[((z * dim + y) * dim + x) as usize]

@@ -244,11 +244,7 @@ fn a_spheres_density_scales_its_physical_body() {
     render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
     let grid = renderer.density_texture().expect("physical grid");
     let dim = grid.width();
-    let values: Vec<f32> = gpu
-        .read_texture(grid, 0)
-        .chunks_exact(2)
-        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-        .collect();
+    let values = common::read_f16_texture(&gpu, grid);
     assert_no_wgpu_errors(&gpu);
     let (low, high) = (
         glam::Vec3::from(settings.volume.bounds_min),
@@ -450,11 +446,8 @@ fn light_volume_matches_cpu_cone_trace_at_voxel_centers() {
     settings.cone_trace.lod_offset = 0.5;
     settings.cone_trace.body = 31.0 / 255.0;
     let (gpu, renderer, levels) = voxelized_on_gpu(&settings);
-    let bytes = gpu.read_texture(renderer.light_volume_texture().expect("one cloud"), 0);
-    let gpu_values: Vec<f32> = bytes
-        .chunks_exact(2)
-        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-        .collect();
+    let gpu_values =
+        common::read_f16_texture(&gpu, renderer.light_volume_texture().expect("one cloud"));
     let camera = Camera::from(&settings.camera);
     let uniforms = FrameUniforms::new(&settings, &camera, 64.0 / 36.0, 0.0, false);
     let cpu = LightVolumeLevel::trace(&uniforms, &levels);

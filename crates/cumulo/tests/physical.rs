@@ -719,7 +719,12 @@ fn paper_grid(gpu: &cumulo::headless::GpuContext, name: &str, sun_x: Option<f32>
     if let Some(x) = sun_x {
         settings.sun.position[0] = x;
     }
-    let ours = over_transparency(gpu, &settings);
+    let (width, height) = (physical_scenes::WIDTH, physical_scenes::HEIGHT);
+    let camera = cumulo::CameraMatrices::from_camera(
+        &cumulo::Camera::from(&settings.camera),
+        width as f32 / height as f32,
+    );
+    let ours = common::over_transparency(gpu, &settings, camera, width, height);
     let theirs = physical_scenes::reference_coverage(name);
     let silhouette: Vec<bool> = theirs
         .iter()
@@ -793,40 +798,4 @@ fn vdb_grids_in_paper_lighting_stand_as_the_grid_and_are_lit_from_the_sun() {
     }
     assert_no_wgpu_errors(&gpu);
     assert!(failures.is_empty(), "{failures:?}");
-}
-
-/// `settings` drawn at the references' size over a transparent background, premultiplied, in
-/// linear RGBA: alpha is the clouds' coverage, in either lighting.
-fn over_transparency(
-    gpu: &cumulo::headless::GpuContext,
-    settings: &cumulo::Settings,
-) -> Vec<[f32; 4]> {
-    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
-    let format = wgpu::TextureFormat::Rgba16Float;
-    let (width, height) = (physical_scenes::WIDTH, physical_scenes::HEIGHT);
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
-    let target =
-        cumulo::headless::OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
-    let camera = CameraMatrices::from_camera(
-        &cumulo::Camera::from(&settings.camera),
-        width as f32 / height as f32,
-    );
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    renderer
-        .render_frame(
-            &gpu.device,
-            &gpu.queue,
-            &mut encoder,
-            &FrameInputs {
-                target: target.target(),
-                camera,
-                time: 0.0,
-                scene_depth: None,
-                background: Background::Transparent(AlphaMode::Premultiplied),
-            },
-        )
-        .expect("frame");
-    gpu.queue.submit([encoder.finish()]);
-    renderer.after_submit();
-    common::linear_pixels(&gpu.read_texture(&target.texture, 0))
 }

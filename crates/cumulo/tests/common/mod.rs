@@ -221,17 +221,33 @@ pub fn top_down_coverage(
     side: f32,
     pixels: u32,
 ) -> Vec<f32> {
-    use cumulo::headless::OffscreenTarget;
-    use cumulo::{AlphaMode, Background, CameraMatrices, FrameInputs, Renderer};
     use glam::{Mat4, Vec3};
-    let format = wgpu::TextureFormat::Rgba16Float;
-    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
-    let target = OffscreenTarget::new(&gpu.device, pixels, pixels, format).expect("target");
     let half = side / 2.0;
-    let camera = CameraMatrices {
+    let camera = cumulo::CameraMatrices {
         view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
         clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
     };
+    over_transparency(gpu, settings, camera, pixels, pixels)
+        .iter()
+        .map(|p| p[3])
+        .collect()
+}
+
+/// One frame of `settings` seen by `camera` at `width` x `height`, the clouds alone over a
+/// transparent background, premultiplied, in linear RGBA: alpha is their coverage (1 −
+/// transmittance), in either lighting.
+pub fn over_transparency(
+    gpu: &cumulo::headless::GpuContext,
+    settings: &Settings,
+    camera: cumulo::CameraMatrices,
+    width: u32,
+    height: u32,
+) -> Vec<[f32; 4]> {
+    use cumulo::headless::OffscreenTarget;
+    use cumulo::{AlphaMode, Background, FrameInputs};
+    let format = wgpu::TextureFormat::Rgba16Float;
+    let mut renderer = Renderer::new(&gpu.device, &gpu.queue, format, settings).expect("renderer");
+    let target = OffscreenTarget::new(&gpu.device, width, height, format).expect("target");
     let mut encoder = gpu.device.create_command_encoder(&Default::default());
     renderer
         .render_frame(
@@ -251,5 +267,14 @@ pub fn top_down_coverage(
     renderer.after_submit();
     let bytes = gpu.read_texture(&target.texture, 0);
     assert_no_wgpu_errors(gpu);
-    linear_pixels(&bytes).iter().map(|p| p[3]).collect()
+    linear_pixels(&bytes)
+}
+
+/// Level 0 of a texture of one 16-bit float a texel (the extinction grid, the light volume),
+/// read back from the GPU.
+pub fn read_f16_texture(gpu: &cumulo::headless::GpuContext, texture: &wgpu::Texture) -> Vec<f32> {
+    gpu.read_texture(texture, 0)
+        .chunks_exact(2)
+        .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+        .collect()
 }
