@@ -41,6 +41,16 @@ import numpy as np
 OUT = Path(__file__).resolve().parent.parent / "crates/cumulo/tests/weather"
 
 
+def axis(d, name, dtype, dims, units, values, **attributes):
+    """A coordinate variable of `d`: its units, then `attributes`, then its values."""
+    var = d.createVariable(name, dtype, dims)
+    var.units = units
+    for key, value in attributes.items():
+        setattr(var, key, value)
+    var[:] = values
+    return var
+
+
 def era5_like(name, fmt, cc, levels, clwc=None):
     d = netCDF4.Dataset(OUT / name, "w", format=fmt)
     _, nlev, nlat, nlon = cc.shape
@@ -170,23 +180,15 @@ def era5_cds(name, depth, water, levels):
     d.createDimension("pressure_level", nlev)
     d.createDimension("latitude", nlat)
     d.createDimension("longitude", nlon)
-    time = d.createVariable("valid_time", "i8", ("valid_time",))
-    time.units = "seconds since 1970-01-01"
-    time.standard_name = "time"
-    level = d.createVariable("pressure_level", "f8", ("pressure_level",))
-    level.units = "hPa"
-    level.standard_name = "air_pressure"
-    lat = d.createVariable("latitude", "f8", ("latitude",))
-    lat.units = "degrees_north"
-    lat.standard_name = "latitude"
-    lon = d.createVariable("longitude", "f8", ("longitude",))
-    lon.units = "degrees_east"
-    lon.standard_name = "longitude"
-    time[:] = [1700000000]
+    axis(d, "valid_time", "i8", ("valid_time",), "seconds since 1970-01-01", [1700000000],
+         standard_name="time")
     # The CDS lists the levels from the ground up (1000 hPa first), depth.nc from the top down.
-    level[:] = levels[::-1]
-    lat[:] = np.linspace(50.0, 43.0, nlat)
-    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    axis(d, "pressure_level", "f8", ("pressure_level",), "hPa", levels[::-1],
+         standard_name="air_pressure")
+    axis(d, "latitude", "f8", ("latitude",), "degrees_north", np.linspace(50.0, 43.0, nlat),
+         standard_name="latitude")
+    axis(d, "longitude", "f8", ("longitude",), "degrees_east", np.linspace(-5.0, 10.0, nlon),
+         standard_name="longitude")
     dims = ("valid_time", "pressure_level", "latitude", "longitude")
     for short_name, units, values in [("cc", "(0 - 1)", depth), ("clwc", "kg kg**-1", water)]:
         var = d.createVariable(short_name, "f4", dims, zlib=True, complevel=1, fill_value=np.nan)
@@ -207,15 +209,10 @@ def lat_lon(name, cc):
     d.createDimension("plev", nlev)
     d.createDimension("lat", nlat)
     d.createDimension("lon", nlon)
-    lat = d.createVariable("lat", "f8", ("lat",))
-    lat.units = "degrees_north"
-    lon = d.createVariable("lon", "f8", ("lon",))
-    lon.units = "degrees_east"
-    lev = d.createVariable("plev", "f8", ("plev",))
-    lev.units = "Pa"
-    lat[:] = np.linspace(43.0, 50.0, nlat)  # south to north, as CMIP writes it
-    lon[:] = np.linspace(-5.0, 10.0, nlon)
-    lev[:] = [70000.0, 85000.0, 92500.0][:nlev]
+    # South to north, as CMIP writes it.
+    axis(d, "lat", "f8", ("lat",), "degrees_north", np.linspace(43.0, 50.0, nlat))
+    axis(d, "lon", "f8", ("lon",), "degrees_east", np.linspace(-5.0, 10.0, nlon))
+    axis(d, "plev", "f8", ("plev",), "Pa", [70000.0, 85000.0, 92500.0][:nlev])
     var = d.createVariable("cc", "f4", ("time", "plev", "lat", "lon"))
     var.units = "1"
     var[:] = cc[:, :, ::-1, :]
@@ -230,12 +227,8 @@ def total_cover(name, tcc):
     d.createDimension("time", 1)
     d.createDimension("latitude", nlat)
     d.createDimension("longitude", nlon)
-    lat = d.createVariable("latitude", "f4", ("latitude",))
-    lat.units = "degrees_north"
-    lon = d.createVariable("longitude", "f4", ("longitude",))
-    lon.units = "degrees_east"
-    lat[:] = np.linspace(50.0, 43.0, nlat)
-    lon[:] = np.linspace(-5.0, 10.0, nlon)
+    axis(d, "latitude", "f4", ("latitude",), "degrees_north", np.linspace(50.0, 43.0, nlat))
+    axis(d, "longitude", "f4", ("longitude",), "degrees_east", np.linspace(-5.0, 10.0, nlon))
     var = d.createVariable("tcc", "f4", ("time", "latitude", "longitude"))
     var.units = "(0 - 1)"
     var.long_name = "Total cloud cover"
