@@ -95,14 +95,7 @@ pub fn load_weather_map(settings: &mut Settings, path: &Path) -> Result<()> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("cannot read weather map {}", path.display()))?;
     let name = path.display().to_string();
-    let map = if cumulo::netcdf::is_netcdf(&bytes) {
-        cumulo::netcdf::weather_map(&name, &bytes, &settings.field.weather.netcdf)?
-    } else {
-        cumulo::weather::WeatherMap::from_image(&name, &bytes)?
-    };
-    settings.field.weather.file = Some(path.display().to_string());
-    settings.field.weather.map = Some(std::sync::Arc::new(map));
-    Ok(())
+    cumulo::netcdf::apply_weather_file(settings, &name, &bytes).map_err(anyhow::Error::msg)
 }
 
 fn folder_of(path: &Path) -> PathBuf {

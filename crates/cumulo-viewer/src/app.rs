@@ -312,6 +312,27 @@ impl ViewerApp {
         }
     }
 
+    /// A weather file that arrived: its map made the sky's (`field.weather`), or, for
+    /// settings of one cloud or a file that does not read, the sky kept and the reason shown.
+    fn take_weather_file(&mut self) {
+        let Some((name, bytes)) = self.platform.take_weather_file() else {
+            return;
+        };
+        let applied = bytes.and_then(|bytes| {
+            let mut settings = self.editor.applied.clone();
+            if !settings.field.enabled {
+                return Err(format!(
+                    "weather file {name}: a weather map drives a sky, and these settings draw \
+                     one cloud (field.enabled = false); allowed: a sky's settings (load a sky \
+                     preset first)"
+                ));
+            }
+            cumulo::netcdf::apply_weather_file(&mut settings, &name, &bytes)?;
+            Ok(settings)
+        });
+        self.load(name, applied);
+    }
+
     /// Settings from the file `name` handed to the editor (applied next frame), or its refusal
     /// reported and shown.
     fn load(&mut self, name: String, loaded: Result<cumulo::Settings, String>) {
@@ -979,6 +1000,7 @@ impl eframe::App for ViewerApp {
         self.take_settings_file();
         self.take_sphere_list();
         self.take_vdb_file();
+        self.take_weather_file();
         egui::Panel::top("top bar").show(ui, |ui| self.top_bar(ui, frame));
         egui::Panel::left("settings")
             .resizable(true)

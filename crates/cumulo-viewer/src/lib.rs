@@ -83,6 +83,13 @@ pub trait Platform {
         None
     }
 
+    /// A weather file that has arrived (a Load of a NetCDF name, `.nc`, docs/DATA.md): what it
+    /// is called, and its bytes or why they could not be read. The viewer makes it the sky's
+    /// weather map, or keeps its sky and shows the reason.
+    fn take_weather_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        None
+    }
+
     /// What became of a settings file: applied, or refused with the reason (the viewer keeps
     /// its settings then).
     fn settings_file_outcome(&mut self, _name: &str, _outcome: Result<(), &str>) {}
@@ -120,6 +127,15 @@ pub fn is_sphere_list(name: &str) -> bool {
 /// Whether Load treats `name` as an OpenVDB file (`.vdb`, docs/DATA.md).
 pub fn is_vdb_file(name: &str) -> bool {
     name.to_ascii_lowercase().ends_with(".vdb")
+}
+
+/// Whether Load treats `name` as a weather model's NetCDF file (`.nc`, `.nc4`, `.cdf` or
+/// `.netcdf`, docs/DATA.md): the sky's weather map.
+pub fn is_weather_file(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    [".nc", ".nc4", ".cdf", ".netcdf"]
+        .iter()
+        .any(|end| lower.ends_with(end))
 }
 
 /// The device the viewer asks for: the adapter's own limits (big volumes and light maps) and

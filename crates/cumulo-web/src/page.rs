@@ -79,12 +79,15 @@ enum FileKind {
     Settings,
     SphereList,
     Vdb,
+    Weather,
 }
 
 impl FileKind {
     fn of(name: &str) -> Self {
         if cumulo_viewer::is_vdb_file(name) {
             Self::Vdb
+        } else if cumulo_viewer::is_weather_file(name) {
+            Self::Weather
         } else if cumulo_viewer::is_sphere_list(name) {
             Self::SphereList
         } else {
@@ -235,6 +238,11 @@ impl Platform for Browser {
 
     fn take_vdb_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
         let (name, bytes) = self.take_file(FileKind::Vdb)?;
+        Some((name, Ok(bytes)))
+    }
+
+    fn take_weather_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        let (name, bytes) = self.take_file(FileKind::Weather)?;
         Some((name, Ok(bytes)))
     }
 

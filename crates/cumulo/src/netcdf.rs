@@ -126,6 +126,25 @@ pub fn is_netcdf(bytes: &[u8]) -> bool {
     bytes.starts_with(b"CDF") || bytes.starts_with(b"\x89HDF\r\n\x1a\n")
 }
 
+/// Makes the file `name`'s bytes the sky's weather map in `settings`
+/// (`field.weather.map`, and `field.weather.file` its name): a NetCDF file ([`weather_map`],
+/// with `field.weather.netcdf`'s names) or an image (PNG or EXR, [`WeatherMap::from_image`]),
+/// told apart by their first bytes. Refused, naming the file, where it reads as neither.
+pub fn apply_weather_file(
+    settings: &mut crate::settings::Settings,
+    name: &str,
+    bytes: &[u8],
+) -> Result<(), String> {
+    let map = if is_netcdf(bytes) {
+        weather_map(name, bytes, &settings.field.weather.netcdf).map_err(|e| e.to_string())?
+    } else {
+        WeatherMap::from_image(name, bytes).map_err(|e| e.to_string())?
+    };
+    settings.field.weather.file = Some(name.to_string());
+    settings.field.weather.map = Some(std::sync::Arc::new(map));
+    Ok(())
+}
+
 /// A column's cover from its levels' cloud fractions, top to bottom or bottom to top (the
 /// same): maximum overlap within a run of cloudy levels, random between runs.
 pub fn column_cover(fractions: impl IntoIterator<Item = f32>) -> f32 {

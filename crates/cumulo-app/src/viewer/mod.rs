@@ -26,6 +26,7 @@ struct Files {
     opened: Option<(String, Result<Settings, String>)>,
     spheres: Option<(String, Result<cumulo::spheres::SphereList, String>)>,
     vdb: Option<(String, Result<Vec<u8>, String>)>,
+    weather: Option<(String, Result<Vec<u8>, String>)>,
 }
 
 impl Platform for Files {
@@ -43,6 +44,12 @@ impl Platform for Files {
             let bytes =
                 std::fs::read(name).map_err(|e| format!("cannot read VDB file {name}: {e}"));
             self.vdb = Some((name.to_string(), bytes));
+            return;
+        }
+        if cumulo_viewer::is_weather_file(name) {
+            let bytes =
+                std::fs::read(name).map_err(|e| format!("cannot read weather file {name}: {e}"));
+            self.weather = Some((name.to_string(), bytes));
             return;
         }
         if cumulo_viewer::is_sphere_list(name) {
@@ -70,6 +77,10 @@ impl Platform for Files {
 
     fn take_vdb_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
         self.vdb.take()
+    }
+
+    fn take_weather_file(&mut self) -> Option<(String, Result<Vec<u8>, String>)> {
+        self.weather.take()
     }
 }
 
@@ -166,6 +177,47 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&saved).expect("read"), text);
         let missing = dir.path().join("missing/x.toml");
         assert!(files.save(&missing.display().to_string(), b"x").is_err());
+    }
+
+    /// Load of a NetCDF name (`.nc`) hands its bytes to the viewer as a weather file, not
+    /// settings, a sphere list or a VDB grid; what arrives makes a sky's weather map through
+    /// the library (the front's 0.1 west and 0.8 east); a missing file arrives as a refusal
+    /// naming it. (The viewer's refusal for settings of one cloud has no test of its own.)
+    #[test]
+    fn files_load_weather_files_and_refuse_missing_ones_by_name() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let front = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../cumulo/tests/weather/front-nc4.nc"
+        );
+        let good = dir.path().join("Front.NC");
+        std::fs::copy(front, &good).expect("copy");
+        let mut files = Files::default();
+        files.open_settings_file(&good.display().to_string());
+        assert!(files.take_settings_file().is_none(), "not a settings file");
+        assert!(files.take_sphere_list().is_none(), "not a sphere list");
+        assert!(files.take_vdb_file().is_none(), "not a VDB file");
+        let (name, bytes) = files.take_weather_file().expect("arrived");
+        assert!(name.ends_with("Front.NC"));
+        let bytes = bytes.expect("read");
+        let mut sky = cumulo::presets::preset("scattered-cumulus").expect("preset");
+        cumulo::netcdf::apply_weather_file(&mut sky, &name, &bytes).expect("a weather map");
+        let map = sky.field.weather.map.as_ref().expect("the map");
+        let (west, east) = (map.sample(0.1, 0.5).coverage, map.sample(0.9, 0.5).coverage);
+        assert!(
+            (west - 0.1).abs() < 1e-4 && (east - 0.8).abs() < 1e-4,
+            "{west} {east}"
+        );
+        assert_eq!(sky.field.weather.file.as_deref(), Some(name.as_str()));
+        assert!(files.take_weather_file().is_none(), "taken once");
+        let gone = dir.path().join("gone.nc").display().to_string();
+        files.open_settings_file(&gone);
+        let (_, refused) = files.take_weather_file().expect("arrived");
+        let error = refused.expect_err("refused");
+        assert!(
+            error.contains("cannot read weather file") && error.contains("gone.nc"),
+            "{error}"
+        );
     }
 
     /// Load of a `.vdb` name hands its bytes to the viewer, not settings nor a sphere list;
