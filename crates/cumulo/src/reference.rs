@@ -13,7 +13,8 @@ use crate::uniforms::FrameUniforms;
 use crate::view::CameraMatrices;
 
 /// A volume level as the GPU stores it: `dim³` rgba8 texels (red = lit, green = inside,
-/// blue = body: inside and not lit), x fastest, no row padding.
+/// blue = body: inside and not lit, alpha = the inside voxels' density), x fastest, no row
+/// padding.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VolumeLevel {
     /// Texels per axis.
@@ -159,7 +160,8 @@ fn mark(level: &mut VolumeLevel, u: &FrameUniforms, world: Vec3, channel: usize)
     mark_at_least(level, u, world, channel, 255);
 }
 
-/// Raises a texel's `channel` byte to `value` at least (voxel_store.wgsl's `mark_inside`).
+/// Raises a texel's `channel` byte to `value` at least (voxel_store.wgsl's `mark_inside`, for
+/// the density byte).
 fn mark_at_least(
     level: &mut VolumeLevel,
     u: &FrameUniforms,
@@ -212,10 +214,12 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
                 }
                 let half_chord = sphere.radius * s;
                 let near = frag_world + toward_light * half_chord;
-                let inside = (sphere.density.clamp(0.0, 1.0) * 255.0).round() as u8;
+                let density = (sphere.density.clamp(0.0, 1.0) * 255.0).round() as u8;
                 let mut t = 0.0;
                 while t < 2.0 * half_chord {
-                    mark_at_least(&mut level, &u, near - toward_light * t, 1, inside);
+                    let at = near - toward_light * t;
+                    mark(&mut level, &u, at, 1);
+                    mark_at_least(&mut level, &u, at, 3, density);
                     t += u.voxel_size;
                 }
                 let depth =
@@ -250,11 +254,15 @@ pub fn voxelize(settings: &Settings) -> VolumeLevel {
     level
 }
 
-/// The mips pass's first step on level 0: blue = the inside byte where a voxel is inside and
-/// not lit, else 0.
+/// The mips pass's first step on level 0: blue = the density byte (alpha) where a voxel is
+/// inside and not lit, else 0.
 pub fn mark_body(level: &mut VolumeLevel) {
     for texel in level.texels.chunks_exact_mut(4) {
-        texel[2] = if texel[0] == 0 { texel[1] } else { 0 };
+        texel[2] = if texel[1] != 0 && texel[0] == 0 {
+            texel[3]
+        } else {
+            0
+        };
     }
 }
 

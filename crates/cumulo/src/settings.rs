@@ -468,8 +468,8 @@ pub struct Billboard {
     /// Sphere radius before `volume.fluffiness`, in (0, 100].
     pub radius: f32,
     /// The sphere's share of the cloud's density, in (0, 1]; 1, the cloud's own, when unset
-    /// (and then not written). Physical lighting's body and paper lighting's fog and body
-    /// take it (docs/DATA.md, "A density per sphere").
+    /// (and then not written). Physical lighting's extinction (after the erosion) and paper
+    /// lighting's fog and body take it (docs/DATA.md, "A density per sphere").
     #[serde(default = "full_density", skip_serializing_if = "is_full_density")]
     pub density: f32,
 }

@@ -145,16 +145,17 @@ fn thin_on_one_side() -> Settings {
     settings
 }
 
-/// A sphere's density is its voxels' inside byte (the densest sphere's where they overlap),
-/// the body byte of those not lit, and a share of its billboard's opacity, as the CPU port
-/// has them: level 0 of the GPU's volume holds the CPU's bytes, 89 (0.35 of 255) and 255 both
-/// present, at all but the voxels a boundary moves (at least 98% of the inside voxels the
-/// same byte; measured on lavapipe: see the printed line); the shading matches the CPU's at
-/// sampled pixels as `combined_shading_matches_cpu_at_sampled_pixels` does; and the thin
-/// spheres draw the cloud fainter than at full density (the mean difference from the sky over
-/// the cloud's pixels lower by at least a tenth).
+/// A sphere's density is its voxels' density byte (alpha; the densest sphere's where they
+/// overlap, the inside bits green as before), the body byte of those not lit, and a share of
+/// its billboard's opacity, as the CPU port has them: level 0 of the GPU's volume holds the
+/// CPU's bytes, 89 (0.35 of 255) and 255 both present, at all but the voxels a boundary moves
+/// (at least 98% of the inside voxels the same byte; measured on lavapipe: see the printed
+/// line); the shading matches the CPU's at sampled pixels as
+/// `combined_shading_matches_cpu_at_sampled_pixels` does; and the thin spheres draw the cloud
+/// fainter than at full density (the mean difference from the sky over the cloud's pixels
+/// lower by at least a tenth).
 #[test]
-fn a_spheres_density_is_its_inside_byte_and_a_share_of_its_opacity() {
+fn a_spheres_density_is_its_voxels_density_byte_and_a_share_of_its_opacity() {
     let settings = thin_on_one_side();
     let (gpu, mut renderer, levels) = voxelized_on_gpu(&settings);
     let cpu = reference::voxelize(&settings);
@@ -166,20 +167,20 @@ fn a_spheres_density_is_its_inside_byte_and_a_share_of_its_opacity() {
     {
         if g[1] > 0 && c[1] > 0 {
             inside += 1;
-            same += usize::from(g[1] == c[1]);
-            thin += usize::from(g[1] == 89);
-            full += usize::from(g[1] == 255);
+            same += usize::from(g[3] == c[3] && g[1] == 255);
+            thin += usize::from(g[3] == 89);
+            full += usize::from(g[3] == 255);
         }
     }
     let share = same as f64 / inside as f64;
     eprintln!(
-        "inside bytes: {same} of {inside} the CPU's ({share:.4}); {thin} at 89, {full} at 255"
+        "density bytes: {same} of {inside} the CPU's ({share:.4}); {thin} at 89, {full} at 255"
     );
     assert!(
         thin > 300 && full > 300,
         "{thin} thin and {full} full voxels"
     );
-    assert!(share >= 0.98, "{share} of the inside bytes are the CPU's");
+    assert!(share >= 0.98, "{share} of the density bytes are the CPU's");
     let body_of_thin = levels[0]
         .texels
         .chunks_exact(4)
@@ -187,7 +188,7 @@ fn a_spheres_density_is_its_inside_byte_and_a_share_of_its_opacity() {
         .all(|t| t[2] == 89);
     assert!(
         body_of_thin,
-        "a thin voxel's body byte is not its inside byte"
+        "a thin voxel's body byte is not its density byte"
     );
 
     compare_pixels(&settings, 96, 54, 0.0).assert_close("spheres of their own density");
@@ -222,59 +223,71 @@ fn a_spheres_density_is_its_inside_byte_and_a_share_of_its_opacity() {
     assert_no_wgpu_errors(&gpu);
 }
 
-/// In physical lighting a sphere's density scales the body its extinction is made of: two
-/// spheres apart, one at 0.35 and one at the cloud's own, the noise off so the body is all
-/// there is. The mean σt of the extinction grid's points within half a radius of each centre
-/// keeps their ratio, 0.35 within 0.02 (measured on lavapipe: see the printed line), and the
-/// dense sphere's core is the full `physical.extinction` within 2%.
+/// In physical lighting a sphere's density scales its extinction: two spheres apart, one at
+/// 0.35 and one at the cloud's own. The mean σt of the extinction grid's points within half a
+/// radius of each centre keeps their ratio: with the noise off (the body all there is) 0.35
+/// within 0.02, the dense sphere's core the full `physical.extinction` within 2%; with the
+/// noise's erosion on, the thin sphere is thinner, not eaten away (the density scales σt after
+/// the erosion; the erosion cuts where the body is thin, at the edges): 0.35 within 0.05
+/// (measured on lavapipe: 0.349 both ways, the cores' σt 1.394 and 3.995 with the noise; the
+/// density put in the body before the erosion instead reads 0.025: the erosion eats the thin
+/// core).
 #[test]
-fn a_spheres_density_scales_its_physical_body() {
-    let mut settings = small_cloud();
-    settings.lighting = cumulo::Lighting::Physical;
-    settings.noise.enabled = false;
-    settings.billboards.count = 0;
-    let sphere = |x: f32, density: f32| cumulo::settings::Billboard {
-        offset: [x, 0.0, 0.0],
-        radius: 3.0,
-        density,
-    };
-    settings.billboards.extra = vec![sphere(-4.5, 0.35), sphere(4.5, 1.0)];
-    let gpu = gpu();
-    let mut renderer = renderer(&gpu, &settings);
-    render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
-    let grid = renderer.density_texture().expect("physical grid");
-    let dim = grid.width();
-    let values = common::read_f16_texture(&gpu, grid);
-    assert_no_wgpu_errors(&gpu);
-    let (low, high) = (
-        glam::Vec3::from(settings.volume.bounds_min),
-        glam::Vec3::from(settings.volume.bounds_max),
-    );
-    let radius = 3.0 * settings.volume.fluffiness;
-    let core = |x: f32| {
-        let centre = glam::Vec3::new(x, 0.0, 0.0);
-        let (mut sum, mut count) = (0.0f64, 0usize);
-        for (i, v) in values.iter().enumerate() {
-            let i = i as u32;
-            let point = glam::UVec3::new(i % dim, (i / dim) % dim, i / (dim * dim));
-            let world = low + (point.as_vec3() + 0.5) / dim as f32 * (high - low);
-            if world.distance(centre) < 0.5 * radius {
-                sum += f64::from(*v);
-                count += 1;
+fn a_spheres_density_scales_its_physical_extinction() {
+    for noise in [false, true] {
+        let mut settings = small_cloud();
+        settings.lighting = cumulo::Lighting::Physical;
+        settings.noise.enabled = noise;
+        settings.billboards.count = 0;
+        let sphere = |x: f32, density: f32| cumulo::settings::Billboard {
+            offset: [x, 0.0, 0.0],
+            radius: 3.0,
+            density,
+        };
+        settings.billboards.extra = vec![sphere(-4.5, 0.35), sphere(4.5, 1.0)];
+        let gpu = gpu();
+        let mut renderer = renderer(&gpu, &settings);
+        render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
+        let grid = renderer.density_texture().expect("physical grid");
+        let dim = grid.width();
+        let values = common::read_f16_texture(&gpu, grid);
+        assert_no_wgpu_errors(&gpu);
+        let (low, high) = (
+            glam::Vec3::from(settings.volume.bounds_min),
+            glam::Vec3::from(settings.volume.bounds_max),
+        );
+        let radius = 3.0 * settings.volume.fluffiness;
+        let core = |x: f32| {
+            let centre = glam::Vec3::new(x, 0.0, 0.0);
+            let (mut sum, mut count) = (0.0f64, 0usize);
+            for (i, v) in values.iter().enumerate() {
+                let i = i as u32;
+                let point = glam::UVec3::new(i % dim, (i / dim) % dim, i / (dim * dim));
+                let world = low + (point.as_vec3() + 0.5) / dim as f32 * (high - low);
+                if world.distance(centre) < 0.5 * radius {
+                    sum += f64::from(*v);
+                    count += 1;
+                }
             }
+            assert!(count > 20, "{count} grid points in the core at {x}");
+            sum / count as f64
+        };
+        let (thin, full) = (core(-4.5), core(4.5));
+        let ratio = thin / full;
+        eprintln!("noise {noise}: physical cores {thin:.4} thin, {full:.4} full, ratio {ratio:.4}");
+        let margin = if noise { 0.05 } else { 0.02 };
+        assert!(
+            (ratio - 0.35).abs() <= margin,
+            "noise {noise}: ratio {ratio}"
+        );
+        if !noise {
+            let extinction = f64::from(settings.physical.extinction);
+            assert!(
+                (full / extinction - 1.0).abs() <= 0.02,
+                "{full} against {extinction}"
+            );
         }
-        assert!(count > 20, "{count} grid points in the core at {x}");
-        sum / count as f64
-    };
-    let (thin, full) = (core(-4.5), core(4.5));
-    let ratio = thin / full;
-    eprintln!("physical cores: {thin:.4} thin, {full:.4} full, ratio {ratio:.4}");
-    assert!((ratio - 0.35).abs() <= 0.02, "ratio {ratio}");
-    let extinction = f64::from(settings.physical.extinction);
-    assert!(
-        (full / extinction - 1.0).abs() <= 0.02,
-        "{full} against {extinction}"
-    );
+    }
 }
 
 /// Whether the optimised frame of `settings` sums the octaves in a fog volume.

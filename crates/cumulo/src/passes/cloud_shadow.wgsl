@@ -17,7 +17,9 @@ fn shadow_extinction(p: vec3f) -> f32 {
     if frame.physical_flags.x != 0u {
         return textureSampleLevel(medium, medium_sampler, uvw, 0.0).r;
     }
-    return frame.shadow_params.x * textureSampleLevel(medium, medium_sampler, uvw, 1.0).g;
+    // Alpha: the inside voxels' share times their spheres' density (green times 1 for the
+    // cloud's own).
+    return frame.shadow_params.x * textureSampleLevel(medium, medium_sampler, uvw, 1.0).a;
 }
 
 @compute @workgroup_size(8, 8)

@@ -1,7 +1,8 @@
 // SPEC.md §1, "Mips": one level of the volume's mip chain, a 2x2x2 box filter of the level
 // above, in the padded level buffer. Each texel is rgba8unorm packed in a u32 (red = lit,
 // green = inside, blue = body: inside and not lit); coarser levels hold the fraction of lit,
-// inside and body voxels. `mark_body` fills level 0's blue channel first; the cone trace
+// inside and body voxels, and alpha their mean density (the spheres', 1 for the cloud's own).
+// `mark_body` fills level 0's blue channel first; the cone trace
 // counts it as `cone_trace.body` of a lit voxel (SPEC.md §2).
 // Keep `MipLevel` in sync with `MipLevelUniforms` in mips.rs.
 
@@ -18,8 +19,8 @@ struct MipLevel {
 @group(0) @binding(0) var<storage, read_write> levels: array<u32>;
 @group(0) @binding(1) var<uniform> level: MipLevel;
 
-// Level 0: blue = the inside byte (the sphere's density, 255 for the cloud's own) where a voxel
-// is inside the body but not lit (the level's uniforms name it as the destination).
+// Level 0: blue = the density byte (alpha: the sphere's density, 255 for the cloud's own) where a
+// voxel is inside the body but not lit (the level's uniforms name it as the destination).
 @compute @workgroup_size(4, 4, 4)
 fn mark_body(@builtin(global_invocation_id) id: vec3u) {
     if any(id >= vec3u(level.destination_dim)) {
@@ -29,7 +30,8 @@ fn mark_body(@builtin(global_invocation_id) id: vec3u) {
         + (id.z * level.destination_dim + id.y) * level.destination_row_stride + id.x;
     let texel = levels[word];
     let lit = (texel & 0x000000ffu) != 0u;
-    let body = select((texel & 0x0000ff00u) << 8u, 0u, lit);
+    let inside = (texel & 0x0000ff00u) != 0u;
+    let body = select(0u, (texel >> 8u) & 0x00ff0000u, inside && !lit);
     levels[word] = (texel & 0xff00ffffu) | body;
 }
 

@@ -34,7 +34,12 @@ fn extinction_at(world: vec3f) -> f32 {
     let warp = textureSampleLevel(noise, noise_sampler, world / frame.physical_detail_scale + 0.5, 0.0).xyz
         * (frame.physical_detail * frame.physical_detail_scale * 0.125);
     let uvw = (world + warp + fractal_warp(world) - frame.volume_min.xyz) / extent;
-    let body = textureSampleLevel(volume, volume_sampler, uvw, frame.physical_medium.w).g;
+    let texel = textureSampleLevel(volume, volume_sampler, uvw, frame.physical_medium.w);
+    let body = texel.g;
+    // The spheres' density (a sphere list's, `Billboard::density`): the mean over the inside
+    // voxels read, alpha over green; 1 for the cloud's own. It scales σt after the erosion, so a
+    // thin sphere is thinner, not eaten away.
+    let sphere_density = select(0.0, texel.a / texel.g, texel.g > 0.0);
     var shaped = body;
     if frame.noise_enabled != 0u {
         // The octaves' density, scaled by the sum of their amplitudes to about [-1, 1].
@@ -55,7 +60,7 @@ fn extinction_at(world: vec3f) -> f32 {
             shaped = saturate((shaped - detail_cut) / max(1.0 - detail_cut, 1e-3));
         }
     }
-    return frame.physical_medium.x * shaped;
+    return frame.physical_medium.x * shaped * sphere_density;
 }
 
 // The outline's roughness (`shape.fractal`): octaves of the noise's gradients (unit vectors,

@@ -8,8 +8,8 @@ fn mark_voxel(world: vec3f, bits: u32) {
     }
 }
 
-// Raises the voxel's word to `word_value` at least: its inside byte (`INSIDE_BITS`, shifted) to
-// the largest written, where the voxel holds no other bits.
+// Raises the voxel's word to `word_value` at least: the inside bits and the largest density byte
+// (alpha) written, where every value written holds the inside bits and the voxel no lit ones.
 fn mark_inside(world: vec3f, word_value: u32) {
     let word = voxel_word(world);
     if word >= 0 {

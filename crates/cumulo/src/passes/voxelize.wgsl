@@ -1,5 +1,5 @@
 // SPEC.md §1, pass 1: light-facing spherical billboards. Each fragment fills the chord of its
-// sphere with "inside" voxels (the inside byte is the sphere's density, 255 for the cloud's own,
+// sphere with "inside" voxels (green 255, and alpha the sphere's density: 255 for the cloud's own,
 // the densest sphere's where spheres overlap) and writes the sphere point nearest the light to the position
 // map, with that point's own depth, so the depth test keeps the nearest sphere surface.
 
@@ -44,9 +44,9 @@ fn fs_main(in: VertexOutput) -> FragmentOutput {
     let half_chord = in.radius * s;
     let toward_light = -frame.light_direction.xyz;
     let nearest = in.world + toward_light * half_chord;
-    // Fill the chord: the cloud body. The volume is clear before this pass (no lit bits yet), so
-    // the word's largest value is its largest inside byte.
-    let inside = u32(round(saturate(in.density) * 255.0)) << 8u;
+    // Fill the chord: the cloud body. The volume is clear before this pass (no lit bits yet), and
+    // every word written holds the inside bits: its largest value has the largest density byte.
+    let inside = (u32(round(saturate(in.density) * 255.0)) << 24u) | INSIDE_BITS;
     var t = 0.0;
     loop {
         if t >= 2.0 * half_chord {
