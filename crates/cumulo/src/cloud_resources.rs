@@ -539,8 +539,8 @@ impl CloudResources {
                 loaded.uploaded_extinction = None;
             }
         }
-        // A VDB grid's billboards follow its box, its lighting and its settings too.
-        let grid_moved = settings.source.density.is_some()
+        // A VDB grid's billboards (before or after) follow its source, lighting and box too.
+        let grid_moved = (old.source.density.is_some() || settings.source.density.is_some())
             && (old.source != settings.source
                 || old.lighting != settings.lighting
                 || old.volume.bounds_min != settings.volume.bounds_min
@@ -548,7 +548,6 @@ impl CloudResources {
         let moved = old.billboards != settings.billboards
             || old.volume.position != settings.volume.position
             || old.volume.fluffiness != settings.volume.fluffiness
-            || old.source.density.is_some() != settings.source.density.is_some()
             || grid_moved;
         self.settings = settings;
         if moved {

@@ -1114,7 +1114,7 @@ pub(crate) fn in_range(key: &str, value: f32, min: f32, max: f32) -> Result<(), 
     }
 }
 
-fn positive_at_most(key: &str, value: f32, max: f32) -> Result<(), SettingsError> {
+pub(crate) fn positive_at_most(key: &str, value: f32, max: f32) -> Result<(), SettingsError> {
     if value.is_finite() && value > 0.0 && value <= max {
         Ok(())
     } else {

@@ -102,20 +102,8 @@ impl SourceSettings {
                 allowed: "a number in [1e-6, 1e6]".into(),
             });
         }
-        if !(self.vdb_inside.is_finite() && self.vdb_inside > 0.0 && self.vdb_inside <= 1.0) {
-            return Err(SettingsError::OutOfRange {
-                key: "source.vdb_inside".into(),
-                value: self.vdb_inside.to_string(),
-                allowed: "a number in (0, 1], a share of the grid's densest cell".into(),
-            });
-        }
-        if !(self.vdb_overlap.is_finite() && (1.0..=100.0).contains(&self.vdb_overlap)) {
-            return Err(SettingsError::OutOfRange {
-                key: "source.vdb_overlap".into(),
-                value: self.vdb_overlap.to_string(),
-                allowed: "a number in [1, 100], the billboards' volume over the inside's".into(),
-            });
-        }
+        crate::settings::positive_at_most("source.vdb_inside", self.vdb_inside, 1.0)?;
+        crate::settings::in_range("source.vdb_overlap", self.vdb_overlap, 1.0, 100.0)?;
         if let (Some(spheres), Some(vdb)) = (&self.spheres, &self.vdb) {
             return Err(SettingsError::OutOfRange {
                 key: "source.vdb".into(),
