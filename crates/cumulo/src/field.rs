@@ -83,7 +83,7 @@ impl CloudType {
 pub const MAX_FIELD_SLOTS: u32 = 200_000;
 
 /// The most clouds `field.max_visible` may draw in one frame.
-pub const MAX_VISIBLE_CLOUDS: u32 = 256;
+pub const MAX_VISIBLE_CLOUDS: u32 = 1024;
 
 /// The most hand-placed clouds.
 pub const MAX_PLACED_CLOUDS: usize = 100_000;
@@ -140,7 +140,9 @@ pub struct FieldParams {
     pub lifetime: f32,
     /// Billboards of a cloud at full detail, in [4, 4096].
     pub billboards: u32,
-    /// The most clouds drawn in a frame, the nearest first, in [1, 256].
+    /// The most clouds drawn in a frame, those covering the most pixels, in [1, 1024]: a view
+    /// over a whole region (a weather map seen from above) may hold hundreds, and those beyond
+    /// the cap are not drawn (the sky then shows less cover than its coverage).
     pub max_visible: u32,
     /// Distant clouds with fewer billboards and coarser volumes (`cloudscape::lod_of`).
     pub lod: bool,

@@ -9,19 +9,13 @@ use common::gpu;
 use cumulo::Lighting;
 
 /// The front's cloud fraction, 0.1 on the west half and 0.8 on the east, drawn from above
-/// (orthographic, 400² over the field, physical lighting): over each half away from the
-/// border (and the periodic seam), the share of pixels more than half covered is within 0.1
-/// of the file's, in three fields (the preset's seed and two more).
+/// (orthographic, 400² over the field, physical lighting, every cloud of the field drawn): over
+/// each half away from the border (and the periodic seam), the share of pixels more than half
+/// covered is within 0.1 of the file's, in three fields (the preset's seed and two more).
 ///
-/// Measured on lavapipe: west 0.162, 0.113, 0.071 and east 0.894, 0.855, 0.883 (seeds 5 to 7),
-/// since the file's levels give the kind (issue 30): the front's one cloudy level is 1.1 km
-/// deep, so the map's kind is stratocumulus (0.06), whose sheets fill more of their
-/// footprints than cumulus do. Before, with the preset's cumulus, the east read 0.68: the field
-/// counts each cloud's footprint as its whole ellipse at maturity, and a drawn cumulus fills
-/// less of it more than half opaque (the same shortfall leaves `overcast` showing more sky
-/// than its coverage, docs/SKY.md). A front of deep cumulus would still read short: the fix
-/// belongs to the field's coverage model (the area a cloud draws). The east's margin is thin
-/// (0.006 at seed 5). About 40 s here.
+/// Measured on lavapipe: west 0.162, 0.114, 0.071 and east 0.894, 0.856, 0.883 (seeds 5 to 7).
+/// The file's levels give the kind: the front's one cloudy level is 1.1 km deep, so the map's
+/// kind is stratocumulus (0.06). About 40 s here.
 #[test]
 fn a_weather_files_front_is_drawn_with_its_coverage() {
     let failures = front_drawn_off_its_coverage("front-nc4.nc", "cc");
@@ -30,11 +24,15 @@ fn a_weather_files_front_is_drawn_with_its_coverage() {
 
 /// The same front as ERA5's single-level total cloud cover (netCDF4-python's tcc-front.nc:
 /// `tcc` over time, latitude and longitude, no levels), so no kinds: the preset's cumulus draw
-/// it. **Not met**, and so ignored: measured on lavapipe, the east reads about 0.68 where the
-/// file says 0.8 (the field counts a cumulus's whole ellipse as its footprint, and a drawn
-/// cumulus fills less of it more than half opaque; docs/DATA.md). Run it with `--ignored`.
+/// it. The field then holds about 480 clouds at once, most of them in the east (0.8 of its
+/// 10 km x 20 km under cumulus 900 m across), all in view: `field.max_visible` is its most,
+/// 1024, and none may be left out at the cap.
+///
+/// Measured on lavapipe: west 0.137, 0.098, 0.102 and east 0.825, 0.852, 0.857 (seeds 5 to 7).
+/// With the cap at 256, the most `max_visible` allowed until 2026-12-25, the east read 0.676,
+/// 0.681 and 0.685: the clouds covering the fewest pixels were left out (the cap check fails
+/// first now). About 60 s here.
 #[test]
-#[ignore = "not met: the field's coverage model counts a cumulus's whole footprint (docs/DATA.md)"]
 fn a_total_cloud_cover_front_is_drawn_with_its_coverage() {
     let failures = front_drawn_off_its_coverage("tcc-front.nc", "tcc");
     assert!(failures.is_empty(), "{failures:?}");
@@ -50,7 +48,7 @@ fn front_drawn_off_its_coverage(file: &str, variable: &str) -> Vec<String> {
     let mut settings =
         common::octaves(cumulo::presets::preset("scattered-cumulus").expect("preset"));
     settings.lighting = Lighting::Physical;
-    settings.field.max_visible = 256;
+    settings.field.max_visible = cumulo::field::MAX_VISIBLE_CLOUDS;
     settings.field.wind = [0.0, 0.0];
     settings.field.weather.netcdf.cloud_fraction = variable.into();
     let map = cumulo::netcdf::weather_map(file, &bytes, &settings.field.weather.netcdf)
@@ -61,6 +59,21 @@ fn front_drawn_off_its_coverage(file: &str, variable: &str) -> Vec<String> {
     for seed in 0..3 {
         let mut at = settings.clone();
         at.field.seed += seed;
+        // Every cloud of the field is drawn: none left out at the cap.
+        let capped = cumulo::Cloudscape::new(&at)
+            .expect("the sky")
+            .select(
+                &common::top_down_camera(at.field.area),
+                (side as u32, side as u32),
+                0.0,
+            )
+            .stats
+            .capped;
+        assert_eq!(
+            capped, 0,
+            "seed {}: {capped} clouds beyond the cap",
+            at.field.seed
+        );
         let coverage = common::top_down_coverage(&gpu, &at, at.field.area, side as u32);
         // Columns from the west (the map's first column at x = −area/2, so the frame's left).
         let share = |from: f32, to: f32| {

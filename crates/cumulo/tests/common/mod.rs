@@ -221,16 +221,21 @@ pub fn top_down_coverage(
     side: f32,
     pixels: u32,
 ) -> Vec<f32> {
-    use glam::{Mat4, Vec3};
-    let half = side / 2.0;
-    let camera = cumulo::CameraMatrices {
-        view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
-        clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
-    };
-    over_transparency(gpu, settings, camera, pixels, pixels)
+    over_transparency(gpu, settings, top_down_camera(side), pixels, pixels)
         .iter()
         .map(|p| p[3])
         .collect()
+}
+
+/// Straight down from 300 units up onto a square of `side` around the origin, orthographic,
+/// north (−z) up: the camera of [`top_down_coverage`].
+pub fn top_down_camera(side: f32) -> cumulo::CameraMatrices {
+    use glam::{Mat4, Vec3};
+    let half = side / 2.0;
+    cumulo::CameraMatrices {
+        view_from_world: Mat4::look_at_rh(Vec3::new(0.0, 300.0, 0.0), Vec3::ZERO, Vec3::NEG_Z),
+        clip_from_view: Mat4::orthographic_rh(-half, half, -half, half, 1.0, 600.0),
+    }
 }
 
 /// One frame of `settings` seen by `camera` at `width` x `height`, the clouds alone over a
