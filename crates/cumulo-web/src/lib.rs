@@ -303,7 +303,7 @@ mod tests {
             ("photons=16777217", "photons"),
             ("photons=many", "photons"),
             ("clouds=0", "clouds"),
-            ("clouds=257", "clouds"),
+            ("clouds=1025", "clouds"),
             ("clouds=few", "clouds"),
         ] {
             let error = PageOptions::from_query(query).expect_err(query);
