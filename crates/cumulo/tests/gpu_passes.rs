@@ -234,6 +234,7 @@ fn a_spheres_density_is_its_voxels_density_byte_and_a_share_of_its_opacity() {
 /// core).
 #[test]
 fn a_spheres_density_scales_its_physical_extinction() {
+    let gpu = gpu();
     for noise in [false, true] {
         let mut settings = small_cloud();
         settings.lighting = cumulo::Lighting::Physical;
@@ -245,7 +246,6 @@ fn a_spheres_density_scales_its_physical_extinction() {
             density,
         };
         settings.billboards.extra = vec![sphere(-4.5, 0.35), sphere(4.5, 1.0)];
-        let gpu = gpu();
         let mut renderer = renderer(&gpu, &settings);
         render(&gpu, &mut renderer, &settings, 64, 36, 0.0);
         let grid = renderer.density_texture().expect("physical grid");

@@ -2,8 +2,8 @@
 // above, in the padded level buffer. Each texel is rgba8unorm packed in a u32 (red = lit,
 // green = inside, blue = body: inside and not lit); coarser levels hold the fraction of lit,
 // inside and body voxels, and alpha their mean density (the spheres', 1 for the cloud's own).
-// `mark_body` fills level 0's blue channel first; the cone trace
-// counts it as `cone_trace.body` of a lit voxel (SPEC.md §2).
+// `mark_body` fills level 0's blue channel first; the cone trace counts it as `cone_trace.body`
+// of a lit voxel (SPEC.md §2).
 // Keep `MipLevel` in sync with `MipLevelUniforms` in mips.rs.
 
 struct MipLevel {
